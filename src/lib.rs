@@ -26,3 +26,5 @@ pub mod sh;
 
 pub use error::{Error, Result};
 pub use mesh::Mesh;
+pub mod io;
+pub mod cli;

@@ -1,0 +1,6 @@
+//! File input and output: the only part of the library that touches the file system.
+//!
+//! Every writer goes through [`atomic::write_atomic`], so a failed or interrupted run never
+//! leaves a half-written output file.
+
+pub mod atomic;

@@ -1,0 +1,6 @@
+//! The one integration-test binary; each area of shgrain is a module in `tests/`.
+//!
+//! Tests that need `../shared/data` (outside the repository) skip with a message when it is
+//! absent: see [`common::shared_data`].
+
+mod common;
