@@ -26,5 +26,9 @@ pub mod sh;
 
 pub use error::{Error, Result};
 pub use mesh::Mesh;
+pub mod fit;
+pub mod frame;
 pub mod io;
+pub mod raycast;
+pub mod reconstruct;
 pub mod cli;

@@ -3,4 +3,6 @@
 //! Every writer goes through [`atomic::write_atomic`], so a failed or interrupted run never
 //! leaves a half-written output file.
 
+pub mod anm;
 pub mod atomic;
+pub mod coeffs;

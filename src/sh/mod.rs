@@ -21,6 +21,7 @@
 //! [`analytic`] (radial functions of analytic shapes).
 
 pub mod analytic;
+pub mod complex;
 pub mod filter;
 pub mod grid;
 pub mod legendre;

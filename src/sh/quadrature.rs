@@ -118,6 +118,46 @@ pub fn element_rule(layout: ElementLayout, n_elements: usize, ng: usize) -> Resu
     Ok(rule)
 }
 
+/// Coefficients `c_i = Σ_q w_q Y_i(θ_q, φ_q) f_q` of samples `f` at the points of `rule`
+/// (thesis eq. 2.23), up to degree `lmax`.
+///
+/// # Errors
+/// [`Error::Param`] for a sample count that differs from the rule's point count, or
+/// non-finite samples.
+///
+/// # Performance
+/// O(points × (lmax+1)²).
+pub fn analyze_rule(rule: &Rule, f: &[f64], lmax: usize) -> Result<Vec<f64>> {
+    if f.len() != rule.weight.len() {
+        return Err(Error::Param(format!("{} samples for a rule of {} points", f.len(), rule.weight.len())));
+    }
+    if let Some(i) = f.iter().position(|v| !v.is_finite()) {
+        return Err(Error::Param(format!("sample {i} is {}", f[i])));
+    }
+    let lg = super::legendre::Legendre::new(lmax);
+    let mut p = vec![0.0; super::legendre::n_tri(lmax)];
+    let mut c = vec![0.0; super::n_coeffs(lmax)];
+    for q in 0..f.len() {
+        let (t, ph, w) = (rule.theta[q], rule.phi[q], rule.weight[q] * f[q]);
+        lg.eval(ph.cos(), ph.sin(), &mut p);
+        for l in 0..=lmax {
+            c[l * l + l] += w * p[super::legendre::tri(l, 0)];
+            for m in 1..=l {
+                let (s, cs) = (m as f64 * t).sin_cos();
+                let pl = std::f64::consts::SQRT_2 * p[super::legendre::tri(l, m)] * w;
+                c[l * l + l + m] += pl * cs;
+                c[l * l + l - m] += pl * s;
+            }
+        }
+    }
+    Ok(c)
+}
+
+/// Unit directions of the points of `rule`.
+pub fn rule_directions(rule: &Rule) -> Vec<[f64; 3]> {
+    rule.theta.iter().zip(&rule.phi).map(|(&t, &p)| [t.cos() * p.sin(), t.sin() * p.sin(), p.cos()]).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,0 +1,254 @@
+//! The principal frame of a grain (thesis 3.1.2) and its equivalent ellipsoid.
+//!
+//! # Conventions
+//! * Origin at the centroid; axes are the eigenvectors of the inertia tensor about the
+//!   centroid. The rows of [`Frame::rotation`] are the axes in world coordinates, so a world
+//!   point `p` has local coordinates `R·(p − centroid)`.
+//! * Order: local x carries the **largest** principal inertia and local z the **smallest**, so
+//!   the equivalent-ellipsoid semi-axes satisfy `a ≤ b ≤ c` along x, y, z (the thesis's
+//!   convention: the longest axis is z).
+//! * Signs (deterministic): each axis `u` is oriented so that the third central moment
+//!   `S3(u) = ∫ ((x − x̄)·u)³ dV` is `≥ 0`; if the result is left-handed, the axis with the
+//!   smallest normalised skewness `|S3|/(V σ³)` is reversed, so the frame is always a rotation.
+//! * Where two principal inertias are (nearly) equal the axes in their plane are not unique;
+//!   [`Frame::moment_gaps`] reports the relative gaps so callers can flag such grains.
+
+use crate::error::{Error, Result};
+use crate::mesh::mass::{cross, dot, mass_properties, sub};
+use crate::mesh::Mesh;
+use nalgebra::{Matrix3, SymmetricEigen};
+
+/// A grain's principal frame and mass summary.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Frame {
+    /// Centre of mass in world coordinates.
+    pub centroid: [f64; 3],
+    /// Rows: the local x, y, z axes in world coordinates (a proper rotation).
+    pub rotation: [[f64; 3]; 3],
+    /// Principal inertias about local x, y, z: `I1 ≥ I2 ≥ I3` (density 1, length⁵).
+    pub moments: [f64; 3],
+    /// Volume (positive; length³).
+    pub volume: f64,
+    /// Equivalent-ellipsoid semi-axes `a ≤ b ≤ c` (length).
+    pub semi_axes: [f64; 3],
+    /// Third central moments `S3` along local x, y, z after the sign rule (all ≥ 0 except
+    /// possibly the one reversed for handedness).
+    pub third_moments: [f64; 3],
+}
+
+impl Frame {
+    /// World point → local coordinates `R·(p − c)`.
+    #[inline]
+    pub fn to_local(&self, p: [f64; 3]) -> [f64; 3] {
+        let d = sub(p, self.centroid);
+        let r = &self.rotation;
+        [dot(r[0], d), dot(r[1], d), dot(r[2], d)]
+    }
+
+    /// Local point → world coordinates `Rᵀ·q + c`.
+    #[inline]
+    pub fn to_world(&self, q: [f64; 3]) -> [f64; 3] {
+        let r = &self.rotation;
+        let mut p = self.centroid;
+        for i in 0..3 {
+            p[i] += r[0][i] * q[0] + r[1][i] * q[1] + r[2][i] * q[2];
+        }
+        p
+    }
+
+    /// The mesh expressed in this frame (a copy).
+    pub fn apply(&self, mesh: &Mesh) -> Mesh {
+        Mesh { positions: mesh.positions.iter().map(|&p| self.to_local(p)).collect(), triangles: mesh.triangles.clone() }
+    }
+
+    /// A local-frame mesh moved back to world coordinates (a copy).
+    pub fn unapply(&self, mesh: &Mesh) -> Mesh {
+        Mesh { positions: mesh.positions.iter().map(|&p| self.to_world(p)).collect(), triangles: mesh.triangles.clone() }
+    }
+
+    /// Relative gaps `(I1 − I2)/I1` and `(I2 − I3)/I1`: near 0, the axes are ill-defined.
+    pub fn moment_gaps(&self) -> [f64; 2] {
+        let [i1, i2, i3] = self.moments;
+        [(i1 - i2) / i1, (i2 - i3) / i1]
+    }
+}
+
+/// The principal frame of a closed, outward mesh.
+///
+/// # Errors
+/// [`Error::Mesh`] when the volume is not positive (open or inside-out mesh: run triage
+/// first) or the inertia tensor is not positive definite.
+///
+/// # Performance
+/// Two passes over the triangles, O(#F).
+pub fn principal_frame(mesh: &Mesh) -> Result<Frame> {
+    mesh.validate()?;
+    let mp = mass_properties(mesh);
+    if !(mp.volume > 0.0) || !mp.volume.is_finite() {
+        return Err(Error::Mesh(format!(
+            "signed volume {:e} is not positive: the mesh is open, inside-out or flat (triage it first)",
+            mp.volume
+        )));
+    }
+    let m = Matrix3::from_fn(|i, j| mp.inertia[i][j]);
+    let eig = SymmetricEigen::new(m);
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&i, &j| eig.eigenvalues[j].total_cmp(&eig.eigenvalues[i])); // descending
+    let mut axes = [[0.0; 3]; 3];
+    let mut moments = [0.0; 3];
+    for (k, &i) in order.iter().enumerate() {
+        moments[k] = eig.eigenvalues[i];
+        let v = eig.eigenvectors.column(i);
+        axes[k] = [v[0], v[1], v[2]];
+    }
+    if !(moments[2] > 0.0) {
+        return Err(Error::Mesh(format!("inertia tensor is not positive definite (moments {moments:?})")));
+    }
+    // third central moments along each axis: Σ over tetrahedra (c, a, b, c') of V·h3(s)/20
+    let c = mp.centroid;
+    let mut s3 = [0.0; 3];
+    for f in 0..mesh.triangles.len() {
+        let [pa, pb, pc] = mesh.corners(f);
+        let (a, b, cc) = (sub(pa, c), sub(pb, c), sub(pc, c));
+        let v6 = dot(a, cross(b, cc));
+        for k in 0..3 {
+            let (x, y, z) = (dot(a, axes[k]), dot(b, axes[k]), dot(cc, axes[k]));
+            s3[k] += v6 * ((x * x + y * y + z * z) * (x + y + z) + x * y * z);
+        }
+    }
+    for s in &mut s3 {
+        *s /= 120.0;
+    }
+    for k in 0..3 {
+        if s3[k] < 0.0 {
+            axes[k] = axes[k].map(|v| -v);
+            s3[k] = -s3[k];
+        }
+    }
+    if dot(cross(axes[0], axes[1]), axes[2]) < 0.0 {
+        // variance along axis k: σ² = (tr(I)/2 − I_k)/V
+        let tr = moments.iter().sum::<f64>();
+        let skew = |k: usize| s3[k] / (mp.volume * ((tr / 2.0 - moments[k]) / mp.volume).max(1e-300).powf(1.5));
+        let k = (0..3).min_by(|&i, &j| skew(i).abs().total_cmp(&skew(j).abs())).unwrap_or(0);
+        axes[k] = axes[k].map(|v| -v);
+        s3[k] = -s3[k];
+    }
+    let semi_axes = equivalent_ellipsoid(mp.volume, moments)?;
+    Ok(Frame { centroid: c, rotation: axes, moments, volume: mp.volume, semi_axes, third_moments: s3 })
+}
+
+/// Semi-axes `a ≤ b ≤ c` of the ellipsoid with volume `volume` whose principal inertias are
+/// proportional to `moments = [I1, I2, I3]` (`I1 ≥ I2 ≥ I3`, about the a, b, c axes).
+///
+/// An ellipsoid has `I_a = V(b²+c²)/5`, so `a² ∝ I2 + I3 − I1`, `b² ∝ I1 + I3 − I2`,
+/// `c² ∝ I1 + I2 − I3`; the factor follows from `V = 4π abc/3`. For a true ellipsoid this
+/// returns its semi-axes exactly.
+///
+/// # Errors
+/// [`Error::Numeric`] when a combination is not positive (a flat body) or inputs are not
+/// finite and positive.
+pub fn equivalent_ellipsoid(volume: f64, moments: [f64; 3]) -> Result<[f64; 3]> {
+    let [i1, i2, i3] = moments;
+    let q = [i2 + i3 - i1, i1 + i3 - i2, i1 + i2 - i3];
+    if !(volume > 0.0 && volume.is_finite()) || q.iter().any(|&v| !(v > 0.0 && v.is_finite())) {
+        return Err(Error::Numeric(format!(
+            "no equivalent ellipsoid for volume {volume:e} and inertias {moments:?} (flat or invalid body)"
+        )));
+    }
+    let k = (3.0 * volume / (4.0 * std::f64::consts::PI) / (q[0] * q[1] * q[2]).sqrt()).cbrt();
+    let mut s = [k * q[0].sqrt(), k * q[1].sqrt(), k * q[2].sqrt()];
+    s.sort_by(f64::total_cmp);
+    Ok(s)
+}
+
+#[cfg(test)]
+pub(crate) mod tests_support {
+    pub(crate) use super::tests::rot;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::sphere::geodesic_sphere;
+
+    fn ellipsoid_mesh(a: f64, b: f64, c: f64, n: usize) -> Mesh {
+        let mut m = geodesic_sphere(n);
+        for p in &mut m.positions {
+            *p = [p[0] * a, p[1] * b, p[2] * c];
+        }
+        m
+    }
+
+    /// A rotation from Euler angles.
+    pub(crate) fn rot(ax: f64, ay: f64, az: f64) -> [[f64; 3]; 3] {
+        let (sx, cx) = ax.sin_cos();
+        let (sy, cy) = ay.sin_cos();
+        let (sz, cz) = az.sin_cos();
+        let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, cx, -sx, 0.0, sx, cx);
+        let ry = Matrix3::new(cy, 0.0, sy, 0.0, 1.0, 0.0, -sy, 0.0, cy);
+        let rz = Matrix3::new(cz, -sz, 0.0, sz, cz, 0.0, 0.0, 0.0, 1.0);
+        let r = rz * ry * rx;
+        [[r[(0, 0)], r[(0, 1)], r[(0, 2)]], [r[(1, 0)], r[(1, 1)], r[(1, 2)]], [r[(2, 0)], r[(2, 1)], r[(2, 2)]]]
+    }
+
+    #[test]
+    fn equivalent_ellipsoid_of_an_ellipsoid_is_itself() {
+        let (a, b, c) = (1.0, 1.7, 2.9);
+        let v = 4.0 / 3.0 * std::f64::consts::PI * a * b * c;
+        let m = [v * (b * b + c * c) / 5.0, v * (a * a + c * c) / 5.0, v * (a * a + b * b) / 5.0];
+        let s = equivalent_ellipsoid(v, m).unwrap();
+        for (x, e) in s.iter().zip([a, b, c]) {
+            assert!((x - e).abs() < 1e-14 * e, "{s:?}");
+        }
+        assert!(equivalent_ellipsoid(v, [2.0, 1.0, 0.5]).is_err()); // I1 > I2 + I3: impossible
+    }
+
+    #[test]
+    fn axes_are_ordered_and_the_frame_is_a_rotation() {
+        // an ellipsoid with its long axis along world x, middle along z
+        let m = ellipsoid_mesh(3.0, 1.0, 2.0, 12);
+        let f = principal_frame(&m).unwrap();
+        assert!(f.moments[0] >= f.moments[1] && f.moments[1] >= f.moments[2]);
+        assert!(f.semi_axes[0] <= f.semi_axes[1] && f.semi_axes[1] <= f.semi_axes[2]);
+        // local z = world ±x (longest), local x = world ±y (shortest)
+        assert!(f.rotation[2][0].abs() > 1.0 - 1e-9, "{:?}", f.rotation);
+        assert!(f.rotation[0][1].abs() > 1.0 - 1e-9, "{:?}", f.rotation);
+        let r = &f.rotation;
+        assert!((dot(cross(r[0], r[1]), r[2]) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn frame_is_invariant_under_rigid_motion() {
+        // an asymmetric body: ellipsoid with a bump so every third moment is non-zero
+        let mut m = ellipsoid_mesh(1.0, 1.5, 2.5, 10);
+        for p in &mut m.positions {
+            let bump = 1.0 + 0.15 * (p[0] + 0.5 * p[1] + 0.3 * p[2]).max(0.0);
+            *p = p.map(|v| v * bump);
+        }
+        let f0 = principal_frame(&m).unwrap();
+        let r = rot(0.3, -1.1, 2.0);
+        let mut m2 = m.clone();
+        m2.transform(&r, [5.0, -3.0, 7.5]);
+        let f1 = principal_frame(&m2).unwrap();
+        // local coordinates of corresponding vertices agree
+        for (p, q) in m.positions.iter().zip(&m2.positions).step_by(97) {
+            let (a, b) = (f0.to_local(*p), f1.to_local(*q));
+            for k in 0..3 {
+                assert!((a[k] - b[k]).abs() < 1e-10, "{a:?} vs {b:?}");
+            }
+        }
+        for k in 0..3 {
+            assert!((f0.moments[k] - f1.moments[k]).abs() < 1e-12 * f0.moments[0]);
+        }
+        let q = f1.to_world(f1.to_local([1.0, 2.0, 3.0]));
+        assert!((q[0] - 1.0).abs() < 1e-12 && (q[1] - 2.0).abs() < 1e-12 && (q[2] - 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn inside_out_is_refused() {
+        let mut m = geodesic_sphere(3);
+        m.flip();
+        let e = principal_frame(&m).unwrap_err();
+        assert!(e.to_string().contains("inside-out"), "{e}");
+    }
+}
