@@ -4,3 +4,8 @@
 //! leaves a half-written output file.
 
 pub mod atomic;
+pub mod gltf;
+pub mod mesh;
+pub mod obj;
+pub mod ply;
+pub mod stl;

@@ -7,6 +7,9 @@
 //! `double[3·nv]`, triangles `uint32_t[3·nf]`.
 
 pub mod mass;
+pub mod topology;
+pub mod triage;
+pub mod weld;
 pub mod sphere;
 
 use crate::error::{Error, Result};
