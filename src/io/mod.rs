@@ -6,3 +6,8 @@
 pub mod anm;
 pub mod atomic;
 pub mod coeffs;
+pub mod gltf;
+pub mod mesh;
+pub mod obj;
+pub mod ply;
+pub mod stl;
