@@ -145,6 +145,27 @@ impl Shape {
     }
 }
 
+impl Shape {
+    /// A closed mesh of the shape: the vertices of a geodesic sphere of `20·resolution²`
+    /// triangles pushed out to `r(θ, φ)` (an inscribed polyhedron, so its volume is slightly
+    /// below [`Shape::volume`], converging as O(h²)).
+    ///
+    /// # Errors
+    /// [`Error::Param`] for bad parameters or a resolution outside 1..=1000.
+    pub fn mesh(&self, resolution: usize) -> Result<crate::mesh::Mesh> {
+        self.validate()?;
+        if !(1..=1000).contains(&resolution) {
+            return Err(Error::Param(format!("resolution {resolution} is out of range (1..=1000)")));
+        }
+        let mut m = crate::mesh::sphere::geodesic_sphere(resolution);
+        for p in &mut m.positions {
+            let r = self.radius(p[1].atan2(p[0]), p[2].clamp(-1.0, 1.0).acos());
+            *p = p.map(|v| v * r);
+        }
+        Ok(m)
+    }
+}
+
 /// Volume of the superquadric with semi-axes `a1, a2, a3` and exponents `ε1, ε2`:
 /// `V = 2 a1 a2 a3 ε1 ε2 B(ε1/2 + 1, ε1) B(ε2/2, ε2/2)` (Jaklič, Leonardis & Solina 2000,
 /// eq. 2.60; thesis eq. 4.4 with `a1 = A`, `a2 = A/r_F`, `a3 = A/(r_F r_E)`).
