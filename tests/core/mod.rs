@@ -100,3 +100,4 @@ fn fdot57_bounding_boxes_fix_the_complex_convention() {
         assert!(3.0 * total[0] < total[k], "alternative {k} fits NIST's boxes nearly as well: {total:?}");
     }
 }
+mod cli;

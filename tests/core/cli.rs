@@ -1,0 +1,83 @@
+//! The core commands end to end: fit → reconstruct on the stones, batches with bad files.
+
+use crate::common::{shared_data, shgrain_bin};
+use shgrain::io::coeffs::read_coeff_table;
+use shgrain::io::mesh::read_mesh;
+use shgrain::mesh::mass::mass_properties;
+use shgrain::mesh::triage::{outer_shell, TriageRules};
+use std::process::Command;
+
+#[test]
+fn stones_fit_and_reconstruct_within_two_percent() {
+    let Some(dir) = shared_data("stones") else { return };
+    let out = tempfile::tempdir().unwrap();
+    let stones: Vec<_> = (1..=5).map(|i| dir.join(format!("stone-{i}.stl"))).collect();
+    let csv = out.path().join("c.csv");
+    let frames = out.path().join("frames.csv");
+    let st = Command::new(shgrain_bin()).arg("fit").args(&stones).arg("-o").arg(&csv).arg("--frames").arg(&frames).output().unwrap();
+    let log = String::from_utf8_lossy(&st.stderr);
+    assert!(st.status.success(), "{log}");
+    // what was set aside is said
+    assert!(log.contains("stone-1.stl: fitted") && log.contains("set aside"), "{log}");
+    let t = read_coeff_table(&csv).unwrap();
+    assert_eq!(t.len(), 5);
+    assert!(t.sidecar_found && t.conventions.lmax == 20);
+    let fr = std::fs::read_to_string(&frames).unwrap();
+    assert!(fr.lines().next().unwrap().contains("multi_crossing_fraction"));
+    assert_eq!(fr.lines().count(), 6);
+    let rec = out.path().join("rec");
+    let st = Command::new(shgrain_bin()).arg("reconstruct").arg(&csv).arg("-o").arg(&rec).output().unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    for (i, s) in stones.iter().enumerate() {
+        let (shell, rep) = outer_shell(&read_mesh(s).unwrap(), &TriageRules::default()).unwrap();
+        let v = mass_properties(&shell).volume;
+        assert!(v > 0.0, "shell must be outward");
+        let r = read_mesh(&rec.join(format!("stone-{}.stl", i + 1))).unwrap();
+        let vr = mass_properties(&r).volume;
+        eprintln!("stone-{}: shell V {v:.6e}, SH lmax 20 V {vr:.6e} ({:+.3}%), set aside: {}", i + 1, 100.0 * (vr / v - 1.0), rep.set_aside_summary());
+        assert!((vr / v - 1.0).abs() < 0.02, "stone-{}: {vr} vs {v}", i + 1);
+    }
+}
+
+#[test]
+fn batch_keeps_going_past_bad_files_and_writes_nothing_half() {
+    let out = tempfile::tempdir().unwrap();
+    let d = out.path();
+    // good: an ellipsoid; bad: empty, truncated, garbage, open mesh
+    let good = d.join("good.stl");
+    shgrain::io::mesh::write_mesh(&good, &shgrain::sh::analytic::Shape::Ellipsoid { a: 1.0, b: 1.2, c: 1.5 }.mesh(12).unwrap()).unwrap();
+    std::fs::write(d.join("empty.stl"), b"").unwrap();
+    let bytes = std::fs::read(&good).unwrap();
+    std::fs::write(d.join("truncated.stl"), &bytes[..bytes.len() / 2]).unwrap();
+    std::fs::write(d.join("garbage.stl"), b"solid x\n facet normal 0 0 1\n  outer loop\n vertex 1 2\n").unwrap();
+    let mut open = shgrain::mesh::sphere::geodesic_sphere(6);
+    open.triangles.truncate(open.triangles.len() - 3);
+    shgrain::io::mesh::write_mesh(&d.join("open.stl"), &open).unwrap();
+    let csv = d.join("c.csv");
+    let names = ["empty.stl", "good.stl", "truncated.stl", "garbage.stl", "open.stl"];
+    let st = Command::new(shgrain_bin()).arg("fit").args(names.iter().map(|n| d.join(n))).arg("-o").arg(&csv).output().unwrap();
+    let log = String::from_utf8_lossy(&st.stderr);
+    assert_eq!(st.status.code(), Some(1), "{log}");
+    assert!(log.contains("4 of 5 inputs failed"), "{log}");
+    for n in ["empty.stl", "truncated.stl", "garbage.stl", "open.stl"] {
+        assert!(log.lines().any(|l| l.contains(n) && l.contains("error")), "no reason for {n}: {log}");
+    }
+    let t = read_coeff_table(&csv).unwrap();
+    assert_eq!(t.names, vec!["good.stl".to_string()]);
+    // all bad: no output at all
+    let csv2 = d.join("none.csv");
+    let st = Command::new(shgrain_bin()).arg("fit").arg(d.join("empty.stl")).arg("-o").arg(&csv2).output().unwrap();
+    assert!(!st.status.success());
+    assert!(!csv2.exists());
+    let leftovers: Vec<_> = std::fs::read_dir(d).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().contains(".tmp-")).collect();
+    assert!(leftovers.is_empty(), "temporary files left behind");
+}
+
+#[test]
+fn demo_runs_from_nothing() {
+    let out = tempfile::tempdir().unwrap();
+    let st = Command::new(shgrain_bin()).args(["demo", "--resolution", "24", "-o"]).arg(out.path()).output().unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let t = read_coeff_table(&out.path().join("coeffs.csv")).unwrap();
+    assert_eq!(t.len(), 5);
+}
