@@ -3,7 +3,8 @@
 //! The input must be the grain's closed, outward outer shell (see `mesh::triage`). Steps:
 //! 1. [`crate::frame::principal_frame`]: centroid and axes (a < b < c on x, y, z);
 //! 2. the mesh is moved into that frame and rays are cast from the centroid along the
-//!    quadrature's directions ([`crate::raycast`], outermost crossing);
+//!    quadrature's directions ([`crate::raycast`], outermost crossing; on the Gauss–Legendre
+//!    grid by rasterising triangle footprints, [`crate::raycast::cast_grid`]);
 //! 3. coefficients by the quadrature: the Gauss–Legendre × FFT transform (default, exact for
 //!    band-limited r) or the thesis's element mesh (eq. 2.23);
 //! 4. optionally the Lanczos σ filter (eq. 2.24).
@@ -11,7 +12,7 @@
 use crate::error::{Error, Result};
 use crate::frame::{principal_frame, Frame};
 use crate::mesh::Mesh;
-use crate::raycast::{cast, RadialSamples};
+use crate::raycast::{cast, cast_grid, RadialSamples};
 use crate::sh::quadrature::{analyze_rule, element_rule, rule_directions, ElementLayout};
 use crate::sh::transform::Transform;
 use crate::sh::{filter, Coeffs, Conventions, FrameKind};
@@ -151,7 +152,10 @@ impl Fitter {
     pub fn fit(&self, mesh: &Mesh) -> Result<Fit> {
         let frame = principal_frame(mesh)?;
         let local = frame.apply(mesh);
-        let samples: RadialSamples = cast(&local, &self.dirs)?;
+        let samples: RadialSamples = match &self.plan {
+            Some(p) => cast_grid(&local, p.grid())?,
+            None => cast(&local, &self.dirs)?,
+        };
         let miss = samples.miss_fraction();
         if miss > 0.0 {
             return Err(Error::Mesh(format!(

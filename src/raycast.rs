@@ -18,6 +18,7 @@
 use crate::error::{Error, Result};
 use crate::mesh::mass::{cross, dot, sub};
 use crate::mesh::Mesh;
+use crate::sh::grid::Grid;
 
 /// Pseudo-angle of (x, y) in [0, 4): monotone in atan2(y, x) mod 2π.
 #[inline]
@@ -269,6 +270,160 @@ pub fn cast(mesh: &Mesh, dirs: &[[f64; 3]]) -> Result<RadialSamples> {
     Ok(out)
 }
 
+/// Casts rays from the origin along every node of a Gauss–Legendre grid (row-major, as
+/// [`Grid::directions`]) by rasterising each triangle's angular footprint onto the grid: a
+/// triangle is tested only against the grid directions inside its footprint, so no
+/// per-direction structure is built. Same results as [`cast`] on `grid.directions()`.
+///
+/// Footprint: the z-range of each edge's great-circle arc is bounded by its endpoints'
+/// z divided by `cos(α/2)` (α the arc's angle: a point of the arc is a point of the chord
+/// over its length, which is at least `cos(α/2)`); the θ-range is the circular hull of the
+/// vertices' azimuths; a triangle holding a pole gets every azimuth.
+///
+/// # Errors
+/// [`Error::Mesh`] for an invalid mesh.
+///
+/// # Performance
+/// O(#V + #F) with a small constant, plus one ray–triangle test per (triangle, direction)
+/// pair whose footprints meet.
+pub fn cast_grid(mesh: &Mesh, grid: &Grid) -> Result<RadialSamples> {
+    mesh.validate()?;
+    let (nlat, nlon) = (grid.nlat, grid.nlon);
+    // normalised exactly as `cast` does, so that both give bit-identical distances
+    let dirs: Vec<[f64; 3]> = grid
+        .directions()
+        .iter()
+        .map(|d| {
+            let n = dot(*d, *d).sqrt();
+            [d[0] / n, d[1] / n, d[2] / n]
+        })
+        .collect();
+    let unit: Vec<[f64; 3]> = mesh
+        .positions
+        .iter()
+        .map(|p| {
+            let n = dot(*p, *p).sqrt();
+            if n > 0.0 {
+                [p[0] / n, p[1] / n, p[2] / n]
+            } else {
+                [0.0; 3]
+            }
+        })
+        .collect();
+    // rows ascending in z for binary search (grid rows descend in cos φ)
+    let zrow: Vec<f64> = grid.cos_phi.iter().rev().copied().collect();
+    let dth = 2.0 * std::f64::consts::PI / nlon as f64;
+    let eps = 1e-9;
+    let mut hits: Vec<(u32, f64)> = Vec::new();
+    for t in &mesh.triangles {
+        let u = [unit[t[0] as usize], unit[t[1] as usize], unit[t[2] as usize]];
+        if u.iter().any(|d| d == &[0.0; 3]) {
+            // a vertex at the origin: test this triangle against every direction
+            let tri = mesh_tri(mesh, t);
+            for (i, d) in dirs.iter().enumerate() {
+                if let Some(tt) = ray_triangle(*d, &tri) {
+                    hits.push((i as u32, tt));
+                }
+            }
+            continue;
+        }
+        let (mut zlo, mut zhi) = (f64::MAX, f64::MIN);
+        let mut wide = false;
+        for k in 0..3 {
+            let (a, b) = (u[k], u[(k + 1) % 3]);
+            let c2 = 0.5 * (1.0 + dot(a, b));
+            if c2 < 0.25 {
+                wide = true; // an edge over 120 degrees: be conservative
+                zlo = -1.0;
+                zhi = 1.0;
+                break;
+            }
+            let ch = c2.sqrt();
+            let (lo, hi) = (a[2].min(b[2]), a[2].max(b[2]));
+            zhi = zhi.max(if hi > 0.0 { hi / ch } else { hi });
+            zlo = zlo.min(if lo < 0.0 { lo / ch } else { lo });
+        }
+        // rows inside [zlo, zhi]
+        let r0 = zrow.partition_point(|&z| z < zlo - eps);
+        let r1 = zrow.partition_point(|&z| z <= zhi + eps);
+        if r0 >= r1 {
+            continue;
+        }
+        // azimuth range: circular hull of the vertices' azimuths in [0, 2π)
+        let mut th = [0.0f64; 3];
+        for k in 0..3 {
+            th[k] = u[k][1].atan2(u[k][0]).rem_euclid(2.0 * std::f64::consts::PI);
+        }
+        th.sort_by(f64::total_cmp);
+        let tau = 2.0 * std::f64::consts::PI;
+        let gaps = [th[1] - th[0], th[2] - th[1], th[0] + tau - th[2]];
+        let gi = if gaps[0] >= gaps[1] && gaps[0] >= gaps[2] { 0 } else if gaps[1] >= gaps[2] { 1 } else { 2 };
+        let (tlo, thi) = match gi {
+            0 => (th[1], th[0] + tau),
+            1 => (th[2], th[1] + tau),
+            _ => (th[0], th[2]),
+        };
+        if !wide && gaps[gi] < std::f64::consts::PI + 1e-6 {
+            // the vertices surround the z axis: the triangle may hold a pole
+            let det = dot(u[0], cross(u[1], u[2]));
+            for zp in [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]] {
+                let d0 = dot(zp, cross(u[1], u[2]));
+                let d1 = dot(u[0], cross(zp, u[2]));
+                let d2 = dot(u[0], cross(u[1], zp));
+                let tol = 1e-12;
+                let inside = if det >= 0.0 { d0 >= -tol && d1 >= -tol && d2 >= -tol } else { d0 <= tol && d1 <= tol && d2 <= tol };
+                if inside || det.abs() < 1e-12 {
+                    wide = true;
+                }
+            }
+        }
+        let tri = mesh_tri(mesh, t);
+        let (r0, r1) = if wide {
+            // with a pole inside, z reaches ±1 on that side
+            (zrow.partition_point(|&z| z < zlo.min(if u.iter().any(|d| d[2] < 0.0) { -1.0 } else { zlo }) - eps),
+             zrow.partition_point(|&z| z <= zhi.max(if u.iter().any(|d| d[2] > 0.0) { 1.0 } else { zhi }) + eps))
+        } else {
+            (r0, r1)
+        };
+        let (k0, k1) = if wide {
+            (0isize, nlon as isize - 1)
+        } else {
+            (((tlo - eps) / dth).ceil() as isize, ((thi + eps) / dth).floor() as isize)
+        };
+        if k0 > k1 {
+            continue;
+        }
+        for r in r0..r1 {
+            let j = nlat - 1 - r;
+            for kk in k0..=k1 {
+                let k = kk.rem_euclid(nlon as isize) as usize;
+                let i = j * nlon + k;
+                if let Some(tt) = ray_triangle(dirs[i], &tri) {
+                    hits.push((i as u32, tt));
+                }
+            }
+        }
+    }
+    hits.sort_unstable_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    let n = dirs.len();
+    let mut out = RadialSamples { r: vec![f64::NAN; n], crossings: vec![0; n] };
+    let mut last = (u32::MAX, f64::NEG_INFINITY);
+    for &(i, t) in &hits {
+        let iu = i as usize;
+        if i != last.0 || t - last.1 > 1e-9 * t.abs().max(1e-300) {
+            out.crossings[iu] += 1;
+        }
+        out.r[iu] = t;
+        last = (i, t);
+    }
+    Ok(out)
+}
+
+#[inline]
+fn mesh_tri(mesh: &Mesh, t: &[u32; 3]) -> [[f64; 3]; 3] {
+    [mesh.positions[t[0] as usize], mesh.positions[t[1] as usize], mesh.positions[t[2] as usize]]
+}
+
 /// Reference implementation for tests: every triangle for every direction (the thesis's
 /// method), O(#F × #directions).
 pub fn cast_brute_force(mesh: &Mesh, dirs: &[[f64; 3]]) -> RadialSamples {
@@ -313,6 +468,34 @@ mod tests {
         assert!(s.r.iter().all(|&r| r <= 1.0 + 1e-12 && r > 0.99), "inscribed polyhedron radii");
         assert_eq!(s.multi_fraction(), 0.0);
         assert_eq!(s.miss_fraction(), 0.0);
+    }
+
+    #[test]
+    fn grid_rasteriser_matches_brute_force() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        for (n, lmax, os, shift) in [(20usize, 20usize, 2.0, [0.0; 3]), (9, 30, 1.0, [0.1, -0.2, 0.05]), (3, 20, 2.0, [0.0, 0.0, 0.3])] {
+            let mut m = geodesic_sphere(n);
+            for p in &mut m.positions {
+                let s = 1.0 + 0.3 * rng.gen_range(-1.0..1.0);
+                *p = [p[0] * s + shift[0], p[1] * s + shift[1], p[2] * s + shift[2]];
+            }
+            let g = Grid::for_lmax(lmax, os).unwrap();
+            let a = cast_grid(&m, &g).unwrap();
+            let b = cast_brute_force(&m, &g.directions());
+            assert_eq!(a.crossings, b.crossings, "n={n}");
+            for (x, y) in a.r.iter().zip(&b.r) {
+                assert!(x == y || (x.is_nan() && y.is_nan()), "{x} vs {y}");
+            }
+        }
+        // nested spheres (two crossings everywhere) and an open mesh
+        let mut a = geodesic_sphere(5);
+        let b = geodesic_sphere(5);
+        let off = a.positions.len() as u32;
+        a.positions.extend(b.positions.iter().map(|p| p.map(|v| 0.5 * v)));
+        a.triangles.extend(b.triangles.iter().map(|t| [t[0] + off, t[2] + off, t[1] + off]));
+        let g = Grid::for_lmax(10, 2.0).unwrap();
+        assert_eq!(cast_grid(&a, &g).unwrap().crossings, cast_brute_force(&a, &g.directions()).crossings);
     }
 
     #[test]
