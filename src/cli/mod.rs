@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 
 pub mod batch;
+pub mod bench_read;
 pub mod common;
 pub mod convert;
 pub mod demo;
@@ -32,6 +33,9 @@ enum Command {
     Spectrum(spectrum::SpectrumArgs),
     /// .anm files <-> coefficient CSV.
     Convert(convert::ConvertArgs),
+    /// Benchmark floor: read (and weld) mesh files as `fit` does, nothing else.
+    #[command(hide = true)]
+    BenchRead(bench_read::BenchReadArgs),
     /// The thesis's quadrature study (Figs 2.11-2.13): errors of ||Y||^2 on element meshes.
     Quadrature(quadrature::QuadratureArgs),
 }
@@ -45,6 +49,7 @@ pub fn main() -> i32 {
         Command::Reconstruct(a) => reconstruct::run(a),
         Command::Spectrum(a) => spectrum::run(a),
         Command::Convert(a) => convert::run(a),
+        Command::BenchRead(a) => bench_read::run(a),
         Command::Quadrature(a) => quadrature::run(a),
     }
 }
