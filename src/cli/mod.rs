@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 
 pub mod batch;
 pub mod quadrature;
+pub mod triage;
 
 /// Spherical-harmonics models of grains: mesh in, SH out, statistics, virtual grains, DEM.
 #[derive(Parser, Debug)]
@@ -18,6 +19,8 @@ pub struct Cli {
 enum Command {
     /// The thesis's quadrature study (Figs 2.11-2.13): errors of ||Y||^2 on element meshes.
     Quadrature(quadrature::QuadratureArgs),
+    /// Mesh triage: topology counts, orientation, set-aside parts, usable/defective (thesis Table 2.1).
+    Triage(triage::TriageArgs),
 }
 
 /// Runs the command line; returns the process exit code.
@@ -25,5 +28,6 @@ pub fn main() -> i32 {
     let cli = Cli::parse();
     match cli.command {
         Command::Quadrature(a) => quadrature::run(a),
+        Command::Triage(a) => triage::run(a),
     }
 }

@@ -123,7 +123,9 @@ impl<'a> Reader<'a> {
     fn value(&mut self, s: Scalar) -> Result<f64> {
         if self.format == Format::Ascii {
             let t = self.token()?;
-            let v: f64 = t.parse().map_err(|_| Error::Parse(format!("PLY: line {}: `{t}` is not a number", self.line)))?;
+            let bad = || Error::Parse(format!("PLY: line {}: `{t}` is not a number", self.line));
+            // a `float` value is the f32 nearest to the decimal, as a binary file would hold it
+            let v: f64 = if s == Scalar::F32 { t.parse::<f32>().map_err(|_| bad())? as f64 } else { t.parse().map_err(|_| bad())? };
             return Ok(v);
         }
         let n = s.size();
