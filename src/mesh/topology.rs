@@ -99,7 +99,7 @@ impl EdgeTable {
         let mut sides = Vec::with_capacity(total);
         for lo in 0..nv {
             let bucket = &mut raw[start[lo] as usize..start[lo + 1] as usize];
-            bucket.sort_unstable_by_key(|&(hi, s)| (hi, s.face, s.forward));
+            bucket.sort_unstable_by_key(|&(hi, _)| hi);
             let mut i = 0;
             while i < bucket.len() {
                 let hi = bucket[i].0;
@@ -198,49 +198,58 @@ impl UnionFind {
     }
 }
 
-/// Edge-connected components of the faces with `keep(f)`: `labels[f]` is the component
-/// number (`u32::MAX` for faces not kept), numbered in order of each component's first face;
-/// returns `(labels, number of components)`.
+/// Edge-connected components of the faces with `keep(f)` (sides of other faces in `table`
+/// are ignored): `labels[f]` is the component number (`u32::MAX` for faces not kept),
+/// numbered in order of each component's first face; returns `(labels, number of components)`.
 pub fn edge_components(mesh: &Mesh, table: &EdgeTable, keep: impl Fn(usize) -> bool) -> (Vec<u32>, usize) {
     let nf = mesh.triangles.len();
     let mut uf = UnionFind::new(nf);
     for e in &table.edges {
-        let s = table.sides_of(e);
-        for w in s.windows(2) {
-            uf.union(w[0].face, w[1].face);
+        let mut prev = u32::MAX;
+        for s in table.sides_of(e) {
+            if keep(s.face as usize) {
+                if prev != u32::MAX {
+                    uf.union(prev, s.face);
+                }
+                prev = s.face;
+            }
         }
     }
-    label(nf, &mut uf, keep)
+    label(nf, |f| uf.find(f as u32), keep)
 }
 
 /// Vertex-connected components of the faces with `keep(f)` (faces sharing a vertex are
 /// joined), labelled as in [`edge_components`].
 pub fn vertex_components(mesh: &Mesh, keep: impl Fn(usize) -> bool) -> (Vec<u32>, usize) {
-    let nf = mesh.triangles.len();
-    let nv = mesh.positions.len();
-    let mut uf = UnionFind::new(nf + nv);
+    let mut uf = UnionFind::new(mesh.positions.len());
     for (f, t) in mesh.triangles.iter().enumerate() {
         if keep(f) {
-            for &v in t {
-                uf.union(f as u32, (nf as u32) + v);
-            }
+            uf.union(t[0], t[1]);
+            uf.union(t[1], t[2]);
         }
     }
-    label(nf, &mut uf, keep)
+    label(mesh.triangles.len(), |f| uf.find(mesh.triangles[f][0]), keep)
 }
 
-fn label(nf: usize, uf: &mut UnionFind, keep: impl Fn(usize) -> bool) -> (Vec<u32>, usize) {
-    let mut map = std::collections::HashMap::new();
+/// Dense labels, in order of first face, from a representative function.
+pub(crate) fn label(nf: usize, mut root: impl FnMut(usize) -> u32, keep: impl Fn(usize) -> bool) -> (Vec<u32>, usize) {
+    let mut map: Vec<u32> = Vec::new(); // root -> label, grown on demand
     let mut labels = vec![u32::MAX; nf];
+    let mut n = 0u32;
     for (f, l) in labels.iter_mut().enumerate() {
         if keep(f) {
-            let r = uf.find(f as u32);
-            let n = map.len() as u32;
-            *l = *map.entry(r).or_insert(n);
+            let r = root(f) as usize;
+            if r >= map.len() {
+                map.resize(r + 1, u32::MAX);
+            }
+            if map[r] == u32::MAX {
+                map[r] = n;
+                n += 1;
+            }
+            *l = map[r];
         }
     }
-    let n = map.len();
-    (labels, n)
+    (labels, n as usize)
 }
 
 /// What one component is made of.
@@ -271,8 +280,9 @@ impl ComponentInfo {
     }
 }
 
-/// Per-component facts for the labelling of [`edge_components`], built from `table` (which
-/// must hold the edges of the same labelled faces).
+/// Per-component facts for the labelling of [`edge_components`]; `table` may hold sides of
+/// unlabelled faces too (they are not counted: an edge's kind is decided by its sides on
+/// labelled faces).
 pub fn component_info(mesh: &Mesh, table: &EdgeTable, labels: &[u32], n: usize) -> Vec<ComponentInfo> {
     let mut out: Vec<ComponentInfo> = (0..n)
         .map(|_| ComponentInfo {
@@ -298,16 +308,27 @@ pub fn component_info(mesh: &Mesh, table: &EdgeTable, labels: &[u32], n: usize) 
         c.area += 0.5 * dot(n, n).sqrt();
     }
     for e in &table.edges {
-        let s = table.sides_of(e);
-        let l = labels[s[0].face as usize];
-        if l == u32::MAX {
+        let mut kept = [Side { face: 0, forward: false }; 2];
+        let mut count = 0usize;
+        let mut l = u32::MAX;
+        for s in table.sides_of(e) {
+            let ls = labels[s.face as usize];
+            if ls != u32::MAX {
+                if count < 2 {
+                    kept[count] = *s;
+                }
+                count += 1;
+                l = ls;
+            }
+        }
+        if count == 0 {
             continue;
         }
         let c = &mut out[l as usize];
-        match e.count {
+        match count {
             1 => c.boundary_edges += 1,
             2 => {
-                if s[0].forward == s[1].forward {
+                if kept[0].forward == kept[1].forward {
                     c.inconsistent_edges += 1
                 }
             }

@@ -220,13 +220,12 @@ pub fn triage(mesh: &Mesh, rules: &TriageRules) -> TriageReport {
 
     let deg = degenerate_faces(mesh, rules.degenerate_rel_area);
     rep.degenerate_faces = deg.iter().filter(|&&d| d).count();
-    let good = EdgeTable::new(mesh, |f| !deg[f]);
-    let (labels, n) = edge_components(mesh, &good, |f| !deg[f]);
+    let (labels, n) = edge_components(mesh, &all, |f| !deg[f]);
     rep.components = n;
-    let info = component_info(mesh, &good, &labels, n);
+    let info = component_info(mesh, &all, &labels, n);
     if n == 0 {
         rep.reason = format!("no outer shell: all {} faces are degenerate", rep.faces);
-        rep.set_aside = degenerate_pieces(mesh, &deg, &[]);
+        rep.set_aside = degenerate_pieces(mesh, &deg);
         return rep;
     }
     let s = (0..n)
@@ -293,7 +292,7 @@ pub fn triage(mesh: &Mesh, rules: &TriageRules) -> TriageReport {
         rep.set_aside.push(SetAside { kind, faces: ci.faces.clone(), closed, volume: ci.signed_volume });
     }
     if kept_deg.is_empty() {
-        rep.set_aside.extend(degenerate_pieces(mesh, &deg, &[]));
+        rep.set_aside.extend(degenerate_pieces(mesh, &deg));
     }
     rep.shell = shell;
 
@@ -365,33 +364,24 @@ fn tri_area2(mesh: &Mesh, f: u32) -> f64 {
     dot(n, n)
 }
 
-/// Groups the degenerate faces not in `exclude` by shared vertices.
-fn degenerate_pieces(mesh: &Mesh, deg: &[bool], exclude: &[u32]) -> Vec<SetAside> {
-    let nf = mesh.triangles.len();
-    let nv = mesh.positions.len();
-    let mut uf = UnionFind::new(nf + nv);
-    let ok = |f: usize| deg[f] && !exclude.contains(&(f as u32));
+/// Groups the degenerate faces by shared vertices, in order of their first face.
+fn degenerate_pieces(mesh: &Mesh, deg: &[bool]) -> Vec<SetAside> {
+    let mut uf = UnionFind::new(mesh.positions.len());
     for (f, t) in mesh.triangles.iter().enumerate() {
-        if ok(f) {
-            for &v in t {
-                uf.union(f as u32, (nf + v as usize) as u32);
-            }
+        if deg[f] {
+            uf.union(t[0], t[1]);
+            uf.union(t[1], t[2]);
         }
     }
-    let mut groups: Vec<(u32, Vec<u32>)> = Vec::new();
-    for f in 0..nf {
-        if ok(f) {
-            let r = uf.find(f as u32);
-            match groups.iter_mut().find(|g| g.0 == r) {
-                Some(g) => g.1.push(f as u32),
-                None => groups.push((r, vec![f as u32])),
-            }
+    let (labels, n) = super::topology::label(mesh.triangles.len(), |f| uf.find(mesh.triangles[f][0]), |f| deg[f]);
+    let mut out: Vec<SetAside> =
+        (0..n).map(|_| SetAside { kind: PartKind::DegenerateFaces, faces: Vec::new(), closed: false, volume: 0.0 }).collect();
+    for (f, &l) in labels.iter().enumerate() {
+        if l != u32::MAX {
+            out[l as usize].faces.push(f as u32);
         }
     }
-    groups
-        .into_iter()
-        .map(|(_, faces)| SetAside { kind: PartKind::DegenerateFaces, faces, closed: false, volume: 0.0 })
-        .collect()
+    out
 }
 
 /// The grain of a mesh: its outer closed shell (see the module docs), turned outward, as a

@@ -15,51 +15,92 @@
 
 use super::Mesh;
 
-/// A fast, non-cryptographic hash of a 96- or 192-bit key (multiply–xor–rotate, in the style
-/// of FxHash/wyhash mixing). Only used for in-memory tables; never exposed.
+/// A key of the welding table: coordinates as bit patterns.
+trait Key: Copy + Eq {
+    /// A fast, non-cryptographic hash (multiply–xor, in the style of FxHash/wyhash mixing),
+    /// only used for in-memory tables.
+    fn hash(&self) -> u64;
+}
+
 #[inline(always)]
-fn mix(words: &[u64]) -> u64 {
-    const K: u64 = 0x9E37_79B9_7F4A_7C15;
-    let mut h: u64 = 0;
-    for &w in words {
-        h = (h.rotate_left(5) ^ w).wrapping_mul(K);
-    }
-    // final avalanche so that the low bits used as the bucket index depend on every input bit
+fn finish(mut h: u64) -> u64 {
+    // avalanche so that the low bits used as the bucket index depend on every input bit
     h ^= h >> 29;
     h = h.wrapping_mul(0xBF58_476D_1CE4_E5B9);
     h ^ (h >> 32)
 }
 
-/// An open-addressing table from keys of `N` machine words to dense vertex numbers.
-struct Table<const N: usize> {
-    keys: Vec<[u64; N]>,
-    slots: Vec<u32>, // u32::MAX = empty, else index into `keys`
+const K: u64 = 0x9E37_79B9_7F4A_7C15;
+
+impl Key for [u32; 3] {
+    #[inline(always)]
+    fn hash(&self) -> u64 {
+        let a = ((self[0] as u64) << 32 | self[1] as u64).wrapping_mul(K);
+        finish((a.rotate_left(23) ^ self[2] as u64).wrapping_mul(K))
+    }
+}
+
+impl Key for [u64; 3] {
+    #[inline(always)]
+    fn hash(&self) -> u64 {
+        let a = self[0].wrapping_mul(K);
+        let b = (a.rotate_left(23) ^ self[1]).wrapping_mul(K);
+        finish((b.rotate_left(23) ^ self[2]).wrapping_mul(K))
+    }
+}
+
+/// An open-addressing (linear probing) table from keys to dense vertex numbers; each slot
+/// holds its key inline, so a lookup touches one cache line.
+struct Table<T: Key> {
+    slots: Vec<(T, u32)>, // id u32::MAX = empty
+    keys: Vec<T>,         // keys in order of first appearance
     mask: usize,
 }
 
-impl<const N: usize> Table<N> {
+impl<T: Key + Default> Table<T> {
     fn with_capacity(n: usize) -> Self {
-        let cap = (n.max(4) * 2).next_power_of_two();
-        Table { keys: Vec::with_capacity(n), slots: vec![u32::MAX; cap], mask: cap - 1 }
+        let cap = ((n.max(4) * 8) / 5).next_power_of_two();
+        Table { slots: vec![(T::default(), u32::MAX); cap], keys: Vec::with_capacity(n), mask: cap - 1 }
+    }
+
+    /// Asks the CPU to fetch the slot of hash `h` into cache (a hint; no effect on results).
+    #[inline(always)]
+    fn prefetch(&self, h: u64) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            let p = self.slots.as_ptr().wrapping_add(h as usize & self.mask);
+            // SAFETY: a prefetch is only a hint; it never faults, whatever the address, and
+            // `p` points into `self.slots` anyway.
+            unsafe { std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p as *const i8) };
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = h;
     }
 
     /// The vertex number of `key`, inserting it when new.
     #[inline(always)]
-    fn index(&mut self, key: [u64; N]) -> u32 {
-        let mut i = mix(&key) as usize & self.mask;
+    fn index(&mut self, key: T) -> u32 {
+        let h = key.hash();
+        self.index_hashed(key, h)
+    }
+
+    /// [`Table::index`] with the hash of `key` already computed.
+    #[inline(always)]
+    fn index_hashed(&mut self, key: T, h: u64) -> u32 {
+        let mut i = h as usize & self.mask;
         loop {
-            let s = self.slots[i];
-            if s == u32::MAX {
+            let (k, id) = self.slots[i];
+            if id == u32::MAX {
                 let id = self.keys.len() as u32;
                 self.keys.push(key);
-                self.slots[i] = id;
-                if self.keys.len() * 2 > self.slots.len() {
+                self.slots[i] = (key, id);
+                if self.keys.len() * 10 > self.slots.len() * 7 {
                     self.grow();
                 }
                 return id;
             }
-            if self.keys[s as usize] == key {
-                return s;
+            if k == key {
+                return id;
             }
             i = (i + 1) & self.mask;
         }
@@ -67,14 +108,14 @@ impl<const N: usize> Table<N> {
 
     fn grow(&mut self) {
         let cap = self.slots.len() * 2;
-        self.slots = vec![u32::MAX; cap];
+        self.slots = vec![(T::default(), u32::MAX); cap];
         self.mask = cap - 1;
         for (id, k) in self.keys.iter().enumerate() {
-            let mut i = mix(k) as usize & self.mask;
-            while self.slots[i] != u32::MAX {
+            let mut i = k.hash() as usize & self.mask;
+            while self.slots[i].1 != u32::MAX {
                 i = (i + 1) & self.mask;
             }
-            self.slots[i] = id as u32;
+            self.slots[i] = (*k, id as u32);
         }
     }
 }
@@ -107,26 +148,36 @@ fn bits64(x: f64) -> u64 {
 /// # Performance
 /// O(#F) expected; see the module docs.
 pub fn weld_exact(soup: &[[[f32; 3]; 3]]) -> Mesh {
-    let mut table = Table::<2>::with_capacity(soup.len() / 2 + 8);
-    let mut triangles = Vec::with_capacity(soup.len());
-    for tri in soup {
-        let mut t = [0u32; 3];
-        for (k, p) in tri.iter().enumerate() {
-            let key = [(bits32(p[0]) as u64) << 32 | bits32(p[1]) as u64, bits32(p[2]) as u64];
-            t[k] = table.index(key);
+    // a closed triangle mesh has about half as many vertices as triangles
+    let mut table = Table::<[u32; 3]>::with_capacity(soup.len() / 2 + 8);
+    let key = |p: &[f32; 3]| [bits32(p[0]), bits32(p[1]), bits32(p[2])];
+    let corners = soup.as_flattened();
+    let mut triangles: Vec<[u32; 3]> = Vec::with_capacity(soup.len());
+    let mut t = [0u32; 3];
+    // the table does not fit the cache: look ahead and prefetch the slot of the corner
+    // `AHEAD` places on, so that the misses overlap instead of queueing
+    const AHEAD: usize = 16;
+    let mut hashes = [0u64; AHEAD];
+    for (j, p) in corners.iter().take(AHEAD).enumerate() {
+        hashes[j] = key(p).hash();
+        table.prefetch(hashes[j]);
+    }
+    for (j, p) in corners.iter().enumerate() {
+        let h = hashes[j % AHEAD];
+        if let Some(q) = corners.get(j + AHEAD) {
+            let hq = key(q).hash();
+            table.prefetch(hq);
+            hashes[j % AHEAD] = hq;
         }
-        triangles.push(t);
+        t[j % 3] = table.index_hashed(key(p), h);
+        if j % 3 == 2 {
+            triangles.push(t);
+        }
     }
     let positions = table
         .keys
         .iter()
-        .map(|k| {
-            [
-                f32::from_bits((k[0] >> 32) as u32) as f64,
-                f32::from_bits(k[0] as u32) as f64,
-                f32::from_bits(k[1] as u32) as f64,
-            ]
-        })
+        .map(|k| [f32::from_bits(k[0]) as f64, f32::from_bits(k[1]) as f64, f32::from_bits(k[2]) as f64])
         .collect();
     Mesh { positions, triangles }
 }
@@ -139,7 +190,7 @@ pub fn weld_exact(soup: &[[[f32; 3]; 3]]) -> Mesh {
 /// # Performance
 /// O(#V + #F) expected.
 pub fn weld_indexed(mesh: &Mesh) -> Mesh {
-    let mut table = Table::<3>::with_capacity(mesh.positions.len() + 8);
+    let mut table = Table::<[u64; 3]>::with_capacity(mesh.positions.len() + 8);
     let mut remap = vec![u32::MAX; mesh.positions.len()];
     let mut triangles = Vec::with_capacity(mesh.triangles.len());
     for t in &mesh.triangles {
