@@ -10,6 +10,7 @@ use shgrain::io::mesh::{decode_mesh, MeshFormat};
 use shgrain::mesh::sphere::geodesic_sphere;
 use shgrain::mesh::weld::{weld_exact, weld_indexed};
 use shgrain::Mesh;
+use std::path::Path;
 
 /// A closed outward test mesh (an ellipsoid-like icosphere) whose coordinates are exactly
 /// representable in `f32`, so that every format can give it back bit for bit.
@@ -381,4 +382,82 @@ fn stones_triage_matches_their_known_defects() {
             rep.set_aside_summary()
         );
     }
+}
+
+/// The stones' counts and shell volumes against an independent numpy + scipy computation
+/// (`tests/io/stones_reference.py`, run in the oracle venv): integers exactly, the shell
+/// volume to 1e-12 relative (different summation origin and order).
+#[test]
+fn stones_agree_with_numpy_scipy_reference() {
+    let Some(dir) = shared_data("stones") else { return };
+    let venvs = std::env::var("SHGRAIN_VENVS").unwrap_or_else(|_| "/opt/shgrain-venvs".into());
+    let py = Path::new(&venvs).join("oracle/bin/python");
+    if !py.exists() {
+        eprintln!("SKIPPED: {} is absent (.ci/install-oracle.sh makes it)", py.display());
+        return;
+    }
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/io/stones_reference.py");
+    let out = std::process::Command::new(&py).arg(&script).arg(&dir).output().unwrap();
+    assert!(out.status.success(), "reference script failed: {}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    let mut n = 0;
+    for line in text.lines() {
+        let r: serde_json::Value = serde_json::from_str(line).unwrap();
+        let name = r["name"].as_str().unwrap();
+        let m = read_mesh(&dir.join(name)).unwrap();
+        let rep = triage(&m, &TriageRules::default());
+        let int = |k: &str| r[k].as_u64().unwrap() as usize;
+        assert_eq!(rep.vertices, int("vertices"), "{name}");
+        assert_eq!(rep.faces, int("faces"), "{name}");
+        assert_eq!(EdgeTable::new(&m, |_| true).edges.len(), int("edges"), "{name}");
+        assert_eq!(rep.non_manifold_edges, int("non_manifold_edges"), "{name}");
+        assert_eq!(rep.boundary_edges, int("boundary_edges"), "{name}");
+        assert_eq!(rep.degenerate_faces, int("degenerate_faces"), "{name}");
+        assert_eq!(rep.components, int("components"), "{name}");
+        assert_eq!(rep.shell.len(), int("shell_faces"), "{name}");
+        let v = r["shell_volume"].as_f64().unwrap();
+        assert!((rep.shell_volume - v).abs() <= 1e-12 * v.abs(), "{name}: {} vs {v}", rep.shell_volume);
+        n += 1;
+    }
+    assert_eq!(n, 5, "the reference covers the five stones");
+}
+
+/// A `.gltf` with an external buffer, `u16` indices and a reflecting node transform: the
+/// positions are placed by the node and the triangles re-wound so the body stays outward.
+#[test]
+fn gltf_with_external_buffer_and_node_transform() {
+    let d = tempfile::tempdir().unwrap();
+    let pts: [[f32; 3]; 4] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let idx: [u16; 12] = [0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3];
+    let mut bin = Vec::new();
+    pts.iter().flatten().for_each(|x| bin.extend_from_slice(&x.to_le_bytes()));
+    idx.iter().for_each(|i| bin.extend_from_slice(&i.to_le_bytes()));
+    std::fs::write(d.path().join("tet.bin"), &bin).unwrap();
+    let json = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"translation": [10.0, 0.0, 0.0], "children": [1]}, {"mesh": 0, "scale": [-2.0, 1.0, 1.0]}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+        "buffers": [{"byteLength": bin.len(), "uri": "tet.bin"}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 48},
+            {"buffer": 0, "byteOffset": 48, "byteLength": 24}
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 1.0]},
+            {"bufferView": 1, "componentType": 5123, "count": 12, "type": "SCALAR"}
+        ]
+    });
+    let p = d.path().join("tet.gltf");
+    std::fs::write(&p, serde_json::to_vec(&json).unwrap()).unwrap();
+    let m = read_mesh(&p).unwrap();
+    // x ↦ 10 − 2x; vertices numbered by first use of the re-wound triangles
+    assert_eq!(m.positions, vec![[10.0, 0.0, 0.0], [8.0, 0.0, 0.0], [10.0, 1.0, 0.0], [10.0, 0.0, 1.0]]);
+    let v = mass_properties(&m).volume;
+    assert!((v - 2.0 / 6.0).abs() < 1e-15, "outward after the reflection, volume {v}");
+    // a missing buffer file is an error naming the file
+    std::fs::remove_file(d.path().join("tet.bin")).unwrap();
+    let e = read_mesh(&p).unwrap_err().to_string();
+    assert!(e.contains("tet.gltf") && e.contains("glTF buffers"), "{e}");
 }
