@@ -12,6 +12,7 @@ pub mod fit;
 pub mod quadrature;
 pub mod reconstruct;
 pub mod spectrum;
+pub mod triage;
 
 /// Spherical-harmonics models of grains: mesh in, SH out, statistics, virtual grains, DEM.
 #[derive(Parser, Debug)]
@@ -38,6 +39,8 @@ enum Command {
     BenchRead(bench_read::BenchReadArgs),
     /// The thesis's quadrature study (Figs 2.11-2.13): errors of ||Y||^2 on element meshes.
     Quadrature(quadrature::QuadratureArgs),
+    /// Mesh triage: topology counts, orientation, set-aside parts, usable/defective (thesis Table 2.1).
+    Triage(triage::TriageArgs),
 }
 
 /// Runs the command line; returns the process exit code.
@@ -51,5 +54,6 @@ pub fn main() -> i32 {
         Command::Convert(a) => convert::run(a),
         Command::BenchRead(a) => bench_read::run(a),
         Command::Quadrature(a) => quadrature::run(a),
+        Command::Triage(a) => triage::run(a),
     }
 }
