@@ -13,6 +13,8 @@
 //! * [`raycast`]: the radial function r(θ, φ) of a mesh by ray casting from the centroid.
 //! * [`fit`]: mesh → principal frame → r(θ, φ) → coefficients.
 //! * [`reconstruct`]: coefficients → closed triangle mesh.
+//! * [`stats`]: population statistics: size/shape normalisation, PCA, clustering,
+//!   hypothesis tests, manufactured populations.
 //! * [`io`]: the only code that reads or writes files.
 //!
 //! ## Rules
@@ -23,6 +25,7 @@
 pub mod error;
 pub mod mesh;
 pub mod sh;
+pub mod stats;
 
 pub use error::{Error, Result};
 pub use mesh::Mesh;

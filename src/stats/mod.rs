@@ -1,0 +1,13 @@
+//! Population statistics of SH coefficient sets (thesis chapter 4 and 5).
+//!
+//! Data are `nalgebra::DMatrix<f64>` with **one row per grain** and one column per
+//! coefficient `c_i`, `i = l² + l + m` (the crate's index convention).
+//! * [`normalize`]: size / relative perturbations, `ĉ0 = c0`, `ĉi = ci / c0` (eq. 4.9), and back.
+//! * [`pca`]: principal component analysis of the relative perturbations: mean, axes,
+//!   variances, cumulative variance CV(q) (eq. 4.26), m at a variance fraction, projection,
+//!   back-projection and the reconstruction loss (eq. 4.20).
+//!
+//! Nothing here reads or writes files.
+
+pub mod normalize;
+pub mod pca;
