@@ -4,6 +4,8 @@
 use clap::{Parser, Subcommand};
 
 pub mod batch;
+mod coeff_csv;
+pub mod manufacture;
 pub mod quadrature;
 
 /// Spherical-harmonics models of grains: mesh in, SH out, statistics, virtual grains, DEM.
@@ -18,6 +20,8 @@ pub struct Cli {
 enum Command {
     /// The thesis's quadrature study (Figs 2.11-2.13): errors of ||Y||^2 on element meshes.
     Quadrature(quadrature::QuadratureArgs),
+    /// Manufactured grain populations of thesis Tables 4.1-4.2 (coefficients + true parameters).
+    Manufacture(manufacture::ManufactureArgs),
 }
 
 /// Runs the command line; returns the process exit code.
@@ -25,5 +29,6 @@ pub fn main() -> i32 {
     let cli = Cli::parse();
     match cli.command {
         Command::Quadrature(a) => quadrature::run(a),
+        Command::Manufacture(a) => manufacture::run(a),
     }
 }

@@ -7,7 +7,10 @@
 //!   variances, cumulative variance CV(q) (eq. 4.26), m at a variance fraction, projection,
 //!   back-projection and the reconstruction loss (eq. 4.20).
 //!
+//! * [`manufacture`]: the thesis's manufactured families (Tables 4.1, 4.2).
+//!
 //! Nothing here reads or writes files.
 
+pub mod manufacture;
 pub mod normalize;
 pub mod pca;

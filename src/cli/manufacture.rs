@@ -1,0 +1,137 @@
+//! `shgrain manufacture`: the thesis's manufactured populations (Tables 4.1, 4.2) as a
+//! coefficient table, a parameter table (the truth) and optionally meshes.
+
+use crate::sh::{Conventions, FrameKind};
+use crate::stats::manufacture::{manufacture, Family, Population};
+use crate::Error;
+use clap::Args;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `shgrain manufacture`.
+#[derive(Args, Debug)]
+pub struct ManufactureArgs {
+    /// Family (spheroid, prolate, oblate, cube, cylinder, diamond, box); with --mix a
+    /// comma-separated list (default: prolate,oblate,spheroid,cube,cylinder).
+    pub family: Option<String>,
+    /// Grains per family.
+    #[arg(short, default_value_t = 1000)]
+    pub n: usize,
+    /// Seed of the random draws.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output coefficient CSV (`name,c0..`); the parameters go to `<stem>.params.csv` and the
+    /// conventions to `<csv>.json`.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// SH degree.
+    #[arg(long, default_value_t = 20)]
+    pub lmax: usize,
+    /// Grid oversampling of the quadrature of r(θ, φ).
+    #[arg(long, default_value_t = 4.0)]
+    pub oversampling: f64,
+    /// A labelled mixture of several families (n each).
+    #[arg(long)]
+    pub mix: bool,
+    /// Also write each grain's analytic surface as a mesh here.
+    #[arg(long)]
+    pub meshes: Option<PathBuf>,
+    /// Mesh format (stl).
+    #[arg(long, default_value = "stl")]
+    pub format: String,
+    /// Subdivision of the geodesic sphere the meshes sample r(θ, φ) on (20·n² faces).
+    #[arg(long, default_value_t = 24)]
+    pub resolution: usize,
+}
+
+/// The parameter table's path: `coeffs.csv` → `coeffs.params.csv`.
+pub fn params_path(output: &Path) -> PathBuf {
+    let stem = output.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+    output.with_file_name(format!("{stem}.params.csv"))
+}
+
+fn families(a: &ManufactureArgs) -> crate::Result<Vec<Family>> {
+    let spec = a.family.clone().unwrap_or_else(|| if a.mix { "prolate,oblate,spheroid,cube,cylinder".into() } else { String::new() });
+    if spec.is_empty() {
+        return Err(Error::Param("a family is required (spheroid, prolate, oblate, cube, cylinder, diamond, box)".into()));
+    }
+    let f: Vec<Family> = spec.split(',').map(Family::parse).collect::<crate::Result<_>>()?;
+    if f.len() > 1 && !a.mix {
+        return Err(Error::Param(format!("{} families given: add --mix for a labelled mixture", f.len())));
+    }
+    Ok(f)
+}
+
+fn write_params(path: &Path, p: &Population) -> crate::Result<()> {
+    crate::io::atomic::write_atomic(path, |w| {
+        let e = |e: std::io::Error| Error::io(path, e);
+        writeln!(w, "name,family,L,A,rE,rF,e1,e2").map_err(e)?;
+        for (n, q) in p.names.iter().zip(&p.params) {
+            writeln!(w, "{n},{},{:e},{:e},{:e},{:e},{:e},{:e}", q.family.name(), q.l, q.a, q.re, q.rf, q.e1, q.e2).map_err(e)?;
+        }
+        Ok(())
+    })
+}
+
+fn write_meshes(dir: &Path, a: &ManufactureArgs, p: &Population) -> crate::Result<()> {
+    if a.format != "stl" {
+        return Err(Error::Param(format!("mesh format {:?}: manufacture writes stl", a.format)));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let sphere = crate::mesh::sphere::geodesic_sphere(a.resolution);
+    for (n, q) in p.names.iter().zip(&p.params) {
+        let s = q.shape();
+        let pos: Vec<[f64; 3]> = sphere
+            .positions
+            .iter()
+            .map(|v| {
+                let (th, ph) = (v[1].atan2(v[0]), v[2].clamp(-1.0, 1.0).acos());
+                let r = s.radius(th, ph);
+                [r * v[0], r * v[1], r * v[2]]
+            })
+            .collect();
+        let path = dir.join(format!("{n}.stl"));
+        let tris: Vec<stl_io::Triangle> = sphere
+            .triangles
+            .iter()
+            .map(|t| {
+                let [p0, p1, p2] = [pos[t[0] as usize], pos[t[1] as usize], pos[t[2] as usize]];
+                let u = [p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]];
+                let v = [p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]];
+                let nn = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+                let l = (nn[0] * nn[0] + nn[1] * nn[1] + nn[2] * nn[2]).sqrt().max(1e-300);
+                let f = |p: [f64; 3]| stl_io::Vector::new([p[0] as f32, p[1] as f32, p[2] as f32]);
+                stl_io::Triangle { normal: f([nn[0] / l, nn[1] / l, nn[2] / l]), vertices: [f(p0), f(p1), f(p2)] }
+            })
+            .collect();
+        crate::io::atomic::write_atomic(&path, |w| {
+            let mut w = w;
+            stl_io::write_stl(&mut w, tris.iter()).map_err(|e| Error::io(&path, e))
+        })?;
+    }
+    Ok(())
+}
+
+fn go(a: &ManufactureArgs) -> crate::Result<usize> {
+    let f = families(a)?;
+    let p = manufacture(&f, a.n, a.seed, a.lmax, a.oversampling)?;
+    super::coeff_csv::write(&a.output, &p.names, &p.coeffs, &Conventions::new(a.lmax, FrameKind::Principal))?;
+    write_params(&params_path(&a.output), &p)?;
+    if let Some(d) = &a.meshes {
+        write_meshes(d, a, &p)?;
+    }
+    Ok(p.names.len())
+}
+
+/// Runs `shgrain manufacture`; returns the exit code (0 ok, 2 bad arguments or failure).
+pub fn run(a: ManufactureArgs) -> i32 {
+    match go(&a) {
+        Ok(n) => {
+            eprintln!("shgrain manufacture: {n} grains -> {} (+ {})", a.output.display(), params_path(&a.output).display());
+            0
+        }
+        Err(e) => {
+            eprintln!("shgrain manufacture: {e}");
+            2
+        }
+    }
+}
