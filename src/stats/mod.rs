@@ -7,10 +7,15 @@
 //!   variances, cumulative variance CV(q) (eq. 4.26), m at a variance fraction, projection,
 //!   back-projection and the reconstruction loss (eq. 4.20).
 //!
+//! * [`kmeans`], [`gmm`], [`silhouette`]: K-Means (eq. 4.32, average inertia eq. 4.37),
+//!   Gaussian mixtures (EM, BIC eq. 4.38), silhouettes (eqs. 4.34–4.36) and the adjusted Rand index.
 //! * [`manufacture`]: the thesis's manufactured families (Tables 4.1, 4.2).
 //!
 //! Nothing here reads or writes files.
 
+pub mod gmm;
+pub mod kmeans;
 pub mod manufacture;
 pub mod normalize;
 pub mod pca;
+pub mod silhouette;
