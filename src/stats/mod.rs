@@ -9,11 +9,13 @@
 //!
 //! * [`kmeans`], [`gmm`], [`silhouette`]: K-Means (eq. 4.32, average inertia eq. 4.37),
 //!   Gaussian mixtures (EM, BIC eq. 4.38), silhouettes (eqs. 4.34–4.36) and the adjusted Rand index.
+//! * [`hypothesis`]: normality (K², Shapiro–Wilk), Spearman, mutual-information tests.
 //! * [`manufacture`]: the thesis's manufactured families (Tables 4.1, 4.2).
 //!
 //! Nothing here reads or writes files.
 
 pub mod gmm;
+pub mod hypothesis;
 pub mod kmeans;
 pub mod manufacture;
 pub mod normalize;
