@@ -3,6 +3,7 @@
 
 use clap::{Parser, Subcommand};
 
+pub mod analyze;
 pub mod batch;
 mod coeff_csv;
 pub mod manufacture;
@@ -22,6 +23,8 @@ enum Command {
     Quadrature(quadrature::QuadratureArgs),
     /// Manufactured grain populations of thesis Tables 4.1-4.2 (coefficients + true parameters).
     Manufacture(manufacture::ManufactureArgs),
+    /// Population statistics: PCA, clustering (Nc 1..8), normality and independence tests.
+    Analyze(analyze::AnalyzeArgs),
 }
 
 /// Runs the command line; returns the process exit code.
@@ -30,5 +33,6 @@ pub fn main() -> i32 {
     match cli.command {
         Command::Quadrature(a) => quadrature::run(a),
         Command::Manufacture(a) => manufacture::run(a),
+        Command::Analyze(a) => analyze::run(a),
     }
 }

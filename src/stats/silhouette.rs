@@ -77,13 +77,20 @@ pub fn silhouette_euclidean(x: &DMatrix<f64>, labels: &[usize]) -> Result<f64> {
     let n = x.nrows();
     let k = n_clusters(labels, n)?;
     check_two(labels, k)?;
-    let xt = x.transpose(); // columns = samples, contiguous
+    let m = x.ncols();
+    let flat = row_major(x);
     Ok(mean_silhouette(n, labels, k, |j, row| {
-        let xj = xt.column(j);
+        let xj = &flat[j * m..(j + 1) * m];
         for (kk, r) in row.iter_mut().enumerate() {
-            *r = (xt.column(kk) - xj).norm();
+            let xk = &flat[kk * m..(kk + 1) * m];
+            *r = xj.iter().zip(xk).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
         }
     }))
+}
+
+/// Samples as contiguous rows (sample j at `j·m..(j+1)·m`).
+fn row_major(x: &DMatrix<f64>) -> Vec<f64> {
+    x.transpose().as_slice().to_vec()
 }
 
 fn check_two(labels: &[usize], k: usize) -> Result<()> {
@@ -116,14 +123,15 @@ pub fn silhouette_volume_free(x: &DMatrix<f64>, labels: &[usize], covariances: &
         let logdet: f64 = 2.0 * l.diagonal().iter().map(|v| v.ln()).sum::<f64>();
         let linv = l.solve_lower_triangular(&DMatrix::identity(m, m)).ok_or_else(|| Error::Numeric(format!("singular covariance of cluster {i}")))?;
         let scale = (logdet / (2.0 * m as f64)).exp();
-        // rows = samples in cluster i's whitened coordinates, stored column-major by sample
-        white.push((linv * x.transpose()) * scale);
+        // samples in cluster i's whitened coordinates, one contiguous column per sample
+        white.push(((linv * x.transpose()) * scale).as_slice().to_vec());
     }
     Ok(mean_silhouette(n, labels, k, |j, row| {
         let w = &white[labels[j]];
-        let wj = w.column(j);
+        let wj = &w[j * m..(j + 1) * m];
         for (kk, r) in row.iter_mut().enumerate() {
-            *r = (w.column(kk) - wj).norm_squared();
+            let wk = &w[kk * m..(kk + 1) * m];
+            *r = wj.iter().zip(wk).map(|(a, b)| (a - b) * (a - b)).sum::<f64>();
         }
     }))
 }
