@@ -253,10 +253,23 @@ fn std_pop(x: &[f64]) -> f64 {
     (x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / n).sqrt()
 }
 
-/// Count of `v` in sorted `s` with `|v − c| < r` (strict).
+/// Count of `v` in sorted `s` with `|v − c| < r` (strict, evaluated as `|v − c|` so that the
+/// neighbour that defines `r` is never counted through rounding of `c ± r`).
 fn count_within(s: &[f64], c: f64, r: f64) -> usize {
-    let lo = s.partition_point(|&v| v <= c - r);
-    let hi = s.partition_point(|&v| v < c + r);
+    let mut lo = s.partition_point(|&v| v < c - r);
+    while lo > 0 && (s[lo - 1] - c).abs() < r {
+        lo -= 1;
+    }
+    while lo < s.len() && (s[lo] - c).abs() >= r && s[lo] < c {
+        lo += 1;
+    }
+    let mut hi = s.partition_point(|&v| v <= c + r);
+    while hi < s.len() && (s[hi] - c).abs() < r {
+        hi += 1;
+    }
+    while hi > lo && (s[hi - 1] - c).abs() >= r && s[hi - 1] > c {
+        hi -= 1;
+    }
     hi - lo
 }
 
