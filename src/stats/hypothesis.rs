@@ -324,7 +324,9 @@ fn ksg(x: &[f64], y: &[f64], k: usize) -> f64 {
                 digamma(nx as f64 + 1.0) + digamma(ny as f64 + 1.0)
             },
         )
-        .sum();
+        .collect::<Vec<f64>>()
+        .iter()
+        .sum(); // summed in order: the same bits on any thread count
     (digamma(n as f64) + digamma(k as f64) - sum / n as f64).max(0.0)
 }
 
