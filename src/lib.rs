@@ -29,5 +29,9 @@ pub mod stats;
 
 pub use error::{Error, Result};
 pub use mesh::Mesh;
+pub mod fit;
+pub mod frame;
 pub mod io;
+pub mod raycast;
+pub mod reconstruct;
 pub mod cli;

@@ -4,4 +4,6 @@
 //! absent: see [`common::shared_data`].
 
 mod common;
+mod core;
+mod io;
 mod stats;

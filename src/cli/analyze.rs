@@ -1,6 +1,7 @@
 //! `shgrain analyze`: population statistics of a coefficient table (thesis chapters 4–5):
 //! `DIR/pca.csv`, `DIR/selection.csv`, `DIR/clusters.csv`, `DIR/tests.csv`,
-//! `DIR/summary.json` and SVG plots (`pca.svg`, `selection.svg`, `clusters.svg`).
+//! `DIR/summary.json`, SVG plots (`pca.svg`, `selection.svg`, `clusters.svg`) and the mean
+//! shape and first PCA modes as STL meshes.
 
 use crate::stats::analysis::{analyze, Analysis, AnalysisOptions, Components};
 use crate::stats::selection::{Method, SelectionOptions};
@@ -13,8 +14,9 @@ use std::path::{Path, PathBuf};
 /// Arguments of `shgrain analyze`.
 #[derive(Args, Debug)]
 pub struct AnalyzeArgs {
-    /// Coefficient CSV (`name,c0..c{d-1}`, sidecar `<csv>.json` optional).
-    pub input: PathBuf,
+    /// One coefficient CSV (`name,c0..c{d-1}`, sidecar `<csv>.json`) or several `.anm` files.
+    #[arg(required = true, num_args = 1..)]
+    pub inputs: Vec<PathBuf>,
     /// Output folder (created).
     #[arg(short, long)]
     pub output: PathBuf,
@@ -73,7 +75,7 @@ fn tables(a: &Analysis, names: &[String]) -> Vec<(&'static str, String)> {
     vec![("pca.csv", pca), ("selection.csv", sel), ("clusters.csv", cl), ("tests.csv", t)]
 }
 
-fn summary(a: &Analysis, input: &Path, lmax: usize) -> String {
+fn summary(a: &Analysis, input: &str, lmax: usize) -> String {
     let mut subsets: Vec<String> = vec!["all".into()];
     if a.selection.gmm_nc > 1 {
         subsets.extend((0..a.selection.gmm_nc).map(|c| format!("gmm{c}")));
@@ -83,7 +85,7 @@ fn summary(a: &Analysis, input: &Path, lmax: usize) -> String {
         .map(|s| (s.clone(), serde_json::json!({ "spearman": a.rejections("spearman", s, 0.05), "mi": a.rejections("mi", s, 0.05) })))
         .collect();
     let v = serde_json::json!({
-        "input": input.display().to_string(),
+        "input": input,
         "n_grains": a.n_grains,
         "lmax": lmax,
         "m95": a.m95,
@@ -176,8 +178,39 @@ fn plot_clusters(z: &nalgebra::DMatrix<f64>, labels: &[usize], path: &Path) -> P
     Ok(())
 }
 
+/// The mean shape (thesis eq. 5.1 at the population's mean size) and the first three PCA
+/// modes at ±2σ (Figs 5.1–5.2, 5.9) as STL meshes: `mean.stl`, `mode<i>_plus.stl`,
+/// `mode<i>_minus.stl`. A mode whose radius turns negative somewhere is skipped with a note.
+fn write_shapes(dir: &Path, an: &Analysis, c: &nalgebra::DMatrix<f64>, conv: &crate::sh::Conventions) -> crate::Result<()> {
+    let c0 = c.column(0).mean();
+    let shape = |rel: nalgebra::DVector<f64>| -> crate::Result<crate::Mesh> {
+        let mut v = vec![c0];
+        v.extend(rel.iter().map(|x| x * c0));
+        crate::reconstruct::reconstruct(&crate::sh::Coeffs::new(v, conv.clone())?, 24)
+    };
+    crate::io::mesh::write_mesh(&dir.join("mean.stl"), &shape(an.pca.mean.clone())?)?;
+    for i in 0..an.pca.dim().min(3) {
+        let s = 2.0 * an.pca.variances[i].sqrt();
+        for (tag, sign) in [("plus", 1.0), ("minus", -1.0)] {
+            let rel = &an.pca.mean + an.pca.components.column(i) * (sign * s);
+            match shape(rel) {
+                Ok(m) => crate::io::mesh::write_mesh(&dir.join(format!("mode{}_{tag}.stl", i + 1)), &m)?,
+                Err(e) => eprintln!("shgrain analyze: mode {} {tag} 2σ not written: {e}", i + 1),
+            }
+        }
+    }
+    Ok(())
+}
+
 fn go(a: &AnalyzeArgs) -> crate::Result<Analysis> {
-    let (names, c, conv) = super::coeff_csv::read(&a.input)?;
+    let t = crate::io::coeffs::read_coeff_inputs(&a.inputs)?;
+    if !t.sidecar_found {
+        eprintln!("shgrain analyze: warning: no conventions sidecar beside the table; assuming this library's conventions");
+    }
+    let (names, conv) = (t.names.clone(), t.conventions.clone());
+    let d = crate::sh::n_coeffs(conv.lmax);
+    let c = nalgebra::DMatrix::from_fn(t.len(), d, |j, i| t.values[j][i]);
+    let label = a.inputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(" ");
     let components = match (a.variance, a.components) {
         (_, Some(m)) => Components::Count(m),
         (Some(v), None) => Components::Variance(v),
@@ -193,16 +226,16 @@ fn go(a: &AnalyzeArgs) -> crate::Result<Analysis> {
         ..AnalysisOptions::default()
     };
     let an = analyze(&c, &o).map_err(|e| match e {
-        Error::Numeric(m) => Error::Numeric(format!("{}: {m}", a.input.display())),
-        Error::Param(m) => Error::Param(format!("{}: {m}", a.input.display())),
-        Error::Empty(m) => Error::Empty(format!("{}: {m}", a.input.display())),
+        Error::Numeric(m) => Error::Numeric(format!("{label}: {m}")),
+        Error::Param(m) => Error::Param(format!("{label}: {m}")),
+        Error::Empty(m) => Error::Empty(format!("{label}: {m}")),
         e => e,
     })?;
     std::fs::create_dir_all(&a.output).map_err(|e| Error::io(&a.output, e))?;
     for (f, text) in tables(&an, &names) {
         write_text(&a.output.join(f), &text)?;
     }
-    write_text(&a.output.join("summary.json"), &summary(&an, &a.input, conv.lmax))?;
+    write_text(&a.output.join("summary.json"), &summary(&an, &label, conv.lmax))?;
     // plots: drawn into a string-free temporary then moved into place atomically
     let rel = crate::stats::normalize::split_size(&crate::stats::normalize::normalize(&c)?).1;
     let z = an.pca.project(&rel, an.m.max(2).min(an.pca.dim()))?;
@@ -220,7 +253,7 @@ fn go(a: &AnalyzeArgs) -> crate::Result<Analysis> {
         let out = a.output.join(f);
         crate::io::atomic::write_atomic(&out, |w| w.write_all(&bytes).map_err(|e| Error::io(&out, e)))?;
     }
-    drop(z);
+    write_shapes(&a.output, &an, &c, &conv)?;
     Ok(an)
 }
 

@@ -35,7 +35,7 @@ pub struct ManufactureArgs {
     /// Also write each grain's analytic surface as a mesh here.
     #[arg(long)]
     pub meshes: Option<PathBuf>,
-    /// Mesh format (stl).
+    /// Mesh format (stl, obj, ply, glb).
     #[arg(long, default_value = "stl")]
     pub format: String,
     /// Subdivision of the geodesic sphere the meshes sample r(θ, φ) on (20·n² faces).
@@ -73,40 +73,21 @@ fn write_params(path: &Path, p: &Population) -> crate::Result<()> {
 }
 
 fn write_meshes(dir: &Path, a: &ManufactureArgs, p: &Population) -> crate::Result<()> {
-    if a.format != "stl" {
-        return Err(Error::Param(format!("mesh format {:?}: manufacture writes stl", a.format)));
+    let ext = a.format.to_ascii_lowercase();
+    if !["stl", "obj", "ply", "glb"].contains(&ext.as_str()) {
+        return Err(Error::Param(format!("mesh format {:?}: expected stl, obj, ply or glb", a.format)));
     }
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let sphere = crate::mesh::sphere::geodesic_sphere(a.resolution);
     for (n, q) in p.names.iter().zip(&p.params) {
+        // the analytic surface sampled at the sphere's directions (not the SH series)
         let s = q.shape();
-        let pos: Vec<[f64; 3]> = sphere
-            .positions
-            .iter()
-            .map(|v| {
-                let (th, ph) = (v[1].atan2(v[0]), v[2].clamp(-1.0, 1.0).acos());
-                let r = s.radius(th, ph);
-                [r * v[0], r * v[1], r * v[2]]
-            })
-            .collect();
-        let path = dir.join(format!("{n}.stl"));
-        let tris: Vec<stl_io::Triangle> = sphere
-            .triangles
-            .iter()
-            .map(|t| {
-                let [p0, p1, p2] = [pos[t[0] as usize], pos[t[1] as usize], pos[t[2] as usize]];
-                let u = [p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]];
-                let v = [p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]];
-                let nn = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
-                let l = (nn[0] * nn[0] + nn[1] * nn[1] + nn[2] * nn[2]).sqrt().max(1e-300);
-                let f = |p: [f64; 3]| stl_io::Vector::new([p[0] as f32, p[1] as f32, p[2] as f32]);
-                stl_io::Triangle { normal: f([nn[0] / l, nn[1] / l, nn[2] / l]), vertices: [f(p0), f(p1), f(p2)] }
-            })
-            .collect();
-        crate::io::atomic::write_atomic(&path, |w| {
-            let mut w = w;
-            stl_io::write_stl(&mut w, tris.iter()).map_err(|e| Error::io(&path, e))
-        })?;
+        let mut m = sphere.clone();
+        for v in m.positions.iter_mut() {
+            let r = s.radius(v[1].atan2(v[0]), v[2].clamp(-1.0, 1.0).acos());
+            *v = [r * v[0], r * v[1], r * v[2]];
+        }
+        crate::io::mesh::write_mesh(&dir.join(format!("{n}.{ext}")), &m)?;
     }
     Ok(())
 }
@@ -114,7 +95,10 @@ fn write_meshes(dir: &Path, a: &ManufactureArgs, p: &Population) -> crate::Resul
 fn go(a: &ManufactureArgs) -> crate::Result<usize> {
     let f = families(a)?;
     let p = manufacture(&f, a.n, a.seed, a.lmax, a.oversampling)?;
-    super::coeff_csv::write(&a.output, &p.names, &p.coeffs, &Conventions::new(a.lmax, FrameKind::Principal))?;
+    let mut t = crate::io::coeffs::CoeffTable::new(Conventions::new(a.lmax, FrameKind::Principal));
+    t.names = p.names.clone();
+    t.values = (0..p.coeffs.nrows()).map(|j| p.coeffs.row(j).iter().copied().collect()).collect();
+    crate::io::coeffs::write_coeff_table(&a.output, &t)?;
     write_params(&params_path(&a.output), &p)?;
     if let Some(d) = &a.meshes {
         write_meshes(d, a, &p)?;

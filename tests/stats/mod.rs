@@ -258,7 +258,7 @@ fn manufacture_and_analyze_write_their_tables() {
     let tests = std::fs::read_to_string(out.join("tests.csv")).unwrap();
     assert!(tests.lines().any(|l| l.starts_with("shapiro,all,c0,")));
     assert!(tests.lines().any(|l| l.starts_with("mi,gmm1,c")));
-    for f in ["pca.svg", "selection.svg", "clusters.svg", "summary.json"] {
+    for f in ["pca.svg", "selection.svg", "clusters.svg", "summary.json", "mean.stl", "mode1_plus.stl"] {
         assert!(std::fs::metadata(out.join(f)).unwrap().len() > 100, "{f}");
     }
 }
@@ -268,11 +268,11 @@ fn analyze_rejects_bad_input_with_a_message() {
     let d = tempfile::tempdir().unwrap();
     let header = "name,c0,c1,c2,c3\n";
     let cases = [
-        ("empty.csv", String::new(), "empty"),
+        ("empty.csv", String::new(), "no `name` column"),
         ("header.csv", header.to_string(), "no grains"),
         ("single.csv", format!("{header}g0,3.5,0.1,0.2,0.3\n"), "at least 2 grains"),
-        ("nan.csv", format!("{header}g0,3.5,0.1,0.2,0.3\ng1,3.0,NaN,0.2,0.1\ng2,3.1,0.1,0.0,0.1\n"), "line 3, c1"),
-        ("ragged.csv", format!("{header}g0,3.5,0.1,0.2\n"), "line 2"),
+        ("nan.csv", format!("{header}g0,3.5,0.1,0.2,0.3\ng1,3.0,NaN,0.2,0.1\ng2,3.1,0.1,0.0,0.1\n"), "nan.csv:3: c1"),
+        ("ragged.csv", format!("{header}g0,3.5,0.1,0.2\n"), "ragged.csv:2"),
         ("negative.csv", format!("{header}g0,-3.5,0.1,0.2,0.3\ng1,3.0,0.1,0.2,0.1\ng2,3.1,0.1,0.0,0.1\n"), "c0"),
     ];
     for (f, text, msg) in cases {
