@@ -3,8 +3,10 @@
 
 use clap::{Parser, Subcommand};
 
+pub mod analyze;
 pub mod batch;
 pub mod bench_read;
+pub mod manufacture;
 pub mod common;
 pub mod convert;
 pub mod demo;
@@ -41,6 +43,10 @@ enum Command {
     Quadrature(quadrature::QuadratureArgs),
     /// Mesh triage: topology counts, orientation, set-aside parts, usable/defective (thesis Table 2.1).
     Triage(triage::TriageArgs),
+    /// Manufactured grain populations of thesis Tables 4.1-4.2 (coefficients + true parameters).
+    Manufacture(manufacture::ManufactureArgs),
+    /// Population statistics: PCA, clustering (Nc 1..8), normality and independence tests.
+    Analyze(analyze::AnalyzeArgs),
 }
 
 /// Runs the command line; returns the process exit code.
@@ -55,5 +61,7 @@ pub fn main() -> i32 {
         Command::BenchRead(a) => bench_read::run(a),
         Command::Quadrature(a) => quadrature::run(a),
         Command::Triage(a) => triage::run(a),
+        Command::Manufacture(a) => manufacture::run(a),
+        Command::Analyze(a) => analyze::run(a),
     }
 }
