@@ -13,6 +13,8 @@
 //! * [`raycast`]: the radial function r(θ, φ) of a mesh by ray casting from the centroid.
 //! * [`fit`]: mesh → principal frame → r(θ, φ) → coefficients.
 //! * [`reconstruct`]: coefficients → closed triangle mesh.
+//! * [`descriptors`]: shape descriptors of meshes and SH forms (chapter 3): volume, area,
+//!   inertia, equivalent ellipsoid, sphericity, convexity, curvatures, inscribed sphere, roundness.
 //! * [`io`]: the only code that reads or writes files.
 //!
 //! ## Rules
@@ -21,6 +23,7 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod descriptors;
 pub mod mesh;
 pub mod sh;
 

@@ -1,0 +1,250 @@
+//! Shape descriptors of a grain (thesis chapter 3) for both representations: a closed
+//! triangle mesh (the thesis's STM form) and an SH series `r(θ, φ)`.
+//!
+//! | descriptor | mesh | SH form |
+//! | --- | --- | --- |
+//! | volume, centroid, inertia (eqs. 3.5–3.8) | exact, divergence theorem ([`crate::mesh::mass`]) | exact Gauss–Legendre quadrature of `r³, r⁴u, r⁵uuᵀ` ([`sh_integrals`]) |
+//! | area (eqs. 3.2, 3.3) | sum of triangle areas | oversampled Gauss–Legendre quadrature |
+//! | principal inertias, a ≤ b ≤ c, EI, FI (eq. 3.16) | [`ellipsoid`] | [`ellipsoid`] |
+//! | sphericity (eq. 3.18) | [`sphericity`] | [`sphericity`] |
+//! | convexity (eq. 3.21) | Qhull hull of the vertices / V | hull of the grid nodes / volume of the grid mesh ([`hull`]) |
+//! | κ1, κ2, H, K, ⟨H⟩, ⟨K⟩, ∫K dA/4π | Meyer et al. 2003 ([`curvature_mesh`]) | analytic (appendix B, [`curvature_sh`]) |
+//! | largest inscribed sphere | [`inscribed`] | [`inscribed`] on the grid mesh, radius refined on the series |
+//! | roundness (eqs. 3.19–3.20) | [`roundness`] on vertex values | [`roundness`] on grid-node values |
+//!
+//! Everything here is pure computation on in-memory values (no I/O). Units are those of
+//! the input; inertias are for density 1.
+
+pub mod curvature_mesh;
+pub mod curvature_sh;
+pub mod ellipsoid;
+pub mod hull;
+pub mod inscribed;
+pub mod roundness;
+pub mod sh_integrals;
+pub mod sphericity;
+
+use crate::error::{Error, Result};
+use crate::mesh::mass::{mass_properties, surface_area};
+use crate::mesh::Mesh;
+use crate::sh::transform::PointEval;
+use crate::sh::Coeffs;
+use std::collections::HashMap;
+use std::f64::consts::PI;
+
+/// Which representation a row of descriptors was computed from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Repr {
+    /// The triangle mesh.
+    Mesh,
+    /// The SH series.
+    Sh,
+}
+
+impl Repr {
+    /// `"mesh"` or `"sh"` (the `repr` column of `shgrain describe`).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Repr::Mesh => "mesh",
+            Repr::Sh => "sh",
+        }
+    }
+}
+
+/// All descriptors of one grain in one representation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Descriptors {
+    /// Representation.
+    pub repr: Repr,
+    /// Volume (length³).
+    pub volume: f64,
+    /// Surface area (length²).
+    pub area: f64,
+    /// Centre of mass (input coordinates: mesh world axes, or the coefficients' frame).
+    pub centroid: [f64; 3],
+    /// Inertia tensor about the centroid, density 1 (eq. 3.7), input axes.
+    pub inertia: [[f64; 3]; 3],
+    /// Principal inertias, descending `I1 ≥ I2 ≥ I3` (length⁵).
+    pub moments: [f64; 3],
+    /// Principal axes: `axes[i]` is the unit axis of `moments[i]` (right-handed).
+    pub axes: [[f64; 3]; 3],
+    /// Equivalent-ellipsoid semi-axes `a ≤ b ≤ c` (length).
+    pub semi_axes: [f64; 3],
+    /// Elongation index `b/c`.
+    pub ei: f64,
+    /// Flatness index `a/b`.
+    pub fi: f64,
+    /// Sphericity `∛(36πV²)/S`.
+    pub sphericity: f64,
+    /// Convex-hull volume (length³).
+    pub hull_volume: f64,
+    /// Convexity `V_hull/V` (≥ 1; 1 for a convex grain).
+    pub convexity: f64,
+    /// Largest inscribed sphere centre.
+    pub inscribed_center: [f64; 3],
+    /// Largest inscribed sphere radius.
+    pub inscribed_radius: f64,
+    /// Roundness (eq. 3.20).
+    pub roundness: f64,
+    /// Area-weighted mean of the mean curvature `⟨H⟩ = ∫H dA / S` (1/length).
+    pub mean_h: f64,
+    /// `⟨K⟩ = ∫K dA / S` (1/length²).
+    pub mean_k: f64,
+    /// `∫K dA / 4π` (1 for a closed surface of genus 0, by Gauss–Bonnet).
+    pub gauss_bonnet: f64,
+    /// Fraction of the area where `|κ2| ≥ κ_is` (the corner set of eq. 3.19).
+    pub corner_fraction: f64,
+}
+
+/// Options of [`describe_sh`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShOptions {
+    /// Grid oversampling for the area and curvature integrals (≥ 1; default 4). Volume and
+    /// inertia are exact on every grid this gives.
+    pub oversampling: f64,
+}
+
+impl Default for ShOptions {
+    fn default() -> Self {
+        ShOptions { oversampling: 4.0 }
+    }
+}
+
+/// Descriptors of a closed, outward-oriented triangle mesh.
+///
+/// # Errors
+/// [`Error::Mesh`] for an invalid, open or non-manifold mesh (an edge not shared by exactly
+/// two triangles of opposite orientation: the message names the edge), a zero or negative
+/// signed volume (inside-out: flip it); errors of the hull and inscribed sphere.
+/// Self-intersections are not detected.
+///
+/// # Performance
+/// O(#F log #F); about 0.1 s for a 78k-triangle stone (docs/desc.md).
+pub fn describe_mesh(mesh: &Mesh) -> Result<Descriptors> {
+    mesh.validate()?;
+    check_closed(mesh)?;
+    let mp = mass_properties(mesh);
+    if !(mp.volume > 0.0) {
+        return Err(Error::Mesh(if mp.volume < 0.0 {
+            format!("signed volume {:.6e} < 0: the mesh is inside-out (flip its triangles)", mp.volume)
+        } else {
+            format!("signed volume {:e}: the mesh encloses no volume", mp.volume)
+        }));
+    }
+    let area = surface_area(mesh);
+    let hull = hull::convex_hull(&mesh.positions)?;
+    let vc = curvature_mesh::vertex_curvature(mesh);
+    let ins = inscribed::inscribed_sphere(mesh, mp.centroid)?;
+    let sa: f64 = vc.area.iter().sum();
+    let ih: f64 = vc.h.iter().zip(&vc.area).map(|(h, a)| h * a).sum();
+    let ik: f64 = vc.k.iter().zip(&vc.area).map(|(k, a)| k * a).sum();
+    finish(Repr::Mesh, mp, area, hull.volume / mp.volume, hull.volume, ins, &vc.k2, &vc.area, ih / sa, ik / sa, ik / (4.0 * PI))
+}
+
+/// Descriptors of the SH surface `r(θ, φ) = Σ c_i Y_i(θ, φ)` in the coefficients' frame.
+///
+/// Convexity is `V_hull(nodes) / V(grid mesh)`: both volumes come from the same polyhedron
+/// through the grid nodes, so their O(h²) discretisation errors largely cancel and a convex
+/// series (a sphere) gives 1 to rounding.
+///
+/// # Errors
+/// [`Error::Numeric`] when `r ≤ 0` somewhere on the grid (not star-shaped); errors of
+/// [`sh_integrals::ShQuadrature::for_lmax`], the hull and the inscribed sphere.
+pub fn describe_sh(c: &Coeffs, opt: &ShOptions) -> Result<Descriptors> {
+    let q = sh_integrals::ShQuadrature::for_lmax(c.lmax(), opt.oversampling)?;
+    let s = sh_integrals::ShSurface::new(c, q)?;
+    let mp = s.mass_properties();
+    if !(mp.volume > 0.0) {
+        return Err(Error::Numeric(format!("SH volume {:e} is not positive", mp.volume)));
+    }
+    let area = s.area();
+    let gm = s.grid_mesh();
+    let gmv = mass_properties(&gm).volume;
+    let hull = hull::convex_hull(&gm.positions)?;
+    let mut ins = inscribed::inscribed_sphere(&gm, mp.centroid)?;
+    // refine: the distance from the centre to the series itself, from the nearest grid node
+    let nearest = (0..s.curv.len())
+        .min_by(|&i, &j| dist2(s.curv[i].point, ins.center).total_cmp(&dist2(s.curv[j].point, ins.center)))
+        .unwrap_or(0);
+    let (jn, kn) = (nearest / s.grid.nlon, nearest % s.grid.nlon);
+    let mut pe = PointEval::new(c.lmax());
+    ins.radius = ins.radius.min(sh_integrals::refine_distance(&mut pe, c, ins.center, s.grid.theta(kn), s.grid.phi(jn)));
+    let k2: Vec<f64> = s.curv.iter().map(|v| v.k2).collect();
+    let ih: f64 = s.curv.iter().zip(&s.area_weight).map(|(v, a)| v.h * a).sum();
+    let ik: f64 = s.curv.iter().zip(&s.area_weight).map(|(v, a)| v.k * a).sum();
+    finish(Repr::Sh, mp, area, hull.volume / gmv, hull.volume * mp.volume / gmv, ins, &k2, &s.area_weight, ih / area, ik / area, ik / (4.0 * PI))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    repr: Repr,
+    mp: crate::mesh::mass::MassProperties,
+    area: f64,
+    convexity: f64,
+    hull_volume: f64,
+    ins: inscribed::InscribedSphere,
+    k2: &[f64],
+    w: &[f64],
+    mean_h: f64,
+    mean_k: f64,
+    gauss_bonnet: f64,
+) -> Result<Descriptors> {
+    let (moments, axes) = ellipsoid::principal_moments(&mp.inertia)?;
+    let semi_axes = ellipsoid::equivalent_semi_axes(mp.volume, moments)?;
+    let kis = 1.0 / ins.radius;
+    let total: f64 = w.iter().sum();
+    let corner: f64 = k2.iter().zip(w).filter(|(k, _)| k.abs() >= kis).map(|(_, a)| a).sum();
+    Ok(Descriptors {
+        repr,
+        volume: mp.volume,
+        area,
+        centroid: mp.centroid,
+        inertia: mp.inertia,
+        moments,
+        axes,
+        semi_axes,
+        ei: semi_axes[1] / semi_axes[2],
+        fi: semi_axes[0] / semi_axes[1],
+        sphericity: sphericity::sphericity(mp.volume, area),
+        hull_volume,
+        convexity,
+        inscribed_center: ins.center,
+        inscribed_radius: ins.radius,
+        roundness: roundness::roundness(k2, w, kis),
+        mean_h,
+        mean_k,
+        gauss_bonnet,
+        corner_fraction: corner / total,
+    })
+}
+
+/// Checks that every edge is shared by exactly two triangles traversing it in opposite
+/// directions (closed, manifold, consistently oriented).
+///
+/// # Errors
+/// [`Error::Mesh`] naming the first bad edge.
+pub fn check_closed(mesh: &Mesh) -> Result<()> {
+    let mut e: HashMap<(u32, u32), i32> = HashMap::with_capacity(mesh.triangles.len() * 2);
+    for t in &mesh.triangles {
+        for c in 0..3 {
+            let (a, b) = (t[c], t[(c + 1) % 3]);
+            *e.entry((a, b)).or_insert(0) += 1;
+        }
+    }
+    if mesh.triangles.is_empty() {
+        return Err(Error::Mesh("mesh has no triangles".into()));
+    }
+    for (&(a, b), &n) in &e {
+        let back = e.get(&(b, a)).copied().unwrap_or(0);
+        if n != 1 || back != 1 {
+            return Err(Error::Mesh(format!(
+                "edge ({a}, {b}) is used {n} time(s) in this direction and {back} in the other: the mesh is not a closed, consistently oriented manifold (open, non-manifold or mis-oriented)"
+            )));
+        }
+    }
+    Ok(())
+}
+
+fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)
+}
