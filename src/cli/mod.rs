@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 
 pub mod batch;
+pub mod describe;
 pub mod quadrature;
 
 /// Spherical-harmonics models of grains: mesh in, SH out, statistics, virtual grains, DEM.
@@ -18,6 +19,8 @@ pub struct Cli {
 enum Command {
     /// The thesis's quadrature study (Figs 2.11-2.13): errors of ||Y||^2 on element meshes.
     Quadrature(quadrature::QuadratureArgs),
+    /// Shape descriptors (thesis ch. 3) of meshes or SH forms, one CSV row per grain.
+    Describe(describe::DescribeArgs),
 }
 
 /// Runs the command line; returns the process exit code.
@@ -25,5 +28,6 @@ pub fn main() -> i32 {
     let cli = Cli::parse();
     match cli.command {
         Command::Quadrature(a) => quadrature::run(a),
+        Command::Describe(a) => describe::run(a),
     }
 }

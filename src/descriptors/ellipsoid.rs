@@ -4,10 +4,10 @@
 //! descending `I1 ≥ I2 ≥ I3`. A solid ellipsoid with semi-axes `a, b, c` has inertias
 //! `V(b²+c²)/5, V(a²+c²)/5, V(a²+b²)/5`, so `a² ∝ I2+I3−I1`, `b² ∝ I1+I3−I2`,
 //! `c² ∝ I1+I2−I3`; the equivalent ellipsoid takes those proportions and the grain's volume
-//! (`4π/3·abc = V`), hence `a ≤ b ≤ c`.
+//! (`4π/3·abc = V`), hence `a ≤ b ≤ c`: [`crate::frame::equivalent_ellipsoid`], the one
+//! implementation, which the descriptors call.
 
 use crate::error::{Error, Result};
-use std::f64::consts::PI;
 
 /// Eigenvalues (descending, `I1 ≥ I2 ≥ I3`) and unit eigenvectors (`axes[i]` belongs to
 /// `moments[i]`, a right-handed set) of a symmetric 3×3 matrix.
@@ -34,40 +34,18 @@ pub fn principal_moments(inertia: &[[f64; 3]; 3]) -> Result<([f64; 3], [[f64; 3]
     Ok((moments, axes))
 }
 
-/// Semi-axes `[a, b, c]`, `a ≤ b ≤ c`, of the ellipsoid with volume `volume` whose inertias
-/// are proportional to `moments` (`I1 ≥ I2 ≥ I3`).
-///
-/// # Errors
-/// [`Error::Numeric`] when the volume is not positive or the moments violate the triangle
-/// inequality of a solid (`I2 + I3 < I1` beyond rounding), i.e. no ellipsoid exists.
-pub fn equivalent_semi_axes(volume: f64, moments: [f64; 3]) -> Result<[f64; 3]> {
-    let [i1, i2, i3] = moments;
-    if !(volume > 0.0) || !volume.is_finite() {
-        return Err(Error::Numeric(format!("equivalent ellipsoid of a solid with volume {volume}")));
-    }
-    let tol = 1e-12 * (i1.abs() + i2.abs() + i3.abs());
-    let sq = [i2 + i3 - i1, i1 + i3 - i2, i1 + i2 - i3];
-    if sq.iter().any(|&s| s < -tol || !s.is_finite()) || sq.iter().all(|&s| s <= 0.0) {
-        return Err(Error::Numeric(format!("principal inertias {moments:?} belong to no solid ellipsoid")));
-    }
-    let u = sq.map(|s| s.max(0.0).sqrt());
-    let k = (3.0 * volume / (4.0 * PI) / (u[0] * u[1] * u[2])).cbrt();
-    if !k.is_finite() {
-        return Err(Error::Numeric(format!("degenerate (flat) inertia {moments:?}: an equivalent semi-axis is 0")));
-    }
-    Ok(u.map(|x| x * k))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::PI;
+    use crate::frame::equivalent_ellipsoid;
 
     #[test]
     fn ellipsoid_inertias_give_back_the_semi_axes() {
         let (a, b, c) = (1.0, 2.0, 3.5);
         let v = 4.0 / 3.0 * PI * a * b * c;
         let m = [v * (b * b + c * c) / 5.0, v * (a * a + c * c) / 5.0, v * (a * a + b * b) / 5.0];
-        let s = equivalent_semi_axes(v, m).unwrap();
+        let s = equivalent_ellipsoid(v, m).unwrap();
         for (x, e) in s.iter().zip([a, b, c]) {
             assert!((x - e).abs() < 1e-14 * e, "{x} vs {e}");
         }
@@ -91,12 +69,5 @@ mod tests {
         assert!((ax[0][0].abs() - s).abs() < 1e-12 && (ax[0][1].abs() - c).abs() < 1e-12);
         let det = crate::mesh::mass::dot(ax[0], crate::mesh::mass::cross(ax[1], ax[2]));
         assert!((det - 1.0).abs() < 1e-12);
-    }
-
-    #[test]
-    fn impossible_inertias_are_refused() {
-        assert!(equivalent_semi_axes(1.0, [10.0, 1.0, 1.0]).is_err());
-        assert!(equivalent_semi_axes(0.0, [2.0, 1.5, 1.0]).is_err());
-        assert!(equivalent_semi_axes(-1.0, [2.0, 1.5, 1.0]).is_err());
     }
 }

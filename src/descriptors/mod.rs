@@ -190,7 +190,7 @@ fn finish(
     gauss_bonnet: f64,
 ) -> Result<Descriptors> {
     let (moments, axes) = ellipsoid::principal_moments(&mp.inertia)?;
-    let semi_axes = ellipsoid::equivalent_semi_axes(mp.volume, moments)?;
+    let semi_axes = crate::frame::equivalent_ellipsoid(mp.volume, moments)?;
     let kis = 1.0 / ins.radius;
     let total: f64 = w.iter().sum();
     let corner: f64 = k2.iter().zip(w).filter(|(k, _)| k.abs() >= kis).map(|(_, a)| a).sum();

@@ -1,0 +1,162 @@
+//! `shgrain describe`: shape descriptors (thesis chapter 3) of meshes and SH forms, one CSV
+//! row per grain and representation.
+
+use super::batch::{report_failures, run_batch};
+use crate::descriptors::{describe_mesh, describe_sh, Descriptors, ShOptions};
+use crate::error::{Error, Result};
+use crate::fit::{fit_mesh, FitOptions};
+use crate::mesh::triage::{outer_shell, TriageRules};
+use crate::sh::Coeffs;
+use clap::{Args, ValueEnum};
+use std::path::PathBuf;
+
+/// Which representations to describe.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ReprChoice {
+    /// The mesh (for SH input: the series reconstructed as a geodesic mesh).
+    Mesh,
+    /// The SH form (for mesh input: fitted first, at `--lmax`).
+    Sh,
+    /// Both, two rows per grain.
+    Both,
+}
+
+/// Arguments of `shgrain describe`.
+#[derive(Args, Debug)]
+pub struct DescribeArgs {
+    /// Meshes (STL/OBJ/PLY/GLB), one coefficient CSV, or `.anm` files.
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// Output CSV.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Representation(s): default `mesh` for meshes, `sh` for coefficients.
+    #[arg(long, value_enum)]
+    pub repr: Option<ReprChoice>,
+    /// Degree: of the fit for mesh input, truncation of SH input (default: 20 for fits, the
+    /// input's own degree for coefficients).
+    #[arg(long)]
+    pub lmax: Option<usize>,
+    /// Grid oversampling of the SH area and curvature integrals (≥ 1).
+    #[arg(long, default_value_t = 4.0)]
+    pub oversampling: f64,
+    /// Geodesic resolution of the mesh reconstructed from SH input for `--repr mesh`
+    /// (20·res² triangles).
+    #[arg(long, default_value_t = 40)]
+    pub resolution: usize,
+}
+
+/// The CSV header: the columns, then extra ones.
+pub const HEADER: &str = "name,repr,volume,area,cx,cy,cz,I1,I2,I3,a,b,c,EI,FI,sphericity,convexity,inscribed_radius,roundness,mean_H,mean_K,gauss_bonnet,hull_volume,inscribed_cx,inscribed_cy,inscribed_cz,corner_fraction";
+
+/// One CSV row (numbers with 17 significant digits: round-trip exact).
+pub fn csv_row(name: &str, d: &Descriptors) -> String {
+    let v = [
+        d.volume, d.area, d.centroid[0], d.centroid[1], d.centroid[2], d.moments[0], d.moments[1], d.moments[2], d.semi_axes[0], d.semi_axes[1], d.semi_axes[2], d.ei, d.fi,
+        d.sphericity, d.convexity, d.inscribed_radius, d.roundness, d.mean_h, d.mean_k, d.gauss_bonnet, d.hull_volume, d.inscribed_center[0], d.inscribed_center[1],
+        d.inscribed_center[2], d.corner_fraction,
+    ];
+    let nums: Vec<String> = v.iter().map(|x| format!("{x:.16e}")).collect();
+    let quoted = if name.contains([',', '"', '\n']) { format!("\"{}\"", name.replace('"', "\"\"")) } else { name.to_string() };
+    format!("{quoted},{},{}", d.repr.as_str(), nums.join(","))
+}
+
+fn is_mesh(p: &std::path::Path) -> bool {
+    p.extension().and_then(|e| e.to_str()).is_some_and(|e| ["stl", "obj", "ply", "glb", "gltf"].contains(&e.to_ascii_lowercase().as_str()))
+}
+
+enum Item {
+    MeshFile(PathBuf),
+    AnmFile(PathBuf),
+    Row(String, Coeffs),
+}
+
+/// Descriptors of the SH form `c` (truncated to `lmax` when given) and/or of its
+/// reconstruction.
+fn describe_coeffs(c: &Coeffs, a: &DescribeArgs, repr: ReprChoice) -> Result<Vec<Descriptors>> {
+    let c = match a.lmax {
+        Some(l) if l < c.lmax() => c.truncated(l),
+        _ => c.clone(),
+    };
+    let opt = ShOptions { oversampling: a.oversampling };
+    let mut out = Vec::new();
+    if repr != ReprChoice::Sh {
+        out.push(describe_mesh(&crate::reconstruct::reconstruct(&c, a.resolution)?)?);
+    }
+    if repr != ReprChoice::Mesh {
+        out.push(describe_sh(&c, &opt)?);
+    }
+    Ok(out)
+}
+
+fn describe_mesh_file(p: &std::path::Path, a: &DescribeArgs, repr: ReprChoice) -> Result<Vec<Descriptors>> {
+    let m = crate::io::mesh::read_mesh(p)?;
+    let (shell, _) = outer_shell(&m, &TriageRules::default()).map_err(|e| Error::Mesh(format!("{}: {e}", p.display())))?;
+    let mut out = Vec::new();
+    if repr != ReprChoice::Sh {
+        out.push(describe_mesh(&shell)?);
+    }
+    if repr != ReprChoice::Mesh {
+        let fit = fit_mesh(&shell, &FitOptions { lmax: a.lmax.unwrap_or(20), ..Default::default() })?;
+        let mut d = describe_sh(&fit.coeffs, &ShOptions { oversampling: a.oversampling })?;
+        // report the SH centroid in the mesh's world coordinates, like the mesh row
+        d.centroid = fit.frame.to_world(d.centroid);
+        d.inscribed_center = fit.frame.to_world(d.inscribed_center);
+        out.push(d);
+    }
+    Ok(out)
+}
+
+/// Runs `shgrain describe`; exit code 0 when every input succeeded, 1 when some failed (the
+/// others are still written), 2 for unusable arguments.
+pub fn run(a: DescribeArgs) -> i32 {
+    if !(a.oversampling >= 1.0) {
+        eprintln!("shgrain describe: --oversampling must be ≥ 1");
+        return 2;
+    }
+    let mut items = Vec::new();
+    for p in &a.inputs {
+        if is_mesh(p) {
+            items.push(Item::MeshFile(p.clone()));
+        } else if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
+            match crate::io::coeffs::read_coeff_table(p) {
+                Ok(t) => {
+                    for i in 0..t.len() {
+                        items.push(Item::Row(t.names[i].clone(), t.coeffs(i)));
+                    }
+                }
+                Err(e) => {
+                    eprintln!("shgrain describe: {e}");
+                    return 2;
+                }
+            }
+        } else {
+            items.push(Item::AnmFile(p.clone()));
+        }
+    }
+    let name = |i: &Item| match i {
+        Item::MeshFile(p) | Item::AnmFile(p) => p.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
+        Item::Row(n, _) => n.clone(),
+    };
+    let outcome = run_batch(&items, name, |i| match i {
+        Item::MeshFile(p) => describe_mesh_file(p, &a, a.repr.unwrap_or(ReprChoice::Mesh)),
+        Item::AnmFile(p) => describe_coeffs(&crate::io::anm::read_anm(p)?, &a, a.repr.unwrap_or(ReprChoice::Sh)),
+        Item::Row(_, c) => describe_coeffs(c, &a, a.repr.unwrap_or(ReprChoice::Sh)),
+    });
+    let mut text = String::with_capacity(256 * (outcome.ok.len() + 1));
+    text.push_str(HEADER);
+    text.push('\n');
+    for (n, ds) in &outcome.ok {
+        for d in ds {
+            text.push_str(&csv_row(n, d));
+            text.push('\n');
+        }
+    }
+    let p = &a.output;
+    if let Err(e) = crate::io::atomic::write_atomic(p, |w| w.write_all(text.as_bytes()).map_err(|e| Error::io(p, e))) {
+        eprintln!("shgrain describe: {e}");
+        return 1;
+    }
+    report_failures("shgrain describe", &outcome)
+}
+
