@@ -127,6 +127,26 @@ pub fn power_surface_curvature(q: f64, p: [f64; 3]) -> (f64, f64) {
     (h, k)
 }
 
+/// Principal curvatures `(κ1, κ2)`, `κ1 ≤ κ2`, of the level set of `F(x) = Σ |x_i|^q` at `p`:
+/// the eigenvalues of the Hessian restricted to the tangent plane and divided by `|∇F|`
+/// (a symmetric 2×2 matrix; no cancelling `√(H² − K)`).
+pub fn power_surface_principal(q: f64, p: [f64; 3]) -> (f64, f64) {
+    let g = p.map(|x| q * x.abs().powf(q - 1.0) * x.signum());
+    let hd = p.map(|x| q * (q - 1.0) * x.abs().powf(q - 2.0));
+    let gn = dot(g, g).sqrt();
+    let n = g.map(|v| v / gn);
+    let e = if n[0].abs() <= n[1].abs() && n[0].abs() <= n[2].abs() { [1.0, 0.0, 0.0] } else if n[1].abs() <= n[2].abs() { [0.0, 1.0, 0.0] } else { [0.0, 0.0, 1.0] };
+    let t1 = cross(n, e);
+    let l = dot(t1, t1).sqrt();
+    let t1 = t1.map(|v| v / l);
+    let t2 = cross(n, t1);
+    let form = |a: [f64; 3], b: [f64; 3]| (0..3).map(|i| a[i] * hd[i] * b[i]).sum::<f64>() / gn;
+    let (sa, sb, sc) = (form(t1, t1), form(t1, t2), form(t2, t2));
+    let h = 0.5 * (sa + sc);
+    let d = (0.25 * (sa - sc) * (sa - sc) + sb * sb).sqrt();
+    (h - d, h + d)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -168,6 +188,8 @@ mod tests {
         // q = 2: the unit sphere
         let (h, k) = power_surface_curvature(2.0, [0.6, 0.0, 0.8]);
         assert!((h - 1.0).abs() < 1e-14 && (k - 1.0).abs() < 1e-14);
+        let (k1, k2) = power_surface_principal(2.0, [0.6, 0.0, 0.8]);
+        assert!((k1 - 1.0).abs() < 1e-14 && (k2 - 1.0).abs() < 1e-14);
         // smooth cube eps = 0.5 (q = 4): radial formulas on a converged series vs implicit
         let co = Shape::SmoothCube { eps: 0.5 }.coefficients(60, 2.0).unwrap();
         let mut pe = PointEval::new(60);
@@ -175,6 +197,8 @@ mod tests {
             let rc = radial_curvature(&pe.eval_d2(&co.values, t, p), t, p);
             let (h, k) = power_surface_curvature(4.0, rc.point);
             assert!((rc.h - h).abs() < 1e-3 * h.abs() && (rc.k - k).abs() < 1e-3 * k.abs().max(1.0), "H {} vs {h}, K {} vs {k}", rc.h, rc.k);
+            let (k1, k2) = power_surface_principal(4.0, rc.point);
+            assert!(((k1 + k2) / 2.0 - h).abs() < 1e-12 * h.abs() && (k1 * k2 - k).abs() < 1e-12 * k.abs().max(1.0));
         }
     }
 }

@@ -27,6 +27,8 @@ pub struct InscribedSphere {
     pub center: [f64; 3],
     /// Radius (length).
     pub radius: f64,
+    /// The closest surface point to the centre (where the sphere touches the surface).
+    pub touch: [f64; 3],
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -257,7 +259,8 @@ pub fn inscribed_sphere(mesh: &Mesh, hint: [f64; 3]) -> Result<InscribedSphere> 
             best = (v, p);
         }
     }
-    Ok(InscribedSphere { center: best.1, radius: -best.0 })
+    let (d, touch) = sd.query(best.1);
+    Ok(InscribedSphere { center: best.1, radius: d, touch })
 }
 
 /// Minimises `f` from `p0` with an initial simplex of size `step`, restarting at the optimum

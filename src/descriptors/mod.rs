@@ -162,13 +162,12 @@ pub fn describe_sh(c: &Coeffs, opt: &ShOptions) -> Result<Descriptors> {
     let gmv = mass_properties(&gm).volume;
     let hull = hull::convex_hull(&gm.positions)?;
     let mut ins = inscribed::inscribed_sphere(&gm, mp.centroid)?;
-    // refine: the distance from the centre to the series itself, from the nearest grid node
-    let nearest = (0..s.curv.len())
-        .min_by(|&i, &j| dist2(s.curv[i].point, ins.center).total_cmp(&dist2(s.curv[j].point, ins.center)))
-        .unwrap_or(0);
-    let (jn, kn) = (nearest / s.grid.nlon, nearest % s.grid.nlon);
+    // refine: the distance from the centre to the series itself, Gauss–Newton from the
+    // direction of the polyhedron's closest point (the surface is star-shaped about the origin)
+    let t = ins.touch;
+    let (th, ph) = (t[1].atan2(t[0]), (t[2] / (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt()).clamp(-1.0, 1.0).acos());
     let mut pe = PointEval::new(c.lmax());
-    ins.radius = ins.radius.min(sh_integrals::refine_distance(&mut pe, c, ins.center, s.grid.theta(kn), s.grid.phi(jn)));
+    ins.radius = sh_integrals::refine_distance(&mut pe, c, ins.center, th, ph);
     let k2: Vec<f64> = s.curv.iter().map(|v| v.k2).collect();
     let ih: f64 = s.curv.iter().zip(&s.area_weight).map(|(v, a)| v.h * a).sum();
     let ik: f64 = s.curv.iter().zip(&s.area_weight).map(|(v, a)| v.k * a).sum();
@@ -243,8 +242,4 @@ pub fn check_closed(mesh: &Mesh) -> Result<()> {
         }
     }
     Ok(())
-}
-
-fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
-    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)
 }
