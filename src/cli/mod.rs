@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 
 pub mod batch;
+pub mod convergence;
 pub mod describe;
 pub mod quadrature;
 
@@ -21,6 +22,8 @@ enum Command {
     Quadrature(quadrature::QuadratureArgs),
     /// Shape descriptors (thesis ch. 3) of meshes or SH forms, one CSV row per grain.
     Describe(describe::DescribeArgs),
+    /// Relative errors of SH descriptors against the mesh or an analytic shape as lmax grows.
+    Convergence(convergence::ConvergenceArgs),
 }
 
 /// Runs the command line; returns the process exit code.
@@ -29,5 +32,6 @@ pub fn main() -> i32 {
     match cli.command {
         Command::Quadrature(a) => quadrature::run(a),
         Command::Describe(a) => describe::run(a),
+        Command::Convergence(a) => convergence::run(a),
     }
 }

@@ -430,7 +430,7 @@ fn fdot57_volume_area_and_gauss_bonnet_match_nist() {
         let num = |i: usize| f[i].parse::<f64>().unwrap();
         let (name, v, s, nnn, gb) = (f[0], num(7), num(8), num(12) as usize, num(13));
         let c = shgrain::io::anm::read_anm(&dir.join(name)).unwrap().truncated(nnn);
-        let surf = ShSurface::new(&c, ShQuadrature::for_lmax(nnn, 4.0).unwrap()).unwrap();
+        let surf = ShSurface::new(&c, ShQuadrature::for_lmax(nnn, 12.0).unwrap()).unwrap();
         let vol = surf.mass_properties().volume;
         let area = surf.area();
         let ik: f64 = surf.curv.iter().zip(&surf.area_weight).map(|(k, w)| k.k * w).sum::<f64>() / (4.0 * PI);
@@ -456,10 +456,10 @@ fn fdot57_volume_area_and_gauss_bonnet_match_nist() {
     eprintln!("fdot57: {} of 95 Gauss–Bonnet values differ from NIST's by ≥ 1e-2: {bad_gb:?}", bad_gb.len());
     // NIST's column scatters by up to ±5% around the exact value 1 (Gauss–Bonnet for a
     // regular radial surface): it is a coarse quadrature, not a reference to 1e-2. Ours, on the
-    // oversampled grid, is within 1e-2 of 1 for most grains; the rest have sharp ridges
-    // (huge |K| on a few nodes) that the default grid under-resolves (docs/desc.md).
+    // grid of oversampling 12, is within 1e-2 of 1 for 93 grains; the rest have sharp ridges
+    // (huge |K| on a few nodes: H-00001, L-00002) that even this grid under-resolves.
     eprintln!("fdot57: Gauss–Bonnet within 1e-2 of 1: {gb_near_one}/95; within 5e-2 of NIST: {gb_near_nist}/95");
-    assert!(gb_near_one >= 75 && gb_near_nist >= 90, "{gb_near_one} {gb_near_nist}");
+    assert!(gb_near_one >= 93 && gb_near_nist >= 90, "{gb_near_one} {gb_near_nist}");
 }
 
 #[test]
