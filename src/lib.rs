@@ -15,6 +15,8 @@
 //! * [`reconstruct`]: coefficients → closed triangle mesh.
 //! * [`stats`]: population statistics: size/shape normalisation, PCA, clustering,
 //!   hypothesis tests, manufactured populations.
+//! * [`descriptors`]: shape descriptors of meshes and SH forms (chapter 3): volume, area,
+//!   inertia, equivalent ellipsoid, sphericity, convexity, curvatures, inscribed sphere, roundness.
 //! * [`io`]: the only code that reads or writes files.
 //!
 //! ## Rules
@@ -23,6 +25,7 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod descriptors;
 pub mod mesh;
 pub mod sh;
 pub mod stats;

@@ -7,3 +7,4 @@ mod common;
 mod core;
 mod io;
 mod stats;
+mod desc;

@@ -11,6 +11,8 @@ pub mod common;
 pub mod convert;
 pub mod demo;
 pub mod fit;
+pub mod convergence;
+pub mod describe;
 pub mod quadrature;
 pub mod reconstruct;
 pub mod spectrum;
@@ -47,6 +49,10 @@ enum Command {
     Manufacture(manufacture::ManufactureArgs),
     /// Population statistics: PCA, clustering (Nc 1..8), normality and independence tests.
     Analyze(analyze::AnalyzeArgs),
+    /// Shape descriptors (thesis ch. 3) of meshes or SH forms, one CSV row per grain.
+    Describe(describe::DescribeArgs),
+    /// Relative errors of SH descriptors against the mesh or an analytic shape as lmax grows.
+    Convergence(convergence::ConvergenceArgs),
 }
 
 /// Runs the command line; returns the process exit code.
@@ -63,5 +69,7 @@ pub fn main() -> i32 {
         Command::Triage(a) => triage::run(a),
         Command::Manufacture(a) => manufacture::run(a),
         Command::Analyze(a) => analyze::run(a),
+        Command::Describe(a) => describe::run(a),
+        Command::Convergence(a) => convergence::run(a),
     }
 }
