@@ -5,7 +5,8 @@
 //!
 //! ## What it computes, by module
 //! * [`mesh`]: the triangle-mesh type, exact mass properties ([`mesh::mass`]), geodesic
-//!   spheres ([`mesh::sphere`]).
+//!   spheres ([`mesh::sphere`]), exact welding ([`mesh::weld`]), topology ([`mesh::topology`]),
+//!   triage and the outer shell of scanned grains ([`mesh::triage`]).
 //! * [`frame`]: the principal frame of a grain (centroid, inertia axes, a < b < c along
 //!   x, y, z) and the equivalent-ellipsoid semi-axes.
 //! * [`sh`]: real orthonormal SH conventions and coefficient sets, Legendre recurrences,
@@ -13,7 +14,7 @@
 //! * [`raycast`]: the radial function r(θ, φ) of a mesh by ray casting from the centroid.
 //! * [`fit`]: mesh → principal frame → r(θ, φ) → coefficients.
 //! * [`reconstruct`]: coefficients → closed triangle mesh.
-//! * [`io`]: the only code that reads or writes files.
+//! * [`io`]: the only code that reads or writes files (mesh formats: [`io::mesh`]).
 //!
 //! ## Rules
 //! Everything outside [`io`] takes and returns in-memory values (no I/O). Units are those of

@@ -156,10 +156,9 @@ pub fn decode_mesh(bytes: &[u8], format: MeshFormat, base: Option<&Path>, opts: 
     Ok(ReadMesh { mesh, format, binary_stl, fan_triangulated })
 }
 
-/// Writes a mesh in the format of the extension of `path` (binary STL, OBJ, binary
-/// little-endian PLY, or GLB for `.glb`/`.gltf`... see below), atomically.
-///
-/// `.gltf` output is refused (write `.glb`, one self-contained file).
+/// Writes a mesh in the format of the extension of `path` (`.stl` binary STL, `.obj`,
+/// `.ply` binary little-endian, `.glb`), atomically. `.gltf` output is refused (write `.glb`,
+/// one self-contained file). STL and GLB round positions to `f32`; OBJ and PLY keep `f64`.
 ///
 /// # Errors
 /// [`Error::Param`] for an unknown extension or `.gltf`; [`Error::Mesh`] for an invalid mesh
