@@ -51,7 +51,13 @@ pub fn read_gltf(bytes: &[u8], base: Option<&Path>) -> Result<Mesh> {
     Ok(out)
 }
 
-fn visit(n: &gltf::Node, parent: &[[f64; 4]; 4], bufs: &[gltf::buffer::Data], out: &mut Mesh, depth: usize) -> Result<()> {
+fn visit(
+    n: &gltf::Node,
+    parent: &[[f64; 4]; 4],
+    bufs: &[gltf::buffer::Data],
+    out: &mut Mesh,
+    depth: usize,
+) -> Result<()> {
     if depth > 256 {
         return Err(Error::Parse("glTF: node hierarchy deeper than 256 (a cycle?)".into()));
     }

@@ -30,6 +30,8 @@ pub fn read_obj(bytes: &[u8], triangulate_polygons: bool) -> Result<ObjMesh> {
     if bytes.is_empty() {
         return Err(Error::Parse("empty file (0 bytes)".into()));
     }
+    // `..Default::default()` covers the fields that exist only with some tobj features
+    #[allow(clippy::needless_update)]
     let opts = tobj::LoadOptions {
         triangulate: false,
         single_index: false,

@@ -125,7 +125,11 @@ impl<'a> Reader<'a> {
             let t = self.token()?;
             let bad = || Error::Parse(format!("PLY: line {}: `{t}` is not a number", self.line));
             // a `float` value is the f32 nearest to the decimal, as a binary file would hold it
-            let v: f64 = if s == Scalar::F32 { t.parse::<f32>().map_err(|_| bad())? as f64 } else { t.parse().map_err(|_| bad())? };
+            let v: f64 = if s == Scalar::F32 {
+                t.parse::<f32>().map_err(|_| bad())? as f64
+            } else {
+                t.parse().map_err(|_| bad())?
+            };
             return Ok(v);
         }
         let n = s.size();
@@ -235,13 +239,16 @@ pub fn read_ply(bytes: &[u8], opts: &PlyOptions) -> Result<PlyMesh> {
         .iter()
         .position(|e| e.name == "vertex")
         .ok_or_else(|| Error::Parse("PLY: no `vertex` element".into()))?;
-    let fi = elements.iter().position(|e| e.name == "face").ok_or_else(|| Error::Parse("PLY: no `face` element".into()))?;
+    let fi =
+        elements.iter().position(|e| e.name == "face").ok_or_else(|| Error::Parse("PLY: no `face` element".into()))?;
     let xyz: Vec<usize> = ["x", "y", "z"]
         .iter()
         .map(|n| {
-            elements[vi].props.iter().position(|p| matches!(p, Prop::Scalar(m, _) if m == n)).ok_or_else(|| {
-                Error::Parse(format!("PLY: the vertex element has no scalar property `{n}`"))
-            })
+            elements[vi]
+                .props
+                .iter()
+                .position(|p| matches!(p, Prop::Scalar(m, _) if m == n))
+                .ok_or_else(|| Error::Parse(format!("PLY: the vertex element has no scalar property `{n}`")))
         })
         .collect::<Result<_>>()?;
     let list = elements[fi]
@@ -361,7 +368,8 @@ pub fn write_ply(w: &mut dyn Write, mesh: &Mesh) -> Result<()> {
 mod tests {
     use super::*;
 
-    const ASCII_QUAD: &str = "ply\nformat ascii 1.0\ncomment a unit square\nelement vertex 4\nproperty float x\nproperty float y\n\
+    const ASCII_QUAD: &str =
+        "ply\nformat ascii 1.0\ncomment a unit square\nelement vertex 4\nproperty float x\nproperty float y\n\
 property float z\nproperty uchar red\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n\
 0 0 0 255\n1 0 0 255\n1 1 0 255\n0 1 0 255\n4 0 1 2 3\n";
 

@@ -137,6 +137,7 @@ fn first_non_finite(soup: &Soup) -> Option<(usize, usize)> {
 /// [`Error::Parse`] naming the line of the first unexpected token, unreadable number,
 /// loop that is not a triangle, missing `endsolid`, or NaN/infinite coordinate (with the
 /// vertex number); a file with no facet at all.
+#[allow(clippy::needless_range_loop)] // k and c also number the vertex in messages
 pub fn read_stl_ascii_soup(bytes: &[u8]) -> Result<Soup> {
     let text = std::str::from_utf8(bytes).map_err(|e| {
         let line = bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count() + 1;
@@ -148,9 +149,10 @@ pub fn read_stl_ascii_soup(bytes: &[u8]) -> Result<Soup> {
     let last_line = text.lines().count().max(1);
     let mut i = 0usize;
     fn take<'a>(toks: &[(usize, &'a str)], i: &mut usize, last_line: usize, what: &str) -> Result<(usize, &'a str)> {
-        let r = toks.get(*i).copied().ok_or_else(|| {
-            Error::Parse(format!("ASCII STL: line {last_line}: file ends where {what} was expected"))
-        });
+        let r = toks
+            .get(*i)
+            .copied()
+            .ok_or_else(|| Error::Parse(format!("ASCII STL: line {last_line}: file ends where {what} was expected")));
         *i += 1;
         r
     }

@@ -134,9 +134,11 @@ impl EdgeTable {
     pub fn n_inconsistent(&self) -> usize {
         self.edges
             .iter()
-            .filter(|e| e.count == 2 && {
-                let s = self.sides_of(e);
-                s[0].forward == s[1].forward
+            .filter(|e| {
+                e.count == 2 && {
+                    let s = self.sides_of(e);
+                    s[0].forward == s[1].forward
+                }
             })
             .count()
     }
@@ -438,7 +440,10 @@ mod tests {
 
     #[test]
     fn zero_area_without_repeated_index() {
-        let m = Mesh { positions: vec![[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 1.0, 0.0]], triangles: vec![[0, 1, 2], [0, 1, 3]] };
+        let m = Mesh {
+            positions: vec![[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            triangles: vec![[0, 1, 2], [0, 1, 3]],
+        };
         assert_eq!(degenerate_faces(&m, 0.0), vec![true, false]);
     }
 

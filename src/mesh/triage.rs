@@ -374,8 +374,9 @@ fn degenerate_pieces(mesh: &Mesh, deg: &[bool]) -> Vec<SetAside> {
         }
     }
     let (labels, n) = super::topology::label(mesh.triangles.len(), |f| uf.find(mesh.triangles[f][0]), |f| deg[f]);
-    let mut out: Vec<SetAside> =
-        (0..n).map(|_| SetAside { kind: PartKind::DegenerateFaces, faces: Vec::new(), closed: false, volume: 0.0 }).collect();
+    let mut out: Vec<SetAside> = (0..n)
+        .map(|_| SetAside { kind: PartKind::DegenerateFaces, faces: Vec::new(), closed: false, volume: 0.0 })
+        .collect();
     for (f, &l) in labels.iter().enumerate() {
         if l != u32::MAX {
             out[l as usize].faces.push(f as u32);
@@ -423,8 +424,15 @@ mod tests {
 
     fn add(m: &mut Mesh, b: &Mesh, scale: f64, off: [f64; 3], flip: bool) {
         let o = m.positions.len() as u32;
-        m.positions.extend(b.positions.iter().map(|p| [scale * p[0] + off[0], scale * p[1] + off[1], scale * p[2] + off[2]]));
-        m.triangles.extend(b.triangles.iter().map(|t| if flip { [t[0] + o, t[2] + o, t[1] + o] } else { [t[0] + o, t[1] + o, t[2] + o] }));
+        m.positions
+            .extend(b.positions.iter().map(|p| [scale * p[0] + off[0], scale * p[1] + off[1], scale * p[2] + off[2]]));
+        m.triangles.extend(b.triangles.iter().map(|t| {
+            if flip {
+                [t[0] + o, t[2] + o, t[1] + o]
+            } else {
+                [t[0] + o, t[1] + o, t[2] + o]
+            }
+        }));
     }
 
     #[test]

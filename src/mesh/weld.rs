@@ -229,7 +229,8 @@ mod tests {
     fn welding_is_exact_not_approximate() {
         let a = 1.0f32;
         let b = f32::from_bits(a.to_bits() + 1); // one ulp apart: must stay two vertices
-        let soup = vec![[[a, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [[b, 0.0, 0.0], [0.0, 1.0, 0.0], [-0.0, 0.0, 1.0]]];
+        let soup =
+            vec![[[a, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [[b, 0.0, 0.0], [0.0, 1.0, 0.0], [-0.0, 0.0, 1.0]]];
         let m = weld_exact(&soup);
         assert_eq!(m.positions.len(), 4, "{:?}", m.positions);
         assert_eq!(m.triangles[1], [3, 1, 2], "-0.0 welds with +0.0, the 1-ulp neighbour does not");

@@ -2,12 +2,12 @@
 //! and the `triage` command on a batch with bad files.
 
 use crate::common::{shared_data, shgrain_bin};
+use shgrain::io::mesh::{decode_mesh, MeshFormat};
 use shgrain::io::mesh::{read_mesh, read_mesh_with, write_mesh, ReadOptions};
 use shgrain::mesh::mass::mass_properties;
+use shgrain::mesh::sphere::geodesic_sphere;
 use shgrain::mesh::topology::EdgeTable;
 use shgrain::mesh::triage::{outer_shell, triage, PartKind, TriageRules, Verdict};
-use shgrain::io::mesh::{decode_mesh, MeshFormat};
-use shgrain::mesh::sphere::geodesic_sphere;
 use shgrain::mesh::weld::{weld_exact, weld_indexed};
 use shgrain::Mesh;
 use std::path::Path;
@@ -75,9 +75,10 @@ fn binary_stl_with_ascii_looking_headers_and_ascii_stl() {
     let d = tempfile::tempdir().unwrap();
     let m = f32_mesh();
     let s = soup(&m);
-    for (i, h) in [&b"solid shgrain (binary, despite the header)"[..], b"COLOR=\x7f\x7f\x7f MATERIAL=\x7f\x7f\x7f", b"solid"]
-        .iter()
-        .enumerate()
+    for (i, h) in
+        [&b"solid shgrain (binary, despite the header)"[..], b"COLOR=\x7f\x7f\x7f MATERIAL=\x7f\x7f\x7f", b"solid"]
+            .iter()
+            .enumerate()
     {
         let p = d.path().join(format!("h{i}.stl"));
         std::fs::write(&p, bin_stl(h, &s)).unwrap();
@@ -190,10 +191,22 @@ fn bad_inputs_give_clear_errors() {
         ("truncated.stl", good[..good.len() - 20].to_vec(), vec!["truncated binary STL", "ends inside triangle"]),
         ("short.stl", good[..50].to_vec(), vec!["truncated binary STL: 50 bytes"]),
         ("count.stl", wrong_count, vec!["face count disagrees with the file size"]),
-        ("garbage.stl", ascii_ok.replace("outer loop", "outer lop").into_bytes(), vec!["line 3", "expected `loop`, found `lop`"]),
-        ("garbage2.stl", b"solid x\nthis is not an STL file\n".to_vec(), vec!["line 2", "expected `facet` or `endsolid`"]),
+        (
+            "garbage.stl",
+            ascii_ok.replace("outer loop", "outer lop").into_bytes(),
+            vec!["line 3", "expected `loop`, found `lop`"],
+        ),
+        (
+            "garbage2.stl",
+            b"solid x\nthis is not an STL file\n".to_vec(),
+            vec!["line 2", "expected `facet` or `endsolid`"],
+        ),
         ("nan.stl", bin_stl(b"", &nan), vec!["vertex 13 (triangle 4, corner 1)", "non-finite"]),
-        ("inf.stl", ascii_ok.replace("vertex 1 0 0", "vertex 1 inf 0").into_bytes(), vec!["line 5", "vertex 1", "non-finite"]),
+        (
+            "inf.stl",
+            ascii_ok.replace("vertex 1 0 0", "vertex 1 inf 0").into_bytes(),
+            vec!["line 5", "vertex 1", "non-finite"],
+        ),
         ("empty.stl", vec![], vec!["empty file"]),
         ("empty.ply", vec![], vec!["empty file"]),
         ("empty.obj", vec![], vec!["empty file"]),
@@ -261,7 +274,12 @@ fn triage_command_keeps_going_past_bad_files() {
     inside_out.flip();
     let mut open = m.clone();
     open.triangles.pop();
-    let files = [("good.stl", Some(m.clone())), ("inverted.ply", Some(inside_out)), ("open.obj", Some(open)), ("good.glb", Some(m))];
+    let files = [
+        ("good.stl", Some(m.clone())),
+        ("inverted.ply", Some(inside_out)),
+        ("open.obj", Some(open)),
+        ("good.glb", Some(m)),
+    ];
     let mut args: Vec<String> = vec!["triage".into()];
     for (n, mesh) in &files {
         let p = d.path().join(n);
@@ -308,7 +326,8 @@ fn triage_command_on_the_stones() {
     let d = tempfile::tempdir().unwrap();
     let csv = d.path().join("stones.csv");
     let files: Vec<String> = (1..=5).map(|k| dir.join(format!("stone-{k}.stl")).display().to_string()).collect();
-    let out = std::process::Command::new(shgrain_bin()).arg("triage").args(&files).arg("-o").arg(&csv).output().unwrap();
+    let out =
+        std::process::Command::new(shgrain_bin()).arg("triage").args(&files).arg("-o").arg(&csv).output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(0), "{stdout} {}", String::from_utf8_lossy(&out.stderr));
     assert!(stdout.contains("| usable    |      5 |"), "{stdout}");
