@@ -371,4 +371,17 @@ mod tests {
         let e = read_stl_soup(&binary(b"", &t)).unwrap_err().to_string();
         assert!(e.contains("vertex 5 (triangle 1, corner 2)"), "{e}");
     }
+
+    #[test]
+    fn ascii_with_several_solids_and_names() {
+        let one = "solid a b c\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid a b c\n";
+        let two = format!("{one}{}", one.replace("vertex 1 0 0", "vertex 2 0 0"));
+        let s = read_stl_soup(two.as_bytes()).unwrap();
+        assert_eq!(s.len(), 2);
+        assert_eq!(s[1][1], [2.0, 0.0, 0.0]);
+        let e = read_stl_soup(format!("{one}garbage").as_bytes()).unwrap_err().to_string();
+        assert!(e.contains("line 10") && e.contains("expected `solid`"), "{e}");
+        let e = read_stl_soup(one.replace("endloop", "vertex 1 1 1\nendloop").as_bytes()).unwrap_err().to_string();
+        assert!(e.contains("more than three vertices"), "{e}");
+    }
 }

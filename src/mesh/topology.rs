@@ -280,6 +280,11 @@ impl ComponentInfo {
     pub fn consistent(&self) -> bool {
         self.inconsistent_edges == 0
     }
+    /// Closed, consistently oriented and of positive signed volume: the triangles are
+    /// counter-clockwise seen from outside.
+    pub fn outward(&self) -> bool {
+        self.closed() && self.consistent() && self.signed_volume > 0.0
+    }
 }
 
 /// Per-component facts for the labelling of [`edge_components`]; `table` may hold sides of
@@ -411,7 +416,7 @@ mod tests {
         let (l, n) = edge_components(&m, &t, |_| true);
         assert_eq!(n, 1);
         let info = component_info(&m, &t, &l, n);
-        assert!(info[0].closed() && info[0].consistent());
+        assert!(info[0].closed() && info[0].consistent() && info[0].outward());
         assert!((info[0].signed_volume - 1.0 / 6.0).abs() < 1e-15);
         assert!((winding_number(&m, &info[0].faces, [0.1, 0.1, 0.1]) - 1.0).abs() < 1e-12);
         assert!(winding_number(&m, &info[0].faces, [2.0, 0.1, 0.1]).abs() < 1e-12);
@@ -460,6 +465,7 @@ mod tests {
         let info = component_info(&a, &t, &l, n);
         let vol_a: f64 = crate::mesh::mass::mass_properties(&geodesic_sphere(6)).volume;
         assert!((info[0].signed_volume - vol_a).abs() < 1e-12 * vol_a);
+        assert!(info[0].outward() && !info[1].outward(), "the second sphere is inside-out");
         let vol_b = crate::mesh::mass::mass_properties(&b0).volume * 0.125;
         assert!((info[1].signed_volume + vol_b).abs() < 1e-12 * vol_b);
         assert_eq!(info[0].faces.len(), 20 * 36);

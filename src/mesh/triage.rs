@@ -506,4 +506,19 @@ mod tests {
         let r = triage(&open, &TriageRules::default());
         assert!(r.reason.contains("3 boundary edges"), "{}", r.reason);
     }
+
+    #[test]
+    fn invalid_or_empty_meshes_are_defective_not_panics() {
+        let bad = Mesh { positions: vec![[0.0; 3], [1.0, 0.0, 0.0]], triangles: vec![[0, 1, 5]] };
+        let r = triage(&bad, &TriageRules::default());
+        assert_eq!(r.verdict, Verdict::Defective);
+        assert!(r.reason.contains("indexes past the 2 vertices"), "{}", r.reason);
+        assert!(outer_shell(&bad, &TriageRules::default()).is_err());
+        let r = triage(&Mesh::default(), &TriageRules::default());
+        assert!(r.reason.contains("no triangles"), "{}", r.reason);
+        let only_degenerate = Mesh { positions: vec![[0.0; 3], [1.0, 0.0, 0.0]], triangles: vec![[0, 1, 0]] };
+        let r = triage(&only_degenerate, &TriageRules::default());
+        assert!(r.reason.contains("all 1 faces are degenerate"), "{}", r.reason);
+        assert_eq!(r.count(PartKind::DegenerateFaces), 1);
+    }
 }

@@ -270,4 +270,32 @@ mod tests {
         assert_eq!(w.positions, vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
         assert_eq!(w.triangles, vec![[0, 1, 2], [0, 2, 1]]);
     }
+
+    proptest::proptest! {
+        /// Against a BTreeSet of bit patterns (an independent exact set): as many vertices as
+        /// distinct corners, every corner mapped to its own position, first-appearance order.
+        #[test]
+        fn weld_matches_a_set_of_bit_patterns(picks in proptest::collection::vec((0usize..40, 0usize..40, 0usize..40), 1..200)) {
+            let pool: Vec<[f32; 3]> = (0..40).map(|i| [(i % 7) as f32 * 0.5, (i / 7) as f32 - 2.0, if i % 5 == 0 { -0.0 } else { i as f32 }]).collect();
+            let soup: Vec<[[f32; 3]; 3]> = picks.iter().map(|&(a, b, c)| [pool[a], pool[b], pool[c]]).collect();
+            let m = weld_exact(&soup);
+            let mut seen = std::collections::BTreeSet::new();
+            let mut order = Vec::new();
+            for p in soup.iter().flatten() {
+                let k = p.map(|x| if x == 0.0 { 0u32 } else { x.to_bits() });
+                if seen.insert(k) {
+                    order.push(k);
+                }
+            }
+            proptest::prop_assert_eq!(m.positions.len(), order.len());
+            for (v, k) in m.positions.iter().zip(&order) {
+                proptest::prop_assert_eq!(v.map(|x| (x as f32).to_bits()), *k);
+            }
+            for (f, t) in m.triangles.iter().enumerate() {
+                for c in 0..3 {
+                    proptest::prop_assert_eq!(m.positions[t[c] as usize], soup[f][c].map(|x| if x == 0.0 { 0.0 } else { x as f64 }));
+                }
+            }
+        }
+    }
 }
