@@ -137,6 +137,7 @@ fn first_non_finite(soup: &Soup) -> Option<(usize, usize)> {
 /// [`Error::Parse`] naming the line of the first unexpected token, unreadable number,
 /// loop that is not a triangle, missing `endsolid`, or NaN/infinite coordinate (with the
 /// vertex number); a file with no facet at all.
+#[allow(clippy::needless_range_loop)] // k and c also number the vertex in messages
 pub fn read_stl_ascii_soup(bytes: &[u8]) -> Result<Soup> {
     let text = std::str::from_utf8(bytes).map_err(|e| {
         let line = bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count() + 1;
@@ -148,9 +149,10 @@ pub fn read_stl_ascii_soup(bytes: &[u8]) -> Result<Soup> {
     let last_line = text.lines().count().max(1);
     let mut i = 0usize;
     fn take<'a>(toks: &[(usize, &'a str)], i: &mut usize, last_line: usize, what: &str) -> Result<(usize, &'a str)> {
-        let r = toks.get(*i).copied().ok_or_else(|| {
-            Error::Parse(format!("ASCII STL: line {last_line}: file ends where {what} was expected"))
-        });
+        let r = toks
+            .get(*i)
+            .copied()
+            .ok_or_else(|| Error::Parse(format!("ASCII STL: line {last_line}: file ends where {what} was expected")));
         *i += 1;
         r
     }
@@ -368,5 +370,18 @@ mod tests {
         t[1][2][1] = f32::INFINITY;
         let e = read_stl_soup(&binary(b"", &t)).unwrap_err().to_string();
         assert!(e.contains("vertex 5 (triangle 1, corner 2)"), "{e}");
+    }
+
+    #[test]
+    fn ascii_with_several_solids_and_names() {
+        let one = "solid a b c\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid a b c\n";
+        let two = format!("{one}{}", one.replace("vertex 1 0 0", "vertex 2 0 0"));
+        let s = read_stl_soup(two.as_bytes()).unwrap();
+        assert_eq!(s.len(), 2);
+        assert_eq!(s[1][1], [2.0, 0.0, 0.0]);
+        let e = read_stl_soup(format!("{one}garbage").as_bytes()).unwrap_err().to_string();
+        assert!(e.contains("line 10") && e.contains("expected `solid`"), "{e}");
+        let e = read_stl_soup(one.replace("endloop", "vertex 1 1 1\nendloop").as_bytes()).unwrap_err().to_string();
+        assert!(e.contains("more than three vertices"), "{e}");
     }
 }

@@ -374,8 +374,9 @@ fn degenerate_pieces(mesh: &Mesh, deg: &[bool]) -> Vec<SetAside> {
         }
     }
     let (labels, n) = super::topology::label(mesh.triangles.len(), |f| uf.find(mesh.triangles[f][0]), |f| deg[f]);
-    let mut out: Vec<SetAside> =
-        (0..n).map(|_| SetAside { kind: PartKind::DegenerateFaces, faces: Vec::new(), closed: false, volume: 0.0 }).collect();
+    let mut out: Vec<SetAside> = (0..n)
+        .map(|_| SetAside { kind: PartKind::DegenerateFaces, faces: Vec::new(), closed: false, volume: 0.0 })
+        .collect();
     for (f, &l) in labels.iter().enumerate() {
         if l != u32::MAX {
             out[l as usize].faces.push(f as u32);
@@ -423,8 +424,15 @@ mod tests {
 
     fn add(m: &mut Mesh, b: &Mesh, scale: f64, off: [f64; 3], flip: bool) {
         let o = m.positions.len() as u32;
-        m.positions.extend(b.positions.iter().map(|p| [scale * p[0] + off[0], scale * p[1] + off[1], scale * p[2] + off[2]]));
-        m.triangles.extend(b.triangles.iter().map(|t| if flip { [t[0] + o, t[2] + o, t[1] + o] } else { [t[0] + o, t[1] + o, t[2] + o] }));
+        m.positions
+            .extend(b.positions.iter().map(|p| [scale * p[0] + off[0], scale * p[1] + off[1], scale * p[2] + off[2]]));
+        m.triangles.extend(b.triangles.iter().map(|t| {
+            if flip {
+                [t[0] + o, t[2] + o, t[1] + o]
+            } else {
+                [t[0] + o, t[1] + o, t[2] + o]
+            }
+        }));
     }
 
     #[test]
@@ -497,5 +505,20 @@ mod tests {
         open.triangles.pop();
         let r = triage(&open, &TriageRules::default());
         assert!(r.reason.contains("3 boundary edges"), "{}", r.reason);
+    }
+
+    #[test]
+    fn invalid_or_empty_meshes_are_defective_not_panics() {
+        let bad = Mesh { positions: vec![[0.0; 3], [1.0, 0.0, 0.0]], triangles: vec![[0, 1, 5]] };
+        let r = triage(&bad, &TriageRules::default());
+        assert_eq!(r.verdict, Verdict::Defective);
+        assert!(r.reason.contains("indexes past the 2 vertices"), "{}", r.reason);
+        assert!(outer_shell(&bad, &TriageRules::default()).is_err());
+        let r = triage(&Mesh::default(), &TriageRules::default());
+        assert!(r.reason.contains("no triangles"), "{}", r.reason);
+        let only_degenerate = Mesh { positions: vec![[0.0; 3], [1.0, 0.0, 0.0]], triangles: vec![[0, 1, 0]] };
+        let r = triage(&only_degenerate, &TriageRules::default());
+        assert!(r.reason.contains("all 1 faces are degenerate"), "{}", r.reason);
+        assert_eq!(r.count(PartKind::DegenerateFaces), 1);
     }
 }
