@@ -105,13 +105,17 @@ fn summary(a: &Analysis, input: &str, lmax: usize) -> String {
 }
 
 type PlotResult = std::result::Result<(), Box<dyn std::error::Error>>;
+/// A panel: title and its (points, colour) lines.
+type Panel<'a> = (&'a str, Vec<(Vec<(f64, f64)>, RGBColor)>);
+/// A plot file and the function drawing it.
+type PlotJob<'a> = (&'a str, Box<dyn Fn(&Path) -> PlotResult + 'a>);
 
 fn plot_pca(a: &Analysis, path: &Path) -> PlotResult {
     let cv = a.pca.cumulative_variance();
     let q = cv.len().min(40);
     let root = SVGBackend::new(path, (640, 420)).into_drawing_area();
     root.fill(&WHITE)?;
-    let lo = cv[0].min(0.9).max(0.0);
+    let lo = cv[0].clamp(0.0, 0.9);
     let mut ch = ChartBuilder::on(&root).caption("Cumulative variance CV(q)", ("sans-serif", 18)).margin(12).x_label_area_size(36).y_label_area_size(52).build_cartesian_2d(0.5f64..q as f64 + 0.5, lo..1.001f64)?;
     ch.configure_mesh().x_desc("q").y_desc("CV").draw()?;
     ch.draw_series(LineSeries::new((0..q).map(|i| ((i + 1) as f64, cv[i])), &BLUE))?;
@@ -131,7 +135,7 @@ fn plot_selection(a: &Analysis, path: &Path) -> PlotResult {
     let series = |m: Method, f: &dyn Fn(&crate::stats::selection::SelectionRow) -> Option<f64>| -> Vec<(f64, f64)> {
         a.selection.rows.iter().filter(|r| r.method == m).filter_map(|r| f(r).map(|v| (r.nc as f64, v))).collect()
     };
-    let sets: [(&str, Vec<(Vec<(f64, f64)>, RGBColor)>); 3] = [
+    let sets: [Panel; 3] = [
         ("silhouette", vec![(series(Method::KMeans, &|r| r.silhouette), BLUE), (series(Method::Gmm, &|r| r.silhouette), RED)]),
         ("average inertia (K-Means)", vec![(series(Method::KMeans, &|r| r.inertia), BLUE)]),
         ("BIC (mixture)", vec![(series(Method::Gmm, &|r| r.bic), RED)]),
@@ -239,7 +243,7 @@ fn go(a: &AnalyzeArgs) -> crate::Result<Analysis> {
     // plots: drawn into a string-free temporary then moved into place atomically
     let rel = crate::stats::normalize::split_size(&crate::stats::normalize::normalize(&c)?).1;
     let z = an.pca.project(&rel, an.m.max(2).min(an.pca.dim()))?;
-    let plots: [(&str, Box<dyn Fn(&Path) -> PlotResult>); 3] = [
+    let plots: [PlotJob; 3] = [
         ("pca.svg", Box::new(|p: &Path| plot_pca(&an, p))),
         ("selection.svg", Box::new(|p: &Path| plot_selection(&an, p))),
         ("clusters.svg", Box::new(|p: &Path| plot_clusters(&z, &an.selection.gmm_labels, p))),

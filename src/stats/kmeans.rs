@@ -132,17 +132,17 @@ fn lloyd(x: &DMatrix<f64>, mut c: DMatrix<f64>, o: &KMeansOptions, tol_abs: f64)
                 sum[(labels[j], i)] += x[(j, i)];
             }
         }
-        for kk in 0..k {
-            if cnt[kk] == 0 {
+        for (kk, ck) in cnt.iter_mut().enumerate() {
+            if *ck == 0 {
                 // an empty cluster takes the sample farthest from its centre
                 let far = (0..n).max_by(|&a, &b| sq_dist_row(x, a, &c, labels[a]).total_cmp(&sq_dist_row(x, b, &c, labels[b]))).unwrap_or(0);
                 sum.row_mut(kk).copy_from(&x.row(far));
-                cnt[kk] = 1;
+                *ck = 1;
             }
         }
         let mut newc = sum;
-        for kk in 0..k {
-            newc.row_mut(kk).scale_mut(1.0 / cnt[kk] as f64);
+        for (kk, &ck) in cnt.iter().enumerate() {
+            newc.row_mut(kk).scale_mut(1.0 / ck as f64);
         }
         let shift = (&newc - &c).norm_squared();
         c = newc;
@@ -206,9 +206,9 @@ pub fn average_inertia(x: &DMatrix<f64>, labels: &[usize]) -> Result<f64> {
             sum[(l, i)] += x[(j, i)];
         }
     }
-    for kk in 0..k {
-        if cnt[kk] > 0 {
-            sum.row_mut(kk).scale_mut(1.0 / cnt[kk] as f64);
+    for (kk, &ck) in cnt.iter().enumerate() {
+        if ck > 0 {
+            sum.row_mut(kk).scale_mut(1.0 / ck as f64);
         }
     }
     let mut per = vec![0.0; k];

@@ -182,7 +182,10 @@ fn five_families_are_recovered_by_the_mixture() {
 
 /// Appendix C's six bivariate cases (500 samples each), with the thesis's decisions at α = 5 %:
 /// (name, x, y, Spearman rejects H0, MI rejects H0).
-fn appendix_c() -> Vec<(&'static str, Vec<f64>, Vec<f64>, bool, bool)> {
+/// (name, x, y, Spearman rejects, MI rejects).
+type Case = (&'static str, Vec<f64>, Vec<f64>, bool, bool);
+
+fn appendix_c() -> Vec<Case> {
     let n = 500;
     let mut rng = ChaCha8Rng::seed_from_u64(42);
     let u = |a: f64, b: f64, r: &mut ChaCha8Rng| r.gen_range(a..b);
@@ -294,5 +297,31 @@ fn manufacture_rejects_bad_arguments() {
         let o = Command::new(bin()).args(&args).arg("-o").arg(d.path().join("x.csv")).output().unwrap();
         assert_eq!(o.status.code(), Some(2), "{args:?}");
         assert!(!d.path().join("x.csv").exists());
+    }
+}
+
+#[test]
+fn analyze_is_byte_identical_on_any_thread_count() {
+    let d = tempfile::tempdir().unwrap();
+    let csv = d.path().join("db.csv");
+    let o = Command::new(bin()).args(["manufacture", "diamond,box", "--mix", "-n", "60", "--seed", "9", "--lmax", "10", "-o"]).arg(&csv).output().unwrap();
+    assert!(o.status.success());
+    let run = |threads: &str| {
+        let out = d.path().join(format!("an{threads}"));
+        let o = Command::new(bin())
+            .env("RAYON_NUM_THREADS", threads)
+            .arg("analyze")
+            .arg(&csv)
+            .arg("-o")
+            .arg(&out)
+            .args(["--components", "4", "--mi-resamples", "19", "--nc-max", "4", "--independence-coeffs", "12"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        out
+    };
+    let (a, b) = (run("1"), run("3"));
+    for f in ["pca.csv", "selection.csv", "clusters.csv", "tests.csv", "mean.stl"] {
+        assert_eq!(std::fs::read(a.join(f)).unwrap(), std::fs::read(b.join(f)).unwrap(), "{f} differs between 1 and 3 threads");
     }
 }
