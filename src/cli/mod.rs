@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 
 pub mod analyze;
 pub mod batch;
+pub mod bench_read;
 pub mod manufacture;
 pub mod common;
 pub mod convert;
@@ -13,6 +14,7 @@ pub mod fit;
 pub mod quadrature;
 pub mod reconstruct;
 pub mod spectrum;
+pub mod triage;
 
 /// Spherical-harmonics models of grains: mesh in, SH out, statistics, virtual grains, DEM.
 #[derive(Parser, Debug)]
@@ -34,8 +36,13 @@ enum Command {
     Spectrum(spectrum::SpectrumArgs),
     /// .anm files <-> coefficient CSV.
     Convert(convert::ConvertArgs),
+    /// Benchmark floor: read (and weld) mesh files as `fit` does, nothing else.
+    #[command(hide = true)]
+    BenchRead(bench_read::BenchReadArgs),
     /// The thesis's quadrature study (Figs 2.11-2.13): errors of ||Y||^2 on element meshes.
     Quadrature(quadrature::QuadratureArgs),
+    /// Mesh triage: topology counts, orientation, set-aside parts, usable/defective (thesis Table 2.1).
+    Triage(triage::TriageArgs),
     /// Manufactured grain populations of thesis Tables 4.1-4.2 (coefficients + true parameters).
     Manufacture(manufacture::ManufactureArgs),
     /// Population statistics: PCA, clustering (Nc 1..8), normality and independence tests.
@@ -51,7 +58,9 @@ pub fn main() -> i32 {
         Command::Reconstruct(a) => reconstruct::run(a),
         Command::Spectrum(a) => spectrum::run(a),
         Command::Convert(a) => convert::run(a),
+        Command::BenchRead(a) => bench_read::run(a),
         Command::Quadrature(a) => quadrature::run(a),
+        Command::Triage(a) => triage::run(a),
         Command::Manufacture(a) => manufacture::run(a),
         Command::Analyze(a) => analyze::run(a),
     }
