@@ -42,9 +42,9 @@ fn rel(a: f64, b: f64) -> f64 {
 
 #[test]
 fn normality_tests_match_scipy() {
-    // tolerances: K² and its p to 1e-9 relative (closed forms); W to 1e-6 and its p to 1e-4
-    // relative (Royston's polynomial approximations are evaluated as scipy does, but the
-    // normal quantiles come from different inverse-CDF routines)
+    // tolerances: K² and its p to 1e-11 relative (closed forms; observed ≤ 1e-12); W to 1e-8
+    // and its p to 1e-6 relative (observed ≤ 1.4e-9 and 2.8e-7: Royston's polynomials are
+    // evaluated as scipy does, but the normal quantiles come from different routines)
     for case in goldens()["normality"].as_array().unwrap() {
         let x = vecf(&case["x"]);
         let n = case["n"].as_u64().unwrap();
@@ -52,9 +52,10 @@ fn normality_tests_match_scipy() {
         let w = shapiro_wilk(&x).unwrap();
         let (gk, gkp, gw, gwp) = (case["k2"].as_f64().unwrap(), case["k2_p"].as_f64().unwrap(), case["w"].as_f64().unwrap(), case["w_p"].as_f64().unwrap());
         println!("n={n:5} {:12}: K² {:.6e} (scipy {gk:.6e}) p {:.4e} ({gkp:.4e}); W {:.8} ({gw:.8}) p {:.4e} ({gwp:.4e})", case["kind"], k.statistic, k.p_value, w.statistic, w.p_value);
-        assert!(rel(k.statistic, gk) < 1e-9 && rel(k.p_value, gkp) < 1e-9, "K², n = {n}");
-        assert!(rel(w.statistic, gw) < 1e-6, "W, n = {n}");
-        assert!(rel(w.p_value, gwp) < 1e-4, "Shapiro p, n = {n}");
+        println!("   relative errors: K² {:.1e}, p {:.1e}, W {:.1e}, p {:.1e}", rel(k.statistic, gk), rel(k.p_value, gkp), rel(w.statistic, gw), rel(w.p_value, gwp));
+        assert!(rel(k.statistic, gk) < 1e-11 && rel(k.p_value, gkp) < 1e-11, "K², n = {n}");
+        assert!(rel(w.statistic, gw) < 1e-8, "W, n = {n}");
+        assert!(rel(w.p_value, gwp) < 1e-6, "Shapiro p, n = {n}");
     }
 }
 
