@@ -190,3 +190,28 @@ pub fn analyze(coeffs: &DMatrix<f64>, o: &AnalysisOptions) -> Result<Analysis> {
     seconds.push(("independence", t0.elapsed().as_secs_f64()));
     Ok(Analysis { n_grains: n, pca, m95, m99, m, reconstruction_loss, selection, tests, seconds })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stats::manufacture::{manufacture, Family};
+
+    #[test]
+    fn pipeline_on_two_families() {
+        let p = manufacture(&[Family::Prolate, Family::Oblate], 30, 4, 8, 2.0).unwrap();
+        let o = AnalysisOptions { mi_resamples: 9, independence_coeffs: 5, selection: SelectionOptions { nc_max: 3, ..SelectionOptions::default() }, ..AnalysisOptions::default() };
+        let a = analyze(&p.coeffs, &o).unwrap();
+        let cv = a.pca.cumulative_variance();
+        // m is the first q with CV(q) ≥ 0.95, and the loss is the discarded variance (thesis A.2)
+        assert!(cv[a.m - 1] >= 0.95 && (a.m == 1 || cv[a.m - 2] < 0.95));
+        assert!((a.reconstruction_loss - (1.0 - cv[a.m - 1]) * a.pca.total_variance()).abs() < 1e-12 * a.pca.total_variance());
+        assert!(a.m95 <= a.m99);
+        assert_eq!(a.selection.gmm_nc, 2);
+        // one normality row pair per coefficient; Spearman and MI rows for ĉ1..ĉ5 on all + 2 clusters
+        let d = crate::sh::n_coeffs(8);
+        assert_eq!(a.tests.iter().filter(|r| r.test == "shapiro").count(), d);
+        assert_eq!(a.tests.iter().filter(|r| r.test == "mi").count(), 5 * 3);
+        assert_eq!(a.tests.iter().filter(|r| r.test == "spearman" && r.subset == "gmm1").count(), 5);
+        assert!(analyze(&p.coeffs.rows(0, 1).into_owned(), &o).is_err());
+    }
+}
