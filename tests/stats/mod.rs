@@ -42,9 +42,9 @@ fn rel(a: f64, b: f64) -> f64 {
 
 #[test]
 fn normality_tests_match_scipy() {
-    // tolerances: K² and its p to 1e-9 relative (closed forms); W to 1e-6 and its p to 1e-4
-    // relative (Royston's polynomial approximations are evaluated as scipy does, but the
-    // normal quantiles come from different inverse-CDF routines)
+    // tolerances: K² and its p to 1e-11 relative (closed forms; observed ≤ 1e-12); W to 1e-8
+    // and its p to 1e-6 relative (observed ≤ 1.4e-9 and 2.8e-7: Royston's polynomials are
+    // evaluated as scipy does, but the normal quantiles come from different routines)
     for case in goldens()["normality"].as_array().unwrap() {
         let x = vecf(&case["x"]);
         let n = case["n"].as_u64().unwrap();
@@ -52,9 +52,10 @@ fn normality_tests_match_scipy() {
         let w = shapiro_wilk(&x).unwrap();
         let (gk, gkp, gw, gwp) = (case["k2"].as_f64().unwrap(), case["k2_p"].as_f64().unwrap(), case["w"].as_f64().unwrap(), case["w_p"].as_f64().unwrap());
         println!("n={n:5} {:12}: K² {:.6e} (scipy {gk:.6e}) p {:.4e} ({gkp:.4e}); W {:.8} ({gw:.8}) p {:.4e} ({gwp:.4e})", case["kind"], k.statistic, k.p_value, w.statistic, w.p_value);
-        assert!(rel(k.statistic, gk) < 1e-9 && rel(k.p_value, gkp) < 1e-9, "K², n = {n}");
-        assert!(rel(w.statistic, gw) < 1e-6, "W, n = {n}");
-        assert!(rel(w.p_value, gwp) < 1e-4, "Shapiro p, n = {n}");
+        println!("   relative errors: K² {:.1e}, p {:.1e}, W {:.1e}, p {:.1e}", rel(k.statistic, gk), rel(k.p_value, gkp), rel(w.statistic, gw), rel(w.p_value, gwp));
+        assert!(rel(k.statistic, gk) < 1e-11 && rel(k.p_value, gkp) < 1e-11, "K², n = {n}");
+        assert!(rel(w.statistic, gw) < 1e-8, "W, n = {n}");
+        assert!(rel(w.p_value, gwp) < 1e-6, "Shapiro p, n = {n}");
     }
 }
 
@@ -182,7 +183,10 @@ fn five_families_are_recovered_by_the_mixture() {
 
 /// Appendix C's six bivariate cases (500 samples each), with the thesis's decisions at α = 5 %:
 /// (name, x, y, Spearman rejects H0, MI rejects H0).
-fn appendix_c() -> Vec<(&'static str, Vec<f64>, Vec<f64>, bool, bool)> {
+/// (name, x, y, Spearman rejects, MI rejects).
+type Case = (&'static str, Vec<f64>, Vec<f64>, bool, bool);
+
+fn appendix_c() -> Vec<Case> {
     let n = 500;
     let mut rng = ChaCha8Rng::seed_from_u64(42);
     let u = |a: f64, b: f64, r: &mut ChaCha8Rng| r.gen_range(a..b);
@@ -294,5 +298,31 @@ fn manufacture_rejects_bad_arguments() {
         let o = Command::new(bin()).args(&args).arg("-o").arg(d.path().join("x.csv")).output().unwrap();
         assert_eq!(o.status.code(), Some(2), "{args:?}");
         assert!(!d.path().join("x.csv").exists());
+    }
+}
+
+#[test]
+fn analyze_is_byte_identical_on_any_thread_count() {
+    let d = tempfile::tempdir().unwrap();
+    let csv = d.path().join("db.csv");
+    let o = Command::new(bin()).args(["manufacture", "diamond,box", "--mix", "-n", "60", "--seed", "9", "--lmax", "10", "-o"]).arg(&csv).output().unwrap();
+    assert!(o.status.success());
+    let run = |threads: &str| {
+        let out = d.path().join(format!("an{threads}"));
+        let o = Command::new(bin())
+            .env("RAYON_NUM_THREADS", threads)
+            .arg("analyze")
+            .arg(&csv)
+            .arg("-o")
+            .arg(&out)
+            .args(["--components", "4", "--mi-resamples", "19", "--nc-max", "4", "--independence-coeffs", "12"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        out
+    };
+    let (a, b) = (run("1"), run("3"));
+    for f in ["pca.csv", "selection.csv", "clusters.csv", "tests.csv", "mean.stl"] {
+        assert_eq!(std::fs::read(a.join(f)).unwrap(), std::fs::read(b.join(f)).unwrap(), "{f} differs between 1 and 3 threads");
     }
 }
