@@ -14,6 +14,7 @@
 //! * [`fit`]: mesh → principal frame → r(θ, φ) → coefficients.
 //! * [`reconstruct`]: coefficients → closed triangle mesh.
 //! * [`io`]: the only code that reads or writes files.
+//! * [`ffi`]: the C ABI (`libshgrain.so`, `include/shgrain.h`), the only `extern "C"` code.
 //!
 //! ## Rules
 //! Everything outside [`io`] takes and returns in-memory values (no I/O). Units are those of
@@ -28,3 +29,4 @@ pub use error::{Error, Result};
 pub use mesh::Mesh;
 pub mod io;
 pub mod cli;
+pub mod ffi;

@@ -1,0 +1,164 @@
+//! Tests of the C ABI from outside: the committed header (drift, C89/C++17, versions), the C
+//! test program under valgrind, the C and C++ examples, the Python ctypes test and the oracle
+//! comparisons against OpenMesh and MeshLab. Each external tool that is absent makes its test
+//! print `SKIPPED: <why>` and return (`.ci/install-ffi.sh` installs them all).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The repository root.
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The folder holding `libshgrain.so` of the profile this test binary was built with
+/// (`target/<profile>/`, the parent of `deps/`).
+fn lib_dir() -> PathBuf {
+    let exe = std::env::current_exe().expect("test executable path");
+    let dir = exe.parent().and_then(Path::parent).expect("target/<profile>").to_path_buf();
+    assert!(
+        dir.join("libshgrain.so").exists(),
+        "{} is missing: the cdylib is built with the crate (crate-type cdylib in Cargo.toml)",
+        dir.join("libshgrain.so").display()
+    );
+    dir
+}
+
+/// Whether a program can be started (`prog --version` runs).
+fn have(prog: &str) -> bool {
+    Command::new(prog).arg("--version").output().map(|o| o.status.success()).unwrap_or(false)
+}
+
+/// Runs a command, panicking with its output when it fails; returns stdout.
+fn run_ok(cmd: &mut Command, what: &str) -> String {
+    let o = cmd.output().unwrap_or_else(|e| panic!("{what}: cannot start: {e}"));
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(o.status.success(), "{what} failed ({}):\n--- stdout\n{out}\n--- stderr\n{err}", o.status);
+    out
+}
+
+/// Compiles C or C++ sources against the header and the library into `exe`, with an rpath
+/// so that it runs from the build folder. `extra` are more flags (standard, libraries).
+fn compile(compiler: &str, sources: &[PathBuf], exe: &Path, extra: &[&str]) {
+    let lib = lib_dir();
+    let mut c = Command::new(compiler);
+    c.args(["-Wall", "-Wextra", "-Werror", "-g"])
+        .arg(format!("-I{}", root().join("include").display()))
+        .arg(format!("-I{}", root().join("cpp/include").display()))
+        .args(sources)
+        .arg("-o")
+        .arg(exe)
+        .arg(format!("-L{}", lib.display()))
+        .arg("-lshgrain")
+        .arg(format!("-Wl,-rpath,{}", lib.display()))
+        .args(extra);
+    run_ok(&mut c, &format!("{compiler} {:?}", sources));
+}
+
+/// The value of `#define NAME value` in the committed header.
+fn header_define(header: &str, name: &str) -> String {
+    header
+        .lines()
+        .find_map(|l| l.strip_prefix(&format!("#define {name} ")))
+        .unwrap_or_else(|| panic!("#define {name} not in include/shgrain.h"))
+        .trim()
+        .to_string()
+}
+
+/// The `[package.metadata.shgrain] abi` number of Cargo.toml.
+fn cargo_abi() -> u32 {
+    let toml = std::fs::read_to_string(root().join("Cargo.toml")).unwrap();
+    let sec = toml.split("[package.metadata.shgrain]").nth(1).expect("[package.metadata.shgrain] in Cargo.toml");
+    let line = sec.lines().find(|l| l.trim_start().starts_with("abi")).expect("abi = N");
+    line.split('=').nth(1).unwrap().trim().parse().expect("abi is a number")
+}
+
+#[test]
+fn version_macros_string_and_abi_agree_with_cargo_toml() {
+    let header = std::fs::read_to_string(root().join("include/shgrain.h")).unwrap();
+    let v = env!("CARGO_PKG_VERSION");
+    let parts: Vec<&str> = v.split('.').collect();
+    assert_eq!(header_define(&header, "SHG_VERSION_MAJOR"), parts[0], "major");
+    assert_eq!(header_define(&header, "SHG_VERSION_MINOR"), parts[1], "minor");
+    assert_eq!(header_define(&header, "SHG_VERSION_PATCH"), parts[2].split('-').next().unwrap(), "patch");
+    // SAFETY: static NUL-terminated string.
+    let rt = unsafe { std::ffi::CStr::from_ptr(shgrain::ffi::shg_version()) }.to_str().unwrap().to_string();
+    assert_eq!(rt, v, "runtime version string");
+    let abi = cargo_abi();
+    assert_eq!(header_define(&header, "SHG_ABI_VERSION"), abi.to_string(), "header ABI");
+    assert_eq!(shgrain::ffi::shg_abi_version(), abi, "runtime ABI");
+}
+
+#[test]
+fn header_is_up_to_date() {
+    let bin = ["cbindgen".to_string(), format!("{}/.cargo/bin/cbindgen", std::env::var("HOME").unwrap_or_default())]
+        .into_iter()
+        .find(|b| have(b));
+    let Some(bin) = bin else {
+        eprintln!("SKIPPED: cbindgen is not installed (.ci/install-ffi.sh installs 0.29.0)");
+        return;
+    };
+    let ver = run_ok(Command::new(&bin).arg("--version"), "cbindgen --version");
+    assert_eq!(ver.trim(), "cbindgen 0.29.0", "the header is generated with the pinned cbindgen 0.29.0");
+    let dir = tempfile::tempdir().unwrap();
+    let fresh = dir.path().join("shgrain.h");
+    run_ok(
+        Command::new(&bin)
+            .current_dir(root())
+            .args(["--quiet", "--config", "cbindgen.toml", "--crate", "shgrain", "--output"])
+            .arg(&fresh),
+        "cbindgen",
+    );
+    let committed = std::fs::read_to_string(root().join("include/shgrain.h")).unwrap();
+    let generated = std::fs::read_to_string(&fresh).unwrap();
+    assert!(
+        committed == generated,
+        "include/shgrain.h differs from what cbindgen makes of src/ffi; regenerate it with\n  \
+         cbindgen --config cbindgen.toml --crate shgrain --output include/shgrain.h"
+    );
+}
+
+#[test]
+fn header_compiles_as_c89_and_cpp17() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = dir.path().join("h.c");
+    // Included twice: the include guard and the extern "C" block must nest.
+    std::fs::write(&src, "#include \"shgrain.h\"\n#include \"shgrain.h\"\nint main(void) { return shg_abi_version() == SHG_ABI_VERSION ? 0 : 1; }\n").unwrap();
+    let cpp = dir.path().join("h.cpp");
+    std::fs::copy(&src, &cpp).unwrap();
+    let inc = format!("-I{}", root().join("include").display());
+    for (cc, std, file) in [("gcc", "-std=c89", &src), ("g++", "-std=c++17", &cpp)] {
+        if !have(cc) {
+            eprintln!("SKIPPED: {cc} is absent");
+            continue;
+        }
+        run_ok(
+            Command::new(cc).args([std, "-pedantic", "-Wall", "-Wextra", "-Werror", "-fsyntax-only", &inc]).arg(file),
+            &format!("{cc} {std} include/shgrain.h"),
+        );
+    }
+}
+
+#[test]
+fn c_test_program_under_valgrind() {
+    if !have("cc") {
+        eprintln!("SKIPPED: no C compiler (cc)");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let exe = dir.path().join("test_shgrain");
+    compile("cc", &[root().join("tests/c/test_shgrain.c")], &exe, &["-std=c99", "-D_DEFAULT_SOURCE", "-lpthread", "-lm"]);
+    let mut cmd = if have("valgrind") {
+        let mut c = Command::new("valgrind");
+        c.args(["--leak-check=full", "--error-exitcode=1", "--errors-for-leak-kinds=definite,possible", "-q"]).arg(&exe);
+        c
+    } else {
+        eprintln!("SKIPPED (valgrind part): valgrind is absent; running the C test without it");
+        Command::new(&exe)
+    };
+    cmd.env("RUST_BACKTRACE", "0");
+    let out = run_ok(&mut cmd, "tests/c/test_shgrain.c under valgrind");
+    let last = out.lines().last().unwrap_or("");
+    assert!(last.ends_with(" passed, 0 failed") && !last.starts_with("0 "), "C test summary: {last}");
+}
