@@ -3,6 +3,9 @@
 //! comparisons against OpenMesh and MeshLab. Each external tool that is absent makes its test
 //! print `SKIPPED: <why>` and return (`.ci/install-ffi.sh` installs them all).
 
+mod fixtures;
+mod openmesh;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

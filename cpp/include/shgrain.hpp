@@ -1,0 +1,210 @@
+// shgrain.hpp: a thin RAII C++17 layer over the shgrain C ABI (shgrain.h).
+//
+// Header-only; link with -lshgrain. Classes own one handle each (move-only; `clone()` copies),
+// every failing call throws shg::Error carrying the status and the library's message, and
+// variable-size results come back as std::vector / std::string. No Rust types leak through:
+// the MeshLab filter and any other C++ host depend only on the C ABI.
+#ifndef SHGRAIN_HPP
+#define SHGRAIN_HPP
+
+#include "shgrain.h"
+
+#include <array>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace shg {
+
+/// The message of the last failed call on this thread.
+inline std::string last_error() {
+    std::size_t need = shg_last_error(nullptr, 0);
+    std::string s(need, '\0');
+    shg_last_error(&s[0], s.size());
+    s.resize(need - 1);
+    return s;
+}
+
+/// A failed call: the status number and the library's message.
+class Error : public std::runtime_error {
+public:
+    Error(shg_status status, const std::string& message)
+        : std::runtime_error(std::string(shg_status_name(status)) + ": " + message), status_(status) {}
+    /// The status number (SHG_ERR_*).
+    shg_status status() const noexcept { return status_; }
+
+private:
+    shg_status status_;
+};
+
+/// Throws shg::Error unless `s` is SHG_OK.
+inline void check(shg_status s) {
+    if (s != SHG_OK) throw Error(s, last_error());
+}
+
+/// The runtime version string ("MAJOR.MINOR.PATCH").
+inline std::string version() { return shg_version(); }
+
+/// Throws unless the loaded library has the ABI number this header was compiled with.
+inline void require_abi() {
+    if (shg_abi_version() != SHG_ABI_VERSION)
+        throw Error(SHG_ERR_MISMATCH, "libshgrain ABI " + std::to_string(shg_abi_version()) +
+                                          " but the header is ABI " + std::to_string(SHG_ABI_VERSION));
+}
+
+namespace detail {
+/// Takes ownership of a shg_string and returns its text.
+inline std::string take(shg_string* s) {
+    std::string out(shg_string_len(s) + 1, '\0');
+    shg_status st = shg_string_copy_into(s, &out[0], out.size());
+    shg_string_free(s);
+    check(st);
+    out.resize(out.size() - 1);
+    return out;
+}
+
+/// Move-only owner of a handle released by `Free`.
+template <class T, void (*Free)(T*)>
+class Handle {
+public:
+    explicit Handle(T* h = nullptr) noexcept : h_(h) {}
+    Handle(Handle&& o) noexcept : h_(std::exchange(o.h_, nullptr)) {}
+    Handle& operator=(Handle&& o) noexcept {
+        if (this != &o) {
+            Free(h_);
+            h_ = std::exchange(o.h_, nullptr);
+        }
+        return *this;
+    }
+    Handle(const Handle&) = delete;
+    Handle& operator=(const Handle&) = delete;
+    ~Handle() { Free(h_); }
+    /// The C handle (still owned by this object).
+    T* get() const noexcept { return h_; }
+    /// Gives up ownership.
+    T* release() noexcept { return std::exchange(h_, nullptr); }
+
+private:
+    T* h_;
+};
+}  // namespace detail
+
+/// Exact area, signed volume, centroid, inertia and second moments (shg_measures).
+using Measures = shg_measures;
+
+/// A triangle mesh: positions (x0,y0,z0,x1,...) and triangles (a0,b0,c0,...), CCW outward.
+class Mesh : public detail::Handle<shg_mesh, shg_mesh_free> {
+public:
+    /// Takes ownership of a C handle.
+    explicit Mesh(shg_mesh* h) noexcept : Handle(h) {}
+    /// A mesh from flat arrays (sizes must be multiples of 3).
+    Mesh(const std::vector<double>& positions, const std::vector<std::uint32_t>& triangles)
+        : Handle(make(positions, triangles)) {}
+
+    /// A geodesic unit sphere with 20 n^2 triangles.
+    static Mesh geodesic_sphere(std::size_t n) {
+        shg_mesh* m = nullptr;
+        check(shg_mesh_new_geodesic_sphere(n, &m));
+        return Mesh(m);
+    }
+    /// A copy.
+    Mesh clone() const {
+        shg_mesh* m = nullptr;
+        check(shg_mesh_clone(get(), &m));
+        return Mesh(m);
+    }
+    std::size_t vertex_count() const noexcept { return shg_mesh_vertex_count(get()); }
+    std::size_t face_count() const noexcept { return shg_mesh_face_count(get()); }
+    /// Positions, 3 per vertex.
+    std::vector<double> positions() const {
+        std::vector<double> p(3 * vertex_count());
+        check(shg_mesh_copy_positions(get(), p.data(), p.size()));
+        return p;
+    }
+    /// Triangles, 3 indices per face.
+    std::vector<std::uint32_t> triangles() const {
+        std::vector<std::uint32_t> t(3 * face_count());
+        check(shg_mesh_copy_triangles(get(), t.data(), t.size()));
+        return t;
+    }
+    /// Exact measures (meaningful for a closed mesh).
+    Measures measures() const {
+        Measures m{};
+        check(shg_mesh_measures(get(), &m));
+        return m;
+    }
+    /// p -> R p + t (R row-major).
+    void transform(const std::array<double, 9>& r, const std::array<double, 3>& t) {
+        check(shg_mesh_transform(get(), r.data(), t.data()));
+    }
+
+private:
+    static shg_mesh* make(const std::vector<double>& p, const std::vector<std::uint32_t>& t) {
+        if (p.size() % 3 != 0 || t.size() % 3 != 0)
+            throw Error(SHG_ERR_BAD_SIZE, "positions and triangles must hold 3 numbers per vertex/face");
+        shg_mesh* m = nullptr;
+        check(shg_mesh_new(p.data(), p.size() / 3, t.data(), t.size() / 3, &m));
+        return m;
+    }
+};
+
+/// Real SH coefficients (index i = l^2 + l + m) with their conventions.
+class Coeffs : public detail::Handle<shg_coeffs, shg_coeffs_free> {
+public:
+    /// Takes ownership of a C handle.
+    explicit Coeffs(shg_coeffs* h) noexcept : Handle(h) {}
+    /// A set from (lmax+1)^2 values in frame SHG_FRAME_PRINCIPAL or SHG_FRAME_INPUT.
+    Coeffs(const std::vector<double>& values, std::uint32_t frame) : Handle(make(values, frame)) {}
+
+    Coeffs clone() const {
+        shg_coeffs* c = nullptr;
+        check(shg_coeffs_clone(get(), &c));
+        return Coeffs(c);
+    }
+    std::size_t lmax() const noexcept { return shg_coeffs_lmax(get()); }
+    std::size_t size() const noexcept { return shg_coeffs_len(get()); }
+    std::uint32_t frame() const noexcept { return shg_coeffs_frame(get()); }
+    std::vector<double> values() const {
+        std::vector<double> v(size());
+        check(shg_coeffs_copy_into(get(), v.data(), v.size()));
+        return v;
+    }
+    /// The conventions as JSON.
+    std::string conventions_json() const {
+        shg_string* s = nullptr;
+        check(shg_coeffs_conventions_json(get(), &s));
+        return detail::take(s);
+    }
+    /// The Lanczos-filtered set from degree l0.
+    Coeffs lanczos(std::size_t l0) const {
+        shg_coeffs* c = nullptr;
+        check(shg_coeffs_lanczos(get(), l0, &c));
+        return Coeffs(c);
+    }
+    /// E(l), l = 0..lmax.
+    std::vector<double> energy_spectrum() const {
+        std::vector<double> e(lmax() + 1);
+        check(shg_coeffs_energy_spectrum(get(), e.data(), e.size()));
+        return e;
+    }
+    /// r(theta, phi) at each direction.
+    std::vector<double> eval(const std::vector<double>& theta, const std::vector<double>& phi) const {
+        if (theta.size() != phi.size()) throw Error(SHG_ERR_BAD_SIZE, "theta and phi differ in length");
+        std::vector<double> r(theta.size());
+        check(shg_coeffs_eval(get(), theta.data(), phi.data(), theta.size(), r.data()));
+        return r;
+    }
+
+private:
+    static shg_coeffs* make(const std::vector<double>& v, std::uint32_t frame) {
+        shg_coeffs* c = nullptr;
+        check(shg_coeffs_new(v.data(), v.size(), frame, &c));
+        return c;
+    }
+};
+
+}  // namespace shg
+
+#endif  // SHGRAIN_HPP
