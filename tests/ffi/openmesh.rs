@@ -59,7 +59,7 @@ fn assert_agree(v: &serde_json::Value, what: &str) {
 }
 
 /// Analytic Gaussian and mean curvature of the ellipsoid x²/a² + y²/b² + z²/c² = 1 at p.
-fn ellipsoid_curvature(a: f64, b: f64, c: f64, p: [f64; 3]) -> (f64, f64) {
+pub(super) fn ellipsoid_curvature(a: f64, b: f64, c: f64, p: [f64; 3]) -> (f64, f64) {
     let g = (p[0] / (a * a)).powi(2) + (p[1] / (b * b)).powi(2) + (p[2] / (c * c)).powi(2);
     let k = 1.0 / ((a * b * c).powi(2) * g * g);
     let h = (a * a + b * b + c * c - (p[0] * p[0] + p[1] * p[1] + p[2] * p[2])) / (2.0 * (a * b * c).powi(2) * g.powf(1.5));
@@ -78,7 +78,7 @@ fn read_curvature(p: &Path) -> Vec<[f64; 6]> {
         .collect()
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
+pub(super) fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.partial_cmp(b).unwrap());
     v[v.len() / 2]
 }
