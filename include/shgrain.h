@@ -45,9 +45,41 @@ extern "C" {
 #define SHG_FRAME_INPUT 1
 
 /**
+ * Element layout code: constant Δθ and Δφ.
+ */
+#define SHG_LAYOUT_UNIFORM 0
+
+/**
+ * Element layout code: constant Δθ, equal-area φ bands.
+ */
+#define SHG_LAYOUT_SEMI_UNIFORM 1
+
+/**
+ * Element layout code: equal-area elements.
+ */
+#define SHG_LAYOUT_IGLOO 2
+
+/**
  * A coefficient set owned by the library.
  */
 typedef struct shg_coeffs shg_coeffs;
+
+/**
+ * A fitted grain: coefficients in the principal frame, the frame, and ray statistics.
+ */
+typedef struct shg_fit shg_fit;
+
+/**
+ * Options of a fit. Defaults: lmax 20, Gauss–Legendre quadrature with oversampling 2, no
+ * Lanczos filter. Ranges are checked when a fitter is made (`shg_fitter_new`, `shg_fit_mesh`).
+ */
+typedef struct shg_fit_options shg_fit_options;
+
+/**
+ * A fitter: the quadrature plan for one set of options, built once. Read-only once made, so
+ * one fitter may be used from several threads at once.
+ */
+typedef struct shg_fitter shg_fitter;
 
 /**
  * A triangle mesh owned by the library.
@@ -69,6 +101,36 @@ typedef struct shg_string shg_string;
  * compiler and the header stays C89 (cbindgen writes enums with a trailing comma).
  */
 typedef uint32_t shg_status;
+
+/**
+ * A grain's principal frame and mass summary (lengths in the mesh's unit).
+ */
+typedef struct shg_frame {
+  /**
+   * Centre of mass in world coordinates.
+   */
+  double centroid[3];
+  /**
+   * Row-major rotation: row i is local axis i in world coordinates (a proper rotation).
+   */
+  double rotation[9];
+  /**
+   * Principal inertias about local x, y, z, `I1 ≥ I2 ≥ I3` (density 1, length⁵).
+   */
+  double moments[3];
+  /**
+   * Volume (positive, length³).
+   */
+  double volume;
+  /**
+   * Equivalent-ellipsoid semi-axes `a ≤ b ≤ c`.
+   */
+  double semi_axes[3];
+  /**
+   * Third central moments along local x, y, z after the sign rule.
+   */
+  double third_moments[3];
+} shg_frame;
 
 /**
  * Exact measures of a closed mesh (density 1): area (length²), signed volume (length³,
@@ -270,6 +332,179 @@ shg_status shg_coeffs_eval(const struct shg_coeffs *coeffs,
                            const double *phi,
                            size_t n,
                            double *r);
+
+/**
+ * Parses `.anm` text (NIST's complex-coefficient format; `len` bytes, no NUL needed) into a
+ * real coefficient set in the input frame.
+ *
+ * # Errors
+ * `SHG_ERR_PARSE` naming the line (malformed line, wrong `(n, m)` label, incomplete last
+ * degree, not UTF-8), `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_coeffs_parse_anm(const char *text, size_t len, struct shg_coeffs **out_coeffs);
+
+/**
+ * Reads an `.anm` file.
+ *
+ * # Errors
+ * `SHG_ERR_IO` (unreadable; the message has the path), as `shg_coeffs_parse_anm`.
+ */
+shg_status shg_coeffs_read_anm(const char *path, struct shg_coeffs **out_coeffs);
+
+/**
+ * The set as `.anm` text (10 decimals, as NIST writes them).
+ */
+shg_status shg_coeffs_format_anm(const struct shg_coeffs *coeffs, struct shg_string **out_text);
+
+/**
+ * Writes the set as an `.anm` file (atomically: the file is complete or absent).
+ *
+ * # Errors
+ * `SHG_ERR_IO` with the path, `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_coeffs_write_anm(const struct shg_coeffs *coeffs, const char *path);
+
+/**
+ * The surface `r(θ, φ)` as a closed mesh on a geodesic sphere of `20·resolution²` triangles
+ * (`resolution` in 1..=1000), in the coefficients' frame.
+ *
+ * # Errors
+ * `SHG_ERR_PARAM` for a resolution out of range, `SHG_ERR_NUMERIC` where r ≤ 0 (the series
+ * is not a radial function there), `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_coeffs_reconstruct(const struct shg_coeffs *coeffs,
+                                  size_t resolution,
+                                  struct shg_mesh **out_mesh);
+
+/**
+ * Default options (lmax 20, Gauss–Legendre with oversampling 2, no filter).
+ */
+shg_status shg_fit_options_new(struct shg_fit_options **out_options);
+
+/**
+ * Releases options; NULL does nothing.
+ */
+void shg_fit_options_free(struct shg_fit_options *options);
+
+/**
+ * Highest degree `lmax` (0..=200; `--lmax` of the command line).
+ */
+shg_status shg_fit_options_set_lmax(struct shg_fit_options *options, size_t lmax);
+
+/**
+ * Lanczos σ filter from degree `l0` (`--lanczos L0`; must be ≤ lmax when fitting).
+ */
+shg_status shg_fit_options_set_lanczos(struct shg_fit_options *options, size_t l0);
+
+/**
+ * No Lanczos filter (the default).
+ */
+shg_status shg_fit_options_clear_lanczos(struct shg_fit_options *options);
+
+/**
+ * Gauss–Legendre × FFT quadrature with `oversampling` in [1, 64] (`--quadrature gl
+ * --oversampling X`).
+ */
+shg_status shg_fit_options_set_gauss_legendre(struct shg_fit_options *options, double oversampling);
+
+/**
+ * The thesis's element quadrature (eq. 2.23): `layout` (`SHG_LAYOUT_*`), about
+ * `n_elements` elements, `ng × ng` Gauss points per element (`--quadrature elements`).
+ */
+shg_status shg_fit_options_set_elements(struct shg_fit_options *options,
+                                        uint32_t layout,
+                                        size_t n_elements,
+                                        size_t ng);
+
+/**
+ * A fitter for `options` (the quadrature plan is built here, once).
+ *
+ * # Errors
+ * `SHG_ERR_PARAM` for options out of range (e.g. Lanczos l0 > lmax), `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_fitter_new(const struct shg_fit_options *options, struct shg_fitter **out_fitter);
+
+/**
+ * Releases a fitter; NULL does nothing.
+ */
+void shg_fitter_free(struct shg_fitter *fitter);
+
+/**
+ * Number of rays the fitter casts per grain (0 for NULL).
+ */
+size_t shg_fitter_ray_count(const struct shg_fitter *fitter);
+
+/**
+ * Fits one closed, outward mesh (its outer shell: see `shg_mesh_triage`).
+ *
+ * # Errors
+ * `SHG_ERR_MESH` when the frame cannot be computed (open, inside out, flat) or rays escape
+ * (a hole), `SHG_ERR_NUMERIC`, `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_fitter_fit(const struct shg_fitter *fitter,
+                          const struct shg_mesh *mesh,
+                          struct shg_fit **out_fit);
+
+/**
+ * Fits one mesh with `options` (makes a fitter for the one call; use `shg_fitter_new` and
+ * `shg_fitter_fit` for many grains).
+ *
+ * # Errors
+ * As `shg_fitter_new` and `shg_fitter_fit`.
+ */
+shg_status shg_fit_mesh(const struct shg_mesh *mesh,
+                        const struct shg_fit_options *options,
+                        struct shg_fit **out_fit);
+
+/**
+ * Releases a fit; NULL does nothing.
+ */
+void shg_fit_free(struct shg_fit *fit);
+
+/**
+ * A copy of the fitted coefficients (principal frame) as a new handle.
+ */
+shg_status shg_fit_coeffs(const struct shg_fit *fit, struct shg_coeffs **out_coeffs);
+
+/**
+ * The principal frame the coefficients are expressed in.
+ */
+shg_status shg_fit_frame(const struct shg_fit *fit, struct shg_frame *out_frame);
+
+/**
+ * Fraction of ray directions with more than one surface crossing (the grain is not
+ * star-shaped there; the outermost crossing was used). NaN for NULL.
+ */
+double shg_fit_multi_fraction(const struct shg_fit *fit);
+
+/**
+ * Fraction of ray directions with no crossing (0 for every successful fit). NaN for NULL.
+ */
+double shg_fit_miss_fraction(const struct shg_fit *fit);
+
+/**
+ * Number of rays cast (0 for NULL).
+ */
+size_t shg_fit_ray_count(const struct shg_fit *fit);
+
+/**
+ * The principal frame of a closed, outward mesh (thesis 3.1.2).
+ *
+ * # Errors
+ * `SHG_ERR_MESH` for a mesh without positive volume (open, inside out, flat),
+ * `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_mesh_principal_frame(const struct shg_mesh *mesh, struct shg_frame *out_frame);
+
+/**
+ * A copy of `mesh` moved into `frame` (every vertex p ↦ R·(p − centroid)).
+ *
+ * # Errors
+ * `SHG_ERR_NULL_ARGUMENT`, `SHG_ERR_PARAM` for a frame with a non-finite entry.
+ */
+shg_status shg_mesh_to_frame(const struct shg_mesh *mesh,
+                             const struct shg_frame *frame,
+                             struct shg_mesh **out_mesh);
 
 /**
  * Makes a mesh from flat arrays (copied), checking that every coordinate is finite and

@@ -160,3 +160,76 @@ pub extern "C" fn shg_coeffs_eval(coeffs: *const shg_coeffs, theta: *const f64, 
         fill(&vals, r, n, "r")
     })
 }
+
+/// Parses `.anm` text (NIST's complex-coefficient format; `len` bytes, no NUL needed) into a
+/// real coefficient set in the input frame.
+///
+/// # Errors
+/// `SHG_ERR_PARSE` naming the line (malformed line, wrong `(n, m)` label, incomplete last
+/// degree, not UTF-8), `SHG_ERR_NULL_ARGUMENT`.
+#[no_mangle]
+pub extern "C" fn shg_coeffs_parse_anm(text: *const std::ffi::c_char, len: usize, out_coeffs: *mut *mut shg_coeffs) -> shg_status {
+    guard(|| {
+        let o = out(out_coeffs, "out_coeffs")?;
+        let bytes = slice(text.cast::<u8>(), len, "text")?;
+        let s = std::str::from_utf8(bytes)
+            .map_err(|e| Error::Parse(format!(".anm text is not UTF-8 (byte {})", e.valid_up_to())))?;
+        put(o, shg_coeffs { coeffs: crate::io::anm::parse_anm(s, "<memory>")? });
+        Ok(())
+    })
+}
+
+/// Reads an `.anm` file.
+///
+/// # Errors
+/// `SHG_ERR_IO` (unreadable; the message has the path), as `shg_coeffs_parse_anm`.
+#[no_mangle]
+pub extern "C" fn shg_coeffs_read_anm(path: *const std::ffi::c_char, out_coeffs: *mut *mut shg_coeffs) -> shg_status {
+    guard(|| {
+        let p = super::path_arg(path, "path")?;
+        let o = out(out_coeffs, "out_coeffs")?;
+        put(o, shg_coeffs { coeffs: crate::io::anm::read_anm(&p)? });
+        Ok(())
+    })
+}
+
+/// The set as `.anm` text (10 decimals, as NIST writes them).
+#[no_mangle]
+pub extern "C" fn shg_coeffs_format_anm(coeffs: *const shg_coeffs, out_text: *mut *mut shg_string) -> shg_status {
+    guard(|| {
+        let c = coeffs_ref(coeffs, "coeffs")?;
+        let o = out(out_text, "out_text")?;
+        put(o, shg_string::new(crate::io::anm::format_anm(c)));
+        Ok(())
+    })
+}
+
+/// Writes the set as an `.anm` file (atomically: the file is complete or absent).
+///
+/// # Errors
+/// `SHG_ERR_IO` with the path, `SHG_ERR_NULL_ARGUMENT`.
+#[no_mangle]
+pub extern "C" fn shg_coeffs_write_anm(coeffs: *const shg_coeffs, path: *const std::ffi::c_char) -> shg_status {
+    guard(|| {
+        let c = coeffs_ref(coeffs, "coeffs")?;
+        let p = super::path_arg(path, "path")?;
+        crate::io::anm::write_anm(&p, c)?;
+        Ok(())
+    })
+}
+
+/// The surface `r(θ, φ)` as a closed mesh on a geodesic sphere of `20·resolution²` triangles
+/// (`resolution` in 1..=1000), in the coefficients' frame.
+///
+/// # Errors
+/// `SHG_ERR_PARAM` for a resolution out of range, `SHG_ERR_NUMERIC` where r ≤ 0 (the series
+/// is not a radial function there), `SHG_ERR_NULL_ARGUMENT`.
+#[no_mangle]
+pub extern "C" fn shg_coeffs_reconstruct(coeffs: *const shg_coeffs, resolution: usize, out_mesh: *mut *mut super::mesh::shg_mesh) -> shg_status {
+    guard(|| {
+        let c = coeffs_ref(coeffs, "coeffs")?;
+        let o = out(out_mesh, "out_mesh")?;
+        put(o, super::mesh::shg_mesh { mesh: crate::reconstruct::reconstruct(c, resolution)? });
+        Ok(())
+    })
+}

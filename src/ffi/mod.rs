@@ -22,6 +22,8 @@
 #![allow(non_camel_case_types)]
 
 pub mod coeffs;
+pub mod fit;
+pub mod frame;
 pub mod mesh;
 pub mod string;
 
@@ -234,7 +236,7 @@ pub(crate) fn mul(a: usize, b: usize, what: &str) -> FfiResult<usize> {
     a.checked_mul(b).ok_or_else(|| FfiError::BadSize(format!("{what}: {a} × {b} overflows")))
 }
 
-#[allow(dead_code)] // used by the file functions (mesh/anm/model readers) as they land
+
 /// A path argument (NUL-terminated; bytes as given on Unix, UTF-8 elsewhere).
 pub(crate) fn path_arg(p: *const c_char, name: &'static str) -> FfiResult<std::path::PathBuf> {
     if p.is_null() {

@@ -267,6 +267,301 @@ static void test_coeffs(void) {
     CHECK(c == sentinel, "out untouched");
 }
 
+
+static const char *tmpdir = ".";
+
+/* A polyhedral ellipsoid: the geodesic sphere (n = 12) scaled by (1, 1.5, 2) and moved. */
+static shg_mesh *ellipsoid_mesh(void) {
+    shg_mesh *m = NULL;
+    const double s[9] = {1, 0, 0, 0, 1.5, 0, 0, 0, 2}, t[3] = {3, -1, 0.5};
+    if (shg_mesh_new_geodesic_sphere(12, &m) != SHG_OK || shg_mesh_transform(m, s, t) != SHG_OK) abort();
+    return m;
+}
+
+static void test_frame(void) {
+    shg_mesh *m = ellipsoid_mesh(), *local = NULL, *sentinel = (shg_mesh *)&passed;
+    shg_frame f, g;
+    shg_measures mm, ml;
+    double cube_flipped_t[36];
+    uint32_t ft[36];
+    size_t i;
+    (void)cube_flipped_t;
+    EXPECT(shg_mesh_principal_frame(m, &f), SHG_OK);
+    EXPECT(shg_mesh_measures(m, &mm), SHG_OK);
+    CHECK(rel(f.volume, mm.volume) < 1e-12, "frame volume %.17g vs %.17g", f.volume, mm.volume);
+    for (i = 0; i < 3; i++) CHECK(fabs(f.centroid[i] - mm.centroid[i]) < 1e-12, "centroid %zu", i);
+    /* a <= b <= c close to 1, 1.5, 2 (polyhedral: slightly smaller); x carries the largest inertia */
+    CHECK(f.semi_axes[0] <= f.semi_axes[1] && f.semi_axes[1] <= f.semi_axes[2], "ordered semi-axes");
+    CHECK(rel(f.semi_axes[0], 1.0) < 0.01 && rel(f.semi_axes[1], 1.5) < 0.01 && rel(f.semi_axes[2], 2.0) < 0.01,
+          "semi-axes %g %g %g", f.semi_axes[0], f.semi_axes[1], f.semi_axes[2]);
+    CHECK(f.moments[0] >= f.moments[1] && f.moments[1] >= f.moments[2], "ordered moments");
+    CHECK(fabs(fabs(f.rotation[0]) - 1) < 1e-9 && fabs(fabs(f.rotation[4]) - 1) < 1e-9 &&
+          fabs(fabs(f.rotation[8]) - 1) < 1e-9, "axes along x, y, z");
+    EXPECT(shg_mesh_to_frame(m, &f, &local), SHG_OK);
+    EXPECT(shg_mesh_measures(local, &ml), SHG_OK);
+    for (i = 0; i < 3; i++) CHECK(fabs(ml.centroid[i]) < 1e-12, "local centroid %g", ml.centroid[i]);
+    CHECK(rel(ml.volume, mm.volume) < 1e-12, "rigid motion keeps the volume");
+    shg_mesh_free(local);
+    g = f;
+    g.rotation[2] = NAN;
+    local = sentinel;
+    EXPECT(shg_mesh_to_frame(m, &g, &local), SHG_ERR_PARAM);
+    EXPECT(shg_mesh_to_frame(NULL, &f, &local), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_to_frame(m, NULL, &local), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_to_frame(m, &f, NULL), SHG_ERR_NULL_ARGUMENT);
+    CHECK(local == sentinel, "out untouched");
+    EXPECT(shg_mesh_principal_frame(NULL, &f), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_principal_frame(m, NULL), SHG_ERR_NULL_ARGUMENT);
+    shg_mesh_free(m);
+    /* inside-out cube: no positive volume */
+    for (i = 0; i < 12; i++) {
+        ft[3 * i] = CUBE_T[3 * i];
+        ft[3 * i + 1] = CUBE_T[3 * i + 2];
+        ft[3 * i + 2] = CUBE_T[3 * i + 1];
+    }
+    EXPECT(shg_mesh_new(CUBE_P, 8, ft, 12, &m), SHG_OK);
+    g = f;
+    EXPECT(shg_mesh_principal_frame(m, &g), SHG_ERR_MESH);
+    CHECK(memcmp(&g, &f, sizeof f) == 0, "frame untouched on failure");
+    shg_mesh_free(m);
+}
+
+static shg_fitter *shared_fitter;
+static shg_mesh *shared_mesh;
+
+static void *fit_worker(void *arg) {
+    double *c0 = arg, all[49];
+    shg_fit *fit = NULL;
+    shg_coeffs *c = NULL;
+    *c0 = NAN;
+    if (shg_fitter_fit(shared_fitter, shared_mesh, &fit) == SHG_OK && shg_fit_coeffs(fit, &c) == SHG_OK &&
+        shg_coeffs_copy_into(c, all, 49) == SHG_OK)
+        *c0 = all[0];
+    shg_coeffs_free(c);
+    shg_fit_free(fit);
+    return NULL;
+}
+
+static void test_fit(void) {
+    shg_fit_options *o = NULL;
+    shg_fitter *ft = NULL;
+    shg_fit *fit = NULL, *fsent = (shg_fit *)&passed;
+    shg_coeffs *c = NULL;
+    shg_mesh *m = ellipsoid_mesh(), *bad = NULL;
+    shg_frame fr, mf;
+    double v[49], e[7], e49[49], c0_gl, c0_el = 0, c0s[4];
+    uint32_t open_t[33];
+    size_t i;
+    pthread_t th[4];
+
+    EXPECT(shg_fit_options_new(&o), SHG_OK);
+    EXPECT(shg_fit_options_set_lmax(o, 6), SHG_OK);
+    EXPECT(shg_fit_mesh(m, o, &fit), SHG_OK);
+    CHECK(shg_fit_ray_count(fit) > 49, "rays %zu", shg_fit_ray_count(fit));
+    CHECK(shg_fit_miss_fraction(fit) == 0.0 && shg_fit_multi_fraction(fit) == 0.0, "star-shaped, closed");
+    EXPECT(shg_fit_coeffs(fit, &c), SHG_OK);
+    CHECK(shg_coeffs_lmax(c) == 6 && shg_coeffs_frame(c) == SHG_FRAME_PRINCIPAL, "lmax, frame");
+    EXPECT(shg_coeffs_copy_into(c, v, 49), SHG_OK);
+    c0_gl = v[0];
+    /* mean radius of the ellipsoid (1, 1.5, 2) is about 1.46 */
+    CHECK(v[0] / sqrt(4 * M_PI) > 1.3 && v[0] / sqrt(4 * M_PI) < 1.6, "c0 %g", v[0]);
+    /* principal frame + symmetry: odd degrees vanish */
+    EXPECT(shg_coeffs_energy_spectrum(c, e, 7), SHG_OK);
+    CHECK(e[1] < 1e-3 * e[0] && e[3] < 1e-3 * e[0] && e[2] > 1e-2 * e[0], "spectrum %g %g %g %g", e[0], e[1], e[2], e[3]);
+    EXPECT(shg_fit_frame(fit, &fr), SHG_OK);
+    EXPECT(shg_mesh_principal_frame(m, &mf), SHG_OK);
+    CHECK(memcmp(&fr, &mf, sizeof fr) == 0, "fit frame = principal frame");
+    shg_coeffs_free(c);
+    c = NULL;
+    EXPECT(shg_fit_coeffs(NULL, &c), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fit_coeffs(fit, NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fit_frame(NULL, &fr), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fit_frame(fit, NULL), SHG_ERR_NULL_ARGUMENT);
+    CHECK(isnan(shg_fit_multi_fraction(NULL)) && isnan(shg_fit_miss_fraction(NULL)) && shg_fit_ray_count(NULL) == 0,
+          "NULL getters");
+    shg_fit_free(fit);
+    shg_fit_free(NULL);
+
+    /* Lanczos from the options: recorded in the conventions */
+    EXPECT(shg_fit_options_set_lanczos(o, 3), SHG_OK);
+    EXPECT(shg_fit_mesh(m, o, &fit), SHG_OK);
+    EXPECT(shg_fit_coeffs(fit, &c), SHG_OK);
+    {
+        shg_string *js = NULL;
+        char buf[1024];
+        EXPECT(shg_coeffs_conventions_json(c, &js), SHG_OK);
+        EXPECT(shg_string_copy_into(js, buf, sizeof buf), SHG_OK);
+        CHECK(strstr(buf, "\"l0\":3") != NULL && strstr(buf, "principal") != NULL, "%s", buf);
+        shg_string_free(js);
+    }
+    EXPECT(shg_coeffs_copy_into(c, v, 49), SHG_OK);
+    CHECK(fabs(v[0] - c0_gl) < 1e-15 * c0_gl, "degree 0 unfiltered");
+    shg_coeffs_free(c);
+    c = NULL;
+    shg_fit_free(fit);
+    EXPECT(shg_fit_options_clear_lanczos(o), SHG_OK);
+
+    /* element quadrature agrees with Gauss-Legendre on c0 */
+    EXPECT(shg_fit_options_set_elements(o, SHG_LAYOUT_SEMI_UNIFORM, 800, 3), SHG_OK);
+    EXPECT(shg_fit_mesh(m, o, &fit), SHG_OK);
+    EXPECT(shg_fit_coeffs(fit, &c), SHG_OK);
+    EXPECT(shg_coeffs_copy_into(c, e49, 49), SHG_OK);
+    c0_el = e49[0];
+    shg_coeffs_free(c);
+    c = NULL;
+    shg_fit_free(fit);
+    EXPECT(shg_fit_options_set_gauss_legendre(o, 3.0), SHG_OK);
+
+    /* option errors */
+    EXPECT(shg_fit_options_set_lmax(o, 201), SHG_ERR_PARAM);
+    EXPECT(shg_fit_options_set_gauss_legendre(o, 0.5), SHG_ERR_PARAM);
+    EXPECT(shg_fit_options_set_gauss_legendre(o, NAN), SHG_ERR_PARAM);
+    EXPECT(shg_fit_options_set_elements(o, 9, 100, 2), SHG_ERR_PARAM);
+    EXPECT(shg_fit_options_set_elements(o, SHG_LAYOUT_IGLOO, 0, 2), SHG_ERR_PARAM);
+    EXPECT(shg_fit_options_set_lmax(NULL, 6), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fit_options_set_lanczos(NULL, 3), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fit_options_clear_lanczos(NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fit_options_set_gauss_legendre(NULL, 2), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fit_options_set_elements(NULL, 0, 100, 2), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fit_options_new(NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fit_options_set_lanczos(o, 7), SHG_OK); /* above lmax 6: refused when used */
+    EXPECT(shg_fitter_new(o, &ft), SHG_ERR_PARAM);
+    CHECK(ft == NULL, "out untouched");
+    fit = fsent;
+    EXPECT(shg_fit_mesh(m, o, &fit), SHG_ERR_PARAM);
+    CHECK(fit == fsent, "out untouched");
+    EXPECT(shg_fit_options_clear_lanczos(o), SHG_OK);
+
+    /* a fitter shared by four threads gives the same bytes as one call */
+    EXPECT(shg_fitter_new(o, &ft), SHG_OK);
+    CHECK(shg_fitter_ray_count(ft) > 49 && shg_fitter_ray_count(NULL) == 0, "fitter rays");
+    EXPECT(shg_fitter_fit(ft, m, &fit), SHG_OK);
+    EXPECT(shg_fit_coeffs(fit, &c), SHG_OK);
+    EXPECT(shg_coeffs_copy_into(c, v, 49), SHG_OK);
+    shg_coeffs_free(c);
+    c = NULL;
+    shg_fit_free(fit);
+    shared_fitter = ft;
+    shared_mesh = m;
+    for (i = 0; i < 4; i++) pthread_create(&th[i], NULL, fit_worker, &c0s[i]);
+    for (i = 0; i < 4; i++) pthread_join(th[i], NULL);
+    for (i = 0; i < 4; i++) CHECK(memcmp(&c0s[i], &v[0], sizeof v[0]) == 0, "thread %zu c0 %.17g vs %.17g", i, c0s[i], v[0]);
+    fit = fsent;
+    EXPECT(shg_fitter_fit(NULL, m, &fit), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fitter_fit(ft, NULL, &fit), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fitter_fit(ft, m, NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fitter_new(NULL, &ft), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fitter_new(o, NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fit_mesh(NULL, o, &fit), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fit_mesh(m, NULL, &fit), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fit_mesh(m, o, NULL), SHG_ERR_NULL_ARGUMENT);
+
+    /* malformed grains: an open cube (one face missing), an inside-out cube */
+    for (i = 0; i < 33; i++) open_t[i] = CUBE_T[i];
+    EXPECT(shg_mesh_new(CUBE_P, 8, open_t, 11, &bad), SHG_OK);
+    EXPECT(shg_fitter_fit(ft, bad, &fit), SHG_ERR_MESH);
+    CHECK(fit == fsent, "out untouched");
+    shg_mesh_free(bad);
+    {
+        uint32_t flipped[36];
+        for (i = 0; i < 12; i++) {
+            flipped[3 * i] = CUBE_T[3 * i];
+            flipped[3 * i + 1] = CUBE_T[3 * i + 2];
+            flipped[3 * i + 2] = CUBE_T[3 * i + 1];
+        }
+        EXPECT(shg_mesh_new(CUBE_P, 8, flipped, 12, &bad), SHG_OK);
+        EXPECT(shg_fitter_fit(ft, bad, &fit), SHG_ERR_MESH);
+        shg_mesh_free(bad);
+    }
+    shg_fitter_free(ft);
+    shg_fitter_free(NULL);
+    shg_fit_options_free(o);
+    shg_fit_options_free(NULL);
+    shg_mesh_free(m);
+    CHECK(fabs(c0_el - c0_gl) < 2e-3 * c0_gl, "element c0 %.10g vs GL %.10g", c0_el, c0_gl);
+}
+
+static void test_anm_and_reconstruct(void) {
+    double v[9] = {0}, w[9];
+    shg_coeffs *c = NULL, *d = NULL, *sentinel = (shg_coeffs *)&passed;
+    shg_string *txt = NULL;
+    shg_mesh *m = NULL, *msent = (shg_mesh *)&passed;
+    shg_measures mm;
+    char *buf, path[1024], badpath[1024];
+    size_t n, i;
+    const char *bad_anm = "0 0 3.5 0\n1 1 0.1 0.2\n1 0 oops 0\n";
+    const char not_utf8[] = {'0', ' ', '0', ' ', (char)0xff, '\n'};
+
+    v[0] = sqrt(4 * M_PI) * 2.0;
+    v[1] = 0.1; v[2] = -0.2; v[3] = 0.3; v[6] = 0.05; v[8] = -0.07;
+    EXPECT(shg_coeffs_new(v, 9, SHG_FRAME_INPUT, &c), SHG_OK);
+    EXPECT(shg_coeffs_format_anm(c, &txt), SHG_OK);
+    n = shg_string_len(txt);
+    buf = malloc(n + 1);
+    EXPECT(shg_string_copy_into(txt, buf, n + 1), SHG_OK);
+    shg_string_free(txt);
+    CHECK(strncmp(buf, "   0   0", 8) == 0, "first line %.30s", buf);
+    EXPECT(shg_coeffs_parse_anm(buf, n, &d), SHG_OK);
+    EXPECT(shg_coeffs_copy_into(d, w, 9), SHG_OK);
+    for (i = 0; i < 9; i++) CHECK(fabs(w[i] - v[i]) < 1e-10, "anm round trip c%zu %.12g vs %.12g", i, w[i], v[i]);
+    shg_coeffs_free(d);
+    free(buf);
+
+    sprintf(path, "%s/grain.anm", tmpdir);
+    EXPECT(shg_coeffs_write_anm(c, path), SHG_OK);
+    EXPECT(shg_coeffs_read_anm(path, &d), SHG_OK);
+    EXPECT(shg_coeffs_copy_into(d, w, 9), SHG_OK);
+    CHECK(fabs(w[3] - v[3]) < 1e-10, "file round trip");
+    shg_coeffs_free(d);
+    d = sentinel;
+    sprintf(badpath, "%s/no/such/dir/grain.anm", tmpdir);
+    EXPECT(shg_coeffs_write_anm(c, badpath), SHG_ERR_IO);
+    EXPECT(shg_coeffs_read_anm(badpath, &d), SHG_ERR_IO);
+    CHECK(last_error_contains("no/such/dir"), "names the path");
+    EXPECT(shg_coeffs_parse_anm(bad_anm, strlen(bad_anm), &d), SHG_ERR_PARSE);
+    CHECK(last_error_contains("<memory>:3"), "names the line");
+    EXPECT(shg_coeffs_parse_anm(not_utf8, sizeof not_utf8, &d), SHG_ERR_PARSE);
+    EXPECT(shg_coeffs_parse_anm("", 0, &d), SHG_ERR_PARSE);
+    EXPECT(shg_coeffs_parse_anm(NULL, 5, &d), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_parse_anm(bad_anm, 5, NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_read_anm(NULL, &d), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_read_anm(path, NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_write_anm(NULL, path), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_write_anm(c, NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_format_anm(NULL, &txt), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_format_anm(c, NULL), SHG_ERR_NULL_ARGUMENT);
+    CHECK(d == sentinel, "out untouched");
+    shg_coeffs_free(c);
+
+    /* reconstruction of a sphere of radius 2: every vertex at r = 2 */
+    memset(v, 0, sizeof v);
+    v[0] = sqrt(4 * M_PI) * 2.0;
+    EXPECT(shg_coeffs_new(v, 9, SHG_FRAME_INPUT, &c), SHG_OK);
+    EXPECT(shg_coeffs_reconstruct(c, 8, &m), SHG_OK);
+    CHECK(shg_mesh_vertex_count(m) == 642 && shg_mesh_face_count(m) == 1280, "reconstruction counts");
+    {
+        double p[3 * 642];
+        EXPECT(shg_mesh_copy_positions(m, p, 3 * 642), SHG_OK);
+        for (i = 0; i < 642; i += 37)
+            CHECK(fabs(sqrt(p[3 * i] * p[3 * i] + p[3 * i + 1] * p[3 * i + 1] + p[3 * i + 2] * p[3 * i + 2]) - 2) < 1e-14,
+                  "vertex %zu on the sphere", i);
+    }
+    EXPECT(shg_mesh_measures(m, &mm), SHG_OK);
+    CHECK(mm.volume > 0.98 * 4.0 / 3.0 * M_PI * 8 && mm.volume < 4.0 / 3.0 * M_PI * 8, "volume %g", mm.volume);
+    shg_mesh_free(m);
+    m = msent;
+    EXPECT(shg_coeffs_reconstruct(c, 0, &m), SHG_ERR_PARAM);
+    EXPECT(shg_coeffs_reconstruct(c, 1001, &m), SHG_ERR_PARAM);
+    EXPECT(shg_coeffs_reconstruct(NULL, 4, &m), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_reconstruct(c, 4, NULL), SHG_ERR_NULL_ARGUMENT);
+    shg_coeffs_free(c);
+    v[2] = 20.0; /* r = 2 + 20 Y10 < 0 near a pole: not a radial function */
+    EXPECT(shg_coeffs_new(v, 9, SHG_FRAME_INPUT, &c), SHG_OK);
+    EXPECT(shg_coeffs_reconstruct(c, 4, &m), SHG_ERR_NUMERIC);
+    CHECK(m == msent, "out untouched");
+    shg_coeffs_free(c);
+}
+
 /* Independent handles from several threads at once. */
 static void *worker(void *arg) {
     size_t n = (size_t)arg, k;
@@ -297,11 +592,15 @@ static void test_threads(void) {
     }
 }
 
-int main(void) {
+int main(int argc, char **argv) {
+    if (argc > 1) tmpdir = argv[1];
     test_version();
     test_last_error_and_panic();
     test_mesh();
     test_coeffs();
+    test_frame();
+    test_fit();
+    test_anm_and_reconstruct();
     test_threads();
     printf("%d passed, %d failed\n", passed, failed);
     return failed == 0 ? 0 : 1;

@@ -110,8 +110,9 @@ fn header_is_up_to_date() {
     run_ok(
         Command::new(&bin)
             .current_dir(root())
-            .args(["--quiet", "--config", "cbindgen.toml", "--crate", "shgrain", "--output"])
-            .arg(&fresh),
+            .args(["--quiet", "--config", "cbindgen.toml", "--output"])
+            .arg(&fresh)
+            .arg("src/ffi/mod.rs"),
         "cbindgen",
     );
     let committed = std::fs::read_to_string(root().join("include/shgrain.h")).unwrap();
@@ -119,7 +120,7 @@ fn header_is_up_to_date() {
     assert!(
         committed == generated,
         "include/shgrain.h differs from what cbindgen makes of src/ffi; regenerate it with\n  \
-         cbindgen --config cbindgen.toml --crate shgrain --output include/shgrain.h"
+         cbindgen --config cbindgen.toml --output include/shgrain.h src/ffi/mod.rs"
     );
 }
 
@@ -161,6 +162,7 @@ fn c_test_program_under_valgrind() {
         eprintln!("SKIPPED (valgrind part): valgrind is absent; running the C test without it");
         Command::new(&exe)
     };
+    cmd.arg(dir.path());
     cmd.env("RUST_BACKTRACE", "0");
     let out = run_ok(&mut cmd, "tests/c/test_shgrain.c under valgrind");
     let last = out.lines().last().unwrap_or("");
