@@ -139,6 +139,18 @@ public:
     void transform(const std::array<double, 9>& r, const std::array<double, 3>& t) {
         check(shg_mesh_transform(get(), r.data(), t.data()));
     }
+    /// The principal frame (closed, outward mesh).
+    shg_frame principal_frame() const {
+        shg_frame f{};
+        check(shg_mesh_principal_frame(get(), &f));
+        return f;
+    }
+    /// A copy moved into `frame` (p -> R (p - centroid)).
+    Mesh to_frame(const shg_frame& frame) const {
+        shg_mesh* m = nullptr;
+        check(shg_mesh_to_frame(get(), &frame, &m));
+        return Mesh(m);
+    }
 
 private:
     static shg_mesh* make(const std::vector<double>& p, const std::vector<std::uint32_t>& t) {
@@ -189,6 +201,32 @@ public:
         check(shg_coeffs_energy_spectrum(get(), e.data(), e.size()));
         return e;
     }
+    /// The set as .anm text.
+    std::string to_anm() const {
+        shg_string* s = nullptr;
+        check(shg_coeffs_format_anm(get(), &s));
+        return detail::take(s);
+    }
+    /// Parses .anm text.
+    static Coeffs from_anm(const std::string& text) {
+        shg_coeffs* c = nullptr;
+        check(shg_coeffs_parse_anm(text.data(), text.size(), &c));
+        return Coeffs(c);
+    }
+    /// Reads an .anm file.
+    static Coeffs read_anm(const std::string& path) {
+        shg_coeffs* c = nullptr;
+        check(shg_coeffs_read_anm(path.c_str(), &c));
+        return Coeffs(c);
+    }
+    /// Writes an .anm file (atomically).
+    void write_anm(const std::string& path) const { check(shg_coeffs_write_anm(get(), path.c_str())); }
+    /// The surface as a closed mesh with 20 resolution^2 triangles.
+    Mesh reconstruct(std::size_t resolution) const {
+        shg_mesh* m = nullptr;
+        check(shg_coeffs_reconstruct(get(), resolution, &m));
+        return Mesh(m);
+    }
     /// r(theta, phi) at each direction.
     std::vector<double> eval(const std::vector<double>& theta, const std::vector<double>& phi) const {
         if (theta.size() != phi.size()) throw Error(SHG_ERR_BAD_SIZE, "theta and phi differ in length");
@@ -204,6 +242,76 @@ private:
         return c;
     }
 };
+
+/// Fit options (defaults: lmax 20, Gauss-Legendre oversampling 2, no Lanczos filter).
+class FitOptions : public detail::Handle<shg_fit_options, shg_fit_options_free> {
+public:
+    FitOptions() : Handle(make()) {}
+    FitOptions& lmax(std::size_t l) { check(shg_fit_options_set_lmax(get(), l)); return *this; }
+    FitOptions& lanczos(std::size_t l0) { check(shg_fit_options_set_lanczos(get(), l0)); return *this; }
+    FitOptions& no_lanczos() { check(shg_fit_options_clear_lanczos(get())); return *this; }
+    FitOptions& gauss_legendre(double oversampling) {
+        check(shg_fit_options_set_gauss_legendre(get(), oversampling));
+        return *this;
+    }
+    FitOptions& elements(std::uint32_t layout, std::size_t n_elements, std::size_t ng) {
+        check(shg_fit_options_set_elements(get(), layout, n_elements, ng));
+        return *this;
+    }
+
+private:
+    static shg_fit_options* make() {
+        shg_fit_options* o = nullptr;
+        check(shg_fit_options_new(&o));
+        return o;
+    }
+};
+
+/// A fitted grain.
+class Fit : public detail::Handle<shg_fit, shg_fit_free> {
+public:
+    explicit Fit(shg_fit* h) noexcept : Handle(h) {}
+    /// Coefficients in the principal frame.
+    Coeffs coeffs() const {
+        shg_coeffs* c = nullptr;
+        check(shg_fit_coeffs(get(), &c));
+        return Coeffs(c);
+    }
+    shg_frame frame() const {
+        shg_frame f{};
+        check(shg_fit_frame(get(), &f));
+        return f;
+    }
+    double multi_fraction() const noexcept { return shg_fit_multi_fraction(get()); }
+    double miss_fraction() const noexcept { return shg_fit_miss_fraction(get()); }
+    std::size_t ray_count() const noexcept { return shg_fit_ray_count(get()); }
+};
+
+/// A reusable fitter (the quadrature plan is built once); `fit` may run on several threads.
+class Fitter : public detail::Handle<shg_fitter, shg_fitter_free> {
+public:
+    explicit Fitter(const FitOptions& o) : Handle(make(o)) {}
+    Fit fit(const Mesh& m) const {
+        shg_fit* f = nullptr;
+        check(shg_fitter_fit(get(), m.get(), &f));
+        return Fit(f);
+    }
+    std::size_t ray_count() const noexcept { return shg_fitter_ray_count(get()); }
+
+private:
+    static shg_fitter* make(const FitOptions& o) {
+        shg_fitter* f = nullptr;
+        check(shg_fitter_new(o.get(), &f));
+        return f;
+    }
+};
+
+/// Fits one mesh.
+inline Fit fit(const Mesh& m, const FitOptions& o = FitOptions()) {
+    shg_fit* f = nullptr;
+    check(shg_fit_mesh(m.get(), o.get(), &f));
+    return Fit(f);
+}
 
 }  // namespace shg
 

@@ -154,17 +154,68 @@ fn c_test_program_under_valgrind() {
     let dir = tempfile::tempdir().unwrap();
     let exe = dir.path().join("test_shgrain");
     compile("cc", &[root().join("tests/c/test_shgrain.c")], &exe, &["-std=c99", "-D_DEFAULT_SOURCE", "-lpthread", "-lm"]);
+    run_counted(&exe, &[dir.path().as_os_str()], "tests/c/test_shgrain.c");
+}
+
+/// Runs a test program (under valgrind when present) and checks its "N passed, 0 failed".
+fn run_counted(exe: &Path, args: &[&std::ffi::OsStr], what: &str) {
     let mut cmd = if have("valgrind") {
         let mut c = Command::new("valgrind");
-        c.args(["--leak-check=full", "--error-exitcode=1", "--errors-for-leak-kinds=definite,possible", "-q"]).arg(&exe);
+        c.args(["--leak-check=full", "--error-exitcode=1", "--errors-for-leak-kinds=definite,possible", "-q"]).arg(exe);
         c
     } else {
-        eprintln!("SKIPPED (valgrind part): valgrind is absent; running the C test without it");
-        Command::new(&exe)
+        eprintln!("SKIPPED (valgrind part of {what}): valgrind is absent");
+        Command::new(exe)
     };
-    cmd.arg(dir.path());
-    cmd.env("RUST_BACKTRACE", "0");
-    let out = run_ok(&mut cmd, "tests/c/test_shgrain.c under valgrind");
+    cmd.args(args).env("RUST_BACKTRACE", "0");
+    let out = run_ok(&mut cmd, what);
     let last = out.lines().last().unwrap_or("");
-    assert!(last.ends_with(" passed, 0 failed") && !last.starts_with("0 "), "C test summary: {last}");
+    assert!(last.ends_with(" passed, 0 failed") && !last.starts_with("0 "), "{what} summary: {last}");
+}
+
+#[test]
+fn cpp_layer_test_under_valgrind() {
+    if !have("g++") {
+        eprintln!("SKIPPED: g++ is absent");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let exe = dir.path().join("test_shgrain_cpp");
+    compile("g++", &[root().join("tests/cpp/test_shgrain.cpp")], &exe, &["-std=c++17", "-pedantic"]);
+    run_counted(&exe, &[], "tests/cpp/test_shgrain.cpp");
+}
+
+/// The README's C and C++ examples compile (C89 / C++17, warnings as errors) and run.
+#[test]
+fn readme_examples_compile_and_run() {
+    let dir = tempfile::tempdir().unwrap();
+    for (cc, std, src, expect) in [
+        ("cc", "-std=c89", "examples/c/fit_sphere.c", "c0 = 3.54"),
+        ("g++", "-std=c++17", "examples/cpp/fit_ellipsoid.cpp", "semi-axes 0.99"),
+    ] {
+        if !have(cc) {
+            eprintln!("SKIPPED: {cc} is absent");
+            continue;
+        }
+        let exe = dir.path().join(Path::new(src).file_stem().unwrap());
+        compile(cc, &[root().join(src)], &exe, &[std, "-pedantic"]);
+        let out = run_ok(&mut Command::new(&exe), src);
+        assert!(out.contains(expect), "{src} printed {out:?}, expected {expect:?}");
+    }
+}
+
+/// Plain Python (no Blender, no numpy) loads the library through ctypes and fits a mesh.
+#[test]
+fn python_ctypes_loads_the_library_and_fits_a_mesh() {
+    if !have("python3") {
+        eprintln!("SKIPPED: python3 is absent");
+        return;
+    }
+    let lib = lib_dir().join("libshgrain.so");
+    let out = run_ok(
+        Command::new("python3").arg(root().join("tests/ffi/ctypes_fit.py")).arg(&lib),
+        "tests/ffi/ctypes_fit.py",
+    );
+    let last = out.lines().last().unwrap_or("");
+    assert!(last.ends_with(" passed, 0 failed") && !last.starts_with("0 "), "ctypes summary: {last}");
 }

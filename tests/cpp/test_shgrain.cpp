@@ -1,0 +1,87 @@
+// Test of the C++ layer (cpp/include/shgrain.hpp): ownership, std::vector outputs and
+// exceptions carrying the status and the library's message. Prints "N passed, M failed".
+#include "shgrain.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <utility>
+
+static int passed = 0, failed = 0;
+#define CHECK(cond)                                                         \
+    do {                                                                    \
+        if (cond) {                                                         \
+            passed++;                                                       \
+        } else {                                                            \
+            failed++;                                                       \
+            std::fprintf(stderr, "FAIL %s:%d: %s\n", __FILE__, __LINE__, #cond); \
+        }                                                                   \
+    } while (0)
+
+template <class F>
+static bool throws(F f, shg_status want, const char* needle) {
+    try {
+        f();
+    } catch (const shg::Error& e) {
+        bool ok = e.status() == want && std::string(e.what()).find(needle) != std::string::npos;
+        if (!ok) std::fprintf(stderr, "exception: %s\n", e.what());
+        return ok;
+    }
+    return false;
+}
+
+int main() {
+    shg::require_abi();
+    CHECK(shg::version() == shg_version());
+
+    // Mesh: construction, copies out, move semantics, errors.
+    const std::vector<double> p = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0, 0, 0, 1, 1, 0, 1, 1, 1, 1, 0, 1, 1};
+    const std::vector<std::uint32_t> t = {0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7, 0, 1, 5, 0, 5, 4,
+                                          1, 2, 6, 1, 6, 5, 2, 3, 7, 2, 7, 6, 3, 0, 4, 3, 4, 7};
+    shg::Mesh cube(p, t);
+    CHECK(cube.positions() == p && cube.triangles() == t);
+    CHECK(std::fabs(cube.measures().volume - 1.0) < 1e-15);
+    shg::Mesh moved = std::move(cube);
+    CHECK(cube.get() == nullptr && moved.vertex_count() == 8);
+    shg::Mesh copy = moved.clone();
+    copy.transform({1, 0, 0, 0, 1, 0, 0, 0, 1}, {5, 0, 0});
+    CHECK(std::fabs(copy.measures().centroid[0] - 5.5) < 1e-14 && std::fabs(moved.measures().centroid[0] - 0.5) < 1e-14);
+    CHECK(throws([&] { shg::Mesh(p, {0, 1, 8}); }, SHG_ERR_MESH, "triangle 0"));
+    CHECK(throws([&] { shg::Mesh(p, {0, 1}); }, SHG_ERR_BAD_SIZE, "3 numbers"));
+    CHECK(throws([&] { shg::Mesh::geodesic_sphere(0); }, SHG_ERR_PARAM, "n = 0"));
+
+    // Frame and fit of an ellipsoid 1 x 1.5 x 2.
+    shg::Mesh e = shg::Mesh::geodesic_sphere(12);
+    e.transform({1, 0, 0, 0, 1.5, 0, 0, 0, 2}, {1, 2, 3});
+    shg_frame f = e.principal_frame();
+    CHECK(std::fabs(f.semi_axes[2] - 2.0) < 0.01 && std::fabs(f.centroid[2] - 3.0) < 1e-12);
+    CHECK(std::fabs(e.to_frame(f).measures().centroid[0]) < 1e-12);
+    shg::Fitter fitter(shg::FitOptions().lmax(6).gauss_legendre(2.5));
+    shg::Fit fit = fitter.fit(e);
+    CHECK(fit.ray_count() == fitter.ray_count() && fit.miss_fraction() == 0.0);
+    shg::Coeffs c = fit.coeffs();
+    CHECK(c.lmax() == 6 && c.size() == 49 && c.values().size() == 49 && c.frame() == SHG_FRAME_PRINCIPAL);
+    CHECK(c.conventions_json().find("real-orthonormal") != std::string::npos);
+    CHECK(c.lanczos(2).values()[0] == c.values()[0]);
+    CHECK(throws([&] { c.lanczos(2).lanczos(2); }, SHG_ERR_MISMATCH, "already filtered"));
+    CHECK(throws([&] { shg::Fitter(shg::FitOptions().lmax(4).lanczos(9)); }, SHG_ERR_PARAM, "Lanczos"));
+    CHECK(throws([&] { shg::FitOptions().lmax(500); }, SHG_ERR_PARAM, "lmax"));
+    shg::Mesh flipped(p, {0, 1, 2, 0, 2, 3, 4, 6, 5, 4, 7, 6, 0, 5, 1, 0, 4, 5, 1, 6, 2, 1, 5, 6, 2, 7, 3, 2, 6, 7, 3, 4, 0, 3, 7, 4});
+    CHECK(throws([&] { shg::fit(flipped); }, SHG_ERR_MESH, "mesh"));
+
+    // .anm round trip and reconstruction.
+    shg::Coeffs back = shg::Coeffs::from_anm(c.to_anm());
+    CHECK(std::fabs(back.values()[6] - c.values()[6]) < 1e-10);
+    CHECK(throws([&] { shg::Coeffs::from_anm("0 0 x 0\n"); }, SHG_ERR_PARSE, "<memory>:1"));
+    CHECK(throws([&] { shg::Coeffs::read_anm("/nonexistent/g.anm"); }, SHG_ERR_IO, "/nonexistent/g.anm"));
+    shg::Mesh surface = c.reconstruct(10);
+    CHECK(surface.face_count() == 2000);
+    CHECK(std::fabs(surface.measures().volume / e.measures().volume - 1.0) < 0.01);
+    std::vector<double> r = c.eval({0.0, 1.0}, {0.0, 1.5});
+    CHECK(r.size() == 2 && std::fabs(r[0] - 2.0) < 0.02);  // along local z (the longest axis)
+    CHECK(throws([&] { c.eval({0.0}, {}); }, SHG_ERR_BAD_SIZE, "differ"));
+    CHECK(throws([&] { shg::Coeffs({1, 2}, SHG_FRAME_INPUT); }, SHG_ERR_BAD_SIZE, "(lmax+1)^2"));
+
+    std::printf("%d passed, %d failed\n", passed, failed);
+    return failed == 0 ? 0 : 1;
+}
