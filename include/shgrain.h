@@ -92,6 +92,11 @@ typedef struct shg_mesh shg_mesh;
 typedef struct shg_string shg_string;
 
 /**
+ * A triage report owned by the library.
+ */
+typedef struct shg_triage shg_triage;
+
+/**
  * Result of every fallible function of the C ABI (`uint32_t`; one of the `SHG_OK`,
  * `SHG_ERR_*` numbers). The numbers are fixed forever: a number once given is never reused
  * for another meaning. 1–99 mirror the variants of `shgrain::Error` (the message says what
@@ -160,6 +165,120 @@ typedef struct shg_measures {
    */
   double second_moment[9];
 } shg_measures;
+
+/**
+ * The rules of triage (see `shgrain::mesh::triage::TriageRules`); fill with
+ * `shg_triage_rules_default` and change what you need. Flags are 0 (no) or 1 (yes).
+ */
+typedef struct shg_triage_rules {
+  /**
+   * Relative area below which a face is degenerate (default 1e-12).
+   */
+  double degenerate_rel_area;
+  /**
+   * A set-aside closed body above this fraction of the shell's volume makes the mesh
+   * defective (default 0.1).
+   */
+  double max_extra_body_fraction;
+  /**
+   * |winding number| above which a set-aside part is inside the shell (default 0.5).
+   */
+  double inside_winding;
+  /**
+   * Accept an outer shell with a hole (default 0).
+   */
+  uint32_t allow_open_shell;
+  /**
+   * Accept non-manifold edges on the outer shell (default 0).
+   */
+  uint32_t allow_non_manifold_shell;
+  /**
+   * Turn an inside-out shell outward (default 1).
+   */
+  uint32_t turn_outward;
+} shg_triage_rules;
+
+/**
+ * The fixed-size numbers of a triage report.
+ */
+typedef struct shg_triage_counts {
+  /**
+   * Vertices of the mesh.
+   */
+  size_t vertices;
+  /**
+   * Faces of the mesh.
+   */
+  size_t faces;
+  /**
+   * Boundary edges of the whole mesh.
+   */
+  size_t boundary_edges;
+  /**
+   * Non-manifold edges of the whole mesh.
+   */
+  size_t non_manifold_edges;
+  /**
+   * Degenerate faces (repeated index or zero area).
+   */
+  size_t degenerate_faces;
+  /**
+   * Edge-connected components of the non-degenerate faces.
+   */
+  size_t components;
+  /**
+   * Vertex-connected components of all faces.
+   */
+  size_t vertex_components;
+  /**
+   * Faces of the outer shell.
+   */
+  size_t shell_faces;
+  /**
+   * Boundary edges of the outer shell.
+   */
+  size_t shell_boundary_edges;
+  /**
+   * Non-manifold edges of the outer shell.
+   */
+  size_t shell_non_manifold_edges;
+  /**
+   * Degenerate faces kept in the shell because dropping them would open it.
+   */
+  size_t degenerate_kept;
+  /**
+   * Set-aside closed bodies inside the shell.
+   */
+  size_t cavities;
+  /**
+   * Set-aside bodies outside the shell.
+   */
+  size_t loose_fragments;
+  /**
+   * Set-aside open or zero-volume pieces inside the shell.
+   */
+  size_t suspended_pieces;
+  /**
+   * Set-aside groups of degenerate faces.
+   */
+  size_t degenerate_pieces;
+  /**
+   * Signed volume of the outer shell as given (negative: inside out).
+   */
+  double shell_volume;
+  /**
+   * 1 when every manifold edge is traversed in opposite directions.
+   */
+  uint32_t consistent;
+  /**
+   * 1 when the outer shell as given is outward.
+   */
+  uint32_t outward;
+  /**
+   * 1 when the mesh is usable (verdict), 0 when defective (see `shg_triage_reason`).
+   */
+  uint32_t usable;
+} shg_triage_counts;
 
 /**
  * Success: outputs were written.
@@ -584,6 +703,26 @@ shg_status shg_mesh_transform(struct shg_mesh *mesh,
                               const double *translation);
 
 /**
+ * Reads a mesh file (STL binary/ASCII, OBJ, PLY, glTF/GLB by extension) and welds equal
+ * positions exactly.
+ *
+ * # Errors
+ * `SHG_ERR_IO` (unreadable; the message has the path), `SHG_ERR_PARSE` (bytes not in the
+ * format, with the place), `SHG_ERR_PARAM` (unknown extension), `SHG_ERR_MESH` (no
+ * triangle), `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_mesh_read(const char *path, struct shg_mesh **out_mesh);
+
+/**
+ * Writes a mesh file, the format chosen by extension (STL is written binary), atomically.
+ *
+ * # Errors
+ * `SHG_ERR_IO` with the path, `SHG_ERR_PARAM` (unknown or read-only extension),
+ * `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_mesh_write(const struct shg_mesh *mesh, const char *path);
+
+/**
  * Byte length of the text, without a terminating NUL (0 for NULL).
  */
 size_t shg_string_len(const struct shg_string *s);
@@ -598,6 +737,64 @@ shg_status shg_string_copy_into(const struct shg_string *s, char *buf, size_t le
  * Releases a text result; NULL does nothing.
  */
 void shg_string_free(struct shg_string *s);
+
+/**
+ * Fills `rules` with the documented defaults.
+ */
+shg_status shg_triage_rules_default(struct shg_triage_rules *rules);
+
+/**
+ * Triage of a mesh (`rules` NULL: the defaults): what the grain is, what else is there, and
+ * the verdict. A defective mesh is a successful triage with `usable = 0`.
+ *
+ * # Errors
+ * `SHG_ERR_PARAM` for a rule out of range, `SHG_ERR_NULL_ARGUMENT`.
+ *
+ * # Performance
+ * O(#F log #F) plus a winding-number test per set-aside part (O(#F) each).
+ */
+shg_status shg_mesh_triage(const struct shg_mesh *mesh,
+                           const struct shg_triage_rules *rules,
+                           struct shg_triage **out_triage);
+
+/**
+ * The grain of a mesh: its outer closed shell, turned outward, as a new mesh (vertices
+ * renumbered in order of first use). `rules` NULL: the defaults.
+ *
+ * # Errors
+ * `SHG_ERR_MESH` with the triage's reason when the mesh is defective, `SHG_ERR_PARAM`,
+ * `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_mesh_outer_shell(const struct shg_mesh *mesh,
+                                const struct shg_triage_rules *rules,
+                                struct shg_mesh **out_mesh);
+
+/**
+ * Releases a triage report; NULL does nothing.
+ */
+void shg_triage_free(struct shg_triage *t);
+
+/**
+ * The fixed-size numbers of the report.
+ */
+shg_status shg_triage_counts_get(const struct shg_triage *t, struct shg_triage_counts *out_counts);
+
+/**
+ * Number of faces of the outer shell (0 for NULL).
+ */
+size_t shg_triage_shell_len(const struct shg_triage *t);
+
+/**
+ * Copies the outer shell's face indices (into the input mesh, ascending) into `faces`,
+ * which holds `len ≥ shg_triage_shell_len(t)` entries (else `SHG_ERR_BAD_SIZE`).
+ */
+shg_status shg_triage_shell_copy_into(const struct shg_triage *t, uint32_t *faces, size_t len);
+
+/**
+ * Why the mesh is defective, or what was done when usable (e.g. "turned outward; set aside
+ * 3 cavities").
+ */
+shg_status shg_triage_reason(const struct shg_triage *t, struct shg_string **out_text);
 
 #ifdef __cplusplus
 }

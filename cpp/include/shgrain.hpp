@@ -109,6 +109,20 @@ public:
         check(shg_mesh_new_geodesic_sphere(n, &m));
         return Mesh(m);
     }
+    /// Reads a mesh file (STL, OBJ, PLY, glTF/GLB by extension), welded exactly.
+    static Mesh read(const std::string& path) {
+        shg_mesh* m = nullptr;
+        check(shg_mesh_read(path.c_str(), &m));
+        return Mesh(m);
+    }
+    /// Writes a mesh file (format by extension), atomically.
+    void write(const std::string& path) const { check(shg_mesh_write(get(), path.c_str())); }
+    /// The outer closed shell, turned outward (`rules` NULL: defaults); throws when defective.
+    Mesh outer_shell(const shg_triage_rules* rules = nullptr) const {
+        shg_mesh* m = nullptr;
+        check(shg_mesh_outer_shell(get(), rules, &m));
+        return Mesh(m);
+    }
     /// A copy.
     Mesh clone() const {
         shg_mesh* m = nullptr;
@@ -159,6 +173,43 @@ private:
         shg_mesh* m = nullptr;
         check(shg_mesh_new(p.data(), p.size() / 3, t.data(), t.size() / 3, &m));
         return m;
+    }
+};
+
+/// A triage report: counts, the outer shell's faces, the reason.
+class Triage : public detail::Handle<shg_triage, shg_triage_free> {
+public:
+    explicit Triage(shg_triage* h) noexcept : Handle(h) {}
+    /// Triage of `m` (`rules` NULL: the defaults).
+    explicit Triage(const Mesh& m, const shg_triage_rules* rules = nullptr) : Handle(make(m, rules)) {}
+    shg_triage_counts counts() const {
+        shg_triage_counts c{};
+        check(shg_triage_counts_get(get(), &c));
+        return c;
+    }
+    bool usable() const { return counts().usable == 1; }
+    std::vector<std::uint32_t> shell_faces() const {
+        std::vector<std::uint32_t> f(shg_triage_shell_len(get()));
+        check(shg_triage_shell_copy_into(get(), f.data(), f.size()));
+        return f;
+    }
+    std::string reason() const {
+        shg_string* s = nullptr;
+        check(shg_triage_reason(get(), &s));
+        return detail::take(s);
+    }
+    /// The default rules, to change and pass back.
+    static shg_triage_rules default_rules() {
+        shg_triage_rules r{};
+        check(shg_triage_rules_default(&r));
+        return r;
+    }
+
+private:
+    static shg_triage* make(const Mesh& m, const shg_triage_rules* rules) {
+        shg_triage* t = nullptr;
+        check(shg_mesh_triage(m.get(), rules, &t));
+        return t;
     }
 };
 

@@ -171,3 +171,35 @@ pub extern "C" fn shg_mesh_transform(mesh: *mut shg_mesh, rotation: *const f64, 
         Ok(())
     })
 }
+
+/// Reads a mesh file (STL binary/ASCII, OBJ, PLY, glTF/GLB by extension) and welds equal
+/// positions exactly.
+///
+/// # Errors
+/// `SHG_ERR_IO` (unreadable; the message has the path), `SHG_ERR_PARSE` (bytes not in the
+/// format, with the place), `SHG_ERR_PARAM` (unknown extension), `SHG_ERR_MESH` (no
+/// triangle), `SHG_ERR_NULL_ARGUMENT`.
+#[no_mangle]
+pub extern "C" fn shg_mesh_read(path: *const std::ffi::c_char, out_mesh: *mut *mut shg_mesh) -> shg_status {
+    guard(|| {
+        let p = super::path_arg(path, "path")?;
+        let o = out(out_mesh, "out_mesh")?;
+        put(o, shg_mesh { mesh: crate::io::mesh::read_mesh(&p)? });
+        Ok(())
+    })
+}
+
+/// Writes a mesh file, the format chosen by extension (STL is written binary), atomically.
+///
+/// # Errors
+/// `SHG_ERR_IO` with the path, `SHG_ERR_PARAM` (unknown or read-only extension),
+/// `SHG_ERR_NULL_ARGUMENT`.
+#[no_mangle]
+pub extern "C" fn shg_mesh_write(mesh: *const shg_mesh, path: *const std::ffi::c_char) -> shg_status {
+    guard(|| {
+        let m = mesh_ref(mesh, "mesh")?;
+        let p = super::path_arg(path, "path")?;
+        crate::io::mesh::write_mesh(&p, m)?;
+        Ok(())
+    })
+}

@@ -26,6 +26,7 @@ pub mod fit;
 pub mod frame;
 pub mod mesh;
 pub mod string;
+pub mod triage;
 
 use std::cell::RefCell;
 use std::ffi::c_char;

@@ -562,6 +562,130 @@ static void test_anm_and_reconstruct(void) {
     shg_coeffs_free(c);
 }
 
+
+static void test_io_and_triage(void) {
+    shg_mesh *m = NULL, *r = NULL, *shell = NULL, *msent = (shg_mesh *)&passed, *two = NULL;
+    shg_triage *t = NULL, *tsent = (shg_triage *)&passed;
+    shg_triage_rules rules;
+    shg_triage_counts tc;
+    shg_string *why = NULL;
+    char path[1024], bad[1024], buf[512];
+    uint32_t faces[12], tri2[72];
+    double pos2[48];
+    size_t i;
+
+    EXPECT(shg_mesh_new(CUBE_P, 8, CUBE_T, 12, &m), SHG_OK);
+    sprintf(path, "%s/cube.stl", tmpdir);
+    EXPECT(shg_mesh_write(m, path), SHG_OK);
+    EXPECT(shg_mesh_read(path, &r), SHG_OK);
+    CHECK(shg_mesh_vertex_count(r) == 8 && shg_mesh_face_count(r) == 12, "STL round trip welds to 8 vertices");
+    shg_mesh_free(r);
+    sprintf(path, "%s/cube.obj", tmpdir);
+    EXPECT(shg_mesh_write(m, path), SHG_OK);
+    EXPECT(shg_mesh_read(path, &r), SHG_OK);
+    shg_mesh_free(r);
+    r = msent;
+    sprintf(bad, "%s/cube.xyz", tmpdir);
+    EXPECT(shg_mesh_write(m, bad), SHG_ERR_PARAM);
+    sprintf(bad, "%s/none/cube.stl", tmpdir);
+    EXPECT(shg_mesh_write(m, bad), SHG_ERR_IO);
+    EXPECT(shg_mesh_read(bad, &r), SHG_ERR_IO);
+    CHECK(last_error_contains("none/cube.stl"), "names the file");
+    sprintf(bad, "%s/grain.anm", tmpdir); /* not a mesh extension */
+    EXPECT(shg_mesh_read(bad, &r), SHG_ERR_PARAM);
+    {
+        FILE *f;
+        sprintf(bad, "%s/broken.obj", tmpdir);
+        f = fopen(bad, "w");
+        fputs("v 0 0 0\nv 1 0 0\nf 1 2 9\n", f);
+        fclose(f);
+        EXPECT(shg_mesh_read(bad, &r), SHG_ERR_PARSE);
+    }
+    EXPECT(shg_mesh_read(NULL, &r), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_read(path, NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_write(NULL, path), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_write(m, NULL), SHG_ERR_NULL_ARGUMENT);
+    CHECK(r == msent, "out untouched");
+
+    /* triage: a clean cube is usable; the cube plus a small inside-out cube inside = a cavity */
+    EXPECT(shg_triage_rules_default(&rules), SHG_OK);
+    CHECK(rules.turn_outward == 1 && rules.allow_open_shell == 0 && rules.max_extra_body_fraction == 0.1, "defaults");
+    EXPECT(shg_mesh_triage(m, NULL, &t), SHG_OK);
+    EXPECT(shg_triage_counts_get(t, &tc), SHG_OK);
+    CHECK(tc.usable == 1 && tc.vertices == 8 && tc.faces == 12 && tc.boundary_edges == 0 && tc.shell_faces == 12 &&
+          tc.components == 1 && fabs(tc.shell_volume - 1.0) < 1e-15 && tc.outward == 1, "clean cube");
+    CHECK(shg_triage_shell_len(t) == 12 && shg_triage_shell_len(NULL) == 0, "shell len");
+    EXPECT(shg_triage_shell_copy_into(t, faces, 12), SHG_OK);
+    for (i = 0; i < 12; i++) CHECK(faces[i] == i, "shell face %zu", i);
+    EXPECT(shg_triage_shell_copy_into(t, faces, 11), SHG_ERR_BAD_SIZE);
+    EXPECT(shg_triage_shell_copy_into(NULL, faces, 12), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_triage_reason(t, &why), SHG_OK);
+    shg_string_free(why);
+    EXPECT(shg_triage_reason(NULL, &why), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_triage_reason(t, NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_triage_counts_get(NULL, &tc), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_triage_counts_get(t, NULL), SHG_ERR_NULL_ARGUMENT);
+    shg_triage_free(t);
+    shg_triage_free(NULL);
+
+    for (i = 0; i < 24; i++) pos2[i] = CUBE_P[i];
+    for (i = 0; i < 24; i++) pos2[24 + i] = 0.4 + 0.2 * CUBE_P[i];
+    for (i = 0; i < 36; i++) tri2[i] = CUBE_T[i];
+    for (i = 0; i < 12; i++) { /* inner cube, inward (a void) */
+        tri2[36 + 3 * i] = 8 + CUBE_T[3 * i];
+        tri2[36 + 3 * i + 1] = 8 + CUBE_T[3 * i + 2];
+        tri2[36 + 3 * i + 2] = 8 + CUBE_T[3 * i + 1];
+    }
+    EXPECT(shg_mesh_new(pos2, 16, tri2, 24, &two), SHG_OK);
+    EXPECT(shg_mesh_triage(two, &rules, &t), SHG_OK);
+    EXPECT(shg_triage_counts_get(t, &tc), SHG_OK);
+    CHECK(tc.usable == 1 && tc.components == 2 && tc.cavities == 1 && tc.shell_faces == 12, "cavity set aside (%zu %zu)",
+          tc.components, tc.cavities);
+    shg_triage_free(t);
+    EXPECT(shg_mesh_outer_shell(two, NULL, &shell), SHG_OK);
+    CHECK(shg_mesh_face_count(shell) == 12 && shg_mesh_vertex_count(shell) == 8, "shell alone");
+    shg_mesh_free(shell);
+    /* strict rule: any extra body above 0.1% of the volume makes it defective */
+    rules.max_extra_body_fraction = 0.001;
+    EXPECT(shg_mesh_triage(two, &rules, &t), SHG_OK);
+    EXPECT(shg_triage_counts_get(t, &tc), SHG_OK);
+    CHECK(tc.usable == 0, "defective under the strict rule");
+    EXPECT(shg_triage_reason(t, &why), SHG_OK);
+    EXPECT(shg_string_copy_into(why, buf, sizeof buf), SHG_OK);
+    CHECK(strlen(buf) > 5, "reason: %s", buf);
+    shg_string_free(why);
+    shg_triage_free(t);
+    shell = msent;
+    EXPECT(shg_mesh_outer_shell(two, &rules, &shell), SHG_ERR_MESH);
+    CHECK(shell == msent, "out untouched");
+    rules.max_extra_body_fraction = NAN;
+    t = tsent;
+    EXPECT(shg_mesh_triage(two, &rules, &t), SHG_ERR_PARAM);
+    EXPECT(shg_triage_rules_default(&rules), SHG_OK);
+    rules.turn_outward = 2;
+    EXPECT(shg_mesh_triage(two, &rules, &t), SHG_ERR_PARAM);
+    EXPECT(shg_mesh_outer_shell(two, &rules, &shell), SHG_ERR_PARAM);
+    CHECK(t == tsent && shell == msent, "outs untouched");
+    EXPECT(shg_mesh_triage(NULL, NULL, &t), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_triage(two, NULL, NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_outer_shell(NULL, NULL, &shell), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_outer_shell(two, NULL, NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_triage_rules_default(NULL), SHG_ERR_NULL_ARGUMENT);
+    /* an open cube: defective (a hole) */
+    {
+        shg_mesh *open = NULL;
+        EXPECT(shg_mesh_new(CUBE_P, 8, CUBE_T, 11, &open), SHG_OK);
+        EXPECT(shg_mesh_triage(open, NULL, &t), SHG_OK);
+        EXPECT(shg_triage_counts_get(t, &tc), SHG_OK);
+        CHECK(tc.usable == 0 && tc.boundary_edges == 3, "open cube: %zu boundary edges", tc.boundary_edges);
+        shg_triage_free(t);
+        EXPECT(shg_mesh_outer_shell(open, NULL, &shell), SHG_ERR_MESH);
+        shg_mesh_free(open);
+    }
+    shg_mesh_free(two);
+    shg_mesh_free(m);
+}
+
 /* Independent handles from several threads at once. */
 static void *worker(void *arg) {
     size_t n = (size_t)arg, k;
@@ -601,6 +725,7 @@ int main(int argc, char **argv) {
     test_frame();
     test_fit();
     test_anm_and_reconstruct();
+    test_io_and_triage();
     test_threads();
     printf("%d passed, %d failed\n", passed, failed);
     return failed == 0 ? 0 : 1;

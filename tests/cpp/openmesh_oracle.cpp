@@ -58,6 +58,10 @@ static int oracle(const std::string& path, const std::string& curv_path) {
     // shgrain's numbers on the same vertices and faces, through the C++ layer.
     shg::Mesh ours(positions, triangles);
     shg::Measures m = ours.measures();
+    // shgrain's own reading of the file (exact welding) and its triage.
+    shg::Mesh file = shg::Mesh::read(path);
+    shg_triage_counts tc = shg::Triage(file).counts();
+    shg_triage_counts tom = shg::Triage(ours).counts();
 
     // Per-vertex curvature from OpenMesh's pieces.
     if (curv_path != "-") {
@@ -82,9 +86,13 @@ static int oracle(const std::string& path, const std::string& curv_path) {
     std::printf(
         "{\"file\":\"%s\",\"om\":{\"n_vertices\":%zu,\"n_faces\":%zu,\"boundary_edges\":%zu,\"area\":%.17g,"
         "\"volume\":%.17g},\"shg\":{\"n_vertices\":%zu,\"n_faces\":%zu,\"area\":%.17g,\"volume\":%.17g,"
-        "\"centroid\":[%.17g,%.17g,%.17g]}}\n",
+        "\"centroid\":[%.17g,%.17g,%.17g],\"boundary_edges\":%zu},"
+        "\"shg_file\":{\"n_vertices\":%zu,\"n_faces\":%zu,\"boundary_edges\":%zu,\"non_manifold_edges\":%zu,"
+        "\"degenerate_faces\":%zu,\"area\":%.17g,\"volume\":%.17g}}\n",
         path.c_str(), mesh.n_vertices(), mesh.n_faces(), boundary_edges, area, volume, ours.vertex_count(),
-        ours.face_count(), m.area, m.volume, m.centroid[0], m.centroid[1], m.centroid[2]);
+        ours.face_count(), m.area, m.volume, m.centroid[0], m.centroid[1], m.centroid[2], tom.boundary_edges,
+        file.vertex_count(), file.face_count(), tc.boundary_edges, tc.non_manifold_edges, tc.degenerate_faces,
+        file.measures().area, file.measures().volume);
     return 0;
 }
 

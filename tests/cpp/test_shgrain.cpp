@@ -69,6 +69,18 @@ int main() {
     shg::Mesh flipped(p, {0, 1, 2, 0, 2, 3, 4, 6, 5, 4, 7, 6, 0, 5, 1, 0, 4, 5, 1, 6, 2, 1, 5, 6, 2, 7, 3, 2, 6, 7, 3, 4, 0, 3, 7, 4});
     CHECK(throws([&] { shg::fit(flipped); }, SHG_ERR_MESH, "mesh"));
 
+    // Triage and the outer shell.
+    shg::Triage tr(moved);
+    CHECK(tr.usable() && tr.counts().faces == 12 && tr.shell_faces().size() == 12);
+    shg_triage_rules rules = shg::Triage::default_rules();
+    rules.allow_open_shell = 7;
+    CHECK(throws([&] { shg::Triage(moved, &rules); }, SHG_ERR_PARAM, "allow_open_shell"));
+    shg::Mesh open(p, std::vector<std::uint32_t>(t.begin(), t.end() - 3));
+    CHECK(!shg::Triage(open).usable() && !shg::Triage(open).reason().empty());
+    CHECK(throws([&] { open.outer_shell(); }, SHG_ERR_MESH, "defective"));
+    CHECK(flipped.outer_shell().measures().volume > 0.999);
+    CHECK(throws([&] { shg::Mesh::read("/nonexistent/x.stl"); }, SHG_ERR_IO, "/nonexistent/x.stl"));
+
     // .anm round trip and reconstruction.
     shg::Coeffs back = shg::Coeffs::from_anm(c.to_anm());
     CHECK(std::fabs(back.values()[6] - c.values()[6]) < 1e-10);

@@ -1,7 +1,7 @@
 //! Meshes for the oracle tests: geodesic spheres and manufactured superquadric meshes (the
 //! geodesic sphere's directions pushed out to the analytic radius), with coordinates rounded
 //! to `f32` so that every reader (OpenMesh's parses into floats, MeshLab's too) sees exactly the
-//! numbers we hold; written as OFF.
+//! numbers we hold; written as OBJ.
 
 use shgrain::mesh::sphere::geodesic_sphere;
 use shgrain::sh::analytic::Shape;
@@ -52,16 +52,16 @@ pub fn cases() -> Vec<Case> {
     v
 }
 
-/// Writes `m` as OFF (shortest round-trip decimals, so `f32` values parse back exactly).
-pub fn write_off(dir: &Path, name: &str, m: &Mesh) -> PathBuf {
-    let p = dir.join(format!("{name}.off"));
+/// Writes `m` as Wavefront OBJ, which OpenMesh, MeshLab and shgrain all read (shortest
+/// round-trip decimals, so the `f32` values parse back exactly in every reader).
+pub fn write_obj(dir: &Path, name: &str, m: &Mesh) -> PathBuf {
+    let p = dir.join(format!("{name}.obj"));
     let mut w = std::io::BufWriter::new(std::fs::File::create(&p).unwrap());
-    writeln!(w, "OFF\n{} {} 0", m.positions.len(), m.triangles.len()).unwrap();
     for q in &m.positions {
-        writeln!(w, "{:?} {:?} {:?}", q[0], q[1], q[2]).unwrap();
+        writeln!(w, "v {:?} {:?} {:?}", q[0], q[1], q[2]).unwrap();
     }
     for t in &m.triangles {
-        writeln!(w, "3 {} {} {}", t[0], t[1], t[2]).unwrap();
+        writeln!(w, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1).unwrap();
     }
     w.flush().unwrap();
     p

@@ -3,7 +3,7 @@
 //! ABI (ctypes) and prints both sides' measures; per-vertex curvature from MeshLab's two
 //! curvature filters is compared with the analytic curvature here.
 
-use super::fixtures::{cases, rel, write_off};
+use super::fixtures::{cases, rel, write_obj};
 use super::{lib_dir, root};
 use shgrain::sh::analytic::Shape;
 use std::path::{Path, PathBuf};
@@ -80,7 +80,7 @@ fn meshlab_agrees_on_measures_of_generated_meshes_and_stones() {
     let mut jobs: Vec<(PathBuf, String)> = Vec::new();
     let cs = cases();
     for c in &cs {
-        jobs.push((write_off(dir.path(), &c.name, &c.mesh), "-".into()));
+        jobs.push((write_obj(dir.path(), &c.name, &c.mesh), "-".into()));
     }
     let stones = crate::common::shared_data("stones");
     if let Some(s) = &stones {
@@ -122,7 +122,7 @@ fn meshlab_curvature_against_analytic_curvature() {
         .collect();
     let jobs: Vec<(PathBuf, String)> = cs
         .iter()
-        .map(|(c, _)| (write_off(dir.path(), &c.name, &c.mesh), dir.path().join(format!("{}.tsv", c.name)).display().to_string()))
+        .map(|(c, _)| (write_obj(dir.path(), &c.name, &c.mesh), dir.path().join(format!("{}.tsv", c.name)).display().to_string()))
         .collect();
     run(&py, &jobs);
     for ((c, (a, b, cc)), (_, tsv)) in cs.iter().zip(&jobs) {

@@ -4,7 +4,7 @@
 //! (`cpp/include/shgrain.hpp`) on the same vertices and faces. It also writes OpenMesh-piece
 //! curvature estimates per vertex, which are compared with the analytic curvature here.
 
-use super::fixtures::{cases, rel, write_off};
+use super::fixtures::{cases, rel, write_obj};
 use super::{compile, have, root, run_ok};
 use shgrain::sh::analytic::Shape;
 use std::path::{Path, PathBuf};
@@ -47,10 +47,27 @@ fn num(v: &serde_json::Value, side: &str, key: &str) -> f64 {
     v[side][key].as_f64().unwrap_or_else(|| panic!("{side}.{key} missing in {v}"))
 }
 
-/// Area and volume agree to 1e-12 relative, counts exactly, between OpenMesh and shgrain.
+/// Area and volume agree to 1e-12 relative, counts exactly, between OpenMesh and shgrain:
+/// on the vertices and faces OpenMesh read ("shg") and on shgrain's own reading of the file
+/// ("shg_file": exact welding, triage counts). OpenMesh's reader refuses degenerate faces
+/// (a repeated vertex, as the `[a, b, a]` slivers of stones 1, 4 and 5); shgrain keeps them
+/// and its triage counts them, so its face count is OpenMesh's plus the degenerate faces.
 fn assert_agree(v: &serde_json::Value, what: &str) {
     for k in ["n_vertices", "n_faces"] {
         assert_eq!(v["om"][k], v["shg"][k], "{what}: {k}");
+    }
+    let u = |side: &str, k: &str| v[side][k].as_u64().unwrap_or_else(|| panic!("{side}.{k} in {v}"));
+    assert_eq!(u("shg_file", "n_vertices"), u("om", "n_vertices"), "{what}: vertices after welding");
+    assert_eq!(
+        u("shg_file", "n_faces") - u("shg_file", "degenerate_faces"),
+        u("om", "n_faces"),
+        "{what}: faces (shgrain keeps the degenerate ones OpenMesh refuses)"
+    );
+    assert_eq!(u("shg_file", "boundary_edges"), u("om", "boundary_edges"), "{what}: boundary edges (file)");
+    assert_eq!(u("shg", "boundary_edges"), u("om", "boundary_edges"), "{what}: boundary edges");
+    for k in ["area", "volume"] {
+        let (a, b) = (num(v, "shg_file", k), num(v, "om", k));
+        assert!(rel(a, b) <= 1e-12, "{what}: {k} of shgrain's reading {a:e} vs OpenMesh {b:e}");
     }
     let (ao, as_) = (num(v, "om", "area"), num(v, "shg", "area"));
     let (vo, vs) = (num(v, "om", "volume"), num(v, "shg", "volume"));
@@ -88,13 +105,14 @@ fn openmesh_agrees_on_counts_area_volume_of_generated_meshes() {
     let dir = tempfile::tempdir().unwrap();
     let Some(exe) = oracle_exe(dir.path()) else { return };
     for case in cases() {
-        let file = write_off(dir.path(), &case.name, &case.mesh);
+        let file = write_obj(dir.path(), &case.name, &case.mesh);
         let v = run_oracle(&exe, &file, None);
         assert_agree(&v, &case.name);
         // OpenMesh read exactly the mesh we generated: same counts, closed.
         assert_eq!(v["om"]["n_vertices"].as_u64().unwrap() as usize, case.mesh.n_vertices(), "{}", case.name);
         assert_eq!(v["om"]["n_faces"].as_u64().unwrap() as usize, case.mesh.n_triangles(), "{}", case.name);
         assert_eq!(v["om"]["boundary_edges"].as_u64(), Some(0), "{}: closed mesh", case.name);
+        assert_eq!(v["shg_file"]["degenerate_faces"].as_u64(), Some(0), "{}", case.name);
         let rust = shgrain::mesh::mass::mass_properties(&case.mesh).volume;
         assert!(rel(num(&v, "shg", "volume"), rust) <= 1e-14, "{}: C++ side = Rust side", case.name);
     }
@@ -112,6 +130,9 @@ fn openmesh_agrees_on_area_volume_of_scanned_stones() {
         // Stones 1 and 3 are inside out (data README).
         let vol = num(&v, "om", "volume");
         assert_eq!(vol < 0.0, i == 1 || i == 3, "stone-{i}: sign of the volume {vol:e}");
+        // Stones 1, 4, 5 carry degenerate slivers (data README): 2, 4 and 4 faces.
+        let deg = v["shg_file"]["degenerate_faces"].as_u64().unwrap();
+        assert_eq!(deg, [2, 0, 0, 4, 4][i - 1], "stone-{i}: degenerate faces");
     }
 }
 
@@ -130,7 +151,7 @@ fn openmesh_curvature_pieces_against_analytic_curvature() {
             Shape::Superquadric { a, re, rf, e1, e2 } if e1 == 1.0 && e2 == 1.0 => (a, a / rf, a / (rf * re)),
             _ => continue,
         };
-        let file = write_off(dir.path(), &case.name, &case.mesh);
+        let file = write_obj(dir.path(), &case.name, &case.mesh);
         let tsv = dir.path().join(format!("{}.tsv", case.name));
         run_oracle(&exe, &file, Some(&tsv));
         let rows = read_curvature(&tsv);
