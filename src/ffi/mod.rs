@@ -20,6 +20,11 @@
 //!   several threads at once, and a handle only read (`const`) may be shared between threads.
 //!   The last-error message is per thread.
 #![allow(non_camel_case_types)]
+// The exported functions are called from C, where Rust's `unsafe` marker means nothing; each
+// one checks its pointers for NULL (through `arg`/`out`/`slice`/`fill`) and the header
+// documents what a non-NULL pointer must point to. Marking them `unsafe fn` would change
+// nothing for C callers, so the lint is allowed for this module only.
+#![allow(clippy::not_unsafe_ptr_arg_deref)]
 
 pub mod coeffs;
 pub mod fit;
