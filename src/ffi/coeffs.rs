@@ -6,7 +6,7 @@
 //! JSON with `shg_coeffs_conventions_json`.
 
 use super::string::shg_string;
-use super::{arg, fill, guard, guard_value, out, put, slice, shg_status, FfiResult};
+use super::{arg, fill, guard, guard_value, out, put, shg_status, slice, FfiResult};
 use crate::sh::{filter, lmax_of_len, transform::PointEval, Coeffs, Conventions, FrameKind};
 use crate::Error;
 
@@ -28,7 +28,8 @@ pub(crate) fn frame_of(code: u32) -> FfiResult<FrameKind> {
     match code {
         SHG_FRAME_PRINCIPAL => Ok(FrameKind::Principal),
         SHG_FRAME_INPUT => Ok(FrameKind::Input),
-        _ => Err(Error::Param(format!("frame code {code} is neither SHG_FRAME_PRINCIPAL (0) nor SHG_FRAME_INPUT (1)")).into()),
+        _ => Err(Error::Param(format!("frame code {code} is neither SHG_FRAME_PRINCIPAL (0) nor SHG_FRAME_INPUT (1)"))
+            .into()),
     }
 }
 
@@ -39,7 +40,12 @@ pub(crate) fn frame_of(code: u32) -> FfiResult<FrameKind> {
 /// `SHG_ERR_BAD_SIZE` when `len` is not a square `(lmax+1)²`, `SHG_ERR_NUMERIC` for a
 /// non-finite value, `SHG_ERR_PARAM` for an unknown frame code, `SHG_ERR_NULL_ARGUMENT`.
 #[no_mangle]
-pub extern "C" fn shg_coeffs_new(values: *const f64, len: usize, frame: u32, out_coeffs: *mut *mut shg_coeffs) -> shg_status {
+pub extern "C" fn shg_coeffs_new(
+    values: *const f64,
+    len: usize,
+    frame: u32,
+    out_coeffs: *mut *mut shg_coeffs,
+) -> shg_status {
     guard(|| {
         let o = out(out_coeffs, "out_coeffs")?;
         let frame = frame_of(frame)?;
@@ -120,7 +126,11 @@ pub extern "C" fn shg_coeffs_conventions_json(coeffs: *const shg_coeffs, out_jso
 /// # Errors
 /// `SHG_ERR_PARAM` when `l0 > lmax`, `SHG_ERR_MISMATCH` when the set is already filtered.
 #[no_mangle]
-pub extern "C" fn shg_coeffs_lanczos(coeffs: *const shg_coeffs, l0: usize, out_coeffs: *mut *mut shg_coeffs) -> shg_status {
+pub extern "C" fn shg_coeffs_lanczos(
+    coeffs: *const shg_coeffs,
+    l0: usize,
+    out_coeffs: *mut *mut shg_coeffs,
+) -> shg_status {
     guard(|| {
         let c = coeffs_ref(coeffs, "coeffs")?;
         let o = out(out_coeffs, "out_coeffs")?;
@@ -147,7 +157,13 @@ pub extern "C" fn shg_coeffs_energy_spectrum(coeffs: *const shg_coeffs, energy: 
 /// `SHG_ERR_NULL_ARGUMENT` (an array NULL with `n > 0`), `SHG_ERR_PARAM` for a non-finite
 /// angle.
 #[no_mangle]
-pub extern "C" fn shg_coeffs_eval(coeffs: *const shg_coeffs, theta: *const f64, phi: *const f64, n: usize, r: *mut f64) -> shg_status {
+pub extern "C" fn shg_coeffs_eval(
+    coeffs: *const shg_coeffs,
+    theta: *const f64,
+    phi: *const f64,
+    n: usize,
+    r: *mut f64,
+) -> shg_status {
     guard(|| {
         let c = coeffs_ref(coeffs, "coeffs")?;
         let t = slice(theta, n, "theta")?;
@@ -168,7 +184,11 @@ pub extern "C" fn shg_coeffs_eval(coeffs: *const shg_coeffs, theta: *const f64, 
 /// `SHG_ERR_PARSE` naming the line (malformed line, wrong `(n, m)` label, incomplete last
 /// degree, not UTF-8), `SHG_ERR_NULL_ARGUMENT`.
 #[no_mangle]
-pub extern "C" fn shg_coeffs_parse_anm(text: *const std::ffi::c_char, len: usize, out_coeffs: *mut *mut shg_coeffs) -> shg_status {
+pub extern "C" fn shg_coeffs_parse_anm(
+    text: *const std::ffi::c_char,
+    len: usize,
+    out_coeffs: *mut *mut shg_coeffs,
+) -> shg_status {
     guard(|| {
         let o = out(out_coeffs, "out_coeffs")?;
         let bytes = slice(text.cast::<u8>(), len, "text")?;
@@ -225,7 +245,11 @@ pub extern "C" fn shg_coeffs_write_anm(coeffs: *const shg_coeffs, path: *const s
 /// `SHG_ERR_PARAM` for a resolution out of range, `SHG_ERR_NUMERIC` where r ≤ 0 (the series
 /// is not a radial function there), `SHG_ERR_NULL_ARGUMENT`.
 #[no_mangle]
-pub extern "C" fn shg_coeffs_reconstruct(coeffs: *const shg_coeffs, resolution: usize, out_mesh: *mut *mut super::mesh::shg_mesh) -> shg_status {
+pub extern "C" fn shg_coeffs_reconstruct(
+    coeffs: *const shg_coeffs,
+    resolution: usize,
+    out_mesh: *mut *mut super::mesh::shg_mesh,
+) -> shg_status {
     guard(|| {
         let c = coeffs_ref(coeffs, "coeffs")?;
         let o = out(out_mesh, "out_mesh")?;

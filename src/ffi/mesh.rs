@@ -4,7 +4,7 @@
 //! triangles are `uint32_t[3·n_triangles]` (`a0,b0,c0,…`, indices into the positions,
 //! counter-clockwise seen from outside).
 
-use super::{arg, fill, guard, guard_value, mul, out, put, slice, shg_status, FfiError, FfiResult};
+use super::{arg, fill, guard, guard_value, mul, out, put, shg_status, slice, FfiError, FfiResult};
 use crate::mesh::mass::{mass_properties, surface_area};
 use crate::mesh::sphere::geodesic_sphere;
 use crate::mesh::Mesh;

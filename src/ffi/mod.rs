@@ -242,7 +242,6 @@ pub(crate) fn mul(a: usize, b: usize, what: &str) -> FfiResult<usize> {
     a.checked_mul(b).ok_or_else(|| FfiError::BadSize(format!("{what}: {a} × {b} overflows")))
 }
 
-
 /// A path argument (NUL-terminated; bytes as given on Unix, UTF-8 elsewhere).
 pub(crate) fn path_arg(p: *const c_char, name: &'static str) -> FfiResult<std::path::PathBuf> {
     if p.is_null() {

@@ -3,8 +3,8 @@
 //! The caller asks for its length with `shg_string_len`, copies it into its own buffer with
 //! `shg_string_copy_into` and releases it with `shg_string_free`.
 
-use super::{fill, guard, guard_value, FfiResult};
 use super::shg_status;
+use super::{fill, guard, guard_value, FfiResult};
 use std::ffi::c_char;
 
 /// A text result owned by the library (UTF-8, no NUL inside).

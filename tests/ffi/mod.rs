@@ -153,7 +153,12 @@ fn c_test_program_under_valgrind() {
     }
     let dir = tempfile::tempdir().unwrap();
     let exe = dir.path().join("test_shgrain");
-    compile("cc", &[root().join("tests/c/test_shgrain.c")], &exe, &["-std=c99", "-D_DEFAULT_SOURCE", "-lpthread", "-lm"]);
+    compile(
+        "cc",
+        &[root().join("tests/c/test_shgrain.c")],
+        &exe,
+        &["-std=c99", "-D_DEFAULT_SOURCE", "-lpthread", "-lm"],
+    );
     run_counted(&exe, &[dir.path().as_os_str()], "tests/c/test_shgrain.c");
 }
 
