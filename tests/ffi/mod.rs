@@ -15,11 +15,12 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// The folder holding `libshgrain.so` of the profile this test binary was built with
-/// (`target/<profile>/`, the parent of `deps/`).
+/// The folder holding the `libshgrain.so` built for this test run: `target/<profile>/deps/`,
+/// beside the test executable. (`cargo test` rebuilds the cdylib there; only `cargo build`
+/// copies it up to `target/<profile>/`, so that copy may be stale or absent.)
 fn lib_dir() -> PathBuf {
     let exe = std::env::current_exe().expect("test executable path");
-    let dir = exe.parent().and_then(Path::parent).expect("target/<profile>").to_path_buf();
+    let dir = exe.parent().expect("target/<profile>/deps").to_path_buf();
     assert!(
         dir.join("libshgrain.so").exists(),
         "{} is missing: the cdylib is built with the crate (crate-type cdylib in Cargo.toml)",
