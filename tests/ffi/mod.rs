@@ -225,3 +225,39 @@ fn python_ctypes_loads_the_library_and_fits_a_mesh() {
     let last = out.lines().last().unwrap_or("");
     assert!(last.ends_with(" passed, 0 failed") && !last.starts_with("0 "), "ctypes summary: {last}");
 }
+
+/// The ABI calls the one core: a stone read, triaged and fitted through the C functions gives
+/// the same bytes as the Rust API (`io::mesh::read_mesh` → `outer_shell` → `fit_mesh`).
+#[test]
+fn abi_fit_of_a_stone_is_the_rust_fit_bit_for_bit() {
+    use shgrain::ffi::{coeffs::*, fit::*, mesh::*, triage::*, SHG_OK};
+    let Some(stones) = crate::common::shared_data("stones") else { return };
+    let path = stones.join("stone-3.stl"); // inside out: triage turns it outward
+    let cpath = std::ffi::CString::new(path.to_str().unwrap()).unwrap();
+    let (mut m, mut shell, mut opts, mut fit, mut c) =
+        (std::ptr::null_mut(), std::ptr::null_mut(), std::ptr::null_mut(), std::ptr::null_mut(), std::ptr::null_mut());
+    assert_eq!(shg_mesh_read(cpath.as_ptr(), &mut m), SHG_OK);
+    assert_eq!(shg_mesh_outer_shell(m, std::ptr::null(), &mut shell), SHG_OK);
+    assert_eq!(shg_fit_options_new(&mut opts), SHG_OK);
+    assert_eq!(shg_fit_options_set_lmax(opts, 12), SHG_OK);
+    assert_eq!(shg_fit_options_set_lanczos(opts, 8), SHG_OK);
+    assert_eq!(shg_fit_mesh(shell, opts, &mut fit), SHG_OK);
+    assert_eq!(shg_fit_coeffs(fit, &mut c), SHG_OK);
+    let mut via_abi = vec![0.0; shg_coeffs_len(c)];
+    assert_eq!(shg_coeffs_copy_into(c, via_abi.as_mut_ptr(), via_abi.len()), SHG_OK);
+    shg_coeffs_free(c);
+    shg_fit_free(fit);
+    shg_fit_options_free(opts);
+    shg_mesh_free(shell);
+    shg_mesh_free(m);
+
+    let mesh = shgrain::io::mesh::read_mesh(&path).unwrap();
+    let (shell, _) = shgrain::mesh::triage::outer_shell(&mesh, &Default::default()).unwrap();
+    let o = shgrain::fit::FitOptions { lmax: 12, lanczos: Some(8), ..Default::default() };
+    let rust = shgrain::fit::fit_mesh(&shell, &o).unwrap();
+    assert_eq!(via_abi.len(), 169);
+    assert!(
+        via_abi.iter().zip(&rust.coeffs.values).all(|(a, b)| a.to_bits() == b.to_bits()),
+        "ABI and Rust fits differ"
+    );
+}
