@@ -261,3 +261,28 @@ fn abi_fit_of_a_stone_is_the_rust_fit_bit_for_bit() {
         "ABI and Rust fits differ"
     );
 }
+
+/// Every function the header declares is called by the C test program (so the ABI cannot grow
+/// a function that the valgrind-checked test never exercises).
+#[test]
+fn c_test_calls_every_exported_function() {
+    let header = std::fs::read_to_string(root().join("include/shgrain.h")).unwrap();
+    let test = std::fs::read_to_string(root().join("tests/c/test_shgrain.c")).unwrap();
+    let mut names = Vec::new();
+    for line in header.lines() {
+        // Declarations start at column 0 with the return type: `shg_status shg_mesh_new(...`.
+        if line.starts_with(' ') || line.starts_with('#') || line.starts_with('/') || line.starts_with('}') {
+            continue;
+        }
+        if let Some(open) = line.find('(') {
+            if let Some(name) = line[..open].split(|c: char| c == ' ' || c == '*').last() {
+                if name.starts_with("shg_") {
+                    names.push(name.to_string());
+                }
+            }
+        }
+    }
+    assert!(names.len() >= 60, "found only {} functions in the header", names.len());
+    let missing: Vec<&String> = names.iter().filter(|n| !test.contains(&format!("{n}("))).collect();
+    assert!(missing.is_empty(), "tests/c/test_shgrain.c never calls {missing:?}");
+}
