@@ -7,3 +7,4 @@ mod common;
 mod core;
 mod ffi;
 mod io;
+mod stats;
