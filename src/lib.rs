@@ -19,6 +19,7 @@
 //! * [`descriptors`]: shape descriptors of meshes and SH forms (chapter 3): volume, area,
 //!   inertia, equivalent ellipsoid, sphericity, convexity, curvatures, inscribed sphere, roundness.
 //! * [`io`]: the only code that reads or writes files (mesh formats: [`io::mesh`]).
+//! * [`ffi`]: the C ABI (`libshgrain.so`, `include/shgrain.h`), the only `extern "C"` code.
 //!
 //! ## Rules
 //! Everything outside [`io`] takes and returns in-memory values (no I/O). Units are those of
@@ -39,3 +40,4 @@ pub mod io;
 pub mod raycast;
 pub mod reconstruct;
 pub mod cli;
+pub mod ffi;

@@ -5,6 +5,7 @@
 
 mod common;
 mod core;
+mod ffi;
 mod io;
 mod stats;
 mod desc;

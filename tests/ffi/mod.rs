@@ -1,0 +1,288 @@
+//! Tests of the C ABI from outside: the committed header (drift, C89/C++17, versions), the C
+//! test program under valgrind, the C and C++ examples, the Python ctypes test and the oracle
+//! comparisons against OpenMesh and MeshLab. Each external tool that is absent makes its test
+//! print `SKIPPED: <why>` and return (`.ci/install-ffi.sh` installs them all).
+
+mod fixtures;
+mod meshlab;
+mod openmesh;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The repository root.
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The folder holding the `libshgrain.so` built for this test run: `target/<profile>/deps/`,
+/// beside the test executable. (`cargo test` rebuilds the cdylib there; only `cargo build`
+/// copies it up to `target/<profile>/`, so that copy may be stale or absent.)
+fn lib_dir() -> PathBuf {
+    let exe = std::env::current_exe().expect("test executable path");
+    let dir = exe.parent().expect("target/<profile>/deps").to_path_buf();
+    assert!(
+        dir.join("libshgrain.so").exists(),
+        "{} is missing: the cdylib is built with the crate (crate-type cdylib in Cargo.toml)",
+        dir.join("libshgrain.so").display()
+    );
+    dir
+}
+
+/// Whether a program can be started (`prog --version` runs).
+fn have(prog: &str) -> bool {
+    Command::new(prog).arg("--version").output().map(|o| o.status.success()).unwrap_or(false)
+}
+
+/// Runs a command, panicking with its output when it fails; returns stdout.
+fn run_ok(cmd: &mut Command, what: &str) -> String {
+    let o = cmd.output().unwrap_or_else(|e| panic!("{what}: cannot start: {e}"));
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(o.status.success(), "{what} failed ({}):\n--- stdout\n{out}\n--- stderr\n{err}", o.status);
+    out
+}
+
+/// Compiles C or C++ sources against the header and the library into `exe`, with an rpath
+/// so that it runs from the build folder. `extra` are more flags (standard, libraries).
+fn compile(compiler: &str, sources: &[PathBuf], exe: &Path, extra: &[&str]) {
+    let lib = lib_dir();
+    let mut c = Command::new(compiler);
+    c.args(["-Wall", "-Wextra", "-Werror", "-g"])
+        .arg(format!("-I{}", root().join("include").display()))
+        .arg(format!("-I{}", root().join("cpp/include").display()))
+        .args(sources)
+        .arg("-o")
+        .arg(exe)
+        .arg(format!("-L{}", lib.display()))
+        .arg("-lshgrain")
+        .arg(format!("-Wl,-rpath,{}", lib.display()))
+        .args(extra);
+    run_ok(&mut c, &format!("{compiler} {:?}", sources));
+}
+
+/// The value of `#define NAME value` in the committed header.
+fn header_define(header: &str, name: &str) -> String {
+    header
+        .lines()
+        .find_map(|l| l.strip_prefix(&format!("#define {name} ")))
+        .unwrap_or_else(|| panic!("#define {name} not in include/shgrain.h"))
+        .trim()
+        .to_string()
+}
+
+/// The `[package.metadata.shgrain] abi` number of Cargo.toml.
+fn cargo_abi() -> u32 {
+    let toml = std::fs::read_to_string(root().join("Cargo.toml")).unwrap();
+    let sec = toml.split("[package.metadata.shgrain]").nth(1).expect("[package.metadata.shgrain] in Cargo.toml");
+    let line = sec.lines().find(|l| l.trim_start().starts_with("abi")).expect("abi = N");
+    line.split('=').nth(1).unwrap().trim().parse().expect("abi is a number")
+}
+
+#[test]
+fn version_macros_string_and_abi_agree_with_cargo_toml() {
+    let header = std::fs::read_to_string(root().join("include/shgrain.h")).unwrap();
+    let v = env!("CARGO_PKG_VERSION");
+    let parts: Vec<&str> = v.split('.').collect();
+    assert_eq!(header_define(&header, "SHG_VERSION_MAJOR"), parts[0], "major");
+    assert_eq!(header_define(&header, "SHG_VERSION_MINOR"), parts[1], "minor");
+    assert_eq!(header_define(&header, "SHG_VERSION_PATCH"), parts[2].split('-').next().unwrap(), "patch");
+    // SAFETY: static NUL-terminated string.
+    let rt = unsafe { std::ffi::CStr::from_ptr(shgrain::ffi::shg_version()) }.to_str().unwrap().to_string();
+    assert_eq!(rt, v, "runtime version string");
+    let abi = cargo_abi();
+    assert_eq!(header_define(&header, "SHG_ABI_VERSION"), abi.to_string(), "header ABI");
+    assert_eq!(shgrain::ffi::shg_abi_version(), abi, "runtime ABI");
+}
+
+#[test]
+fn header_is_up_to_date() {
+    let bin = ["cbindgen".to_string(), format!("{}/.cargo/bin/cbindgen", std::env::var("HOME").unwrap_or_default())]
+        .into_iter()
+        .find(|b| have(b));
+    let Some(bin) = bin else {
+        eprintln!("SKIPPED: cbindgen is not installed (.ci/install-ffi.sh installs 0.29.0)");
+        return;
+    };
+    let ver = run_ok(Command::new(&bin).arg("--version"), "cbindgen --version");
+    assert_eq!(ver.trim(), "cbindgen 0.29.0", "the header is generated with the pinned cbindgen 0.29.0");
+    let dir = tempfile::tempdir().unwrap();
+    let fresh = dir.path().join("shgrain.h");
+    run_ok(
+        Command::new(&bin)
+            .current_dir(root())
+            .args(["--quiet", "--config", "cbindgen.toml", "--output"])
+            .arg(&fresh)
+            .arg("src/ffi/mod.rs"),
+        "cbindgen",
+    );
+    let committed = std::fs::read_to_string(root().join("include/shgrain.h")).unwrap();
+    let generated = std::fs::read_to_string(&fresh).unwrap();
+    assert!(
+        committed == generated,
+        "include/shgrain.h differs from what cbindgen makes of src/ffi; regenerate it with\n  \
+         cbindgen --config cbindgen.toml --output include/shgrain.h src/ffi/mod.rs"
+    );
+}
+
+#[test]
+fn header_compiles_as_c89_and_cpp17() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = dir.path().join("h.c");
+    // Included twice: the include guard and the extern "C" block must nest.
+    std::fs::write(&src, "#include \"shgrain.h\"\n#include \"shgrain.h\"\nint main(void) { return shg_abi_version() == SHG_ABI_VERSION ? 0 : 1; }\n").unwrap();
+    let cpp = dir.path().join("h.cpp");
+    std::fs::copy(&src, &cpp).unwrap();
+    let inc = format!("-I{}", root().join("include").display());
+    for (cc, std, file) in [("gcc", "-std=c89", &src), ("g++", "-std=c++17", &cpp)] {
+        if !have(cc) {
+            eprintln!("SKIPPED: {cc} is absent");
+            continue;
+        }
+        run_ok(
+            Command::new(cc).args([std, "-pedantic", "-Wall", "-Wextra", "-Werror", "-fsyntax-only", &inc]).arg(file),
+            &format!("{cc} {std} include/shgrain.h"),
+        );
+    }
+}
+
+#[test]
+fn c_test_program_under_valgrind() {
+    if !have("cc") {
+        eprintln!("SKIPPED: no C compiler (cc)");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let exe = dir.path().join("test_shgrain");
+    compile(
+        "cc",
+        &[root().join("tests/c/test_shgrain.c")],
+        &exe,
+        &["-std=c99", "-D_DEFAULT_SOURCE", "-lpthread", "-lm"],
+    );
+    run_counted(&exe, &[dir.path().as_os_str()], "tests/c/test_shgrain.c");
+}
+
+/// Runs a test program (under valgrind when present) and checks its "N passed, 0 failed".
+fn run_counted(exe: &Path, args: &[&std::ffi::OsStr], what: &str) {
+    let mut cmd = if have("valgrind") {
+        let mut c = Command::new("valgrind");
+        c.args(["--leak-check=full", "--error-exitcode=1", "--errors-for-leak-kinds=definite,possible", "-q"]).arg(exe);
+        c
+    } else {
+        eprintln!("SKIPPED (valgrind part of {what}): valgrind is absent");
+        Command::new(exe)
+    };
+    cmd.args(args).env("RUST_BACKTRACE", "0");
+    let out = run_ok(&mut cmd, what);
+    let last = out.lines().last().unwrap_or("");
+    assert!(last.ends_with(" passed, 0 failed") && !last.starts_with("0 "), "{what} summary: {last}");
+}
+
+#[test]
+fn cpp_layer_test_under_valgrind() {
+    if !have("g++") {
+        eprintln!("SKIPPED: g++ is absent");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let exe = dir.path().join("test_shgrain_cpp");
+    compile("g++", &[root().join("tests/cpp/test_shgrain.cpp")], &exe, &["-std=c++17", "-pedantic"]);
+    run_counted(&exe, &[], "tests/cpp/test_shgrain.cpp");
+}
+
+/// The README's C and C++ examples compile (C89 / C++17, warnings as errors) and run.
+#[test]
+fn readme_examples_compile_and_run() {
+    let dir = tempfile::tempdir().unwrap();
+    for (cc, std, src, expect) in [
+        ("cc", "-std=c89", "examples/c/fit_sphere.c", "c0 = 3.54"),
+        ("g++", "-std=c++17", "examples/cpp/fit_ellipsoid.cpp", "semi-axes 0.99"),
+    ] {
+        if !have(cc) {
+            eprintln!("SKIPPED: {cc} is absent");
+            continue;
+        }
+        let exe = dir.path().join(Path::new(src).file_stem().unwrap());
+        compile(cc, &[root().join(src)], &exe, &[std, "-pedantic"]);
+        let out = run_ok(&mut Command::new(&exe), src);
+        assert!(out.contains(expect), "{src} printed {out:?}, expected {expect:?}");
+    }
+}
+
+/// Plain Python (no Blender, no numpy) loads the library through ctypes and fits a mesh.
+#[test]
+fn python_ctypes_loads_the_library_and_fits_a_mesh() {
+    if !have("python3") {
+        eprintln!("SKIPPED: python3 is absent");
+        return;
+    }
+    let lib = lib_dir().join("libshgrain.so");
+    let out = run_ok(
+        Command::new("python3").arg(root().join("tests/ffi/ctypes_fit.py")).arg(&lib),
+        "tests/ffi/ctypes_fit.py",
+    );
+    let last = out.lines().last().unwrap_or("");
+    assert!(last.ends_with(" passed, 0 failed") && !last.starts_with("0 "), "ctypes summary: {last}");
+}
+
+/// The ABI calls the one core: a stone read, triaged and fitted through the C functions gives
+/// the same bytes as the Rust API (`io::mesh::read_mesh` → `outer_shell` → `fit_mesh`).
+#[test]
+fn abi_fit_of_a_stone_is_the_rust_fit_bit_for_bit() {
+    use shgrain::ffi::{coeffs::*, fit::*, mesh::*, triage::*, SHG_OK};
+    let Some(stones) = crate::common::shared_data("stones") else { return };
+    let path = stones.join("stone-3.stl"); // inside out: triage turns it outward
+    let cpath = std::ffi::CString::new(path.to_str().unwrap()).unwrap();
+    let (mut m, mut shell, mut opts, mut fit, mut c) =
+        (std::ptr::null_mut(), std::ptr::null_mut(), std::ptr::null_mut(), std::ptr::null_mut(), std::ptr::null_mut());
+    assert_eq!(shg_mesh_read(cpath.as_ptr(), &mut m), SHG_OK);
+    assert_eq!(shg_mesh_outer_shell(m, std::ptr::null(), &mut shell), SHG_OK);
+    assert_eq!(shg_fit_options_new(&mut opts), SHG_OK);
+    assert_eq!(shg_fit_options_set_lmax(opts, 12), SHG_OK);
+    assert_eq!(shg_fit_options_set_lanczos(opts, 8), SHG_OK);
+    assert_eq!(shg_fit_mesh(shell, opts, &mut fit), SHG_OK);
+    assert_eq!(shg_fit_coeffs(fit, &mut c), SHG_OK);
+    let mut via_abi = vec![0.0; shg_coeffs_len(c)];
+    assert_eq!(shg_coeffs_copy_into(c, via_abi.as_mut_ptr(), via_abi.len()), SHG_OK);
+    shg_coeffs_free(c);
+    shg_fit_free(fit);
+    shg_fit_options_free(opts);
+    shg_mesh_free(shell);
+    shg_mesh_free(m);
+
+    let mesh = shgrain::io::mesh::read_mesh(&path).unwrap();
+    let (shell, _) = shgrain::mesh::triage::outer_shell(&mesh, &Default::default()).unwrap();
+    let o = shgrain::fit::FitOptions { lmax: 12, lanczos: Some(8), ..Default::default() };
+    let rust = shgrain::fit::fit_mesh(&shell, &o).unwrap();
+    assert_eq!(via_abi.len(), 169);
+    assert!(
+        via_abi.iter().zip(&rust.coeffs.values).all(|(a, b)| a.to_bits() == b.to_bits()),
+        "ABI and Rust fits differ"
+    );
+}
+
+/// Every function the header declares is called by the C test program (so the ABI cannot grow
+/// a function that the valgrind-checked test never exercises).
+#[test]
+fn c_test_calls_every_exported_function() {
+    let header = std::fs::read_to_string(root().join("include/shgrain.h")).unwrap();
+    let test = std::fs::read_to_string(root().join("tests/c/test_shgrain.c")).unwrap();
+    let mut names = Vec::new();
+    for line in header.lines() {
+        // Declarations start at column 0 with the return type: `shg_status shg_mesh_new(...`.
+        if line.starts_with(' ') || line.starts_with('#') || line.starts_with('/') || line.starts_with('}') {
+            continue;
+        }
+        if let Some(open) = line.find('(') {
+            if let Some(name) = line[..open].split(|c: char| c == ' ' || c == '*').last() {
+                if name.starts_with("shg_") {
+                    names.push(name.to_string());
+                }
+            }
+        }
+    }
+    assert!(names.len() >= 60, "found only {} functions in the header", names.len());
+    let missing: Vec<&String> = names.iter().filter(|n| !test.contains(&format!("{n}("))).collect();
+    assert!(missing.is_empty(), "tests/c/test_shgrain.c never calls {missing:?}");
+}
