@@ -39,8 +39,10 @@ elseif(SHG_HOST STREQUAL "2020")
 else()
   message(FATAL_ERROR "SHG_HOST must be 2025 or 2020")
 endif()
-target_include_directories(filter_shgrain PRIVATE
-  ${MESHLAB_SRC}/src ${VCG_DIR} ${SHGRAIN_INCLUDE} ${CMAKE_CURRENT_SOURCE_DIR})
+# MeshLab/vcglib headers as SYSTEM: their own warnings are not ours.
+target_include_directories(filter_shgrain SYSTEM PRIVATE ${MESHLAB_SRC}/src ${VCG_DIR})
+target_include_directories(filter_shgrain PRIVATE ${SHGRAIN_INCLUDE} ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(filter_shgrain PRIVATE -Wall -Wextra)
 target_link_directories(filter_shgrain PRIVATE ${MESHLAB_COMMON_DIR} ${SHGRAIN_LIB_DIR})
 # -lshgrain (not the full path): a Rust cdylib has no SONAME, so linking it by path would
 # record that path; by name the plugin needs "libshgrain.so", found through the run path
