@@ -5,3 +5,4 @@
 
 mod common;
 mod ffi;
+mod meshlab;
