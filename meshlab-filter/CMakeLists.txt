@@ -14,7 +14,7 @@ project(filter_shgrain CXX)
 set(SHG_HOST "2025" CACHE STRING "2025 (pymeshlab 2025.07, double) or 2020 (desktop MeshLab 2020.09, float)")
 set(MESHLAB_SRC "" CACHE PATH "unpacked MeshLab source tree of the host's version")
 set(MESHLAB_COMMON_DIR "" CACHE PATH "folder holding the host's libmeshlab-common.so")
-set(SHGRAIN_INCLUDE "" CACHE PATH "folder holding shgrain.h")
+set(SHGRAIN_INCLUDE "" CACHE PATH "folders holding shgrain.h and shgrain.hpp (;-separated)")
 set(SHGRAIN_LIB_DIR "" CACHE PATH "folder holding libshgrain.so")
 
 set(CMAKE_CXX_STANDARD 17)

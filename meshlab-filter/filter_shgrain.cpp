@@ -13,13 +13,16 @@
  */
 #include "shgrain_host.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <vector>
 
 #include <vcg/complex/allocate.h>
 
-#include <shgrain.h>
+#include <shgrain.hpp>
 
 #if SHG_HOST == 2025
 #define SHG_UPDATE_BOX_AND_NORMALS(mm) (mm)->updateBoxAndNormals()
@@ -29,30 +32,10 @@
 
 namespace {
 
-/* ---- the C ABI, seen from C++: status -> MLException, handles -> unique_ptr ---------- */
-
-/// Throws MLException("shgrain: <what>: <the library's last error>") unless `s` is SHG_OK.
-void check(shg_status s, const char* what)
-{
-	if (s == SHG_OK)
-		return;
-	std::vector<char> buf(shg_last_error(nullptr, 0) + 1, '\0');
-	shg_last_error(buf.data(), buf.size());
-	QString msg = QString::fromUtf8(buf.data());
-	if (msg.isEmpty())
-		msg = shg_status_name(s);
-	throw MLException(QString("shgrain: %1: %2").arg(what, msg));
-}
-
-struct MeshFree { void operator()(shg_mesh* m) const { shg_mesh_free(m); } };
-struct CoeffsFree { void operator()(shg_coeffs* c) const { shg_coeffs_free(c); } };
-typedef std::unique_ptr<shg_mesh, MeshFree> Mesh;
-typedef std::unique_ptr<shg_coeffs, CoeffsFree> Coeffs;
-
-std::string utf8(const QString& s) { return s.toUtf8().toStdString(); }
+/* ---- MeshLab meshes <-> the C ABI's flat arrays (shgrain.hpp: RAII over shgrain.h) ------- */
 
 /// The live (not deleted) vertices and faces of a MeshLab mesh as an ABI mesh.
-Mesh fromHost(const CMeshO& cm)
+shg::Mesh fromHost(const CMeshO& cm)
 {
 	std::vector<double> pos;
 	std::vector<uint32_t> tri;
@@ -73,24 +56,14 @@ Mesh fromHost(const CMeshO& cm)
 		for (int k = 0; k < 3; ++k)
 			tri.push_back(index[vcg::tri::Index(cm, f.cV(k))]);
 	}
-	shg_mesh* m = nullptr;
-	check(shg_mesh_new(pos.data(), pos.size() / 3, tri.data(), tri.size() / 3, &m), "reading the current mesh");
-	return Mesh(m);
+	return shg::Mesh(pos, tri);
 }
 
-/// Flat copies of an ABI mesh.
-void flat(const shg_mesh* m, std::vector<double>& pos, std::vector<uint32_t>& tri)
+/// Appends a mesh, shifted by `shift`, to a MeshLab mesh.
+void appendToHost(CMeshO& cm, const shg::Mesh& m, const double shift[3])
 {
-	pos.assign(3 * shg_mesh_vertex_count(m), 0.0);
-	tri.assign(3 * shg_mesh_face_count(m), 0u);
-	check(shg_mesh_copy_positions(m, pos.data(), pos.size()), "copying positions");
-	check(shg_mesh_copy_triangles(m, tri.data(), tri.size()), "copying triangles");
-}
-
-/// Appends `pos`/`tri` (offset by `shift`) to a MeshLab mesh.
-void appendToHost(CMeshO& cm, const std::vector<double>& pos, const std::vector<uint32_t>& tri,
-	const double shift[3])
-{
+	const std::vector<double> pos = m.positions();
+	const std::vector<uint32_t> tri = m.triangles();
 	const size_t v0 = cm.vert.size();
 	const size_t nv = pos.size() / 3, nf = tri.size() / 3;
 	auto vi = vcg::tri::Allocator<CMeshO>::AddVertices(cm, nv);
@@ -103,27 +76,167 @@ void appendToHost(CMeshO& cm, const std::vector<double>& pos, const std::vector<
 			fi->V(k) = &cm.vert[v0 + tri[3 * f + k]];
 }
 
-/// A new layer holding `m`.
-MeshModel* newLayer(MeshDocument& md, const QString& label, const shg_mesh* m)
+/// A new empty layer (made current, as MeshLab's own mesh-creation filters do).
+MeshModel* newLayer(MeshDocument& md, const QString& label)
 {
-	std::vector<double> pos;
-	std::vector<uint32_t> tri;
-	flat(m, pos, tri);
-	MeshModel* mm = md.addNewMesh(QString(), label, false);
-	const double zero[3] = {0, 0, 0};
-	appendToHost(mm->cm, pos, tri, zero);
-	SHG_UPDATE_BOX_AND_NORMALS(mm);
-	return mm;
+	return md.addNewMesh(QString(), label, true);
 }
 
-const MeshModel& current(MeshDocument& md)
+void finishLayer(MeshModel* mm) { SHG_UPDATE_BOX_AND_NORMALS(mm); }
+
+const MeshModel& currentMesh(MeshDocument& md)
 {
 	if (md.mm() == nullptr || md.mm()->cm.fn == 0)
 		throw MLException("shgrain: this filter needs a current mesh with faces");
 	return *md.mm();
 }
 
+std::string utf8(const QString& s) { return s.toUtf8().toStdString(); }
+
 const char* const REPR_NAMES[] = {"mesh", "sh", "both"};
+
+typedef std::function<void(const std::string&, double)> Put;
+
+int nonNegative(const RichParameterList& par, const char* name)
+{
+	const int v = par.getInt(name);
+	if (v < 0)
+		throw MLException(QString("shgrain: parameter %1 = %2 must be >= 0").arg(name).arg(v));
+	return v;
+}
+
+/* ---- the library calls (C ABI through shgrain.hpp) ---------------------------------------- */
+
+struct FitOptionsFree { void operator()(shg_fit_options* o) const { shg_fit_options_free(o); } };
+struct FitFree { void operator()(shg_fit* f) const { shg_fit_free(f); } };
+
+/// A fit of the current mesh: coefficients in its principal frame, the frame, ray statistics.
+struct Fitted {
+	shg::Coeffs coeffs{nullptr};
+	shg_frame frame{};
+	double multiFraction = 0, missFraction = 0;
+};
+
+/// Fits real SH up to `lmax` (Lanczos from `l0` when l0 > 0) with the library's defaults
+/// otherwise: the same options as `shgrain fit` / `shgrain describe` without flags.
+Fitted fitMesh(const shg::Mesh& mesh, int lmax, int l0)
+{
+	shg_fit_options* o = nullptr;
+	shg::check(shg_fit_options_new(&o));
+	std::unique_ptr<shg_fit_options, FitOptionsFree> opts(o);
+	shg::check(shg_fit_options_set_lmax(o, size_t(lmax)));
+	if (l0 > 0)
+		shg::check(shg_fit_options_set_lanczos(o, size_t(l0)));
+	shg_fit* f = nullptr;
+	shg::check(shg_fit_mesh(mesh.get(), o, &f));
+	std::unique_ptr<shg_fit, FitFree> fit(f);
+	Fitted out;
+	shg_coeffs* c = nullptr;
+	shg::check(shg_fit_coeffs(f, &c));
+	out.coeffs = shg::Coeffs(c);
+	shg::check(shg_fit_frame(f, &out.frame));
+	out.multiFraction = shg_fit_multi_fraction(f);
+	out.missFraction = shg_fit_miss_fraction(f);
+	return out;
+}
+
+/// Coefficients from a NIST .anm file (any extension: the Thames sets use .dat).
+shg::Coeffs readCoeffs(const std::string& path)
+{
+	shg_coeffs* c = nullptr;
+	shg::check(shg_coeffs_read_anm(path.c_str(), &c));
+	return shg::Coeffs(c);
+}
+
+/// Writes coefficients as NIST .anm text (the library writes atomically).
+void writeCoeffs(const shg::Coeffs& c, const std::string& path)
+{
+	shg::check(shg_coeffs_write_anm(c.get(), path.c_str()));
+}
+
+/// The SH surface on a geodesic sphere of 20·res² triangles, in the coefficients' frame.
+shg::Mesh reconstructMesh(const shg::Coeffs& c, int res)
+{
+	shg_mesh* m = nullptr;
+	shg::check(shg_coeffs_reconstruct(c.get(), size_t(res), &m));
+	return shg::Mesh(m);
+}
+
+/// Descriptors of the mesh (sh = false) or of the SH form (sh = true), named as the
+/// columns of `shgrain describe`.
+std::vector<std::pair<std::string, double>> describe(const shg::Mesh& mesh, const Fitted& f, bool sh)
+{
+	std::vector<std::pair<std::string, double>> d;
+	if (sh)
+		throw MLException("shgrain: SH-form descriptors are not in this libshgrain's C ABI yet; use representation = mesh");
+	const shg::Measures m = mesh.measures();
+	d.push_back({"volume", f.frame.volume});
+	d.push_back({"area", m.area});
+	d.push_back({"cx", f.frame.centroid[0]});
+	d.push_back({"cy", f.frame.centroid[1]});
+	d.push_back({"cz", f.frame.centroid[2]});
+	d.push_back({"I1", f.frame.moments[0]});
+	d.push_back({"I2", f.frame.moments[1]});
+	d.push_back({"I3", f.frame.moments[2]});
+	d.push_back({"a", f.frame.semi_axes[0]});
+	d.push_back({"b", f.frame.semi_axes[1]});
+	d.push_back({"c", f.frame.semi_axes[2]});
+	return d;
+}
+
+/* ---- the four filters --------------------------------------------------------------------- */
+
+void fitDescribe(const RichParameterList& par, MeshDocument& md, const Put& put)
+{
+	const shg::Mesh mesh = fromHost(currentMesh(md).cm);
+	const int lmax = nonNegative(par, "lmax"), l0 = nonNegative(par, "lanczos_l0");
+	const int repr = par.getEnum("representation");
+	if (repr < 0 || repr > 2)
+		throw MLException(QString("shgrain: representation %1 is not 0 (mesh), 1 (sh) or 2 (both)").arg(repr));
+	Fitted f = fitMesh(mesh, lmax, l0);
+	put("lmax", lmax);
+	put("n_coeffs", double(f.coeffs.size()));
+	put("multi_fraction", f.multiFraction);
+	put("miss_fraction", f.missFraction);
+	for (int r = 0; r < 2; ++r) {
+		if (repr != 2 && repr != r)
+			continue;
+		for (const auto& kv : describe(mesh, f, r == 1))
+			put(std::string(REPR_NAMES[r]) + "_" + kv.first, kv.second);
+	}
+	const QString out = par.getString("coeffs_out");
+	if (!out.isEmpty())
+		writeCoeffs(f.coeffs, utf8(out));
+}
+
+void reconstruct(const RichParameterList& par, MeshDocument& md, const Put& put)
+{
+	const QString in = par.getString("coeffs_in");
+	const int res = nonNegative(par, "resolution"), l0 = nonNegative(par, "lanczos_l0");
+	Fitted f;
+	if (in.isEmpty())
+		f = fitMesh(fromHost(currentMesh(md).cm), nonNegative(par, "lmax"), 0);
+	shg::Coeffs c = in.isEmpty() ? std::move(f.coeffs) : readCoeffs(utf8(in));
+	if (l0 > 0)
+		c = c.lanczos(size_t(l0));
+	shg::Mesh m = reconstructMesh(c, res);
+	if (in.isEmpty() && par.getBool("on_the_mesh")) {
+		// Back from the principal frame onto the scan: p = R^T q + centroid.
+		const double* r = f.frame.rotation;
+		const std::array<double, 9> rt = {r[0], r[3], r[6], r[1], r[4], r[7], r[2], r[5], r[8]};
+		m.transform(rt, {f.frame.centroid[0], f.frame.centroid[1], f.frame.centroid[2]});
+	}
+	const shg::Measures ms = m.measures();
+	MeshModel* mm = newLayer(md, QString("SH reconstruction (lmax %1)").arg(c.lmax()));
+	const double zero[3] = {0, 0, 0};
+	appendToHost(mm->cm, m, zero);
+	finishLayer(mm);
+	put("lmax", double(c.lmax()));
+	put("vertices", double(m.vertex_count()));
+	put("faces", double(m.face_count()));
+	put("volume", ms.volume);
+	put("area", ms.area);
+}
 
 } // namespace
 
@@ -165,7 +278,7 @@ QString ShgrainFilters::filterInfoOf(int id) const
 	case SH_RECONSTRUCT:
 		return "Creates a new layer with the SH surface reconstructed on a geodesic sphere of "
 		       "20&middot;resolution&sup2; triangles, from a fit of the current mesh or from a "
-		       "coefficient file (.anm, or shgrain's CSV with its JSON sidecar), optionally "
+		       "NIST .anm coefficient file, optionally "
 		       "Lanczos-filtered from degree l0. The layer is in the coefficients' frame.";
 	case VIRTUAL_GRAINS:
 		return "Samples N virtual grains from a shgrain model file with a seed (same seed, same "
@@ -175,6 +288,11 @@ QString ShgrainFilters::filterInfoOf(int id) const
 		       "layer showing the spheres and writes the clump file with its quality numbers.";
 	default: assert(0); return QString();
 	}
+}
+
+std::vector<int> ShgrainFilters::available() const
+{
+	return {SH_FIT_DESCRIBE, SH_RECONSTRUCT};
 }
 
 bool ShgrainFilters::createsMeshWithoutInput(int id) const
@@ -193,14 +311,16 @@ void ShgrainFilters::parametersFor(int id, const MeshModel*, RichParameterList& 
 		par.addParam(RichEnum("representation", 2, QStringList() << "mesh" << "sh" << "both", "Representation",
 			"Descriptors of the mesh itself, of the fitted SH form, or of both."));
 		par.addParam(RichString("coeffs_out", "", "Coefficient file (optional)",
-			"When not empty, the coefficients are written there: .anm (NIST format) or .csv (with a JSON sidecar of the conventions)."));
+			"When not empty, the fitted coefficients (principal frame) are written there as a NIST .anm file."));
 		break;
 	case SH_RECONSTRUCT:
 		par.addParam(RichString("coeffs_in", "", "Coefficient file (empty: fit the current mesh)",
-			"An .anm file or shgrain's coefficient CSV; when empty, the current mesh is fitted with lmax."));
+			"A NIST .anm coefficient file; when empty, the current mesh is fitted with lmax."));
 		par.addParam(RichInt("lmax", 20, "Max SH degree of the fit", "Used only when fitting the current mesh."));
 		par.addParam(RichInt("resolution", 20, "Resolution", "The geodesic sphere has 20*resolution^2 triangles."));
 		par.addParam(RichInt("lanczos_l0", 0, "Lanczos l0 (0: none)", "When > 0, Lanczos-filter the coefficients from degree l0 before reconstruction."));
+		par.addParam(RichBool("on_the_mesh", true, "Place on the mesh",
+			"When fitting the current mesh: move the reconstruction from the principal frame back onto the mesh (world coordinates); otherwise it stays in the principal frame (centroid at the origin, a <= b <= c along x, y, z)."));
 		break;
 	case VIRTUAL_GRAINS:
 		par.addParam(RichString("model", "", "Model file", "A model file written by shgrain fit-model."));
@@ -222,16 +342,24 @@ void ShgrainFilters::parametersFor(int id, const MeshModel*, RichParameterList& 
 ShgValues ShgrainFilters::run(int id, const RichParameterList& par, MeshDocument& md)
 {
 	ShgValues out;
-	auto put = [&](const std::string& k, double v) {
+	const Put put = [&](const std::string& k, double v) {
 		out.push_back({k, QVariant(v)});
 		say(QString("%1 = %2").arg(QString::fromStdString(k)).arg(v, 0, 'g', 17));
 	};
-	(void)put;
-	(void)par;
-	(void)md;
-	switch (id) {
-	default:
-		throw MLException(QString("shgrain: filter %1 is not available in this build").arg(filterNameOf(id)));
+	try {
+		shg::require_abi();
+		switch (id) {
+		case SH_FIT_DESCRIBE: fitDescribe(par, md, put); break;
+		case SH_RECONSTRUCT: reconstruct(par, md, put); break;
+		default: throw MLException(QString("shgrain: filter id %1 is not offered by this build").arg(id));
+		}
+	} catch (const MLException&) {
+		throw;
+	} catch (const shg::Error& e) {
+		// The library's own message ("SHG_ERR_PARSE: file x.csv, line 3: ...").
+		throw MLException(QString("shgrain: %1").arg(QString::fromUtf8(e.what())));
+	} catch (const std::exception& e) {
+		throw MLException(QString("shgrain: %1").arg(QString::fromUtf8(e.what())));
 	}
 	return out;
 }

@@ -25,6 +25,7 @@
 
 #include <map>
 #include <string>
+#include <vector>
 
 #include <QObject>
 #include <QString>
@@ -55,6 +56,8 @@ public:
 	};
 	virtual ~ShgrainFilters() {}
 
+	/// The filters this build offers (those whose library functions the C ABI has).
+	std::vector<int> available() const;
 	QString filterNameOf(int id) const;
 	QString pythonNameOf(int id) const;
 	QString filterInfoOf(int id) const;
@@ -80,7 +83,8 @@ class ShgrainFilterPlugin : public QObject, public FilterPlugin, public ShgrainF
 public:
 	ShgrainFilterPlugin()
 	{
-		typeList = {SH_FIT_DESCRIBE, SH_RECONSTRUCT, VIRTUAL_GRAINS, SPHERE_CLUMP};
+		for (int id : available())
+			typeList.push_back(id);
 		for (ActionIDType tt : types())
 			actionList.push_back(new QAction(filterName(tt), this));
 	}
@@ -129,7 +133,8 @@ class ShgrainFilterPlugin : public QObject, public MeshFilterInterface, public S
 public:
 	ShgrainFilterPlugin()
 	{
-		typeList << SH_FIT_DESCRIBE << SH_RECONSTRUCT << VIRTUAL_GRAINS << SPHERE_CLUMP;
+		for (int id : available())
+			typeList << id;
 		for (FilterIDType tt : types())
 			actionList << new QAction(filterName(tt), this);
 	}

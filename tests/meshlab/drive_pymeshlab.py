@@ -20,6 +20,15 @@ def volume(v, f):
     return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
 
 
+def plain(v):
+    """Output values as JSON: numbers as floats (full precision), arrays as lists."""
+    if isinstance(v, (bool, int, float, np.floating, np.integer)):
+        return float(v)
+    if isinstance(v, np.ndarray):
+        return v.astype(float).tolist()
+    return str(v)
+
+
 def layer(m):
     v = np.ascontiguousarray(m.vertex_matrix(), dtype=np.float64)
     f = np.ascontiguousarray(m.face_matrix(), dtype=np.int64)
@@ -44,8 +53,7 @@ def main():
         r = {}
         try:
             vals = ms.apply_filter(step["filter"], **step.get("params", {}))
-            r["values"] = {k: (float(v) if isinstance(v, (int, float)) else str(v))
-                           for k, v in (vals or {}).items()}
+            r["values"] = {k: plain(v) for k, v in (vals or {}).items()}
         except pymeshlab.PyMeshLabException as e:
             r["error"] = str(e)
         ids = [i for i in range(ms.mesh_number() + 8) if ms.mesh_id_exists(i)]

@@ -115,14 +115,17 @@ pub fn libshgrain() -> Result<PathBuf, String> {
     Err(format!("libshgrain.so is not built beside {} (the cdylib target)", deps.display()))
 }
 
-/// The C header `include/shgrain.h`.
-fn header_dir() -> Result<PathBuf, String> {
-    let d = repo().join("include");
-    if d.join("shgrain.h").is_file() {
-        Ok(d)
-    } else {
-        Err(format!("{} is absent", d.join("shgrain.h").display()))
+/// The folders of the C header `include/shgrain.h` and its C++ layer `cpp/include/shgrain.hpp`,
+/// as one CMake list.
+fn header_dir() -> Result<String, String> {
+    let c = repo().join("include");
+    let cpp = repo().join("cpp/include");
+    for f in [c.join("shgrain.h"), cpp.join("shgrain.hpp")] {
+        if !f.is_file() {
+            return Err(format!("{} is absent", f.display()));
+        }
     }
+    Ok(format!("{};{}", c.display(), cpp.display()))
 }
 
 fn run(cmd: &mut Command, what: &str) -> Result<(), String> {
@@ -149,7 +152,7 @@ pub enum Built {
 }
 
 fn build_uncached(host: Host) -> Built {
-    let pre = || -> Result<(PathBuf, PathBuf, PathBuf, PathBuf), String> {
+    let pre = || -> Result<(PathBuf, PathBuf, PathBuf, String), String> {
         for p in ["cmake", "make", "g++"] {
             if !have(p) {
                 return Err(format!("{p} is not installed (run .ci/install-meshlab.sh)"));
@@ -185,7 +188,7 @@ fn build_uncached(host: Host) -> Built {
             .arg(format!("-DSHG_HOST={}", host.code()))
             .arg(format!("-DMESHLAB_SRC={}", src.display()))
             .arg(format!("-DMESHLAB_COMMON_DIR={}", common.display()))
-            .arg(format!("-DSHGRAIN_INCLUDE={}", inc.display()))
+            .arg(format!("-DSHGRAIN_INCLUDE={inc}"))
             .arg(format!("-DSHGRAIN_LIB_DIR={}", libdir.display())),
         "cmake configure",
     )

@@ -98,13 +98,24 @@ fn meshlabserver(plugin: &Path, input: &Path, mlx: &str) -> (i32, String) {
     (o.status.code().unwrap_or(-1), text)
 }
 
-/// One `<filter>` element of an .mlx script.
-fn mlx_filter(name: &str, params: &[(&str, &str, String)]) -> String {
-    let mut s = format!(" <filter name=\"{name}\">\n");
-    for (ty, n, v) in params {
-        s += &format!("  <Param type=\"{ty}\" name=\"{n}\" value=\"{v}\"/>\n");
-    }
-    s + " </filter>\n"
+/// One `<filter>` element of an .mlx script; `params` are `<Param>` elements from [`param`]
+/// and [`param_enum`].
+fn mlx_filter(name: &str, params: &[String]) -> String {
+    format!(" <filter name=\"{name}\">\n{} </filter>\n", params.concat())
+}
+
+/// `<Param type=.. name=.. value=../>` (RichInt, RichFloat, RichString, RichBool).
+fn param(ty: &str, name: &str, value: impl std::fmt::Display) -> String {
+    format!("  <Param type=\"{ty}\" name=\"{name}\" value=\"{value}\"/>\n")
+}
+
+/// A RichEnum parameter: MeshLab 2020.09 wants the list of values in the script too.
+fn param_enum(name: &str, index: usize, values: &[&str]) -> String {
+    let vals: String = values.iter().enumerate().map(|(i, v)| format!(" enum_val{i}=\"{v}\"")).collect();
+    format!(
+        "  <Param type=\"RichEnum\" name=\"{name}\" value=\"{index}\" enum_cardinality=\"{}\"{vals}/>\n",
+        values.len()
+    )
 }
 
 fn mlx(filters: &[String]) -> String {
@@ -125,4 +136,287 @@ fn meshlabserver_2020_loads_the_plugin_from_the_private_prefix() {
         log.contains(&format!("Current Plugins Dir is: {}", plugin.parent().unwrap().display())),
         "meshlabserver must load plugins from the private prefix; log:\n{log}"
     );
+}
+
+// ---- fixtures ---------------------------------------------------------------------------------
+
+/// Writes a binary STL (float32 coordinates, so every reader sees the same numbers).
+fn write_stl(path: &Path, mesh: &shgrain::Mesh) {
+    let mut b = vec![0u8; 80];
+    b.extend_from_slice(&(mesh.triangles.len() as u32).to_le_bytes());
+    for t in &mesh.triangles {
+        b.extend_from_slice(&[0u8; 12]);
+        for &v in t {
+            for k in 0..3 {
+                b.extend_from_slice(&(mesh.positions[v as usize][k] as f32).to_le_bytes());
+            }
+        }
+        b.extend_from_slice(&[0u8; 2]);
+    }
+    std::fs::write(path, b).unwrap();
+}
+
+/// The manufactured grain: an icosphere (20·24² faces) stretched to semi-axes 6, 9, 13 mm,
+/// tilted and moved away from the origin; closed, outward, star-shaped.
+fn manufactured_grain(dir: &Path) -> PathBuf {
+    let mut m = shgrain::mesh::sphere::geodesic_sphere(24);
+    let (c, s) = (0.6f64.cos(), 0.6f64.sin());
+    for p in &mut m.positions {
+        let q = [0.006 * p[0], 0.009 * p[1], 0.013 * p[2]];
+        *p = [c * q[0] - s * q[1] + 0.05, s * q[0] + c * q[1] - 0.02, q[2] + 0.01];
+    }
+    let path = dir.join("manufactured-ellipsoid.stl");
+    write_stl(&path, &m);
+    path
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs().max(f64::MIN_POSITIVE)
+}
+
+fn value(step: &Value, key: &str) -> f64 {
+    step["values"][key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("output value {key} missing; step: {step}"))
+}
+
+// ---- pymeshlab 2025.07 --------------------------------------------------------------------------
+
+/// The SH fit filter on a stone and on the manufactured grain: the mesh descriptors agree with
+/// MeshLab's own `get_geometric_measures` on the same MeshLab mesh (an independent oracle):
+/// volume and centre of mass to 1e-9 relative, area to 1e-7 (MeshLab casts it to float), and
+/// the principal inertias (MeshLab's `axis_momenta`, ascending) to 1e-6 (MeshLab accumulates
+/// inertia about the origin and loses digits for meshes far from it, see docs/ffi.md).
+#[test]
+fn pymeshlab_fit_descriptors_agree_with_meshlab_measures() {
+    let plugin = need!(host::plugin(Host::Py2025));
+    let dir = tempfile::tempdir().unwrap();
+    let inputs = [need!(stone("stone-4.stl")), manufactured_grain(dir.path())];
+    for input in &inputs {
+        let out = pymeshlab_job(
+            &plugin,
+            &json!({"mesh": input, "steps": [
+                {"filter": "shgrain_sh_fit_and_descriptors", "params": {"lmax": 20, "representation": "mesh"}},
+                {"filter": "get_geometric_measures", "params": {}},
+            ]}),
+        );
+        let (ours, ml) = (&out["steps"][0], &out["steps"][1]["values"]);
+        assert!(ours.get("error").is_none(), "{}: {}", input.display(), ours["error"]);
+        assert_eq!(value(ours, "lmax"), 20.0);
+        assert_eq!(value(ours, "n_coeffs"), 441.0, "(lmax+1)^2 coefficients");
+        assert_eq!(value(ours, "miss_fraction"), 0.0, "every ray hits a closed shell");
+        let ml_f = |k: &str| ml[k].as_f64().unwrap_or_else(|| panic!("MeshLab value {k}: {ml}"));
+        let vol = value(ours, "mesh_volume");
+        assert!(rel(vol, ml_f("mesh_volume")) < 1e-9, "{}: volume {vol} vs MeshLab {}", input.display(), ml_f("mesh_volume"));
+        let area = value(ours, "mesh_area");
+        assert!(rel(area, ml_f("surface_area")) < 1e-7, "{}: area {area} vs MeshLab {}", input.display(), ml_f("surface_area"));
+        let com = floats(&ml["center_of_mass"]);
+        assert_eq!(com.len(), 3, "MeshLab center_of_mass: {ml}");
+        for (k, name) in ["mesh_cx", "mesh_cy", "mesh_cz"].iter().enumerate() {
+            let c = value(ours, name);
+            assert!((c - com[k]).abs() < 1e-9 * com[k].abs().max(vol.cbrt()), "{}: {name} {c} vs {}", input.display(), com[k]);
+        }
+        let mom = floats(&ml["axis_momenta"]);
+        assert_eq!(mom.len(), 3, "MeshLab axis_momenta: {ml}");
+        for (k, name) in ["mesh_I3", "mesh_I2", "mesh_I1"].iter().enumerate() {
+            let i = value(ours, name);
+            assert!(rel(i, mom[k]) < 1e-6, "{}: {name} {i} vs MeshLab {}", input.display(), mom[k]);
+        }
+        let (a, b, c) = (value(ours, "mesh_a"), value(ours, "mesh_b"), value(ours, "mesh_c"));
+        assert!(a <= b && b <= c, "semi-axes ascending: {a} {b} {c}");
+        if input.ends_with("manufactured-ellipsoid.stl") {
+            // The equivalent ellipsoid of a fine ellipsoid mesh is that ellipsoid (to the
+            // polyhedral error of 20·24² faces, ~1e-3).
+            for (got, want) in [(a, 0.006), (b, 0.009), (c, 0.013)] {
+                assert!(rel(got, want) < 2e-3, "manufactured grain semi-axis {got} vs {want}");
+            }
+        }
+    }
+}
+
+/// A JSON list of numbers (MeshLab's vectors come through the driver as lists).
+fn floats(v: &Value) -> Vec<f64> {
+    v.as_array().map(|a| a.iter().filter_map(Value::as_f64).collect()).unwrap_or_default()
+}
+
+/// The reconstruction filter from an `.anm` file of a spheroid with known semi-axes (Thames
+/// set, lmax 10): the layer has the geodesic sphere's 10·res²+2 vertices and 20·res² faces, the
+/// layer's own volume (numpy, on MeshLab's arrays) equals the volume the filter reports to
+/// 1e-12, and it is the analytic 4/3·π·a·b·c to the polyhedral error (< 1e-3 at res 40).
+/// From the current mesh's fit (a stone), counts are right and the volume is the stone's to 2 %.
+#[test]
+fn pymeshlab_reconstruction_layer_counts_and_volume() {
+    let plugin = need!(host::plugin(Host::Py2025));
+    let thames = need!(crate::common::shared_data("thames-ellipsoid").ok_or("thames-ellipsoid is absent"));
+    let anm = thames.join("ellipsoid-anm-00003.dat"); // semi-axes 10, 10, 9
+    let exact = 4.0 / 3.0 * std::f64::consts::PI * 10.0 * 10.0 * 9.0;
+    let res = 40usize;
+    let s4 = need!(stone("stone-4.stl"));
+    let out = pymeshlab_job(
+        &plugin,
+        &json!({"mesh": s4, "steps": [
+            {"filter": "shgrain_sh_reconstruction", "params": {"coeffs_in": anm, "resolution": res}},
+            {"filter": "shgrain_sh_reconstruction", "params": {"lmax": 20, "resolution": 24}},
+            {"filter": "get_geometric_measures", "params": {}},
+        ]}),
+    );
+    let s = &out["steps"][0];
+    assert!(s.get("error").is_none(), "{}", s["error"]);
+    let layer = &s["layers"][0];
+    assert_eq!(layer["vn"].as_u64(), Some((10 * res * res + 2) as u64));
+    assert_eq!(layer["fn"].as_u64(), Some((20 * res * res) as u64));
+    let v = layer["volume"].as_f64().unwrap();
+    assert!(rel(v, value(s, "volume")) < 1e-12, "layer volume {v} vs reported {}", value(s, "volume"));
+    assert!(rel(v, exact) < 1e-3, "reconstructed spheroid volume {v} vs 4/3 pi abc = {exact}");
+    let s = &out["steps"][1];
+    assert!(s.get("error").is_none(), "{}", s["error"]);
+    assert_eq!(s["layers"][0]["vn"].as_u64(), Some(10 * 24 * 24 + 2));
+    assert_eq!(s["layers"][0]["fn"].as_u64(), Some(20 * 24 * 24));
+    let stone_volume = out["steps"][2]["values"]["mesh_volume"].as_f64().unwrap();
+    let v = s["layers"][0]["volume"].as_f64().unwrap();
+    assert!(rel(v, stone_volume) < 2e-2, "stone reconstruction volume {v} vs the scan's {stone_volume}");
+}
+
+/// Library errors come back as pymeshlab exceptions carrying the library's message; the
+/// host survives and runs the next filter.
+#[test]
+fn pymeshlab_library_errors_become_exceptions_with_the_message() {
+    let plugin = need!(host::plugin(Host::Py2025));
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("no-such-file.anm");
+    let bad = dir.path().join("bad.anm");
+    std::fs::write(&bad, "0 0 1.0 0.0\n1 1 oops 0\n").unwrap();
+    let grain = manufactured_grain(dir.path());
+    let out = pymeshlab_job(
+        &plugin,
+        &json!({"mesh": grain, "steps": [
+            {"filter": "shgrain_sh_reconstruction", "params": {"coeffs_in": missing}},
+            {"filter": "shgrain_sh_reconstruction", "params": {"coeffs_in": bad}},
+            {"filter": "shgrain_sh_fit_and_descriptors", "params": {"lmax": 500, "representation": "mesh"}},
+            {"filter": "shgrain_sh_fit_and_descriptors", "params": {"lmax": -1, "representation": "mesh"}},
+            {"filter": "shgrain_sh_fit_and_descriptors", "params": {"lmax": 8, "representation": "mesh"}},
+        ]}),
+    );
+    let err = |i: usize| out["steps"][i]["error"].as_str().unwrap_or_else(|| panic!("step {i} must fail: {}", out["steps"][i])).to_string();
+    let e = err(0);
+    assert!(e.contains("shgrain: SHG_ERR_IO") && e.contains("no-such-file.anm"), "missing file: {e}");
+    let e = err(1);
+    assert!(e.contains("shgrain: SHG_ERR_PARSE") && e.contains("bad.anm"), "bad .anm: {e}");
+    let e = err(2);
+    assert!(e.contains("shgrain: SHG_ERR_PARAM") && e.contains("lmax 500"), "lmax 500: {e}");
+    let e = err(3);
+    assert!(e.contains("lmax = -1 must be >= 0"), "lmax -1: {e}");
+    assert_eq!(value(&out["steps"][4], "n_coeffs"), 81.0, "the host still works after errors");
+}
+
+// ---- desktop MeshLab 2020.09 (meshlabserver under xvfb) -----------------------------------------
+
+const FIT_2020: &str = "shgrain: SH Fit and Shape Descriptors";
+const RECON_2020: &str = "shgrain: SH Reconstruction";
+
+fn read_json(p: &Path, log: &str) -> Value {
+    let text = std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}; log:\n{log}", p.display()));
+    serde_json::from_str(&text).unwrap()
+}
+
+/// An .mlx script runs the fit (writing the coefficients), a reconstruction from that fit and
+/// one from the written .anm file on a stone: meshlabserver exits 0, every filter writes its
+/// JSON, and the values equal those of the double-precision pymeshlab host on the same stone.
+/// The STL coordinates are float32, so MeshLab's float mesh hands the library the very same
+/// numbers and the results agree to 1e-12, far inside float precision; the reconstruction's
+/// own numbers are computed by the library in double before the float layer is made.
+#[test]
+fn meshlabserver_2020_runs_the_filters_and_writes_json() {
+    let plugin = need!(host::plugin(Host::Desktop2020));
+    need!(host::meshlabserver(&plugin));
+    let input = need!(stone("stone-4.stl"));
+    let dir = tempfile::tempdir().unwrap();
+    let d = |n: &str| dir.path().join(n).display().to_string();
+    let script = mlx(&[
+        mlx_filter(FIT_2020, &[
+            param("RichInt", "lmax", 20),
+            param("RichInt", "lanczos_l0", 0),
+            param_enum("representation", 0, &["mesh", "sh", "both"]),
+            param("RichString", "coeffs_out", d("stone.anm")),
+            param("RichString", "json_out", d("fit.json")),
+        ]),
+        mlx_filter(RECON_2020, &[
+            param("RichString", "coeffs_in", ""),
+            param("RichInt", "lmax", 20),
+            param("RichInt", "resolution", 24),
+            param("RichInt", "lanczos_l0", 0),
+            param("RichString", "json_out", d("recon-fit.json")),
+        ]),
+        mlx_filter(RECON_2020, &[
+            param("RichString", "coeffs_in", d("stone.anm")),
+            param("RichInt", "resolution", 24),
+            param("RichString", "json_out", d("recon-anm.json")),
+        ]),
+    ]);
+    let (rc, log) = meshlabserver(&plugin, &input, &script);
+    assert_eq!(rc, 0, "meshlabserver exit status; log:\n{log}");
+    let fit = read_json(&dir.path().join("fit.json"), &log);
+    let recon_fit = read_json(&dir.path().join("recon-fit.json"), &log);
+    let recon_anm = read_json(&dir.path().join("recon-anm.json"), &log);
+    assert!(log.contains("mesh_volume = "), "the values are logged too; log:\n{log}");
+
+    // The same filters in pymeshlab (double) on the same file.
+    let py_plugin = need!(host::plugin(Host::Py2025));
+    let out = pymeshlab_job(
+        &py_plugin,
+        &json!({"mesh": input, "steps": [
+            {"filter": "shgrain_sh_fit_and_descriptors", "params": {"lmax": 20, "representation": "mesh"}},
+            {"filter": "shgrain_sh_reconstruction", "params": {"lmax": 20, "resolution": 24}},
+        ]}),
+    );
+    let keys: Vec<&String> = out["steps"][0]["values"].as_object().unwrap().keys().collect();
+    assert!(keys.len() >= 15, "fit values: {keys:?}");
+    for (json2020, step) in [(&fit, &out["steps"][0]), (&recon_fit, &out["steps"][1]), (&recon_anm, &out["steps"][1])] {
+        for (k, v) in step["values"].as_object().unwrap() {
+            let want = v.as_f64().unwrap();
+            let got = json2020[k].as_f64().unwrap_or_else(|| panic!("2020.09 JSON lacks {k}: {json2020}"));
+            // .anm text keeps 17 significant digits: the round trip through the file is exact
+            // to the last bits, not bitwise.
+            assert!((got - want).abs() <= 1e-12 * want.abs().max(1e-300), "{k}: MeshLab 2020.09 {got} vs pymeshlab {want}");
+        }
+    }
+}
+
+/// Failures inside meshlabserver: a bad coefficient file and an out-of-range lmax make it exit
+/// 255 with the library's message in the log; a parameter our filter does not have makes
+/// MeshLab itself refuse the script (exit 255, MeshLab's message) before the filter runs.
+#[test]
+fn meshlabserver_2020_failures_exit_255_with_the_message() {
+    let plugin = need!(host::plugin(Host::Desktop2020));
+    need!(host::meshlabserver(&plugin));
+    let input = need!(stone("stone-4.stl"));
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.anm");
+    std::fs::write(&bad, "0 0 1.0 0.0\n1 1 oops 0\n").unwrap();
+    let cases: Vec<(String, &str)> = vec![
+        (
+            mlx(&[mlx_filter(RECON_2020, &[param("RichString", "coeffs_in", bad.display())])]),
+            "shgrain: SHG_ERR_PARSE",
+        ),
+        (
+            mlx(&[mlx_filter(FIT_2020, &[param("RichInt", "lmax", 500)])]),
+            "shgrain: SHG_ERR_PARAM",
+        ),
+        (
+            mlx(&[mlx_filter(FIT_2020, &[
+                param("RichInt", "lmax", 20),
+                param("RichInt", "lanczos_l0", 0),
+                param_enum("representation", 0, &["mesh", "sh", "both"]),
+                param("RichString", "coeffs_out", ""),
+                param("RichString", "json_out", ""),
+                param("RichInt", "no_such_parameter", 1),
+            ])]),
+            "The parameters in the script file are more than the filter",
+        ),
+    ];
+    for (script, message) in cases {
+        let (rc, log) = meshlabserver(&plugin, &input, &script);
+        assert_eq!(rc, 255, "exit status for {message:?}; log:\n{log}");
+        assert!(log.contains(message), "log must contain {message:?}:\n{log}");
+    }
 }
