@@ -4,5 +4,7 @@
 //! absent: see [`common::shared_data`].
 
 mod common;
+mod core;
 mod ffi;
+mod io;
 mod meshlab;
