@@ -19,12 +19,17 @@ trap 'rm -rf "$work"' EXIT
 export XDG_RUNTIME_DIR=$work
 
 # 1. The reconstruction, by our filter; meshlabserver saves the current layer (ours) as OBJ.
+#    (meshlabserver 2020.09 aborts unless a script gives every parameter.)
 cat > "$work/recon.mlx" <<EOF
 <!DOCTYPE FilterScript>
 <FilterScript>
  <filter name="shgrain: SH Reconstruction">
+  <Param type="RichString" name="coeffs_in" value=""/>
   <Param type="RichInt" name="lmax" value="$LMAX"/>
   <Param type="RichInt" name="resolution" value="40"/>
+  <Param type="RichInt" name="lanczos_l0" value="0"/>
+  <Param type="RichBool" name="on_the_mesh" value="true"/>
+  <Param type="RichString" name="json_out" value=""/>
  </filter>
 </FilterScript>
 EOF

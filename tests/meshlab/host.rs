@@ -102,17 +102,19 @@ fn meshlab_source(host: Host) -> Result<PathBuf, String> {
     }
 }
 
-/// `libshgrain.so` built by cargo beside the test binary (target/<profile>/).
+/// `libshgrain.so` built by cargo for this test binary: `cargo test` builds the cdylib in
+/// `target/<profile>/deps/` and does not always copy it up to `target/<profile>/` (which may
+/// then hold a stale one from an earlier `cargo build`), so the newer of the two is taken.
 pub fn libshgrain() -> Result<PathBuf, String> {
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
     let deps = exe.parent().ok_or("test binary has no folder")?;
-    for d in [deps.parent().unwrap_or(deps), deps] {
-        let p = d.join("libshgrain.so");
-        if p.is_file() {
-            return Ok(p);
-        }
-    }
-    Err(format!("libshgrain.so is not built beside {} (the cdylib target)", deps.display()))
+    let candidates = [deps.join("libshgrain.so"), deps.parent().unwrap_or(deps).join("libshgrain.so")];
+    candidates
+        .iter()
+        .filter_map(|p| Some((std::fs::metadata(p).ok()?.modified().ok()?, p.clone())))
+        .max()
+        .map(|(_, p)| p)
+        .ok_or_else(|| format!("libshgrain.so is not built in {} (the cdylib target)", deps.display()))
 }
 
 /// The folders of the C header `include/shgrain.h` and its C++ layer `cpp/include/shgrain.hpp`,

@@ -31,13 +31,8 @@ macro_rules! need {
     };
 }
 
-/// The four filters, by their pymeshlab names.
-const FILTERS: [&str; 4] = [
-    "shgrain_sh_fit_and_descriptors",
-    "shgrain_sh_reconstruction",
-    "shgrain_sphere_clump",
-    "shgrain_virtual_grains",
-];
+/// The filters this build offers, by their pymeshlab names (sorted).
+const FILTERS: [&str; 2] = ["shgrain_sh_fit_and_descriptors", "shgrain_sh_reconstruction"];
 
 fn stone(name: &str) -> Result<PathBuf, String> {
     crate::common::shared_data("stones")
@@ -55,6 +50,9 @@ fn pymeshlab_job(plugin: &Path, job: &Value) -> Value {
         .arg(host::repo().join("tests/meshlab/drive_pymeshlab.py"))
         .arg(plugin)
         .arg(&job_path)
+        // cargo's LD_LIBRARY_PATH names target/<profile>/, which may hold a stale
+        // libshgrain.so that would win over the plugin's $ORIGIN run path.
+        .env_remove("LD_LIBRARY_PATH")
         .output()
         .expect("start python");
     assert!(
@@ -70,7 +68,7 @@ fn pymeshlab_job(plugin: &Path, job: &Value) -> Value {
 }
 
 #[test]
-fn pymeshlab_loads_the_plugin_and_lists_the_four_filters() {
+fn pymeshlab_loads_the_plugin_and_lists_its_filters() {
     let plugin = need!(host::plugin(Host::Py2025));
     let out = pymeshlab_job(&plugin, &json!({"mesh": null, "steps": []}));
     let names: Vec<&str> = out["filters"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
@@ -92,6 +90,7 @@ fn meshlabserver(plugin: &Path, input: &Path, mlx: &str) -> (i32, String) {
         .arg("-s")
         .arg(&script)
         .env("XDG_RUNTIME_DIR", dir.path())
+        .env_remove("LD_LIBRARY_PATH")
         .output()
         .expect("start xvfb-run");
     let text = format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
@@ -314,6 +313,30 @@ fn pymeshlab_library_errors_become_exceptions_with_the_message() {
 const FIT_2020: &str = "shgrain: SH Fit and Shape Descriptors";
 const RECON_2020: &str = "shgrain: SH Reconstruction";
 
+/// Every parameter of the fit filter (Debian's meshlabserver 2020.09 aborts on an `assert`
+/// when a script leaves one out, see docs/meshlab.md).
+fn fit_params(lmax: i64, coeffs_out: &str, json_out: &str) -> Vec<String> {
+    vec![
+        param("RichInt", "lmax", lmax),
+        param("RichInt", "lanczos_l0", 0),
+        param_enum("representation", 0, &["mesh", "sh", "both"]),
+        param("RichString", "coeffs_out", coeffs_out),
+        param("RichString", "json_out", json_out),
+    ]
+}
+
+/// Every parameter of the reconstruction filter.
+fn recon_params(coeffs_in: &str, resolution: usize, json_out: &str) -> Vec<String> {
+    vec![
+        param("RichString", "coeffs_in", coeffs_in),
+        param("RichInt", "lmax", 20),
+        param("RichInt", "resolution", resolution),
+        param("RichInt", "lanczos_l0", 0),
+        param("RichBool", "on_the_mesh", "false"),
+        param("RichString", "json_out", json_out),
+    ]
+}
+
 fn read_json(p: &Path, log: &str) -> Value {
     let text = std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}; log:\n{log}", p.display()));
     serde_json::from_str(&text).unwrap()
@@ -324,7 +347,8 @@ fn read_json(p: &Path, log: &str) -> Value {
 /// JSON, and the values equal those of the double-precision pymeshlab host on the same stone.
 /// The STL coordinates are float32, so MeshLab's float mesh hands the library the very same
 /// numbers and the results agree to 1e-12, far inside float precision; the reconstruction's
-/// own numbers are computed by the library in double before the float layer is made.
+/// own numbers are computed by the library in double before the float layer is made. The
+/// reconstruction from the written .anm agrees to the file's 10 decimals (1e-8).
 #[test]
 fn meshlabserver_2020_runs_the_filters_and_writes_json() {
     let plugin = need!(host::plugin(Host::Desktop2020));
@@ -333,25 +357,9 @@ fn meshlabserver_2020_runs_the_filters_and_writes_json() {
     let dir = tempfile::tempdir().unwrap();
     let d = |n: &str| dir.path().join(n).display().to_string();
     let script = mlx(&[
-        mlx_filter(FIT_2020, &[
-            param("RichInt", "lmax", 20),
-            param("RichInt", "lanczos_l0", 0),
-            param_enum("representation", 0, &["mesh", "sh", "both"]),
-            param("RichString", "coeffs_out", d("stone.anm")),
-            param("RichString", "json_out", d("fit.json")),
-        ]),
-        mlx_filter(RECON_2020, &[
-            param("RichString", "coeffs_in", ""),
-            param("RichInt", "lmax", 20),
-            param("RichInt", "resolution", 24),
-            param("RichInt", "lanczos_l0", 0),
-            param("RichString", "json_out", d("recon-fit.json")),
-        ]),
-        mlx_filter(RECON_2020, &[
-            param("RichString", "coeffs_in", d("stone.anm")),
-            param("RichInt", "resolution", 24),
-            param("RichString", "json_out", d("recon-anm.json")),
-        ]),
+        mlx_filter(FIT_2020, &fit_params(20, &d("stone.anm"), &d("fit.json"))),
+        mlx_filter(RECON_2020, &recon_params("", 24, &d("recon-fit.json"))),
+        mlx_filter(RECON_2020, &recon_params(&d("stone.anm"), 24, &d("recon-anm.json"))),
     ]);
     let (rc, log) = meshlabserver(&plugin, &input, &script);
     assert_eq!(rc, 0, "meshlabserver exit status; log:\n{log}");
@@ -366,18 +374,25 @@ fn meshlabserver_2020_runs_the_filters_and_writes_json() {
         &py_plugin,
         &json!({"mesh": input, "steps": [
             {"filter": "shgrain_sh_fit_and_descriptors", "params": {"lmax": 20, "representation": "mesh"}},
-            {"filter": "shgrain_sh_reconstruction", "params": {"lmax": 20, "resolution": 24}},
+            {"filter": "shgrain_sh_reconstruction", "params": {"lmax": 20, "resolution": 24, "on_the_mesh": false}},
         ]}),
     );
     let keys: Vec<&String> = out["steps"][0]["values"].as_object().unwrap().keys().collect();
     assert!(keys.len() >= 15, "fit values: {keys:?}");
-    for (json2020, step) in [(&fit, &out["steps"][0]), (&recon_fit, &out["steps"][1]), (&recon_anm, &out["steps"][1])] {
+    // The .anm file keeps 10 decimals (NIST's format): |dc| <= 5e-11 on coefficients of about
+    // 0.1 (metres) moves r, volume and area by about 1e-10 relative; 1e-8 bounds that.
+    for (json2020, step, tol) in [
+        (&fit, &out["steps"][0], 1e-12),
+        (&recon_fit, &out["steps"][1], 1e-12),
+        (&recon_anm, &out["steps"][1], 1e-8),
+    ] {
         for (k, v) in step["values"].as_object().unwrap() {
             let want = v.as_f64().unwrap();
             let got = json2020[k].as_f64().unwrap_or_else(|| panic!("2020.09 JSON lacks {k}: {json2020}"));
-            // .anm text keeps 17 significant digits: the round trip through the file is exact
-            // to the last bits, not bitwise.
-            assert!((got - want).abs() <= 1e-12 * want.abs().max(1e-300), "{k}: MeshLab 2020.09 {got} vs pymeshlab {want}");
+            assert!(
+                (got - want).abs() <= tol * want.abs().max(1e-300),
+                "{k}: MeshLab 2020.09 {got} vs pymeshlab {want} (tolerance {tol})"
+            );
         }
     }
 }
@@ -393,26 +408,12 @@ fn meshlabserver_2020_failures_exit_255_with_the_message() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.anm");
     std::fs::write(&bad, "0 0 1.0 0.0\n1 1 oops 0\n").unwrap();
+    let mut extra = fit_params(20, "", "");
+    extra.push(param("RichInt", "no_such_parameter", 1));
     let cases: Vec<(String, &str)> = vec![
-        (
-            mlx(&[mlx_filter(RECON_2020, &[param("RichString", "coeffs_in", bad.display())])]),
-            "shgrain: SHG_ERR_PARSE",
-        ),
-        (
-            mlx(&[mlx_filter(FIT_2020, &[param("RichInt", "lmax", 500)])]),
-            "shgrain: SHG_ERR_PARAM",
-        ),
-        (
-            mlx(&[mlx_filter(FIT_2020, &[
-                param("RichInt", "lmax", 20),
-                param("RichInt", "lanczos_l0", 0),
-                param_enum("representation", 0, &["mesh", "sh", "both"]),
-                param("RichString", "coeffs_out", ""),
-                param("RichString", "json_out", ""),
-                param("RichInt", "no_such_parameter", 1),
-            ])]),
-            "The parameters in the script file are more than the filter",
-        ),
+        (mlx(&[mlx_filter(RECON_2020, &recon_params(&bad.display().to_string(), 8, ""))]), "shgrain: SHG_ERR_PARSE"),
+        (mlx(&[mlx_filter(FIT_2020, &fit_params(500, "", ""))]), "shgrain: SHG_ERR_PARAM"),
+        (mlx(&[mlx_filter(FIT_2020, &extra)]), "The parameters in the script file are more than the filter"),
     ];
     for (script, message) in cases {
         let (rc, log) = meshlabserver(&plugin, &input, &script);
