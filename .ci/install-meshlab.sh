@@ -11,7 +11,7 @@ export DEBIAN_FRONTEND=noninteractive
 
 # 1. Build tools, Qt 5.15 headers, the desktop MeshLab 2020.09 and an X server without a screen.
 PKGS=(qtbase5-dev libqt5opengl5-dev libglew-dev libglu1-mesa-dev libeigen3-dev cmake g++ make
-      xvfb xauth meshlab imagemagick x11-apps python3-venv dpkg-dev xz-utils)
+      xvfb xauth meshlab imagemagick x11-apps xdotool python3-venv dpkg-dev xz-utils)
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
