@@ -18,7 +18,8 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 export XDG_RUNTIME_DIR=$work
 
-# 1. The reconstruction, by our filter; meshlabserver saves the current layer (ours) as OBJ.
+# 1. The reconstruction, by our filter; meshlabserver saves the current layer (ours) as PLY (its OBJ
+#    reader asserts on the OBJ its own writer makes).
 #    (meshlabserver 2020.09 aborts unless a script gives every parameter.)
 cat > "$work/recon.mlx" <<EOF
 <!DOCTYPE FilterScript>
@@ -33,7 +34,7 @@ cat > "$work/recon.mlx" <<EOF
  </filter>
 </FilterScript>
 EOF
-xvfb-run -a "$PRE/bin/meshlabserver" -i "$STONE" -o "$work/recon.obj" -s "$work/recon.mlx" > "$work/server.log" 2>&1 \
+xvfb-run -a "$PRE/bin/meshlabserver" -i "$STONE" -o "$work/recon.ply" -s "$work/recon.mlx" > "$work/server.log" 2>&1 \
   || { cat "$work/server.log" >&2; exit 1; }
 
 # 2. A project: the scan, and the reconstruction (principal frame, centred at the origin)
@@ -63,7 +64,7 @@ cat > "$work/scene.mlp" <<EOF
 0 0 0 1 
 </MLMatrix44>
   </MLMesh>
-  <MLMesh label="SH reconstruction, lmax $LMAX" filename="$work/recon.obj">
+  <MLMesh label="SH reconstruction, lmax $LMAX" filename="$work/recon.ply">
    <MLMatrix44>
 1 0 0 $tx 
 0 1 0 0 
@@ -78,10 +79,20 @@ EOF
 
 # 3. The desktop application under Xvfb: hide the layer dialog, fit the view, grab the window.
 cat > "$work/shot.sh" <<EOF
+set -u
 "$PRE/bin/meshlab" "$work/scene.mlp" > "$work/gui.log" 2>&1 &
 pid=\$!
-for i in \$(seq 1 60); do w=\$(xdotool search --name "MeshLab" 2>/dev/null | head -1 || true); [ -n "\$w" ] && break; sleep 0.5; done
-sleep 5
+# wait until both meshes are open, then for the main window
+for i in \$(seq 1 120); do [ "\$(grep -c 'Opened mesh' "$work/gui.log")" -ge 2 ] && break; sleep 0.5; done
+sleep 2
+w=""
+for i in \$(seq 1 60); do
+  for c in \$(xdotool search --onlyvisible --name "MeshLab" 2>/dev/null); do
+    xdotool getwindowgeometry \$c >/dev/null 2>&1 && w=\$c
+  done
+  [ -n "\$w" ] && break; sleep 0.5
+done
+[ -n "\$w" ] || { echo "no MeshLab window"; kill \$pid; exit 1; }
 xdotool windowmove \$w 0 0 windowsize \$w 1000 700; sleep 1
 xdotool windowfocus \$w; sleep 0.5
 xdotool mousemove 150 300 click 1; xdotool key ctrl+l; sleep 1
@@ -89,7 +100,7 @@ xdotool mousemove 300 300 click 1; xdotool key ctrl+h; sleep 3
 import -window \$w "$work/shot.png"
 kill \$pid
 EOF
-timeout 120 xvfb-run -a -s "-screen 0 1000x700x24" bash "$work/shot.sh" 2>/dev/null
+timeout 120 xvfb-run -a -s "-screen 0 1000x700x24" bash "$work/shot.sh" > "$work/shot.log" 2>&1 || { cat "$work/shot.log" "$work/gui.log" >&2; exit 1; }
 mkdir -p "$(dirname "$OUT")"
 convert "$work/shot.png" -resize 800x -colors 128 "PNG8:$OUT"
 echo "wrote $OUT ($(stat -c %s "$OUT") bytes)"
