@@ -117,8 +117,17 @@ struct Fitted {
 	double multiFraction = 0, missFraction = 0;
 };
 
-/// Fits real SH up to `lmax` (Lanczos from `l0` when l0 > 0) with the library's defaults
-/// otherwise: the same options as `shgrain fit` / `shgrain describe` without flags.
+/// The grain of a mesh as `shgrain fit` takes it: its outer closed shell, turned outward
+/// (the library's triage with its default rules: cavities, fragments and slivers set aside).
+shg::Mesh outerShell(const shg::Mesh& mesh)
+{
+	shg_mesh* m = nullptr;
+	shg::check(shg_mesh_outer_shell(mesh.get(), nullptr, &m));
+	return shg::Mesh(m);
+}
+
+/// Fits real SH up to `lmax` (Lanczos from `l0` when l0 > 0) to a closed outward shell with
+/// the library's defaults otherwise: the same options as `shgrain fit` without flags.
 Fitted fitMesh(const shg::Mesh& mesh, int lmax, int l0)
 {
 	shg_fit_options* o = nullptr;
@@ -188,7 +197,7 @@ std::vector<std::pair<std::string, double>> describe(const shg::Mesh& mesh, cons
 
 void fitDescribe(const RichParameterList& par, MeshDocument& md, const Put& put)
 {
-	const shg::Mesh mesh = fromHost(currentMesh(md).cm);
+	const shg::Mesh mesh = outerShell(fromHost(currentMesh(md).cm));
 	const int lmax = nonNegative(par, "lmax"), l0 = nonNegative(par, "lanczos_l0");
 	const int repr = par.getEnum("representation");
 	if (repr < 0 || repr > 2)
@@ -196,6 +205,7 @@ void fitDescribe(const RichParameterList& par, MeshDocument& md, const Put& put)
 	Fitted f = fitMesh(mesh, lmax, l0);
 	put("lmax", lmax);
 	put("n_coeffs", double(f.coeffs.size()));
+	put("shell_faces", double(mesh.face_count()));
 	put("multi_fraction", f.multiFraction);
 	put("miss_fraction", f.missFraction);
 	for (int r = 0; r < 2; ++r) {
@@ -215,7 +225,7 @@ void reconstruct(const RichParameterList& par, MeshDocument& md, const Put& put)
 	const int res = nonNegative(par, "resolution"), l0 = nonNegative(par, "lanczos_l0");
 	Fitted f;
 	if (in.isEmpty())
-		f = fitMesh(fromHost(currentMesh(md).cm), nonNegative(par, "lmax"), 0);
+		f = fitMesh(outerShell(fromHost(currentMesh(md).cm)), nonNegative(par, "lmax"), 0);
 	shg::Coeffs c = in.isEmpty() ? std::move(f.coeffs) : readCoeffs(utf8(in));
 	if (l0 > 0)
 		c = c.lanczos(size_t(l0));
@@ -269,7 +279,7 @@ QString ShgrainFilters::filterInfoOf(int id) const
 	switch (id) {
 	case SH_FIT_DESCRIBE:
 		return "Fits real spherical harmonics r(theta, phi) up to degree lmax to the current mesh "
-		       "(its outer shell, in its principal frame) and computes every shape descriptor of "
+		       "(its outer closed shell, turned outward, in its principal frame; as <i>shgrain fit</i>) and computes every shape descriptor of "
 		       "<i>shgrain describe</i> (volume, area, centroid, principal inertias, equivalent "
 		       "ellipsoid a &le; b &le; c, EI, FI, sphericity, convexity, inscribed sphere, roundness, "
 		       "mean curvatures, Gauss-Bonnet check) for the mesh, the SH form or both. The values "

@@ -421,3 +421,68 @@ fn meshlabserver_2020_failures_exit_255_with_the_message() {
         assert!(log.contains(message), "log must contain {message:?}:\n{log}");
     }
 }
+
+/// The plugin's fit inside pymeshlab equals `shgrain fit` on the same file: the `.anm` the
+/// filter writes is byte for byte the one `shgrain convert` makes from the CLI's coefficients,
+/// and the frame numbers (centroid, principal inertias, volume, semi-axes, star-shape
+/// fractions) equal the CLI's frames table to 1e-12 relative. Both take the file's outer shell
+/// (stone-2 has cavities the triage sets aside) and MeshLab keeps the face order, so the
+/// library sees the same triangles.
+#[test]
+fn pymeshlab_fit_equals_shgrain_fit_on_the_same_file() {
+    let plugin = need!(host::plugin(Host::Py2025));
+    let dir = tempfile::tempdir().unwrap();
+    let inputs = [need!(stone("stone-2.stl")), need!(stone("stone-4.stl")), manufactured_grain(dir.path())];
+    for input in &inputs {
+        let stem = input.file_stem().unwrap().to_str().unwrap();
+        let cli_csv = dir.path().join(format!("{stem}.csv"));
+        let frames = dir.path().join(format!("{stem}-frames.csv"));
+        let st = Command::new(crate::common::shgrain_bin())
+            .arg("fit")
+            .arg(input)
+            .arg("-o")
+            .arg(&cli_csv)
+            .arg("--frames")
+            .arg(&frames)
+            .arg("--lmax")
+            .arg("20")
+            .output()
+            .unwrap();
+        assert!(st.status.success(), "shgrain fit: {}", String::from_utf8_lossy(&st.stderr));
+        let anm_dir = dir.path().join(format!("{stem}-anm"));
+        let st = Command::new(crate::common::shgrain_bin()).arg("convert").arg(&cli_csv).arg("-o").arg(&anm_dir).output().unwrap();
+        assert!(st.status.success(), "shgrain convert: {}", String::from_utf8_lossy(&st.stderr));
+        let cli_anm = std::fs::read_dir(&anm_dir).unwrap().next().unwrap().unwrap().path();
+
+        let plugin_anm = dir.path().join(format!("{stem}-plugin.anm"));
+        let out = pymeshlab_job(
+            &plugin,
+            &json!({"mesh": input, "steps": [
+                {"filter": "shgrain_sh_fit_and_descriptors",
+                 "params": {"lmax": 20, "representation": "mesh", "coeffs_out": plugin_anm}},
+            ]}),
+        );
+        let ours = &out["steps"][0];
+        assert!(ours.get("error").is_none(), "{}: {}", input.display(), ours["error"]);
+        assert!(
+            std::fs::read(&plugin_anm).unwrap() == std::fs::read(&cli_anm).unwrap(),
+            "{}: the plugin's .anm differs from shgrain fit + convert",
+            input.display()
+        );
+        let text = std::fs::read_to_string(&frames).unwrap();
+        let mut lines = text.lines();
+        let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let row: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let col = |n: &str| -> f64 { row[head.iter().position(|h| *h == n).unwrap()].parse().unwrap() };
+        for (cli, key) in [
+            ("cx", "mesh_cx"), ("cy", "mesh_cy"), ("cz", "mesh_cz"),
+            ("I1", "mesh_I1"), ("I2", "mesh_I2"), ("I3", "mesh_I3"),
+            ("volume", "mesh_volume"), ("a", "mesh_a"), ("b", "mesh_b"), ("c", "mesh_c"),
+            ("multi_crossing_fraction", "multi_fraction"), ("miss_fraction", "miss_fraction"),
+            ("shell_faces", "shell_faces"),
+        ] {
+            let (want, got) = (col(cli), value(ours, key));
+            assert!((got - want).abs() <= 1e-12 * want.abs(), "{}: {key} = {got} but shgrain fit says {cli} = {want}", input.display());
+        }
+    }
+}
