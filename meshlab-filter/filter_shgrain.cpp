@@ -93,7 +93,11 @@ const MeshModel& currentMesh(MeshDocument& md)
 
 std::string utf8(const QString& s) { return s.toUtf8().toStdString(); }
 
-const char* const REPR_NAMES[] = {"mesh", "sh", "both"};
+/// The representations the descriptors can be computed for with this C ABI. The SH-form
+/// descriptors (and EI, FI, sphericity, convexity, inscribed sphere, roundness, curvatures)
+/// come with the library's descriptor functions, which are not in the C ABI yet.
+const char* const REPR_NAMES[] = {"mesh"};
+const int N_REPR = 1;
 
 typedef std::function<void(const std::string&, double)> Put;
 
@@ -171,13 +175,11 @@ shg::Mesh reconstructMesh(const shg::Coeffs& c, int res)
 	return shg::Mesh(m);
 }
 
-/// Descriptors of the mesh (sh = false) or of the SH form (sh = true), named as the
-/// columns of `shgrain describe`.
-std::vector<std::pair<std::string, double>> describe(const shg::Mesh& mesh, const Fitted& f, bool sh)
+/// Descriptors of the mesh (its outer shell), named as the columns of `shgrain describe`:
+/// those the C ABI has today (exact mass properties and the principal frame).
+std::vector<std::pair<std::string, double>> describeMesh(const shg::Mesh& mesh, const Fitted& f)
 {
 	std::vector<std::pair<std::string, double>> d;
-	if (sh)
-		throw MLException("shgrain: SH-form descriptors are not in this libshgrain's C ABI yet; use representation = mesh");
 	const shg::Measures m = mesh.measures();
 	d.push_back({"volume", f.frame.volume});
 	d.push_back({"area", m.area});
@@ -200,20 +202,16 @@ void fitDescribe(const RichParameterList& par, MeshDocument& md, const Put& put)
 	const shg::Mesh mesh = outerShell(fromHost(currentMesh(md).cm));
 	const int lmax = nonNegative(par, "lmax"), l0 = nonNegative(par, "lanczos_l0");
 	const int repr = par.getEnum("representation");
-	if (repr < 0 || repr > 2)
-		throw MLException(QString("shgrain: representation %1 is not 0 (mesh), 1 (sh) or 2 (both)").arg(repr));
+	if (repr < 0 || repr >= N_REPR)
+		throw MLException(QString("shgrain: representation %1 is not offered (0: mesh)").arg(repr));
 	Fitted f = fitMesh(mesh, lmax, l0);
 	put("lmax", lmax);
 	put("n_coeffs", double(f.coeffs.size()));
 	put("shell_faces", double(mesh.face_count()));
 	put("multi_fraction", f.multiFraction);
 	put("miss_fraction", f.missFraction);
-	for (int r = 0; r < 2; ++r) {
-		if (repr != 2 && repr != r)
-			continue;
-		for (const auto& kv : describe(mesh, f, r == 1))
-			put(std::string(REPR_NAMES[r]) + "_" + kv.first, kv.second);
-	}
+	for (const auto& kv : describeMesh(mesh, f))
+		put(std::string(REPR_NAMES[repr]) + "_" + kv.first, kv.second);
 	const QString out = par.getString("coeffs_out");
 	if (!out.isEmpty())
 		writeCoeffs(f.coeffs, utf8(out));
@@ -257,8 +255,6 @@ QString ShgrainFilters::filterNameOf(int id) const
 	switch (id) {
 	case SH_FIT_DESCRIBE: return "shgrain: SH Fit and Shape Descriptors";
 	case SH_RECONSTRUCT: return "shgrain: SH Reconstruction";
-	case VIRTUAL_GRAINS: return "shgrain: Virtual Grains from a Model";
-	case SPHERE_CLUMP: return "shgrain: Sphere Clump";
 	default: assert(0); return QString();
 	}
 }
@@ -268,8 +264,6 @@ QString ShgrainFilters::pythonNameOf(int id) const
 	switch (id) {
 	case SH_FIT_DESCRIBE: return "shgrain_sh_fit_and_descriptors";
 	case SH_RECONSTRUCT: return "shgrain_sh_reconstruction";
-	case VIRTUAL_GRAINS: return "shgrain_virtual_grains";
-	case SPHERE_CLUMP: return "shgrain_sphere_clump";
 	default: assert(0); return QString();
 	}
 }
@@ -279,23 +273,17 @@ QString ShgrainFilters::filterInfoOf(int id) const
 	switch (id) {
 	case SH_FIT_DESCRIBE:
 		return "Fits real spherical harmonics r(theta, phi) up to degree lmax to the current mesh "
-		       "(its outer closed shell, turned outward, in its principal frame; as <i>shgrain fit</i>) and computes every shape descriptor of "
-		       "<i>shgrain describe</i> (volume, area, centroid, principal inertias, equivalent "
-		       "ellipsoid a &le; b &le; c, EI, FI, sphericity, convexity, inscribed sphere, roundness, "
-		       "mean curvatures, Gauss-Bonnet check) for the mesh, the SH form or both. The values "
-		       "are logged and returned as the filter's output values (keys "
-		       "&lt;representation&gt;_&lt;descriptor&gt;); the coefficients can be written to a file.";
+		       "(its outer closed shell, turned outward, in its principal frame; as <i>shgrain fit</i>) "
+		       "and computes the mesh's shape descriptors under the column names of <i>shgrain "
+		       "describe</i>: volume, area, centroid cx, cy, cz, principal inertias I1 &ge; I2 &ge; I3 "
+		       "and the equivalent ellipsoid a &le; b &le; c. The values are logged and returned as the "
+		       "filter's output values (keys mesh_&lt;descriptor&gt;, plus lmax, n_coeffs, shell_faces, "
+		       "multi_fraction, miss_fraction); the coefficients can be written to an .anm file.";
 	case SH_RECONSTRUCT:
 		return "Creates a new layer with the SH surface reconstructed on a geodesic sphere of "
 		       "20&middot;resolution&sup2; triangles, from a fit of the current mesh or from a "
 		       "NIST .anm coefficient file, optionally "
 		       "Lanczos-filtered from degree l0. The layer is in the coefficients' frame.";
-	case VIRTUAL_GRAINS:
-		return "Samples N virtual grains from a shgrain model file with a seed (same seed, same "
-		       "grains) and creates them as N layers or as one layer laid out on a grid.";
-	case SPHERE_CLUMP:
-		return "Builds a clump of overlapping spheres approximating the current mesh, creates a "
-		       "layer showing the spheres and writes the clump file with its quality numbers.";
 	default: assert(0); return QString();
 	}
 }
@@ -307,7 +295,7 @@ std::vector<int> ShgrainFilters::available() const
 
 bool ShgrainFilters::createsMeshWithoutInput(int id) const
 {
-	return id == VIRTUAL_GRAINS || id == SH_RECONSTRUCT;
+	return id == SH_RECONSTRUCT;
 }
 
 /* ---- typed parameters -------------------------------------------------------------------- */
@@ -318,8 +306,8 @@ void ShgrainFilters::parametersFor(int id, const MeshModel*, RichParameterList& 
 	case SH_FIT_DESCRIBE:
 		par.addParam(RichInt("lmax", 20, "Max SH degree (lmax)", "Fit real SH of degrees 0..lmax ((lmax+1)^2 coefficients)."));
 		par.addParam(RichInt("lanczos_l0", 0, "Lanczos l0 (0: none)", "When > 0, the fitted coefficients are Lanczos-filtered from degree l0 (thesis eq. 2.30)."));
-		par.addParam(RichEnum("representation", 2, QStringList() << "mesh" << "sh" << "both", "Representation",
-			"Descriptors of the mesh itself, of the fitted SH form, or of both."));
+		par.addParam(RichEnum("representation", 0, QStringList() << "mesh", "Representation",
+			"Descriptors of the mesh itself (its outer shell). The SH form's descriptors need the library's descriptor functions in the C ABI."));
 		par.addParam(RichString("coeffs_out", "", "Coefficient file (optional)",
 			"When not empty, the fitted coefficients (principal frame) are written there as a NIST .anm file."));
 		break;
@@ -331,17 +319,6 @@ void ShgrainFilters::parametersFor(int id, const MeshModel*, RichParameterList& 
 		par.addParam(RichInt("lanczos_l0", 0, "Lanczos l0 (0: none)", "When > 0, Lanczos-filter the coefficients from degree l0 before reconstruction."));
 		par.addParam(RichBool("on_the_mesh", true, "Place on the mesh",
 			"When fitting the current mesh: move the reconstruction from the principal frame back onto the mesh (world coordinates); otherwise it stays in the principal frame (centroid at the origin, a <= b <= c along x, y, z)."));
-		break;
-	case VIRTUAL_GRAINS:
-		par.addParam(RichString("model", "", "Model file", "A model file written by shgrain fit-model."));
-		par.addParam(RichInt("count", 4, "Number of grains", "How many grains to sample."));
-		par.addParam(RichInt("seed", 1, "Seed", "Random seed: the same seed gives the same grains."));
-		par.addParam(RichInt("resolution", 12, "Resolution", "Each grain has 20*resolution^2 triangles."));
-		par.addParam(RichBool("grid", false, "One layer on a grid", "When checked, all grains go into one layer, laid out on a square grid; otherwise one layer per grain."));
-		break;
-	case SPHERE_CLUMP:
-		par.addParam(RichInt("spheres", 20, "Number of spheres", "Upper bound on the spheres of the clump."));
-		par.addParam(RichString("clump_out", "", "Clump file", "Where to write the clump (spheres and quality numbers); empty: not written."));
 		break;
 	default: assert(0);
 	}

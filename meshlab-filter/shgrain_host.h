@@ -50,9 +50,7 @@ class ShgrainFilters
 public:
 	enum {
 		SH_FIT_DESCRIBE,   ///< measure: SH fit of the current mesh + every descriptor
-		SH_RECONSTRUCT,    ///< new layer: SH reconstruction (current mesh's fit or a file)
-		VIRTUAL_GRAINS,    ///< new layer(s): grains sampled from a model file with a seed
-		SPHERE_CLUMP       ///< new layer of clump spheres + clump file with quality numbers
+		SH_RECONSTRUCT     ///< new layer: SH reconstruction (current mesh's fit or a file)
 	};
 	virtual ~ShgrainFilters() {}
 

@@ -319,7 +319,7 @@ fn fit_params(lmax: i64, coeffs_out: &str, json_out: &str) -> Vec<String> {
     vec![
         param("RichInt", "lmax", lmax),
         param("RichInt", "lanczos_l0", 0),
-        param_enum("representation", 0, &["mesh", "sh", "both"]),
+        param_enum("representation", 0, &["mesh"]),
         param("RichString", "coeffs_out", coeffs_out),
         param("RichString", "json_out", json_out),
     ]
