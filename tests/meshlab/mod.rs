@@ -427,14 +427,17 @@ fn meshlabserver_2020_failures_exit_255_with_the_message() {
 /// and the frame numbers (centroid, principal inertias, volume, semi-axes, star-shape
 /// fractions) equal the CLI's frames table to 1e-12 relative. Both take the file's outer shell
 /// (stone-2 has cavities the triage sets aside) and MeshLab keeps the face order, so the
-/// library sees the same triangles.
+/// library sees the same triangles. The manufactured grain is also fitted with the Lanczos
+/// filter from l0 = 10 (`--lanczos 10`).
 #[test]
 fn pymeshlab_fit_equals_shgrain_fit_on_the_same_file() {
     let plugin = need!(host::plugin(Host::Py2025));
     let dir = tempfile::tempdir().unwrap();
-    let inputs = [need!(stone("stone-2.stl")), need!(stone("stone-4.stl")), manufactured_grain(dir.path())];
-    for input in &inputs {
-        let stem = input.file_stem().unwrap().to_str().unwrap();
+    let grain = manufactured_grain(dir.path());
+    // (file, Lanczos l0; 0 = none)
+    let inputs = [(need!(stone("stone-2.stl")), 0), (need!(stone("stone-4.stl")), 0), (grain.clone(), 0), (grain, 10)];
+    for (input, l0) in &inputs {
+        let stem = format!("{}-l{l0}", input.file_stem().unwrap().to_str().unwrap());
         let cli_csv = dir.path().join(format!("{stem}.csv"));
         let frames = dir.path().join(format!("{stem}-frames.csv"));
         let st = Command::new(crate::common::shgrain_bin())
@@ -446,6 +449,7 @@ fn pymeshlab_fit_equals_shgrain_fit_on_the_same_file() {
             .arg(&frames)
             .arg("--lmax")
             .arg("20")
+            .args(if *l0 > 0 { vec!["--lanczos".to_string(), l0.to_string()] } else { vec![] })
             .output()
             .unwrap();
         assert!(st.status.success(), "shgrain fit: {}", String::from_utf8_lossy(&st.stderr));
@@ -459,7 +463,7 @@ fn pymeshlab_fit_equals_shgrain_fit_on_the_same_file() {
             &plugin,
             &json!({"mesh": input, "steps": [
                 {"filter": "shgrain_sh_fit_and_descriptors",
-                 "params": {"lmax": 20, "representation": "mesh", "coeffs_out": plugin_anm}},
+                 "params": {"lmax": 20, "lanczos_l0": l0, "representation": "mesh", "coeffs_out": plugin_anm}},
             ]}),
         );
         let ours = &out["steps"][0];
