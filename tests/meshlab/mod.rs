@@ -490,3 +490,44 @@ fn pymeshlab_fit_equals_shgrain_fit_on_the_same_file() {
         }
     }
 }
+
+/// The reconstruction filter with the Lanczos option equals `shgrain reconstruct --lanczos`:
+/// from the same `.anm` (Thames spheroid), l0 = 5, resolution 16, the layer has the CLI mesh's
+/// vertex and face counts and its volume (numpy on MeshLab's arrays vs the exact mass
+/// properties of the CLI's double-precision PLY) to 1e-12; the filter changed the surface
+/// (the unfiltered volume differs by more than 1e-6).
+#[test]
+fn pymeshlab_reconstruction_with_lanczos_equals_shgrain_reconstruct() {
+    let plugin = need!(host::plugin(Host::Py2025));
+    let thames = need!(crate::common::shared_data("thames-ellipsoid").ok_or("thames-ellipsoid is absent"));
+    let anm = thames.join("ellipsoid-anm-00050.dat");
+    let dir = tempfile::tempdir().unwrap();
+    let st = Command::new(crate::common::shgrain_bin())
+        .arg("reconstruct")
+        .arg(&anm)
+        .args(["-o"])
+        .arg(dir.path())
+        .args(["--format", "ply", "--resolution", "16", "--lanczos", "5"])
+        .output()
+        .unwrap();
+    assert!(st.status.success(), "shgrain reconstruct: {}", String::from_utf8_lossy(&st.stderr));
+    let ply = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().path()).find(|p| p.extension().is_some_and(|e| e == "ply")).unwrap();
+    let cli = shgrain::io::mesh::read_mesh(&ply).unwrap();
+    let cli_volume = shgrain::mesh::mass::mass_properties(&cli).volume;
+    let out = pymeshlab_job(
+        &plugin,
+        &json!({"mesh": null, "steps": [
+            {"filter": "shgrain_sh_reconstruction", "params": {"coeffs_in": anm, "resolution": 16, "lanczos_l0": 5}},
+            {"filter": "shgrain_sh_reconstruction", "params": {"coeffs_in": anm, "resolution": 16}},
+        ]}),
+    );
+    let (filtered, plain) = (&out["steps"][0], &out["steps"][1]);
+    assert!(filtered.get("error").is_none(), "{}", filtered["error"]);
+    let layer = &filtered["layers"][0];
+    assert_eq!(layer["vn"].as_u64(), Some(cli.positions.len() as u64));
+    assert_eq!(layer["fn"].as_u64(), Some(cli.triangles.len() as u64));
+    let v = layer["volume"].as_f64().unwrap();
+    assert!(rel(v, cli_volume) < 1e-12, "layer volume {v} vs shgrain reconstruct {cli_volume}");
+    let v0 = plain["layers"][0]["volume"].as_f64().unwrap();
+    assert!(rel(v0, v) > 1e-6, "Lanczos l0 5 must change the surface: {v0} vs {v}");
+}
