@@ -70,13 +70,19 @@ pub fn pymeshlab_python() -> Result<PathBuf, String> {
             }
         }
     }
-    Err(format!("no Python with pymeshlab under {} (run .ci/install-meshlab.sh)", venvs.display()))
+    Err(format!(
+        "no Python with pymeshlab under {} (run .ci/install-meshlab.sh)",
+        venvs.display()
+    ))
 }
 
 /// The folder of the wheel's own libraries (libmeshlab-common.so and its Qt).
 fn pymeshlab_lib_dir(py: &Path) -> Result<PathBuf, String> {
     let o = Command::new(py)
-        .args(["-c", "import os, pymeshlab; print(os.path.join(os.path.dirname(pymeshlab.__file__), 'lib'))"])
+        .args([
+            "-c",
+            "import os, pymeshlab; print(os.path.join(os.path.dirname(pymeshlab.__file__), 'lib'))",
+        ])
         .output()
         .map_err(|e| format!("cannot run {}: {e}", py.display()))?;
     let d = PathBuf::from(String::from_utf8_lossy(&o.stdout).trim());
@@ -92,13 +98,21 @@ fn meshlab_source(host: Host) -> Result<PathBuf, String> {
     let c = cache();
     let missing = c.join(format!("src-{}.missing", host.source_name()));
     if let Ok(why) = std::fs::read_to_string(&missing) {
-        return Err(format!("MeshLab {} headers unavailable: {}", host.source_name(), why.trim()));
+        return Err(format!(
+            "MeshLab {} headers unavailable: {}",
+            host.source_name(),
+            why.trim()
+        ));
     }
     let d = c.join(format!("src-{}", host.source_name()));
     if d.join(".ok").is_file() {
         Ok(d)
     } else {
-        Err(format!("MeshLab {} source is not unpacked in {} (run .ci/install-meshlab.sh)", host.source_name(), d.display()))
+        Err(format!(
+            "MeshLab {} source is not unpacked in {} (run .ci/install-meshlab.sh)",
+            host.source_name(),
+            d.display()
+        ))
     }
 }
 
@@ -108,7 +122,10 @@ fn meshlab_source(host: Host) -> Result<PathBuf, String> {
 pub fn libshgrain() -> Result<PathBuf, String> {
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
     let deps = exe.parent().ok_or("test binary has no folder")?;
-    let candidates = [deps.join("libshgrain.so"), deps.parent().unwrap_or(deps).join("libshgrain.so")];
+    let candidates = [
+        deps.join("libshgrain.so"),
+        deps.parent().unwrap_or(deps).join("libshgrain.so"),
+    ];
     candidates
         .iter()
         .filter_map(|p| Some((std::fs::metadata(p).ok()?.modified().ok()?, p.clone())))
@@ -252,9 +269,12 @@ fn prefix_2020(p: &Path, lib: &Path) -> PathBuf {
     p.to_path_buf()
 }
 
+/// The plugin built for one host, or why it could not be built (shared by the tests).
+type BuildCell = OnceLock<Mutex<Option<Result<PathBuf, String>>>>;
+
 /// Builds the plugin for `host` once per test run (tests share it).
 pub fn plugin(host: Host) -> Result<PathBuf, String> {
-    static CELLS: [OnceLock<Mutex<Option<Result<PathBuf, String>>>>; 2] = [OnceLock::new(), OnceLock::new()];
+    static CELLS: [BuildCell; 2] = [OnceLock::new(), OnceLock::new()];
     let cell = CELLS[host as usize].get_or_init(|| Mutex::new(None));
     let mut g = cell.lock().unwrap_or_else(|e| e.into_inner());
     if g.is_none() {

@@ -63,7 +63,10 @@ fn pymeshlab_job(plugin: &Path, job: &Value) -> Value {
         String::from_utf8_lossy(&o.stderr)
     );
     serde_json::from_slice(&o.stdout).unwrap_or_else(|e| {
-        panic!("driver output is not JSON ({e}): {}", String::from_utf8_lossy(&o.stdout))
+        panic!(
+            "driver output is not JSON ({e}): {}",
+            String::from_utf8_lossy(&o.stdout)
+        )
     })
 }
 
@@ -71,7 +74,12 @@ fn pymeshlab_job(plugin: &Path, job: &Value) -> Value {
 fn pymeshlab_loads_the_plugin_and_lists_its_filters() {
     let plugin = need!(host::plugin(Host::Py2025));
     let out = pymeshlab_job(&plugin, &json!({"mesh": null, "steps": []}));
-    let names: Vec<&str> = out["filters"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+    let names: Vec<&str> = out["filters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
     assert_eq!(names, FILTERS, "filters pymeshlab sees from our plugin");
 }
 
@@ -93,7 +101,11 @@ fn meshlabserver(plugin: &Path, input: &Path, mlx: &str) -> (i32, String) {
         .env_remove("LD_LIBRARY_PATH")
         .output()
         .expect("start xvfb-run");
-    let text = format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
     (o.status.code().unwrap_or(-1), text)
 }
 
@@ -110,7 +122,11 @@ fn param(ty: &str, name: &str, value: impl std::fmt::Display) -> String {
 
 /// A RichEnum parameter: MeshLab 2020.09 wants the list of values in the script too.
 fn param_enum(name: &str, index: usize, values: &[&str]) -> String {
-    let vals: String = values.iter().enumerate().map(|(i, v)| format!(" enum_val{i}=\"{v}\"")).collect();
+    let vals: String = values
+        .iter()
+        .enumerate()
+        .map(|(i, v)| format!(" enum_val{i}=\"{v}\""))
+        .collect();
     format!(
         "  <Param type=\"RichEnum\" name=\"{name}\" value=\"{index}\" enum_cardinality=\"{}\"{vals}/>\n",
         values.len()
@@ -118,7 +134,10 @@ fn param_enum(name: &str, index: usize, values: &[&str]) -> String {
 }
 
 fn mlx(filters: &[String]) -> String {
-    format!("<!DOCTYPE FilterScript>\n<FilterScript>\n{}</FilterScript>\n", filters.concat())
+    format!(
+        "<!DOCTYPE FilterScript>\n<FilterScript>\n{}</FilterScript>\n",
+        filters.concat()
+    )
 }
 
 #[test]
@@ -132,7 +151,10 @@ fn meshlabserver_2020_loads_the_plugin_from_the_private_prefix() {
     assert!(log.contains("not found"), "unknown filter message; log:\n{log}");
     // ... and the plugins folder is ours: MeshLab reports it and lists our filter count.
     assert!(
-        log.contains(&format!("Current Plugins Dir is: {}", plugin.parent().unwrap().display())),
+        log.contains(&format!(
+            "Current Plugins Dir is: {}",
+            plugin.parent().unwrap().display()
+        )),
         "meshlabserver must load plugins from the private prefix; log:\n{log}"
     );
 }
@@ -206,20 +228,40 @@ fn pymeshlab_fit_descriptors_agree_with_meshlab_measures() {
         assert_eq!(value(ours, "miss_fraction"), 0.0, "every ray hits a closed shell");
         let ml_f = |k: &str| ml[k].as_f64().unwrap_or_else(|| panic!("MeshLab value {k}: {ml}"));
         let vol = value(ours, "mesh_volume");
-        assert!(rel(vol, ml_f("mesh_volume")) < 1e-9, "{}: volume {vol} vs MeshLab {}", input.display(), ml_f("mesh_volume"));
+        assert!(
+            rel(vol, ml_f("mesh_volume")) < 1e-9,
+            "{}: volume {vol} vs MeshLab {}",
+            input.display(),
+            ml_f("mesh_volume")
+        );
         let area = value(ours, "mesh_area");
-        assert!(rel(area, ml_f("surface_area")) < 1e-7, "{}: area {area} vs MeshLab {}", input.display(), ml_f("surface_area"));
+        assert!(
+            rel(area, ml_f("surface_area")) < 1e-7,
+            "{}: area {area} vs MeshLab {}",
+            input.display(),
+            ml_f("surface_area")
+        );
         let com = floats(&ml["center_of_mass"]);
         assert_eq!(com.len(), 3, "MeshLab center_of_mass: {ml}");
         for (k, name) in ["mesh_cx", "mesh_cy", "mesh_cz"].iter().enumerate() {
             let c = value(ours, name);
-            assert!((c - com[k]).abs() < 1e-9 * com[k].abs().max(vol.cbrt()), "{}: {name} {c} vs {}", input.display(), com[k]);
+            assert!(
+                (c - com[k]).abs() < 1e-9 * com[k].abs().max(vol.cbrt()),
+                "{}: {name} {c} vs {}",
+                input.display(),
+                com[k]
+            );
         }
         let mom = floats(&ml["axis_momenta"]);
         assert_eq!(mom.len(), 3, "MeshLab axis_momenta: {ml}");
         for (k, name) in ["mesh_I3", "mesh_I2", "mesh_I1"].iter().enumerate() {
             let i = value(ours, name);
-            assert!(rel(i, mom[k]) < 1e-6, "{}: {name} {i} vs MeshLab {}", input.display(), mom[k]);
+            assert!(
+                rel(i, mom[k]) < 1e-6,
+                "{}: {name} {i} vs MeshLab {}",
+                input.display(),
+                mom[k]
+            );
         }
         let (a, b, c) = (value(ours, "mesh_a"), value(ours, "mesh_b"), value(ours, "mesh_c"));
         assert!(a <= b && b <= c, "semi-axes ascending: {a} {b} {c}");
@@ -235,7 +277,9 @@ fn pymeshlab_fit_descriptors_agree_with_meshlab_measures() {
 
 /// A JSON list of numbers (MeshLab's vectors come through the driver as lists).
 fn floats(v: &Value) -> Vec<f64> {
-    v.as_array().map(|a| a.iter().filter_map(Value::as_f64).collect()).unwrap_or_default()
+    v.as_array()
+        .map(|a| a.iter().filter_map(Value::as_f64).collect())
+        .unwrap_or_default()
 }
 
 /// The reconstruction filter from an `.anm` file of a spheroid with known semi-axes (Thames
@@ -265,15 +309,25 @@ fn pymeshlab_reconstruction_layer_counts_and_volume() {
     assert_eq!(layer["vn"].as_u64(), Some((10 * res * res + 2) as u64));
     assert_eq!(layer["fn"].as_u64(), Some((20 * res * res) as u64));
     let v = layer["volume"].as_f64().unwrap();
-    assert!(rel(v, value(s, "volume")) < 1e-12, "layer volume {v} vs reported {}", value(s, "volume"));
-    assert!(rel(v, exact) < 1e-3, "reconstructed spheroid volume {v} vs 4/3 pi abc = {exact}");
+    assert!(
+        rel(v, value(s, "volume")) < 1e-12,
+        "layer volume {v} vs reported {}",
+        value(s, "volume")
+    );
+    assert!(
+        rel(v, exact) < 1e-3,
+        "reconstructed spheroid volume {v} vs 4/3 pi abc = {exact}"
+    );
     let s = &out["steps"][1];
     assert!(s.get("error").is_none(), "{}", s["error"]);
     assert_eq!(s["layers"][0]["vn"].as_u64(), Some(10 * 24 * 24 + 2));
     assert_eq!(s["layers"][0]["fn"].as_u64(), Some(20 * 24 * 24));
     let stone_volume = out["steps"][2]["values"]["mesh_volume"].as_f64().unwrap();
     let v = s["layers"][0]["volume"].as_f64().unwrap();
-    assert!(rel(v, stone_volume) < 2e-2, "stone reconstruction volume {v} vs the scan's {stone_volume}");
+    assert!(
+        rel(v, stone_volume) < 2e-2,
+        "stone reconstruction volume {v} vs the scan's {stone_volume}"
+    );
 }
 
 /// Library errors come back as pymeshlab exceptions carrying the library's message; the
@@ -296,16 +350,34 @@ fn pymeshlab_library_errors_become_exceptions_with_the_message() {
             {"filter": "shgrain_sh_fit_and_descriptors", "params": {"lmax": 8, "representation": "mesh"}},
         ]}),
     );
-    let err = |i: usize| out["steps"][i]["error"].as_str().unwrap_or_else(|| panic!("step {i} must fail: {}", out["steps"][i])).to_string();
+    let err = |i: usize| {
+        out["steps"][i]["error"]
+            .as_str()
+            .unwrap_or_else(|| panic!("step {i} must fail: {}", out["steps"][i]))
+            .to_string()
+    };
     let e = err(0);
-    assert!(e.contains("shgrain: SHG_ERR_IO") && e.contains("no-such-file.anm"), "missing file: {e}");
+    assert!(
+        e.contains("shgrain: SHG_ERR_IO") && e.contains("no-such-file.anm"),
+        "missing file: {e}"
+    );
     let e = err(1);
-    assert!(e.contains("shgrain: SHG_ERR_PARSE") && e.contains("bad.anm"), "bad .anm: {e}");
+    assert!(
+        e.contains("shgrain: SHG_ERR_PARSE") && e.contains("bad.anm"),
+        "bad .anm: {e}"
+    );
     let e = err(2);
-    assert!(e.contains("shgrain: SHG_ERR_PARAM") && e.contains("lmax 500"), "lmax 500: {e}");
+    assert!(
+        e.contains("shgrain: SHG_ERR_PARAM") && e.contains("lmax 500"),
+        "lmax 500: {e}"
+    );
     let e = err(3);
     assert!(e.contains("lmax = -1 must be >= 0"), "lmax -1: {e}");
-    assert_eq!(value(&out["steps"][4], "n_coeffs"), 81.0, "the host still works after errors");
+    assert_eq!(
+        value(&out["steps"][4], "n_coeffs"),
+        81.0,
+        "the host still works after errors"
+    );
 }
 
 // ---- desktop MeshLab 2020.09 (meshlabserver under xvfb) -----------------------------------------
@@ -388,7 +460,9 @@ fn meshlabserver_2020_runs_the_filters_and_writes_json() {
     ] {
         for (k, v) in step["values"].as_object().unwrap() {
             let want = v.as_f64().unwrap();
-            let got = json2020[k].as_f64().unwrap_or_else(|| panic!("2020.09 JSON lacks {k}: {json2020}"));
+            let got = json2020[k]
+                .as_f64()
+                .unwrap_or_else(|| panic!("2020.09 JSON lacks {k}: {json2020}"));
             assert!(
                 (got - want).abs() <= tol * want.abs().max(1e-300),
                 "{k}: MeshLab 2020.09 {got} vs pymeshlab {want} (tolerance {tol})"
@@ -411,9 +485,18 @@ fn meshlabserver_2020_failures_exit_255_with_the_message() {
     let mut extra = fit_params(20, "", "");
     extra.push(param("RichInt", "no_such_parameter", 1));
     let cases: Vec<(String, &str)> = vec![
-        (mlx(&[mlx_filter(RECON_2020, &recon_params(&bad.display().to_string(), 8, ""))]), "shgrain: SHG_ERR_PARSE"),
-        (mlx(&[mlx_filter(FIT_2020, &fit_params(500, "", ""))]), "shgrain: SHG_ERR_PARAM"),
-        (mlx(&[mlx_filter(FIT_2020, &extra)]), "The parameters in the script file are more than the filter"),
+        (
+            mlx(&[mlx_filter(RECON_2020, &recon_params(&bad.display().to_string(), 8, ""))]),
+            "shgrain: SHG_ERR_PARSE",
+        ),
+        (
+            mlx(&[mlx_filter(FIT_2020, &fit_params(500, "", ""))]),
+            "shgrain: SHG_ERR_PARAM",
+        ),
+        (
+            mlx(&[mlx_filter(FIT_2020, &extra)]),
+            "The parameters in the script file are more than the filter",
+        ),
     ];
     for (script, message) in cases {
         let (rc, log) = meshlabserver(&plugin, &input, &script);
@@ -435,7 +518,12 @@ fn pymeshlab_fit_equals_shgrain_fit_on_the_same_file() {
     let dir = tempfile::tempdir().unwrap();
     let grain = manufactured_grain(dir.path());
     // (file, Lanczos l0; 0 = none)
-    let inputs = [(need!(stone("stone-2.stl")), 0), (need!(stone("stone-4.stl")), 0), (grain.clone(), 0), (grain, 10)];
+    let inputs = [
+        (need!(stone("stone-2.stl")), 0),
+        (need!(stone("stone-4.stl")), 0),
+        (grain.clone(), 0),
+        (grain, 10),
+    ];
     for (input, l0) in &inputs {
         let stem = format!("{}-l{l0}", input.file_stem().unwrap().to_str().unwrap());
         let cli_csv = dir.path().join(format!("{stem}.csv"));
@@ -449,13 +537,31 @@ fn pymeshlab_fit_equals_shgrain_fit_on_the_same_file() {
             .arg(&frames)
             .arg("--lmax")
             .arg("20")
-            .args(if *l0 > 0 { vec!["--lanczos".to_string(), l0.to_string()] } else { vec![] })
+            .args(if *l0 > 0 {
+                vec!["--lanczos".to_string(), l0.to_string()]
+            } else {
+                vec![]
+            })
             .output()
             .unwrap();
-        assert!(st.status.success(), "shgrain fit: {}", String::from_utf8_lossy(&st.stderr));
+        assert!(
+            st.status.success(),
+            "shgrain fit: {}",
+            String::from_utf8_lossy(&st.stderr)
+        );
         let anm_dir = dir.path().join(format!("{stem}-anm"));
-        let st = Command::new(crate::common::shgrain_bin()).arg("convert").arg(&cli_csv).arg("-o").arg(&anm_dir).output().unwrap();
-        assert!(st.status.success(), "shgrain convert: {}", String::from_utf8_lossy(&st.stderr));
+        let st = Command::new(crate::common::shgrain_bin())
+            .arg("convert")
+            .arg(&cli_csv)
+            .arg("-o")
+            .arg(&anm_dir)
+            .output()
+            .unwrap();
+        assert!(
+            st.status.success(),
+            "shgrain convert: {}",
+            String::from_utf8_lossy(&st.stderr)
+        );
         let cli_anm = std::fs::read_dir(&anm_dir).unwrap().next().unwrap().unwrap().path();
 
         let plugin_anm = dir.path().join(format!("{stem}-plugin.anm"));
@@ -479,14 +585,26 @@ fn pymeshlab_fit_equals_shgrain_fit_on_the_same_file() {
         let row: Vec<&str> = lines.next().unwrap().split(',').collect();
         let col = |n: &str| -> f64 { row[head.iter().position(|h| *h == n).unwrap()].parse().unwrap() };
         for (cli, key) in [
-            ("cx", "mesh_cx"), ("cy", "mesh_cy"), ("cz", "mesh_cz"),
-            ("I1", "mesh_I1"), ("I2", "mesh_I2"), ("I3", "mesh_I3"),
-            ("volume", "mesh_volume"), ("a", "mesh_a"), ("b", "mesh_b"), ("c", "mesh_c"),
-            ("multi_crossing_fraction", "multi_fraction"), ("miss_fraction", "miss_fraction"),
+            ("cx", "mesh_cx"),
+            ("cy", "mesh_cy"),
+            ("cz", "mesh_cz"),
+            ("I1", "mesh_I1"),
+            ("I2", "mesh_I2"),
+            ("I3", "mesh_I3"),
+            ("volume", "mesh_volume"),
+            ("a", "mesh_a"),
+            ("b", "mesh_b"),
+            ("c", "mesh_c"),
+            ("multi_crossing_fraction", "multi_fraction"),
+            ("miss_fraction", "miss_fraction"),
             ("shell_faces", "shell_faces"),
         ] {
             let (want, got) = (col(cli), value(ours, key));
-            assert!((got - want).abs() <= 1e-12 * want.abs(), "{}: {key} = {got} but shgrain fit says {cli} = {want}", input.display());
+            assert!(
+                (got - want).abs() <= 1e-12 * want.abs(),
+                "{}: {key} = {got} but shgrain fit says {cli} = {want}",
+                input.display()
+            );
         }
     }
 }
@@ -510,8 +628,16 @@ fn pymeshlab_reconstruction_with_lanczos_equals_shgrain_reconstruct() {
         .args(["--format", "ply", "--resolution", "16", "--lanczos", "5"])
         .output()
         .unwrap();
-    assert!(st.status.success(), "shgrain reconstruct: {}", String::from_utf8_lossy(&st.stderr));
-    let ply = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().path()).find(|p| p.extension().is_some_and(|e| e == "ply")).unwrap();
+    assert!(
+        st.status.success(),
+        "shgrain reconstruct: {}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let ply = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|e| e == "ply"))
+        .unwrap();
     let cli = shgrain::io::mesh::read_mesh(&ply).unwrap();
     let cli_volume = shgrain::mesh::mass::mass_properties(&cli).volume;
     let out = pymeshlab_job(
@@ -527,7 +653,10 @@ fn pymeshlab_reconstruction_with_lanczos_equals_shgrain_reconstruct() {
     assert_eq!(layer["vn"].as_u64(), Some(cli.positions.len() as u64));
     assert_eq!(layer["fn"].as_u64(), Some(cli.triangles.len() as u64));
     let v = layer["volume"].as_f64().unwrap();
-    assert!(rel(v, cli_volume) < 1e-12, "layer volume {v} vs shgrain reconstruct {cli_volume}");
+    assert!(
+        rel(v, cli_volume) < 1e-12,
+        "layer volume {v} vs shgrain reconstruct {cli_volume}"
+    );
     let v0 = plain["layers"][0]["volume"].as_f64().unwrap();
     assert!(rel(v0, v) > 1e-6, "Lanczos l0 5 must change the surface: {v0} vs {v}");
 }
