@@ -8,3 +8,4 @@ mod core;
 mod ffi;
 mod io;
 mod meshlab;
+mod stats;
