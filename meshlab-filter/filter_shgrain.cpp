@@ -195,7 +195,7 @@ std::vector<std::pair<std::string, double>> describeMesh(const shg::Mesh& mesh, 
 	return d;
 }
 
-/* ---- the four filters --------------------------------------------------------------------- */
+/* ---- the filters, one function each -------------------------------------------------------- */
 
 void fitDescribe(const RichParameterList& par, MeshDocument& md, const Put& put)
 {
@@ -324,7 +324,7 @@ void ShgrainFilters::parametersFor(int id, const MeshModel*, RichParameterList& 
 	}
 }
 
-/* ---- the filters ------------------------------------------------------------------------- */
+/* ---- dispatch: library errors become MLException ------------------------------------------ */
 
 ShgValues ShgrainFilters::run(int id, const RichParameterList& par, MeshDocument& md)
 {

@@ -17,7 +17,7 @@
  *                      "json_out" parameter names a file, to a JSON object in that file; an
  *                      error sets errorMessage and returns false (meshlabserver exits 255).
  *
- * The filters themselves are written once against four host-neutral hooks (filterNameOf,
+ * The filters themselves are written once against host-neutral hooks (available, filterNameOf,
  * pythonNameOf, filterInfoOf, parametersFor, run) and the output-values map.
  */
 #ifndef SHGRAIN_HOST_H
