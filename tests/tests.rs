@@ -7,5 +7,6 @@ mod common;
 mod core;
 mod ffi;
 mod io;
+mod meshlab;
 mod stats;
 mod desc;
