@@ -1,0 +1,63 @@
+# SPDX-License-Identifier: MIT OR Apache-2.0
+"""shgrain for Blender: spherical-harmonics models of soil and rock grains.
+
+Shaped like Blender's bundled 3D-Print Toolbox: this file registers a ``classes`` tuple and the
+scene settings; ``operators.py`` holds the ``MESH_OT_shgrain_*`` operators, ``ui.py`` the
+sidebar panels, ``preferences.py`` the add-on preferences, and ``_native.py`` is the only
+module that talks to ``libshgrain.so`` (through ctypes).
+
+Two hosts are supported: Blender 3.4 as a legacy add-on (``bl_info`` below) and Blender 4.2+
+(tested with the ``bpy`` 5.0.1 module) as an extension (``blender_manifest.toml``).
+"""
+
+bl_info = {
+    "name": "shgrain",
+    "author": "shgrain developers",
+    "version": (0, 1, 0),
+    "blender": (3, 4, 0),
+    "location": "3D View > Sidebar > shgrain",
+    "description": "Spherical-harmonics fits of grains, grain populations, virtual assemblies and DEM export",
+    "category": "Mesh",
+}
+
+if "bpy" in locals():
+    import importlib
+
+    importlib.reload(_native)  # noqa: F821
+    importlib.reload(meshdata)  # noqa: F821
+    importlib.reload(operators)  # noqa: F821
+    importlib.reload(ui)  # noqa: F821
+    importlib.reload(preferences)  # noqa: F821
+else:
+    import bpy
+    from bpy.props import PointerProperty
+
+    from . import _native, meshdata, operators, preferences, ui
+
+classes = (
+    preferences.ShgrainPreferences,
+    operators.ShgrainSceneProperties,
+    operators.MESH_OT_shgrain_fit,
+    operators.MESH_OT_shgrain_fit_population,
+    operators.MESH_OT_shgrain_generate_assembly,
+    operators.MESH_OT_shgrain_export_dem,
+    ui.VIEW3D_PT_shgrain_fit,
+    ui.VIEW3D_PT_shgrain_population,
+    ui.VIEW3D_PT_shgrain_assembly,
+    ui.VIEW3D_PT_shgrain_export,
+)
+
+
+def register():
+    # Check the library first: a missing or mismatched libshgrain.so stops registration with a
+    # clear message instead of failing later inside an operator.
+    _native.load(preferences.library_path_hint())
+    for cls in classes:
+        bpy.utils.register_class(cls)
+    bpy.types.Scene.shgrain = PointerProperty(type=operators.ShgrainSceneProperties)
+
+
+def unregister():
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)
+    del bpy.types.Scene.shgrain
