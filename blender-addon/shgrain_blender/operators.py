@@ -1,0 +1,351 @@
+# SPDX-License-Identifier: MIT OR Apache-2.0
+"""Operators (``MESH_OT_shgrain_*``) and the scene settings they read.
+
+Every operator catches library errors and reports them with ``self.report({'ERROR'}, ...)``:
+nothing a user does here may raise out of ``execute`` or crash Blender. All numerical work is
+done by libshgrain through :mod:`._native`; this module only moves data in and out of Blender.
+"""
+
+import os
+
+import bpy
+import numpy as np
+from bpy.props import (
+    BoolProperty,
+    EnumProperty,
+    FloatVectorProperty,
+    IntProperty,
+    FloatProperty,
+    StringProperty,
+)
+from bpy.types import Operator, PropertyGroup
+
+from . import _native, meshdata, placement
+
+#: Custom-property prefix of everything the add-on stores on objects.
+PREFIX = "shgrain_"
+
+
+def _addon_dir():
+    return os.path.dirname(os.path.abspath(__file__))
+
+
+def output_path(path, what):
+    """The absolute form of a user-chosen output ``path``; refuses empty paths and paths inside
+    the add-on's own folder (which an update or uninstall would delete)."""
+    if not path:
+        raise ValueError("choose a file for the {}".format(what))
+    p = os.path.realpath(bpy.path.abspath(path))
+    here = os.path.realpath(_addon_dir())
+    if p == here or p.startswith(here + os.sep):
+        raise ValueError("the {} may not be written inside the add-on folder ({})".format(what, here))
+    return p
+
+
+class ShgrainSceneProperties(PropertyGroup):
+    # Fit SH
+    lmax: IntProperty(name="Degree", description="Maximum SH degree lmax", default=20, min=1, max=80)
+    use_lanczos: BoolProperty(
+        name="Lanczos", description="Apply the Lanczos sigma filter to the coefficients", default=False)
+    make_reconstruction: BoolProperty(
+        name="Reconstruction", description="Add the SH surface as a new object beside each grain",
+        default=False)
+    reconstruction_resolution: IntProperty(
+        name="Resolution", description="Geodesic sphere resolution n (20·n² triangles)",
+        default=16, min=1, max=200)
+    # Fit population
+    population_source: EnumProperty(
+        name="Source",
+        items=(("SELECTED", "Selected grains", "Coefficients of the selected fitted grains"),
+               ("FILE", "File", "A coefficient table (.csv with its .json sidecar) or an .anm file")),
+        default="SELECTED")
+    coefficients_path: StringProperty(name="Coefficients", subtype="FILE_PATH")
+    model_kind: EnumProperty(
+        name="Model",
+        items=(("gaussian", "Gaussian", "Independent normal principal components"),
+               ("nataf", "Nataf", "Marginals transformed to normal, then PCA"),
+               ("kde", "KDE", "Gaussian-kernel density estimate on the components"),
+               ("mkde", "Manifold KDE", "Per-point covariance from nearest neighbours")),
+        default="gaussian")
+    model_variance: FloatProperty(
+        name="Variance", description="Fraction of the variance kept by the PCA", default=0.99,
+        min=0.5, max=1.0)
+    model_clusters: EnumProperty(
+        name="Clusters",
+        items=(("auto", "Auto", "Number of clusters chosen by the silhouette"),
+               ("none", "None", "One population"),
+               ("N", "Fixed", "A fixed number of clusters")),
+        default="none")
+    model_cluster_count: IntProperty(name="Count", default=2, min=1, max=32)
+    model_size: EnumProperty(
+        name="Size",
+        items=(("independent", "Independent", "Size independent of shape"),
+               ("joint", "Joint", "Size modelled jointly with shape")),
+        default="independent")
+    model_seed: IntProperty(name="Seed", default=0, min=0)
+    model_output_path: StringProperty(name="Save model", subtype="FILE_PATH", default="//grains-model.json")
+    # Generate assembly
+    model_path: StringProperty(name="Model", subtype="FILE_PATH", default="//grains-model.json")
+    grain_count: IntProperty(name="Grains", default=200, min=1, max=100000)
+    assembly_seed: IntProperty(name="Seed", default=0, min=0)
+    box_size: FloatVectorProperty(name="Box", size=3, default=(1.0, 1.0, 1.0), min=0.0, subtype="XYZ")
+    grain_resolution: IntProperty(
+        name="Mesh resolution", description="Geodesic sphere resolution n of each grain (20·n² triangles)",
+        default=6, min=1, max=64)
+    instancing: EnumProperty(
+        name="Objects",
+        items=(("SEPARATE", "Separate meshes", "Every grain has its own shape"),
+               ("LINKED", "Linked duplicates", "Grains share the meshes of a few sampled prototypes")),
+        default="SEPARATE")
+    prototype_count: IntProperty(name="Prototypes", default=20, min=1)
+    collection_name: StringProperty(name="Collection", default="shgrain assembly")
+    settle: BoolProperty(name="Settle", description="Let the grains fall with rigid-body physics",
+                         default=False)
+    settle_frames: IntProperty(name="Frames", default=120, min=1, max=10000)
+    # Export for DEM
+    dem_format: EnumProperty(
+        name="Format",
+        items=(("liggghts", "LIGGGHTS", ""), ("yade", "YADE", ""), ("csv", "CSV", "")),
+        default="liggghts")
+    dem_spheres: IntProperty(name="Spheres", description="Spheres per clump", default=20, min=1)
+    dem_output_dir: StringProperty(name="Output folder", subtype="DIR_PATH", default="//dem")
+
+
+def _selected_meshes(context):
+    return [o for o in context.selected_objects if o.type == "MESH"]
+
+
+def _store_fit(obj, fit, lmax, lanczos):
+    for name, value in fit.descriptors.items():
+        obj[PREFIX + name] = float(value)
+    obj[PREFIX + "coeffs"] = [float(v) for v in fit.coeffs]
+    obj[PREFIX + "lmax"] = int(lmax)
+    obj[PREFIX + "lanczos"] = bool(lanczos)
+    obj[PREFIX + "centroid"] = [float(v) for v in fit.centroid]
+    obj[PREFIX + "rotation"] = [float(v) for v in np.asarray(fit.rotation).ravel()]
+
+
+def frame_matrix(rotation, centroid):
+    """World matrix of a shape given in a principal frame (rows of ``rotation`` = axes)."""
+    m = np.eye(4)
+    m[:3, :3] = np.asarray(rotation, dtype=np.float64).reshape(3, 3).T
+    m[:3, 3] = centroid
+    return m
+
+
+class MESH_OT_shgrain_fit(Operator):
+    """Fit spherical harmonics to the selected mesh objects and store their descriptors"""
+
+    bl_idname = "mesh.shgrain_fit"
+    bl_label = "Fit SH"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        return context.mode == "OBJECT" and any(o.type == "MESH" for o in context.selected_objects)
+
+    def execute(self, context):
+        props = context.scene.shgrain
+        depsgraph = context.evaluated_depsgraph_get()
+        done, failed = 0, []
+        for obj in _selected_meshes(context):
+            try:
+                pos, tri = meshdata.object_arrays(obj, depsgraph)
+                fit = _native.fit_mesh(pos, tri, props.lmax, props.use_lanczos)
+                _store_fit(obj, fit, props.lmax, props.use_lanczos)
+                if props.make_reconstruction:
+                    rpos, rtri = _native.reconstruct(fit.coeffs, props.reconstruction_resolution)
+                    mesh = meshdata.new_mesh(obj.name + " SH", rpos, rtri)
+                    rec = bpy.data.objects.new(obj.name + " SH", mesh)
+                    m = frame_matrix(fit.rotation, fit.centroid)
+                    m[0, 3] += 1.2 * max(obj.dimensions)  # beside the original, along +x
+                    rec.matrix_world = [list(r) for r in m]
+                    rec[PREFIX + "source"] = obj.name
+                    for coll in obj.users_collection:
+                        coll.objects.link(rec)
+                done += 1
+            except (_native.ShgrainError, ValueError) as e:
+                failed.append("{}: {}".format(obj.name, e))
+        for msg in failed:
+            self.report({"ERROR"}, msg)
+        if done == 0:
+            return {"CANCELLED"}
+        self.report({"INFO"}, "fitted {} grain(s), lmax {}".format(done, props.lmax))
+        return {"FINISHED"}
+
+
+class MESH_OT_shgrain_fit_population(Operator):
+    """Fit a population model to the selected fitted grains or to a coefficient file"""
+
+    bl_idname = "mesh.shgrain_fit_population"
+    bl_label = "Fit Population"
+
+    def execute(self, context):
+        props = context.scene.shgrain
+        try:
+            out = output_path(props.model_output_path, "model")
+            if props.population_source == "FILE":
+                table = _native.CoeffTable.read(bpy.path.abspath(props.coefficients_path))
+            else:
+                rows, names = [], []
+                for obj in _selected_meshes(context):
+                    if PREFIX + "coeffs" not in obj:
+                        raise ValueError("{} has no SH fit: run Fit SH first".format(obj.name))
+                    rows.append(np.array(obj[PREFIX + "coeffs"], dtype=np.float64))
+                    names.append(obj.name)
+                if len({len(r) for r in rows}) > 1:
+                    raise ValueError("the selected grains were fitted with different degrees")
+                if len(rows) < 2:
+                    raise ValueError("select at least two fitted grains")
+                table = _native.CoeffTable.from_rows(names, np.stack(rows))
+            clusters = props.model_cluster_count if props.model_clusters == "N" else props.model_clusters
+            model = _native.Model.fit(table, props.model_kind, props.model_variance, clusters,
+                                      props.model_size, props.model_seed)
+            model.save(out)
+        except (_native.ShgrainError, ValueError, OSError) as e:
+            self.report({"ERROR"}, str(e))
+            return {"CANCELLED"}
+        self.report({"INFO"}, "model saved to {}".format(out))
+        return {"FINISHED"}
+
+
+def _ensure_collection(context, name):
+    coll = bpy.data.collections.get(name)
+    if coll is None:
+        coll = bpy.data.collections.new(name)
+        context.scene.collection.children.link(coll)
+    return coll
+
+
+def generate_assembly(context, props):
+    """Sample, orient, place and build the grains; returns the new objects.
+
+    Raises ``ShgrainError`` / ``ValueError``; the caller reports.
+    """
+    model = _native.Model.load(bpy.path.abspath(props.model_path))
+    n = props.grain_count
+    linked = props.instancing == "LINKED"
+    n_shapes = min(n, props.prototype_count) if linked else n
+    coeffs = model.sample(n_shapes, props.assembly_seed)
+    shapes = [_native.reconstruct(c, props.grain_resolution) for c in coeffs]
+    rng = np.random.default_rng(props.assembly_seed)
+    which = np.arange(n) % n_shapes if linked else np.arange(n)
+    rot = placement.random_rotations(rng, n)
+    radii = np.array([np.sqrt((p * p).sum(axis=1).max()) for p, _ in shapes])[which]
+    centres = placement.place_spheres(rng, radii, np.array(props.box_size))
+    matrices = np.zeros((n, 4, 4))
+    matrices[:, :3, :3] = rot
+    matrices[:, :3, 3] = centres
+    matrices[:, 3, 3] = 1.0
+    # The library checks the placed grains for overlap (independently of the ball criterion).
+    placed = [(shapes[k][0] @ rot[i].T + centres[i], shapes[k][1]) for i, k in enumerate(which)]
+    bad = _native.overlapping_pairs(placed)
+    if bad:
+        raise ValueError("the library found {} overlapping pair(s) after placement, e.g. {}".format(
+            len(bad), bad[0]))
+    coll = _ensure_collection(context, props.collection_name)
+    meshes = [meshdata.new_mesh("shgrain grain {}".format(k), p, t) for k, (p, t) in enumerate(shapes)]
+    objects = []
+    for i in range(n):
+        k = int(which[i])
+        obj = bpy.data.objects.new("grain {:05d}".format(i), meshes[k])
+        obj[PREFIX + "coeffs"] = [float(v) for v in coeffs[k]]
+        obj[PREFIX + "bounding_radius"] = float(radii[i])
+        coll.objects.link(obj)
+        objects.append(obj)
+    meshdata.set_world_matrices(objects, matrices)
+    coll[PREFIX + "box"] = list(props.box_size)
+    coll[PREFIX + "seed"] = int(props.assembly_seed)
+    return objects
+
+
+def settle(context, objects, box, frames):
+    """Drop ``objects`` under gravity in an open box with Blender's rigid-body world, then keep
+    their final transforms (the simulation is baked away)."""
+    scene = context.scene
+    if scene.rigidbody_world is None:
+        bpy.ops.rigidbody.world_add()
+    world = scene.rigidbody_world
+    world.point_cache.frame_start = scene.frame_start
+    world.point_cache.frame_end = scene.frame_start + frames
+    walls = []
+    bx, by, bz = box
+    t = 0.05 * max(box)
+    specs = [((bx / 2, by / 2, -t / 2), (bx + 2 * t, by + 2 * t, t))]
+    for cx, sx in ((-t / 2, t), (bx + t / 2, t)):
+        specs.append(((cx, by / 2, bz / 2), (sx, by + 2 * t, bz)))
+    for cy, sy in ((-t / 2, t), (by + t / 2, t)):
+        specs.append(((bx / 2, cy, bz / 2), (bx, sy, bz)))
+    for k, (c, s) in enumerate(specs):
+        mesh = bpy.data.meshes.new("shgrain wall {}".format(k))
+        v = np.array([[x, y, z] for x in (-.5, .5) for y in (-.5, .5) for z in (-.5, .5)]) * s + c
+        f = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+        mesh.from_pydata(v.tolist(), [], f)
+        wall = bpy.data.objects.new("shgrain wall {}".format(k), mesh)
+        scene.collection.objects.link(wall)
+        walls.append(wall)
+    for obj in walls + list(objects):
+        world.collection = world.collection or bpy.data.collections.new("RigidBodyWorld")
+        world.collection.objects.link(obj)
+    for obj in walls:
+        obj.rigid_body.type = "PASSIVE"
+        obj.rigid_body.collision_shape = "BOX"
+    for obj in objects:
+        obj.rigid_body.collision_shape = "CONVEX_HULL"
+        obj.rigid_body.friction = 0.6
+    for f in range(scene.frame_start, scene.frame_start + frames + 1):
+        scene.frame_set(f)
+    final = [o.matrix_world.copy() for o in objects]
+    for obj in walls + list(objects):
+        world.collection.objects.unlink(obj)
+    for obj, m in zip(objects, final):
+        obj.matrix_world = m
+    for wall in walls:
+        bpy.data.objects.remove(wall)
+    scene.frame_set(scene.frame_start)
+
+
+class MESH_OT_shgrain_generate_assembly(Operator):
+    """Generate virtual grains from a model and place them without overlap in a box"""
+
+    bl_idname = "mesh.shgrain_generate_assembly"
+    bl_label = "Generate Assembly"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        props = context.scene.shgrain
+        try:
+            objects = generate_assembly(context, props)
+            if props.settle:
+                settle(context, objects, tuple(props.box_size), props.settle_frames)
+        except (_native.ShgrainError, ValueError, OSError) as e:
+            self.report({"ERROR"}, str(e))
+            return {"CANCELLED"}
+        self.report({"INFO"}, "placed {} grains in {}".format(len(objects), props.collection_name))
+        return {"FINISHED"}
+
+
+class MESH_OT_shgrain_export_dem(Operator):
+    """Export the grains of the assembly collection as sphere clumps for a DEM code"""
+
+    bl_idname = "mesh.shgrain_export_dem"
+    bl_label = "Export for DEM"
+
+    def execute(self, context):
+        props = context.scene.shgrain
+        try:
+            coll = bpy.data.collections.get(props.collection_name)
+            if coll is None:
+                raise ValueError("no collection named {!r}".format(props.collection_name))
+            grains = [o for o in coll.objects if PREFIX + "coeffs" in o]
+            if not grains:
+                raise ValueError("collection {!r} holds no shgrain grains".format(coll.name))
+            out = output_path(props.dem_output_dir, "DEM files")
+            coeffs = [np.array(o[PREFIX + "coeffs"], dtype=np.float64) for o in grains]
+            matrices = [np.array(o.matrix_world, dtype=np.float64) for o in grains]
+            written = _native.export_dem(out, props.dem_format, props.dem_spheres, coeffs, matrices)
+        except (_native.ShgrainError, ValueError, OSError) as e:
+            self.report({"ERROR"}, str(e))
+            return {"CANCELLED"}
+        self.report({"INFO"}, "wrote {}".format(", ".join(written)))
+        return {"FINISHED"}
