@@ -4,3 +4,4 @@
 //! absent: see [`common::shared_data`].
 
 mod common;
+mod blender;

@@ -56,3 +56,349 @@ def candidate_paths(hint=""):
 def loaded():
     """The loaded library, or ``None``."""
     return _lib
+
+
+class Measures(ctypes.Structure):
+    """``shg_measures``: exact measures of a closed mesh (density 1)."""
+
+    _fields_ = [
+        ("area", c_double),
+        ("volume", c_double),
+        ("centroid", c_double * 3),
+        ("inertia", c_double * 9),
+        ("second_moment", c_double * 9),
+    ]
+
+
+_D = POINTER(c_double)
+_U32 = POINTER(c_uint32)
+_H = c_void_p  # every opaque handle (shg_mesh*, shg_coeffs*, shg_string*, ...)
+_OUT = POINTER(c_void_p)
+_S = c_int  # enum shg_status
+
+#: Every C function the add-on calls: name -> (restype, argtypes, required).
+#: Functions marked optional are newer parts of the ABI; the add-on reports their absence when
+#: an operator needs them instead of refusing to load.
+SIGNATURES = {
+    "shg_version": (c_char_p, [], True),
+    "shg_abi_version": (c_uint32, [], True),
+    "shg_status_name": (c_char_p, [_S], True),
+    "shg_last_error": (c_size_t, [c_char_p, c_size_t], True),
+    "shg_debug_panic": (_S, [], False),
+    "shg_string_len": (c_size_t, [_H], True),
+    "shg_string_copy_into": (_S, [_H, c_char_p, c_size_t], True),
+    "shg_string_free": (None, [_H], True),
+    "shg_coeffs_new": (_S, [_D, c_size_t, c_uint32, _OUT], True),
+    "shg_coeffs_clone": (_S, [_H, _OUT], True),
+    "shg_coeffs_free": (None, [_H], True),
+    "shg_coeffs_len": (c_size_t, [_H], True),
+    "shg_coeffs_lmax": (c_size_t, [_H], True),
+    "shg_coeffs_frame": (c_uint32, [_H], True),
+    "shg_coeffs_copy_into": (_S, [_H, _D, c_size_t], True),
+    "shg_coeffs_conventions_json": (_S, [_H, _OUT], True),
+    "shg_coeffs_lanczos": (_S, [_H, c_size_t, _OUT], True),
+    "shg_coeffs_energy_spectrum": (_S, [_H, _D, c_size_t], True),
+    "shg_coeffs_eval": (_S, [_H, _D, _D, c_size_t, _D], True),
+    "shg_mesh_new": (_S, [_D, c_size_t, _U32, c_size_t, _OUT], True),
+    "shg_mesh_new_geodesic_sphere": (_S, [c_size_t, _OUT], True),
+    "shg_mesh_clone": (_S, [_H, _OUT], True),
+    "shg_mesh_free": (None, [_H], True),
+    "shg_mesh_vertex_count": (c_size_t, [_H], True),
+    "shg_mesh_face_count": (c_size_t, [_H], True),
+    "shg_mesh_copy_positions": (_S, [_H, _D, c_size_t], True),
+    "shg_mesh_copy_triangles": (_S, [_H, _U32, c_size_t], True),
+    "shg_mesh_measures": (_S, [_H, POINTER(Measures)], True),
+    "shg_mesh_transform": (_S, [_H, _D, _D], True),
+}
+
+#: What each operator needs that the C ABI does not offer yet (checked by :func:`require`).
+PENDING = {
+    "shg_fit_mesh": "the SH fit of a mesh (Fit SH)",
+    "shg_descriptors": "shape descriptors (Fit SH)",
+    "shg_model_fit": "fitting a population model (Fit Population)",
+    "shg_model_load": "loading a model file (Generate Assembly)",
+    "shg_model_sample": "sampling virtual grains (Generate Assembly)",
+    "shg_meshes_overlap": "the non-overlap check of placed grains (Generate Assembly)",
+    "shg_coeff_table_read": "reading coefficient tables and .anm files (Fit Population)",
+    "shg_clump_new": "sphere clumps (Export for DEM)",
+    "shg_dem_export": "DEM export (Export for DEM)",
+}
+
+
+def _ptr(a, ctype):
+    return a.ctypes.data_as(POINTER(ctype))
+
+
+def load(hint=""):
+    """Load libshgrain (see :func:`candidate_paths`), declare the signatures and check the ABI
+    number. Raises ``ImportError`` (which Blender shows when enabling fails) with the reason."""
+    global _lib
+    errors = []
+    for path in candidate_paths(hint):
+        if not os.path.exists(path):
+            errors.append("{}: no such file".format(path))
+            continue
+        try:
+            cdll = ctypes.CDLL(path)
+        except OSError as e:
+            errors.append("{}: {}".format(path, e))
+            continue
+        lib = _Lib(cdll, path)
+        lib.missing = set()
+        for name, (restype, argtypes, required) in SIGNATURES.items():
+            try:
+                f = getattr(cdll, name)
+            except AttributeError:
+                if required:
+                    raise ImportError("{} lacks {}: not a libshgrain of ABI {}".format(path, name, ABI_VERSION))
+                lib.missing.add(name)
+                continue
+            f.restype = restype
+            f.argtypes = argtypes
+        lib.abi = int(cdll.shg_abi_version())
+        lib.version = cdll.shg_version().decode("utf-8")
+        if lib.abi != ABI_VERSION:
+            raise ImportError(
+                "{} has ABI {} (libshgrain {}), this add-on needs ABI {}".format(
+                    path, lib.abi, lib.version, ABI_VERSION))
+        _lib = lib
+        return lib
+    raise ImportError("libshgrain.so not found; tried " + "; ".join(errors))
+
+
+def _c():
+    if _lib is None:
+        raise ShgrainError("libshgrain", -1, "the library is not loaded")
+    return _lib.cdll
+
+
+def last_error():
+    """The message of the last failed call on this thread."""
+    c = _c()
+    n = c.shg_last_error(None, 0)
+    buf = ctypes.create_string_buffer(n)
+    c.shg_last_error(buf, n)
+    return buf.value.decode("utf-8", "replace")
+
+
+def check(name, status):
+    """Raise :class:`ShgrainError` for a non-zero status of function ``name``."""
+    if status != 0:
+        c = _c()
+        msg = last_error()
+        label = c.shg_status_name(status)
+        raise ShgrainError(name, status, "{}: {}".format(label.decode() if label else "?", msg))
+
+
+def call(name, *args):
+    """Call status-returning function ``name`` and raise on failure."""
+    check(name, getattr(_c(), name)(*args))
+
+
+def require(name):
+    """Raise a clear error when the loaded library lacks C function ``name``."""
+    lib = _lib
+    if lib is None:
+        raise ShgrainError(name, -1, "the library is not loaded")
+    if name in SIGNATURES and name not in lib.missing:
+        return
+    what = PENDING.get(name, name)
+    raise ShgrainError(
+        name, -1, "libshgrain {} (ABI {}) does not offer {} in its C ABI yet".format(lib.version, lib.abi, what))
+
+
+def _string(handle):
+    c = _c()
+    try:
+        n = c.shg_string_len(handle)
+        buf = ctypes.create_string_buffer(n + 1)
+        call("shg_string_copy_into", handle, buf, n + 1)
+        return buf.value.decode("utf-8")
+    finally:
+        c.shg_string_free(handle)
+
+
+class Mesh:
+    """A library-owned mesh (freed with the object)."""
+
+    def __init__(self, handle):
+        self._h = c_void_p(handle)
+
+    @classmethod
+    def from_arrays(cls, positions, triangles):
+        """Copy ``positions`` (nv×3 float64) and ``triangles`` (nf×3 uint32) into the library."""
+        pos = np.ascontiguousarray(positions, dtype=np.float64).reshape(-1)
+        tri = np.ascontiguousarray(triangles, dtype=np.uint32).reshape(-1)
+        out = c_void_p()
+        call("shg_mesh_new", _ptr(pos, c_double), pos.size // 3, _ptr(tri, c_uint32), tri.size // 3,
+             ctypes.byref(out))
+        return cls(out.value)
+
+    @classmethod
+    def geodesic_sphere(cls, n):
+        out = c_void_p()
+        call("shg_mesh_new_geodesic_sphere", n, ctypes.byref(out))
+        return cls(out.value)
+
+    def arrays(self):
+        """``(positions nv×3 float64, triangles nf×3 uint32)`` copies."""
+        c = _c()
+        nv, nf = c.shg_mesh_vertex_count(self._h), c.shg_mesh_face_count(self._h)
+        pos = np.empty(3 * nv, dtype=np.float64)
+        tri = np.empty(3 * nf, dtype=np.uint32)
+        call("shg_mesh_copy_positions", self._h, _ptr(pos, c_double), pos.size)
+        call("shg_mesh_copy_triangles", self._h, _ptr(tri, c_uint32), tri.size)
+        return pos.reshape(nv, 3), tri.reshape(nf, 3)
+
+    def measures(self):
+        """Exact area, signed volume, centroid, inertia tensor (3×3) and second moment (3×3)."""
+        m = Measures()
+        call("shg_mesh_measures", self._h, ctypes.byref(m))
+        return {
+            "area": m.area,
+            "volume": m.volume,
+            "centroid": np.array(m.centroid[:]),
+            "inertia": np.array(m.inertia[:]).reshape(3, 3),
+            "second_moment": np.array(m.second_moment[:]).reshape(3, 3),
+        }
+
+    def __del__(self):
+        if _lib is not None and self._h:
+            _lib.cdll.shg_mesh_free(self._h)
+            self._h = c_void_p()
+
+
+FRAME_PRINCIPAL = 0
+FRAME_INPUT = 1
+
+
+class Coeffs:
+    """A library-owned coefficient set (real orthonormal SH, i = l²+l+m)."""
+
+    def __init__(self, handle):
+        self._h = c_void_p(handle)
+
+    @classmethod
+    def from_values(cls, values, frame=FRAME_PRINCIPAL):
+        v = np.ascontiguousarray(values, dtype=np.float64)
+        out = c_void_p()
+        call("shg_coeffs_new", _ptr(v, c_double), v.size, frame, ctypes.byref(out))
+        return cls(out.value)
+
+    def values(self):
+        n = _c().shg_coeffs_len(self._h)
+        v = np.empty(n, dtype=np.float64)
+        call("shg_coeffs_copy_into", self._h, _ptr(v, c_double), n)
+        return v
+
+    @property
+    def lmax(self):
+        return int(_c().shg_coeffs_lmax(self._h))
+
+    def conventions_json(self):
+        out = c_void_p()
+        call("shg_coeffs_conventions_json", self._h, ctypes.byref(out))
+        return _string(out)
+
+    def lanczos(self, l0):
+        out = c_void_p()
+        call("shg_coeffs_lanczos", self._h, l0, ctypes.byref(out))
+        return Coeffs(out.value)
+
+    def energy_spectrum(self):
+        e = np.empty(self.lmax + 1, dtype=np.float64)
+        call("shg_coeffs_energy_spectrum", self._h, _ptr(e, c_double), e.size)
+        return e
+
+    def eval(self, theta, phi):
+        """r(θ, φ) at the given azimuths ``theta`` and polar angles ``phi`` (radians)."""
+        t = np.ascontiguousarray(theta, dtype=np.float64)
+        p = np.ascontiguousarray(phi, dtype=np.float64)
+        r = np.empty(t.size, dtype=np.float64)
+        call("shg_coeffs_eval", self._h, _ptr(t, c_double), _ptr(p, c_double), t.size, _ptr(r, c_double))
+        return r
+
+    def __del__(self):
+        if _lib is not None and self._h:
+            _lib.cdll.shg_coeffs_free(self._h)
+            self._h = c_void_p()
+
+
+def mesh_measures(positions, triangles):
+    """Exact measures of a mesh given as arrays (see :meth:`Mesh.measures`)."""
+    return Mesh.from_arrays(positions, triangles).measures()
+
+
+class FitResult:
+    """What Fit SH stores: coefficient values, descriptors, principal frame."""
+
+    def __init__(self, coeffs, descriptors, centroid, rotation):
+        self.coeffs = coeffs
+        self.descriptors = descriptors
+        self.centroid = centroid
+        self.rotation = rotation
+
+
+def fit_mesh(positions, triangles, lmax, lanczos):
+    """SH fit of a closed grain mesh: coefficients in its principal frame and descriptors."""
+    require("shg_fit_mesh")
+
+
+def reconstruct(values, resolution):
+    """The SH surface of coefficient ``values`` as a mesh: a geodesic sphere of ``20·n²``
+    triangles whose vertex along unit direction u is moved to r(u)·u, with r evaluated by the
+    library. Raises when r ≤ 0 somewhere (the surface would fold through the origin)."""
+    coeffs = Coeffs.from_values(values)
+    unit, tri = Mesh.geodesic_sphere(resolution).arrays()
+    theta = np.arctan2(unit[:, 1], unit[:, 0])
+    phi = np.arccos(np.clip(unit[:, 2], -1.0, 1.0))
+    r = coeffs.eval(theta, phi)
+    if not np.all(r > 0):
+        raise ValueError("the SH surface has r <= 0 in {} of {} directions: not star-shaped".format(
+            int(np.sum(~(r > 0))), r.size))
+    return unit * r[:, None], tri
+
+
+class CoeffTable:
+    """Named coefficient rows (one grain per row)."""
+
+    def __init__(self, names, values):
+        self.names = list(names)
+        self.values = np.asarray(values, dtype=np.float64)
+
+    @classmethod
+    def from_rows(cls, names, values):
+        return cls(names, values)
+
+    @classmethod
+    def read(cls, path):
+        require("shg_coeff_table_read")
+
+
+class Model:
+    """A population model (fitted, or loaded from a model file)."""
+
+    @classmethod
+    def fit(cls, table, kind, variance, clusters, size, seed):
+        require("shg_model_fit")
+
+    @classmethod
+    def load(cls, path):
+        require("shg_model_load")
+
+    def save(self, path):
+        require("shg_model_fit")
+
+    def sample(self, n, seed):
+        require("shg_model_sample")
+
+
+def overlapping_pairs(placed):
+    """Pairs (i, j) of placed meshes ``[(positions, triangles), ...]`` that overlap, found by
+    the library."""
+    require("shg_meshes_overlap")
+
+
+def export_dem(out_dir, fmt, spheres, coeffs, matrices):
+    """Write the clumps of grains (coefficients + world matrices) for a DEM code."""
+    require("shg_dem_export")

@@ -151,6 +151,9 @@ class MESH_OT_shgrain_fit(Operator):
         for obj in _selected_meshes(context):
             try:
                 pos, tri = meshdata.object_arrays(obj, depsgraph)
+                measures = _native.mesh_measures(pos, tri)
+                obj[PREFIX + "mesh_volume"] = float(measures["volume"])
+                obj[PREFIX + "mesh_area"] = float(measures["area"])
                 fit = _native.fit_mesh(pos, tri, props.lmax, props.use_lanczos)
                 _store_fit(obj, fit, props.lmax, props.use_lanczos)
                 if props.make_reconstruction:

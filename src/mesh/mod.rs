@@ -7,6 +7,7 @@
 //! `double[3·nv]`, triangles `uint32_t[3·nf]`.
 
 pub mod mass;
+pub mod overlap;
 pub mod sphere;
 
 use crate::error::{Error, Result};

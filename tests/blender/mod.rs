@@ -1,0 +1,193 @@
+//! The Blender add-on (`blender-addon/`) run headless in both hosts it supports:
+//! Debian's `blender` 3.4 (legacy add-on) and the `bpy` 5.0 module from PyPI (extension).
+//!
+//! Each test stages the add-on with the freshly built `libshgrain.so` inside it, packages it
+//! the way users get it (a zip for 3.4; `blender_ext.py build` + `validate` for 5.0), then runs
+//! `blender-addon/tests/driver.py` in the host, which installs, enables and drives the
+//! operators and writes a JSON report that the test checks. A host that is not installed makes
+//! the test print `SKIPPED: <why>` (`.ci/install-blender.sh` installs both).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// One Blender host.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Host {
+    /// Debian's `blender` 3.4.1 executable (legacy add-on with `bl_info`).
+    Legacy,
+    /// The `bpy` 5.0.1 wheel in `${SHGRAIN_VENVS:-/opt/shgrain-venvs}/bpy` (extension).
+    Extension,
+}
+
+const HOSTS: [Host; 2] = [Host::Legacy, Host::Extension];
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn venv_python() -> PathBuf {
+    let venvs = std::env::var("SHGRAIN_VENVS").unwrap_or_else(|_| "/opt/shgrain-venvs".into());
+    PathBuf::from(venvs).join("bpy/bin/python")
+}
+
+fn blender_ext_tool() -> PathBuf {
+    let out = Command::new(venv_python())
+        .args(["-c", "import bpy, os; print(os.path.dirname(bpy.__file__))"])
+        .env("HOME", std::env::temp_dir())
+        .output()
+        .expect("run the bpy venv's python");
+    let dir = String::from_utf8_lossy(&out.stdout).trim().to_string();
+    PathBuf::from(dir).join("5.0/scripts/addons_core/bl_pkg/cli/blender_ext.py")
+}
+
+/// Whether `host` is installed; prints the SKIPPED line when it is not.
+fn available(host: Host) -> bool {
+    let ok = match host {
+        Host::Legacy => Command::new("blender").arg("--version").output().map(|o| o.status.success()).unwrap_or(false),
+        Host::Extension => venv_python().exists(),
+    };
+    if !ok {
+        eprintln!(
+            "SKIPPED: {} is not installed (run .ci/install-blender.sh)",
+            match host {
+                Host::Legacy => "Debian's `blender` executable",
+                Host::Extension => "the bpy venv (python with bpy 5.0.1)",
+            }
+        );
+    }
+    ok
+}
+
+/// The `libshgrain.so` built beside this test binary (target/<profile>/).
+fn library() -> PathBuf {
+    let exe = std::env::current_exe().expect("test binary path");
+    let dir = exe.parent().and_then(Path::parent).expect("target/<profile>/deps/..");
+    let lib = dir.join("libshgrain.so");
+    assert!(lib.exists(), "{} is missing: the cdylib is built by `cargo test`", lib.display());
+    lib
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        let name = e.file_name();
+        let n = name.to_string_lossy();
+        if n == "__pycache__" || n.ends_with(".pyc") {
+            continue;
+        }
+        let p = e.path();
+        if p.is_dir() {
+            copy_dir(&p, &to.join(&name));
+        } else {
+            std::fs::copy(&p, to.join(&name)).unwrap();
+        }
+    }
+}
+
+/// Stage `blender-addon/shgrain_blender` + `lib/libshgrain.so` under `work` and package it for
+/// `host`; returns the package path.
+fn package(host: Host, work: &Path) -> PathBuf {
+    let stage = work.join("stage/shgrain_blender");
+    copy_dir(&repo().join("blender-addon/shgrain_blender"), &stage);
+    std::fs::create_dir_all(stage.join("lib")).unwrap();
+    std::fs::copy(library(), stage.join("lib/libshgrain.so")).unwrap();
+    let zip = work.join("shgrain_blender.zip");
+    match host {
+        Host::Legacy => {
+            // A plain zip with the package folder at its root, made with Blender's own Python's
+            // stdlib through the system python3 (no zip crate needed).
+            let st = Command::new("python3")
+                .args(["-m", "zipfile", "-c"])
+                .arg(&zip)
+                .arg(&stage)
+                .status()
+                .expect("python3 -m zipfile");
+            assert!(st.success(), "zipping the add-on failed");
+        }
+        Host::Extension => {
+            let tool = blender_ext_tool();
+            for args in [
+                vec!["build".to_string(), "--source-dir".into(), stage.display().to_string(), "--output-filepath".into(), zip.display().to_string()],
+                vec!["validate".to_string(), zip.display().to_string()],
+            ] {
+                let out = Command::new(venv_python()).arg(&tool).args(&args).env("HOME", work).output().unwrap();
+                assert!(
+                    out.status.success(),
+                    "blender_ext.py {} failed:\n{}{}",
+                    args[0],
+                    String::from_utf8_lossy(&out.stdout),
+                    String::from_utf8_lossy(&out.stderr)
+                );
+            }
+        }
+    }
+    zip
+}
+
+/// Run scenario `scenario` of `blender-addon/tests/scenarios.py` in `host` and return its JSON report.
+fn run(host: Host, scenario: &str, opts: &[(&str, String)]) -> (serde_json::Value, tempfile::TempDir) {
+    let work = tempfile::tempdir().unwrap();
+    let pkg = package(host, work.path());
+    let home = work.path().join("home");
+    std::fs::create_dir_all(&home).unwrap();
+    let out = work.path().join("report.json");
+    let driver = repo().join("blender-addon/tests/driver.py");
+    let mut args: Vec<String> = vec![
+        "--package".into(),
+        pkg.display().to_string(),
+        "--out".into(),
+        out.display().to_string(),
+        "--scenario".into(),
+        scenario.into(),
+        "--work".into(),
+        work.path().display().to_string(),
+    ];
+    for (k, v) in opts {
+        args.push(format!("--{k}"));
+        args.push(v.clone());
+    }
+    let mut cmd = match host {
+        Host::Legacy => {
+            let mut c = Command::new("blender");
+            c.args(["-b", "--factory-startup", "--python-exit-code", "1", "--python"]).arg(&driver).arg("--");
+            c
+        }
+        Host::Extension => {
+            let mut c = Command::new(venv_python());
+            c.arg(&driver);
+            c
+        }
+    };
+    let o = cmd.args(&args).env("HOME", &home).env_remove("SHGRAIN_LIB").current_dir(work.path()).output().unwrap();
+    let log = format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "{host:?} scenario {scenario} failed:\n{log}");
+    let text = std::fs::read_to_string(&out).unwrap_or_else(|e| panic!("{host:?}: no report ({e}):\n{log}"));
+    (serde_json::from_str(&text).unwrap(), work)
+}
+
+#[test]
+fn addon_installs_and_enables_in_both_hosts() {
+    for host in HOSTS {
+        if !available(host) {
+            continue;
+        }
+        let (r, _w) = run(host, "install", &[]);
+        let want_version = env!("CARGO_PKG_VERSION");
+        assert_eq!(r["library_version"], want_version, "{host:?}: {r}");
+        assert_eq!(
+            r["operators"],
+            serde_json::json!(["shgrain_export_dem", "shgrain_fit", "shgrain_fit_population", "shgrain_generate_assembly"]),
+            "{host:?}: {r}"
+        );
+        let module = r["module"].as_str().unwrap();
+        match host {
+            Host::Legacy => assert_eq!(module, "shgrain_blender"),
+            Host::Extension => assert!(module.starts_with("bl_ext.") && module.ends_with(".shgrain_blender"), "{module}"),
+        }
+        // The library is the one shipped inside the installed package, not the build tree's.
+        let lib = r["library_path"].as_str().unwrap();
+        assert!(lib.ends_with("shgrain_blender/lib/libshgrain.so") && lib.contains("/home/"), "{host:?}: {lib}");
+        assert_eq!(r["unregistered"], true, "{host:?}: {r}");
+    }
+}
