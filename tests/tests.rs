@@ -5,4 +5,5 @@
 
 mod common;
 mod blender;
+mod core;
 mod ffi;
