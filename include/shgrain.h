@@ -13,6 +13,11 @@ extern "C" {
 #endif
 
 /**
+ * Version of the sidecar format; files with a larger number are refused.
+ */
+#define SIDECAR_VERSION 1
+
+/**
  * Major version of the library the header belongs to (Cargo.toml `version`).
  */
 #define SHG_VERSION_MAJOR 0
@@ -347,6 +352,25 @@ shg_status shg_mesh_measures(const struct shg_mesh *mesh, struct shg_measures *o
 shg_status shg_mesh_transform(struct shg_mesh *mesh,
                               const double *rotation,
                               const double *translation);
+
+/**
+ * Counts the pairs of `meshes[0..n_meshes]` whose solids overlap (share a point; touching
+ * counts), each mesh being closed and outward, in the same coordinates (placed grains).
+ * Writes the count to `*out_count` and the first overlapping pair `(i, j)`, `i < j`, in
+ * increasing order, to `out_first[0..2]` (`SIZE_MAX, SIZE_MAX` when there is none).
+ *
+ * # Errors
+ * `SHG_ERR_NULL_ARGUMENT` (NULL `meshes` with `n_meshes > 0`, a NULL entry, NULL outputs).
+ *
+ * # Performance
+ * A bounding-box sweep finds the candidate pairs (O(n log n) for separated grains); each
+ * candidate costs O(Fa'·Fb') triangle tests in the boxes' intersection plus O(F) for
+ * containment. Candidates run in parallel.
+ */
+shg_status shg_mesh_count_overlaps(const struct shg_mesh *const *meshes,
+                                   size_t n_meshes,
+                                   size_t *out_count,
+                                   size_t *out_first);
 
 /**
  * Byte length of the text, without a terminating NUL (0 for NULL).

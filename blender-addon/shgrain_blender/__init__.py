@@ -25,6 +25,8 @@ if "bpy" in locals():
 
     importlib.reload(_native)  # noqa: F821
     importlib.reload(meshdata)  # noqa: F821
+    importlib.reload(placement)  # noqa: F821
+    importlib.reload(tables)  # noqa: F821
     importlib.reload(operators)  # noqa: F821
     importlib.reload(ui)  # noqa: F821
     importlib.reload(preferences)  # noqa: F821
@@ -32,7 +34,7 @@ else:
     import bpy
     from bpy.props import PointerProperty
 
-    from . import _native, meshdata, operators, preferences, ui
+    from . import _native, meshdata, operators, placement, preferences, tables, ui
 
 classes = (
     preferences.ShgrainPreferences,

@@ -74,7 +74,7 @@ _D = POINTER(c_double)
 _U32 = POINTER(c_uint32)
 _H = c_void_p  # every opaque handle (shg_mesh*, shg_coeffs*, shg_string*, ...)
 _OUT = POINTER(c_void_p)
-_S = c_int  # enum shg_status
+_S = c_uint32  # shg_status
 
 #: Every C function the add-on calls: name -> (restype, argtypes, required).
 #: Functions marked optional are newer parts of the ABI; the add-on reports their absence when
@@ -109,6 +109,7 @@ SIGNATURES = {
     "shg_mesh_copy_triangles": (_S, [_H, _U32, c_size_t], True),
     "shg_mesh_measures": (_S, [_H, POINTER(Measures)], True),
     "shg_mesh_transform": (_S, [_H, _D, _D], True),
+    "shg_mesh_count_overlaps": (_S, [POINTER(c_void_p), c_size_t, POINTER(c_size_t), POINTER(c_size_t)], False),
 }
 
 #: What each operator needs that the C ABI does not offer yet (checked by :func:`require`).
@@ -118,7 +119,7 @@ PENDING = {
     "shg_model_fit": "fitting a population model (Fit Population)",
     "shg_model_load": "loading a model file (Generate Assembly)",
     "shg_model_sample": "sampling virtual grains (Generate Assembly)",
-    "shg_meshes_overlap": "the non-overlap check of placed grains (Generate Assembly)",
+    "shg_mesh_count_overlaps": "the non-overlap check of placed grains (Generate Assembly)",
     "shg_coeff_table_read": "reading coefficient tables and .anm files (Fit Population)",
     "shg_clump_new": "sphere clumps (Export for DEM)",
     "shg_dem_export": "DEM export (Export for DEM)",
@@ -393,10 +394,17 @@ class Model:
         require("shg_model_sample")
 
 
-def overlapping_pairs(placed):
-    """Pairs (i, j) of placed meshes ``[(positions, triangles), ...]`` that overlap, found by
-    the library."""
-    require("shg_meshes_overlap")
+def count_overlaps(placed):
+    """``(count, first_pair)`` of the overlapping pairs among placed meshes
+    ``[(positions, triangles), ...]`` (closed, outward, world coordinates), as the library
+    finds them; ``first_pair`` is ``None`` when ``count`` is 0."""
+    require("shg_mesh_count_overlaps")
+    meshes = [Mesh.from_arrays(p, t) for p, t in placed]
+    handles = (c_void_p * len(meshes))(*[m._h.value for m in meshes])
+    count = c_size_t()
+    first = (c_size_t * 2)()
+    call("shg_mesh_count_overlaps", handles, len(meshes), ctypes.byref(count), first)
+    return count.value, ((first[0], first[1]) if count.value else None)
 
 
 def export_dem(out_dir, fmt, spheres, coeffs, matrices):

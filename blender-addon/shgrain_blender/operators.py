@@ -20,7 +20,7 @@ from bpy.props import (
 )
 from bpy.types import Operator, PropertyGroup
 
-from . import _native, meshdata, placement
+from . import _native, meshdata, placement, tables
 
 #: Custom-property prefix of everything the add-on stores on objects.
 PREFIX = "shgrain_"
@@ -85,6 +85,13 @@ class ShgrainSceneProperties(PropertyGroup):
     model_seed: IntProperty(name="Seed", default=0, min=0)
     model_output_path: StringProperty(name="Save model", subtype="FILE_PATH", default="//grains-model.json")
     # Generate assembly
+    assembly_source: EnumProperty(
+        name="Grains from",
+        items=(("MODEL", "Model", "Sample virtual grains from a population model file"),
+               ("TABLE", "Coefficient table", "Draw grains from a coefficient table (e.g. the virtual.csv "
+                "of `shgrain sample`)")),
+        default="MODEL")
+    assembly_table_path: StringProperty(name="Table", subtype="FILE_PATH")
     model_path: StringProperty(name="Model", subtype="FILE_PATH", default="//grains-model.json")
     grain_count: IntProperty(name="Grains", default=200, min=1, max=100000)
     assembly_seed: IntProperty(name="Seed", default=0, min=0)
@@ -188,7 +195,8 @@ class MESH_OT_shgrain_fit_population(Operator):
         try:
             out = output_path(props.model_output_path, "model")
             if props.population_source == "FILE":
-                table = _native.CoeffTable.read(bpy.path.abspath(props.coefficients_path))
+                names, values = tables.read_table(bpy.path.abspath(props.coefficients_path))
+                table = _native.CoeffTable.from_rows(names, values)
             else:
                 rows, names = [], []
                 for obj in _selected_meshes(context):
@@ -225,13 +233,20 @@ def generate_assembly(context, props):
 
     Raises ``ShgrainError`` / ``ValueError``; the caller reports.
     """
-    model = _native.Model.load(bpy.path.abspath(props.model_path))
     n = props.grain_count
     linked = props.instancing == "LINKED"
     n_shapes = min(n, props.prototype_count) if linked else n
-    coeffs = model.sample(n_shapes, props.assembly_seed)
-    shapes = [_native.reconstruct(c, props.grain_resolution) for c in coeffs]
     rng = np.random.default_rng(props.assembly_seed)
+    if props.assembly_source == "MODEL":
+        model = _native.Model.load(bpy.path.abspath(props.model_path))
+        coeffs = model.sample(n_shapes, props.assembly_seed)
+    else:
+        _, table = tables.read_table(bpy.path.abspath(props.assembly_table_path))
+        # Rows drawn without replacement while the table lasts, then with replacement.
+        pick = rng.permutation(len(table))[:n_shapes] if n_shapes <= len(table) else \
+            rng.integers(0, len(table), n_shapes)
+        coeffs = table[pick]
+    shapes = [_native.reconstruct(c, props.grain_resolution) for c in coeffs]
     which = np.arange(n) % n_shapes if linked else np.arange(n)
     rot = placement.random_rotations(rng, n)
     radii = np.array([np.sqrt((p * p).sum(axis=1).max()) for p, _ in shapes])[which]
@@ -242,10 +257,10 @@ def generate_assembly(context, props):
     matrices[:, 3, 3] = 1.0
     # The library checks the placed grains for overlap (independently of the ball criterion).
     placed = [(shapes[k][0] @ rot[i].T + centres[i], shapes[k][1]) for i, k in enumerate(which)]
-    bad = _native.overlapping_pairs(placed)
-    if bad:
-        raise ValueError("the library found {} overlapping pair(s) after placement, e.g. {}".format(
-            len(bad), bad[0]))
+    count, first = _native.count_overlaps(placed)
+    if count:
+        raise ValueError("the library found {} overlapping pair(s) after placement, first {}".format(
+            count, first))
     coll = _ensure_collection(context, props.collection_name)
     meshes = [meshdata.new_mesh("shgrain grain {}".format(k), p, t) for k, (p, t) in enumerate(shapes)]
     objects = []

@@ -78,7 +78,11 @@ class VIEW3D_PT_shgrain_assembly(View3DShgrainPanel, Panel):
         layout = self.layout
         props = context.scene.shgrain
         col = layout.column(align=True)
-        col.prop(props, "model_path")
+        col.prop(props, "assembly_source")
+        if props.assembly_source == "MODEL":
+            col.prop(props, "model_path")
+        else:
+            col.prop(props, "assembly_table_path")
         col.prop(props, "grain_count")
         col.prop(props, "assembly_seed")
         col.prop(props, "box_size")

@@ -2,6 +2,9 @@
 """Scenarios run by driver.py inside a Blender host; each returns a dict for the JSON report
 and raises on a failed check."""
 
+import os
+import sys
+
 import bpy
 
 
@@ -20,3 +23,99 @@ def install(mod, opts):
     assert bpy.ops.preferences.addon_enable(module=module) == {"FINISHED"}
     assert hasattr(bpy.context.scene, "shgrain")
     return {"unregistered": gone}
+
+
+def _collection_meshes(name):
+    coll = bpy.data.collections[name]
+    objs = sorted(coll.objects, key=lambda o: o.name)
+    return objs
+
+
+def _world_arrays(mod, objs):
+    meshdata = sys.modules[mod.__name__ + ".meshdata"]
+    dg = bpy.context.evaluated_depsgraph_get()
+    return [meshdata.object_arrays(o, dg) for o in objs]
+
+
+def _run_op(op):
+    """Run an operator; returns (result set, error text or None)."""
+    try:
+        return op(), None
+    except RuntimeError as e:
+        return {"CANCELLED"}, str(e)
+
+
+def assembly(mod, opts):
+    """Generate Assembly from a coefficient table: count, library non-overlap check, box,
+    reproducibility, linked duplicates."""
+    import numpy as np
+
+    import fixtures
+
+    native = sys.modules[mod.__name__ + "._native"]
+    work = opts["work"]
+    table = os.path.join(work, "grains.csv")
+    fixtures.grain_table(table, 60, seed=11)
+    n = int(opts.get("n", 200))
+    box = float(opts.get("box", 11.0))
+    out = {}
+
+    def generate(coll, seed, **kw):
+        _set_props(assembly_source="TABLE", assembly_table_path=table, grain_count=n,
+                   assembly_seed=seed, box_size=(box, box, box), grain_resolution=4,
+                   collection_name=coll, instancing="SEPARATE", settle=False, **kw)
+        res, err = _run_op(bpy.ops.mesh.shgrain_generate_assembly)
+        assert res == {"FINISHED"}, err
+        return _world_arrays(mod, _collection_meshes(coll))
+
+    a = generate("A", 5)
+    out["n_objects"] = len(a)
+    allpos = np.concatenate([p for p, _ in a])
+    out["min_coord"] = float(allpos.min())
+    out["max_coord"] = float(allpos.max())
+    out["box"] = box
+    count, first = native.count_overlaps(a)
+    out["overlaps"] = count
+    # The check is not vacuous: move grain 1 onto grain 0 and the library must see it.
+    c0 = a[0][0].mean(axis=0)
+    c1 = a[1][0].mean(axis=0)
+    moved = [a[0], (a[1][0] - c1 + c0 + 0.1, a[1][1])] + a[2:]
+    out["overlaps_after_moving_one"] = native.count_overlaps(moved)[0]
+    b = generate("B", 5)
+    out["same_seed_identical"] = all(
+        np.array_equal(p, q) and np.array_equal(s, t) for (p, s), (q, t) in zip(a, b))
+    c = generate("C", 6)
+    out["other_seed_differs"] = not all(np.array_equal(p, q) for (p, _), (q, _) in zip(a, c))
+    # Linked duplicates: 50 objects sharing 5 meshes.
+    _set_props(assembly_source="TABLE", assembly_table_path=table, grain_count=50, assembly_seed=1,
+               box_size=(6.0, 6.0, 6.0), grain_resolution=3, collection_name="L",
+               instancing="LINKED", prototype_count=5)
+    res, err = _run_op(bpy.ops.mesh.shgrain_generate_assembly)
+    assert res == {"FINISHED"}, err
+    objs = _collection_meshes("L")
+    out["linked_objects"] = len(objs)
+    out["linked_meshes"] = len({o.data.name for o in objs})
+    out["linked_overlaps"] = native.count_overlaps(_world_arrays(mod, objs))[0]
+    # A box too small is an error report, not a crash.
+    _set_props(grain_count=500, box_size=(3.0, 3.0, 3.0), collection_name="T", instancing="SEPARATE")
+    res, err = _run_op(bpy.ops.mesh.shgrain_generate_assembly)
+    out["too_small_box"] = {"result": sorted(res), "error": err}
+    return out
+
+
+def stone(mod, opts):
+    """Import a scanned stone and run Fit SH on it."""
+    path = opts["stone"]
+    if bpy.app.version >= (4, 0, 0):
+        bpy.ops.wm.stl_import(filepath=path)
+    else:
+        bpy.ops.import_mesh.stl(filepath=path)
+    obj = bpy.context.selected_objects[0]
+    bpy.context.view_layer.objects.active = obj
+    _set_props(lmax=int(opts.get("lmax", 20)))
+    res, err = _run_op(bpy.ops.mesh.shgrain_fit)
+    return {
+        "fit": {"result": sorted(res), "error": err},
+        "n_triangles": len(obj.data.polygons),
+        "properties": {k: obj[k] for k in obj.keys() if k.startswith("shgrain_") and isinstance(obj[k], float)},
+    }

@@ -23,6 +23,7 @@
 
 pub mod coeffs;
 pub mod mesh;
+pub mod overlap;
 pub mod string;
 
 use std::cell::RefCell;

@@ -13,6 +13,8 @@
 //! vertex per mesh is tested for containment (O(F)). Candidate pairs run in parallel (rayon);
 //! the result is sorted, whatever the thread count.
 
+use std::borrow::Borrow;
+
 use rayon::prelude::*;
 
 use super::Mesh;
@@ -167,7 +169,8 @@ fn pair_overlaps(a: &Mesh, ba: &Aabb, b: &Mesh, bb: &Aabb) -> bool {
 ///
 /// The meshes must be closed and outward (as [`crate::mesh::sphere::geodesic_sphere`] and SH
 /// reconstructions are); for an open mesh the containment half of the test is meaningless.
-pub fn overlapping_pairs(meshes: &[Mesh]) -> Vec<(usize, usize)> {
+pub fn overlapping_pairs<M: Borrow<Mesh> + Sync>(meshes: &[M]) -> Vec<(usize, usize)> {
+    let meshes: Vec<&Mesh> = meshes.iter().map(|m| m.borrow()).collect();
     let boxes: Vec<Aabb> = meshes.iter().map(|m| Aabb::of(m.positions.iter().copied())).collect();
     let mut order: Vec<usize> = (0..meshes.len()).filter(|&i| !meshes[i].positions.is_empty()).collect();
     order.sort_by(|&i, &j| boxes[i].lo[0].total_cmp(&boxes[j].lo[0]).then(i.cmp(&j)));
@@ -184,7 +187,7 @@ pub fn overlapping_pairs(meshes: &[Mesh]) -> Vec<(usize, usize)> {
     }
     let mut pairs: Vec<(usize, usize)> = candidates
         .into_par_iter()
-        .filter(|&(i, j)| pair_overlaps(&meshes[i], &boxes[i], &meshes[j], &boxes[j]))
+        .filter(|&(i, j)| pair_overlaps(meshes[i], &boxes[i], meshes[j], &boxes[j]))
         .collect();
     pairs.sort_unstable();
     pairs

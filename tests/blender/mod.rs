@@ -191,3 +191,65 @@ fn addon_installs_and_enables_in_both_hosts() {
         assert_eq!(r["unregistered"], true, "{host:?}: {r}");
     }
 }
+
+fn f(v: &serde_json::Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+#[test]
+fn generate_assembly_places_200_grains_without_overlap_in_the_box_in_both_hosts() {
+    for host in HOSTS {
+        if !available(host) {
+            continue;
+        }
+        let (r, _w) = run(host, "assembly", &[("n", "200".into()), ("box", "11.0".into())]);
+        assert_eq!(r["n_objects"], 200, "{host:?}: {r}");
+        // Checked by the library (shg_mesh_count_overlaps) on the placed world meshes.
+        assert_eq!(r["overlaps"], 0, "{host:?}: {r}");
+        assert!(f(&r["overlaps_after_moving_one"]) >= 1.0, "{host:?}: the overlap check must see a moved grain: {r}");
+        assert!(f(&r["min_coord"]) >= 0.0 && f(&r["max_coord"]) <= 11.0, "{host:?}: outside the box: {r}");
+        assert_eq!(r["same_seed_identical"], true, "{host:?}: {r}");
+        assert_eq!(r["other_seed_differs"], true, "{host:?}: {r}");
+        assert_eq!((r["linked_objects"].clone(), r["linked_meshes"].clone(), r["linked_overlaps"].clone()), (50.into(), 5.into(), 0.into()), "{host:?}: {r}");
+        // 500 grains in a 3³ box: an error report naming the problem, not a crash.
+        assert_eq!(r["too_small_box"]["result"], serde_json::json!(["CANCELLED"]), "{host:?}: {r}");
+        let err = r["too_small_box"]["error"].as_str().unwrap_or_default();
+        assert!(err.contains("larger box"), "{host:?}: {err}");
+    }
+}
+
+/// Reads a binary STL with `stl_io` into a [`shgrain::Mesh`] (vertices welded exactly).
+fn read_stl(path: &Path) -> shgrain::Mesh {
+    let mut file = std::fs::File::open(path).unwrap();
+    let m = stl_io::read_stl(&mut file).unwrap();
+    let positions = m.vertices.iter().map(|v| [v[0] as f64, v[1] as f64, v[2] as f64]).collect();
+    let triangles = m.faces.iter().map(|t| [t.vertices[0] as u32, t.vertices[1] as u32, t.vertices[2] as u32]).collect();
+    shgrain::Mesh::new(positions, triangles).unwrap()
+}
+
+#[test]
+fn fit_sh_on_a_stone_stores_exact_measures_and_reports_what_the_abi_lacks() {
+    let Some(stones) = crate::common::shared_data("stones") else { return };
+    let stl = stones.join("stone-2.stl");
+    let mesh = read_stl(&stl);
+    let mp = shgrain::mesh::mass::mass_properties(&mesh);
+    let area = shgrain::mesh::mass::surface_area(&mesh);
+    for host in HOSTS {
+        if !available(host) {
+            continue;
+        }
+        let (r, _w) = run(host, "stone", &[("stone", stl.display().to_string())]);
+        assert_eq!(r["n_triangles"], mesh.n_triangles(), "{host:?}: Blender's importer kept every triangle");
+        // Blender import -> foreach_get (float32 widened exactly) -> ctypes -> library: the
+        // same numbers as the core on the STL read here, to 1e-12 relative.
+        let p = &r["properties"];
+        let v = f(&p["shgrain_mesh_volume"]);
+        let a = f(&p["shgrain_mesh_area"]);
+        assert!(((v - mp.volume) / mp.volume).abs() < 1e-12, "{host:?}: volume {v} vs {}", mp.volume);
+        assert!(((a - area) / area).abs() < 1e-12, "{host:?}: area {a} vs {area}");
+        // The SH fit and descriptors are not in the C ABI yet: the operator says so.
+        assert_eq!(r["fit"]["result"], serde_json::json!(["CANCELLED"]), "{host:?}: {r}");
+        let err = r["fit"]["error"].as_str().unwrap_or_default();
+        assert!(err.contains("does not offer the SH fit"), "{host:?}: {err}");
+    }
+}
