@@ -52,7 +52,7 @@ def main():
         table = o.get("table")
         if table is None:
             table = os.path.join(tempfile.mkdtemp(), "grains.csv")
-            fixtures.grain_table(table, 80, seed=int(o["seed"]))
+            fixtures.grain_table(table, 80, seed=int(o["seed"]), amp=0.12)
         props.assembly_source, props.assembly_table_path = "TABLE", table
     box = (12.0, 12.0, 20.0)
     props.grain_count = n
@@ -76,8 +76,8 @@ def main():
     bsdf = nt.nodes["Principled BSDF"]
     info = nt.nodes.new("ShaderNodeObjectInfo")
     ramp = nt.nodes.new("ShaderNodeValToRGB")
-    ramp.color_ramp.elements[0].color = (0.45, 0.33, 0.22, 1)
-    ramp.color_ramp.elements[1].color = (0.85, 0.78, 0.66, 1)
+    ramp.color_ramp.elements[0].color = (0.16, 0.09, 0.05, 1)
+    ramp.color_ramp.elements[1].color = (0.55, 0.45, 0.32, 1)
     nt.links.new(info.outputs["Random"], ramp.inputs["Fac"])
     nt.links.new(ramp.outputs["Color"], bsdf.inputs["Base Color"])
     bsdf.inputs["Roughness"].default_value = 0.8
@@ -97,8 +97,8 @@ def main():
     cam_data = bpy.data.cameras.new("camera")
     cam = bpy.data.objects.new("camera", cam_data)
     scene.collection.objects.link(cam)
-    target = (box[0] / 2, box[1] / 2, 1.5)
-    cam.location = (box[0] / 2 + 17, box[1] / 2 - 17, 14)
+    target = (box[0] / 2, box[1] / 2, 0.5)
+    cam.location = (box[0] / 2 + 13, box[1] / 2 - 13, 12)
     d = [target[i] - cam.location[i] for i in range(3)]
     cam.rotation_euler = (math.atan2(math.hypot(d[0], d[1]), -d[2]), 0, math.atan2(d[1], d[0]) - math.pi / 2)
     scene.camera = cam

@@ -28,6 +28,10 @@ class ShgrainError(Exception):
         super().__init__("{}: {} (status {})".format(function, message or "failed", status))
 
 
+class MissingFunction(ShgrainError):
+    """The loaded library does not offer a C function the operation needs."""
+
+
 class _Lib:
     """The loaded library: ctypes handle, path, version string and ABI number."""
 
@@ -204,7 +208,7 @@ def require(name):
     if name in SIGNATURES and name not in lib.missing:
         return
     what = PENDING.get(name, name)
-    raise ShgrainError(
+    raise MissingFunction(
         name, -1, "libshgrain {} (ABI {}) does not offer {} in its C ABI yet".format(lib.version, lib.abi, what))
 
 

@@ -154,14 +154,20 @@ class MESH_OT_shgrain_fit(Operator):
     def execute(self, context):
         props = context.scene.shgrain
         depsgraph = context.evaluated_depsgraph_get()
-        done, failed = 0, []
+        done, failed, missing = 0, [], None
         for obj in _selected_meshes(context):
             try:
                 pos, tri = meshdata.object_arrays(obj, depsgraph)
+                # Exact measures of the mesh as it is (all bodies), always stored.
                 measures = _native.mesh_measures(pos, tri)
                 obj[PREFIX + "mesh_volume"] = float(measures["volume"])
                 obj[PREFIX + "mesh_area"] = float(measures["area"])
-                fit = _native.fit_mesh(pos, tri, props.lmax, props.use_lanczos)
+                try:
+                    fit = _native.fit_mesh(pos, tri, props.lmax, props.use_lanczos)
+                except _native.MissingFunction as e:
+                    missing = str(e)
+                    done += 1
+                    continue
                 _store_fit(obj, fit, props.lmax, props.use_lanczos)
                 if props.make_reconstruction:
                     rpos, rtri = _native.reconstruct(fit.coeffs, props.reconstruction_resolution)
@@ -180,7 +186,10 @@ class MESH_OT_shgrain_fit(Operator):
             self.report({"ERROR"}, msg)
         if done == 0:
             return {"CANCELLED"}
-        self.report({"INFO"}, "fitted {} grain(s), lmax {}".format(done, props.lmax))
+        if missing:
+            self.report({"WARNING"}, "stored mesh measures only: " + missing)
+        else:
+            self.report({"INFO"}, "fitted {} grain(s), lmax {}".format(done, props.lmax))
         return {"FINISHED"}
 
 

@@ -88,7 +88,7 @@ def assembly(mod, opts):
     out["other_seed_differs"] = not all(np.array_equal(p, q) for (p, _), (q, _) in zip(a, c))
     # Linked duplicates: 50 objects sharing 5 meshes.
     _set_props(assembly_source="TABLE", assembly_table_path=table, grain_count=50, assembly_seed=1,
-               box_size=(6.0, 6.0, 6.0), grain_resolution=3, collection_name="L",
+               box_size=(10.0, 10.0, 10.0), grain_resolution=3, collection_name="L",
                instancing="LINKED", prototype_count=5)
     res, err = _run_op(bpy.ops.mesh.shgrain_generate_assembly)
     assert res == {"FINISHED"}, err
@@ -114,8 +114,16 @@ def stone(mod, opts):
     bpy.context.view_layer.objects.active = obj
     _set_props(lmax=int(opts.get("lmax", 20)))
     res, err = _run_op(bpy.ops.mesh.shgrain_fit)
+    native = sys.modules[mod.__name__ + "._native"]
+    try:
+        native.require("shg_fit_mesh")
+        fit_in_abi = True
+    except native.MissingFunction:
+        fit_in_abi = False
     return {
         "fit": {"result": sorted(res), "error": err},
+        "fit_in_abi": fit_in_abi,
+        "has_coeffs": "shgrain_coeffs" in obj,
         "n_triangles": len(obj.data.polygons),
         "properties": {k: obj[k] for k in obj.keys() if k.startswith("shgrain_") and isinstance(obj[k], float)},
     }

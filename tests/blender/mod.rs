@@ -247,9 +247,10 @@ fn fit_sh_on_a_stone_stores_exact_measures_and_reports_what_the_abi_lacks() {
         let a = f(&p["shgrain_mesh_area"]);
         assert!(((v - mp.volume) / mp.volume).abs() < 1e-12, "{host:?}: volume {v} vs {}", mp.volume);
         assert!(((a - area) / area).abs() < 1e-12, "{host:?}: area {a} vs {area}");
-        // The SH fit and descriptors are not in the C ABI yet: the operator says so.
-        assert_eq!(r["fit"]["result"], serde_json::json!(["CANCELLED"]), "{host:?}: {r}");
-        let err = r["fit"]["error"].as_str().unwrap_or_default();
-        assert!(err.contains("does not offer the SH fit"), "{host:?}: {err}");
+        assert_eq!(r["fit"]["result"], serde_json::json!(["FINISHED"]), "{host:?}: {r}");
+        // The SH fit and descriptors are not in the C ABI yet: the operator warns and
+        // stores no coefficients (nothing made up).
+        assert_eq!(r["fit_in_abi"], false, "{host:?}: the C ABI has a fit now: wire it in _native.fit_mesh");
+        assert_eq!(r["has_coeffs"], false, "{host:?}: {r}");
     }
 }
