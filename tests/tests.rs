@@ -7,3 +7,4 @@ mod common;
 mod blender;
 mod core;
 mod ffi;
+mod io;

@@ -8,6 +8,9 @@
 
 pub mod mass;
 pub mod overlap;
+pub mod topology;
+pub mod triage;
+pub mod weld;
 pub mod sphere;
 
 use crate::error::{Error, Result};
