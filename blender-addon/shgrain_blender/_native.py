@@ -74,6 +74,19 @@ class Measures(ctypes.Structure):
     ]
 
 
+class Frame(ctypes.Structure):
+    """``shg_frame``: a grain's principal frame and mass summary."""
+
+    _fields_ = [
+        ("centroid", c_double * 3),
+        ("rotation", c_double * 9),
+        ("moments", c_double * 3),
+        ("volume", c_double),
+        ("semi_axes", c_double * 3),
+        ("third_moments", c_double * 3),
+    ]
+
+
 _D = POINTER(c_double)
 _U32 = POINTER(c_uint32)
 _H = c_void_p  # every opaque handle (shg_mesh*, shg_coeffs*, shg_string*, ...)
@@ -113,13 +126,28 @@ SIGNATURES = {
     "shg_mesh_copy_triangles": (_S, [_H, _U32, c_size_t], True),
     "shg_mesh_measures": (_S, [_H, POINTER(Measures)], True),
     "shg_mesh_transform": (_S, [_H, _D, _D], True),
+    "shg_coeffs_reconstruct": (_S, [_H, c_size_t, _OUT], False),
+    "shg_coeffs_read_anm": (_S, [c_char_p, _OUT], False),
+    "shg_mesh_principal_frame": (_S, [_H, POINTER(Frame)], False),
+    "shg_fit_options_new": (_S, [_OUT], False),
+    "shg_fit_options_free": (None, [_H], False),
+    "shg_fit_options_set_lmax": (_S, [_H, c_size_t], False),
+    "shg_fit_options_set_lanczos": (_S, [_H, c_size_t], False),
+    "shg_fit_mesh": (_S, [_H, _H, _OUT], False),
+    "shg_fit_free": (None, [_H], False),
+    "shg_fit_coeffs": (_S, [_H, _OUT], False),
+    "shg_fit_frame": (_S, [_H, POINTER(Frame)], False),
+    "shg_fit_multi_fraction": (c_double, [_H], False),
+    "shg_fit_miss_fraction": (c_double, [_H], False),
     "shg_mesh_count_overlaps": (_S, [POINTER(c_void_p), c_size_t, POINTER(c_size_t), POINTER(c_size_t)], False),
 }
 
 #: What each operator needs that the C ABI does not offer yet (checked by :func:`require`).
 PENDING = {
     "shg_fit_mesh": "the SH fit of a mesh (Fit SH)",
-    "shg_descriptors": "shape descriptors (Fit SH)",
+    "shg_mesh_triage": "mesh triage / outer shell (Fit SH on raw scans)",
+    "shg_descriptors": "the shape descriptors of `shgrain describe` (Fit SH)",
+    "shg_coeffs_read_anm": "reading .anm files",
     "shg_model_fit": "fitting a population model (Fit Population)",
     "shg_model_load": "loading a model file (Generate Assembly)",
     "shg_model_sample": "sampling virtual grains (Generate Assembly)",
@@ -329,6 +357,14 @@ class Coeffs:
             self._h = c_void_p()
 
 
+def read_anm(path):
+    """The real coefficient values of an ``.anm`` file (input frame)."""
+    require("shg_coeffs_read_anm")
+    out = c_void_p()
+    call("shg_coeffs_read_anm", os.fsencode(path), ctypes.byref(out))
+    return Coeffs(out.value).values()
+
+
 def mesh_measures(positions, triangles):
     """Exact measures of a mesh given as arrays (see :meth:`Mesh.measures`)."""
     return Mesh.from_arrays(positions, triangles).measures()
@@ -344,16 +380,61 @@ class FitResult:
         self.rotation = rotation
 
 
-def fit_mesh(positions, triangles, lmax, lanczos):
-    """SH fit of a closed grain mesh: coefficients in its principal frame and descriptors."""
+def fit_mesh(positions, triangles, lmax, lanczos=None):
+    """SH fit of a closed, outward grain mesh (one body: its outer shell).
+
+    ``lanczos`` is the degree l0 the Lanczos σ filter starts from, or ``None``. Returns a
+    :class:`FitResult`: coefficients (principal frame), the frame, and descriptors: the
+    library's frame summary (volume, equivalent-ellipsoid semi-axes a ≤ b ≤ c, principal
+    inertias) and the fit's star-shape fractions.
+    """
     require("shg_fit_mesh")
+    c = _c()
+    mesh = Mesh.from_arrays(positions, triangles)
+    opts = c_void_p()
+    call("shg_fit_options_new", ctypes.byref(opts))
+    fit = c_void_p()
+    try:
+        call("shg_fit_options_set_lmax", opts, lmax)
+        if lanczos is not None:
+            call("shg_fit_options_set_lanczos", opts, lanczos)
+        call("shg_fit_mesh", mesh._h, opts, ctypes.byref(fit))
+        ch = c_void_p()
+        call("shg_fit_coeffs", fit, ctypes.byref(ch))
+        coeffs = Coeffs(ch.value)
+        fr = Frame()
+        call("shg_fit_frame", fit, ctypes.byref(fr))
+        multi = c.shg_fit_multi_fraction(fit)
+        miss = c.shg_fit_miss_fraction(fit)
+    finally:
+        c.shg_fit_free(fit)
+        c.shg_fit_options_free(opts)
+    a, b, cc = fr.semi_axes[:]
+    descriptors = {
+        "volume": fr.volume,
+        "semi_axis_a": a,
+        "semi_axis_b": b,
+        "semi_axis_c": cc,
+        "inertia_1": fr.moments[0],
+        "inertia_2": fr.moments[1],
+        "inertia_3": fr.moments[2],
+        "multi_fraction": multi,
+        "miss_fraction": miss,
+    }
+    return FitResult(coeffs.values(), descriptors, np.array(fr.centroid[:]),
+                     np.array(fr.rotation[:]).reshape(3, 3))
 
 
 def reconstruct(values, resolution):
-    """The SH surface of coefficient ``values`` as a mesh: a geodesic sphere of ``20·n²``
-    triangles whose vertex along unit direction u is moved to r(u)·u, with r evaluated by the
-    library. Raises when r ≤ 0 somewhere (the surface would fold through the origin)."""
+    """The SH surface of coefficient ``values`` as a mesh ``(positions, triangles)`` on a
+    geodesic sphere of ``20·n²`` triangles (``shg_coeffs_reconstruct``; with an older library,
+    the sphere's vertices moved to r(u)·u with r from ``shg_coeffs_eval``). Raises when r ≤ 0
+    somewhere (the surface would fold through the origin)."""
     coeffs = Coeffs.from_values(values)
+    if "shg_coeffs_reconstruct" not in _lib.missing:
+        out = c_void_p()
+        call("shg_coeffs_reconstruct", coeffs._h, resolution, ctypes.byref(out))
+        return Mesh(out.value).arrays()
     unit, tri = Mesh.geodesic_sphere(resolution).arrays()
     theta = np.arctan2(unit[:, 1], unit[:, 0])
     phi = np.arccos(np.clip(unit[:, 2], -1.0, 1.0))

@@ -47,6 +47,9 @@ class ShgrainSceneProperties(PropertyGroup):
     lmax: IntProperty(name="Degree", description="Maximum SH degree lmax", default=20, min=1, max=80)
     use_lanczos: BoolProperty(
         name="Lanczos", description="Apply the Lanczos sigma filter to the coefficients", default=False)
+    lanczos_l0: IntProperty(
+        name="From degree", description="Degree l0 the Lanczos filter starts from (at most lmax)",
+        default=10, min=0, max=80)
     make_reconstruction: BoolProperty(
         name="Reconstruction", description="Add the SH surface as a new object beside each grain",
         default=False)
@@ -127,7 +130,7 @@ def _store_fit(obj, fit, lmax, lanczos):
         obj[PREFIX + name] = float(value)
     obj[PREFIX + "coeffs"] = [float(v) for v in fit.coeffs]
     obj[PREFIX + "lmax"] = int(lmax)
-    obj[PREFIX + "lanczos"] = bool(lanczos)
+    obj[PREFIX + "lanczos"] = -1 if lanczos is None else int(lanczos)
     obj[PREFIX + "centroid"] = [float(v) for v in fit.centroid]
     obj[PREFIX + "rotation"] = [float(v) for v in np.asarray(fit.rotation).ravel()]
 
@@ -163,12 +166,12 @@ class MESH_OT_shgrain_fit(Operator):
                 obj[PREFIX + "mesh_volume"] = float(measures["volume"])
                 obj[PREFIX + "mesh_area"] = float(measures["area"])
                 try:
-                    fit = _native.fit_mesh(pos, tri, props.lmax, props.use_lanczos)
+                    fit = _native.fit_mesh(pos, tri, props.lmax, props.lanczos_l0 if props.use_lanczos else None)
                 except _native.MissingFunction as e:
                     missing = str(e)
                     done += 1
                     continue
-                _store_fit(obj, fit, props.lmax, props.use_lanczos)
+                _store_fit(obj, fit, props.lmax, props.lanczos_l0 if props.use_lanczos else None)
                 if props.make_reconstruction:
                     rpos, rtri = _native.reconstruct(fit.coeffs, props.reconstruction_resolution)
                     mesh = meshdata.new_mesh(obj.name + " SH", rpos, rtri)

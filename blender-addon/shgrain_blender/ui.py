@@ -29,7 +29,11 @@ class VIEW3D_PT_shgrain_fit(View3DShgrainPanel, Panel):
             layout.label(text="libshgrain is not loaded", icon="ERROR")
         col = layout.column(align=True)
         col.prop(props, "lmax")
-        col.prop(props, "use_lanczos")
+        row = col.row(align=True)
+        row.prop(props, "use_lanczos")
+        sub = row.row()
+        sub.enabled = props.use_lanczos
+        sub.prop(props, "lanczos_l0", text="l0")
         row = col.row(align=True)
         row.prop(props, "make_reconstruction")
         sub = row.row()

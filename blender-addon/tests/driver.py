@@ -17,6 +17,8 @@ import sys
 
 import bpy
 
+sys.dont_write_bytecode = True  # write nothing beside the sources
+
 
 def parse_args():
     argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]

@@ -112,8 +112,24 @@ def stone(mod, opts):
         bpy.ops.import_mesh.stl(filepath=path)
     obj = bpy.context.selected_objects[0]
     bpy.context.view_layer.objects.active = obj
-    _set_props(lmax=int(opts.get("lmax", 20)))
+    n_imported = len(obj.data.polygons)
+    # Measures of the whole scan (all bodies), as imported.
+    res0, err0 = _run_op(bpy.ops.mesh.shgrain_fit)
+    whole = {k: obj[k] for k in ("shgrain_mesh_volume", "shgrain_mesh_area")}
+    # The user's clean-up in Blender: keep the largest loose part (the outer shell).
+    bpy.ops.object.mode_set(mode="EDIT")
+    bpy.ops.mesh.select_all(action="SELECT")
+    bpy.ops.mesh.separate(type="LOOSE")
+    bpy.ops.object.mode_set(mode="OBJECT")
+    parts = sorted(bpy.context.selected_objects, key=lambda o: len(o.data.polygons))
+    obj = parts[-1]
+    for o in parts[:-1]:
+        bpy.data.objects.remove(o)
+    obj.select_set(True)
+    bpy.context.view_layer.objects.active = obj
+    _set_props(lmax=int(opts.get("lmax", 20)), make_reconstruction=True, reconstruction_resolution=8)
     res, err = _run_op(bpy.ops.mesh.shgrain_fit)
+    rec = [o for o in bpy.data.objects if o.get("shgrain_source") == obj.name]
     native = sys.modules[mod.__name__ + "._native"]
     try:
         native.require("shg_fit_mesh")
@@ -121,9 +137,13 @@ def stone(mod, opts):
     except native.MissingFunction:
         fit_in_abi = False
     return {
+        "whole_scan": {"result": sorted(res0), "error": err0, "n_triangles": n_imported,
+                       "properties": whole},
+        "parts": len(parts),
         "fit": {"result": sorted(res), "error": err},
         "fit_in_abi": fit_in_abi,
-        "has_coeffs": "shgrain_coeffs" in obj,
+        "coeffs": list(obj["shgrain_coeffs"]) if "shgrain_coeffs" in obj else None,
+        "reconstruction_triangles": len(rec[0].data.polygons) if rec else 0,
         "n_triangles": len(obj.data.polygons),
         "properties": {k: obj[k] for k in obj.keys() if k.startswith("shgrain_") and isinstance(obj[k], float)},
     }

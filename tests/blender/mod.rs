@@ -227,30 +227,72 @@ fn read_stl(path: &Path) -> shgrain::Mesh {
     shgrain::Mesh::new(positions, triangles).unwrap()
 }
 
+/// Runs `shgrain fit <stl> --lmax 20 -o <csv> --frames <frames.csv>`; returns the first
+/// coefficient row and the frames table's header and first row.
+fn cli_fit(stl: &Path, dir: &Path) -> (Vec<f64>, Vec<String>, Vec<String>) {
+    let csv_path = dir.join("cli.csv");
+    let frames = dir.join("frames.csv");
+    let o = Command::new(crate::common::shgrain_bin())
+        .arg("fit")
+        .arg(stl)
+        .args(["--lmax", "20", "-o"])
+        .arg(&csv_path)
+        .arg("--frames")
+        .arg(&frames)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "shgrain fit failed: {}", String::from_utf8_lossy(&o.stderr));
+    let mut rd = csv::Reader::from_path(&csv_path).unwrap();
+    let row = rd.records().next().unwrap().unwrap();
+    let coeffs = row.iter().skip(1).map(|v| v.parse::<f64>().unwrap()).collect();
+    let mut fr = csv::Reader::from_path(&frames).unwrap();
+    let header = fr.headers().unwrap().iter().map(String::from).collect();
+    let first = fr.records().next().unwrap().unwrap().iter().map(String::from).collect();
+    (coeffs, header, first)
+}
+
 #[test]
-fn fit_sh_on_a_stone_stores_exact_measures_and_reports_what_the_abi_lacks() {
+fn fit_sh_on_a_stone_matches_shgrain_fit_in_both_hosts() {
     let Some(stones) = crate::common::shared_data("stones") else { return };
     let stl = stones.join("stone-2.stl");
     let mesh = read_stl(&stl);
     let mp = shgrain::mesh::mass::mass_properties(&mesh);
     let area = shgrain::mesh::mass::surface_area(&mesh);
+    let dir = tempfile::tempdir().unwrap();
+    let (want, fheader, frow) = cli_fit(&stl, dir.path());
+    let col = |name: &str| -> Option<f64> { fheader.iter().position(|h| h == name).map(|i| frow[i].parse().unwrap()) };
     for host in HOSTS {
         if !available(host) {
             continue;
         }
         let (r, _w) = run(host, "stone", &[("stone", stl.display().to_string())]);
-        assert_eq!(r["n_triangles"], mesh.n_triangles(), "{host:?}: Blender's importer kept every triangle");
-        // Blender import -> foreach_get (float32 widened exactly) -> ctypes -> library: the
-        // same numbers as the core on the STL read here, to 1e-12 relative.
-        let p = &r["properties"];
-        let v = f(&p["shgrain_mesh_volume"]);
-        let a = f(&p["shgrain_mesh_area"]);
+        // Whole scan as imported: Blender import -> foreach_get (float32 widened exactly) ->
+        // ctypes -> library gives the core's exact measures of the STL to 1e-12 relative.
+        let w = &r["whole_scan"];
+        assert_eq!(w["n_triangles"], mesh.n_triangles(), "{host:?}: Blender's importer kept every triangle");
+        let v = f(&w["properties"]["shgrain_mesh_volume"]);
+        let a = f(&w["properties"]["shgrain_mesh_area"]);
         assert!(((v - mp.volume) / mp.volume).abs() < 1e-12, "{host:?}: volume {v} vs {}", mp.volume);
         assert!(((a - area) / area).abs() < 1e-12, "{host:?}: area {a} vs {area}");
-        assert_eq!(r["fit"]["result"], serde_json::json!(["FINISHED"]), "{host:?}: {r}");
-        // The SH fit and descriptors are not in the C ABI yet: the operator warns and
-        // stores no coefficients (nothing made up).
-        assert_eq!(r["fit_in_abi"], false, "{host:?}: the C ABI has a fit now: wire it in _native.fit_mesh");
-        assert_eq!(r["has_coeffs"], false, "{host:?}: {r}");
+        // After keeping the largest loose part (what triage's outer shell is for stone 2),
+        // Fit SH gives the coefficients of `shgrain fit` to 1e-12·c0.
+        assert_eq!(r["fit"]["result"], serde_json::json!(["FINISHED"]), "{host:?}: {}", r["fit"]);
+        assert_eq!(r["parts"], 4, "{host:?}: stone 2 is one shell and 3 extra bodies");
+        let got: Vec<f64> = r["coeffs"].as_array().expect("coefficients stored").iter().map(f).collect();
+        assert_eq!(got.len(), want.len(), "{host:?}");
+        let tol = 1e-12 * want[0].abs();
+        let worst = got.iter().zip(&want).map(|(g, w)| (g - w).abs()).fold(0.0, f64::max);
+        assert!(worst <= tol, "{host:?}: max |Δc| = {worst:e} > {tol:e}");
+        let p = &r["properties"];
+        for (ours, cli) in [("shgrain_volume", "volume"), ("shgrain_semi_axis_a", "a"), ("shgrain_semi_axis_b", "b"), ("shgrain_semi_axis_c", "c"), ("shgrain_inertia_1", "I1"), ("shgrain_inertia_2", "I2"), ("shgrain_inertia_3", "I3")] {
+            if let Some(x) = col(cli) {
+                let y = f(&p[ours]);
+                assert!(((y - x) / x).abs() < 1e-12, "{host:?}: {ours} {y} vs shgrain fit's {cli} {x}");
+            }
+        }
+        if let Some(shell) = col("shell_faces") {
+            assert_eq!(f(&r["n_triangles"]), shell, "{host:?}: the kept loose part is triage's outer shell");
+        }
+        assert_eq!(r["reconstruction_triangles"], 20 * 8 * 8, "{host:?}: the reconstruction object");
     }
 }
