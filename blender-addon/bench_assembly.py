@@ -46,14 +46,17 @@ def main():
     for k in range(int(o["repeat"])):
         props.collection_name = "bench {}".format(k)
         props.assembly_seed = k
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         res = bpy.ops.mesh.shgrain_generate_assembly()
-        dt = time.perf_counter() - t
+        dt, dc = time.perf_counter() - t, time.process_time() - c
         assert res == {"FINISHED"}, res
         assert len(bpy.data.collections[props.collection_name].objects) == n
-        times.append(dt)
-        print("run {}: {} grains ({} triangles each) in {:.2f} s".format(k, n, 20 * int(o["res"]) ** 2, dt))
-    print("BEST {:.2f} s for {} grains, Blender {}".format(min(times), n, bpy.app.version_string))
+        times.append((dt, dc))
+        print("run {}: {} grains ({} triangles each) in {:.2f} s wall, {:.2f} s CPU".format(
+            k, n, 20 * int(o["res"]) ** 2, dt, dc))
+    best = min(times)
+    print("BEST {:.2f} s wall ({:.2f} s CPU) for {} grains, Blender {}".format(
+        best[0], best[1], n, bpy.app.version_string))
 
 
 main()

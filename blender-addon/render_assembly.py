@@ -54,7 +54,7 @@ def main():
             table = os.path.join(tempfile.mkdtemp(), "grains.csv")
             fixtures.grain_table(table, 80, seed=int(o["seed"]), amp=0.12)
         props.assembly_source, props.assembly_table_path = "TABLE", table
-    box = (12.0, 12.0, 20.0)
+    box = (16.0, 16.0, 12.0)
     props.grain_count = n
     props.assembly_seed = int(o["seed"])
     props.box_size = box
@@ -68,6 +68,12 @@ def main():
     print("generated and settled {} grains in {:.1f} s".format(n, time.time() - t))
     grains = list(bpy.data.collections["assembly"].objects)
     assert len(grains) == n
+    import numpy as np
+
+    c = np.array([g.matrix_world.translation[:] for g in grains])
+    inside = np.all((c >= 0) & (c <= np.array(box)), axis=1)
+    print("centres after settling: min {} max {}; {} of {} inside the box; mean height {:.2f}".format(
+        c.min(axis=0).round(2), c.max(axis=0).round(2), int(inside.sum()), n, c[:, 2].mean()))
 
     # Look: one material, colour varied per grain by Object Info > Random.
     mat = bpy.data.materials.new("grain")
@@ -97,8 +103,8 @@ def main():
     cam_data = bpy.data.cameras.new("camera")
     cam = bpy.data.objects.new("camera", cam_data)
     scene.collection.objects.link(cam)
-    target = (box[0] / 2, box[1] / 2, 0.5)
-    cam.location = (box[0] / 2 + 13, box[1] / 2 - 13, 12)
+    target = (box[0] / 2, box[1] / 2, 1.0)
+    cam.location = (box[0] / 2 + 17, box[1] / 2 - 17, 17)
     d = [target[i] - cam.location[i] for i in range(3)]
     cam.rotation_euler = (math.atan2(math.hypot(d[0], d[1]), -d[2]), 0, math.atan2(d[1], d[0]) - math.pi / 2)
     scene.camera = cam

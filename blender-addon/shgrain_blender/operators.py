@@ -298,9 +298,12 @@ def settle(context, objects, box, frames):
     world = scene.rigidbody_world
     world.point_cache.frame_start = scene.frame_start
     world.point_cache.frame_end = scene.frame_start + frames
+    # Enough substeps and thick walls that falling grains do not tunnel through them.
+    world.substeps_per_frame = max(world.substeps_per_frame, 20)
+    world.solver_iterations = max(world.solver_iterations, 20)
     walls = []
     bx, by, bz = box
-    t = 0.05 * max(box)
+    t = 0.25 * max(box)
     specs = [((bx / 2, by / 2, -t / 2), (bx + 2 * t, by + 2 * t, t))]
     for cx, sx in ((-t / 2, t), (bx + t / 2, t)):
         specs.append(((cx, by / 2, bz / 2), (sx, by + 2 * t, bz)))
@@ -308,10 +311,12 @@ def settle(context, objects, box, frames):
         specs.append(((bx / 2, cy, bz / 2), (bx, sy, bz)))
     for k, (c, s) in enumerate(specs):
         mesh = bpy.data.meshes.new("shgrain wall {}".format(k))
-        v = np.array([[x, y, z] for x in (-.5, .5) for y in (-.5, .5) for z in (-.5, .5)]) * s + c
+        # Centred on the object's origin: the BOX collision shape is the bounding box about it.
+        v = np.array([[x, y, z] for x in (-.5, .5) for y in (-.5, .5) for z in (-.5, .5)]) * s
         f = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
         mesh.from_pydata(v.tolist(), [], f)
         wall = bpy.data.objects.new("shgrain wall {}".format(k), mesh)
+        wall.location = c
         scene.collection.objects.link(wall)
         walls.append(wall)
     for obj in walls + list(objects):

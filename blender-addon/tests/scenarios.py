@@ -96,6 +96,22 @@ def assembly(mod, opts):
     out["linked_objects"] = len(objs)
     out["linked_meshes"] = len({o.data.name for o in objs})
     out["linked_overlaps"] = native.count_overlaps(_world_arrays(mod, objs))[0]
+    # Settling: 30 grains in a 6×6×10 box dropped for 48 frames stay in the box and come down.
+    _set_props(assembly_source="TABLE", assembly_table_path=table, grain_count=30, assembly_seed=2,
+               box_size=(6.0, 6.0, 10.0), grain_resolution=3, collection_name="S",
+               instancing="SEPARATE", settle=False)
+    res, err = _run_op(bpy.ops.mesh.shgrain_generate_assembly)
+    assert res == {"FINISHED"}, err
+    before = np.array([o.matrix_world.translation[:] for o in _collection_meshes("S")])
+    ops_mod = sys.modules[mod.__name__ + ".operators"]
+    ops_mod.settle(bpy.context, _collection_meshes("S"), (6.0, 6.0, 10.0), 48)
+    after = np.array([o.matrix_world.translation[:] for o in _collection_meshes("S")])
+    out["settle_mean_height"] = [float(before[:, 2].mean()), float(after[:, 2].mean())]
+    out["settle_inside"] = bool(np.all((after[:, :2] >= 0) & (after[:, :2] <= 6.0)) and np.all(after[:, 2] >= 0))
+    assert out["settle_inside"], "settled grains left the box: {}".format(after)
+    assert after[:, 2].mean() < before[:, 2].mean() - 1.0, out["settle_mean_height"]
+    assert bpy.context.scene.rigidbody_world is None or \
+        len(bpy.context.scene.rigidbody_world.collection.objects) == 0
     # A box too small is an error report, not a crash.
     _set_props(grain_count=500, box_size=(3.0, 3.0, 3.0), collection_name="T", instancing="SEPARATE")
     res, err = _run_op(bpy.ops.mesh.shgrain_generate_assembly)

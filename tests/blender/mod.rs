@@ -32,12 +32,14 @@ fn venv_python() -> PathBuf {
 
 fn blender_ext_tool() -> PathBuf {
     let out = Command::new(venv_python())
-        .args(["-c", "import bpy, os; print(os.path.dirname(bpy.__file__))"])
+        .args(["-c", "import bpy, os; print(os.path.join(bpy.utils.system_resource('SCRIPTS'), 'addons_core/bl_pkg/cli/blender_ext.py'))"])
         .env("HOME", std::env::temp_dir())
         .output()
         .expect("run the bpy venv's python");
     let dir = String::from_utf8_lossy(&out.stdout).trim().to_string();
-    PathBuf::from(dir).join("5.0/scripts/addons_core/bl_pkg/cli/blender_ext.py")
+    let tool = PathBuf::from(dir);
+    assert!(tool.exists(), "blender_ext.py not found at {}", tool.display());
+    tool
 }
 
 /// Whether `host` is installed; prints the SKIPPED line when it is not.
