@@ -13,11 +13,6 @@ extern "C" {
 #endif
 
 /**
- * Version of the sidecar format; files with a larger number are refused.
- */
-#define SIDECAR_VERSION 1
-
-/**
  * Major version of the library the header belongs to (Cargo.toml `version`).
  */
 #define SHG_VERSION_MAJOR 0
