@@ -4,7 +4,7 @@
 //! triangles are `uint32_t[3·n_triangles]` (`a0,b0,c0,…`, indices into the positions,
 //! counter-clockwise seen from outside).
 
-use super::{arg, fill, guard, guard_value, mul, out, put, slice, shg_status, FfiError, FfiResult};
+use super::{arg, fill, guard, guard_value, mul, out, put, shg_status, slice, FfiError, FfiResult};
 use crate::mesh::mass::{mass_properties, surface_area};
 use crate::mesh::sphere::geodesic_sphere;
 use crate::mesh::Mesh;
@@ -168,6 +168,38 @@ pub extern "C" fn shg_mesh_transform(mesh: *mut shg_mesh, rotation: *const f64, 
         let m = &mut super::out(mesh, "mesh")?.mesh;
         let rr = [[r[0], r[1], r[2]], [r[3], r[4], r[5]], [r[6], r[7], r[8]]];
         m.transform(&rr, [t[0], t[1], t[2]]);
+        Ok(())
+    })
+}
+
+/// Reads a mesh file (STL binary/ASCII, OBJ, PLY, glTF/GLB by extension) and welds equal
+/// positions exactly.
+///
+/// # Errors
+/// `SHG_ERR_IO` (unreadable; the message has the path), `SHG_ERR_PARSE` (bytes not in the
+/// format, with the place), `SHG_ERR_PARAM` (unknown extension), `SHG_ERR_MESH` (no
+/// triangle), `SHG_ERR_NULL_ARGUMENT`.
+#[no_mangle]
+pub extern "C" fn shg_mesh_read(path: *const std::ffi::c_char, out_mesh: *mut *mut shg_mesh) -> shg_status {
+    guard(|| {
+        let p = super::path_arg(path, "path")?;
+        let o = out(out_mesh, "out_mesh")?;
+        put(o, shg_mesh { mesh: crate::io::mesh::read_mesh(&p)? });
+        Ok(())
+    })
+}
+
+/// Writes a mesh file, the format chosen by extension (STL is written binary), atomically.
+///
+/// # Errors
+/// `SHG_ERR_IO` with the path, `SHG_ERR_PARAM` (unknown or read-only extension),
+/// `SHG_ERR_NULL_ARGUMENT`.
+#[no_mangle]
+pub extern "C" fn shg_mesh_write(mesh: *const shg_mesh, path: *const std::ffi::c_char) -> shg_status {
+    guard(|| {
+        let m = mesh_ref(mesh, "mesh")?;
+        let p = super::path_arg(path, "path")?;
+        crate::io::mesh::write_mesh(&p, m)?;
         Ok(())
     })
 }

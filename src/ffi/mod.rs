@@ -20,6 +20,11 @@
 //!   several threads at once, and a handle only read (`const`) may be shared between threads.
 //!   The last-error message is per thread.
 #![allow(non_camel_case_types)]
+// The exported functions are called from C, where Rust's `unsafe` marker means nothing; each
+// one checks its pointers for NULL (through `arg`/`out`/`slice`/`fill`) and the header
+// documents what a non-NULL pointer must point to. Marking them `unsafe fn` would change
+// nothing for C callers, so the lint is allowed for this module only.
+#![allow(clippy::not_unsafe_ptr_arg_deref)]
 
 pub mod coeffs;
 pub mod fit;
@@ -27,6 +32,7 @@ pub mod frame;
 pub mod mesh;
 pub mod overlap;
 pub mod string;
+pub mod triage;
 
 use std::cell::RefCell;
 use std::ffi::c_char;
@@ -236,7 +242,6 @@ pub(crate) fn fill<T: Copy>(src: &[T], p: *mut T, len: usize, name: &'static str
 pub(crate) fn mul(a: usize, b: usize, what: &str) -> FfiResult<usize> {
     a.checked_mul(b).ok_or_else(|| FfiError::BadSize(format!("{what}: {a} × {b} overflows")))
 }
-
 
 /// A path argument (NUL-terminated; bytes as given on Unix, UTF-8 elsewhere).
 pub(crate) fn path_arg(p: *const c_char, name: &'static str) -> FfiResult<std::path::PathBuf> {
