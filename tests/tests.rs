@@ -8,3 +8,4 @@ mod blender;
 mod core;
 mod ffi;
 mod io;
+mod stats;
