@@ -129,6 +129,7 @@ SIGNATURES = {
     "shg_coeffs_reconstruct": (_S, [_H, c_size_t, _OUT], False),
     "shg_coeffs_read_anm": (_S, [c_char_p, _OUT], False),
     "shg_mesh_principal_frame": (_S, [_H, POINTER(Frame)], False),
+    "shg_mesh_outer_shell": (_S, [_H, c_void_p, _OUT], False),
     "shg_fit_options_new": (_S, [_OUT], False),
     "shg_fit_options_free": (None, [_H], False),
     "shg_fit_options_set_lmax": (_S, [_H, c_size_t], False),
@@ -145,7 +146,7 @@ SIGNATURES = {
 #: What each operator needs that the C ABI does not offer yet (checked by :func:`require`).
 PENDING = {
     "shg_fit_mesh": "the SH fit of a mesh (Fit SH)",
-    "shg_mesh_triage": "mesh triage / outer shell (Fit SH on raw scans)",
+    "shg_mesh_outer_shell": "mesh triage / outer shell (Fit SH on raw scans)",
     "shg_descriptors": "the shape descriptors of `shgrain describe` (Fit SH)",
     "shg_coeffs_read_anm": "reading .anm files",
     "shg_model_fit": "fitting a population model (Fit Population)",
@@ -380,10 +381,13 @@ class FitResult:
         self.rotation = rotation
 
 
-def fit_mesh(positions, triangles, lmax, lanczos=None):
+def fit_mesh(positions, triangles, lmax, lanczos=None, outer_shell=True):
     """SH fit of a closed, outward grain mesh (one body: its outer shell).
 
-    ``lanczos`` is the degree l0 the Lanczos σ filter starts from, or ``None``. Returns a
+    ``lanczos`` is the degree l0 the Lanczos σ filter starts from, or ``None``. With
+    ``outer_shell`` the library's triage first keeps the grain's outer closed shell, turned
+    outward (``shg_mesh_outer_shell``, as ``shgrain fit`` does); a defective mesh is an error
+    naming the reason. Returns a
     :class:`FitResult`: coefficients (principal frame), the frame, and descriptors: the
     library's frame summary (volume, equivalent-ellipsoid semi-axes a ≤ b ≤ c, principal
     inertias) and the fit's star-shape fractions.
@@ -391,6 +395,11 @@ def fit_mesh(positions, triangles, lmax, lanczos=None):
     require("shg_fit_mesh")
     c = _c()
     mesh = Mesh.from_arrays(positions, triangles)
+    if outer_shell:
+        require("shg_mesh_outer_shell")
+        shell = c_void_p()
+        call("shg_mesh_outer_shell", mesh._h, None, ctypes.byref(shell))
+        mesh = Mesh(shell.value)
     opts = c_void_p()
     call("shg_fit_options_new", ctypes.byref(opts))
     fit = c_void_p()

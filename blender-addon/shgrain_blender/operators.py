@@ -47,6 +47,9 @@ class ShgrainSceneProperties(PropertyGroup):
     lmax: IntProperty(name="Degree", description="Maximum SH degree lmax", default=20, min=1, max=80)
     use_lanczos: BoolProperty(
         name="Lanczos", description="Apply the Lanczos sigma filter to the coefficients", default=False)
+    use_outer_shell: BoolProperty(
+        name="Outer shell", description="Fit the grain's outer closed shell, setting aside other bodies "
+        "(cavities, fragments) as `shgrain fit` does", default=True)
     lanczos_l0: IntProperty(
         name="From degree", description="Degree l0 the Lanczos filter starts from (at most lmax)",
         default=10, min=0, max=80)
@@ -166,7 +169,8 @@ class MESH_OT_shgrain_fit(Operator):
                 obj[PREFIX + "mesh_volume"] = float(measures["volume"])
                 obj[PREFIX + "mesh_area"] = float(measures["area"])
                 try:
-                    fit = _native.fit_mesh(pos, tri, props.lmax, props.lanczos_l0 if props.use_lanczos else None)
+                    fit = _native.fit_mesh(pos, tri, props.lmax, props.lanczos_l0 if props.use_lanczos else None,
+                                           props.use_outer_shell)
                 except _native.MissingFunction as e:
                     missing = str(e)
                     done += 1

@@ -29,6 +29,7 @@ class VIEW3D_PT_shgrain_fit(View3DShgrainPanel, Panel):
             layout.label(text="libshgrain is not loaded", icon="ERROR")
         col = layout.column(align=True)
         col.prop(props, "lmax")
+        col.prop(props, "use_outer_shell")
         row = col.row(align=True)
         row.prop(props, "use_lanczos")
         sub = row.row()

@@ -129,9 +129,11 @@ def stone(mod, opts):
     obj = bpy.context.selected_objects[0]
     bpy.context.view_layer.objects.active = obj
     n_imported = len(obj.data.polygons)
-    # Measures of the whole scan (all bodies), as imported.
+    # The raw scan, as imported: measures of all bodies; the fit of the library's outer shell.
+    _set_props(lmax=int(opts.get("lmax", 20)), use_outer_shell=True, make_reconstruction=False)
     res0, err0 = _run_op(bpy.ops.mesh.shgrain_fit)
     whole = {k: obj[k] for k in ("shgrain_mesh_volume", "shgrain_mesh_area")}
+    coeffs_raw = list(obj["shgrain_coeffs"]) if "shgrain_coeffs" in obj else None
     # The user's clean-up in Blender: keep the largest loose part (the outer shell).
     bpy.ops.object.mode_set(mode="EDIT")
     bpy.ops.mesh.select_all(action="SELECT")
@@ -143,7 +145,8 @@ def stone(mod, opts):
         bpy.data.objects.remove(o)
     obj.select_set(True)
     bpy.context.view_layer.objects.active = obj
-    _set_props(lmax=int(opts.get("lmax", 20)), make_reconstruction=True, reconstruction_resolution=8)
+    _set_props(lmax=int(opts.get("lmax", 20)), use_outer_shell=False, make_reconstruction=True,
+               reconstruction_resolution=8)
     res, err = _run_op(bpy.ops.mesh.shgrain_fit)
     rec = [o for o in bpy.data.objects if o.get("shgrain_source") == obj.name]
     native = sys.modules[mod.__name__ + "._native"]
@@ -154,7 +157,7 @@ def stone(mod, opts):
         fit_in_abi = False
     return {
         "whole_scan": {"result": sorted(res0), "error": err0, "n_triangles": n_imported,
-                       "properties": whole},
+                       "properties": whole, "coeffs": coeffs_raw},
         "parts": len(parts),
         "fit": {"result": sorted(res), "error": err},
         "fit_in_abi": fit_in_abi,

@@ -276,15 +276,18 @@ fn fit_sh_on_a_stone_matches_shgrain_fit_in_both_hosts() {
         let a = f(&w["properties"]["shgrain_mesh_area"]);
         assert!(((v - mp.volume) / mp.volume).abs() < 1e-12, "{host:?}: volume {v} vs {}", mp.volume);
         assert!(((a - area) / area).abs() < 1e-12, "{host:?}: area {a} vs {area}");
-        // After keeping the largest loose part (what triage's outer shell is for stone 2),
-        // Fit SH gives the coefficients of `shgrain fit` to 1e-12·c0.
+        // Fit SH gives the coefficients of `shgrain fit` to 1e-12·c0 both on the raw scan (the
+        // library's outer shell) and after the user kept the largest loose part in Blender.
+        assert_eq!(w["result"], serde_json::json!(["FINISHED"]), "{host:?}: {w}");
         assert_eq!(r["fit"]["result"], serde_json::json!(["FINISHED"]), "{host:?}: {}", r["fit"]);
         assert_eq!(r["parts"], 4, "{host:?}: stone 2 is one shell and 3 extra bodies");
-        let got: Vec<f64> = r["coeffs"].as_array().expect("coefficients stored").iter().map(f).collect();
-        assert_eq!(got.len(), want.len(), "{host:?}");
         let tol = 1e-12 * want[0].abs();
-        let worst = got.iter().zip(&want).map(|(g, w)| (g - w).abs()).fold(0.0, f64::max);
-        assert!(worst <= tol, "{host:?}: max |Δc| = {worst:e} > {tol:e}");
+        for (label, c) in [("raw scan, outer shell", &w["coeffs"]), ("largest loose part", &r["coeffs"])] {
+            let got: Vec<f64> = c.as_array().expect("coefficients stored").iter().map(f).collect();
+            assert_eq!(got.len(), want.len(), "{host:?} {label}");
+            let worst = got.iter().zip(&want).map(|(g, w)| (g - w).abs()).fold(0.0, f64::max);
+            assert!(worst <= tol, "{host:?} {label}: max |Δc| = {worst:e} > {tol:e}");
+        }
         let p = &r["properties"];
         for (ours, cli) in [("shgrain_volume", "volume"), ("shgrain_semi_axis_a", "a"), ("shgrain_semi_axis_b", "b"), ("shgrain_semi_axis_c", "c"), ("shgrain_inertia_1", "I1"), ("shgrain_inertia_2", "I2"), ("shgrain_inertia_3", "I3")] {
             if let Some(x) = col(cli) {
