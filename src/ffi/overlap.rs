@@ -1,7 +1,7 @@
 //! Overlap of placed grains through the ABI (the non-overlap check of the Blender add-on's
 //! assemblies): [`crate::mesh::overlap::overlapping_pairs`].
 
-use super::{arg, guard, out, slice, shg_status};
+use super::{arg, guard, out, shg_status, slice};
 use crate::ffi::mesh::shg_mesh;
 use crate::mesh::overlap::overlapping_pairs;
 

@@ -45,7 +45,11 @@ fn blender_ext_tool() -> PathBuf {
 /// Whether `host` is installed; prints the SKIPPED line when it is not.
 fn available(host: Host) -> bool {
     let ok = match host {
-        Host::Legacy => Command::new("blender").arg("--version").output().map(|o| o.status.success()).unwrap_or(false),
+        Host::Legacy => Command::new("blender")
+            .arg("--version")
+            .output()
+            .map(|o| o.status.success())
+            .unwrap_or(false),
         Host::Extension => venv_python().exists(),
     };
     if !ok {
@@ -60,13 +64,23 @@ fn available(host: Host) -> bool {
     ok
 }
 
-/// The `libshgrain.so` built beside this test binary (target/<profile>/).
+/// The `libshgrain.so` that `cargo test` built for this test binary: `target/<profile>/deps/`
+/// (cargo test refreshes that one; the copy in `target/<profile>/` only `cargo build` does).
 fn library() -> PathBuf {
     let exe = std::env::current_exe().expect("test binary path");
-    let dir = exe.parent().and_then(Path::parent).expect("target/<profile>/deps/..");
-    let lib = dir.join("libshgrain.so");
-    assert!(lib.exists(), "{} is missing: the cdylib is built by `cargo test`", lib.display());
-    lib
+    let deps = exe.parent().expect("target/<profile>/deps");
+    let lib = [
+        deps.join("libshgrain.so"),
+        deps.parent().unwrap_or(deps).join("libshgrain.so"),
+    ]
+    .into_iter()
+    .find(|p| p.exists());
+    lib.unwrap_or_else(|| {
+        panic!(
+            "libshgrain.so is missing beside {}: the cdylib is built by `cargo test`",
+            exe.display()
+        )
+    })
 }
 
 fn copy_dir(from: &Path, to: &Path) {
@@ -110,10 +124,21 @@ fn package(host: Host, work: &Path) -> PathBuf {
         Host::Extension => {
             let tool = blender_ext_tool();
             for args in [
-                vec!["build".to_string(), "--source-dir".into(), stage.display().to_string(), "--output-filepath".into(), zip.display().to_string()],
+                vec![
+                    "build".to_string(),
+                    "--source-dir".into(),
+                    stage.display().to_string(),
+                    "--output-filepath".into(),
+                    zip.display().to_string(),
+                ],
                 vec!["validate".to_string(), zip.display().to_string()],
             ] {
-                let out = Command::new(venv_python()).arg(&tool).args(&args).env("HOME", work).output().unwrap();
+                let out = Command::new(venv_python())
+                    .arg(&tool)
+                    .args(&args)
+                    .env("HOME", work)
+                    .output()
+                    .unwrap();
                 assert!(
                     out.status.success(),
                     "blender_ext.py {} failed:\n{}{}",
@@ -152,7 +177,9 @@ fn run(host: Host, scenario: &str, opts: &[(&str, String)]) -> (serde_json::Valu
     let mut cmd = match host {
         Host::Legacy => {
             let mut c = Command::new("blender");
-            c.args(["-b", "--factory-startup", "--python-exit-code", "1", "--python"]).arg(&driver).arg("--");
+            c.args(["-b", "--factory-startup", "--python-exit-code", "1", "--python"])
+                .arg(&driver)
+                .arg("--");
             c
         }
         Host::Extension => {
@@ -161,8 +188,18 @@ fn run(host: Host, scenario: &str, opts: &[(&str, String)]) -> (serde_json::Valu
             c
         }
     };
-    let o = cmd.args(&args).env("HOME", &home).env_remove("SHGRAIN_LIB").current_dir(work.path()).output().unwrap();
-    let log = format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    let o = cmd
+        .args(&args)
+        .env("HOME", &home)
+        .env_remove("SHGRAIN_LIB")
+        .current_dir(work.path())
+        .output()
+        .unwrap();
+    let log = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
     assert!(o.status.success(), "{host:?} scenario {scenario} failed:\n{log}");
     let text = std::fs::read_to_string(&out).unwrap_or_else(|e| panic!("{host:?}: no report ({e}):\n{log}"));
     (serde_json::from_str(&text).unwrap(), work)
@@ -179,17 +216,28 @@ fn addon_installs_and_enables_in_both_hosts() {
         assert_eq!(r["library_version"], want_version, "{host:?}: {r}");
         assert_eq!(
             r["operators"],
-            serde_json::json!(["shgrain_export_dem", "shgrain_fit", "shgrain_fit_population", "shgrain_generate_assembly"]),
+            serde_json::json!([
+                "shgrain_export_dem",
+                "shgrain_fit",
+                "shgrain_fit_population",
+                "shgrain_generate_assembly"
+            ]),
             "{host:?}: {r}"
         );
         let module = r["module"].as_str().unwrap();
         match host {
             Host::Legacy => assert_eq!(module, "shgrain_blender"),
-            Host::Extension => assert!(module.starts_with("bl_ext.") && module.ends_with(".shgrain_blender"), "{module}"),
+            Host::Extension => assert!(
+                module.starts_with("bl_ext.") && module.ends_with(".shgrain_blender"),
+                "{module}"
+            ),
         }
         // The library is the one shipped inside the installed package, not the build tree's.
         let lib = r["library_path"].as_str().unwrap();
-        assert!(lib.ends_with("shgrain_blender/lib/libshgrain.so") && lib.contains("/home/"), "{host:?}: {lib}");
+        assert!(
+            lib.ends_with("shgrain_blender/lib/libshgrain.so") && lib.contains("/home/"),
+            "{host:?}: {lib}"
+        );
         assert_eq!(r["unregistered"], true, "{host:?}: {r}");
     }
 }
@@ -208,13 +256,31 @@ fn generate_assembly_places_200_grains_without_overlap_in_the_box_in_both_hosts(
         assert_eq!(r["n_objects"], 200, "{host:?}: {r}");
         // Checked by the library (shg_mesh_count_overlaps) on the placed world meshes.
         assert_eq!(r["overlaps"], 0, "{host:?}: {r}");
-        assert!(f(&r["overlaps_after_moving_one"]) >= 1.0, "{host:?}: the overlap check must see a moved grain: {r}");
-        assert!(f(&r["min_coord"]) >= 0.0 && f(&r["max_coord"]) <= 11.0, "{host:?}: outside the box: {r}");
+        assert!(
+            f(&r["overlaps_after_moving_one"]) >= 1.0,
+            "{host:?}: the overlap check must see a moved grain: {r}"
+        );
+        assert!(
+            f(&r["min_coord"]) >= 0.0 && f(&r["max_coord"]) <= 11.0,
+            "{host:?}: outside the box: {r}"
+        );
         assert_eq!(r["same_seed_identical"], true, "{host:?}: {r}");
         assert_eq!(r["other_seed_differs"], true, "{host:?}: {r}");
-        assert_eq!((r["linked_objects"].clone(), r["linked_meshes"].clone(), r["linked_overlaps"].clone()), (50.into(), 5.into(), 0.into()), "{host:?}: {r}");
+        assert_eq!(
+            (
+                r["linked_objects"].clone(),
+                r["linked_meshes"].clone(),
+                r["linked_overlaps"].clone()
+            ),
+            (50.into(), 5.into(), 0.into()),
+            "{host:?}: {r}"
+        );
         // 500 grains in a 3³ box: an error report naming the problem, not a crash.
-        assert_eq!(r["too_small_box"]["result"], serde_json::json!(["CANCELLED"]), "{host:?}: {r}");
+        assert_eq!(
+            r["too_small_box"]["result"],
+            serde_json::json!(["CANCELLED"]),
+            "{host:?}: {r}"
+        );
         let err = r["too_small_box"]["error"].as_str().unwrap_or_default();
         assert!(err.contains("larger box"), "{host:?}: {err}");
     }
@@ -224,8 +290,16 @@ fn generate_assembly_places_200_grains_without_overlap_in_the_box_in_both_hosts(
 fn read_stl(path: &Path) -> shgrain::Mesh {
     let mut file = std::fs::File::open(path).unwrap();
     let m = stl_io::read_stl(&mut file).unwrap();
-    let positions = m.vertices.iter().map(|v| [v[0] as f64, v[1] as f64, v[2] as f64]).collect();
-    let triangles = m.faces.iter().map(|t| [t.vertices[0] as u32, t.vertices[1] as u32, t.vertices[2] as u32]).collect();
+    let positions = m
+        .vertices
+        .iter()
+        .map(|v| [v[0] as f64, v[1] as f64, v[2] as f64])
+        .collect();
+    let triangles = m
+        .faces
+        .iter()
+        .map(|t| [t.vertices[0] as u32, t.vertices[1] as u32, t.vertices[2] as u32])
+        .collect();
     shgrain::Mesh::new(positions, triangles).unwrap()
 }
 
@@ -243,7 +317,11 @@ fn cli_fit(stl: &Path, dir: &Path) -> (Vec<f64>, Vec<String>, Vec<String>) {
         .arg(&frames)
         .output()
         .unwrap();
-    assert!(o.status.success(), "shgrain fit failed: {}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "shgrain fit failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let mut rd = csv::Reader::from_path(&csv_path).unwrap();
     let row = rd.records().next().unwrap().unwrap();
     let coeffs = row.iter().skip(1).map(|v| v.parse::<f64>().unwrap()).collect();
@@ -255,7 +333,9 @@ fn cli_fit(stl: &Path, dir: &Path) -> (Vec<f64>, Vec<String>, Vec<String>) {
 
 #[test]
 fn fit_sh_on_a_stone_matches_shgrain_fit_in_both_hosts() {
-    let Some(stones) = crate::common::shared_data("stones") else { return };
+    let Some(stones) = crate::common::shared_data("stones") else {
+        return;
+    };
     let stl = stones.join("stone-2.stl");
     let mesh = read_stl(&stl);
     let mp = shgrain::mesh::mass::mass_properties(&mesh);
@@ -271,33 +351,68 @@ fn fit_sh_on_a_stone_matches_shgrain_fit_in_both_hosts() {
         // Whole scan as imported: Blender import -> foreach_get (float32 widened exactly) ->
         // ctypes -> library gives the core's exact measures of the STL to 1e-12 relative.
         let w = &r["whole_scan"];
-        assert_eq!(w["n_triangles"], mesh.n_triangles(), "{host:?}: Blender's importer kept every triangle");
+        assert_eq!(
+            w["n_triangles"],
+            mesh.n_triangles(),
+            "{host:?}: Blender's importer kept every triangle"
+        );
         let v = f(&w["properties"]["shgrain_mesh_volume"]);
         let a = f(&w["properties"]["shgrain_mesh_area"]);
-        assert!(((v - mp.volume) / mp.volume).abs() < 1e-12, "{host:?}: volume {v} vs {}", mp.volume);
+        assert!(
+            ((v - mp.volume) / mp.volume).abs() < 1e-12,
+            "{host:?}: volume {v} vs {}",
+            mp.volume
+        );
         assert!(((a - area) / area).abs() < 1e-12, "{host:?}: area {a} vs {area}");
         // Fit SH gives the coefficients of `shgrain fit` to 1e-12·c0 both on the raw scan (the
         // library's outer shell) and after the user kept the largest loose part in Blender.
         assert_eq!(w["result"], serde_json::json!(["FINISHED"]), "{host:?}: {w}");
-        assert_eq!(r["fit"]["result"], serde_json::json!(["FINISHED"]), "{host:?}: {}", r["fit"]);
+        assert_eq!(
+            r["fit"]["result"],
+            serde_json::json!(["FINISHED"]),
+            "{host:?}: {}",
+            r["fit"]
+        );
         assert_eq!(r["parts"], 4, "{host:?}: stone 2 is one shell and 3 extra bodies");
         let tol = 1e-12 * want[0].abs();
-        for (label, c) in [("raw scan, outer shell", &w["coeffs"]), ("largest loose part", &r["coeffs"])] {
+        for (label, c) in [
+            ("raw scan, outer shell", &w["coeffs"]),
+            ("largest loose part", &r["coeffs"]),
+        ] {
             let got: Vec<f64> = c.as_array().expect("coefficients stored").iter().map(f).collect();
             assert_eq!(got.len(), want.len(), "{host:?} {label}");
             let worst = got.iter().zip(&want).map(|(g, w)| (g - w).abs()).fold(0.0, f64::max);
             assert!(worst <= tol, "{host:?} {label}: max |Δc| = {worst:e} > {tol:e}");
         }
         let p = &r["properties"];
-        for (ours, cli) in [("shgrain_volume", "volume"), ("shgrain_semi_axis_a", "a"), ("shgrain_semi_axis_b", "b"), ("shgrain_semi_axis_c", "c"), ("shgrain_inertia_1", "I1"), ("shgrain_inertia_2", "I2"), ("shgrain_inertia_3", "I3")] {
+        for (ours, cli) in [
+            ("shgrain_volume", "volume"),
+            ("shgrain_semi_axis_a", "a"),
+            ("shgrain_semi_axis_b", "b"),
+            ("shgrain_semi_axis_c", "c"),
+            ("shgrain_inertia_1", "I1"),
+            ("shgrain_inertia_2", "I2"),
+            ("shgrain_inertia_3", "I3"),
+        ] {
             if let Some(x) = col(cli) {
                 let y = f(&p[ours]);
-                assert!(((y - x) / x).abs() < 1e-12, "{host:?}: {ours} {y} vs shgrain fit's {cli} {x}");
+                assert!(
+                    ((y - x) / x).abs() < 1e-12,
+                    "{host:?}: {ours} {y} vs shgrain fit's {cli} {x}"
+                );
             }
         }
         if let Some(shell) = col("shell_faces") {
-            assert_eq!(f(&r["n_triangles"]), shell, "{host:?}: the kept loose part is triage's outer shell");
+            assert_eq!(
+                f(&r["n_triangles"]),
+                shell,
+                "{host:?}: the kept loose part is triage's outer shell"
+            );
         }
-        assert_eq!(r["reconstruction_triangles"], 20 * 8 * 8, "{host:?}: the reconstruction object");
+        assert_eq!(
+            r["reconstruction_triangles"],
+            20 * 8 * 8,
+            "{host:?}: the reconstruction object"
+        );
     }
 }
