@@ -52,9 +52,9 @@ impl Aabb {
             hi: [f64::NEG_INFINITY; 3],
         };
         for p in points {
-            for k in 0..3 {
-                b.lo[k] = b.lo[k].min(p[k]);
-                b.hi[k] = b.hi[k].max(p[k]);
+            for (k, &x) in p.iter().enumerate() {
+                b.lo[k] = b.lo[k].min(x);
+                b.hi[k] = b.hi[k].max(x);
             }
         }
         b
