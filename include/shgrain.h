@@ -723,6 +723,25 @@ shg_status shg_mesh_read(const char *path, struct shg_mesh **out_mesh);
 shg_status shg_mesh_write(const struct shg_mesh *mesh, const char *path);
 
 /**
+ * Counts the pairs of `meshes[0..n_meshes]` whose solids overlap (share a point; touching
+ * counts), each mesh being closed and outward, in the same coordinates (placed grains).
+ * Writes the count to `*out_count` and the first overlapping pair `(i, j)`, `i < j`, in
+ * increasing order, to `out_first[0..2]` (`SIZE_MAX, SIZE_MAX` when there is none).
+ *
+ * # Errors
+ * `SHG_ERR_NULL_ARGUMENT` (NULL `meshes` with `n_meshes > 0`, a NULL entry, NULL outputs).
+ *
+ * # Performance
+ * A bounding-box sweep finds the candidate pairs (O(n log n) for separated grains); each
+ * candidate costs O(Fa'·Fb') triangle tests in the boxes' intersection plus O(F) for
+ * containment. Candidates run in parallel.
+ */
+shg_status shg_mesh_count_overlaps(const struct shg_mesh *const *meshes,
+                                   size_t n_meshes,
+                                   size_t *out_count,
+                                   size_t *out_first);
+
+/**
  * Byte length of the text, without a terminating NUL (0 for NULL).
  */
 size_t shg_string_len(const struct shg_string *s);

@@ -4,6 +4,7 @@
 //! absent: see [`common::shared_data`].
 
 mod common;
+mod blender;
 mod core;
 mod ffi;
 mod io;

@@ -30,6 +30,7 @@ pub mod coeffs;
 pub mod fit;
 pub mod frame;
 pub mod mesh;
+pub mod overlap;
 pub mod string;
 pub mod triage;
 
