@@ -10,7 +10,7 @@
 //!   normal; exact for a closed, outward, manifold mesh.
 //! * **Maximisation**: `d` is continuous but not smooth nor concave in general, so a
 //!   derivative-free Nelder–Mead simplex (Nelder & Mead 1965) is run from the best few nodes
-//!   of a 9×9×9 lattice over the bounding box and from the centroid, restarted at its optimum
+//!   of a 5×5×5 lattice over the bounding box and from the centroid, restarted at its optimum
 //!   until it gains less than `1e-12·diameter`. A global optimum is not guaranteed for very
 //!   irregular grains (several local maxima), the lattice makes missing a much larger one
 //!   unlikely; the result is always a sphere that fits inside (its radius is the distance from
@@ -221,6 +221,14 @@ fn closest_on_triangle(p: [f64; 3], [a, b, c]: [[f64; 3]; 3]) -> ([f64; 3], Feat
 /// # Errors
 /// [`Error::Mesh`] when no start point lies inside the mesh (an open or inside-out mesh).
 pub fn inscribed_sphere(mesh: &Mesh, hint: [f64; 3]) -> Result<InscribedSphere> {
+    inscribed_sphere_tol(mesh, hint, 1e-12)
+}
+
+/// [`inscribed_sphere`] with the simplex stopping when it gains less than `rel_tol·diameter`.
+///
+/// # Errors
+/// As [`inscribed_sphere`].
+pub fn inscribed_sphere_tol(mesh: &Mesh, hint: [f64; 3], rel_tol: f64) -> Result<InscribedSphere> {
     let sd = SignedDistance::new(mesh)?;
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
     for p in &mesh.positions {
@@ -231,7 +239,7 @@ pub fn inscribed_sphere(mesh: &Mesh, hint: [f64; 3]) -> Result<InscribedSphere> 
     }
     let diam = norm(sub(hi, lo));
     let f = |p: [f64; 3]| -sd.query(p).0;
-    let n = 9;
+    let n = 5;
     let mut starts: Vec<(f64, [f64; 3])> = vec![(f(hint), hint)];
     for i in 0..n {
         for j in 0..n {
@@ -248,13 +256,13 @@ pub fn inscribed_sphere(mesh: &Mesh, hint: [f64; 3]) -> Result<InscribedSphere> 
     }
     let mut best = (f64::INFINITY, hint);
     let hint_start = (f(hint), hint);
-    let mut cands: Vec<(f64, [f64; 3])> = starts.iter().take(4).copied().collect();
+    let mut cands: Vec<(f64, [f64; 3])> = starts.iter().take(2).copied().collect();
     if hint_start.0 < 0.0 {
         cands.push(hint_start);
     }
     for (v0, p0) in cands {
         let step = 0.25 * (-v0).max(1e-3 * diam);
-        let (v, p) = nelder_mead(&f, p0, step, 1e-12 * diam);
+        let (v, p) = nelder_mead(&f, p0, step, rel_tol * diam);
         if v < best.0 {
             best = (v, p);
         }
@@ -263,20 +271,20 @@ pub fn inscribed_sphere(mesh: &Mesh, hint: [f64; 3]) -> Result<InscribedSphere> 
     Ok(InscribedSphere { center: best.1, radius: d, touch })
 }
 
-/// Minimises `f` from `p0` with an initial simplex of size `step`, restarting at the optimum
+/// Minimises `f` (a function of a point) by Nelder–Mead from `p0` with an initial simplex of size `step`, restarting at the optimum
 /// with a fresh simplex until a restart gains less than `tol`.
-pub(crate) fn nelder_mead(f: &dyn Fn([f64; 3]) -> f64, p0: [f64; 3], step: f64, tol: f64) -> (f64, [f64; 3]) {
+pub fn nelder_mead(f: &dyn Fn([f64; 3]) -> f64, p0: [f64; 3], step: f64, tol: f64) -> (f64, [f64; 3]) {
     let mut x = p0;
     let mut fx = f(x);
     let mut step = step;
-    for _restart in 0..8 {
+    for _restart in 0..5 {
         let mut s: Vec<([f64; 3], f64)> = vec![(x, fx)];
         for a in 0..3 {
             let mut q = x;
             q[a] += step;
             s.push((q, f(q)));
         }
-        for _ in 0..400 {
+        for _ in 0..300 {
             s.sort_by(|a, b| a.1.total_cmp(&b.1));
             let size = (1..4).map(|i| norm(sub(s[i].0, s[0].0))).fold(0.0, f64::max);
             if size < tol {

@@ -161,17 +161,33 @@ pub fn describe_sh(c: &Coeffs, opt: &ShOptions) -> Result<Descriptors> {
     let gm = s.grid_mesh();
     let gmv = mass_properties(&gm).volume;
     let hull = hull::convex_hull(&gm.positions)?;
-    let mut ins = inscribed::inscribed_sphere(&gm, mp.centroid)?;
-    // refine: the distance from the centre to the series itself, Gauss–Newton from the
-    // direction of the polyhedron's closest point (the surface is star-shaped about the origin)
-    let t = ins.touch;
-    let (th, ph) = (t[1].atan2(t[0]), (t[2] / (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt()).clamp(-1.0, 1.0).acos());
-    let mut pe = PointEval::new(c.lmax());
-    ins.radius = sh_integrals::refine_distance(&mut pe, c, ins.center, th, ph);
+    let ins = sh_inscribed(c, &s, mp.centroid)?;
     let k2: Vec<f64> = s.curv.iter().map(|v| v.k2).collect();
     let ih: f64 = s.curv.iter().zip(&s.area_weight).map(|(v, a)| v.h * a).sum();
     let ik: f64 = s.curv.iter().zip(&s.area_weight).map(|(v, a)| v.k * a).sum();
     finish(Repr::Sh, mp, area, hull.volume / gmv, hull.volume * mp.volume / gmv, ins, &k2, &s.area_weight, ih / area, ik / area, ik / (4.0 * PI))
+}
+
+/// Largest inscribed sphere of the series: Nelder–Mead on a coarse grid polyhedron
+/// (`nlat = L + 2`, cheap queries), then a polish of the centre by Nelder–Mead on the distance
+/// to the series itself (Gauss–Newton from the direction of the polyhedron's closest point).
+fn sh_inscribed(c: &Coeffs, fine: &sh_integrals::ShSurface, hint: [f64; 3]) -> Result<inscribed::InscribedSphere> {
+    let l = c.lmax();
+    let nlat = (l + 2).max(8);
+    let coarse = sh_integrals::ShSurface::new(c, sh_integrals::ShQuadrature { lmax: l, nlat, nlon: 2 * nlat - 1 })?;
+    let cm = coarse.grid_mesh();
+    let ins = inscribed::inscribed_sphere_tol(&cm, hint, 1e-6)?;
+    let sd = inscribed::SignedDistance::new(&cm)?;
+    let pe = std::cell::RefCell::new(PointEval::new(l));
+    let dist = |p: [f64; 3]| {
+        let (d, t) = sd.query(p);
+        let (th, ph) = (t[1].atan2(t[0]), (t[2] / (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt()).clamp(-1.0, 1.0).acos());
+        d.signum() * sh_integrals::refine_distance(&mut pe.borrow_mut(), c, p, th, ph)
+    };
+    let scale = fine.r.iter().fold(0.0f64, |a, &b| a.max(b));
+    let (v, center) = inscribed::nelder_mead(&|p| -dist(p), ins.center, 0.05 * ins.radius, 1e-12 * scale);
+    let (center, radius) = if -v >= ins.radius * (1.0 - 0.05) { (center, -v) } else { (ins.center, dist(ins.center)) };
+    Ok(inscribed::InscribedSphere { center, radius, touch: sd.query(center).1 })
 }
 
 #[allow(clippy::too_many_arguments)]
