@@ -185,7 +185,7 @@ fn sh_inscribed(c: &Coeffs, fine: &sh_integrals::ShSurface, hint: [f64; 3]) -> R
         d.signum() * sh_integrals::refine_distance(&mut pe.borrow_mut(), c, p, th, ph)
     };
     let scale = fine.r.iter().fold(0.0f64, |a, &b| a.max(b));
-    let (v, center) = inscribed::nelder_mead(&|p| -dist(p), ins.center, 0.05 * ins.radius, 1e-12 * scale);
+    let (v, center) = inscribed::nelder_mead(&|p| -dist(p), ins.center, 0.05 * ins.radius, 1e-9 * scale);
     let (center, radius) = if -v >= ins.radius * (1.0 - 0.05) { (center, -v) } else { (ins.center, dist(ins.center)) };
     Ok(inscribed::InscribedSphere { center, radius, touch: sd.query(center).1 })
 }
