@@ -520,3 +520,30 @@ fn describe_command_writes_the_issue_columns_and_lists_failures() {
     let vs: f64 = rows[1][2].parse().unwrap();
     assert!(rel(vs, v) < 1e-2, "SH fit volume {vs} vs mesh {v}");
 }
+
+#[test]
+fn convergence_command_tables_and_plots() {
+    let tmp = tempfile::tempdir().unwrap();
+    let csv = tmp.path().join("c.csv");
+    let svg = tmp.path().join("c.svg");
+    let st = std::process::Command::new(shgrain_bin()).args(["convergence", "ellipsoid:1,1,2", "--lmax", "4,8,12"]).arg("-o").arg(&csv).arg("--plot").arg(&svg).output().unwrap();
+    let font = Path::new("/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf").exists();
+    if !font {
+        eprintln!("SKIPPED (plot part): DejaVuSans.ttf is absent");
+    }
+    assert!(st.status.success() || !font, "{}", String::from_utf8_lossy(&st.stderr));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<Vec<f64>> = text.lines().skip(2).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    assert_eq!(rows.len(), 3);
+    // volume error (column 1) falls with lmax and matches the direct computation at lmax 12
+    assert!(rows[0][1] > rows[1][1] && rows[1][1] > rows[2][1], "{rows:?}");
+    let d = describe_sh(&Shape::Ellipsoid { a: 1.0, b: 1.0, c: 2.0 }.coefficients(12, 4.0).unwrap(), &ShOptions::default()).unwrap();
+    assert!(rel(rows[2][1], rel(d.volume, 8.0 * PI / 3.0)) < 1e-2);
+    if font {
+        assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    }
+    // a bad spec is an error, not a panic
+    let st = std::process::Command::new(shgrain_bin()).args(["convergence", "cube:1"]).output().unwrap();
+    assert_eq!(st.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&st.stderr).contains("unknown shape"));
+}
