@@ -5,7 +5,8 @@
 //!
 //! ## What it computes, by module
 //! * [`mesh`]: the triangle-mesh type, exact mass properties ([`mesh::mass`]), geodesic
-//!   spheres ([`mesh::sphere`]).
+//!   spheres ([`mesh::sphere`]), exact welding ([`mesh::weld`]), topology ([`mesh::topology`]),
+//!   triage and the outer shell of scanned grains ([`mesh::triage`]).
 //! * [`frame`]: the principal frame of a grain (centroid, inertia axes, a < b < c along
 //!   x, y, z) and the equivalent-ellipsoid semi-axes.
 //! * [`sh`]: real orthonormal SH conventions and coefficient sets, Legendre recurrences,
@@ -13,9 +14,12 @@
 //! * [`raycast`]: the radial function r(θ, φ) of a mesh by ray casting from the centroid.
 //! * [`fit`]: mesh → principal frame → r(θ, φ) → coefficients.
 //! * [`reconstruct`]: coefficients → closed triangle mesh.
+//! * [`stats`]: population statistics: size/shape normalisation, PCA, clustering,
+//!   hypothesis tests, manufactured populations.
 //! * [`descriptors`]: shape descriptors of meshes and SH forms (chapter 3): volume, area,
 //!   inertia, equivalent ellipsoid, sphericity, convexity, curvatures, inscribed sphere, roundness.
-//! * [`io`]: the only code that reads or writes files.
+//! * [`io`]: the only code that reads or writes files (mesh formats: [`io::mesh`]).
+//! * [`ffi`]: the C ABI (`libshgrain.so`, `include/shgrain.h`), the only `extern "C"` code.
 //!
 //! ## Rules
 //! Everything outside [`io`] takes and returns in-memory values (no I/O). Units are those of
@@ -26,6 +30,7 @@ pub mod error;
 pub mod descriptors;
 pub mod mesh;
 pub mod sh;
+pub mod stats;
 
 pub use error::{Error, Result};
 pub use mesh::Mesh;
@@ -35,3 +40,4 @@ pub mod io;
 pub mod raycast;
 pub mod reconstruct;
 pub mod cli;
+pub mod ffi;

@@ -5,5 +5,8 @@
 
 mod common;
 mod core;
+mod ffi;
 mod io;
+mod meshlab;
+mod stats;
 mod desc;

@@ -3,10 +3,20 @@
 
 use clap::{Parser, Subcommand};
 
+pub mod analyze;
 pub mod batch;
+pub mod bench_read;
+pub mod manufacture;
+pub mod common;
+pub mod convert;
+pub mod demo;
+pub mod fit;
 pub mod convergence;
 pub mod describe;
 pub mod quadrature;
+pub mod reconstruct;
+pub mod spectrum;
+pub mod triage;
 
 /// Spherical-harmonics models of grains: mesh in, SH out, statistics, virtual grains, DEM.
 #[derive(Parser, Debug)]
@@ -18,8 +28,27 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// The main job on built-in analytic grains: mesh, triage, fit, reconstruct, summarise.
+    Demo(demo::DemoArgs),
+    /// Meshes -> SH coefficients (CSV + conventions sidecar), with an optional frames table.
+    Fit(fit::FitArgs),
+    /// Coefficients (CSV or .anm) -> one mesh per grain.
+    Reconstruct(reconstruct::ReconstructArgs),
+    /// Energy per degree E(l) of each grain (table and SVG plot).
+    Spectrum(spectrum::SpectrumArgs),
+    /// .anm files <-> coefficient CSV.
+    Convert(convert::ConvertArgs),
+    /// Benchmark floor: read (and weld) mesh files as `fit` does, nothing else.
+    #[command(hide = true)]
+    BenchRead(bench_read::BenchReadArgs),
     /// The thesis's quadrature study (Figs 2.11-2.13): errors of ||Y||^2 on element meshes.
     Quadrature(quadrature::QuadratureArgs),
+    /// Mesh triage: topology counts, orientation, set-aside parts, usable/defective (thesis Table 2.1).
+    Triage(triage::TriageArgs),
+    /// Manufactured grain populations of thesis Tables 4.1-4.2 (coefficients + true parameters).
+    Manufacture(manufacture::ManufactureArgs),
+    /// Population statistics: PCA, clustering (Nc 1..8), normality and independence tests.
+    Analyze(analyze::AnalyzeArgs),
     /// Shape descriptors (thesis ch. 3) of meshes or SH forms, one CSV row per grain.
     Describe(describe::DescribeArgs),
     /// Relative errors of SH descriptors against the mesh or an analytic shape as lmax grows.
@@ -30,7 +59,16 @@ enum Command {
 pub fn main() -> i32 {
     let cli = Cli::parse();
     match cli.command {
+        Command::Demo(a) => demo::run(a),
+        Command::Fit(a) => fit::run(a),
+        Command::Reconstruct(a) => reconstruct::run(a),
+        Command::Spectrum(a) => spectrum::run(a),
+        Command::Convert(a) => convert::run(a),
+        Command::BenchRead(a) => bench_read::run(a),
         Command::Quadrature(a) => quadrature::run(a),
+        Command::Triage(a) => triage::run(a),
+        Command::Manufacture(a) => manufacture::run(a),
+        Command::Analyze(a) => analyze::run(a),
         Command::Describe(a) => describe::run(a),
         Command::Convergence(a) => convergence::run(a),
     }

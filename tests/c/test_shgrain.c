@@ -1,0 +1,732 @@
+/*
+ * C test of the shgrain ABI: every exported function, with its error paths (NULL
+ * arguments, bad sizes, malformed meshes), run under valgrind by tests/ffi/mod.rs.
+ * Prints "N passed, M failed" and exits non-zero on any failure.
+ */
+#include "shgrain.h"
+
+#include <math.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static int passed = 0, failed = 0;
+
+#define CHECK(cond, ...)                                                        \
+    do {                                                                        \
+        if (cond) {                                                             \
+            passed++;                                                           \
+        } else {                                                                \
+            failed++;                                                           \
+            fprintf(stderr, "FAIL %s:%d: %s: ", __FILE__, __LINE__, #cond);     \
+            fprintf(stderr, __VA_ARGS__);                                       \
+            fprintf(stderr, "\n");                                              \
+        }                                                                       \
+    } while (0)
+
+/* The status must be `want`; on failure print the library's message. */
+#define EXPECT(call, want)                                                      \
+    do {                                                                        \
+        shg_status st_ = (call);                                                \
+        char msg_[512];                                                         \
+        shg_last_error(msg_, sizeof msg_);                                      \
+        CHECK(st_ == (want), "%s gave %s (%s), wanted %s", #call,              \
+              shg_status_name(st_), msg_, shg_status_name(want));              \
+    } while (0)
+
+static double rel(double a, double b) { return fabs(a - b) / fabs(b); }
+
+static int last_error_contains(const char *needle) {
+    char buf[512];
+    shg_last_error(buf, sizeof buf);
+    return strstr(buf, needle) != NULL;
+}
+
+/* A unit cube, outward: 8 vertices, 12 triangles. */
+static const double CUBE_P[24] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0,
+                                  0, 0, 1, 1, 0, 1, 1, 1, 1, 0, 1, 1};
+static const uint32_t CUBE_T[36] = {0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7, 0, 1, 5, 0, 5, 4,
+                                    1, 2, 6, 1, 6, 5, 2, 3, 7, 2, 7, 6, 3, 0, 4, 3, 4, 7};
+
+static void test_version(void) {
+    char want[64];
+    sprintf(want, "%d.%d.%d", SHG_VERSION_MAJOR, SHG_VERSION_MINOR, SHG_VERSION_PATCH);
+    CHECK(strcmp(shg_version(), want) == 0, "runtime %s, macros %s", shg_version(), want);
+    CHECK(shg_abi_version() == SHG_ABI_VERSION, "abi %u vs %u", shg_abi_version(), SHG_ABI_VERSION);
+    CHECK(strcmp(shg_status_name(SHG_ERR_MESH), "SHG_ERR_MESH") == 0, "%s", shg_status_name(SHG_ERR_MESH));
+    CHECK(strcmp(shg_status_name(9999), "SHG_UNKNOWN_STATUS") == 0, "%s", shg_status_name(9999));
+}
+
+static void test_last_error_and_panic(void) {
+    char small[8], big[256];
+    size_t need;
+    EXPECT(shg_debug_panic(), SHG_ERR_PANIC);
+    need = shg_last_error(NULL, 0);
+    CHECK(need > 8, "need %zu", need);
+    CHECK(shg_last_error(small, sizeof small) == need, "same need");
+    CHECK(small[7] == '\0' && strlen(small) == 7, "truncated to %zu", strlen(small));
+    CHECK(shg_last_error(big, sizeof big) == need && strlen(big) + 1 == need, "full copy");
+    CHECK(strstr(big, "panic") != NULL, "%s", big);
+    /* a success clears the message */
+    CHECK(shg_abi_version() == SHG_ABI_VERSION, "abi");
+    {
+        shg_mesh *m = NULL;
+        EXPECT(shg_mesh_new_geodesic_sphere(1, &m), SHG_OK);
+        CHECK(shg_last_error(big, sizeof big) == 1 && big[0] == '\0', "cleared: %s", big);
+        shg_mesh_free(m);
+    }
+}
+
+static void test_mesh(void) {
+    shg_mesh *m = NULL, *c = NULL, *sentinel = (shg_mesh *)&passed;
+    shg_measures mm;
+    double pos[24];
+    uint32_t tri[36];
+    size_t i;
+    const double nan_p[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    double bad_p[9];
+    const uint32_t bad_t[3] = {0, 1, 8};
+
+    EXPECT(shg_mesh_new(CUBE_P, 8, CUBE_T, 12, &m), SHG_OK);
+    CHECK(shg_mesh_vertex_count(m) == 8 && shg_mesh_face_count(m) == 12, "counts");
+    CHECK(shg_mesh_vertex_count(NULL) == 0 && shg_mesh_face_count(NULL) == 0, "NULL counts");
+
+    EXPECT(shg_mesh_measures(m, &mm), SHG_OK);
+    CHECK(rel(mm.area, 6.0) < 1e-15, "area %.17g", mm.area);
+    CHECK(rel(mm.volume, 1.0) < 1e-15, "volume %.17g", mm.volume);
+    for (i = 0; i < 3; i++) CHECK(fabs(mm.centroid[i] - 0.5) < 1e-15, "centroid %g", mm.centroid[i]);
+    CHECK(rel(mm.inertia[0], 1.0 / 6.0) < 1e-14 && fabs(mm.inertia[1]) < 1e-15, "inertia %.17g %.17g",
+          mm.inertia[0], mm.inertia[1]);
+    CHECK(rel(mm.second_moment[4], 1.0 / 12.0) < 1e-14, "second moment %.17g", mm.second_moment[4]);
+    EXPECT(shg_mesh_measures(NULL, &mm), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_measures(m, NULL), SHG_ERR_NULL_ARGUMENT);
+    CHECK(last_error_contains("out_measures"), "names the argument");
+
+    /* copies: exact size, too small (nothing written), NULL */
+    memset(pos, 0, sizeof pos);
+    EXPECT(shg_mesh_copy_positions(m, pos, 24), SHG_OK);
+    CHECK(memcmp(pos, CUBE_P, sizeof pos) == 0, "positions round trip");
+    EXPECT(shg_mesh_copy_triangles(m, tri, 36), SHG_OK);
+    CHECK(memcmp(tri, CUBE_T, sizeof tri) == 0, "triangles round trip");
+    pos[0] = -7.0;
+    EXPECT(shg_mesh_copy_positions(m, pos, 23), SHG_ERR_BAD_SIZE);
+    CHECK(pos[0] == -7.0, "nothing written on failure");
+    EXPECT(shg_mesh_copy_triangles(m, tri, 35), SHG_ERR_BAD_SIZE);
+    EXPECT(shg_mesh_copy_positions(m, NULL, 24), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_copy_triangles(NULL, tri, 36), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_copy_triangles(m, NULL, 36), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_copy_positions(NULL, pos, 24), SHG_ERR_NULL_ARGUMENT);
+
+    /* malformed meshes: out is left untouched */
+    c = sentinel;
+    EXPECT(shg_mesh_new(CUBE_P, 8, bad_t, 1, &c), SHG_ERR_MESH);
+    CHECK(c == sentinel, "out untouched");
+    CHECK(last_error_contains("triangle 0"), "names the triangle");
+    memcpy(bad_p, nan_p, sizeof bad_p);
+    bad_p[4] = NAN;
+    EXPECT(shg_mesh_new(bad_p, 3, CUBE_T, 1, &c), SHG_ERR_MESH);
+    CHECK(last_error_contains("vertex 1"), "names the vertex");
+    EXPECT(shg_mesh_new(CUBE_P, 8, CUBE_T, 0, &c), SHG_ERR_MESH); /* no triangle */
+    EXPECT(shg_mesh_new(NULL, 8, CUBE_T, 12, &c), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_new(CUBE_P, 8, NULL, 12, &c), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_new(CUBE_P, 8, CUBE_T, 12, NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_new(CUBE_P, (size_t)-1, CUBE_T, 12, &c), SHG_ERR_BAD_SIZE);
+    CHECK(c == sentinel, "out untouched");
+
+    /* clone, transform (a reflection keeps the mesh outward) */
+    EXPECT(shg_mesh_clone(m, &c), SHG_OK);
+    {
+        const double refl[9] = {-1, 0, 0, 0, 1, 0, 0, 0, 1}, t[3] = {1, 2, 3}, bad[3] = {0, INFINITY, 0};
+        EXPECT(shg_mesh_transform(c, refl, t), SHG_OK);
+        EXPECT(shg_mesh_measures(c, &mm), SHG_OK);
+        CHECK(rel(mm.volume, 1.0) < 1e-15, "volume after reflection %.17g", mm.volume);
+        CHECK(fabs(mm.centroid[0] - 0.5) < 1e-15 && fabs(mm.centroid[2] - 3.5) < 1e-15, "moved centroid");
+        EXPECT(shg_mesh_transform(c, refl, bad), SHG_ERR_PARAM);
+        EXPECT(shg_mesh_transform(NULL, refl, t), SHG_ERR_NULL_ARGUMENT);
+        EXPECT(shg_mesh_transform(c, NULL, t), SHG_ERR_NULL_ARGUMENT);
+        EXPECT(shg_mesh_transform(c, refl, NULL), SHG_ERR_NULL_ARGUMENT);
+    }
+    EXPECT(shg_mesh_clone(NULL, &c), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_clone(m, NULL), SHG_ERR_NULL_ARGUMENT);
+    shg_mesh_free(c);
+    shg_mesh_free(m);
+    shg_mesh_free(NULL);
+
+    /* geodesic sphere: 20 n^2 faces, 10 n^2 + 2 vertices, area -> 4 pi */
+    EXPECT(shg_mesh_new_geodesic_sphere(8, &m), SHG_OK);
+    CHECK(shg_mesh_face_count(m) == 1280 && shg_mesh_vertex_count(m) == 642, "sphere counts");
+    EXPECT(shg_mesh_measures(m, &mm), SHG_OK);
+    CHECK(mm.area < 4 * M_PI && rel(mm.area, 4 * M_PI) < 0.01, "sphere area %g", mm.area);
+    shg_mesh_free(m);
+    m = sentinel;
+    EXPECT(shg_mesh_new_geodesic_sphere(0, &m), SHG_ERR_PARAM);
+    EXPECT(shg_mesh_new_geodesic_sphere(5000, &m), SHG_ERR_PARAM);
+    CHECK(m == sentinel, "out untouched");
+    EXPECT(shg_mesh_new_geodesic_sphere(1, NULL), SHG_ERR_NULL_ARGUMENT);
+}
+
+static void test_coeffs(void) {
+    /* a sphere of radius 2: c0 = sqrt(4 pi) * 2 */
+    double v[9] = {0}, out[9], e[3], theta[2] = {0.3, 2.0}, phi[2] = {0.1, 2.5}, r[2];
+    shg_coeffs *c = NULL, *f = NULL, *sentinel = (shg_coeffs *)&passed;
+    shg_string *js = NULL;
+    char buf[1024];
+    size_t n;
+    v[0] = sqrt(4 * M_PI) * 2.0;
+    v[2] = 0.5; /* l = 1, m = 0 */
+    EXPECT(shg_coeffs_new(v, 9, SHG_FRAME_INPUT, &c), SHG_OK);
+    CHECK(shg_coeffs_len(c) == 9 && shg_coeffs_lmax(c) == 2, "len %zu lmax %zu", shg_coeffs_len(c),
+          shg_coeffs_lmax(c));
+    CHECK(shg_coeffs_frame(c) == SHG_FRAME_INPUT, "frame");
+    CHECK(shg_coeffs_len(NULL) == 0 && shg_coeffs_lmax(NULL) == 0 && shg_coeffs_frame(NULL) == UINT32_MAX,
+          "NULL getters");
+    EXPECT(shg_coeffs_copy_into(c, out, 9), SHG_OK);
+    CHECK(memcmp(out, v, sizeof v) == 0, "values round trip");
+    EXPECT(shg_coeffs_copy_into(c, out, 8), SHG_ERR_BAD_SIZE);
+    EXPECT(shg_coeffs_copy_into(NULL, out, 9), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_copy_into(c, NULL, 9), SHG_ERR_NULL_ARGUMENT);
+
+    /* r = 2 + 0.5 Y10 = 2 + 0.5 sqrt(3/(4 pi)) cos(phi) */
+    EXPECT(shg_coeffs_eval(c, theta, phi, 2, r), SHG_OK);
+    for (n = 0; n < 2; n++) {
+        double want = 2.0 + 0.5 * sqrt(3.0 / (4 * M_PI)) * cos(phi[n]);
+        CHECK(fabs(r[n] - want) < 1e-14, "r %.17g want %.17g", r[n], want);
+    }
+    theta[1] = NAN;
+    EXPECT(shg_coeffs_eval(c, theta, phi, 2, r), SHG_ERR_PARAM);
+    EXPECT(shg_coeffs_eval(c, NULL, phi, 2, r), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_eval(c, theta, NULL, 2, r), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_eval(NULL, theta, phi, 2, r), SHG_ERR_NULL_ARGUMENT);
+    theta[1] = 2.0;
+    EXPECT(shg_coeffs_eval(c, theta, phi, 2, NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_eval(c, theta, phi, 0, NULL), SHG_OK);
+
+    EXPECT(shg_coeffs_energy_spectrum(c, e, 3), SHG_OK);
+    CHECK(fabs(e[0] - v[0]) < 1e-15 && fabs(e[1] - 0.5) < 1e-15 && e[2] == 0.0, "energy %g %g %g", e[0], e[1], e[2]);
+    EXPECT(shg_coeffs_energy_spectrum(c, e, 2), SHG_ERR_BAD_SIZE);
+    EXPECT(shg_coeffs_energy_spectrum(NULL, e, 3), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_energy_spectrum(c, NULL, 3), SHG_ERR_NULL_ARGUMENT);
+
+    /* Lanczos: factor 1 below l0, sinc((l - l0) pi / (lmax - l0)), 0 at lmax */
+    EXPECT(shg_coeffs_lanczos(c, 1, &f), SHG_OK);
+    EXPECT(shg_coeffs_copy_into(f, out, 9), SHG_OK);
+    CHECK(out[0] == v[0] && out[2] == v[2], "factor 1 at l=0 and l=l0");
+    shg_coeffs_free(f);
+    f = sentinel;
+    EXPECT(shg_coeffs_lanczos(c, 3, &f), SHG_ERR_PARAM);
+    EXPECT(shg_coeffs_lanczos(NULL, 1, &f), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_lanczos(c, 1, NULL), SHG_ERR_NULL_ARGUMENT);
+    CHECK(f == sentinel, "out untouched");
+    EXPECT(shg_coeffs_lanczos(c, 0, &f), SHG_OK);
+    {
+        shg_coeffs *g = sentinel;
+        EXPECT(shg_coeffs_lanczos(f, 0, &g), SHG_ERR_MISMATCH); /* already filtered */
+        CHECK(g == sentinel, "out untouched");
+    }
+
+    /* conventions travel with the set */
+    EXPECT(shg_coeffs_conventions_json(f, &js), SHG_OK);
+    n = shg_string_len(js);
+    CHECK(n > 20, "json length %zu", n);
+    EXPECT(shg_string_copy_into(js, buf, n), SHG_ERR_BAD_SIZE); /* no room for the NUL */
+    EXPECT(shg_string_copy_into(js, buf, sizeof buf), SHG_OK);
+    CHECK(strlen(buf) == n, "copied length");
+    CHECK(strstr(buf, "lanczos") != NULL && strstr(buf, "\"input\"") != NULL && strstr(buf, "\"lmax\":2") != NULL,
+          "%s", buf);
+    EXPECT(shg_string_copy_into(NULL, buf, sizeof buf), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_string_copy_into(js, NULL, sizeof buf), SHG_ERR_NULL_ARGUMENT);
+    CHECK(shg_string_len(NULL) == 0, "NULL len");
+    shg_string_free(js);
+    shg_string_free(NULL);
+    EXPECT(shg_coeffs_conventions_json(NULL, &js), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_conventions_json(c, NULL), SHG_ERR_NULL_ARGUMENT);
+
+    {
+        shg_coeffs *k = NULL;
+        EXPECT(shg_coeffs_clone(c, &k), SHG_OK);
+        CHECK(shg_coeffs_len(k) == 9, "clone");
+        shg_coeffs_free(k);
+        EXPECT(shg_coeffs_clone(NULL, &k), SHG_ERR_NULL_ARGUMENT);
+        EXPECT(shg_coeffs_clone(c, NULL), SHG_ERR_NULL_ARGUMENT);
+    }
+    shg_coeffs_free(f);
+    shg_coeffs_free(c);
+    shg_coeffs_free(NULL);
+
+    /* bad inputs */
+    c = sentinel;
+    EXPECT(shg_coeffs_new(v, 8, SHG_FRAME_INPUT, &c), SHG_ERR_BAD_SIZE); /* not a square */
+    EXPECT(shg_coeffs_new(v, 0, SHG_FRAME_INPUT, &c), SHG_ERR_BAD_SIZE);
+    EXPECT(shg_coeffs_new(v, 9, 7, &c), SHG_ERR_PARAM);
+    EXPECT(shg_coeffs_new(NULL, 9, SHG_FRAME_INPUT, &c), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_new(v, 9, SHG_FRAME_INPUT, NULL), SHG_ERR_NULL_ARGUMENT);
+    v[3] = NAN;
+    EXPECT(shg_coeffs_new(v, 9, SHG_FRAME_PRINCIPAL, &c), SHG_ERR_NUMERIC);
+    CHECK(last_error_contains("c3"), "names the coefficient");
+    CHECK(c == sentinel, "out untouched");
+}
+
+
+static const char *tmpdir = ".";
+
+/* A polyhedral ellipsoid: the geodesic sphere (n = 12) scaled by (1, 1.5, 2) and moved. */
+static shg_mesh *ellipsoid_mesh(void) {
+    shg_mesh *m = NULL;
+    const double s[9] = {1, 0, 0, 0, 1.5, 0, 0, 0, 2}, t[3] = {3, -1, 0.5};
+    if (shg_mesh_new_geodesic_sphere(12, &m) != SHG_OK || shg_mesh_transform(m, s, t) != SHG_OK) abort();
+    return m;
+}
+
+static void test_frame(void) {
+    shg_mesh *m = ellipsoid_mesh(), *local = NULL, *sentinel = (shg_mesh *)&passed;
+    shg_frame f, g;
+    shg_measures mm, ml;
+    double cube_flipped_t[36];
+    uint32_t ft[36];
+    size_t i;
+    (void)cube_flipped_t;
+    EXPECT(shg_mesh_principal_frame(m, &f), SHG_OK);
+    EXPECT(shg_mesh_measures(m, &mm), SHG_OK);
+    CHECK(rel(f.volume, mm.volume) < 1e-12, "frame volume %.17g vs %.17g", f.volume, mm.volume);
+    for (i = 0; i < 3; i++) CHECK(fabs(f.centroid[i] - mm.centroid[i]) < 1e-12, "centroid %zu", i);
+    /* a <= b <= c close to 1, 1.5, 2 (polyhedral: slightly smaller); x carries the largest inertia */
+    CHECK(f.semi_axes[0] <= f.semi_axes[1] && f.semi_axes[1] <= f.semi_axes[2], "ordered semi-axes");
+    CHECK(rel(f.semi_axes[0], 1.0) < 0.01 && rel(f.semi_axes[1], 1.5) < 0.01 && rel(f.semi_axes[2], 2.0) < 0.01,
+          "semi-axes %g %g %g", f.semi_axes[0], f.semi_axes[1], f.semi_axes[2]);
+    CHECK(f.moments[0] >= f.moments[1] && f.moments[1] >= f.moments[2], "ordered moments");
+    CHECK(fabs(fabs(f.rotation[0]) - 1) < 1e-9 && fabs(fabs(f.rotation[4]) - 1) < 1e-9 &&
+          fabs(fabs(f.rotation[8]) - 1) < 1e-9, "axes along x, y, z");
+    EXPECT(shg_mesh_to_frame(m, &f, &local), SHG_OK);
+    EXPECT(shg_mesh_measures(local, &ml), SHG_OK);
+    for (i = 0; i < 3; i++) CHECK(fabs(ml.centroid[i]) < 1e-12, "local centroid %g", ml.centroid[i]);
+    CHECK(rel(ml.volume, mm.volume) < 1e-12, "rigid motion keeps the volume");
+    shg_mesh_free(local);
+    g = f;
+    g.rotation[2] = NAN;
+    local = sentinel;
+    EXPECT(shg_mesh_to_frame(m, &g, &local), SHG_ERR_PARAM);
+    EXPECT(shg_mesh_to_frame(NULL, &f, &local), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_to_frame(m, NULL, &local), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_to_frame(m, &f, NULL), SHG_ERR_NULL_ARGUMENT);
+    CHECK(local == sentinel, "out untouched");
+    EXPECT(shg_mesh_principal_frame(NULL, &f), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_principal_frame(m, NULL), SHG_ERR_NULL_ARGUMENT);
+    shg_mesh_free(m);
+    /* inside-out cube: no positive volume */
+    for (i = 0; i < 12; i++) {
+        ft[3 * i] = CUBE_T[3 * i];
+        ft[3 * i + 1] = CUBE_T[3 * i + 2];
+        ft[3 * i + 2] = CUBE_T[3 * i + 1];
+    }
+    EXPECT(shg_mesh_new(CUBE_P, 8, ft, 12, &m), SHG_OK);
+    g = f;
+    EXPECT(shg_mesh_principal_frame(m, &g), SHG_ERR_MESH);
+    CHECK(memcmp(&g, &f, sizeof f) == 0, "frame untouched on failure");
+    shg_mesh_free(m);
+}
+
+static shg_fitter *shared_fitter;
+static shg_mesh *shared_mesh;
+
+static void *fit_worker(void *arg) {
+    double *c0 = arg, all[49];
+    shg_fit *fit = NULL;
+    shg_coeffs *c = NULL;
+    *c0 = NAN;
+    if (shg_fitter_fit(shared_fitter, shared_mesh, &fit) == SHG_OK && shg_fit_coeffs(fit, &c) == SHG_OK &&
+        shg_coeffs_copy_into(c, all, 49) == SHG_OK)
+        *c0 = all[0];
+    shg_coeffs_free(c);
+    shg_fit_free(fit);
+    return NULL;
+}
+
+static void test_fit(void) {
+    shg_fit_options *o = NULL;
+    shg_fitter *ft = NULL;
+    shg_fit *fit = NULL, *fsent = (shg_fit *)&passed;
+    shg_coeffs *c = NULL;
+    shg_mesh *m = ellipsoid_mesh(), *bad = NULL;
+    shg_frame fr, mf;
+    double v[49], e[7], e49[49], c0_gl, c0_el = 0, c0s[4];
+    uint32_t open_t[33];
+    size_t i;
+    pthread_t th[4];
+
+    EXPECT(shg_fit_options_new(&o), SHG_OK);
+    EXPECT(shg_fit_options_set_lmax(o, 6), SHG_OK);
+    EXPECT(shg_fit_mesh(m, o, &fit), SHG_OK);
+    CHECK(shg_fit_ray_count(fit) > 49, "rays %zu", shg_fit_ray_count(fit));
+    CHECK(shg_fit_miss_fraction(fit) == 0.0 && shg_fit_multi_fraction(fit) == 0.0, "star-shaped, closed");
+    EXPECT(shg_fit_coeffs(fit, &c), SHG_OK);
+    CHECK(shg_coeffs_lmax(c) == 6 && shg_coeffs_frame(c) == SHG_FRAME_PRINCIPAL, "lmax, frame");
+    EXPECT(shg_coeffs_copy_into(c, v, 49), SHG_OK);
+    c0_gl = v[0];
+    /* mean radius of the ellipsoid (1, 1.5, 2) is about 1.46 */
+    CHECK(v[0] / sqrt(4 * M_PI) > 1.3 && v[0] / sqrt(4 * M_PI) < 1.6, "c0 %g", v[0]);
+    /* principal frame + symmetry: odd degrees vanish */
+    EXPECT(shg_coeffs_energy_spectrum(c, e, 7), SHG_OK);
+    CHECK(e[1] < 1e-3 * e[0] && e[3] < 1e-3 * e[0] && e[2] > 1e-2 * e[0], "spectrum %g %g %g %g", e[0], e[1], e[2], e[3]);
+    EXPECT(shg_fit_frame(fit, &fr), SHG_OK);
+    EXPECT(shg_mesh_principal_frame(m, &mf), SHG_OK);
+    CHECK(memcmp(&fr, &mf, sizeof fr) == 0, "fit frame = principal frame");
+    shg_coeffs_free(c);
+    c = NULL;
+    EXPECT(shg_fit_coeffs(NULL, &c), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fit_coeffs(fit, NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fit_frame(NULL, &fr), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fit_frame(fit, NULL), SHG_ERR_NULL_ARGUMENT);
+    CHECK(isnan(shg_fit_multi_fraction(NULL)) && isnan(shg_fit_miss_fraction(NULL)) && shg_fit_ray_count(NULL) == 0,
+          "NULL getters");
+    shg_fit_free(fit);
+    shg_fit_free(NULL);
+
+    /* Lanczos from the options: recorded in the conventions */
+    EXPECT(shg_fit_options_set_lanczos(o, 3), SHG_OK);
+    EXPECT(shg_fit_mesh(m, o, &fit), SHG_OK);
+    EXPECT(shg_fit_coeffs(fit, &c), SHG_OK);
+    {
+        shg_string *js = NULL;
+        char buf[1024];
+        EXPECT(shg_coeffs_conventions_json(c, &js), SHG_OK);
+        EXPECT(shg_string_copy_into(js, buf, sizeof buf), SHG_OK);
+        CHECK(strstr(buf, "\"l0\":3") != NULL && strstr(buf, "principal") != NULL, "%s", buf);
+        shg_string_free(js);
+    }
+    EXPECT(shg_coeffs_copy_into(c, v, 49), SHG_OK);
+    CHECK(fabs(v[0] - c0_gl) < 1e-15 * c0_gl, "degree 0 unfiltered");
+    shg_coeffs_free(c);
+    c = NULL;
+    shg_fit_free(fit);
+    EXPECT(shg_fit_options_clear_lanczos(o), SHG_OK);
+
+    /* element quadrature agrees with Gauss-Legendre on c0 */
+    EXPECT(shg_fit_options_set_elements(o, SHG_LAYOUT_SEMI_UNIFORM, 800, 3), SHG_OK);
+    EXPECT(shg_fit_mesh(m, o, &fit), SHG_OK);
+    EXPECT(shg_fit_coeffs(fit, &c), SHG_OK);
+    EXPECT(shg_coeffs_copy_into(c, e49, 49), SHG_OK);
+    c0_el = e49[0];
+    shg_coeffs_free(c);
+    c = NULL;
+    shg_fit_free(fit);
+    EXPECT(shg_fit_options_set_gauss_legendre(o, 3.0), SHG_OK);
+
+    /* option errors */
+    EXPECT(shg_fit_options_set_lmax(o, 201), SHG_ERR_PARAM);
+    EXPECT(shg_fit_options_set_gauss_legendre(o, 0.5), SHG_ERR_PARAM);
+    EXPECT(shg_fit_options_set_gauss_legendre(o, NAN), SHG_ERR_PARAM);
+    EXPECT(shg_fit_options_set_elements(o, 9, 100, 2), SHG_ERR_PARAM);
+    EXPECT(shg_fit_options_set_elements(o, SHG_LAYOUT_IGLOO, 0, 2), SHG_ERR_PARAM);
+    EXPECT(shg_fit_options_set_lmax(NULL, 6), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fit_options_set_lanczos(NULL, 3), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fit_options_clear_lanczos(NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fit_options_set_gauss_legendre(NULL, 2), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fit_options_set_elements(NULL, 0, 100, 2), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fit_options_new(NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fit_options_set_lanczos(o, 7), SHG_OK); /* above lmax 6: refused when used */
+    EXPECT(shg_fitter_new(o, &ft), SHG_ERR_PARAM);
+    CHECK(ft == NULL, "out untouched");
+    fit = fsent;
+    EXPECT(shg_fit_mesh(m, o, &fit), SHG_ERR_PARAM);
+    CHECK(fit == fsent, "out untouched");
+    EXPECT(shg_fit_options_clear_lanczos(o), SHG_OK);
+
+    /* a fitter shared by four threads gives the same bytes as one call */
+    EXPECT(shg_fitter_new(o, &ft), SHG_OK);
+    CHECK(shg_fitter_ray_count(ft) > 49 && shg_fitter_ray_count(NULL) == 0, "fitter rays");
+    EXPECT(shg_fitter_fit(ft, m, &fit), SHG_OK);
+    EXPECT(shg_fit_coeffs(fit, &c), SHG_OK);
+    EXPECT(shg_coeffs_copy_into(c, v, 49), SHG_OK);
+    shg_coeffs_free(c);
+    c = NULL;
+    shg_fit_free(fit);
+    shared_fitter = ft;
+    shared_mesh = m;
+    for (i = 0; i < 4; i++) pthread_create(&th[i], NULL, fit_worker, &c0s[i]);
+    for (i = 0; i < 4; i++) pthread_join(th[i], NULL);
+    for (i = 0; i < 4; i++) CHECK(memcmp(&c0s[i], &v[0], sizeof v[0]) == 0, "thread %zu c0 %.17g vs %.17g", i, c0s[i], v[0]);
+    fit = fsent;
+    EXPECT(shg_fitter_fit(NULL, m, &fit), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fitter_fit(ft, NULL, &fit), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fitter_fit(ft, m, NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fitter_new(NULL, &ft), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fitter_new(o, NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fit_mesh(NULL, o, &fit), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fit_mesh(m, NULL, &fit), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_fit_mesh(m, o, NULL), SHG_ERR_NULL_ARGUMENT);
+
+    /* malformed grains: an open cube (one face missing), an inside-out cube */
+    for (i = 0; i < 33; i++) open_t[i] = CUBE_T[i];
+    EXPECT(shg_mesh_new(CUBE_P, 8, open_t, 11, &bad), SHG_OK);
+    EXPECT(shg_fitter_fit(ft, bad, &fit), SHG_ERR_MESH);
+    CHECK(fit == fsent, "out untouched");
+    shg_mesh_free(bad);
+    {
+        uint32_t flipped[36];
+        for (i = 0; i < 12; i++) {
+            flipped[3 * i] = CUBE_T[3 * i];
+            flipped[3 * i + 1] = CUBE_T[3 * i + 2];
+            flipped[3 * i + 2] = CUBE_T[3 * i + 1];
+        }
+        EXPECT(shg_mesh_new(CUBE_P, 8, flipped, 12, &bad), SHG_OK);
+        EXPECT(shg_fitter_fit(ft, bad, &fit), SHG_ERR_MESH);
+        shg_mesh_free(bad);
+    }
+    shg_fitter_free(ft);
+    shg_fitter_free(NULL);
+    shg_fit_options_free(o);
+    shg_fit_options_free(NULL);
+    shg_mesh_free(m);
+    CHECK(fabs(c0_el - c0_gl) < 2e-3 * c0_gl, "element c0 %.10g vs GL %.10g", c0_el, c0_gl);
+}
+
+static void test_anm_and_reconstruct(void) {
+    double v[9] = {0}, w[9];
+    shg_coeffs *c = NULL, *d = NULL, *sentinel = (shg_coeffs *)&passed;
+    shg_string *txt = NULL;
+    shg_mesh *m = NULL, *msent = (shg_mesh *)&passed;
+    shg_measures mm;
+    char *buf, path[1024], badpath[1024];
+    size_t n, i;
+    const char *bad_anm = "0 0 3.5 0\n1 1 0.1 0.2\n1 0 oops 0\n";
+    const char not_utf8[] = {'0', ' ', '0', ' ', (char)0xff, '\n'};
+
+    v[0] = sqrt(4 * M_PI) * 2.0;
+    v[1] = 0.1; v[2] = -0.2; v[3] = 0.3; v[6] = 0.05; v[8] = -0.07;
+    EXPECT(shg_coeffs_new(v, 9, SHG_FRAME_INPUT, &c), SHG_OK);
+    EXPECT(shg_coeffs_format_anm(c, &txt), SHG_OK);
+    n = shg_string_len(txt);
+    buf = malloc(n + 1);
+    EXPECT(shg_string_copy_into(txt, buf, n + 1), SHG_OK);
+    shg_string_free(txt);
+    CHECK(strncmp(buf, "   0   0", 8) == 0, "first line %.30s", buf);
+    EXPECT(shg_coeffs_parse_anm(buf, n, &d), SHG_OK);
+    EXPECT(shg_coeffs_copy_into(d, w, 9), SHG_OK);
+    for (i = 0; i < 9; i++) CHECK(fabs(w[i] - v[i]) < 1e-10, "anm round trip c%zu %.12g vs %.12g", i, w[i], v[i]);
+    shg_coeffs_free(d);
+    free(buf);
+
+    sprintf(path, "%s/grain.anm", tmpdir);
+    EXPECT(shg_coeffs_write_anm(c, path), SHG_OK);
+    EXPECT(shg_coeffs_read_anm(path, &d), SHG_OK);
+    EXPECT(shg_coeffs_copy_into(d, w, 9), SHG_OK);
+    CHECK(fabs(w[3] - v[3]) < 1e-10, "file round trip");
+    shg_coeffs_free(d);
+    d = sentinel;
+    sprintf(badpath, "%s/no/such/dir/grain.anm", tmpdir);
+    EXPECT(shg_coeffs_write_anm(c, badpath), SHG_ERR_IO);
+    EXPECT(shg_coeffs_read_anm(badpath, &d), SHG_ERR_IO);
+    CHECK(last_error_contains("no/such/dir"), "names the path");
+    EXPECT(shg_coeffs_parse_anm(bad_anm, strlen(bad_anm), &d), SHG_ERR_PARSE);
+    CHECK(last_error_contains("<memory>:3"), "names the line");
+    EXPECT(shg_coeffs_parse_anm(not_utf8, sizeof not_utf8, &d), SHG_ERR_PARSE);
+    EXPECT(shg_coeffs_parse_anm("", 0, &d), SHG_ERR_PARSE);
+    EXPECT(shg_coeffs_parse_anm(NULL, 5, &d), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_parse_anm(bad_anm, 5, NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_read_anm(NULL, &d), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_read_anm(path, NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_write_anm(NULL, path), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_write_anm(c, NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_format_anm(NULL, &txt), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_format_anm(c, NULL), SHG_ERR_NULL_ARGUMENT);
+    CHECK(d == sentinel, "out untouched");
+    shg_coeffs_free(c);
+
+    /* reconstruction of a sphere of radius 2: every vertex at r = 2 */
+    memset(v, 0, sizeof v);
+    v[0] = sqrt(4 * M_PI) * 2.0;
+    EXPECT(shg_coeffs_new(v, 9, SHG_FRAME_INPUT, &c), SHG_OK);
+    EXPECT(shg_coeffs_reconstruct(c, 8, &m), SHG_OK);
+    CHECK(shg_mesh_vertex_count(m) == 642 && shg_mesh_face_count(m) == 1280, "reconstruction counts");
+    {
+        double p[3 * 642];
+        EXPECT(shg_mesh_copy_positions(m, p, 3 * 642), SHG_OK);
+        for (i = 0; i < 642; i += 37)
+            CHECK(fabs(sqrt(p[3 * i] * p[3 * i] + p[3 * i + 1] * p[3 * i + 1] + p[3 * i + 2] * p[3 * i + 2]) - 2) < 1e-14,
+                  "vertex %zu on the sphere", i);
+    }
+    EXPECT(shg_mesh_measures(m, &mm), SHG_OK);
+    CHECK(mm.volume > 0.98 * 4.0 / 3.0 * M_PI * 8 && mm.volume < 4.0 / 3.0 * M_PI * 8, "volume %g", mm.volume);
+    shg_mesh_free(m);
+    m = msent;
+    EXPECT(shg_coeffs_reconstruct(c, 0, &m), SHG_ERR_PARAM);
+    EXPECT(shg_coeffs_reconstruct(c, 1001, &m), SHG_ERR_PARAM);
+    EXPECT(shg_coeffs_reconstruct(NULL, 4, &m), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_reconstruct(c, 4, NULL), SHG_ERR_NULL_ARGUMENT);
+    shg_coeffs_free(c);
+    v[2] = 20.0; /* r = 2 + 20 Y10 < 0 near a pole: not a radial function */
+    EXPECT(shg_coeffs_new(v, 9, SHG_FRAME_INPUT, &c), SHG_OK);
+    EXPECT(shg_coeffs_reconstruct(c, 4, &m), SHG_ERR_NUMERIC);
+    CHECK(m == msent, "out untouched");
+    shg_coeffs_free(c);
+}
+
+
+static void test_io_and_triage(void) {
+    shg_mesh *m = NULL, *r = NULL, *shell = NULL, *msent = (shg_mesh *)&passed, *two = NULL;
+    shg_triage *t = NULL, *tsent = (shg_triage *)&passed;
+    shg_triage_rules rules;
+    shg_triage_counts tc;
+    shg_string *why = NULL;
+    char path[1024], bad[1024], buf[512];
+    uint32_t faces[12], tri2[72];
+    double pos2[48];
+    size_t i;
+
+    EXPECT(shg_mesh_new(CUBE_P, 8, CUBE_T, 12, &m), SHG_OK);
+    sprintf(path, "%s/cube.stl", tmpdir);
+    EXPECT(shg_mesh_write(m, path), SHG_OK);
+    EXPECT(shg_mesh_read(path, &r), SHG_OK);
+    CHECK(shg_mesh_vertex_count(r) == 8 && shg_mesh_face_count(r) == 12, "STL round trip welds to 8 vertices");
+    shg_mesh_free(r);
+    sprintf(path, "%s/cube.obj", tmpdir);
+    EXPECT(shg_mesh_write(m, path), SHG_OK);
+    EXPECT(shg_mesh_read(path, &r), SHG_OK);
+    shg_mesh_free(r);
+    r = msent;
+    sprintf(bad, "%s/cube.xyz", tmpdir);
+    EXPECT(shg_mesh_write(m, bad), SHG_ERR_PARAM);
+    sprintf(bad, "%s/none/cube.stl", tmpdir);
+    EXPECT(shg_mesh_write(m, bad), SHG_ERR_IO);
+    EXPECT(shg_mesh_read(bad, &r), SHG_ERR_IO);
+    CHECK(last_error_contains("none/cube.stl"), "names the file");
+    sprintf(bad, "%s/grain.anm", tmpdir); /* not a mesh extension */
+    EXPECT(shg_mesh_read(bad, &r), SHG_ERR_PARAM);
+    {
+        FILE *f;
+        sprintf(bad, "%s/broken.obj", tmpdir);
+        f = fopen(bad, "w");
+        fputs("v 0 0 0\nv 1 0 0\nf 1 2 9\n", f);
+        fclose(f);
+        EXPECT(shg_mesh_read(bad, &r), SHG_ERR_PARSE);
+    }
+    EXPECT(shg_mesh_read(NULL, &r), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_read(path, NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_write(NULL, path), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_write(m, NULL), SHG_ERR_NULL_ARGUMENT);
+    CHECK(r == msent, "out untouched");
+
+    /* triage: a clean cube is usable; the cube plus a small inside-out cube inside = a cavity */
+    EXPECT(shg_triage_rules_default(&rules), SHG_OK);
+    CHECK(rules.turn_outward == 1 && rules.allow_open_shell == 0 && rules.max_extra_body_fraction == 0.1, "defaults");
+    EXPECT(shg_mesh_triage(m, NULL, &t), SHG_OK);
+    EXPECT(shg_triage_counts_get(t, &tc), SHG_OK);
+    CHECK(tc.usable == 1 && tc.vertices == 8 && tc.faces == 12 && tc.boundary_edges == 0 && tc.shell_faces == 12 &&
+          tc.components == 1 && fabs(tc.shell_volume - 1.0) < 1e-15 && tc.outward == 1, "clean cube");
+    CHECK(shg_triage_shell_len(t) == 12 && shg_triage_shell_len(NULL) == 0, "shell len");
+    EXPECT(shg_triage_shell_copy_into(t, faces, 12), SHG_OK);
+    for (i = 0; i < 12; i++) CHECK(faces[i] == i, "shell face %zu", i);
+    EXPECT(shg_triage_shell_copy_into(t, faces, 11), SHG_ERR_BAD_SIZE);
+    EXPECT(shg_triage_shell_copy_into(NULL, faces, 12), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_triage_reason(t, &why), SHG_OK);
+    shg_string_free(why);
+    EXPECT(shg_triage_reason(NULL, &why), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_triage_reason(t, NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_triage_counts_get(NULL, &tc), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_triage_counts_get(t, NULL), SHG_ERR_NULL_ARGUMENT);
+    shg_triage_free(t);
+    shg_triage_free(NULL);
+
+    for (i = 0; i < 24; i++) pos2[i] = CUBE_P[i];
+    for (i = 0; i < 24; i++) pos2[24 + i] = 0.4 + 0.2 * CUBE_P[i];
+    for (i = 0; i < 36; i++) tri2[i] = CUBE_T[i];
+    for (i = 0; i < 12; i++) { /* inner cube, inward (a void) */
+        tri2[36 + 3 * i] = 8 + CUBE_T[3 * i];
+        tri2[36 + 3 * i + 1] = 8 + CUBE_T[3 * i + 2];
+        tri2[36 + 3 * i + 2] = 8 + CUBE_T[3 * i + 1];
+    }
+    EXPECT(shg_mesh_new(pos2, 16, tri2, 24, &two), SHG_OK);
+    EXPECT(shg_mesh_triage(two, &rules, &t), SHG_OK);
+    EXPECT(shg_triage_counts_get(t, &tc), SHG_OK);
+    CHECK(tc.usable == 1 && tc.components == 2 && tc.cavities == 1 && tc.shell_faces == 12, "cavity set aside (%zu %zu)",
+          tc.components, tc.cavities);
+    shg_triage_free(t);
+    EXPECT(shg_mesh_outer_shell(two, NULL, &shell), SHG_OK);
+    CHECK(shg_mesh_face_count(shell) == 12 && shg_mesh_vertex_count(shell) == 8, "shell alone");
+    shg_mesh_free(shell);
+    /* strict rule: any extra body above 0.1% of the volume makes it defective */
+    rules.max_extra_body_fraction = 0.001;
+    EXPECT(shg_mesh_triage(two, &rules, &t), SHG_OK);
+    EXPECT(shg_triage_counts_get(t, &tc), SHG_OK);
+    CHECK(tc.usable == 0, "defective under the strict rule");
+    EXPECT(shg_triage_reason(t, &why), SHG_OK);
+    EXPECT(shg_string_copy_into(why, buf, sizeof buf), SHG_OK);
+    CHECK(strlen(buf) > 5, "reason: %s", buf);
+    shg_string_free(why);
+    shg_triage_free(t);
+    shell = msent;
+    EXPECT(shg_mesh_outer_shell(two, &rules, &shell), SHG_ERR_MESH);
+    CHECK(shell == msent, "out untouched");
+    rules.max_extra_body_fraction = NAN;
+    t = tsent;
+    EXPECT(shg_mesh_triage(two, &rules, &t), SHG_ERR_PARAM);
+    EXPECT(shg_triage_rules_default(&rules), SHG_OK);
+    rules.turn_outward = 2;
+    EXPECT(shg_mesh_triage(two, &rules, &t), SHG_ERR_PARAM);
+    EXPECT(shg_mesh_outer_shell(two, &rules, &shell), SHG_ERR_PARAM);
+    CHECK(t == tsent && shell == msent, "outs untouched");
+    EXPECT(shg_mesh_triage(NULL, NULL, &t), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_triage(two, NULL, NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_outer_shell(NULL, NULL, &shell), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_outer_shell(two, NULL, NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_triage_rules_default(NULL), SHG_ERR_NULL_ARGUMENT);
+    /* an open cube: defective (a hole) */
+    {
+        shg_mesh *open = NULL;
+        EXPECT(shg_mesh_new(CUBE_P, 8, CUBE_T, 11, &open), SHG_OK);
+        EXPECT(shg_mesh_triage(open, NULL, &t), SHG_OK);
+        EXPECT(shg_triage_counts_get(t, &tc), SHG_OK);
+        CHECK(tc.usable == 0 && tc.boundary_edges == 3, "open cube: %zu boundary edges", tc.boundary_edges);
+        shg_triage_free(t);
+        EXPECT(shg_mesh_outer_shell(open, NULL, &shell), SHG_ERR_MESH);
+        shg_mesh_free(open);
+    }
+    shg_mesh_free(two);
+    shg_mesh_free(m);
+}
+
+/* Independent handles from several threads at once. */
+static void *worker(void *arg) {
+    size_t n = (size_t)arg, k;
+    int *ok = malloc(sizeof *ok);
+    *ok = 1;
+    for (k = 0; k < 20; k++) {
+        shg_mesh *m = NULL;
+        shg_measures mm;
+        if (shg_mesh_new_geodesic_sphere(n, &m) != SHG_OK || shg_mesh_measures(m, &mm) != SHG_OK ||
+            shg_mesh_face_count(m) != 20 * n * n)
+            *ok = 0;
+        if (shg_mesh_new(CUBE_P, 8, CUBE_T, 0, NULL) != SHG_ERR_NULL_ARGUMENT || !last_error_contains("out_mesh"))
+            *ok = 0; /* the last error is per thread */
+        shg_mesh_free(m);
+    }
+    return ok;
+}
+
+static void test_threads(void) {
+    pthread_t t[4];
+    size_t i;
+    for (i = 0; i < 4; i++) pthread_create(&t[i], NULL, worker, (void *)(i + 2));
+    for (i = 0; i < 4; i++) {
+        void *res;
+        pthread_join(t[i], &res);
+        CHECK(*(int *)res, "thread %zu", i);
+        free(res);
+    }
+}
+
+int main(int argc, char **argv) {
+    if (argc > 1) tmpdir = argv[1];
+    test_version();
+    test_last_error_and_panic();
+    test_mesh();
+    test_coeffs();
+    test_frame();
+    test_fit();
+    test_anm_and_reconstruct();
+    test_io_and_triage();
+    test_threads();
+    printf("%d passed, %d failed\n", passed, failed);
+    return failed == 0 ? 0 : 1;
+}
