@@ -45,6 +45,16 @@ extern "C" {
 #define SHG_FRAME_INPUT 1
 
 /**
+ * Representation code: computed from the triangle mesh.
+ */
+#define SHG_REPR_MESH 0
+
+/**
+ * Representation code: computed from the SH series.
+ */
+#define SHG_REPR_SH 1
+
+/**
  * Element layout code: constant Δθ and Δφ.
  */
 #define SHG_LAYOUT_UNIFORM 0
@@ -106,6 +116,93 @@ typedef struct shg_triage shg_triage;
  * compiler and the header stays C89 (cbindgen writes enums with a trailing comma).
  */
 typedef uint32_t shg_status;
+
+/**
+ * All descriptors of one grain in one representation (see `shgrain::descriptors`); lengths
+ * in the input's unit, density 1, matrices row-major.
+ */
+typedef struct shg_descriptors {
+  /**
+   * `SHG_REPR_MESH` or `SHG_REPR_SH`.
+   */
+  uint32_t repr;
+  /**
+   * Volume (length³).
+   */
+  double volume;
+  /**
+   * Surface area (length²).
+   */
+  double area;
+  /**
+   * Centre of mass (mesh world axes, or the coefficients' frame).
+   */
+  double centroid[3];
+  /**
+   * Inertia tensor about the centroid (eq. 3.7), row-major.
+   */
+  double inertia[9];
+  /**
+   * Principal inertias `I1 ≥ I2 ≥ I3`.
+   */
+  double moments[3];
+  /**
+   * Principal axes, row i = unit axis of `moments[i]` (right-handed), row-major.
+   */
+  double axes[9];
+  /**
+   * Equivalent-ellipsoid semi-axes `a ≤ b ≤ c`.
+   */
+  double semi_axes[3];
+  /**
+   * Elongation index `b/c`.
+   */
+  double ei;
+  /**
+   * Flatness index `a/b`.
+   */
+  double fi;
+  /**
+   * Sphericity `∛(36πV²)/S`.
+   */
+  double sphericity;
+  /**
+   * Convex-hull volume.
+   */
+  double hull_volume;
+  /**
+   * Convexity `V_hull / V` (≥ 1).
+   */
+  double convexity;
+  /**
+   * Largest inscribed sphere: centre.
+   */
+  double inscribed_center[3];
+  /**
+   * Largest inscribed sphere: radius.
+   */
+  double inscribed_radius;
+  /**
+   * Roundness (eq. 3.20).
+   */
+  double roundness;
+  /**
+   * `⟨H⟩ = ∫H dA / S` (1/length).
+   */
+  double mean_h;
+  /**
+   * `⟨K⟩ = ∫K dA / S` (1/length²).
+   */
+  double mean_k;
+  /**
+   * `∫K dA / 4π` (1 for a closed genus-0 surface).
+   */
+  double gauss_bonnet;
+  /**
+   * Fraction of the area in the corner set of eq. 3.19.
+   */
+  double corner_fraction;
+} shg_descriptors;
 
 /**
  * A grain's principal frame and mass summary (lengths in the mesh's unit).
@@ -494,6 +591,28 @@ shg_status shg_coeffs_write_anm(const struct shg_coeffs *coeffs, const char *pat
 shg_status shg_coeffs_reconstruct(const struct shg_coeffs *coeffs,
                                   size_t resolution,
                                   struct shg_mesh **out_mesh);
+
+/**
+ * Descriptors of a closed, outward triangle mesh.
+ *
+ * # Errors
+ * `SHG_ERR_MESH` for an open, non-manifold or inside-out mesh (the message names the edge
+ * or the volume), `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_mesh_descriptors(const struct shg_mesh *mesh,
+                                struct shg_descriptors *out_descriptors);
+
+/**
+ * Descriptors of the SH surface of `coeffs` in its frame; `oversampling` (≥ 1; 4 is the
+ * default of `shgrain describe`) sets the grid of the area and curvature integrals.
+ *
+ * # Errors
+ * `SHG_ERR_NUMERIC` where r ≤ 0 (not star-shaped), `SHG_ERR_PARAM` for a bad oversampling,
+ * `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_coeffs_descriptors(const struct shg_coeffs *coeffs,
+                                  double oversampling,
+                                  struct shg_descriptors *out_descriptors);
 
 /**
  * Default options (lmax 20, Gauss–Legendre with oversampling 2, no filter).

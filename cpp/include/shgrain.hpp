@@ -153,6 +153,12 @@ public:
     void transform(const std::array<double, 9>& r, const std::array<double, 3>& t) {
         check(shg_mesh_transform(get(), r.data(), t.data()));
     }
+    /// Shape descriptors of the mesh (closed, outward).
+    shg_descriptors descriptors() const {
+        shg_descriptors d{};
+        check(shg_mesh_descriptors(get(), &d));
+        return d;
+    }
     /// The principal frame (closed, outward mesh).
     shg_frame principal_frame() const {
         shg_frame f{};
@@ -272,6 +278,12 @@ public:
     }
     /// Writes an .anm file (atomically).
     void write_anm(const std::string& path) const { check(shg_coeffs_write_anm(get(), path.c_str())); }
+    /// Shape descriptors of the SH surface (grid oversampling >= 1; 4 as `shgrain describe`).
+    shg_descriptors descriptors(double oversampling = 4.0) const {
+        shg_descriptors d{};
+        check(shg_coeffs_descriptors(get(), oversampling, &d));
+        return d;
+    }
     /// The surface as a closed mesh with 20 resolution^2 triangles.
     Mesh reconstruct(std::size_t resolution) const {
         shg_mesh* m = nullptr;

@@ -27,6 +27,7 @@
 #![allow(clippy::not_unsafe_ptr_arg_deref)]
 
 pub mod coeffs;
+pub mod descriptors;
 pub mod fit;
 pub mod frame;
 pub mod mesh;

@@ -686,6 +686,50 @@ static void test_io_and_triage(void) {
     shg_mesh_free(m);
 }
 
+
+static void test_descriptors(void) {
+    double v[9] = {0};
+    shg_coeffs *c = NULL;
+    shg_mesh *m = ellipsoid_mesh(), *open = NULL;
+    shg_descriptors d, keep;
+    shg_measures mm;
+    v[0] = sqrt(4 * M_PI) * 2.0; /* sphere of radius 2 */
+    EXPECT(shg_coeffs_new(v, 9, SHG_FRAME_INPUT, &c), SHG_OK);
+    EXPECT(shg_coeffs_descriptors(c, 4.0, &d), SHG_OK);
+    CHECK(d.repr == SHG_REPR_SH, "repr");
+    CHECK(rel(d.volume, 32.0 * M_PI / 3.0) < 1e-12, "SH volume %.17g", d.volume);
+    CHECK(rel(d.area, 16.0 * M_PI) < 1e-9, "SH area %.17g", d.area);
+    CHECK(fabs(d.sphericity - 1) < 1e-9 && fabs(d.mean_h - 0.5) < 1e-9 && fabs(d.mean_k - 0.25) < 1e-9 &&
+              fabs(d.gauss_bonnet - 1) < 1e-9,
+          "sphere: sphericity %g <H> %g <K> %g GB %g", d.sphericity, d.mean_h, d.mean_k, d.gauss_bonnet);
+    CHECK(rel(d.semi_axes[0], 2.0) < 1e-9 && rel(d.semi_axes[2], 2.0) < 1e-9, "semi-axes");
+    keep = d;
+    EXPECT(shg_coeffs_descriptors(c, 0.5, &d), SHG_ERR_PARAM);
+    EXPECT(shg_coeffs_descriptors(NULL, 4.0, &d), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_descriptors(c, 4.0, NULL), SHG_ERR_NULL_ARGUMENT);
+    CHECK(memcmp(&d, &keep, sizeof d) == 0, "untouched on failure");
+    shg_coeffs_free(c);
+    v[2] = 20.0; /* r < 0 near a pole */
+    EXPECT(shg_coeffs_new(v, 9, SHG_FRAME_INPUT, &c), SHG_OK);
+    EXPECT(shg_coeffs_descriptors(c, 4.0, &d), SHG_ERR_NUMERIC);
+    shg_coeffs_free(c);
+
+    EXPECT(shg_mesh_descriptors(m, &d), SHG_OK);
+    EXPECT(shg_mesh_measures(m, &mm), SHG_OK);
+    CHECK(d.repr == SHG_REPR_MESH && rel(d.volume, mm.volume) < 1e-12 && rel(d.area, mm.area) < 1e-12, "mesh volume/area");
+    CHECK(fabs(d.gauss_bonnet - 1) < 1e-9, "Gauss-Bonnet %.17g", d.gauss_bonnet);
+    CHECK(d.convexity >= 1.0 && d.convexity < 1.001, "convexity %.17g", d.convexity);
+    CHECK(d.ei > 0.74 && d.ei < 0.76 && d.fi > 0.66 && d.fi < 0.68, "EI %g FI %g", d.ei, d.fi);
+    EXPECT(shg_mesh_new(CUBE_P, 8, CUBE_T, 11, &open), SHG_OK);
+    keep = d;
+    EXPECT(shg_mesh_descriptors(open, &d), SHG_ERR_MESH);
+    EXPECT(shg_mesh_descriptors(NULL, &d), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_descriptors(m, NULL), SHG_ERR_NULL_ARGUMENT);
+    CHECK(memcmp(&d, &keep, sizeof d) == 0, "untouched on failure");
+    shg_mesh_free(open);
+    shg_mesh_free(m);
+}
+
 /* Independent handles from several threads at once. */
 static void *worker(void *arg) {
     size_t n = (size_t)arg, k;
@@ -726,6 +770,7 @@ int main(int argc, char **argv) {
     test_fit();
     test_anm_and_reconstruct();
     test_io_and_triage();
+    test_descriptors();
     test_threads();
     printf("%d passed, %d failed\n", passed, failed);
     return failed == 0 ? 0 : 1;

@@ -81,6 +81,11 @@ int main() {
     CHECK(flipped.outer_shell().measures().volume > 0.999);
     CHECK(throws([&] { shg::Mesh::read("/nonexistent/x.stl"); }, SHG_ERR_IO, "/nonexistent/x.stl"));
 
+    // Descriptors of both representations agree on the volume of the fitted ellipsoid.
+    shg_descriptors dm = e.descriptors(), ds = c.descriptors();
+    CHECK(dm.repr == SHG_REPR_MESH && ds.repr == SHG_REPR_SH && std::fabs(ds.volume / dm.volume - 1.0) < 0.02);
+    CHECK(throws([&] { open.descriptors(); }, SHG_ERR_MESH, "mesh"));
+
     // .anm round trip and reconstruction.
     shg::Coeffs back = shg::Coeffs::from_anm(c.to_anm());
     CHECK(std::fabs(back.values()[6] - c.values()[6]) < 1e-10);
