@@ -707,7 +707,7 @@ static void test_descriptors(void) {
     EXPECT(shg_coeffs_descriptors(c, 0.5, &d), SHG_ERR_PARAM);
     EXPECT(shg_coeffs_descriptors(NULL, 4.0, &d), SHG_ERR_NULL_ARGUMENT);
     EXPECT(shg_coeffs_descriptors(c, 4.0, NULL), SHG_ERR_NULL_ARGUMENT);
-    CHECK(memcmp(&d, &keep, sizeof d) == 0, "untouched on failure");
+    CHECK(d.volume == keep.volume && d.area == keep.area && d.repr == keep.repr && d.roundness == keep.roundness, "untouched on failure"); /* fields: the struct has padding */
     shg_coeffs_free(c);
     v[2] = 20.0; /* r < 0 near a pole */
     EXPECT(shg_coeffs_new(v, 9, SHG_FRAME_INPUT, &c), SHG_OK);
@@ -725,7 +725,7 @@ static void test_descriptors(void) {
     EXPECT(shg_mesh_descriptors(open, &d), SHG_ERR_MESH);
     EXPECT(shg_mesh_descriptors(NULL, &d), SHG_ERR_NULL_ARGUMENT);
     EXPECT(shg_mesh_descriptors(m, NULL), SHG_ERR_NULL_ARGUMENT);
-    CHECK(memcmp(&d, &keep, sizeof d) == 0, "untouched on failure");
+    CHECK(d.volume == keep.volume && d.area == keep.area && d.repr == keep.repr && d.roundness == keep.roundness, "untouched on failure"); /* fields: the struct has padding */
     shg_mesh_free(open);
     shg_mesh_free(m);
 }
