@@ -15,6 +15,8 @@
 //! * [`reconstruct`]: coefficients → closed triangle mesh.
 //! * [`stats`]: population statistics: size/shape normalisation, PCA, clustering,
 //!   hypothesis tests, manufactured populations.
+//! * [`generate`]: generative models of populations (Gaussian, Nataf, KDE, manifold KDE),
+//!   sampling, and the comparison of virtual with real grains.
 //! * [`io`]: the only code that reads or writes files.
 //!
 //! ## Rules
@@ -26,6 +28,7 @@ pub mod error;
 pub mod mesh;
 pub mod sh;
 pub mod stats;
+pub mod generate;
 
 pub use error::{Error, Result};
 pub use mesh::Mesh;

@@ -1,0 +1,615 @@
+//! A fitted generative model of a grain population: PCA basis, per-cluster densities, size
+//! model, and the sampler. Serialised as versioned JSON ([`Model::to_json`],
+//! [`Model::from_json`]).
+//!
+//! # File format (`format_version` 1)
+//! A JSON object with `format_version`, `generator` (the shgrain version that wrote it),
+//! `kind` (`gaussian|nataf|kde|mkde`), `conventions` (the input coefficients' [`Conventions`],
+//! `lmax` included), `fit_seed`, `size_mode` (`independent|joint`), `n_grains`, `basis` (the
+//! PCA mean `μ` of the relative perturbations, the `m` axes as rows and their variances),
+//! `size_coord` (the affine map of `ln ĉ0` used as a coordinate in joint mode) and
+//! `clusters` (weight, grain count, size model, shape model, calibration report). A reader
+//! refuses a newer `format_version` with [`Error::Mismatch`].
+
+use super::gaussian::Gaussian;
+use super::kde::{BandwidthReport, Kde};
+use super::mkde::{Mkde, MkdeReport};
+use super::nataf::Nataf;
+use super::sample_rng;
+use crate::error::{Error, Result};
+use crate::sh::Conventions;
+use crate::stats::normalize::{normalize, split_size};
+use crate::stats::pca::Pca;
+use nalgebra::DMatrix;
+use rand::Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// The model-file format this build writes and the newest it reads.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// Which density of the PCA scores.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ModelKind {
+    /// Independent normal principal components (thesis 4.4.2).
+    Gaussian,
+    /// Normal scores of KDE marginals, then a Gaussian (thesis 1.3).
+    Nataf,
+    /// Gaussian KDE with bandwidth `h σ_i` (eq. 4.46).
+    Kde,
+    /// Manifold KDE (eqs. 4.50–4.53).
+    Mkde,
+}
+
+impl ModelKind {
+    /// Parses `gaussian|nataf|kde|mkde`.
+    ///
+    /// # Errors
+    /// [`Error::Param`] for any other word.
+    pub fn parse(s: &str) -> Result<ModelKind> {
+        match s {
+            "gaussian" => Ok(ModelKind::Gaussian),
+            "nataf" => Ok(ModelKind::Nataf),
+            "kde" => Ok(ModelKind::Kde),
+            "mkde" => Ok(ModelKind::Mkde),
+            _ => Err(Error::Param(format!("model {s:?}: expected gaussian, nataf, kde or mkde"))),
+        }
+    }
+
+    /// The lowercase name.
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelKind::Gaussian => "gaussian",
+            ModelKind::Nataf => "nataf",
+            ModelKind::Kde => "kde",
+            ModelKind::Mkde => "mkde",
+        }
+    }
+}
+
+/// Whether the size `ĉ0` is independent of the shape (H0, eq. 4.41) or modelled jointly.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SizeMode {
+    /// `φ(ĉ0, x) = φ0(ĉ0) φ(x)`: a 1-D KDE of `ln ĉ0` per cluster.
+    Independent,
+    /// `ln ĉ0` (affinely scaled, see [`SizeCoord`]) is coordinate 0 of the density.
+    Joint,
+}
+
+/// How many principal components to keep.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Components {
+    /// The smallest `m` with `CV(m) ≥ fraction` (eq. 4.26).
+    Variance(f64),
+    /// Exactly `m`.
+    Count(usize),
+}
+
+/// Options of [`Model::fit`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitOptions {
+    /// Density kind.
+    pub kind: ModelKind,
+    /// Components kept.
+    pub components: Components,
+    /// Size mode.
+    pub size: SizeMode,
+    /// Folds of the cross-validation (KDE, M-KDE); the thesis uses 4 on manufactured grains.
+    pub folds: usize,
+    /// Seed of every random step of the fit (fold shuffles).
+    pub seed: u64,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        FitOptions { kind: ModelKind::Kde, components: Components::Variance(0.99), size: SizeMode::Independent, folds: 4, seed: 0 }
+    }
+}
+
+/// The PCA basis kept in a model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Basis {
+    /// Mean `μ` of the relative perturbations `ĉ1..ĉ{d−1}` (length `d − 1`).
+    pub mean: Vec<f64>,
+    /// The `m` principal axes `q_k` as rows (each of length `d − 1`), by descending variance.
+    pub axes: Vec<Vec<f64>>,
+    /// Their variances `σ²_k` (divisor N).
+    pub variances: Vec<f64>,
+    /// `CV(m)` of eq. 4.26.
+    pub cumulative_variance: f64,
+}
+
+/// In joint mode, coordinate 0 of the density is `z0 = (ln ĉ0 − offset)·scale`;
+/// `scale = σ_1 / sd(ln ĉ0)` gives the size the spread of the first shape mode, so that it
+/// weighs as much as that mode in Euclidean neighbourhoods (M-KDE) and isotropic noise.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SizeCoord {
+    /// Mean of `ln ĉ0` over all grains.
+    pub offset: f64,
+    /// Scale factor.
+    pub scale: f64,
+}
+
+/// A density of the scores (and the size coordinate in joint mode).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum ShapeModel {
+    /// See [`Gaussian`].
+    Gaussian(Gaussian),
+    /// See [`Nataf`].
+    Nataf(Nataf),
+    /// See [`Kde`].
+    Kde(Kde),
+    /// See [`Mkde`].
+    Mkde(Mkde),
+}
+
+impl ShapeModel {
+    fn dim(&self) -> usize {
+        match self {
+            ShapeModel::Gaussian(g) => g.dim(),
+            ShapeModel::Nataf(n) => n.dim(),
+            ShapeModel::Kde(k) => k.dim(),
+            ShapeModel::Mkde(m) => m.dim(),
+        }
+    }
+
+    fn scratch_len(&self) -> usize {
+        match self {
+            ShapeModel::Mkde(m) => m.k.max(1),
+            _ => self.dim(),
+        }
+    }
+
+    fn sample_into(&self, rng: &mut rand_chacha::ChaCha8Rng, out: &mut [f64], scratch: &mut [f64]) {
+        match self {
+            ShapeModel::Gaussian(g) => g.sample_into(rng, out, scratch),
+            ShapeModel::Nataf(n) => n.sample_into(rng, out, scratch),
+            ShapeModel::Kde(k) => k.sample_into(rng, out),
+            ShapeModel::Mkde(m) => m.sample_into(rng, out, scratch),
+        }
+    }
+}
+
+/// How a cluster's density was calibrated.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum Calibration {
+    /// Nothing to choose (Gaussian, Nataf).
+    None,
+    /// KDE bandwidth selection.
+    Kde(BandwidthReport),
+    /// M-KDE `(k, h)` selection.
+    Mkde(MkdeReport),
+}
+
+/// The model of one cluster.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ClusterModel {
+    /// Label given at fit time.
+    pub label: usize,
+    /// Probability of the cluster, `N_c / N`.
+    pub weight: f64,
+    /// Number of grains `N_c`.
+    pub count: usize,
+    /// 1-D KDE of `ln ĉ0` (independent size mode only).
+    pub size: Option<Kde>,
+    /// Density of the scores (with the size coordinate first in joint mode).
+    pub shape: ShapeModel,
+    /// Calibration report.
+    pub calibration: Calibration,
+}
+
+/// A fitted generative model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Model {
+    /// File format version ([`FORMAT_VERSION`]).
+    pub format_version: u32,
+    /// `shgrain <version>` that wrote the model.
+    pub generator: String,
+    /// Density kind.
+    pub kind: ModelKind,
+    /// Conventions of the coefficients (input and output).
+    pub conventions: Conventions,
+    /// Seed of the fit.
+    pub fit_seed: u64,
+    /// Size mode.
+    pub size_mode: SizeMode,
+    /// Number of grains fitted.
+    pub n_grains: usize,
+    /// PCA basis.
+    pub basis: Basis,
+    /// Size coordinate (joint mode; recorded in both modes).
+    pub size_coord: SizeCoord,
+    /// Per-cluster models.
+    pub clusters: Vec<ClusterModel>,
+}
+
+/// Relative perturbations, scores and sizes of a coefficient matrix (rows = grains).
+pub struct Prepared {
+    /// The PCA of the relative perturbations (all axes).
+    pub pca: Pca,
+    /// `ĉ0` per grain.
+    pub size: Vec<f64>,
+    /// Relative perturbations (rows = grains).
+    pub rel: DMatrix<f64>,
+}
+
+/// Normalises `c` and fits the PCA of the relative perturbations.
+///
+/// # Errors
+/// [`Error::Empty`] for fewer than 2 grains or `lmax = 0`, and the checks of
+/// [`crate::stats::normalize::normalize`] (NaN, `c0 ≤ 0`).
+pub fn prepare(c: &DMatrix<f64>) -> Result<Prepared> {
+    if c.nrows() < 2 {
+        return Err(Error::Empty(format!("a population model needs at least 2 grains, got {}", c.nrows())));
+    }
+    if c.ncols() < 2 {
+        return Err(Error::Empty("coefficients of degree 0 only: no shape to model".into()));
+    }
+    let n = normalize(c)?;
+    let (size, rel) = split_size(&n);
+    let pca = Pca::fit(&rel)?;
+    Ok(Prepared { pca, size: size.iter().copied().collect(), rel })
+}
+
+impl Model {
+    /// Fits a model to coefficients `c` (rows = grains, `(lmax+1)²` columns following
+    /// `conventions`), with optional cluster `labels` (one per grain; `None` = one cluster).
+    ///
+    /// # Errors
+    /// [`Error::Mismatch`] when the column count does not match `conventions.lmax` or the
+    /// labels do not match the grains; [`Error::Empty`] for fewer than 2 grains (or a cluster
+    /// too small for its model); [`Error::Param`] for a bad component count; the errors of
+    /// [`prepare`] and of the densities.
+    pub fn fit(c: &DMatrix<f64>, conventions: &Conventions, opts: &FitOptions, labels: Option<&[usize]>) -> Result<Model> {
+        conventions.check_supported()?;
+        let d = crate::sh::n_coeffs(conventions.lmax);
+        if c.ncols() != d {
+            return Err(Error::Mismatch(format!("{} coefficients per grain, lmax {} needs {d}", c.ncols(), conventions.lmax)));
+        }
+        let p = prepare(c)?;
+        let n = c.nrows();
+        let m = match opts.components {
+            Components::Variance(f) => p.pca.components_for_variance(f)?,
+            Components::Count(m) => {
+                if m == 0 || m > d - 1 {
+                    return Err(Error::Param(format!("--components {m} must be in 1..={}", d - 1)));
+                }
+                m
+            }
+        };
+        let scores = p.pca.project(&p.rel, m)?;
+        let logs: Vec<f64> = p.size.iter().map(|s| s.ln()).collect();
+        let (offset, sd) = super::mean_std(logs.iter().copied());
+        let s1 = p.pca.variances[0].sqrt();
+        let scale = if sd > 0.0 && s1 > 0.0 { s1 / sd } else { 1.0 };
+        let size_coord = SizeCoord { offset, scale };
+        let labels: Vec<usize> = match labels {
+            Some(l) if l.len() != n => return Err(Error::Mismatch(format!("{} cluster labels for {n} grains", l.len()))),
+            Some(l) => l.to_vec(),
+            None => vec![0; n],
+        };
+        let mut distinct: Vec<usize> = labels.clone();
+        distinct.sort_unstable();
+        distinct.dedup();
+        let mut clusters = Vec::new();
+        for (ci, &lab) in distinct.iter().enumerate() {
+            let idx: Vec<usize> = (0..n).filter(|&j| labels[j] == lab).collect();
+            let pts: Vec<Vec<f64>> = idx
+                .iter()
+                .map(|&j| {
+                    let mut v = Vec::with_capacity(m + 1);
+                    if opts.size == SizeMode::Joint {
+                        v.push((logs[j] - offset) * scale);
+                    }
+                    v.extend(scores.row(j).iter().copied());
+                    v
+                })
+                .collect();
+            let need = if opts.kind == ModelKind::Mkde { 8 } else { 2 };
+            if pts.len() < need {
+                return Err(Error::Empty(format!(
+                    "cluster {lab} has {} grain(s); the {} model needs at least {need} per cluster (use fewer clusters)",
+                    pts.len(),
+                    opts.kind.name()
+                )));
+            }
+            let seed = opts.seed.wrapping_add(ci as u64);
+            let (shape, calibration) = match opts.kind {
+                ModelKind::Gaussian => (ShapeModel::Gaussian(Gaussian::fit(&pts)?), Calibration::None),
+                ModelKind::Nataf => (ShapeModel::Nataf(Nataf::fit(&pts)?), Calibration::None),
+                ModelKind::Kde => {
+                    let (k, r) = Kde::fit(pts, opts.folds, seed)?;
+                    (ShapeModel::Kde(k), Calibration::Kde(r))
+                }
+                ModelKind::Mkde => {
+                    let (k, r) = Mkde::fit(pts, opts.folds, seed)?;
+                    (ShapeModel::Mkde(k), Calibration::Mkde(r))
+                }
+            };
+            let size = match opts.size {
+                SizeMode::Independent => {
+                    let v: Vec<f64> = idx.iter().map(|&j| logs[j]).collect();
+                    let nn = v.len();
+                    Some(Kde::sorted_1d(v, Kde::scott(nn, 1))?)
+                }
+                SizeMode::Joint => None,
+            };
+            clusters.push(ClusterModel { label: lab, weight: idx.len() as f64 / n as f64, count: idx.len(), size, shape, calibration });
+        }
+        let cv = p.pca.cumulative_variance()[m - 1];
+        let basis = Basis {
+            mean: p.pca.mean.iter().copied().collect(),
+            axes: (0..m).map(|k| p.pca.components.column(k).iter().copied().collect()).collect(),
+            variances: p.pca.variances.rows(0, m).iter().copied().collect(),
+            cumulative_variance: cv,
+        };
+        Ok(Model {
+            format_version: FORMAT_VERSION,
+            generator: format!("shgrain {}", env!("CARGO_PKG_VERSION")),
+            kind: opts.kind,
+            conventions: conventions.clone(),
+            fit_seed: opts.seed,
+            size_mode: opts.size,
+            n_grains: n,
+            basis,
+            size_coord,
+            clusters,
+        })
+    }
+
+    /// Number of principal components `m`.
+    pub fn components(&self) -> usize {
+        self.basis.axes.len()
+    }
+
+    /// Number of coefficients per grain `(lmax+1)²`.
+    pub fn n_coeffs(&self) -> usize {
+        self.basis.mean.len() + 1
+    }
+
+    /// Checks the internal consistency of a model read from a file.
+    ///
+    /// # Errors
+    /// [`Error::Parse`] naming the inconsistent field.
+    pub fn validate(&self) -> Result<()> {
+        let d = crate::sh::n_coeffs(self.conventions.lmax);
+        let m = self.components();
+        let bad = |what: String| Err(Error::Parse(format!("model file: {what}")));
+        if self.basis.mean.len() + 1 != d {
+            return bad(format!("basis mean has {} entries, lmax {} needs {}", self.basis.mean.len(), self.conventions.lmax, d - 1));
+        }
+        if m == 0 || self.basis.axes.iter().any(|a| a.len() != d - 1) {
+            return bad("basis axes must be m ≥ 1 rows of length d − 1".into());
+        }
+        if self.clusters.is_empty() {
+            return bad("no clusters".into());
+        }
+        let want = m + usize::from(self.size_mode == SizeMode::Joint);
+        for (i, c) in self.clusters.iter().enumerate() {
+            if c.shape.dim() != want {
+                return bad(format!("cluster {i}: density of dimension {}, expected {want}", c.shape.dim()));
+            }
+            if !(c.weight.is_finite() && c.weight >= 0.0) {
+                return bad(format!("cluster {i}: weight {}", c.weight));
+            }
+            if (self.size_mode == SizeMode::Independent) != c.size.is_some() {
+                return bad(format!("cluster {i}: size model does not match size_mode"));
+            }
+            if let ShapeModel::Mkde(mk) = &c.shape {
+                let np = mk.points.len() as u32;
+                if mk.neighbours.len() != mk.points.len() || mk.neighbours.iter().any(|nb| nb.is_empty() || nb.iter().any(|&j| j >= np)) {
+                    return bad(format!("cluster {i}: M-KDE neighbour lists"));
+                }
+            }
+            let empty = match &c.shape {
+                ShapeModel::Kde(k) => k.points.is_empty(),
+                ShapeModel::Mkde(k) => k.points.is_empty(),
+                ShapeModel::Nataf(k) => k.marginals.iter().any(|m| m.points.is_empty()),
+                ShapeModel::Gaussian(_) => false,
+            };
+            if empty || c.size.as_ref().is_some_and(|s| s.points.is_empty()) {
+                return bad(format!("cluster {i}: no points"));
+            }
+        }
+        if self.clusters.iter().map(|c| c.weight).sum::<f64>() <= 0.0 {
+            return bad("cluster weights sum to 0".into());
+        }
+        Ok(())
+    }
+
+    /// The model as pretty JSON.
+    ///
+    /// # Errors
+    /// [`Error::Numeric`] if a value cannot be written (a NaN or infinity).
+    pub fn to_json(&self) -> Result<String> {
+        serde_json::to_string_pretty(self).map_err(|e| Error::Numeric(format!("model cannot be written as JSON: {e}")))
+    }
+
+    /// Reads a model from JSON; `what` names the source in messages.
+    ///
+    /// # Errors
+    /// [`Error::Mismatch`] for a `format_version` newer than [`FORMAT_VERSION`] (or missing),
+    /// [`Error::Parse`] for malformed or inconsistent content.
+    pub fn from_json(s: &str, what: &str) -> Result<Model> {
+        let v: serde_json::Value = serde_json::from_str(s).map_err(|e| Error::Parse(format!("{what}: not a JSON model file: {e}")))?;
+        let ver = v
+            .get("format_version")
+            .and_then(|x| x.as_u64())
+            .ok_or_else(|| Error::Parse(format!("{what}: no \"format_version\": not an shgrain model file")))?;
+        if ver > FORMAT_VERSION as u64 {
+            return Err(Error::Mismatch(format!(
+                "{what}: model format_version {ver} is newer than this shgrain ({}) reads (up to {FORMAT_VERSION}); \
+                 upgrade shgrain or refit the model",
+                env!("CARGO_PKG_VERSION")
+            )));
+        }
+        let model: Model = serde_json::from_value(v).map_err(|e| Error::Parse(format!("{what}: {e}")))?;
+        model.validate()?;
+        Ok(model)
+    }
+
+    /// Samples grains `start .. start + n` of the run seeded with `seed`: coefficient rows of
+    /// length `(lmax+1)²` in the model's conventions. Grain `i` depends only on `(seed, i)`.
+    ///
+    /// # Errors
+    /// [`Error::Empty`] for `n = 0`.
+    ///
+    /// # Performance
+    /// `O(n (m d + cost of one density draw))`, parallel over grains.
+    pub fn sample_range(&self, start: usize, n: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
+        if n == 0 {
+            return Err(Error::Empty("number of virtual grains N = 0: nothing to sample".into()));
+        }
+        let total: f64 = self.clusters.iter().map(|c| c.weight).sum();
+        let mut cum = Vec::with_capacity(self.clusters.len());
+        let mut acc = 0.0;
+        for c in &self.clusters {
+            acc += c.weight / total;
+            cum.push(acc);
+        }
+        let m = self.components();
+        let joint = self.size_mode == SizeMode::Joint;
+        let out = (start..start + n)
+            .into_par_iter()
+            .map(|i| {
+                let mut rng = sample_rng(seed, i as u64);
+                let u: f64 = rng.gen();
+                let ci = cum.iter().position(|&c| u < c).unwrap_or(self.clusters.len() - 1);
+                let cl = &self.clusters[ci];
+                let dim = cl.shape.dim();
+                let mut z = vec![0.0; dim];
+                let mut scratch = vec![0.0; cl.shape.scratch_len()];
+                cl.shape.sample_into(&mut rng, &mut z, &mut scratch);
+                let ln_c0 = if joint {
+                    z[0] / self.size_coord.scale + self.size_coord.offset
+                } else {
+                    let mut s = [0.0];
+                    cl.size.as_ref().expect("validated: independent mode has a size model").sample_into(&mut rng, &mut s);
+                    s[0]
+                };
+                let x = &z[usize::from(joint)..];
+                let c0 = ln_c0.exp();
+                let mut c = Vec::with_capacity(self.n_coeffs());
+                c.push(c0);
+                c.extend(self.basis.mean.iter().map(|mu| mu * c0));
+                for k in 0..m {
+                    let w = x[k] * c0;
+                    for (ci, q) in c[1..].iter_mut().zip(&self.basis.axes[k]) {
+                        *ci += w * q;
+                    }
+                }
+                c
+            })
+            .collect();
+        Ok(out)
+    }
+
+    /// Samples `n` grains (indices `0..n`) with `seed`; see [`Model::sample_range`].
+    ///
+    /// # Errors
+    /// As [`Model::sample_range`].
+    pub fn sample(&self, n: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
+        self.sample_range(0, n, seed)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sh::FrameKind;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+    use rand_distr::StandardNormal;
+
+    /// Ellipsoid-like coefficient sets at lmax 2: c0 ~ U(2, 4), two shape modes.
+    fn population(n: usize, seed: u64) -> DMatrix<f64> {
+        let mut r = ChaCha8Rng::seed_from_u64(seed);
+        let mut c = DMatrix::zeros(n, 9);
+        for j in 0..n {
+            let c0: f64 = r.gen_range(2.0..4.0);
+            let a: f64 = r.sample(StandardNormal);
+            let b: f64 = r.sample(StandardNormal);
+            c[(j, 0)] = c0;
+            c[(j, 6)] = c0 * (0.1 + 0.03 * a);
+            c[(j, 8)] = c0 * (0.05 + 0.01 * b);
+            c[(j, 4)] = c0 * 0.001 * a * b;
+        }
+        c
+    }
+
+    #[test]
+    fn gaussian_model_recovers_component_variances_and_size_range() {
+        let c = population(2000, 1);
+        let conv = Conventions::new(2, FrameKind::Input);
+        let opts = FitOptions { kind: ModelKind::Gaussian, components: Components::Count(2), ..Default::default() };
+        let model = Model::fit(&c, &conv, &opts, None).unwrap();
+        let v = model.sample(20_000, 5).unwrap();
+        // relative perturbation c6/c0 has mean 0.1, sd 0.03
+        let rel: Vec<f64> = v.iter().map(|g| g[6] / g[0]).collect();
+        let (mu, sd) = crate::generate::mean_std(rel.iter().copied());
+        assert!((mu - 0.1).abs() < 2e-3 && (sd / 0.03 - 1.0).abs() < 0.05, "{mu} {sd}");
+        // size from the 1-D KDE of ln c0: within the kernel's reach of [2, 4]
+        assert!(v.iter().all(|g| g[0] > 1.6 && g[0] < 4.6));
+    }
+
+    #[test]
+    fn json_round_trip_and_sampling_are_exact() {
+        let c = population(200, 2);
+        let conv = Conventions::new(2, FrameKind::Input);
+        for kind in [ModelKind::Gaussian, ModelKind::Nataf, ModelKind::Kde, ModelKind::Mkde] {
+            for size in [SizeMode::Independent, SizeMode::Joint] {
+                let opts = FitOptions { kind, components: Components::Count(3), size, folds: 4, seed: 3 };
+                let model = Model::fit(&c, &conv, &opts, None).unwrap();
+                let back = Model::from_json(&model.to_json().unwrap(), "test").unwrap();
+                assert_eq!(back, model, "{kind:?} {size:?}");
+                let a = model.sample(300, 9).unwrap();
+                let b = back.sample_range(100, 200, 9).unwrap();
+                assert_eq!(&a[100..], &b[..], "chunked sampling differs for {kind:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn newer_format_and_bad_input_are_refused() {
+        let c = population(50, 3);
+        let conv = Conventions::new(2, FrameKind::Input);
+        let model = Model::fit(&c, &conv, &FitOptions { kind: ModelKind::Gaussian, ..Default::default() }, None).unwrap();
+        let mut v: serde_json::Value = serde_json::from_str(&model.to_json().unwrap()).unwrap();
+        v["format_version"] = serde_json::json!(FORMAT_VERSION + 1);
+        let e = Model::from_json(&v.to_string(), "m.json").unwrap_err();
+        assert!(matches!(&e, Error::Mismatch(s) if s.contains("newer")), "{e}");
+        assert!(matches!(model.sample(0, 1), Err(Error::Empty(_))));
+        let one = c.rows(0, 1).into_owned();
+        assert!(matches!(Model::fit(&one, &conv, &FitOptions::default(), None), Err(Error::Empty(_))));
+        let mut nan = c.clone();
+        nan[(7, 4)] = f64::NAN;
+        assert!(matches!(Model::fit(&nan, &conv, &FitOptions::default(), None), Err(Error::Numeric(_))));
+        let wrong = Conventions::new(3, FrameKind::Input);
+        assert!(matches!(Model::fit(&c, &wrong, &FitOptions::default(), None), Err(Error::Mismatch(_))));
+    }
+
+    #[test]
+    fn clusters_are_weighted_by_size() {
+        // two clusters 3:1 with distinct c6/c0 means; the sample keeps the 3:1 split
+        let mut c = population(400, 4);
+        let labels: Vec<usize> = (0..400).map(|j| usize::from(j % 4 == 0)).collect();
+        for j in 0..400 {
+            if labels[j] == 1 {
+                let c0 = c[(j, 0)];
+                c[(j, 6)] = -0.2 * c0 + 0.1 * c[(j, 6)];
+            }
+        }
+        let conv = Conventions::new(2, FrameKind::Input);
+        let opts = FitOptions { kind: ModelKind::Kde, components: Components::Count(2), ..Default::default() };
+        let model = Model::fit(&c, &conv, &opts, Some(&labels)).unwrap();
+        assert_eq!(model.clusters.len(), 2);
+        assert!((model.clusters[1].weight - 0.25).abs() < 1e-12);
+        let v = model.sample(8000, 1).unwrap();
+        let neg = v.iter().filter(|g| g[6] / g[0] < -0.05).count() as f64 / 8000.0;
+        assert!((neg - 0.25).abs() < 0.02, "{neg}");
+    }
+}
