@@ -4,3 +4,5 @@
 //! absent: see [`common::shared_data`].
 
 mod common;
+mod core;
+mod io;
