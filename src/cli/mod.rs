@@ -4,6 +4,9 @@
 use clap::{Parser, Subcommand};
 
 pub mod batch;
+pub mod compare;
+pub mod model;
+pub mod sample;
 mod coeff_csv;
 pub mod manufacture;
 pub mod quadrature;
@@ -22,6 +25,12 @@ enum Command {
     Quadrature(quadrature::QuadratureArgs),
     /// Manufactured grain populations of thesis Tables 4.1-4.2 (coefficients + true parameters).
     Manufacture(manufacture::ManufactureArgs),
+    /// Generative models of a population (gaussian, nataf, kde, mkde): `model fit`.
+    Model(model::ModelArgs),
+    /// Draw virtual grains from a model file.
+    Sample(sample::SampleArgs),
+    /// Compare virtual with real grains (descriptors, MMD, copy check, coverage, manifold).
+    Compare(compare::CompareArgs),
 }
 
 /// Runs the command line; returns the process exit code.
@@ -30,5 +39,8 @@ pub fn main() -> i32 {
     match cli.command {
         Command::Quadrature(a) => quadrature::run(a),
         Command::Manufacture(a) => manufacture::run(a),
+        Command::Model(a) => model::run(a),
+        Command::Sample(a) => sample::run(a),
+        Command::Compare(a) => compare::run(a),
     }
 }

@@ -241,14 +241,14 @@ pub fn descriptor_plan(lmax: usize) -> Result<Transform> {
 /// Descriptors of a star-shaped grain `r(θ, φ) = Σ c_i Y_i` (origin inside):
 /// * `V = (1/3)∫ r³ dΩ`, centroid `g = (1/4V)∫ r⁴ n dΩ`, second moments
 ///   `S = (1/5)∫ r⁵ n nᵀ dΩ − V g gᵀ`;
-/// * EI, FI from the eigenvalues `λ1 ≤ λ2 ≤ λ3` of `S`: a solid ellipsoid has
-///   `S = (V/5) diag(a², b², c²)`, so the equivalent ellipsoid (same second moments) has
-///   `EI = b/c = √(λ2/λ3)`, `FI = a/b = √(λ1/λ2)`;
+/// * EI = b/c, FI = a/b of [`crate::frame::equivalent_ellipsoid`] with the principal
+///   inertias `I_a = tr S − λ_a` (`λ` the eigenvalues of `S`);
 /// * area `S = ∫ r √(r² + r_φ² + r_θ²/sin²φ) dΩ`, sphericity `∛(36π V²)/S`.
 ///
 /// # Errors
 /// [`Error::Mismatch`] for a coefficient count that does not match the plan,
-/// [`Error::Numeric`] for a grain whose `r` is not positive everywhere on the grid.
+/// [`Error::Numeric`] for a grain whose `r` is not positive everywhere on the grid or that is
+/// flat (no equivalent ellipsoid).
 pub fn descriptors(c: &[f64], plan: &Transform) -> Result<Descriptors> {
     let g = plan.grid();
     let dd = plan.synthesize_d2(c)?;
@@ -283,14 +283,13 @@ pub fn descriptors(c: &[f64], plan: &Transform) -> Result<Descriptors> {
             m2[(a, b)] -= v * gc[a] * gc[b];
         }
     }
+    // principal inertias I_a = tr(S) − λ_a (descending), then the library's equivalent
+    // ellipsoid (same volume, proportional inertias)
     let mut l: Vec<f64> = SymmetricEigen::new(m2).eigenvalues.iter().copied().collect();
     l.sort_by(f64::total_cmp);
-    Ok(Descriptors {
-        volume: v,
-        ei: (l[1] / l[2]).max(0.0).sqrt(),
-        fi: (l[0] / l[1]).max(0.0).sqrt(),
-        sphericity: (36.0 * std::f64::consts::PI * v * v).cbrt() / area,
-    })
+    let tr = l[0] + l[1] + l[2];
+    let [a, b, c] = crate::frame::equivalent_ellipsoid(v, [tr - l[0], tr - l[1], tr - l[2]])?;
+    Ok(Descriptors { volume: v, ei: b / c, fi: a / b, sphericity: (36.0 * std::f64::consts::PI * v * v).cbrt() / area })
 }
 
 #[cfg(test)]

@@ -148,8 +148,8 @@ pub fn fit_member(c: &[f64], family: Family, plan: &Transform) -> Result<MemberF
     };
     let obj = |t: &[f64]| eval(t).map_or(f64::INFINITY, |v| v.1);
     let n = bounds.len();
-    let (t1, _, e1) = nelder_mead(&obj, &vec![0.0; n], 1.0, 60 * n + 60, 1e-6);
-    let (t2, f2, e2) = nelder_mead(&obj, &t1, 0.3, 40 * n + 40, 1e-8);
+    let (t1, _, e1) = nelder_mead(&obj, &vec![0.0; n], 1.0, 40 * n + 40, 1e-6);
+    let (t2, f2, e2) = nelder_mead(&obj, &t1, 0.3, 25 * n + 25, 1e-8);
     let (l, dist) = eval(&t2).ok_or_else(|| Error::Numeric("family member evaluation failed".into()))?;
     let p = map(&t2);
     let (re, rf, ea, eb) = full_params(family, &p);

@@ -149,8 +149,9 @@ impl Mkde {
         Ok(Mkde { points, neighbours, k, h })
     }
 
-    /// Chooses `k` (from 1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64, below the training-fold
-    /// size) and `h` by `folds`-fold cross-validated log-likelihood (folds from a shuffle
+    /// Chooses `k` (from 1, 2, 3, 4, 5, 6, 8, 12, 16, 24, 32, 48, below the training-fold size
+    /// and below the dimension `m`, so that `Σ_local` is the rank-`k < m` pancake of eq. 4.51)
+    /// and `h` by `folds`-fold cross-validated log-likelihood (folds from a shuffle
     /// seeded with `seed`), then builds the model on all points.
     ///
     /// # Errors
@@ -175,7 +176,7 @@ impl Mkde {
         }
         let scale = (var / m as f64).max(1e-300);
         let hgrid: Vec<f64> = (-40..=8).map(|e| scale * 2f64.powf(e as f64 / 2.0)).collect();
-        let ks: Vec<usize> = [1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64].into_iter().filter(|&k| k < min_train).collect();
+        let ks: Vec<usize> = [1, 2, 3, 4, 5, 6, 8, 12, 16, 24, 32, 48].into_iter().filter(|&k| k < min_train && (k < m || m == 1)).collect();
         if ks.is_empty() {
             return Err(Error::Empty(format!("M-KDE needs more points for {folds}-fold cross-validation (N = {n})")));
         }
@@ -188,32 +189,57 @@ impl Mkde {
                     train[f].par_iter().map(|&j| local_eigen(&points, j, &knn(&points, j, &train[f], k))).collect()
                 })
                 .collect();
-            // log-likelihood of every held-out point for every h on the grid
+            // log-likelihood of every held-out point for every h on the grid; per kernel and
+            // h the log-determinant and the weights 1/(λ_a+h) − 1/h are tabulated once
             let eval = |hs: &[f64]| -> Vec<f64> {
-                let mut tot = vec![0.0; hs.len()];
+                let g = hs.len();
+                let mut tot = vec![0.0; g];
                 for f in 0..folds {
+                    let tabs: Vec<(Vec<f64>, Vec<f64>)> = locals[f]
+                        .par_iter()
+                        .map(|loc| {
+                            let r = loc.lambda.len();
+                            let mut cst = Vec::with_capacity(g);
+                            let mut wts = Vec::with_capacity(g * r);
+                            for &h in hs {
+                                let ld = (m - r) as f64 * h.ln() + loc.lambda.iter().map(|l| (l + h).ln()).sum::<f64>();
+                                cst.push(-0.5 * (ld + m as f64 * LN_2PI));
+                                wts.extend(loc.lambda.iter().map(|l| 1.0 / (l + h) - 1.0 / h));
+                            }
+                            (cst, wts)
+                        })
+                        .collect();
+                    let inv_h: Vec<f64> = hs.iter().map(|h| 1.0 / h).collect();
+                    let ln_n = (train[f].len() as f64).ln();
                     let part: Vec<Vec<f64>> = members[f]
                         .par_iter()
                         .map(|&t| {
-                            let mut terms = vec![Vec::with_capacity(train[f].len()); hs.len()];
+                            let nt = train[f].len();
+                            let mut vals = vec![0.0; g * nt];
                             let mut p2 = Vec::new();
+                            let mut y = vec![0.0; m];
                             for (li, &j) in train[f].iter().enumerate() {
-                                let y: Vec<f64> = points[t].iter().zip(&points[j]).map(|(a, b)| a - b).collect();
+                                for (yi, (a, b)) in y.iter_mut().zip(points[t].iter().zip(&points[j])) {
+                                    *yi = a - b;
+                                }
                                 let y2: f64 = y.iter().map(|v| v * v).sum();
                                 let loc = &locals[f][li];
+                                let r = loc.lambda.len();
                                 p2.clear();
                                 p2.extend(loc.vecs.iter().map(|v| v.iter().zip(&y).map(|(a, b)| a * b).sum::<f64>().powi(2)));
-                                for (g, &h) in hs.iter().enumerate() {
-                                    terms[g].push(log_kernel(y2, &p2, &loc.lambda, h, m));
+                                let (cst, wts) = &tabs[li];
+                                for gi in 0..g {
+                                    let w = &wts[gi * r..(gi + 1) * r];
+                                    let quad = y2 * inv_h[gi] + p2.iter().zip(w).map(|(p, w)| p * w).sum::<f64>();
+                                    vals[gi * nt + li] = cst[gi] - 0.5 * quad;
                                 }
                             }
-                            let ln_n = (train[f].len() as f64).ln();
-                            terms.into_iter().map(|t| log_sum_exp(t.into_iter()) - ln_n).collect()
+                            (0..g).map(|gi| log_sum_exp(vals[gi * nt..(gi + 1) * nt].iter().copied()) - ln_n).collect()
                         })
                         .collect();
                     for row in part {
-                        for (g, v) in row.into_iter().enumerate() {
-                            tot[g] += v;
+                        for (gi, v) in row.into_iter().enumerate() {
+                            tot[gi] += v;
                         }
                     }
                 }

@@ -1,0 +1,253 @@
+//! `shgrain compare`: virtual against real grains (descriptor histograms and distances, MMD,
+//! copy check, coverage, manifold distance for manufactured families).
+
+use crate::generate::compare::{copy_check, coverage, descriptor_plan, descriptors, ks_statistic, median_distance, mmd2, relative, wasserstein1, CopyCheck, DESCRIPTOR_NAMES};
+use crate::generate::manifold::fit_member;
+use crate::io::atomic::write_atomic;
+use crate::io::coeffs::{read_coeff_inputs, CoeffTable};
+use crate::sh::transform::Transform;
+use crate::stats::manufacture::Family;
+use crate::{Error, Result};
+use clap::Args;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `shgrain compare`.
+#[derive(Args, Debug)]
+pub struct CompareArgs {
+    /// Real coefficients (CSV with sidecar).
+    pub real: PathBuf,
+    /// Virtual coefficients (CSV with sidecar), e.g. from `shgrain sample`.
+    pub virtual_: PathBuf,
+    /// Output folder.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Manufactured family of the real grains for the manifold distance (default: the
+    /// family column of `<real stem>.params.csv` when present and unique).
+    #[arg(long)]
+    pub family: Option<String>,
+    /// Grains (first N of each set) whose manifold distance is computed.
+    #[arg(long, default_value_t = 200)]
+    pub manifold_max: usize,
+    /// Quadrature oversampling of the family members (match `manufacture --oversampling`
+    /// for a zero distance of the real grains).
+    #[arg(long, default_value_t = 4.0)]
+    pub oversampling: f64,
+    /// At most this many grains of each set enter the MMD (evenly spaced).
+    #[arg(long, default_value_t = 2000)]
+    pub mmd_max: usize,
+}
+
+/// The manifold-distance part of the summary.
+#[derive(Debug, Serialize)]
+pub struct ManifoldSummary {
+    /// Family.
+    pub family: String,
+    /// Grains evaluated per set.
+    pub n: usize,
+    /// Mean distance of the real grains (the floor: truncation and quadrature).
+    pub real_mean: f64,
+    /// Mean distance of the virtual grains.
+    pub virtual_mean: f64,
+    /// Median distance of the virtual grains.
+    pub virtual_median: f64,
+}
+
+/// `DIR/summary.json`.
+#[derive(Debug, Serialize)]
+pub struct Summary {
+    /// Real grains.
+    pub n_real: usize,
+    /// Virtual grains.
+    pub n_virtual: usize,
+    /// Virtual grains whose descriptors could not be computed (r ≤ 0 somewhere).
+    pub n_virtual_invalid: usize,
+    /// Unbiased MMD² between the relative perturbations.
+    pub mmd2: f64,
+    /// Gaussian kernel length of the MMD (median real pairwise distance).
+    pub mmd_bandwidth: f64,
+    /// Copy check.
+    pub copy_check: CopyCheck,
+    /// Coverage of the real grains by the virtual ones.
+    pub coverage: f64,
+    /// Manifold distance (manufactured families only).
+    pub manifold: Option<ManifoldSummary>,
+}
+
+fn family_of(real: &Path, t: &CoeffTable, arg: &Option<String>) -> Result<Option<Family>> {
+    if let Some(f) = arg {
+        return Family::parse(f).map(Some);
+    }
+    let stem = real.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+    let p = real.with_file_name(format!("{stem}.params.csv"));
+    if !p.exists() {
+        return Ok(None);
+    }
+    let mut rdr = csv::Reader::from_path(&p).map_err(|e| Error::Io(format!("{}: {e}", p.display())))?;
+    let hdr = rdr.headers().map_err(|e| Error::Parse(format!("{}: {e}", p.display())))?.clone();
+    let Some(fi) = hdr.iter().position(|h| h == "family") else { return Ok(None) };
+    let mut fams: Vec<String> = Vec::new();
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| Error::Parse(format!("{}: {e}", p.display())))?;
+        if !fams.iter().any(|f| f == &rec[fi]) {
+            fams.push(rec[fi].to_string());
+        }
+    }
+    let _ = t;
+    if fams.len() == 1 {
+        Family::parse(&fams[0]).map(Some)
+    } else {
+        Ok(None)
+    }
+}
+
+fn evenly(v: &[Vec<f64>], max: usize) -> Vec<Vec<f64>> {
+    if v.len() <= max {
+        return v.to_vec();
+    }
+    (0..max).map(|k| v[k * v.len() / max].clone()).collect()
+}
+
+/// An SVG of two overlaid density histograms (30 bins over the joint range; real blue,
+/// virtual red), written by hand: plain rectangles and text, no font metrics needed.
+fn histogram_svg(path: &Path, name: &str, real: &[f64], virt: &[f64]) -> Result<()> {
+    use std::fmt::Write as _;
+    let lo = real.iter().chain(virt).cloned().fold(f64::INFINITY, f64::min);
+    let hi = real.iter().chain(virt).cloned().fold(f64::NEG_INFINITY, f64::max);
+    let hi = if hi > lo { hi } else { lo + 1.0 };
+    let nb = 30;
+    let w = (hi - lo) / nb as f64;
+    let dens = |v: &[f64]| -> Vec<f64> {
+        let mut h = vec![0.0; nb];
+        for x in v {
+            h[(((x - lo) / w) as usize).min(nb - 1)] += 1.0;
+        }
+        h.iter().map(|c| c / (v.len().max(1) as f64 * w)).collect()
+    };
+    let (hr, hv) = (dens(real), dens(virt));
+    let top = hr.iter().chain(&hv).cloned().fold(0.0, f64::max) * 1.1 + 1e-300;
+    let (x0, y0, pw, ph) = (60.0, 40.0, 560.0, 320.0);
+    let mut svg = String::new();
+    let _ = writeln!(svg, r#"<svg xmlns="http://www.w3.org/2000/svg" width="640" height="420" font-family="sans-serif" font-size="12">"#);
+    let _ = writeln!(svg, r#"<rect width="640" height="420" fill="white"/><text x="320" y="22" text-anchor="middle" font-size="16">{name}: real (blue, {}) vs virtual (red, {})</text>"#, real.len(), virt.len());
+    for (h, col) in [(&hr, "#1f4fd8"), (&hv, "#d81f1f")] {
+        for (b, v) in h.iter().enumerate() {
+            let bh = v / top * ph;
+            let _ = writeln!(svg, r#"<rect x="{:.2}" y="{:.2}" width="{:.2}" height="{:.2}" fill="{col}" fill-opacity="0.45"/>"#, x0 + b as f64 * pw / nb as f64, y0 + ph - bh, pw / nb as f64, bh);
+        }
+    }
+    let _ = writeln!(svg, r#"<path d="M{x0} {y0} V{} H{}" stroke="black" fill="none"/>"#, y0 + ph, x0 + pw);
+    for k in 0..=4 {
+        let f = k as f64 / 4.0;
+        let _ = writeln!(svg, r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{:.4}</text>"#, x0 + f * pw, y0 + ph + 18.0, lo + f * (hi - lo));
+        let _ = writeln!(svg, r#"<text x="{:.1}" y="{:.1}" text-anchor="end">{:.3}</text>"#, x0 - 4.0, y0 + ph - f * ph + 4.0, f * top);
+    }
+    let _ = writeln!(svg, r#"<text x="{}" y="412" text-anchor="middle">{name}</text><text x="14" y="{}" transform="rotate(-90 14 {})" text-anchor="middle">density</text></svg>"#, x0 + pw / 2.0, y0 + ph / 2.0, y0 + ph / 2.0);
+    write_atomic(path, |w| w.write_all(svg.as_bytes()).map_err(|e| Error::io(path, e)))
+}
+
+fn go(a: &CompareArgs) -> Result<Summary> {
+    let real = read_coeff_inputs(std::slice::from_ref(&a.real))?;
+    let virt = read_coeff_inputs(std::slice::from_ref(&a.virtual_))?;
+    if real.conventions.lmax != virt.conventions.lmax {
+        return Err(Error::Mismatch(format!("real lmax {} vs virtual lmax {}", real.conventions.lmax, virt.conventions.lmax)));
+    }
+    if real.len() < 2 {
+        return Err(Error::Empty(format!("{}: at least 2 real grains are needed, got {}", a.real.display(), real.len())));
+    }
+    std::fs::create_dir_all(&a.output).map_err(|e| Error::io(&a.output, e))?;
+    let plan = descriptor_plan(real.conventions.lmax)?;
+    let desc = |v: &[Vec<f64>]| -> Vec<Option<[f64; 4]>> { v.par_iter().map(|c| descriptors(c, &plan).ok().map(|d| d.values())).collect() };
+    let (dr, dv) = (desc(&real.values), desc(&virt.values));
+    let n_invalid = dv.iter().filter(|d| d.is_none()).count();
+    let dr: Vec<[f64; 4]> = dr.into_iter().flatten().collect();
+    let dv: Vec<[f64; 4]> = dv.into_iter().flatten().collect();
+    let mut rows = Vec::new();
+    for (k, name) in DESCRIPTOR_NAMES.iter().enumerate() {
+        let r: Vec<f64> = dr.iter().map(|d| d[k]).collect();
+        let v: Vec<f64> = dv.iter().map(|d| d[k]).collect();
+        rows.push((name.to_string(), ks_statistic(&r, &v)?, wasserstein1(&r, &v)?));
+        histogram_svg(&a.output.join(format!("hist_{name}.svg")), name, &r, &v)?;
+    }
+    let dpath = a.output.join("distances.csv");
+    write_atomic(&dpath, |w| {
+        writeln!(w, "descriptor,ks,wasserstein").map_err(|e| Error::io(&dpath, e))?;
+        for (n, k, ws) in &rows {
+            writeln!(w, "{n},{k},{ws}").map_err(|e| Error::io(&dpath, e))?;
+        }
+        Ok(())
+    })?;
+    let rr = relative(&real.values)?;
+    let rv = relative(&virt.values)?;
+    let (mr, mv) = (evenly(&rr, a.mmd_max), evenly(&rv, a.mmd_max));
+    let ell = median_distance(&mr).max(1e-300);
+    let mmd = if mv.len() >= 2 { mmd2(&mr, &mv, ell)? } else { f64::NAN };
+    let cc = copy_check(&rr, &rv)?;
+    let cov = coverage(&rr, &rv)?;
+    let manifold = match family_of(&a.real, &real, &a.family)? {
+        None => None,
+        Some(f) => {
+            let t = Transform::for_lmax(real.conventions.lmax, a.oversampling)?;
+            let n = a.manifold_max.min(real.len()).min(virt.len());
+            let dist = |v: &[Vec<f64>]| -> Vec<f64> {
+                v[..n].par_iter().map(|c| fit_member(c, f, &t).map_or(f64::NAN, |m| m.distance)).collect()
+            };
+            let (fr, fv) = (dist(&real.values), dist(&virt.values));
+            let mpath = a.output.join("manifold.csv");
+            write_atomic(&mpath, |w| {
+                writeln!(w, "set,name,distance").map_err(|e| Error::io(&mpath, e))?;
+                for (i, d) in fr.iter().enumerate() {
+                    writeln!(w, "real,{},{d}", real.names[i]).map_err(|e| Error::io(&mpath, e))?;
+                }
+                for (i, d) in fv.iter().enumerate() {
+                    writeln!(w, "virtual,{},{d}", virt.names[i]).map_err(|e| Error::io(&mpath, e))?;
+                }
+                Ok(())
+            })?;
+            let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+            Some(ManifoldSummary {
+                family: f.name().to_string(),
+                n,
+                real_mean: mean(&fr),
+                virtual_mean: mean(&fv),
+                virtual_median: crate::generate::compare::quantile(&fv, 0.5),
+            })
+        }
+    };
+    let s = Summary { n_real: real.len(), n_virtual: virt.len(), n_virtual_invalid: n_invalid, mmd2: mmd, mmd_bandwidth: ell, copy_check: cc, coverage: cov, manifold };
+    let spath = a.output.join("summary.json");
+    let json = serde_json::to_string_pretty(&s).map_err(|e| Error::Numeric(e.to_string()))?;
+    write_atomic(&spath, |w| w.write_all(json.as_bytes()).map_err(|e| Error::io(&spath, e)))?;
+    let rpath = a.output.join("report.md");
+    write_atomic(&rpath, |w| {
+        let e = |x: std::io::Error| Error::io(&rpath, x);
+        writeln!(w, "# shgrain compare\n\nreal: {} ({} grains), virtual: {} ({} grains, {} invalid)\n", a.real.display(), s.n_real, a.virtual_.display(), s.n_virtual, s.n_virtual_invalid).map_err(e)?;
+        writeln!(w, "| descriptor | KS | Wasserstein-1 |\n|---|---|---|").map_err(e)?;
+        for (n, k, ws) in &rows {
+            writeln!(w, "| {n} | {k:.4} | {ws:.4e} | ![]({}) |", format_args!("hist_{n}.svg")).map_err(e)?;
+        }
+        writeln!(w, "\nMMD² = {:.4e} (kernel length {:.4e})\n", s.mmd2, s.mmd_bandwidth).map_err(e)?;
+        writeln!(w, "copy check: median virtual→real NN distance {:.4e}, real leave-one-out median {:.4e}; fraction of virtual grains nearer than the real 5% quantile: {:.3} (≈ 0.05 for fresh draws)\n", s.copy_check.virtual_median, s.copy_check.real_median, s.copy_check.copy_fraction).map_err(e)?;
+        writeln!(w, "coverage: {:.3}\n", s.coverage).map_err(e)?;
+        if let Some(m) = &s.manifold {
+            writeln!(w, "manifold distance ({}, first {} grains): real mean {:.4e}, virtual mean {:.4e}, median {:.4e}", m.family, m.n, m.real_mean, m.virtual_mean, m.virtual_median).map_err(e)?;
+        }
+        Ok(())
+    })?;
+    Ok(s)
+}
+
+/// Runs `shgrain compare`; returns the exit code.
+pub fn run(a: CompareArgs) -> i32 {
+    match go(&a) {
+        Ok(s) => {
+            eprintln!("shgrain compare: {} real vs {} virtual grains -> {} (coverage {:.3}, MMD² {:.3e})", s.n_real, s.n_virtual, a.output.display(), s.coverage, s.mmd2);
+            0
+        }
+        Err(e) => {
+            eprintln!("shgrain compare: {e}");
+            1
+        }
+    }
+}

@@ -1,0 +1,126 @@
+//! `shgrain model fit`: fit a generative model to a coefficient table and write it as JSON.
+
+use crate::generate::model::{Components, FitOptions, Model, ModelKind, SizeMode};
+use crate::io::coeffs::read_coeff_inputs;
+use crate::{Error, Result};
+use clap::{Args, Subcommand};
+use nalgebra::DMatrix;
+use std::path::PathBuf;
+
+/// Arguments of `shgrain model`.
+#[derive(Args, Debug)]
+pub struct ModelArgs {
+    #[command(subcommand)]
+    cmd: ModelCmd,
+}
+
+#[derive(Subcommand, Debug)]
+enum ModelCmd {
+    /// Fit a model (gaussian, nataf, kde, mkde) to coefficients; write model.json.
+    Fit(FitArgs),
+}
+
+/// Arguments of `shgrain model fit`.
+#[derive(Args, Debug)]
+pub struct FitArgs {
+    /// Coefficient CSV (with its `.json` sidecar) or `.anm` files.
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// Density of the principal components: gaussian, nataf, kde or mkde.
+    #[arg(long, default_value = "kde")]
+    pub model: String,
+    /// Keep the smallest m with cumulative variance ≥ this fraction (eq. 4.26).
+    #[arg(long, conflicts_with = "components")]
+    pub variance: Option<f64>,
+    /// Keep exactly m principal components.
+    #[arg(long)]
+    pub components: Option<usize>,
+    /// Clusters: none, or a CSV with columns `name` and `cluster` (labels per grain, e.g. a
+    /// column of `shgrain analyze`'s clusters.csv renamed), given as `file:COLUMN`.
+    #[arg(long, default_value = "none")]
+    pub clusters: String,
+    /// Size ĉ0 independent of shape (H0, eq. 4.41) or modelled jointly.
+    #[arg(long, default_value = "independent")]
+    pub size: String,
+    /// Folds of the cross-validation (KDE, M-KDE).
+    #[arg(long, default_value_t = 4)]
+    pub folds: usize,
+    /// Seed of the fit's random steps.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output model file.
+    #[arg(short, long)]
+    pub output: PathBuf,
+}
+
+fn labels_from(spec: &str, names: &[String]) -> Result<Option<Vec<usize>>> {
+    if spec == "none" {
+        return Ok(None);
+    }
+    let (file, col) = spec.rsplit_once(':').ok_or_else(|| {
+        Error::Param(format!("--clusters {spec:?}: expected none or FILE:COLUMN (a CSV with a name column and a label column)"))
+    })?;
+    let path = PathBuf::from(file);
+    let mut rdr = csv::Reader::from_path(&path).map_err(|e| Error::Io(format!("{}: {e}", path.display())))?;
+    let hdr = rdr.headers().map_err(|e| Error::Parse(format!("{}: {e}", path.display())))?.clone();
+    let ni = hdr.iter().position(|h| h == "name").ok_or_else(|| Error::Parse(format!("{}: no `name` column", path.display())))?;
+    let ci = hdr.iter().position(|h| h == col).ok_or_else(|| Error::Parse(format!("{}: no `{col}` column", path.display())))?;
+    let mut map = std::collections::HashMap::new();
+    for (ln, rec) in rdr.records().enumerate() {
+        let rec = rec.map_err(|e| Error::Parse(format!("{}: {e}", path.display())))?;
+        let lab: usize = rec[ci].trim().parse().map_err(|_| Error::Parse(format!("{}: line {}: label {:?} is not a non-negative integer", path.display(), ln + 2, &rec[ci])))?;
+        map.insert(rec[ni].to_string(), lab);
+    }
+    names
+        .iter()
+        .map(|n| map.get(n).copied().ok_or_else(|| Error::Mismatch(format!("{}: no cluster label for grain {n:?}", path.display()))))
+        .collect::<Result<Vec<_>>>()
+        .map(Some)
+}
+
+fn go(a: &FitArgs) -> Result<Model> {
+    let kind = ModelKind::parse(&a.model)?;
+    let size = match a.size.as_str() {
+        "independent" => SizeMode::Independent,
+        "joint" => SizeMode::Joint,
+        s => return Err(Error::Param(format!("--size {s:?}: expected independent or joint"))),
+    };
+    let components = match (a.variance, a.components) {
+        (_, Some(m)) => Components::Count(m),
+        (Some(f), None) => Components::Variance(f),
+        (None, None) => Components::Variance(0.99),
+    };
+    let t = read_coeff_inputs(&a.inputs)?;
+    let d = crate::sh::n_coeffs(t.conventions.lmax);
+    let c = DMatrix::from_fn(t.values.len(), d, |j, i| t.values[j][i]);
+    let labels = labels_from(&a.clusters, &t.names)?;
+    let opts = FitOptions { kind, components, size, folds: a.folds, seed: a.seed };
+    let model = Model::fit(&c, &t.conventions, &opts, labels.as_deref())?;
+    let json = model.to_json()?;
+    crate::io::atomic::write_atomic(&a.output, |w| w.write_all(json.as_bytes()).map_err(|e| Error::io(&a.output, e)))?;
+    Ok(model)
+}
+
+/// Runs `shgrain model`; returns the exit code.
+pub fn run(a: ModelArgs) -> i32 {
+    match a.cmd {
+        ModelCmd::Fit(f) => match go(&f) {
+            Ok(m) => {
+                eprintln!(
+                    "shgrain model fit: {} model of {} grains, m = {} (CV {:.4}), {} cluster(s) -> {}",
+                    m.kind.name(),
+                    m.n_grains,
+                    m.components(),
+                    m.basis.cumulative_variance,
+                    m.clusters.len(),
+                    f.output.display()
+                );
+                0
+            }
+            Err(e) => {
+                eprintln!("shgrain model fit: {e}");
+                1
+            }
+        },
+    }
+}
