@@ -6,3 +6,4 @@
 mod common;
 mod core;
 mod io;
+mod gen;

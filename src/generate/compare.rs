@@ -100,10 +100,10 @@ pub fn mmd2(x: &[Vec<f64>], y: &[Vec<f64>], ell: f64) -> Result<f64> {
     let k = |a: &[f64], b: &[f64]| (g * super::sq_dist(a, b)).exp();
     let within = |s: &[Vec<f64>]| -> f64 {
         let n = s.len() as f64;
-        let t: f64 = (0..s.len()).into_par_iter().map(|i| (0..s.len()).filter(|&j| j != i).map(|j| k(&s[i], &s[j])).sum::<f64>()).sum();
+        let t: f64 = (0..s.len()).into_par_iter().map(|i| (0..s.len()).filter(|&j| j != i).map(|j| k(&s[i], &s[j])).sum::<f64>()).collect::<Vec<_>>().iter().sum();
         t / (n * (n - 1.0))
     };
-    let cross: f64 = (0..x.len()).into_par_iter().map(|i| y.iter().map(|b| k(&x[i], b)).sum::<f64>()).sum::<f64>() / (x.len() * y.len()) as f64;
+    let cross: f64 = (0..x.len()).into_par_iter().map(|i| y.iter().map(|b| k(&x[i], b)).sum::<f64>()).collect::<Vec<_>>().iter().sum::<f64>() / (x.len() * y.len()) as f64;
     Ok(within(x) + within(y) - 2.0 * cross)
 }
 

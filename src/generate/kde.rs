@@ -169,11 +169,12 @@ impl Kde {
         let cv = |h: f64| -> f64 {
             let c = -(dim as f64) * (h.ln() + 0.5 * LN_2PI) - log_sigma;
             let inv = -0.5 / (h * h);
-            let total: f64 = (0..n)
+            // collect, then sum in index order: the same bits on any thread count
+            let per: Vec<f64> = (0..n)
                 .into_par_iter()
                 .map(|t| log_sum_exp(d2[t].iter().map(|&d| d * inv)) - ntrain[fold[t]].ln() + c)
-                .sum();
-            total / n as f64
+                .collect();
+            per.iter().sum::<f64>() / n as f64
         };
         let mut trace = Vec::new();
         let grid: Vec<f64> = (-20..=8).map(|e| scott * 2f64.powf(e as f64 / 4.0)).collect();
