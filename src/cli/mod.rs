@@ -3,13 +3,21 @@
 
 use clap::{Parser, Subcommand};
 
+pub mod analyze;
 pub mod batch;
 pub mod compare;
 pub mod model;
 pub mod sample;
-mod coeff_csv;
+pub mod bench_read;
 pub mod manufacture;
+pub mod common;
+pub mod convert;
+pub mod demo;
+pub mod fit;
 pub mod quadrature;
+pub mod reconstruct;
+pub mod spectrum;
+pub mod triage;
 
 /// Spherical-harmonics models of grains: mesh in, SH out, statistics, virtual grains, DEM.
 #[derive(Parser, Debug)]
@@ -21,8 +29,23 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// The main job on built-in analytic grains: mesh, triage, fit, reconstruct, summarise.
+    Demo(demo::DemoArgs),
+    /// Meshes -> SH coefficients (CSV + conventions sidecar), with an optional frames table.
+    Fit(fit::FitArgs),
+    /// Coefficients (CSV or .anm) -> one mesh per grain.
+    Reconstruct(reconstruct::ReconstructArgs),
+    /// Energy per degree E(l) of each grain (table and SVG plot).
+    Spectrum(spectrum::SpectrumArgs),
+    /// .anm files <-> coefficient CSV.
+    Convert(convert::ConvertArgs),
+    /// Benchmark floor: read (and weld) mesh files as `fit` does, nothing else.
+    #[command(hide = true)]
+    BenchRead(bench_read::BenchReadArgs),
     /// The thesis's quadrature study (Figs 2.11-2.13): errors of ||Y||^2 on element meshes.
     Quadrature(quadrature::QuadratureArgs),
+    /// Mesh triage: topology counts, orientation, set-aside parts, usable/defective (thesis Table 2.1).
+    Triage(triage::TriageArgs),
     /// Manufactured grain populations of thesis Tables 4.1-4.2 (coefficients + true parameters).
     Manufacture(manufacture::ManufactureArgs),
     /// Generative models of a population (gaussian, nataf, kde, mkde): `model fit`.
@@ -31,16 +54,26 @@ enum Command {
     Sample(sample::SampleArgs),
     /// Compare virtual with real grains (descriptors, MMD, copy check, coverage, manifold).
     Compare(compare::CompareArgs),
+    /// Population statistics: PCA, clustering (Nc 1..8), normality and independence tests.
+    Analyze(analyze::AnalyzeArgs),
 }
 
 /// Runs the command line; returns the process exit code.
 pub fn main() -> i32 {
     let cli = Cli::parse();
     match cli.command {
+        Command::Demo(a) => demo::run(a),
+        Command::Fit(a) => fit::run(a),
+        Command::Reconstruct(a) => reconstruct::run(a),
+        Command::Spectrum(a) => spectrum::run(a),
+        Command::Convert(a) => convert::run(a),
+        Command::BenchRead(a) => bench_read::run(a),
         Command::Quadrature(a) => quadrature::run(a),
+        Command::Triage(a) => triage::run(a),
         Command::Manufacture(a) => manufacture::run(a),
         Command::Model(a) => model::run(a),
         Command::Sample(a) => sample::run(a),
         Command::Compare(a) => compare::run(a),
+        Command::Analyze(a) => analyze::run(a),
     }
 }

@@ -35,8 +35,9 @@ pub struct FitArgs {
     /// Keep exactly m principal components.
     #[arg(long)]
     pub components: Option<usize>,
-    /// Clusters: none, or a CSV with columns `name` and `cluster` (labels per grain, e.g. a
-    /// column of `shgrain analyze`'s clusters.csv renamed), given as `file:COLUMN`.
+    /// Clusters: `none`; `auto` (Gaussian mixture, Nc = 1..8 chosen by the silhouette, on the
+    /// model's m components); `N` (a Gaussian mixture with N components, n_init 10); or
+    /// `FILE:COLUMN` (labels per grain name, e.g. `analyze`'s clusters.csv:gmm).
     #[arg(long, default_value = "none")]
     pub clusters: String,
     /// Size ĉ0 independent of shape (H0, eq. 4.41) or modelled jointly.
@@ -53,12 +54,32 @@ pub struct FitArgs {
     pub output: PathBuf,
 }
 
+/// Labels from a Gaussian mixture on the first m PCA scores (`nc = None`: Nc by silhouette).
+fn gmm_labels(c: &DMatrix<f64>, components: Components, nc: Option<usize>, seed: u64) -> Result<Vec<usize>> {
+    let p = crate::generate::model::prepare(c)?;
+    let m = match components {
+        Components::Variance(f) => p.pca.components_for_variance(f)?,
+        Components::Count(m) => m.clamp(1, p.pca.dim()),
+    };
+    let z = p.pca.project(&p.rel, m)?;
+    match nc {
+        None => {
+            let o = crate::stats::selection::SelectionOptions { seed, ..Default::default() };
+            Ok(crate::stats::selection::select_clusters(&z, &o)?.gmm_labels)
+        }
+        Some(k) => {
+            let o = crate::stats::gmm::GmmOptions { seed, ..Default::default() };
+            crate::stats::gmm::gmm(&z, k, &o)?.predict(&z)
+        }
+    }
+}
+
 fn labels_from(spec: &str, names: &[String]) -> Result<Option<Vec<usize>>> {
     if spec == "none" {
         return Ok(None);
     }
     let (file, col) = spec.rsplit_once(':').ok_or_else(|| {
-        Error::Param(format!("--clusters {spec:?}: expected none or FILE:COLUMN (a CSV with a name column and a label column)"))
+        Error::Param(format!("--clusters {spec:?}: expected none, auto, N or FILE:COLUMN (a CSV with a name column and a label column)"))
     })?;
     let path = PathBuf::from(file);
     let mut rdr = csv::Reader::from_path(&path).map_err(|e| Error::Io(format!("{}: {e}", path.display())))?;
@@ -93,7 +114,17 @@ fn go(a: &FitArgs) -> Result<Model> {
     let t = read_coeff_inputs(&a.inputs)?;
     let d = crate::sh::n_coeffs(t.conventions.lmax);
     let c = DMatrix::from_fn(t.values.len(), d, |j, i| t.values[j][i]);
-    let labels = labels_from(&a.clusters, &t.names)?;
+    let labels = match a.clusters.as_str() {
+        "auto" => Some(gmm_labels(&c, components, None, a.seed)?),
+        s if s.parse::<usize>().is_ok() => {
+            let k: usize = s.parse().unwrap_or(1);
+            if k == 0 {
+                return Err(Error::Param("--clusters 0: expected none, auto, N ≥ 1 or FILE:COLUMN".into()));
+            }
+            Some(gmm_labels(&c, components, Some(k), a.seed)?)
+        }
+        s => labels_from(s, &t.names)?,
+    };
     let opts = FitOptions { kind, components, size, folds: a.folds, seed: a.seed };
     let model = Model::fit(&c, &t.conventions, &opts, labels.as_deref())?;
     let json = model.to_json()?;

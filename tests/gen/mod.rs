@@ -190,6 +190,19 @@ fn bad_input_gives_clear_errors() {
     let (code, err) = run(&["model", "fit", one.to_str().unwrap(), "-o", mj.to_str().unwrap()], &[]);
     assert_eq!(code, 1);
     assert!(err.contains("at least 2 grains"), "{err}");
+    // clusters: a Gaussian mixture with 2 components, and auto
+    for cl in ["2", "auto"] {
+        let (code, err) = run(&["model", "fit", csv.to_str().unwrap(), "--model", "gaussian", "--clusters", cl, "-o", mj.to_str().unwrap()], &[]);
+        assert_eq!(code, 0, "--clusters {cl}: {err}");
+        let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&mj).unwrap()).unwrap();
+        let w: f64 = m["clusters"].as_array().unwrap().iter().map(|c| c["weight"].as_f64().unwrap()).sum();
+        assert!((w - 1.0).abs() < 1e-12, "--clusters {cl}: weights sum to {w}");
+        if cl == "2" {
+            assert_eq!(m["clusters"].as_array().unwrap().len(), 2);
+        }
+    }
+    let (code, err) = run(&["model", "fit", csv.to_str().unwrap(), "--clusters", "0", "-o", mj.to_str().unwrap()], &[]);
+    assert_eq!(code, 1, "{err}");
     // a truncated model file
     let cut = tmp.path().join("cut.json");
     std::fs::write(&cut, &std::fs::read_to_string(&newer).unwrap()[..200]).unwrap();
