@@ -223,7 +223,7 @@ fn go(a: &CompareArgs) -> Result<Summary> {
     write_atomic(&rpath, |w| {
         let e = |x: std::io::Error| Error::io(&rpath, x);
         writeln!(w, "# shgrain compare\n\nreal: {} ({} grains), virtual: {} ({} grains, {} invalid)\n", a.real.display(), s.n_real, a.virtual_.display(), s.n_virtual, s.n_virtual_invalid).map_err(e)?;
-        writeln!(w, "| descriptor | KS | Wasserstein-1 |\n|---|---|---|").map_err(e)?;
+        writeln!(w, "| descriptor | KS | Wasserstein-1 | histogram |\n|---|---|---|---|").map_err(e)?;
         for (n, k, ws) in &rows {
             writeln!(w, "| {n} | {k:.4} | {ws:.4e} | ![]({}) |", format_args!("hist_{n}.svg")).map_err(e)?;
         }
