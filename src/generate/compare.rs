@@ -197,7 +197,7 @@ pub fn relative(rows: &[Vec<f64>]) -> Result<Vec<Vec<f64>>> {
             if let Some(i) = c.iter().position(|v| !v.is_finite()) {
                 return Err(Error::Numeric(format!("grain {j}: coefficient c{i} = {}", c[i])));
             }
-            if !(c[0] > 0.0) {
+            if c[0] <= 0.0 {
                 return Err(Error::Param(format!("grain {j}: c0 = {} must be positive", c[0])));
             }
             Ok(c[1..].iter().map(|v| v / c[0]).collect())
@@ -252,7 +252,7 @@ pub fn descriptor_plan(lmax: usize) -> Result<Transform> {
 pub fn descriptors(c: &[f64], plan: &Transform) -> Result<Descriptors> {
     let g = plan.grid();
     let dd = plan.synthesize_d2(c)?;
-    if let Some(k) = dd.r.iter().position(|&r| !(r > 0.0)) {
+    if let Some(k) = dd.r.iter().position(|&r| r.is_nan() || r <= 0.0) {
         return Err(Error::Numeric(format!("r = {} ≤ 0 at grid node {k}: not a star-shaped grain", dd.r[k])));
     }
     let dirs = g.directions();

@@ -471,7 +471,6 @@ impl Model {
             acc += c.weight / total;
             cum.push(acc);
         }
-        let m = self.components();
         let joint = self.size_mode == SizeMode::Joint;
         let out = (start..start + n)
             .into_par_iter()
@@ -496,9 +495,9 @@ impl Model {
                 let mut c = Vec::with_capacity(self.n_coeffs());
                 c.push(c0);
                 c.extend(self.basis.mean.iter().map(|mu| mu * c0));
-                for k in 0..m {
-                    let w = x[k] * c0;
-                    for (ci, q) in c[1..].iter_mut().zip(&self.basis.axes[k]) {
+                for (xk, axis) in x.iter().zip(&self.basis.axes) {
+                    let w = xk * c0;
+                    for (ci, q) in c[1..].iter_mut().zip(axis) {
                         *ci += w * q;
                     }
                 }
