@@ -16,6 +16,8 @@
 //! * [`reconstruct`]: coefficients → closed triangle mesh.
 //! * [`stats`]: population statistics: size/shape normalisation, PCA, clustering,
 //!   hypothesis tests, manufactured populations.
+//! * [`generate`]: generative models of populations (Gaussian, Nataf, KDE, manifold KDE),
+//!   sampling, and the comparison of virtual with real grains.
 //! * [`descriptors`]: shape descriptors of meshes and SH forms (chapter 3): volume, area,
 //!   inertia, equivalent ellipsoid, sphericity, convexity, curvatures, inscribed sphere, roundness.
 //! * [`io`]: the only code that reads or writes files (mesh formats: [`io::mesh`]).
@@ -31,6 +33,7 @@ pub mod descriptors;
 pub mod mesh;
 pub mod sh;
 pub mod stats;
+pub mod generate;
 
 pub use error::{Error, Result};
 pub use mesh::Mesh;

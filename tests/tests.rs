@@ -9,5 +9,6 @@ mod core;
 mod ffi;
 mod io;
 mod meshlab;
+mod gen;
 mod stats;
 mod desc;

@@ -5,6 +5,9 @@ use clap::{Parser, Subcommand};
 
 pub mod analyze;
 pub mod batch;
+pub mod compare;
+pub mod model;
+pub mod sample;
 pub mod bench_read;
 pub mod manufacture;
 pub mod common;
@@ -47,6 +50,12 @@ enum Command {
     Triage(triage::TriageArgs),
     /// Manufactured grain populations of thesis Tables 4.1-4.2 (coefficients + true parameters).
     Manufacture(manufacture::ManufactureArgs),
+    /// Generative models of a population (gaussian, nataf, kde, mkde): `model fit`.
+    Model(model::ModelArgs),
+    /// Draw virtual grains from a model file.
+    Sample(sample::SampleArgs),
+    /// Compare virtual with real grains (descriptors, MMD, copy check, coverage, manifold).
+    Compare(compare::CompareArgs),
     /// Population statistics: PCA, clustering (Nc 1..8), normality and independence tests.
     Analyze(analyze::AnalyzeArgs),
     /// Shape descriptors (thesis ch. 3) of meshes or SH forms, one CSV row per grain.
@@ -68,6 +77,9 @@ pub fn main() -> i32 {
         Command::Quadrature(a) => quadrature::run(a),
         Command::Triage(a) => triage::run(a),
         Command::Manufacture(a) => manufacture::run(a),
+        Command::Model(a) => model::run(a),
+        Command::Sample(a) => sample::run(a),
+        Command::Compare(a) => compare::run(a),
         Command::Analyze(a) => analyze::run(a),
         Command::Describe(a) => describe::run(a),
         Command::Convergence(a) => convergence::run(a),
