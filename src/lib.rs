@@ -13,6 +13,9 @@
 //! * [`raycast`]: the radial function r(θ, φ) of a mesh by ray casting from the centroid.
 //! * [`fit`]: mesh → principal frame → r(θ, φ) → coefficients.
 //! * [`reconstruct`]: coefficients → closed triangle mesh.
+//! * [`clump`]: sphere clumps of grains (greedy inscribed spheres on an exact distance
+//!   transform) and the exact-to-quadrature mass properties of unions of balls.
+//! * [`dem`]: DEM input files (LIGGGHTS, YADE, LAMMPS, PFC, MercuryDPM) over `impl Write`.
 //! * [`io`]: the only code that reads or writes files.
 //!
 //! ## Rules
@@ -23,6 +26,8 @@
 pub mod error;
 pub mod mesh;
 pub mod sh;
+pub mod clump;
+pub mod dem;
 
 pub use error::{Error, Result};
 pub use mesh::Mesh;

@@ -1,0 +1,485 @@
+//! Greedy clump generation on a voxelised grain (see the [module docs](super)).
+
+use super::edt::squared_edt;
+use super::quality::{assess, Quality};
+use super::solid::{check_closed, surface_samples, voxelize, SurfaceDistance, VoxelGrid};
+use super::union::{norm, sub, union_properties, UnionOptions, UnionProperties};
+use super::Sphere;
+use crate::error::{Error, Result};
+use crate::mesh::mass::mass_properties;
+use crate::Mesh;
+use nalgebra::{Matrix3, SymmetricEigen};
+
+/// How the next sphere's centre is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// The deepest point of the not-yet-covered region (CLUMP's Euclidean idea).
+    Edt,
+    /// The candidate whose inscribed sphere covers the most uncovered volume.
+    Coverage,
+}
+
+/// When to stop adding spheres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Target {
+    /// At most this many spheres (fewer only when the voxelised interior is covered sooner).
+    Spheres(usize),
+    /// Until `|V_clump − V_grain| / V_grain ≤ E` (accurate union volume).
+    MaxVolumeError(f64),
+    /// Until the mean surface deviation `/ R_eq ≤ E`.
+    MaxSurfaceError(f64),
+}
+
+/// Options of [`clump_mesh`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClumpOptions {
+    /// Centre selection rule.
+    pub method: Method,
+    /// Stop rule.
+    pub target: Target,
+    /// No sphere smaller than this (length units; 0 = none).
+    pub min_radius: f64,
+    /// All spheres of one radius (the largest that meets the target, or that covers the
+    /// most volume for a sphere count; never below `min_radius`).
+    pub equal_radius: bool,
+    /// Voxels along the grain's longest side (default 48).
+    pub voxels: usize,
+    /// Largest number of spheres an error target may use (default 1000).
+    pub max_spheres: usize,
+}
+
+impl Default for ClumpOptions {
+    fn default() -> Self {
+        ClumpOptions { method: Method::Coverage, target: Target::Spheres(20), min_radius: 0.0, equal_radius: false, voxels: 48, max_spheres: 1000 }
+    }
+}
+
+/// A clump in the grain's principal frame with its centre of mass at the origin.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Clump {
+    /// The spheres (principal frame of the grain, shifted so the clump's centre of mass is
+    /// the origin).
+    pub spheres: Vec<Sphere>,
+    /// Mass properties of the union (density 1), centroid at the origin.
+    pub props: UnionProperties,
+    /// The quality row (measured before the shift, against the grain).
+    pub quality: Quality,
+    /// The rotation from world to the principal frame (rows = axes) and the grain centroid.
+    pub frame: ([[f64; 3]; 3], [f64; 3]),
+}
+
+/// Principal frame of a closed mesh: `(centroid, rotation rows = axes, moments descending)`.
+/// Kept private and minimal: the crate's `frame::principal_frame` replaces it once merged.
+fn principal_axes(mesh: &Mesh) -> ([f64; 3], [[f64; 3]; 3]) {
+    let mp = mass_properties(mesh);
+    let m = Matrix3::from_fn(|a, b| mp.inertia[a][b]);
+    let e = SymmetricEigen::new(m);
+    let mut idx = [0usize, 1, 2];
+    idx.sort_by(|&a, &b| e.eigenvalues[b].partial_cmp(&e.eigenvalues[a]).unwrap_or(std::cmp::Ordering::Equal));
+    let mut r = [[0.0; 3]; 3];
+    for (row, &k) in idx.iter().enumerate() {
+        let v = e.eigenvectors.column(k);
+        r[row] = [v[0], v[1], v[2]];
+    }
+    let det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1]) - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0])
+        + r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]);
+    if det < 0.0 {
+        r[2] = [-r[2][0], -r[2][1], -r[2][2]];
+    }
+    (mp.centroid, r)
+}
+
+/// Builds a clump of a closed, outward-oriented grain mesh (an inside-out closed mesh is
+/// flipped first).
+///
+/// # Errors
+/// * [`Error::Mesh`]: the mesh is not closed or has no volume;
+/// * [`Error::Param`]: `Spheres(0)`, a non-positive or non-finite error target or radius,
+///   a grain thinner than `min_radius` (its largest inscribed sphere is smaller), or a
+///   target that cannot be met (with the best value reached and the sphere count).
+pub fn clump_mesh(mesh: &Mesh, opts: &ClumpOptions) -> Result<Clump> {
+    match opts.target {
+        Target::Spheres(0) => return Err(Error::Param("--spheres N: N = 0; a clump needs at least one sphere".into())),
+        Target::MaxVolumeError(e) | Target::MaxSurfaceError(e) if !(e.is_finite() && e > 0.0) => {
+            return Err(Error::Param(format!("error target {e} must be positive and finite")))
+        }
+        _ => {}
+    }
+    if !(opts.min_radius.is_finite() && opts.min_radius >= 0.0) {
+        return Err(Error::Param(format!("--min-radius {} must be ≥ 0 and finite", opts.min_radius)));
+    }
+    check_closed(mesh)?;
+    let mut m = mesh.clone();
+    let v0 = mass_properties(&m).volume;
+    if !(v0.abs() > 0.0) || !v0.is_finite() {
+        return Err(Error::Mesh(format!("mesh encloses no volume ({v0})")));
+    }
+    if v0 < 0.0 {
+        m.flip();
+    }
+    let (centroid, rot) = principal_axes(&m);
+    let t = [
+        -(rot[0][0] * centroid[0] + rot[0][1] * centroid[1] + rot[0][2] * centroid[2]),
+        -(rot[1][0] * centroid[0] + rot[1][1] * centroid[1] + rot[1][2] * centroid[2]),
+        -(rot[2][0] * centroid[0] + rot[2][1] * centroid[1] + rot[2][2] * centroid[2]),
+    ];
+    m.transform(&rot, t);
+    let gp = mass_properties(&m);
+    let grid = voxelize(&m, opts.voxels.max(8))?;
+    let sd = SurfaceDistance::new(&m);
+    let (samples, weights) = surface_samples(&m);
+    let req = (3.0 * gp.volume / (4.0 * std::f64::consts::PI)).cbrt();
+    let mut g = Greedy::new(&grid, &sd, &samples, &weights, gp.volume, req, opts)?;
+    let spheres = g.run()?;
+    let union = union_properties(&spheres, &UnionOptions::default())?;
+    let quality = assess(&spheres, &union, gp.volume, gp.centroid, &gp.inertia, &samples, &weights);
+    let c = union.centroid;
+    let shifted: Vec<Sphere> = spheres.iter().map(|s| Sphere { c: sub(s.c, c), r: s.r }).collect();
+    let props = UnionProperties { centroid: [0.0; 3], ..union };
+    Ok(Clump { spheres: shifted, props, quality, frame: (rot, centroid) })
+}
+
+/// State of one greedy run.
+struct Greedy<'a> {
+    grid: &'a VoxelGrid,
+    sd: &'a SurfaceDistance<'a>,
+    samples: &'a [[f64; 3]],
+    weights: &'a [f64],
+    volume: f64,
+    req: f64,
+    opts: ClumpOptions,
+    /// Depth of each inside voxel centre (voxel EDT, length units, −h/2 for the surface
+    /// lying between voxel centres).
+    depth: Vec<f64>,
+    n_inside: usize,
+    /// Largest exact inscribed radius found.
+    r_big: f64,
+}
+
+/// Result of one greedy pass.
+struct Pass {
+    spheres: Vec<Sphere>,
+    uncovered_fraction: f64,
+    met: bool,
+    best: f64,
+}
+
+impl<'a> Greedy<'a> {
+    fn new(
+        grid: &'a VoxelGrid,
+        sd: &'a SurfaceDistance<'a>,
+        samples: &'a [[f64; 3]],
+        weights: &'a [f64],
+        volume: f64,
+        req: f64,
+        opts: &ClumpOptions,
+    ) -> Result<Self> {
+        let outside: Vec<bool> = grid.inside.iter().map(|&b| !b).collect();
+        let sq = squared_edt(&outside, grid.dims);
+        let h = grid.h;
+        let depth: Vec<f64> = sq.iter().zip(&grid.inside).map(|(&d, &ins)| if ins { (d.sqrt() - 0.5) * h } else { 0.0 }).collect();
+        let n_inside = grid.inside.iter().filter(|&&b| b).count();
+        if n_inside == 0 {
+            return Err(Error::Mesh(format!("no voxel centre lies inside the grain at {} voxels along its longest side (grain too thin)", opts.voxels)));
+        }
+        // exact largest inscribed radius near the deepest voxels
+        let mut order: Vec<usize> = (0..depth.len()).filter(|&i| grid.inside[i]).collect();
+        order.sort_by(|&a, &b| depth[b].partial_cmp(&depth[a]).unwrap_or(std::cmp::Ordering::Equal).then(a.cmp(&b)));
+        let r_big = order.iter().take(16).map(|&i| sd.distance(grid.center(i))).fold(0.0, f64::max);
+        if r_big < opts.min_radius {
+            return Err(Error::Param(format!(
+                "grain is thinner than --min-radius {}: its largest inscribed sphere has radius {:.6}",
+                opts.min_radius, r_big
+            )));
+        }
+        Ok(Greedy { grid, sd, samples, weights, volume, req, opts: *opts, depth, n_inside, r_big })
+    }
+
+    fn run(&mut self) -> Result<Vec<Sphere>> {
+        if !self.opts.equal_radius {
+            let p = self.pass(None)?;
+            return self.finish(p);
+        }
+        // equal radius: scan radii from the largest inscribed one downwards
+        let floor = self.opts.min_radius.max(1.5 * self.grid.h).min(self.r_big);
+        let mut radii: Vec<f64> = [1.0, 0.85, 0.7, 0.6, 0.5, 0.42, 0.35, 0.3, 0.25, 0.2, 0.16, 0.13, 0.1]
+            .iter()
+            .map(|f| f * self.r_big)
+            .filter(|&r| r >= floor)
+            .collect();
+        if radii.last().is_none_or(|&r| r > floor) {
+            radii.push(floor);
+        }
+        let mut best: Option<Pass> = None;
+        for &r in &radii {
+            let p = self.pass(Some(r))?;
+            match self.opts.target {
+                Target::Spheres(_) => {
+                    if best.as_ref().is_none_or(|b| p.uncovered_fraction < b.uncovered_fraction) {
+                        best = Some(p);
+                    }
+                }
+                _ => {
+                    if p.met {
+                        return Ok(p.spheres);
+                    }
+                    if best.as_ref().is_none_or(|b| p.best < b.best) {
+                        best = Some(p);
+                    }
+                }
+            }
+        }
+        match best {
+            Some(p) => self.finish(p),
+            None => Err(Error::Param("no equal radius fits the grain".into())),
+        }
+    }
+
+    fn finish(&self, p: Pass) -> Result<Vec<Sphere>> {
+        if p.spheres.is_empty() {
+            return Err(Error::Param(format!("no sphere of radius ≥ {} fits inside the grain", self.opts.min_radius)));
+        }
+        match self.opts.target {
+            Target::Spheres(_) => Ok(p.spheres),
+            Target::MaxVolumeError(e) | Target::MaxSurfaceError(e) if !p.met => {
+                let what = if matches!(self.opts.target, Target::MaxVolumeError(_)) { "--max-volume-error" } else { "--max-surface-error" };
+                Err(Error::Param(format!(
+                    "impossible target {what} {e}: the best reached is {:.5} with {} spheres (min radius {}, at most {} spheres, {} voxels)",
+                    p.best,
+                    p.spheres.len(),
+                    self.opts.min_radius,
+                    self.opts.max_spheres,
+                    self.opts.voxels
+                )))
+            }
+            _ => Ok(p.spheres),
+        }
+    }
+
+    /// Moves a centre by at most one voxel to where the inscribed sphere is largest
+    /// (compass search on the exact distance, steps h/2 down to h/256); returns the centre
+    /// and its exact distance to the surface. Equal-radius clumps keep the voxel centre.
+    fn refine(&self, c0: [f64; 3], keep: bool) -> ([f64; 3], f64) {
+        let mut c = c0;
+        let mut d = self.sd.distance(c);
+        if keep {
+            return (c, d);
+        }
+        let h = self.grid.h;
+        let mut step = 0.5 * h;
+        while step > h / 256.0 {
+            let mut moved = false;
+            for k in 0..3 {
+                for s in [-1.0, 1.0] {
+                    let mut q = c;
+                    q[k] += s * step;
+                    if (q[k] - c0[k]).abs() > h {
+                        continue;
+                    }
+                    let dq = self.sd.distance(q);
+                    if dq > d {
+                        c = q;
+                        d = dq;
+                        moved = true;
+                    }
+                }
+            }
+            if !moved {
+                step *= 0.5;
+            }
+        }
+        (c, d)
+    }
+
+    /// One greedy pass; `fixed` = the one radius of an equal-radius clump.
+    fn pass(&self, fixed: Option<f64>) -> Result<Pass> {
+        let grid = self.grid;
+        let h = grid.h;
+        let [nx, ny, nz] = grid.dims;
+        let cap = match self.opts.target {
+            Target::Spheres(n) => n,
+            _ => self.opts.max_spheres,
+        };
+        let rmin = fixed.unwrap_or(self.opts.min_radius);
+        let mut covered = vec![false; grid.inside.len()];
+        let mut rejected = vec![false; grid.inside.len()];
+        let mut n_cov = 0usize;
+        let mut dev: Vec<f64> = vec![f64::INFINITY; self.samples.len()];
+        let mut spheres: Vec<Sphere> = Vec::new();
+        let mut best = f64::INFINITY;
+        let mut met = false;
+        while spheres.len() < cap {
+            let uncovered: Vec<bool> = (0..covered.len()).map(|i| grid.inside[i] && !covered[i]).collect();
+            if n_cov >= self.n_inside {
+                break;
+            }
+            let not_u: Vec<bool> = uncovered.iter().map(|&u| !u).collect();
+            let eu = squared_edt(&not_u, grid.dims);
+            // candidate centres: uncovered, not rejected, deep enough for the radius floor
+            let ok = |i: usize| uncovered[i] && !rejected[i] && self.depth[i] + 0.9 * h >= rmin;
+            let pick = match self.opts.method {
+                Method::Edt => (0..eu.len())
+                    .filter(|&i| ok(i))
+                    .max_by(|&a, &b| eu[a].partial_cmp(&eu[b]).unwrap_or(std::cmp::Ordering::Equal).then(b.cmp(&a))),
+                Method::Coverage => {
+                    let mut cands: Vec<usize> = Vec::new();
+                    let k = 24;
+                    let mut by_eu: Vec<usize> = (0..eu.len()).filter(|&i| ok(i)).collect();
+                    let mut by_d = by_eu.clone();
+                    by_eu.sort_by(|&a, &b| eu[b].partial_cmp(&eu[a]).unwrap_or(std::cmp::Ordering::Equal).then(a.cmp(&b)));
+                    by_d.sort_by(|&a, &b| {
+                        self.depth[b].partial_cmp(&self.depth[a]).unwrap_or(std::cmp::Ordering::Equal).then(a.cmp(&b))
+                    });
+                    cands.extend(by_eu.iter().take(k));
+                    cands.extend(by_d.iter().take(k));
+                    // and a spread: every voxel-depth decile of the uncovered region
+                    let step = (by_d.len() / k).max(1);
+                    cands.extend(by_d.iter().step_by(step).take(k));
+                    cands.sort_unstable();
+                    cands.dedup();
+                    let mut best_c: Option<(usize, usize)> = None;
+                    for &c in &cands {
+                        let r = fixed.unwrap_or(self.depth[c] + 0.5 * h);
+                        let n = count_ball(grid, &uncovered, c, r);
+                        if best_c.is_none_or(|(_, bn)| n > bn) {
+                            best_c = Some((c, n));
+                        }
+                    }
+                    best_c.map(|(c, _)| c)
+                }
+            };
+            let Some(ci) = pick else { break };
+            let (c, exact) = self.refine(grid.center(ci), fixed.is_some());
+            let r = match fixed {
+                Some(rf) if exact + 1e-12 * rf < rf => {
+                    rejected[ci] = true;
+                    continue;
+                }
+                Some(rf) => rf,
+                None if exact < rmin || exact <= 0.0 => {
+                    rejected[ci] = true;
+                    continue;
+                }
+                None => exact,
+            };
+            let s = Sphere { c, r };
+            spheres.push(s);
+            // cover voxels of the ball (and the centre voxel, so that progress is certain)
+            let lo = [0, 1, 2].map(|k| (((c[k] - r - grid.origin[k]) / h).floor().max(0.0)) as usize);
+            let hi = [0, 1, 2].map(|k| (((c[k] + r - grid.origin[k]) / h).ceil().max(0.0)) as usize);
+            for i in lo[0]..=hi[0].min(nx - 1) {
+                for j in lo[1]..=hi[1].min(ny - 1) {
+                    for kk in lo[2]..=hi[2].min(nz - 1) {
+                        let id = (i * ny + j) * nz + kk;
+                        if grid.inside[id] && !covered[id] && norm(sub(grid.center(id), c)) <= r {
+                            covered[id] = true;
+                            n_cov += 1;
+                        }
+                    }
+                }
+            }
+            if grid.inside[ci] && !covered[ci] {
+                covered[ci] = true;
+                n_cov += 1;
+            }
+            for (d, p) in dev.iter_mut().zip(self.samples) {
+                *d = d.min((norm(sub(*p, c)) - r).max(0.0));
+            }
+            // stop rules
+            match self.opts.target {
+                Target::Spheres(_) => {}
+                Target::MaxVolumeError(e) => {
+                    let proxy = 1.0 - n_cov as f64 / self.n_inside as f64;
+                    if proxy <= e {
+                        let u = union_properties(&spheres, &UnionOptions { rel_tol: 1e-5, ..UnionOptions::default() })?;
+                        let err = ((u.volume - self.volume) / self.volume).abs();
+                        best = best.min(err);
+                        if err <= e {
+                            met = true;
+                            break;
+                        }
+                    } else {
+                        best = best.min(proxy);
+                    }
+                }
+                Target::MaxSurfaceError(e) => {
+                    let (mut sw, mut swd) = (0.0, 0.0);
+                    for (d, w) in dev.iter().zip(self.weights) {
+                        sw += w;
+                        swd += w * d;
+                    }
+                    let mean = swd / sw / self.req;
+                    best = best.min(mean);
+                    if mean <= e {
+                        met = true;
+                        break;
+                    }
+                }
+            }
+        }
+        Ok(Pass { spheres, uncovered_fraction: 1.0 - n_cov as f64 / self.n_inside as f64, met, best })
+    }
+}
+
+/// Number of `mask` voxels whose centre lies in the ball of radius `r` about voxel `ci`.
+fn count_ball(grid: &VoxelGrid, mask: &[bool], ci: usize, r: f64) -> usize {
+    let [nx, ny, nz] = grid.dims;
+    let k0 = ci % nz;
+    let j0 = (ci / nz) % ny;
+    let i0 = ci / (ny * nz);
+    let rv = r / grid.h;
+    let m = rv.floor() as i64;
+    let r2 = rv * rv;
+    let mut n = 0;
+    for di in -m..=m {
+        let i = i0 as i64 + di;
+        if i < 0 || i >= nx as i64 {
+            continue;
+        }
+        let rem = r2 - (di * di) as f64;
+        let mj = rem.max(0.0).sqrt().floor() as i64;
+        for dj in -mj..=mj {
+            let j = j0 as i64 + dj;
+            if j < 0 || j >= ny as i64 {
+                continue;
+            }
+            let rem2 = rem - (dj * dj) as f64;
+            let mk = rem2.max(0.0).sqrt().floor() as i64;
+            let kl = (k0 as i64 - mk).max(0) as usize;
+            let kh = ((k0 as i64 + mk) as usize).min(nz - 1);
+            let base = (i as usize * ny + j as usize) * nz;
+            n += mask[base + kl..=base + kh].iter().filter(|&&b| b).count();
+        }
+    }
+    n
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::sphere::geodesic_sphere;
+
+    #[test]
+    fn one_sphere_gives_one_sphere_of_the_same_radius() {
+        let mut m = geodesic_sphere(24);
+        m.transform(&[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [0.3, -1.0, 2.0]);
+        for method in [Method::Edt, Method::Coverage] {
+            let c = clump_mesh(&m, &ClumpOptions { method, target: Target::Spheres(1), ..Default::default() }).unwrap();
+            assert_eq!(c.spheres.len(), 1);
+            // the inscribed radius of the icosphere is within cos(half edge angle) of 1
+            assert!((c.spheres[0].r - 1.0).abs() < 2e-3, "{:?}", c.spheres[0]);
+            assert!(norm(c.spheres[0].c) < 1e-12);
+        }
+    }
+
+    #[test]
+    fn n_zero_and_bad_targets_are_errors() {
+        let m = geodesic_sphere(4);
+        for t in [Target::Spheres(0), Target::MaxVolumeError(0.0), Target::MaxSurfaceError(f64::NAN)] {
+            let e = clump_mesh(&m, &ClumpOptions { target: t, ..Default::default() }).unwrap_err();
+            assert!(matches!(e, Error::Param(_)), "{e}");
+        }
+        let e = clump_mesh(&m, &ClumpOptions { min_radius: 2.0, ..Default::default() }).unwrap_err();
+        assert!(e.to_string().contains("thinner"), "{e}");
+    }
+}

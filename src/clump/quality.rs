@@ -1,0 +1,113 @@
+//! How faithful a clump is to its grain: one row of `quality.csv`.
+//!
+//! All lengths are made relative to the grain's equivalent-sphere radius
+//! `R_eq = (3V/4π)^{1/3}`; volumes and inertias relative to the grain's own.
+
+use super::union::{norm, sub, UnionProperties};
+use super::Sphere;
+use nalgebra::{Matrix3, SymmetricEigen};
+
+/// Quality of one clump against its grain (the columns of `quality.csv`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Quality {
+    /// Number of spheres.
+    pub n_spheres: usize,
+    /// Smallest radius.
+    pub r_min: f64,
+    /// Largest radius.
+    pub r_max: f64,
+    /// Volume of the union of the spheres (length³).
+    pub volume: f64,
+    /// `(V_clump − V_grain) / V_grain` (signed; negative when the clump is smaller).
+    pub volume_error: f64,
+    /// Distance between the clump's and the grain's centres of mass, `/ R_eq`.
+    pub com_offset: f64,
+    /// Largest relative error of the three principal inertias (sorted descending, each
+    /// about its own centre of mass): `max_k |I_k,clump − I_k,grain| / I_k,grain`.
+    pub inertia_error: f64,
+    /// Area-weighted mean distance from the grain surface to the clump surface, `/ R_eq`.
+    pub surface_mean: f64,
+    /// Largest distance from the grain surface (face centroids and vertices) to the clump
+    /// surface, `/ R_eq`.
+    pub surface_max: f64,
+    /// Relative error bound of `volume` (see [`super::union`]).
+    pub volume_error_bound: f64,
+}
+
+/// Principal moments (descending) of a symmetric inertia tensor.
+pub fn principal_moments(i: &[[f64; 3]; 3]) -> [f64; 3] {
+    let m = Matrix3::from_fn(|a, b| i[a][b]);
+    let e = SymmetricEigen::new(m);
+    let mut v = [e.eigenvalues[0], e.eigenvalues[1], e.eigenvalues[2]];
+    v.sort_by(|a, b| b.partial_cmp(a).unwrap_or(std::cmp::Ordering::Equal));
+    v
+}
+
+/// Distance from a point on or outside every sphere to the union's surface:
+/// `min_i (|p − c_i| − r_i)`, exact when the point is outside the union (a surface point
+/// of the grain is never inside an inscribed sphere); clamped at 0 for points inside.
+pub fn distance_to_union(p: [f64; 3], spheres: &[Sphere]) -> f64 {
+    spheres.iter().map(|s| norm(sub(p, s.c)) - s.r).fold(f64::INFINITY, f64::min).max(0.0)
+}
+
+/// Surface deviations `(mean, max)` (absolute, length units) of sample points with weights
+/// (weight 0 = counts for the maximum only).
+pub fn surface_deviation(samples: &[[f64; 3]], weights: &[f64], spheres: &[Sphere]) -> (f64, f64) {
+    let (mut sw, mut swd, mut mx) = (0.0, 0.0, 0.0f64);
+    for (p, &w) in samples.iter().zip(weights) {
+        let d = distance_to_union(*p, spheres);
+        sw += w;
+        swd += w * d;
+        mx = mx.max(d);
+    }
+    (if sw > 0.0 { swd / sw } else { 0.0 }, mx)
+}
+
+/// The quality row of a clump (`spheres` in the grain's frame, before re-centring) given the
+/// grain's volume, centroid and inertia (density 1) and its surface samples.
+pub fn assess(
+    spheres: &[Sphere],
+    union: &UnionProperties,
+    grain_volume: f64,
+    grain_centroid: [f64; 3],
+    grain_inertia: &[[f64; 3]; 3],
+    samples: &[[f64; 3]],
+    weights: &[f64],
+) -> Quality {
+    let req = (3.0 * grain_volume / (4.0 * std::f64::consts::PI)).cbrt();
+    let ig = principal_moments(grain_inertia);
+    let iu = principal_moments(&union.inertia);
+    let inertia_error = (0..3).map(|k| ((iu[k] - ig[k]) / ig[k]).abs()).fold(0.0, f64::max);
+    let (smean, smax) = surface_deviation(samples, weights, spheres);
+    Quality {
+        n_spheres: spheres.len(),
+        r_min: spheres.iter().map(|s| s.r).fold(f64::INFINITY, f64::min),
+        r_max: spheres.iter().map(|s| s.r).fold(0.0, f64::max),
+        volume: union.volume,
+        volume_error: (union.volume - grain_volume) / grain_volume,
+        com_offset: norm(sub(union.centroid, grain_centroid)) / req,
+        inertia_error,
+        surface_mean: smean / req,
+        surface_max: smax / req,
+        volume_error_bound: union.error_estimate,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn distance_outside_two_spheres() {
+        let s = [Sphere { c: [0.0; 3], r: 1.0 }, Sphere { c: [3.0, 0.0, 0.0], r: 0.5 }];
+        assert!((distance_to_union([1.5, 0.0, 0.0], &s) - 0.5).abs() < 1e-15);
+        assert!((distance_to_union([3.0, 2.0, 0.0], &s) - 1.5).abs() < 1e-15);
+        assert_eq!(distance_to_union([0.1, 0.0, 0.0], &s), 0.0);
+    }
+
+    #[test]
+    fn moments_sorted_descending() {
+        let m = principal_moments(&[[1.0, 0.0, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, 2.0]]);
+        assert_eq!(m, [3.0, 2.0, 1.0]);
+    }
+}
