@@ -4,6 +4,8 @@
 use clap::{Parser, Subcommand};
 
 pub mod batch;
+pub mod clump;
+pub mod export_dem;
 pub mod quadrature;
 
 /// Spherical-harmonics models of grains: mesh in, SH out, statistics, virtual grains, DEM.
@@ -18,6 +20,10 @@ pub struct Cli {
 enum Command {
     /// The thesis's quadrature study (Figs 2.11-2.13): errors of ||Y||^2 on element meshes.
     Quadrature(quadrature::QuadratureArgs),
+    /// Sphere clumps of grains (meshes or SH coefficients), with a quality table.
+    Clump(clump::ClumpArgs),
+    /// DEM templates and a ready-to-run settling script (LIGGGHTS, YADE, LAMMPS, PFC, MercuryDPM).
+    ExportDem(export_dem::ExportDemArgs),
 }
 
 /// Runs the command line; returns the process exit code.
@@ -25,5 +31,7 @@ pub fn main() -> i32 {
     let cli = Cli::parse();
     match cli.command {
         Command::Quadrature(a) => quadrature::run(a),
+        Command::Clump(a) => clump::run(a),
+        Command::ExportDem(a) => export_dem::run(a),
     }
 }

@@ -8,7 +8,6 @@ use super::Sphere;
 use crate::error::{Error, Result};
 use crate::mesh::mass::mass_properties;
 use crate::Mesh;
-use nalgebra::{Matrix3, SymmetricEigen};
 
 /// How the next sphere's centre is chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -66,27 +65,45 @@ pub struct Clump {
     pub quality: Quality,
     /// The rotation from world to the principal frame (rows = axes) and the grain centroid.
     pub frame: ([[f64; 3]; 3], [f64; 3]),
+    /// The clump's centre of mass in the grain's principal frame (subtracted from the spheres).
+    pub shift: [f64; 3],
 }
 
-/// Principal frame of a closed mesh: `(centroid, rotation rows = axes, moments descending)`.
-/// Kept private and minimal: the crate's `frame::principal_frame` replaces it once merged.
-fn principal_axes(mesh: &Mesh) -> ([f64; 3], [[f64; 3]; 3]) {
-    let mp = mass_properties(mesh);
-    let m = Matrix3::from_fn(|a, b| mp.inertia[a][b]);
-    let e = SymmetricEigen::new(m);
-    let mut idx = [0usize, 1, 2];
-    idx.sort_by(|&a, &b| e.eigenvalues[b].partial_cmp(&e.eigenvalues[a]).unwrap_or(std::cmp::Ordering::Equal));
-    let mut r = [[0.0; 3]; 3];
-    for (row, &k) in idx.iter().enumerate() {
-        let v = e.eigenvectors.column(k);
-        r[row] = [v[0], v[1], v[2]];
+impl Clump {
+    /// The spheres in the input mesh's coordinates: `Rᵀ·(c + shift) + centroid`.
+    pub fn spheres_in_input_frame(&self) -> Vec<Sphere> {
+        let (r, g) = self.frame;
+        self.spheres
+            .iter()
+            .map(|s| {
+                let q = [s.c[0] + self.shift[0], s.c[1] + self.shift[1], s.c[2] + self.shift[2]];
+                let c = [0, 1, 2].map(|i| g[i] + r[0][i] * q[0] + r[1][i] * q[1] + r[2][i] * q[2]);
+                Sphere { c, r: s.r }
+            })
+            .collect()
     }
-    let det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1]) - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0])
-        + r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]);
-    if det < 0.0 {
-        r[2] = [-r[2][0], -r[2][1], -r[2][2]];
+}
+
+/// Checks the options that do not depend on the grain.
+///
+/// # Errors
+/// [`Error::Param`] for `Spheres(0)`, a non-positive or non-finite error target, or a
+/// negative or non-finite `min_radius`.
+pub fn check_options(opts: &ClumpOptions) -> Result<()> {
+    match opts.target {
+        Target::Spheres(0) => return Err(Error::Param("--spheres N: N = 0; a clump needs at least one sphere".into())),
+        Target::MaxVolumeError(e) | Target::MaxSurfaceError(e) if !(e.is_finite() && e > 0.0) => {
+            return Err(Error::Param(format!("error target {e} must be positive and finite")))
+        }
+        _ => {}
     }
-    (mp.centroid, r)
+    if !(opts.min_radius.is_finite() && opts.min_radius >= 0.0) {
+        return Err(Error::Param(format!("--min-radius {} must be ≥ 0 and finite", opts.min_radius)));
+    }
+    if opts.voxels < 8 || opts.voxels > 1024 {
+        return Err(Error::Param(format!("--voxels {} must be in 8..=1024", opts.voxels)));
+    }
+    Ok(())
 }
 
 /// Builds a clump of a closed, outward-oriented grain mesh (an inside-out closed mesh is
@@ -98,16 +115,7 @@ fn principal_axes(mesh: &Mesh) -> ([f64; 3], [[f64; 3]; 3]) {
 ///   a grain thinner than `min_radius` (its largest inscribed sphere is smaller), or a
 ///   target that cannot be met (with the best value reached and the sphere count).
 pub fn clump_mesh(mesh: &Mesh, opts: &ClumpOptions) -> Result<Clump> {
-    match opts.target {
-        Target::Spheres(0) => return Err(Error::Param("--spheres N: N = 0; a clump needs at least one sphere".into())),
-        Target::MaxVolumeError(e) | Target::MaxSurfaceError(e) if !(e.is_finite() && e > 0.0) => {
-            return Err(Error::Param(format!("error target {e} must be positive and finite")))
-        }
-        _ => {}
-    }
-    if !(opts.min_radius.is_finite() && opts.min_radius >= 0.0) {
-        return Err(Error::Param(format!("--min-radius {} must be ≥ 0 and finite", opts.min_radius)));
-    }
+    check_options(opts)?;
     check_closed(mesh)?;
     let mut m = mesh.clone();
     let v0 = mass_properties(&m).volume;
@@ -117,15 +125,11 @@ pub fn clump_mesh(mesh: &Mesh, opts: &ClumpOptions) -> Result<Clump> {
     if v0 < 0.0 {
         m.flip();
     }
-    let (centroid, rot) = principal_axes(&m);
-    let t = [
-        -(rot[0][0] * centroid[0] + rot[0][1] * centroid[1] + rot[0][2] * centroid[2]),
-        -(rot[1][0] * centroid[0] + rot[1][1] * centroid[1] + rot[1][2] * centroid[2]),
-        -(rot[2][0] * centroid[0] + rot[2][1] * centroid[1] + rot[2][2] * centroid[2]),
-    ];
-    m.transform(&rot, t);
+    let frame = crate::frame::principal_frame(&m)?;
+    let (centroid, rot) = (frame.centroid, frame.rotation);
+    let m = frame.apply(&m);
     let gp = mass_properties(&m);
-    let grid = voxelize(&m, opts.voxels.max(8))?;
+    let grid = voxelize(&m, opts.voxels)?;
     let sd = SurfaceDistance::new(&m);
     let (samples, weights) = surface_samples(&m);
     let req = (3.0 * gp.volume / (4.0 * std::f64::consts::PI)).cbrt();
@@ -136,7 +140,7 @@ pub fn clump_mesh(mesh: &Mesh, opts: &ClumpOptions) -> Result<Clump> {
     let c = union.centroid;
     let shifted: Vec<Sphere> = spheres.iter().map(|s| Sphere { c: sub(s.c, c), r: s.r }).collect();
     let props = UnionProperties { centroid: [0.0; 3], ..union };
-    Ok(Clump { spheres: shifted, props, quality, frame: (rot, centroid) })
+    Ok(Clump { spheres: shifted, props, quality, frame: (rot, centroid), shift: c })
 }
 
 /// State of one greedy run.
@@ -154,6 +158,9 @@ struct Greedy<'a> {
     n_inside: usize,
     /// Largest exact inscribed radius found.
     r_big: f64,
+    /// Candidate centres of the coverage method: ridge voxels of the depth field (a local
+    /// maximum along at least one axis), a superset of the voxelised medial axis.
+    candidates: Vec<usize>,
 }
 
 /// Result of one greedy pass.
@@ -192,7 +199,23 @@ impl<'a> Greedy<'a> {
                 opts.min_radius, r_big
             )));
         }
-        Ok(Greedy { grid, sd, samples, weights, volume, req, opts: *opts, depth, n_inside, r_big })
+        let [nx, ny, nz] = grid.dims;
+        let stride = [ny * nz, nz, 1];
+        let n_of = [nx, ny, nz];
+        let candidates: Vec<usize> = (0..depth.len())
+            .filter(|&i| {
+                if !grid.inside[i] {
+                    return false;
+                }
+                let ijk = [i / (ny * nz), (i / nz) % ny, i % nz];
+                (0..3).any(|k| {
+                    let lo = if ijk[k] > 0 { depth[i - stride[k]] } else { 0.0 };
+                    let hi = if ijk[k] + 1 < n_of[k] { depth[i + stride[k]] } else { 0.0 };
+                    depth[i] >= lo && depth[i] >= hi
+                })
+            })
+            .collect();
+        Ok(Greedy { grid, sd, samples, weights, volume, req, opts: *opts, depth, n_inside, r_big, candidates })
     }
 
     fn run(&mut self) -> Result<Vec<Sphere>> {
@@ -291,6 +314,43 @@ impl<'a> Greedy<'a> {
         (c, d)
     }
 
+    /// The adjusting step: grows an inscribed radius `r0` in eighths of a voxel, up to one
+    /// voxel, while each added shell holds more uncovered inside voxels than outside voxels
+    /// not yet covered (so the symmetric difference between clump and grain shrinks). On a
+    /// smooth convex surface no shell passes and the sphere stays inscribed; on rough scans
+    /// it bridges dents smaller than a voxel, as voxel-EDT tools do implicitly.
+    fn grow(&self, c: [f64; 3], r0: f64, uncovered: &[bool], out_cov: &[bool]) -> f64 {
+        let grid = self.grid;
+        let h = grid.h;
+        let [nx, ny, nz] = grid.dims;
+        let rmax = r0 + h;
+        let mut gain = [0i64; 9];
+        let lo = [0, 1, 2].map(|k| (((c[k] - rmax - grid.origin[k]) / h).floor().max(0.0)) as usize);
+        let hi = [0, 1, 2].map(|k| (((c[k] + rmax - grid.origin[k]) / h).ceil().max(0.0)) as usize);
+        for i in lo[0]..=hi[0].min(nx - 1) {
+            for j in lo[1]..=hi[1].min(ny - 1) {
+                for kk in lo[2]..=hi[2].min(nz - 1) {
+                    let id = (i * ny + j) * nz + kk;
+                    let d = norm(sub(grid.center(id), c));
+                    if d <= r0 || d > rmax {
+                        continue;
+                    }
+                    let step = (((d - r0) / (h / 8.0)).ceil() as usize).clamp(1, 8);
+                    if uncovered[id] {
+                        gain[step] += 1;
+                    } else if !grid.inside[id] && !out_cov[id] {
+                        gain[step] -= 1;
+                    }
+                }
+            }
+        }
+        let mut k = 0;
+        while k < 8 && gain[k + 1] > 0 {
+            k += 1;
+        }
+        r0 + k as f64 * h / 8.0
+    }
+
     /// One greedy pass; `fixed` = the one radius of an equal-radius clump.
     fn pass(&self, fixed: Option<f64>) -> Result<Pass> {
         let grid = self.grid;
@@ -301,51 +361,64 @@ impl<'a> Greedy<'a> {
             _ => self.opts.max_spheres,
         };
         let rmin = fixed.unwrap_or(self.opts.min_radius);
-        let mut covered = vec![false; grid.inside.len()];
-        let mut rejected = vec![false; grid.inside.len()];
+                let mut rejected = vec![false; grid.inside.len()];
         let mut n_cov = 0usize;
+        // outside voxels already inside some sphere (each counted once as a loss)
+        let mut out_cov = vec![false; grid.inside.len()];
         let mut dev: Vec<f64> = vec![f64::INFINITY; self.samples.len()];
         let mut spheres: Vec<Sphere> = Vec::new();
         let mut best = f64::INFINITY;
         let mut met = false;
+        let mut uncovered: Vec<bool> = grid.inside.clone();
+        // lazy greedy (coverage): max-heap of gain upper bounds over the candidate centres;
+        // gains only shrink as coverage grows (submodular), so a re-evaluated top that still
+        // beats the next bound is the true best
+        let mut heap: std::collections::BinaryHeap<(usize, std::cmp::Reverse<usize>)> = std::collections::BinaryHeap::new();
+        if self.opts.method == Method::Coverage {
+            for &c in &self.candidates {
+                let r = fixed.unwrap_or(self.depth[c] + 0.5 * h);
+                if self.depth[c] + 0.9 * h >= rmin {
+                    heap.push((count_ball(grid, &uncovered, c, r), std::cmp::Reverse(c)));
+                }
+            }
+        }
         while spheres.len() < cap {
-            let uncovered: Vec<bool> = (0..covered.len()).map(|i| grid.inside[i] && !covered[i]).collect();
             if n_cov >= self.n_inside {
                 break;
             }
-            let not_u: Vec<bool> = uncovered.iter().map(|&u| !u).collect();
-            let eu = squared_edt(&not_u, grid.dims);
-            // candidate centres: uncovered, not rejected, deep enough for the radius floor
-            let ok = |i: usize| uncovered[i] && !rejected[i] && self.depth[i] + 0.9 * h >= rmin;
             let pick = match self.opts.method {
-                Method::Edt => (0..eu.len())
-                    .filter(|&i| ok(i))
-                    .max_by(|&a, &b| eu[a].partial_cmp(&eu[b]).unwrap_or(std::cmp::Ordering::Equal).then(b.cmp(&a))),
+                Method::Edt => {
+                    let not_u: Vec<bool> = uncovered.iter().map(|&u| !u).collect();
+                    let eu = squared_edt(&not_u, grid.dims);
+                    let ok = |i: usize| uncovered[i] && !rejected[i] && self.depth[i] + 0.9 * h >= rmin;
+                    (0..eu.len())
+                        .filter(|&i| ok(i))
+                        .max_by(|&a, &b| eu[a].partial_cmp(&eu[b]).unwrap_or(std::cmp::Ordering::Equal).then(b.cmp(&a)))
+                }
                 Method::Coverage => {
-                    let mut cands: Vec<usize> = Vec::new();
-                    let k = 24;
-                    let mut by_eu: Vec<usize> = (0..eu.len()).filter(|&i| ok(i)).collect();
-                    let mut by_d = by_eu.clone();
-                    by_eu.sort_by(|&a, &b| eu[b].partial_cmp(&eu[a]).unwrap_or(std::cmp::Ordering::Equal).then(a.cmp(&b)));
-                    by_d.sort_by(|&a, &b| {
-                        self.depth[b].partial_cmp(&self.depth[a]).unwrap_or(std::cmp::Ordering::Equal).then(a.cmp(&b))
-                    });
-                    cands.extend(by_eu.iter().take(k));
-                    cands.extend(by_d.iter().take(k));
-                    // and a spread: every voxel-depth decile of the uncovered region
-                    let step = (by_d.len() / k).max(1);
-                    cands.extend(by_d.iter().step_by(step).take(k));
-                    cands.sort_unstable();
-                    cands.dedup();
-                    let mut best_c: Option<(usize, usize)> = None;
-                    for &c in &cands {
-                        let r = fixed.unwrap_or(self.depth[c] + 0.5 * h);
-                        let n = count_ball(grid, &uncovered, c, r);
-                        if best_c.is_none_or(|(_, bn)| n > bn) {
-                            best_c = Some((c, n));
+                    let mut found = None;
+                    while let Some((_, std::cmp::Reverse(c))) = heap.pop() {
+                        if rejected[c] {
+                            continue;
                         }
+                        let r = fixed.unwrap_or(self.depth[c] + 0.5 * h);
+                        let g = count_ball(grid, &uncovered, c, r);
+                        if g == 0 {
+                            continue;
+                        }
+                        if heap.peek().is_none_or(|&(top, _)| g >= top) {
+                            found = Some(c);
+                            break;
+                        }
+                        heap.push((g, std::cmp::Reverse(c)));
                     }
-                    best_c.map(|(c, _)| c)
+                    if found.is_none() {
+                        // candidates exhausted: fall back to the deepest uncovered voxel
+                        found = (0..uncovered.len())
+                            .filter(|&i| uncovered[i] && !rejected[i] && self.depth[i] + 0.9 * h >= rmin)
+                            .max_by(|&a, &b| self.depth[a].partial_cmp(&self.depth[b]).unwrap_or(std::cmp::Ordering::Equal).then(b.cmp(&a)));
+                    }
+                    found
                 }
             };
             let Some(ci) = pick else { break };
@@ -360,7 +433,7 @@ impl<'a> Greedy<'a> {
                     rejected[ci] = true;
                     continue;
                 }
-                None => exact,
+                None => self.grow(c, exact, &uncovered, &out_cov),
             };
             let s = Sphere { c, r };
             spheres.push(s);
@@ -371,15 +444,19 @@ impl<'a> Greedy<'a> {
                 for j in lo[1]..=hi[1].min(ny - 1) {
                     for kk in lo[2]..=hi[2].min(nz - 1) {
                         let id = (i * ny + j) * nz + kk;
-                        if grid.inside[id] && !covered[id] && norm(sub(grid.center(id), c)) <= r {
-                            covered[id] = true;
-                            n_cov += 1;
+                        if norm(sub(grid.center(id), c)) <= r {
+                            if uncovered[id] {
+                                uncovered[id] = false;
+                                n_cov += 1;
+                            } else if !grid.inside[id] {
+                                out_cov[id] = true;
+                            }
                         }
                     }
                 }
             }
-            if grid.inside[ci] && !covered[ci] {
-                covered[ci] = true;
+            if uncovered[ci] {
+                uncovered[ci] = false;
                 n_cov += 1;
             }
             for (d, p) in dev.iter_mut().zip(self.samples) {

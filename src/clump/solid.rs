@@ -244,7 +244,7 @@ impl VoxelGrid {
 }
 
 /// Voxelises the interior of a closed mesh with `n` voxels along the longest bounding-box
-/// side (one empty voxel layer of padding on every side).
+/// side (at least one empty voxel layer of padding on every side, two on the low sides).
 ///
 /// # Errors
 /// [`Error::Param`] for `n < 4`; [`Error::Mesh`] for a degenerate (flat) bounding box.
@@ -261,8 +261,8 @@ pub fn voxelize(mesh: &Mesh, n: usize) -> Result<VoxelGrid> {
     let h = maxe / n as f64;
     // irrational shifts so that no column passes through a vertex or an edge
     let shift = [0.5 + 1e-4 * std::f64::consts::SQRT_2, 0.5 + 1e-4 * std::f64::consts::E / 3.0, 0.5];
-    let dims = [0, 1, 2].map(|k| (ext[k] / h).ceil() as usize + 2);
-    let origin = [0, 1, 2].map(|k| lo[k] - h + shift[k] * h);
+    let dims = [0, 1, 2].map(|k| (ext[k] / h).ceil() as usize + 4);
+    let origin = [0, 1, 2].map(|k| lo[k] - 2.0 * h + shift[k] * h);
     let [nx, ny, nz] = dims;
     let mut cross_z: Vec<Vec<f64>> = vec![Vec::new(); nx * ny];
     for f in 0..mesh.triangles.len() {

@@ -1,0 +1,257 @@
+//! `shgrain clump`: sphere clumps of grains (meshes or SH coefficients) with a quality table.
+
+use crate::cli::batch::{report_failures, run_batch};
+use crate::clump::{clump_mesh, Clump, ClumpOptions, Method, Target};
+use crate::error::{Error, Result};
+use crate::io::atomic::write_atomic;
+use crate::sh::Coeffs;
+use crate::Mesh;
+use clap::{Args, ValueEnum};
+use std::path::{Path, PathBuf};
+
+/// Centre selection rule (see `shgrain::clump`).
+#[derive(ValueEnum, Clone, Copy, Debug)]
+pub enum MethodArg {
+    /// Deepest point of the not-yet-covered region (CLUMP's Euclidean idea).
+    Edt,
+    /// Greedy set cover: the inscribed sphere that covers most uncovered volume.
+    Coverage,
+}
+
+/// Arguments of `shgrain clump`.
+#[derive(Args, Debug)]
+pub struct ClumpArgs {
+    /// Closed meshes (.stl), or SH coefficients (one .csv with its .json sidecar, or .anm files).
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// Output folder: `<grain>.txt` (x y z r per sphere) and `quality.csv`.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// At most N spheres per clump.
+    #[arg(long, group = "target")]
+    pub spheres: Option<usize>,
+    /// Add spheres until |V_clump − V_grain|/V_grain ≤ E.
+    #[arg(long, group = "target")]
+    pub max_volume_error: Option<f64>,
+    /// Add spheres until the mean surface deviation / R_eq ≤ E.
+    #[arg(long, group = "target")]
+    pub max_surface_error: Option<f64>,
+    /// Centre selection rule.
+    #[arg(long, value_enum, default_value = "coverage")]
+    pub method: MethodArg,
+    /// Smallest sphere radius (length units of the input).
+    #[arg(long, default_value_t = 0.0)]
+    pub min_radius: f64,
+    /// All spheres of one radius.
+    #[arg(long)]
+    pub equal_radius: bool,
+    /// Voxels along each grain's longest side.
+    #[arg(long, default_value_t = 48)]
+    pub voxels: usize,
+    /// Most spheres an error target may use.
+    #[arg(long, default_value_t = 1000)]
+    pub max_spheres: usize,
+    /// Write the spheres in the input's own coordinates instead of the principal frame with the
+    /// clump's centre of mass at the origin (for overlays and third-party scoring).
+    #[arg(long)]
+    pub input_frame: bool,
+    /// Geodesic resolution n (20·n² triangles) of meshes reconstructed from SH coefficients.
+    #[arg(long, default_value_t = 20)]
+    pub resolution: usize,
+}
+
+/// One grain to clump.
+struct Grain {
+    name: String,
+    mesh: Mesh,
+    coeffs: Option<Coeffs>,
+}
+
+/// Runs `shgrain clump`; exit code 0, 1 (some grains failed) or 2 (bad arguments).
+pub fn run(a: ClumpArgs) -> i32 {
+    let target = match (a.spheres, a.max_volume_error, a.max_surface_error) {
+        (Some(n), None, None) => Target::Spheres(n),
+        (None, Some(e), None) => Target::MaxVolumeError(e),
+        (None, None, Some(e)) => Target::MaxSurfaceError(e),
+        _ => {
+            eprintln!("shgrain clump: give exactly one of --spheres N, --max-volume-error E, --max-surface-error E");
+            return 2;
+        }
+    };
+    let opts = ClumpOptions {
+        method: match a.method {
+            MethodArg::Edt => Method::Edt,
+            MethodArg::Coverage => Method::Coverage,
+        },
+        target,
+        min_radius: a.min_radius,
+        equal_radius: a.equal_radius,
+        voxels: a.voxels,
+        max_spheres: a.max_spheres,
+    };
+    // fail fast on option errors that do not depend on the grain
+    if let Err(e) = crate::clump::generate::check_options(&opts) {
+        eprintln!("shgrain clump: {e}");
+        return 2;
+    }
+    let (grains, mut failed) = load_inputs(&a.inputs, a.resolution);
+    let out = run_batch(&grains, |g| g.name.clone(), |g| clump_mesh(&g.mesh, &opts));
+    failed.extend(out.failed.iter().cloned());
+    let mut written = Vec::new();
+    if !out.ok.is_empty() {
+        if let Err(e) = std::fs::create_dir_all(&a.output) {
+            eprintln!("shgrain clump: {}: {e}", a.output.display());
+            return 1;
+        }
+    }
+    for (name, c) in &out.ok {
+        let g = grains.iter().find(|g| &g.name == name);
+        match write_clump(&a.output, name, c, g.and_then(|g| g.coeffs.as_ref()), a.input_frame) {
+            Ok(()) => written.push((name.clone(), c.quality)),
+            Err(e) => failed.push((name.clone(), e.to_string())),
+        }
+    }
+    if !written.is_empty() {
+        let p = a.output.join("quality.csv");
+        let r = write_atomic(&p, |w| {
+            let e = |e: std::io::Error| Error::io(&p, e);
+            writeln!(w, "name,n_spheres,r_min,r_max,volume,volume_error,com_offset,inertia_error,surface_mean,surface_max").map_err(e)?;
+            for (n, q) in &written {
+                writeln!(
+                    w,
+                    "{n},{},{:.9e},{:.9e},{:.9e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
+                    q.n_spheres, q.r_min, q.r_max, q.volume, q.volume_error, q.com_offset, q.inertia_error, q.surface_mean, q.surface_max
+                )
+                .map_err(e)?;
+            }
+            Ok(())
+        });
+        if let Err(e) = r {
+            eprintln!("shgrain clump: {e}");
+            return 1;
+        }
+    }
+    let total = grains.len() + failed.len() - out.failed.len();
+    let o = crate::cli::batch::BatchOutcome { ok: written, failed };
+    if o.failed.is_empty() {
+        eprintln!("shgrain clump: {total} clumps in {}", a.output.display());
+    }
+    report_failures("shgrain clump", &o)
+}
+
+fn write_clump(dir: &Path, name: &str, c: &Clump, coeffs: Option<&Coeffs>, input_frame: bool) -> Result<()> {
+    let p = dir.join(format!("{name}.txt"));
+    let spheres = if input_frame { c.spheres_in_input_frame() } else { c.spheres.clone() };
+    write_atomic(&p, |w| {
+        for s in &spheres {
+            writeln!(w, "{:.12e} {:.12e} {:.12e} {:.12e}", s.c[0], s.c[1], s.c[2], s.r).map_err(|e| Error::io(&p, e))?;
+        }
+        Ok(())
+    })?;
+    if let Some(k) = coeffs {
+        crate::io::anm::write_anm(&dir.join(format!("{name}.anm")), k)?;
+    }
+    Ok(())
+}
+
+/// Grain name from a file or table name: the stem, with characters other than letters,
+/// digits, `-`, `_`, `.` replaced by `_`.
+fn grain_name(s: &str) -> String {
+    let stem = Path::new(s).file_stem().map(|x| x.to_string_lossy().into_owned()).unwrap_or_else(|| s.to_string());
+    stem.chars().map(|c| if c.is_ascii_alphanumeric() || "-_.".contains(c) { c } else { '_' }).collect()
+}
+
+fn load_inputs(inputs: &[PathBuf], resolution: usize) -> (Vec<Grain>, Vec<(String, String)>) {
+    let mut grains = Vec::new();
+    let mut failed = Vec::new();
+    let is_coeff = |p: &PathBuf| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv") || e.eq_ignore_ascii_case("anm"));
+    let (coeff, meshes): (Vec<PathBuf>, Vec<PathBuf>) = inputs.iter().cloned().partition(is_coeff);
+    if !coeff.is_empty() {
+        match crate::io::coeffs::read_coeff_inputs(&coeff) {
+            Ok(t) => {
+                for i in 0..t.len() {
+                    let c = t.coeffs(i);
+                    let name = grain_name(&t.names[i]);
+                    match crate::reconstruct::reconstruct(&c, resolution) {
+                        Ok(mesh) => grains.push(Grain { name, mesh, coeffs: Some(c) }),
+                        Err(e) => failed.push((name, e.to_string())),
+                    }
+                }
+            }
+            Err(e) => failed.push((coeff.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(" "), e.to_string())),
+        }
+    }
+    for p in meshes {
+        match read_mesh_input(&p) {
+            Ok(mesh) => grains.push(Grain { name: grain_name(&p.to_string_lossy()), mesh, coeffs: None }),
+            Err(e) => failed.push((p.display().to_string(), e.to_string())),
+        }
+    }
+    (grains, failed)
+}
+
+/// Reads a grain mesh. Binary or ASCII STL through `stl_io` (exact vertex welding), keeping
+/// the largest connected body (scans carry cavities and fragments); other formats come with
+/// `shgrain::io::mesh` (branch `io`).
+pub fn read_mesh_input(p: &Path) -> Result<Mesh> {
+    let ext = p.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+    if ext != "stl" {
+        return Err(Error::Parse(format!("{}: only .stl meshes (or .csv/.anm coefficients) are read by `clump` yet", p.display())));
+    }
+    let mut f = std::fs::File::open(p).map_err(|e| Error::io(p, e))?;
+    let m = stl_io::read_stl(&mut f).map_err(|e| Error::Parse(format!("{}: {e}", p.display())))?;
+    let positions: Vec<[f64; 3]> = m.vertices.iter().map(|v| [v.0[0] as f64, v.0[1] as f64, v.0[2] as f64]).collect();
+    let triangles: Vec<[u32; 3]> = m
+        .faces
+        .iter()
+        .filter(|f| f.vertices[0] != f.vertices[1] && f.vertices[1] != f.vertices[2] && f.vertices[0] != f.vertices[2])
+        .map(|f| f.vertices.map(|v| v as u32))
+        .collect();
+    largest_body(&Mesh::new(positions, triangles).map_err(|e| Error::Mesh(format!("{}: {e}", p.display())))?)
+}
+
+/// The connected body (faces joined through shared vertices) with the most faces.
+fn largest_body(m: &Mesh) -> Result<Mesh> {
+    let n = m.positions.len();
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(p: &mut [usize], mut x: usize) -> usize {
+        while p[x] != x {
+            p[x] = p[p[x]];
+            x = p[x];
+        }
+        x
+    }
+    for t in &m.triangles {
+        let a = find(&mut parent, t[0] as usize);
+        for &v in &t[1..] {
+            let b = find(&mut parent, v as usize);
+            if a != b {
+                parent[b] = a;
+            }
+        }
+    }
+    let mut count = std::collections::HashMap::new();
+    for t in &m.triangles {
+        *count.entry(find(&mut parent, t[0] as usize)).or_insert(0usize) += 1;
+    }
+    let Some((&root, _)) = count.iter().max_by_key(|(r, c)| (**c, std::cmp::Reverse(**r))) else {
+        return Err(Error::Mesh("mesh has no triangles".into()));
+    };
+    let mut remap = vec![u32::MAX; n];
+    let mut positions = Vec::new();
+    let mut triangles = Vec::new();
+    for t in &m.triangles {
+        if find(&mut parent, t[0] as usize) != root {
+            continue;
+        }
+        triangles.push(t.map(|v| {
+            let v = v as usize;
+            if remap[v] == u32::MAX {
+                remap[v] = positions.len() as u32;
+                positions.push(m.positions[v]);
+            }
+            remap[v]
+        }));
+    }
+    Mesh::new(positions, triangles)
+}

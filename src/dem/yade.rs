@@ -1,0 +1,97 @@
+//! YADE (2023.02a) input: a self-contained `yade_run.py`.
+//!
+//! Every grain is built at its place and orientation with `O.bodies.appendClumped(spheres,
+//! discretization=40)` (YADE's own grid estimate of the union; its default, 0, sums the
+//! member spheres and overestimates the mass, +26% on a three-sphere chain). YADE then turns
+//! the clump's local frame onto its principal axes; when
+//! [`Setup::explicit_mass`](super::Setup::explicit_mass) is set the script overwrites
+//! `state.mass` with ours and `state.inertia` with our principal moments expressed in YADE's
+//! local frame (`Rᵀ Q diag(I) Qᵀ R`, R from `state.ori`, Q our orientation; the largest
+//! off-diagonal left over is printed). Written: `yade_computed.txt` (YADE's own mass and
+//! inertia per grain, before any override) and `yade_result.txt` (per grain after the run:
+//! template, mass, inertia, position). The script ends with `os._exit(0)` because YADE keeps
+//! its localhost ports (TCP prompt, XML-RPC) open even with `-n`.
+
+use super::{quat_matrix, werr, Setup};
+use crate::error::Result;
+use std::io::Write;
+
+/// `yade_run.py`; run with `yade -n -x yade_run.py`.
+///
+/// # Errors
+/// [`crate::Error::Io`] when the writer fails.
+pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
+    let e = werr("yade_run.py");
+    let [bx, by, bz] = s.box_size;
+    let mut o = String::new();
+    o += &format!("# shgrain export-dem: {} grains from {} clump templates, settling under gravity\n", s.grains.len(), s.templates.len());
+    o += "# run: yade -n -x yade_run.py   (headless; exits by itself)\n";
+    o += "import os, sys\nfrom yade import utils\n";
+    o += &format!("EXPLICIT = {}\nSTEPS = {}\nBOX = ({bx:e}, {by:e}, {bz:e})\n", if s.explicit_mass { "True" } else { "False" }, s.steps);
+    o += &format!("O.materials.append(FrictMat(young={:e}, poisson=0.3, frictionAngle=0.5, density={:e}))\n", s.young, s.density);
+    o += "for ax, lo, hi in ((0, 0.0, BOX[0]), (1, 0.0, BOX[1]), (2, 0.0, BOX[2])):\n";
+    o += "    O.bodies.append(utils.wall(lo, axis=ax, sense=1))\n    O.bodies.append(utils.wall(hi, axis=ax, sense=-1))\n";
+    o += "# templates: name, mass, principal moments (kg, kg m^2), spheres (x y z r) in the principal frame\nTEMPLATES = [\n";
+    for t in &s.templates {
+        let i = t.moments.map(|v| v * s.density);
+        o += &format!("  ({:?}, {:.12e}, ({:.12e}, {:.12e}, {:.12e}), [", t.name, s.density * t.volume, i[0], i[1], i[2]);
+        for q in &t.spheres {
+            o += &format!("({:.12e}, {:.12e}, {:.12e}, {:.12e}), ", q.c[0], q.c[1], q.c[2], q.r);
+        }
+        o += "]),\n";
+    }
+    o += "]\n# grains: template, position, rotation matrix body->world (rows)\nGRAINS = [\n";
+    for g in &s.grains {
+        let r = quat_matrix(g.quaternion);
+        o += &format!(
+            "  ({}, ({:.12e}, {:.12e}, {:.12e}), (({:.15}, {:.15}, {:.15}), ({:.15}, {:.15}, {:.15}), ({:.15}, {:.15}, {:.15}))),\n",
+            g.template, g.position[0], g.position[1], g.position[2], r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2]
+        );
+    }
+    o += "]\n";
+    o += r#"clumps = []
+comp = open('yade_computed.txt', 'w')
+comp.write('# grain template mass Ix Iy Iz (YADE discretization=40, local principal frame)\n')
+worst = 0.0
+for gi, (k, pos, Q) in enumerate(GRAINS):
+    name, mass, mom, sph = TEMPLATES[k]
+    balls = []
+    for (x, y, z, r) in sph:
+        w = [pos[a] + Q[a][0] * x + Q[a][1] * y + Q[a][2] * z for a in range(3)]
+        balls.append(utils.sphere(w, r))
+    cid, ids = O.bodies.appendClumped(balls, discretization=40)
+    b = O.bodies[cid]
+    comp.write('%d %d %.12e %.12e %.12e %.12e\n' % (gi, k, b.state.mass, b.state.inertia[0], b.state.inertia[1], b.state.inertia[2]))
+    if EXPLICIT:
+        R = b.state.ori.toRotationMatrix()
+        # I_world = Q diag(mom) Q^T ; I_local = R^T I_world R
+        Iw = [[sum(Q[a][c] * mom[c] * Q[d][c] for c in range(3)) for d in range(3)] for a in range(3)]
+        Il = [[sum(R[c, a] * Iw[c][d] * R[d, bb] for c in range(3) for d in range(3)) for bb in range(3)] for a in range(3)]
+        tr = Il[0][0] + Il[1][1] + Il[2][2]
+        worst = max(worst, max(abs(Il[a][bb]) for a in range(3) for bb in range(3) if a != bb) / tr)
+        b.state.mass = mass
+        b.state.inertia = Vector3(Il[0][0], Il[1][1], Il[2][2])
+    clumps.append((gi, k, cid))
+comp.close()
+print('shgrain: largest off-diagonal inertia left in YADE local frames: %.3e of the trace' % worst)
+O.engines = [
+    ForceResetter(),
+    InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb()]),
+    InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()],
+                    [Ip2_FrictMat_FrictMat_FrictPhys()],
+                    [Law2_ScGeom_FrictPhys_CundallStrack()]),
+    NewtonIntegrator(gravity=(0, 0, -9.81), damping=0.3),
+]
+O.dt = 0.5 * PWaveTimeStep()
+O.run(STEPS, True)
+with open('yade_result.txt', 'w') as f:
+    f.write('# grain template mass Ix Iy Iz x y z\n')
+    for gi, k, cid in clumps:
+        st = O.bodies[cid].state
+        f.write('%d %d %.12e %.12e %.12e %.12e %.12e %.12e %.12e\n' % (gi, k, st.mass, st.inertia[0], st.inertia[1], st.inertia[2], st.pos[0], st.pos[1], st.pos[2]))
+print('SHGRAIN-RUN-COMPLETE')
+sys.stdout.flush()
+os._exit(0)
+"#;
+    w.write_all(o.as_bytes()).map_err(&e)
+}
