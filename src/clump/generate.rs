@@ -485,7 +485,11 @@ impl<'a> Greedy<'a> {
                         sw += w;
                         swd += w * d;
                     }
-                    let mean = swd / sw / self.req;
+                    // the clamped running value is a lower bound: confirm with the exact one
+                    let mut mean = swd / sw / self.req;
+                    if mean <= e {
+                        mean = super::quality::surface_deviation(self.samples, self.weights, &spheres).0 / self.req;
+                    }
                     best = best.min(mean);
                     if mean <= e {
                         met = true;

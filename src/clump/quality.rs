@@ -43,11 +43,60 @@ pub fn principal_moments(i: &[[f64; 3]; 3]) -> [f64; 3] {
     v
 }
 
-/// Distance from a point on or outside every sphere to the union's surface:
-/// `min_i (|p − c_i| − r_i)`, exact when the point is outside the union (a surface point
-/// of the grain is never inside an inscribed sphere); clamped at 0 for points inside.
+/// Distance from `p` to the boundary of the union of `spheres`.
+///
+/// Outside the union it is `min_i (|p − c_i| − r_i)` (exact). Inside, the nearest boundary
+/// point is an exposed radial projection `c_i + r_i (p − c_i)/|p − c_i|`, or the nearest
+/// point of an exposed pairwise intersection circle, or a triple point; the first two kinds
+/// are searched (exposed = not strictly inside another sphere), which is exact unless the
+/// nearest point is a triple point (then it is an upper bound).
 pub fn distance_to_union(p: [f64; 3], spheres: &[Sphere]) -> f64 {
-    spheres.iter().map(|s| norm(sub(p, s.c)) - s.r).fold(f64::INFINITY, f64::min).max(0.0)
+    let out = spheres.iter().map(|s| norm(sub(p, s.c)) - s.r).fold(f64::INFINITY, f64::min);
+    if out >= 0.0 {
+        return out;
+    }
+    let tol = 1e-12 * spheres.iter().map(|s| s.r).fold(0.0, f64::max);
+    let exposed = |q: [f64; 3], skip: (usize, usize)| {
+        spheres.iter().enumerate().all(|(k, s)| k == skip.0 || k == skip.1 || norm(sub(q, s.c)) >= s.r - tol)
+    };
+    let mut best = f64::INFINITY;
+    for (i, s) in spheres.iter().enumerate() {
+        let d = sub(p, s.c);
+        let l = norm(d);
+        let u = if l > 0.0 { [d[0] / l, d[1] / l, d[2] / l] } else { [0.0, 0.0, 1.0] };
+        let dist = (s.r - l).abs();
+        if dist < best {
+            let q = [s.c[0] + s.r * u[0], s.c[1] + s.r * u[1], s.c[2] + s.r * u[2]];
+            if exposed(q, (i, i)) {
+                best = dist;
+            }
+        }
+    }
+    for i in 0..spheres.len() {
+        for j in i + 1..spheres.len() {
+            let (a, b) = (spheres[i], spheres[j]);
+            let e = sub(b.c, a.c);
+            let dd = norm(e);
+            if dd >= a.r + b.r || dd <= (a.r - b.r).abs() || dd == 0.0 {
+                continue;
+            }
+            let n = [e[0] / dd, e[1] / dd, e[2] / dd];
+            let x = (dd * dd + a.r * a.r - b.r * b.r) / (2.0 * dd);
+            let rho = (a.r * a.r - x * x).max(0.0).sqrt();
+            let m = [a.c[0] + x * n[0], a.c[1] + x * n[1], a.c[2] + x * n[2]];
+            let w = sub(p, m);
+            let wn = super::union::dot(w, n);
+            let wp = [w[0] - wn * n[0], w[1] - wn * n[1], w[2] - wn * n[2]];
+            let lw = norm(wp);
+            let dir = if lw > 0.0 { [wp[0] / lw, wp[1] / lw, wp[2] / lw] } else { continue };
+            let q = [m[0] + rho * dir[0], m[1] + rho * dir[1], m[2] + rho * dir[2]];
+            let dist = norm(sub(p, q));
+            if dist < best && exposed(q, (i, j)) {
+                best = dist;
+            }
+        }
+    }
+    best
 }
 
 /// Surface deviations `(mean, max)` (absolute, length units) of sample points with weights
@@ -102,7 +151,12 @@ mod tests {
         let s = [Sphere { c: [0.0; 3], r: 1.0 }, Sphere { c: [3.0, 0.0, 0.0], r: 0.5 }];
         assert!((distance_to_union([1.5, 0.0, 0.0], &s) - 0.5).abs() < 1e-15);
         assert!((distance_to_union([3.0, 2.0, 0.0], &s) - 1.5).abs() < 1e-15);
-        assert_eq!(distance_to_union([0.1, 0.0, 0.0], &s), 0.0);
+        // inside the big sphere: radial projection
+        assert!((distance_to_union([0.1, 0.0, 0.0], &s) - 0.9).abs() < 1e-15);
+        // inside two overlapping spheres, on the axis: nearest is the intersection circle
+        let t = [Sphere { c: [0.0; 3], r: 1.0 }, Sphere { c: [1.0, 0.0, 0.0], r: 1.0 }];
+        let d = distance_to_union([0.5, 0.0, 0.0], &t);
+        assert!((d - (1.0f64 - 0.25).sqrt()).abs() < 1e-15, "{d}");
     }
 
     #[test]
