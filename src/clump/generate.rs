@@ -369,6 +369,7 @@ impl<'a> Greedy<'a> {
         let mut spheres: Vec<Sphere> = Vec::new();
         let mut best = f64::INFINITY;
         let mut met = false;
+        let mut next_check = 1usize;
         let mut uncovered: Vec<bool> = grid.inside.clone();
         // lazy greedy (coverage): max-heap of gain upper bounds over the candidate centres;
         // gains only shrink as coverage grows (submodular), so a re-evaluated top that still
@@ -467,8 +468,18 @@ impl<'a> Greedy<'a> {
                 Target::Spheres(_) => {}
                 Target::MaxVolumeError(e) => {
                     let proxy = 1.0 - n_cov as f64 / self.n_inside as f64;
-                    if proxy <= e {
-                        let u = union_properties(&spheres, &UnionOptions { rel_tol: 1e-5, ..UnionOptions::default() })?;
+                    // the voxel proxy ignores protrusion: check the union volume (coarse rule,
+                    // 1e-3, then the accurate one) once the proxy is near the target, at
+                    // geometrically spaced sphere counts
+                    if proxy <= 2.0 * e && spheres.len() >= next_check {
+                        next_check = spheres.len() + (spheres.len() / 8).max(1);
+                        let coarse = union_properties(&spheres, &UnionOptions { rel_tol: 1e-3, start_nodes: 16, max_nodes: 64 })?;
+                        let err = ((coarse.volume - self.volume) / self.volume).abs();
+                        if err > e {
+                            best = best.min(err);
+                            continue;
+                        }
+                        let u = union_properties(&spheres, &UnionOptions::default())?;
                         let err = ((u.volume - self.volume) / self.volume).abs();
                         best = best.min(err);
                         if err <= e {

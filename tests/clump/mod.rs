@@ -52,8 +52,10 @@ fn three_equal_spheres_in_a_row_match_the_exact_union() {
             assert!((p.centroid[a] - o[a]).abs() < 1e-9 * r);
         }
         assert!(p.error_estimate < 1e-6, "{}", p.error_estimate);
-        // never the sum of the sphere volumes
-        assert!(p.volume < 3.0 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) * 0.99);
+        // never the sum of the sphere volumes: the two lenses are missing
+        let lens = std::f64::consts::PI * (4.0 * r + d) * (2.0 * r - d).powi(2) / 12.0;
+        let sum = 3.0 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+        assert!((sum - p.volume - 2.0 * lens).abs() < 1e-4 * v, "lens volumes {} vs {}", sum - p.volume, 2.0 * lens);
     }
 }
 
@@ -117,7 +119,8 @@ fn shgrain(args: &[&str]) -> (i32, String) {
 fn stones_meet_the_volume_target() {
     let Some(dir) = shared_data("stones") else { return };
     let out = tempfile::tempdir().unwrap();
-    let mut args: Vec<String> = (1..=5).map(|i| dir.join(format!("stone-{i}.stl")).display().to_string()).collect();
+    let mut args: Vec<String> = vec!["clump".into()];
+    args.extend((1..=5).map(|i| dir.join(format!("stone-{i}.stl")).display().to_string()));
     args.extend(["-o", out.path().to_str().unwrap(), "--max-volume-error", "0.02", "--voxels", "40"].map(String::from));
     let (code, err) = shgrain(&args.iter().map(|s| s.as_str()).collect::<Vec<_>>());
     assert_eq!(code, 0, "{err}");
@@ -149,14 +152,18 @@ fn a_single_sphere_gives_one_sphere_of_the_same_radius() {
     let p = d.path().join("ball.anm");
     shgrain::io::anm::write_anm(&p, &c).unwrap();
     let out = d.path().join("c");
-    let (code, err) = shgrain(&[p.to_str().unwrap(), "-o", out.to_str().unwrap(), "--spheres", "1"]);
+    let (code, err) = shgrain(&["clump", p.to_str().unwrap(), "-o", out.to_str().unwrap(), "--spheres", "1"]);
     assert_eq!(code, 0, "{err}");
     let s = std::fs::read_to_string(out.join("ball.txt")).unwrap();
     let v: Vec<f64> = s.split_whitespace().map(|x| x.parse().unwrap()).collect();
     assert_eq!(v.len(), 4, "{s}");
     assert!(v[..3].iter().all(|x| x.abs() < 1e-12), "{s}");
-    // the reconstructed mesh is an inscribed icosphere of 8000 faces: its inradius is within 3e-4 R
-    assert!((v[3] / 0.01 - 1.0).abs() < 5e-4, "radius {}", v[3]);
+    // the clump command reconstructs an icosphere of 8000 faces inscribed in the ball: the
+    // sphere must be that polyhedron's inradius (exact distance from its centre to the faces)
+    let m = shgrain::reconstruct::reconstruct(&c, 20).unwrap();
+    let inr = shgrain::clump::solid::SurfaceDistance::new(&m).distance([0.0; 3]);
+    assert!((v[3] / inr - 1.0).abs() < 1e-6, "radius {} vs the mesh inradius {inr}", v[3]);
+    assert!((inr / 0.01 - 1.0).abs() < 2e-3);
     assert!(out.join("ball.anm").exists(), "SH input: the .anm is kept beside the clump");
 }
 
@@ -188,10 +195,10 @@ fn bad_input_gives_clear_errors_and_no_files() {
     let out = d.path().join("out");
     let o = out.to_str().unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
-        (vec![open_p.to_str().unwrap(), "-o", o, "--spheres", "5"], "not closed"),
-        (vec![thin_p.to_str().unwrap(), "-o", o, "--spheres", "5", "--min-radius", "0.2"], "thinner than --min-radius"),
-        (vec![ball_p.to_str().unwrap(), "-o", o, "--max-volume-error", "1e-7", "--max-spheres", "5"], "impossible target"),
-        (vec![ball_p.to_str().unwrap(), "-o", o, "--spheres", "0"], "N = 0"),
+        (vec!["clump", open_p.to_str().unwrap(), "-o", o, "--spheres", "5"], "not closed"),
+        (vec!["clump", thin_p.to_str().unwrap(), "-o", o, "--spheres", "5", "--min-radius", "0.2"], "thinner than --min-radius"),
+        (vec!["clump", ball_p.to_str().unwrap(), "-o", o, "--max-volume-error", "1e-7", "--max-spheres", "5"], "impossible target"),
+        (vec!["clump", ball_p.to_str().unwrap(), "-o", o, "--spheres", "0"], "N = 0"),
     ];
     for (args, msg) in cases {
         let (code, err) = shgrain(&args);
@@ -236,7 +243,8 @@ fn dem_case(format: &str, extra: &[&str]) -> (tempfile::TempDir, PathBuf, Vec<sh
         anm.push(p.display().to_string());
     }
     let cl = d.path().join("clumps");
-    let mut args: Vec<&str> = anm.iter().map(|s| s.as_str()).collect();
+    let mut args: Vec<&str> = vec!["clump"];
+    args.extend(anm.iter().map(|s| s.as_str()));
     args.extend(["-o", cl.to_str().unwrap(), "--spheres", "6", "--voxels", "32"]);
     let (code, err) = shgrain(&args);
     assert_eq!(code, 0, "{err}");
