@@ -469,10 +469,10 @@ impl<'a> Greedy<'a> {
                 Target::MaxVolumeError(e) => {
                     let proxy = 1.0 - n_cov as f64 / self.n_inside as f64;
                     // the voxel proxy ignores protrusion: check the union volume (coarse rule,
-                    // 1e-3, then the accurate one) once the proxy is near the target, at
-                    // geometrically spaced sphere counts
+                    // 1e-3, then the accurate one) after every sphere once the proxy is near
+                    // the target, so that a clump that starts to overshoot is caught in passing
                     if proxy <= 2.0 * e && spheres.len() >= next_check {
-                        next_check = spheres.len() + (spheres.len() / 8).max(1);
+                        next_check = spheres.len() + 1;
                         let coarse = union_properties(&spheres, &UnionOptions { rel_tol: 1e-3, start_nodes: 16, max_nodes: 64 })?;
                         let err = ((coarse.volume - self.volume) / self.volume).abs();
                         if err > e {

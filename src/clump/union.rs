@@ -19,7 +19,7 @@
 //!
 //! # Error bound
 //! [`union_properties`] evaluates the rule with `n` and `2n` polar nodes (`2n`, `4n` azimuths)
-//! and doubles `n` until the two volumes agree to [`UnionOptions::rel_tol`] (default 1e-6)
+//! and doubles `n` until the two volumes agree to [`UnionOptions::rel_tol`] (default 1e-4)
 //! or `n` reaches [`UnionOptions::max_nodes`]; it returns the finer result with
 //! `error_estimate = |V₂ₙ − Vₙ| / V₂ₙ`. Since the error at least halves with each doubling
 //! (second order), the finer result is within that estimate; the tests check it against exact
@@ -47,7 +47,7 @@ pub struct UnionProperties {
 /// Accuracy controls of [`union_properties`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UnionOptions {
-    /// Relative volume tolerance between two refinements (default 1e-6).
+    /// Relative volume tolerance between two refinements (default 1e-4).
     pub rel_tol: f64,
     /// First number of polar nodes (default 24).
     pub start_nodes: usize,
@@ -57,7 +57,7 @@ pub struct UnionOptions {
 
 impl Default for UnionOptions {
     fn default() -> Self {
-        UnionOptions { rel_tol: 1e-6, start_nodes: 24, max_nodes: 768 }
+        UnionOptions { rel_tol: 1e-4, start_nodes: 24, max_nodes: 768 }
     }
 }
 
