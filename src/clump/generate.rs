@@ -434,7 +434,8 @@ impl<'a> Greedy<'a> {
                     rejected[ci] = true;
                     continue;
                 }
-                None => self.grow(c, exact, &uncovered, &out_cov),
+                None if self.opts.method == Method::Coverage => self.grow(c, exact, &uncovered, &out_cov),
+                None => exact,
             };
             let s = Sphere { c, r };
             spheres.push(s);
@@ -471,7 +472,7 @@ impl<'a> Greedy<'a> {
                     // the voxel proxy ignores protrusion: check the union volume (coarse rule,
                     // 1e-3, then the accurate one) after every sphere once the proxy is near
                     // the target, so that a clump that starts to overshoot is caught in passing
-                    if proxy <= 2.0 * e && spheres.len() >= next_check {
+                    if spheres.len() >= next_check {
                         next_check = spheres.len() + 1;
                         let coarse = union_properties(&spheres, &UnionOptions { rel_tol: 1e-3, start_nodes: 16, max_nodes: 64 })?;
                         let err = ((coarse.volume - self.volume) / self.volume).abs();

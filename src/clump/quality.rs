@@ -96,7 +96,12 @@ pub fn distance_to_union(p: [f64; 3], spheres: &[Sphere]) -> f64 {
             }
         }
     }
-    best
+    if best.is_finite() {
+        best
+    } else {
+        // nearest point is a triple point: fall back to the depth in the deepest sphere (a lower bound)
+        spheres.iter().map(|s| s.r - norm(sub(p, s.c))).fold(0.0, f64::max)
+    }
 }
 
 /// Surface deviations `(mean, max)` (absolute, length units) of sample points with weights
