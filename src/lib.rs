@@ -22,6 +22,9 @@
 //!   inertia, equivalent ellipsoid, sphericity, convexity, curvatures, inscribed sphere, roundness.
 //! * [`io`]: the only code that reads or writes files (mesh formats: [`io::mesh`]).
 //! * [`ffi`]: the C ABI (`libshgrain.so`, `include/shgrain.h`), the only `extern "C"` code.
+//! * [`clump`]: sphere clumps of grains (greedy inscribed spheres on an exact distance
+//!   transform) and the exact-to-quadrature mass properties of unions of balls.
+//! * [`dem`]: DEM input files (LIGGGHTS, YADE, LAMMPS, PFC, MercuryDPM) over `impl Write`.
 //!
 //! ## Rules
 //! Everything outside [`io`] takes and returns in-memory values (no I/O). Units are those of
@@ -34,6 +37,8 @@ pub mod mesh;
 pub mod sh;
 pub mod stats;
 pub mod generate;
+pub mod clump;
+pub mod dem;
 
 pub use error::{Error, Result};
 pub use mesh::Mesh;

@@ -12,3 +12,4 @@ mod meshlab;
 mod gen;
 mod stats;
 mod desc;
+mod clump;

@@ -16,6 +16,8 @@ pub mod demo;
 pub mod fit;
 pub mod convergence;
 pub mod describe;
+pub mod clump;
+pub mod export_dem;
 pub mod quadrature;
 pub mod reconstruct;
 pub mod spectrum;
@@ -62,6 +64,10 @@ enum Command {
     Describe(describe::DescribeArgs),
     /// Relative errors of SH descriptors against the mesh or an analytic shape as lmax grows.
     Convergence(convergence::ConvergenceArgs),
+    /// Sphere clumps of grains (meshes or SH coefficients), with a quality table.
+    Clump(clump::ClumpArgs),
+    /// DEM templates and a ready-to-run settling script (LIGGGHTS, YADE, LAMMPS, PFC, MercuryDPM).
+    ExportDem(export_dem::ExportDemArgs),
 }
 
 /// Runs the command line; returns the process exit code.
@@ -83,5 +89,7 @@ pub fn main() -> i32 {
         Command::Analyze(a) => analyze::run(a),
         Command::Describe(a) => describe::run(a),
         Command::Convergence(a) => convergence::run(a),
+        Command::Clump(a) => clump::run(a),
+        Command::ExportDem(a) => export_dem::run(a),
     }
 }
