@@ -3,7 +3,11 @@
 //! Analytic grains (sphere, ellipsoid, superquadric box, smooth cube, a bumpy grain) are
 //! meshed with about 80k triangles and written as STL; each file is read back, triaged,
 //! fitted at lmax 20 and reconstructed; a summary compares volumes and energy spectra with the
-//! analytic truth.
+//! analytic truth. Then the population pipeline runs on a built-in manufactured population
+//! (200 superquadric boxes, thesis Table 4.2), through the same command functions a user
+//! calls: `analyze`, `model fit` for the four models, `sample`, `compare`, and finally
+//! `clump` and `export-dem` for LIGGGHTS, YADE and LAMMPS on 20 virtual grains. Every output
+//! lands in the demo folder; `report.md` there lists them.
 
 use super::common::{ensure_dir, fail};
 use crate::fit::{FitOptions, Fitter};
@@ -26,6 +30,12 @@ pub struct DemoArgs {
     /// Geodesic resolution of the input meshes (20 n^2 triangles; 64 gives 81,920).
     #[arg(long, default_value_t = 64)]
     pub resolution: usize,
+    /// Grains of the manufactured population used by the statistics part.
+    #[arg(long, default_value_t = 200)]
+    pub population: usize,
+    /// Stop after the mesh -> SH -> mesh part (no statistics, models, clumps or DEM files).
+    #[arg(long)]
+    pub core_only: bool,
 }
 
 /// The built-in grains: name and shape.
@@ -89,5 +99,51 @@ fn demo(a: &DemoArgs) -> crate::Result<()> {
     }
     println!("dV: relative volume error against the exact shape; max dE(l): largest error of the energy spectrum (rotation-invariant) relative to E(0)");
     println!("wrote {}/meshes/*.stl, {}/reconstructed/*.stl, {}/coeffs.csv (+ .json sidecar)", dir.display(), dir.display(), dir.display());
+    if a.core_only {
+        return Ok(());
+    }
+    population_pipeline(&dir, a.population)
+}
+
+/// The statistics → models → virtual grains → clumps → DEM part, as a chain of commands.
+fn population_pipeline(dir: &std::path::Path, n: usize) -> crate::Result<()> {
+    let d = |s: &str| dir.join(s).display().to_string();
+    let real = d("population/boxes.csv");
+    let n_s = n.to_string();
+    let mut steps: Vec<(String, Vec<String>)> = vec![
+        ("manufacture".into(), vec!["manufacture", "box", "-n", &n_s, "--seed", "1", "-o", &real].into_iter().map(String::from).collect()),
+        ("analyze".into(), vec!["analyze".to_string(), real.clone(), "-o".into(), d("analysis"), "--seed".into(), "1".into()]),
+    ];
+    for m in ["gaussian", "nataf", "kde", "mkde"] {
+        let model = d(&format!("models/{m}.json"));
+        let virt = d(&format!("virtual/{m}.csv"));
+        steps.push((format!("model fit {m}"), vec!["model", "fit", &real, "--model", m, "--variance", "0.99", "--seed", "1", "-o", &model].into_iter().map(String::from).collect()));
+        steps.push((format!("sample {m}"), vec!["sample", &model, "-n", &n_s, "--seed", "2", "-o", &virt].into_iter().map(String::from).collect()));
+        steps.push((format!("compare {m}"), vec!["compare".to_string(), real.clone(), virt, "-o".into(), d(&format!("compare/{m}"))]));
+    }
+    let dem_grains = d("virtual/for-dem.csv");
+    steps.push(("sample for DEM".into(), vec!["sample".to_string(), d("models/mkde.json"), "-n".into(), "20".into(), "--seed".into(), "3".into(), "-o".into(), dem_grains.clone()]));
+    steps.push(("clump".into(), vec!["clump".to_string(), dem_grains, "-o".into(), d("clumps"), "--spheres".into(), "12".into()]));
+    for f in ["liggghts", "yade", "lammps"] {
+        steps.push((format!("export-dem {f}"), vec!["export-dem".to_string(), "--format".into(), f.into(), d("clumps"), "-o".into(), d(&format!("dem/{f}")), "--assembly".into(), "20".into(), "--seed".into(), "4".into()]));
+    }
+    let mut report = String::from("# shgrain demo report\n\n| step | command | status |\n| --- | --- | --- |\n");
+    for d in ["population", "models", "virtual"] {
+        ensure_dir(&dir.join(d))?;
+    }
+    for (name, words) in &steps {
+        println!("demo: shgrain {}", words.join(" "));
+        let rc = super::run_words(words);
+        report.push_str(&format!("| {name} | `shgrain {}` | {} |\n", words.join(" "), if rc == 0 { "ok" } else { "failed" }));
+        if rc != 0 {
+            let rp = dir.join("report.md");
+            crate::io::atomic::write_atomic(&rp, |w| w.write_all(report.as_bytes()).map_err(|e| crate::Error::io(&rp, e)))?;
+            return Err(crate::Error::Numeric(format!("demo step `{name}` failed (exit {rc}); see the messages above")));
+        }
+    }
+    report.push_str("\nOutputs: `coeffs.csv` (fitted analytic grains), `population/` (manufactured boxes with their true parameters), `analysis/` (PCA, clustering, tests, plots), `models/`, `virtual/`, `compare/<model>/` (distances, histograms, manifold distance), `clumps/` (sphere clumps + quality.csv), `dem/<code>/` (templates and ready-to-run inputs).\n");
+    let rp = dir.join("report.md");
+    crate::io::atomic::write_atomic(&rp, |w| w.write_all(report.as_bytes()).map_err(|e| crate::Error::io(&rp, e)))?;
+    println!("demo: all steps done; summary in {}", rp.display());
     Ok(())
 }

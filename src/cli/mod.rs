@@ -72,7 +72,23 @@ enum Command {
 
 /// Runs the command line; returns the process exit code.
 pub fn main() -> i32 {
-    let cli = Cli::parse();
+    dispatch(Cli::parse())
+}
+
+/// Runs one command given as words (without the program name), exactly as the command line
+/// would: `run_words(&["analyze", "c.csv", "-o", "out"])`. Used by `demo` to chain commands.
+pub fn run_words(words: &[String]) -> i32 {
+    let argv = std::iter::once("shgrain".to_string()).chain(words.iter().cloned());
+    match Cli::try_parse_from(argv) {
+        Ok(cli) => dispatch(cli),
+        Err(e) => {
+            eprintln!("shgrain: {e}");
+            2
+        }
+    }
+}
+
+fn dispatch(cli: Cli) -> i32 {
     match cli.command {
         Command::Demo(a) => demo::run(a),
         Command::Fit(a) => fit::run(a),

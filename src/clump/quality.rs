@@ -88,7 +88,15 @@ pub fn distance_to_union(p: [f64; 3], spheres: &[Sphere]) -> f64 {
             let wn = super::union::dot(w, n);
             let wp = [w[0] - wn * n[0], w[1] - wn * n[1], w[2] - wn * n[2]];
             let lw = norm(wp);
-            let dir = if lw > 0.0 { [wp[0] / lw, wp[1] / lw, wp[2] / lw] } else { continue };
+            // on the axis every point of the circle is equally near: take any perpendicular
+            let dir = if lw > 0.0 {
+                [wp[0] / lw, wp[1] / lw, wp[2] / lw]
+            } else {
+                let t = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+                let c = [n[1] * t[2] - n[2] * t[1], n[2] * t[0] - n[0] * t[2], n[0] * t[1] - n[1] * t[0]];
+                let lc = norm(c);
+                [c[0] / lc, c[1] / lc, c[2] / lc]
+            };
             let q = [m[0] + rho * dir[0], m[1] + rho * dir[1], m[2] + rho * dir[2]];
             let dist = norm(sub(p, q));
             if dist < best && exposed(q, (i, j)) {

@@ -748,6 +748,36 @@ static void *worker(void *arg) {
     return ok;
 }
 
+static void test_overlaps(void) {
+    shg_mesh *a = NULL, *b = NULL;
+    const shg_mesh *both[2];
+    size_t count = 7, first[2] = {7, 7};
+    const double r[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    const double far[3] = {5, 0, 0}, near[3] = {1.5, 0, 0};
+    EXPECT(shg_mesh_new_geodesic_sphere(4, &a), SHG_OK);
+    EXPECT(shg_mesh_new_geodesic_sphere(4, &b), SHG_OK);
+    EXPECT(shg_mesh_transform(b, r, far), SHG_OK);
+    both[0] = a;
+    both[1] = b;
+    EXPECT(shg_mesh_count_overlaps(both, 2, &count, first), SHG_OK);
+    CHECK(count == 0 && first[0] == (size_t)-1 && first[1] == (size_t)-1, "separated spheres overlap: %lu", (unsigned long)count);
+    shg_mesh_free(b);
+    b = NULL;
+    EXPECT(shg_mesh_new_geodesic_sphere(4, &b), SHG_OK);
+    EXPECT(shg_mesh_transform(b, r, near), SHG_OK);
+    both[1] = b;
+    EXPECT(shg_mesh_count_overlaps(both, 2, &count, first), SHG_OK);
+    CHECK(count == 1 && first[0] == 0 && first[1] == 1, "overlapping spheres: %lu", (unsigned long)count);
+    count = 7;
+    EXPECT(shg_mesh_count_overlaps(NULL, 2, &count, first), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_mesh_count_overlaps(both, 2, NULL, first), SHG_ERR_NULL_ARGUMENT);
+    CHECK(count == 7, "output written on failure");
+    EXPECT(shg_mesh_count_overlaps(NULL, 0, &count, first), SHG_OK);
+    CHECK(count == 0, "empty set");
+    shg_mesh_free(a);
+    shg_mesh_free(b);
+}
+
 static void test_threads(void) {
     pthread_t t[4];
     size_t i;
@@ -771,6 +801,7 @@ int main(int argc, char **argv) {
     test_anm_and_reconstruct();
     test_io_and_triage();
     test_descriptors();
+    test_overlaps();
     test_threads();
     printf("%d passed, %d failed\n", passed, failed);
     return failed == 0 ? 0 : 1;

@@ -76,8 +76,17 @@ fn batch_keeps_going_past_bad_files_and_writes_nothing_half() {
 #[test]
 fn demo_runs_from_nothing() {
     let out = tempfile::tempdir().unwrap();
-    let st = Command::new(shgrain_bin()).args(["demo", "--resolution", "24", "-o"]).arg(out.path()).output().unwrap();
-    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let st = Command::new(shgrain_bin()).args(["demo", "--resolution", "16", "--population", "60", "-o"]).arg(out.path()).output().unwrap();
+    assert!(st.status.success(), "{}\n{}", String::from_utf8_lossy(&st.stdout), String::from_utf8_lossy(&st.stderr));
     let t = read_coeff_table(&out.path().join("coeffs.csv")).unwrap();
     assert_eq!(t.len(), 5);
+    // the whole way from grains to DEM inputs
+    let report = std::fs::read_to_string(out.path().join("report.md")).unwrap();
+    assert!(!report.contains("failed"), "{report}");
+    for f in ["analysis/pca.csv", "models/mkde.json", "virtual/mkde.csv", "compare/mkde/distances.csv", "clumps/quality.csv"] {
+        assert!(out.path().join(f).exists(), "demo did not write {f}");
+    }
+    for d in ["dem/liggghts", "dem/yade", "dem/lammps"] {
+        assert!(std::fs::read_dir(out.path().join(d)).unwrap().count() > 0, "demo wrote nothing in {d}");
+    }
 }
