@@ -61,18 +61,7 @@ impl DirectionBins {
         let nz = (((nf as f64) / 4.0).sqrt().ceil() as usize).clamp(4, 2048);
         let nt = 2 * nz;
         // per-vertex direction data
-        let dirs: Vec<[f64; 3]> = mesh
-            .positions
-            .iter()
-            .map(|p| {
-                let n = dot(*p, *p).sqrt();
-                if n > 0.0 {
-                    [p[0] / n, p[1] / n, p[2] / n]
-                } else {
-                    [0.0; 3]
-                }
-            })
-            .collect();
+        let dirs: Vec<[f64; 3]> = mesh.positions.iter().map(|p| unit_or_zero(*p)).collect();
         let pang: Vec<f64> = dirs.iter().map(|d| pseudo_angle(d[0], d[1])).collect();
         let zbin = |z: f64| ((((z + 1.0) * 0.5) * nz as f64).floor() as isize).clamp(0, nz as isize - 1) as usize;
         let eps = 1e-9;
@@ -255,17 +244,9 @@ pub fn cast(mesh: &Mesh, dirs: &[[f64; 3]]) -> Result<RadialSamples> {
         }
         ts.clear();
         bins.crossings(*d, &mut ts);
-        ts.sort_by(f64::total_cmp);
-        let mut distinct = 0u32;
-        let mut last = f64::NEG_INFINITY;
-        for &t in &ts {
-            if t - last > 1e-9 * t.abs().max(1e-300) {
-                distinct += 1;
-                last = t;
-            }
-        }
-        out.r.push(ts.last().copied().unwrap_or(f64::NAN));
-        out.crossings.push(distinct);
+        let (r, n) = outermost_and_distinct(&mut ts);
+        out.r.push(r);
+        out.crossings.push(n);
     }
     Ok(out)
 }
@@ -298,18 +279,7 @@ pub fn cast_grid(mesh: &Mesh, grid: &Grid) -> Result<RadialSamples> {
             [d[0] / n, d[1] / n, d[2] / n]
         })
         .collect();
-    let unit: Vec<[f64; 3]> = mesh
-        .positions
-        .iter()
-        .map(|p| {
-            let n = dot(*p, *p).sqrt();
-            if n > 0.0 {
-                [p[0] / n, p[1] / n, p[2] / n]
-            } else {
-                [0.0; 3]
-            }
-        })
-        .collect();
+    let unit: Vec<[f64; 3]> = mesh.positions.iter().map(|p| unit_or_zero(*p)).collect();
     // rows ascending in z for binary search (grid rows descend in cos φ)
     let zrow: Vec<f64> = grid.cos_phi.iter().rev().copied().collect();
     let dth = 2.0 * std::f64::consts::PI / nlon as f64;
@@ -424,6 +394,33 @@ fn mesh_tri(mesh: &Mesh, t: &[u32; 3]) -> [[f64; 3]; 3] {
     [mesh.positions[t[0] as usize], mesh.positions[t[1] as usize], mesh.positions[t[2] as usize]]
 }
 
+/// The largest crossing distance (`NaN` when there is none) and the number of distinct
+/// crossings: distances within 1e-9 relative of the previous one are the same crossing (a ray
+/// through an edge meets both triangles). Sorts `ts`.
+fn outermost_and_distinct(ts: &mut [f64]) -> (f64, u32) {
+    ts.sort_by(f64::total_cmp);
+    let mut distinct = 0u32;
+    let mut last = f64::NEG_INFINITY;
+    for &t in ts.iter() {
+        if t - last > 1e-9 * t.abs().max(1e-300) {
+            distinct += 1;
+            last = t;
+        }
+    }
+    (ts.last().copied().unwrap_or(f64::NAN), distinct)
+}
+
+/// Unit vector of `p` (zero for the zero vector).
+#[inline]
+fn unit_or_zero(p: [f64; 3]) -> [f64; 3] {
+    let n = dot(p, p).sqrt();
+    if n > 0.0 {
+        [p[0] / n, p[1] / n, p[2] / n]
+    } else {
+        [0.0; 3]
+    }
+}
+
 /// Reference implementation for tests: every triangle for every direction (the thesis's
 /// method), O(#F × #directions).
 pub fn cast_brute_force(mesh: &Mesh, dirs: &[[f64; 3]]) -> RadialSamples {
@@ -433,17 +430,9 @@ pub fn cast_brute_force(mesh: &Mesh, dirs: &[[f64; 3]]) -> RadialSamples {
         let n = dot(*d, *d).sqrt();
         let d = [d[0] / n, d[1] / n, d[2] / n];
         let mut ts: Vec<f64> = tris.iter().filter_map(|t| ray_triangle(d, t)).collect();
-        ts.sort_by(f64::total_cmp);
-        let mut distinct = 0u32;
-        let mut last = f64::NEG_INFINITY;
-        for &t in &ts {
-            if t - last > 1e-9 * t.abs().max(1e-300) {
-                distinct += 1;
-                last = t;
-            }
-        }
-        out.r.push(ts.last().copied().unwrap_or(f64::NAN));
-        out.crossings.push(distinct);
+        let (r, n) = outermost_and_distinct(&mut ts);
+        out.r.push(r);
+        out.crossings.push(n);
     }
     out
 }

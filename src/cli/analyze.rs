@@ -248,6 +248,7 @@ fn go(a: &AnalyzeArgs) -> crate::Result<Analysis> {
         ("selection.svg", Box::new(|p: &Path| plot_selection(&an, p))),
         ("clusters.svg", Box::new(|p: &Path| plot_clusters(&z, &an.selection.gmm_labels, p))),
     ];
+    super::common::register_plot_font()?;
     for (f, draw) in plots.into_iter() {
         let tmp = a.output.join(format!(".{f}.plot-{}", std::process::id()));
         let res = draw(&tmp).map_err(|e| Error::Io(format!("{}: plotting failed: {e}", a.output.join(f).display())));

@@ -194,7 +194,6 @@ fn load_inputs(inputs: &[PathBuf], resolution: usize) -> (Vec<Grain>, Vec<(Strin
 /// `shgrain fit` does (`io::mesh::read_mesh` + `mesh::triage::outer_shell`).
 pub fn read_mesh_input(p: &Path) -> Result<Mesh> {
     let m = crate::io::mesh::read_mesh(p)?;
-    let (shell, _) = crate::mesh::triage::outer_shell(&m, &crate::mesh::triage::TriageRules::default())
-        .map_err(|e| Error::Mesh(format!("{}: {e}", p.display())))?;
+    let (shell, _) = crate::mesh::triage::outer_shell(&m, &crate::mesh::triage::TriageRules::default())?;
     Ok(shell)
 }

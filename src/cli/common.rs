@@ -35,3 +35,22 @@ pub fn fail(cmd: &str, e: impl std::fmt::Display) -> i32 {
     eprintln!("shgrain {cmd}: {e}");
     1
 }
+
+/// Registers the font plotters draws labels with (DejaVu Sans, Debian's `fonts-dejavu-core`),
+/// once per process. Every plotting command calls this first.
+///
+/// # Errors
+/// [`crate::Error::Io`] naming the package when no DejaVu Sans file is found.
+pub fn register_plot_font() -> crate::Result<()> {
+    static DONE: std::sync::OnceLock<std::result::Result<(), String>> = std::sync::OnceLock::new();
+    DONE.get_or_init(|| {
+        let font = ["/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf", "/usr/share/fonts/TTF/DejaVuSans.ttf"]
+            .iter()
+            .find_map(|p| std::fs::read(p).ok())
+            .ok_or_else(|| "no DejaVuSans.ttf font found for the plot labels (apt install fonts-dejavu-core)".to_string())?;
+        let font: &'static [u8] = Box::leak(font.into_boxed_slice());
+        plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, font).map_err(|_| "the DejaVu Sans font could not be loaded".to_string())
+    })
+    .clone()
+    .map_err(crate::Error::Io)
+}

@@ -115,12 +115,7 @@ fn table(a: &ConvergenceArgs) -> Result<(Vec<usize>, Vec<[f64; 14]>, String)> {
 
 fn plot(path: &std::path::Path, title: &str, ls: &[usize], rows: &[[f64; 14]]) -> Result<()> {
     use plotters::prelude::*;
-    let font = ["/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf", "/usr/share/fonts/TTF/DejaVuSans.ttf"]
-        .iter()
-        .find_map(|p| std::fs::read(p).ok())
-        .ok_or_else(|| Error::Io("no DejaVuSans.ttf font found for the plot labels (apt install fonts-dejavu-core)".into()))?;
-    let font: &'static [u8] = Box::leak(font.into_boxed_slice());
-    plotters::style::register_font("sans-serif", FontStyle::Normal, font).map_err(|_| Error::Io("font could not be loaded".into()))?;
+    super::common::register_plot_font()?;
     let (lo, hi) = rows.iter().flatten().filter(|v| **v > 0.0 && v.is_finite()).fold((f64::INFINITY, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
     let (lo, hi) = if lo.is_finite() { (lo / 2.0, hi * 2.0) } else { (1e-16, 1.0) };
     let x0 = *ls.first().unwrap_or(&0) as f64;

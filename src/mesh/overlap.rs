@@ -192,10 +192,14 @@ pub fn overlapping_pairs<M: Borrow<Mesh> + Sync>(meshes: &[M]) -> Vec<(usize, us
             }
         }
     }
-    let mut pairs: Vec<(usize, usize)> = candidates
-        .into_par_iter()
-        .filter(|&(i, j)| pair_overlaps(meshes[i], &boxes[i], meshes[j], &boxes[j]))
-        .collect();
+    // a handful of candidates is tested on the calling thread (no thread pool is started for
+    // them: hosts that check two grains do not get rayon's global pool as a side effect)
+    let test = |&(i, j): &(usize, usize)| pair_overlaps(meshes[i], &boxes[i], meshes[j], &boxes[j]);
+    let mut pairs: Vec<(usize, usize)> = if candidates.len() < 8 {
+        candidates.into_iter().filter(test).collect()
+    } else {
+        candidates.into_par_iter().filter(test).collect()
+    };
     pairs.sort_unstable();
     pairs
 }

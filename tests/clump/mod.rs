@@ -201,7 +201,7 @@ fn bad_input_gives_clear_errors_and_no_files() {
     let out = d.path().join("out");
     let o = out.to_str().unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
-        (vec!["clump", open_p.to_str().unwrap(), "-o", o, "--spheres", "5"], "not closed"),
+        (vec!["clump", open_p.to_str().unwrap(), "-o", o, "--spheres", "5"], "outer shell is open"),
         (vec!["clump", thin_p.to_str().unwrap(), "-o", o, "--spheres", "5", "--min-radius", "0.2"], "thinner than --min-radius"),
         (vec!["clump", ball_p.to_str().unwrap(), "-o", o, "--max-volume-error", "1e-7", "--max-spheres", "5"], "impossible target"),
         (vec!["clump", ball_p.to_str().unwrap(), "-o", o, "--spheres", "0"], "N = 0"),

@@ -167,7 +167,12 @@ fn c_test_program_under_valgrind() {
 fn run_counted(exe: &Path, args: &[&std::ffi::OsStr], what: &str) {
     let mut cmd = if have("valgrind") {
         let mut c = Command::new("valgrind");
-        c.args(["--leak-check=full", "--error-exitcode=1", "--errors-for-leak-kinds=definite,possible", "-q"]).arg(exe);
+        // "possibly lost" is reported but not an error: the library's parallel functions start
+        // rayon's global worker pool, whose threads live until the process exits by design,
+        // and glibc hands them cached thread stacks whose TLS blocks valgrind then calls
+        // "possibly lost" (576 bytes, allocated by the C test's own pthread_create). Definite
+        // and indirect leaks fail the test.
+        c.args(["--leak-check=full", "--error-exitcode=1", "--errors-for-leak-kinds=definite,indirect", "-q"]).arg(exe);
         c
     } else {
         eprintln!("SKIPPED (valgrind part of {what}): valgrind is absent");
