@@ -21,7 +21,9 @@ if [ ! -x "$V/bin/python" ] || ! "$V/bin/python" -c "import CLUMP, multisphere" 
   $SUDO mkdir -p "$(dirname "$V")"
   $SUDO chown "$(id -u)" "$(dirname "$V")" 2>/dev/null || true
   python3 -m venv "$V"
+  # benchmark-only (bench/clump_*): a failure here must not fail CI
   "$V/bin/pip" install -q -r "$(dirname "$0")/../../shared/peers/requirements-clump.txt" 2>/dev/null \
     || "$V/bin/pip" install -q clump-python==0.3.3 multisphere==1.1.1 numpy==2.4.6 scipy==1.17.1 \
-         trimesh==5.2.4 scikit-image==0.26.0 numpy-stl==4.1.4 rtree==1.4.1
+         trimesh==5.2.4 scikit-image==0.26.0 numpy-stl==4.1.4 rtree==1.4.1 \
+    || echo "install-clump: the clump peer venv could not be installed (used by benchmarks only)"
 fi
