@@ -107,14 +107,8 @@ impl DirectionBins {
             };
             if gmax < 2.0 + eps {
                 // the footprint may hold a pole: test ±ẑ inside the spherical triangle
-                let det = dot(u[0], cross(u[1], u[2]));
                 for (s, zp) in [(1.0, [0.0, 0.0, 1.0]), (-1.0, [0.0, 0.0, -1.0])] {
-                    let d0 = dot(zp, cross(u[1], u[2]));
-                    let d1 = dot(u[0], cross(zp, u[2]));
-                    let d2 = dot(u[0], cross(u[1], zp));
-                    let tol = 1e-12;
-                    let inside = if det >= 0.0 { d0 >= -tol && d1 >= -tol && d2 >= -tol } else { d0 <= tol && d1 <= tol && d2 <= tol };
-                    if inside || det.abs() < 1e-12 {
+                    if may_hold(&u, zp) {
                         wide = true;
                         if s > 0.0 {
                             zmax = 1.0;
@@ -335,16 +329,8 @@ pub fn cast_grid(mesh: &Mesh, grid: &Grid) -> Result<RadialSamples> {
         };
         if !wide && gaps[gi] < std::f64::consts::PI + 1e-6 {
             // the vertices surround the z axis: the triangle may hold a pole
-            let det = dot(u[0], cross(u[1], u[2]));
-            for zp in [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]] {
-                let d0 = dot(zp, cross(u[1], u[2]));
-                let d1 = dot(u[0], cross(zp, u[2]));
-                let d2 = dot(u[0], cross(u[1], zp));
-                let tol = 1e-12;
-                let inside = if det >= 0.0 { d0 >= -tol && d1 >= -tol && d2 >= -tol } else { d0 <= tol && d1 <= tol && d2 <= tol };
-                if inside || det.abs() < 1e-12 {
-                    wide = true;
-                }
+            if may_hold(&u, [0.0, 0.0, 1.0]) || may_hold(&u, [0.0, 0.0, -1.0]) {
+                wide = true;
             }
         }
         let tri = mesh_tri(mesh, t);
@@ -392,6 +378,18 @@ pub fn cast_grid(mesh: &Mesh, grid: &Grid) -> Result<RadialSamples> {
 #[inline]
 fn mesh_tri(mesh: &Mesh, t: &[u32; 3]) -> [[f64; 3]; 3] {
     [mesh.positions[t[0] as usize], mesh.positions[t[1] as usize], mesh.positions[t[2] as usize]]
+}
+
+/// Whether the spherical triangle of unit vectors `u` holds the direction `p` (edges count
+/// as inside, relative tolerance 1e-12), or is too flat to tell (then `true`, conservatively).
+fn may_hold(u: &[[f64; 3]; 3], p: [f64; 3]) -> bool {
+    let det = dot(u[0], cross(u[1], u[2]));
+    let d0 = dot(p, cross(u[1], u[2]));
+    let d1 = dot(u[0], cross(p, u[2]));
+    let d2 = dot(u[0], cross(u[1], p));
+    let tol = 1e-12;
+    let inside = if det >= 0.0 { d0 >= -tol && d1 >= -tol && d2 >= -tol } else { d0 <= tol && d1 <= tol && d2 <= tol };
+    inside || det.abs() < 1e-12
 }
 
 /// The largest crossing distance (`NaN` when there is none) and the number of distinct
