@@ -12,8 +12,10 @@
 //! * [`descriptors`]: volume, equivalent-ellipsoid EI and FI, sphericity of a coefficient set.
 
 use crate::error::{Error, Result};
-use crate::sh::transform::Transform;
-use nalgebra::{Matrix3, SymmetricEigen};
+use crate::descriptors::ellipsoid::principal_moments;
+use crate::descriptors::sh_integrals::{ShQuadrature, ShSurface};
+use crate::descriptors::sphericity::sphericity;
+use crate::sh::{Coeffs, Conventions, FrameKind};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -228,68 +230,33 @@ impl Descriptors {
     }
 }
 
-/// A plan for [`descriptors`] at degree `lmax`: a Gauss–Legendre grid of `3(lmax+1)`
-/// latitudes, on which the `r³`, `r⁴` and `r⁵` integrands of the volume, centroid and second
-/// moments (degree ≤ 5·lmax) are integrated exactly.
+/// The quadrature [`descriptors`] uses for degree `lmax`: the descriptors module's grid
+/// ([`ShQuadrature::for_lmax`] with oversampling 3: exact for volume and inertia).
 ///
 /// # Errors
-/// As [`Transform::for_lmax`].
-pub fn descriptor_plan(lmax: usize) -> Result<Transform> {
-    Transform::for_lmax(lmax, 3.0)
+/// As [`ShQuadrature::for_lmax`].
+pub fn descriptor_plan(lmax: usize) -> Result<ShQuadrature> {
+    ShQuadrature::for_lmax(lmax, 3.0)
 }
 
-/// Descriptors of a star-shaped grain `r(θ, φ) = Σ c_i Y_i` (origin inside):
-/// * `V = (1/3)∫ r³ dΩ`, centroid `g = (1/4V)∫ r⁴ n dΩ`, second moments
-///   `S = (1/5)∫ r⁵ n nᵀ dΩ − V g gᵀ`;
-/// * EI = b/c, FI = a/b of [`crate::frame::equivalent_ellipsoid`] with the principal
-///   inertias `I_a = tr S − λ_a` (`λ` the eigenvalues of `S`);
-/// * area `S = ∫ r √(r² + r_φ² + r_θ²/sin²φ) dΩ`, sphericity `∛(36π V²)/S`.
+/// Volume, EI = b/c, FI = a/b and sphericity of a star-shaped grain `r(θ, φ) = Σ c_i Y_i`,
+/// computed by [`crate::descriptors`] (the same integrals `shgrain describe --repr sh` uses):
+/// [`ShSurface::mass_properties`], [`ShSurface::area`], the principal inertias of
+/// [`principal_moments`], [`crate::frame::equivalent_ellipsoid`] and [`sphericity`].
 ///
 /// # Errors
-/// [`Error::Mismatch`] for a coefficient count that does not match the plan,
-/// [`Error::Numeric`] for a grain whose `r` is not positive everywhere on the grid or that is
-/// flat (no equivalent ellipsoid).
-pub fn descriptors(c: &[f64], plan: &Transform) -> Result<Descriptors> {
-    let g = plan.grid();
-    let dd = plan.synthesize_d2(c)?;
-    if let Some(k) = dd.r.iter().position(|&r| r.is_nan() || r <= 0.0) {
-        return Err(Error::Numeric(format!("r = {} ≤ 0 at grid node {k}: not a star-shaped grain", dd.r[k])));
-    }
-    let dirs = g.directions();
-    let (mut v, mut area) = (0.0, 0.0);
-    let mut m1 = [0.0; 3];
-    let mut m2 = Matrix3::<f64>::zeros();
-    for j in 0..g.nlat {
-        let w = g.weight(j);
-        let s2 = g.sin_phi[j] * g.sin_phi[j];
-        for k in 0..g.nlon {
-            let i = j * g.nlon + k;
-            let r = dd.r[i];
-            let n = dirs[i];
-            let r3 = r * r * r;
-            v += w * r3 / 3.0;
-            for a in 0..3 {
-                m1[a] += w * r3 * r / 4.0 * n[a];
-                for b in 0..3 {
-                    m2[(a, b)] += w * r3 * r * r / 5.0 * n[a] * n[b];
-                }
-            }
-            area += w * r * (r * r + dd.r_p[i] * dd.r_p[i] + dd.r_t[i] * dd.r_t[i] / s2).sqrt();
-        }
-    }
-    let gc = [m1[0] / v, m1[1] / v, m1[2] / v];
-    for a in 0..3 {
-        for b in 0..3 {
-            m2[(a, b)] -= v * gc[a] * gc[b];
-        }
-    }
-    // principal inertias I_a = tr(S) − λ_a (descending), then the library's equivalent
-    // ellipsoid (same volume, proportional inertias)
-    let mut l: Vec<f64> = SymmetricEigen::new(m2).eigenvalues.iter().copied().collect();
-    l.sort_by(f64::total_cmp);
-    let tr = l[0] + l[1] + l[2];
-    let [a, b, c] = crate::frame::equivalent_ellipsoid(v, [tr - l[0], tr - l[1], tr - l[2]])?;
-    Ok(Descriptors { volume: v, ei: b / c, fi: a / b, sphericity: (36.0 * std::f64::consts::PI * v * v).cbrt() / area })
+/// [`Error::Mismatch`] for a coefficient count that is not `(lmax+1)²` of the plan's degree or
+/// below, [`Error::Numeric`] for a grain whose `r` is not positive everywhere on the grid or that
+/// is flat (no equivalent ellipsoid).
+pub fn descriptors(c: &[f64], plan: &ShQuadrature) -> Result<Descriptors> {
+    let lmax = crate::sh::lmax_of_len(c.len())
+        .ok_or_else(|| Error::Mismatch(format!("{} coefficients is not (lmax+1)^2", c.len())))?;
+    let coeffs = Coeffs::new(c.to_vec(), Conventions::new(lmax, FrameKind::Input))?;
+    let surf = ShSurface::new(&coeffs, *plan)?;
+    let mp = surf.mass_properties();
+    let (moments, _) = principal_moments(&mp.inertia)?;
+    let [a, b, cc] = crate::frame::equivalent_ellipsoid(mp.volume, moments)?;
+    Ok(Descriptors { volume: mp.volume, ei: b / cc, fi: a / b, sphericity: sphericity(mp.volume, surf.area()) })
 }
 
 #[cfg(test)]
