@@ -35,6 +35,16 @@ extern "C" {
 #define SHG_ABI_VERSION 1
 
 /**
+ * Clump method code: the deepest point of the uncovered region (CLUMP's Euclidean idea).
+ */
+#define SHG_CLUMP_EDT 0
+
+/**
+ * Clump method code: the inscribed sphere that covers most uncovered volume (the default).
+ */
+#define SHG_CLUMP_COVERAGE 1
+
+/**
  * Frame code: the grain's principal frame (centroid at the origin, a ≤ b ≤ c along x, y, z).
  */
 #define SHG_FRAME_PRINCIPAL 0
@@ -43,6 +53,31 @@ extern "C" {
  * Frame code: the input's own coordinates.
  */
 #define SHG_FRAME_INPUT 1
+
+/**
+ * DEM format code: LIGGGHTS (`in.liggghts` + `templates/<name>.txt`).
+ */
+#define SHG_DEM_LIGGGHTS 0
+
+/**
+ * DEM format code: YADE (`yade_run.py`).
+ */
+#define SHG_DEM_YADE 1
+
+/**
+ * DEM format code: LAMMPS (`in.lammps` + `templates/<name>.mol`).
+ */
+#define SHG_DEM_LAMMPS 2
+
+/**
+ * DEM format code: Itasca PFC 3D (`pfc_run.p3dat`; not verified by a run).
+ */
+#define SHG_DEM_PFC 3
+
+/**
+ * DEM format code: MercuryDPM (`templates/<name>.clump` + `mercury_assembly.txt`; not verified).
+ */
+#define SHG_DEM_MERCURYDPM 4
 
 /**
  * Representation code: computed from the triangle mesh.
@@ -70,9 +105,48 @@ extern "C" {
 #define SHG_LAYOUT_IGLOO 2
 
 /**
+ * Model kind code: independent normal principal components.
+ */
+#define SHG_MODEL_GAUSSIAN 0
+
+/**
+ * Model kind code: Nataf transform of KDE marginals, then independent normals.
+ */
+#define SHG_MODEL_NATAF 1
+
+/**
+ * Model kind code: Gaussian-kernel KDE (eq. 4.46; Scott + cross-validation).
+ */
+#define SHG_MODEL_KDE 2
+
+/**
+ * Model kind code: manifold KDE (eqs. 4.50–4.53).
+ */
+#define SHG_MODEL_MKDE 3
+
+/**
+ * A clump and its quality, owned by the library.
+ */
+typedef struct shg_clump shg_clump;
+
+/**
+ * Options of a clump. Defaults as `shgrain clump`: coverage method, 20 spheres, no minimum
+ * radius, free radii, 48 voxels along the longest side, at most 1000 spheres for an error
+ * target. Checked when used (`shg_mesh_clump`).
+ */
+typedef struct shg_clump_options shg_clump_options;
+
+/**
  * A coefficient set owned by the library.
  */
 typedef struct shg_coeffs shg_coeffs;
+
+/**
+ * Options of a DEM export. Defaults as `shgrain export-dem`: LIGGGHTS, density 2650 kg/m³,
+ * one grain per template, a box that holds the insertion lattice, seed 0, 20000 steps,
+ * Young's modulus 5e7 Pa, mass and inertia given explicitly, grains placed by the draw.
+ */
+typedef struct shg_dem_options shg_dem_options;
 
 /**
  * A fitted grain: coefficients in the principal frame, the frame, and ray statistics.
@@ -97,6 +171,23 @@ typedef struct shg_fitter shg_fitter;
 typedef struct shg_mesh shg_mesh;
 
 /**
+ * A fitted generative model (read-only once made: one model may be sampled from several
+ * threads at once).
+ */
+typedef struct shg_model shg_model;
+
+/**
+ * Options of a model fit. Defaults as `shgrain model fit`: KDE, components for 99% of the
+ * variance, no clusters, size independent of shape, 4 folds, seed 0.
+ */
+typedef struct shg_model_options shg_model_options;
+
+/**
+ * A population of grains owned by the library.
+ */
+typedef struct shg_population shg_population;
+
+/**
  * A text result owned by the library (UTF-8, no NUL inside).
  */
 typedef struct shg_string shg_string;
@@ -116,6 +207,53 @@ typedef struct shg_triage shg_triage;
  * compiler and the header stays C89 (cbindgen writes enums with a trailing comma).
  */
 typedef uint32_t shg_status;
+
+/**
+ * Quality of a clump against its grain (the columns of `quality.csv`); lengths relative to
+ * the grain's equivalent-sphere radius, volume and inertia errors relative to the grain's.
+ */
+typedef struct shg_clump_quality {
+  /**
+   * Number of spheres.
+   */
+  size_t n_spheres;
+  /**
+   * Smallest radius (length).
+   */
+  double r_min;
+  /**
+   * Largest radius (length).
+   */
+  double r_max;
+  /**
+   * Union volume of the spheres (length³).
+   */
+  double volume;
+  /**
+   * `(V_clump − V_grain) / V_grain`.
+   */
+  double volume_error;
+  /**
+   * Centre-of-mass offset `/ R_eq`.
+   */
+  double com_offset;
+  /**
+   * Largest relative error of the principal inertias.
+   */
+  double inertia_error;
+  /**
+   * Area-weighted mean surface deviation `/ R_eq`.
+   */
+  double surface_mean;
+  /**
+   * Largest surface deviation `/ R_eq`.
+   */
+  double surface_max;
+  /**
+   * Relative error bound of `volume`.
+   */
+  double volume_error_bound;
+} shg_clump_quality;
 
 /**
  * All descriptors of one grain in one representation (see `shgrain::descriptors`); lengths
@@ -468,6 +606,107 @@ size_t shg_last_error(char *buf, size_t len);
 shg_status shg_debug_panic(void);
 
 /**
+ * Default options (see `shg_clump_options`).
+ */
+shg_status shg_clump_options_new(struct shg_clump_options **out_options);
+
+/**
+ * Releases options; NULL does nothing.
+ */
+void shg_clump_options_free(struct shg_clump_options *options);
+
+/**
+ * Centre selection rule (`SHG_CLUMP_EDT` or `SHG_CLUMP_COVERAGE`; `--method`).
+ */
+shg_status shg_clump_options_set_method(struct shg_clump_options *options, uint32_t method);
+
+/**
+ * At most `n ≥ 1` spheres (`--spheres N`).
+ */
+shg_status shg_clump_options_set_spheres(struct shg_clump_options *options, size_t n);
+
+/**
+ * Add spheres until the relative volume error is ≤ `e` (`--max-volume-error E`).
+ */
+shg_status shg_clump_options_set_max_volume_error(struct shg_clump_options *options, double e);
+
+/**
+ * Add spheres until the mean surface deviation `/ R_eq` is ≤ `e` (`--max-surface-error E`).
+ */
+shg_status shg_clump_options_set_max_surface_error(struct shg_clump_options *options, double e);
+
+/**
+ * Smallest sphere radius, ≥ 0 (length; `--min-radius`).
+ */
+shg_status shg_clump_options_set_min_radius(struct shg_clump_options *options, double r);
+
+/**
+ * All spheres of one radius (`equal` ≠ 0; `--equal-radius`).
+ */
+shg_status shg_clump_options_set_equal_radius(struct shg_clump_options *options, int32_t equal);
+
+/**
+ * Voxels along the grain's longest side, 8..=1024 (`--voxels`).
+ */
+shg_status shg_clump_options_set_voxels(struct shg_clump_options *options, size_t voxels);
+
+/**
+ * Most spheres an error target may use, ≥ 1 (`--max-spheres`).
+ */
+shg_status shg_clump_options_set_max_spheres(struct shg_clump_options *options, size_t n);
+
+/**
+ * Builds the clump of a closed grain mesh: the same computation as `shgrain clump` on the
+ * mesh's outer shell (pass `shg_mesh_outer_shell`'s result for a raw scan).
+ *
+ * # Errors
+ * `SHG_ERR_MESH` (open or without volume), `SHG_ERR_PARAM` (bad options, a grain thinner
+ * than the minimum radius, a target that cannot be met: the message gives the best value
+ * reached), `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_mesh_clump(const struct shg_mesh *mesh,
+                          const struct shg_clump_options *options,
+                          struct shg_clump **out_clump);
+
+/**
+ * Releases a clump; NULL does nothing.
+ */
+void shg_clump_free(struct shg_clump *clump);
+
+/**
+ * Number of spheres (0 for NULL).
+ */
+size_t shg_clump_sphere_count(const struct shg_clump *clump);
+
+/**
+ * Copies the spheres as `x y z r` (`4 · shg_clump_sphere_count` doubles) into `buf`: in the
+ * grain's principal frame with the clump's centre of mass at the origin (`input_frame` = 0,
+ * the clump file's convention) or in the input mesh's coordinates (`input_frame` ≠ 0).
+ *
+ * # Errors
+ * `SHG_ERR_BAD_SIZE` for a short buffer (nothing written), `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_clump_copy_spheres(const struct shg_clump *clump,
+                                  int32_t input_frame,
+                                  double *buf,
+                                  size_t len);
+
+/**
+ * The clump's quality numbers.
+ */
+shg_status shg_clump_get_quality(const struct shg_clump *clump,
+                                 struct shg_clump_quality *out_quality);
+
+/**
+ * Writes the clump file (`x y z r` per line, atomically) in the frame chosen as in
+ * `shg_clump_copy_spheres`: the file `shgrain clump` writes.
+ *
+ * # Errors
+ * `SHG_ERR_IO` with the path, `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_clump_write(const struct shg_clump *clump, int32_t input_frame, const char *path);
+
+/**
  * Makes an unfiltered coefficient set from `len = (lmax+1)²` values (copied) in the frame
  * `frame` (`SHG_FRAME_PRINCIPAL` or `SHG_FRAME_INPUT`).
  *
@@ -591,6 +830,107 @@ shg_status shg_coeffs_write_anm(const struct shg_coeffs *coeffs, const char *pat
 shg_status shg_coeffs_reconstruct(const struct shg_coeffs *coeffs,
                                   size_t resolution,
                                   struct shg_mesh **out_mesh);
+
+/**
+ * Default options (see `shg_dem_options`).
+ */
+shg_status shg_dem_options_new(struct shg_dem_options **out_options);
+
+/**
+ * Releases options; NULL does nothing.
+ */
+void shg_dem_options_free(struct shg_dem_options *options);
+
+/**
+ * The DEM code (`SHG_DEM_*`; `--format`).
+ */
+shg_status shg_dem_options_set_format(struct shg_dem_options *options, uint32_t format);
+
+/**
+ * Grain density (kg/m³; `--density`).
+ */
+shg_status shg_dem_options_set_density(struct shg_dem_options *options, double density);
+
+/**
+ * Number of grains in the assembly (`--assembly N`; 0 = one per template).
+ */
+shg_status shg_dem_options_set_assembly(struct shg_dem_options *options, size_t n);
+
+/**
+ * Box `[0, x] × [0, y] × [0, z]` (m; `--box X Y Z`).
+ */
+shg_status shg_dem_options_set_box(struct shg_dem_options *options, double x, double y, double z);
+
+/**
+ * Seed of the assembly draw (`--seed`).
+ */
+shg_status shg_dem_options_set_seed(struct shg_dem_options *options, uint64_t seed);
+
+/**
+ * Time steps of the run, ≥ 1 (`--steps`).
+ */
+shg_status shg_dem_options_set_steps(struct shg_dem_options *options, size_t steps);
+
+/**
+ * Young's modulus of the contacts (Pa; `--young`).
+ */
+shg_status shg_dem_options_set_young(struct shg_dem_options *options, double young);
+
+/**
+ * Let the DEM code compute mass and inertia itself (`computes` ≠ 0; `--dem-computes-mass`,
+ * for verification) instead of ours (0, the default).
+ */
+shg_status shg_dem_options_set_dem_computes_mass(struct shg_dem_options *options, int32_t computes);
+
+/**
+ * Grains already placed by the host instead of the lattice draw: grain i is template
+ * `templates[i]` (an index into the clumps of the export) with its centre of mass at
+ * `positions[3i..3i+3]` and orientation `quaternions[4i..4i+4]` (`w x y z`, body → world,
+ * unit). Needs the box (`shg_dem_options_set_box`); every position must lie in it. YADE,
+ * PFC and MercuryDPM use the placements; LIGGGHTS and LAMMPS insert grains themselves and
+ * take only the number of each template. `n = 0` clears them.
+ *
+ * # Errors
+ * `SHG_ERR_PARAM` for a non-finite number, `SHG_ERR_BAD_SIZE` on overflow,
+ * `SHG_ERR_NULL_ARGUMENT` (the rest is checked at export).
+ */
+shg_status shg_dem_options_set_placements(struct shg_dem_options *options,
+                                          const uint32_t *templates,
+                                          const double *positions,
+                                          const double *quaternions,
+                                          size_t n);
+
+/**
+ * Writes the DEM input files for `n_clumps` clumps into the folder `dir` (created if
+ * needed; every file written atomically) and the number of files into `*out_files`.
+ * `names` (NULL: `clump_0000`, …) names the templates in file names and comments: letters,
+ * digits, `-`, `_` and `.` only. Each clump is re-framed on its union's principal axes, as
+ * `shgrain export-dem` does with clump files.
+ *
+ * # Errors
+ * `SHG_ERR_EMPTY` (no clumps, N = 0), `SHG_ERR_PARAM` (bad name, a box too small for the
+ * lattice, placements outside the box or naming unknown templates), `SHG_ERR_MISMATCH`
+ * (placements vs N), `SHG_ERR_IO`, `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_dem_export(const struct shg_clump *const *clumps,
+                          const char *const *names,
+                          size_t n_clumps,
+                          const struct shg_dem_options *options,
+                          const char *dir,
+                          size_t *out_files);
+
+/**
+ * `shgrain export-dem <clumps_dir> -o <dir>`: reads a clump folder written by
+ * `shgrain clump` (every `.txt` file a template, every `.anm` file copied) and writes the DEM
+ * input files into `dir`; the number of files goes to `*out_files`.
+ *
+ * # Errors
+ * As `shg_dem_export`, plus `SHG_ERR_PARSE` for a bad clump file (file and line named).
+ */
+shg_status shg_dem_export_folder(const char *clumps_dir,
+                                 const struct shg_dem_options *options,
+                                 const char *dir,
+                                 size_t *out_files);
 
 /**
  * Descriptors of a closed, outward triangle mesh.
@@ -842,6 +1182,127 @@ shg_status shg_mesh_read(const char *path, struct shg_mesh **out_mesh);
 shg_status shg_mesh_write(const struct shg_mesh *mesh, const char *path);
 
 /**
+ * Default options (see `shg_model_options`).
+ */
+shg_status shg_model_options_new(struct shg_model_options **out_options);
+
+/**
+ * Releases options; NULL does nothing.
+ */
+void shg_model_options_free(struct shg_model_options *options);
+
+/**
+ * The density (`SHG_MODEL_*`; `--model`).
+ */
+shg_status shg_model_options_set_kind(struct shg_model_options *options, uint32_t kind);
+
+/**
+ * Keep the smallest m with cumulative variance ≥ `fraction` in (0, 1] (`--variance`).
+ */
+shg_status shg_model_options_set_variance(struct shg_model_options *options, double fraction);
+
+/**
+ * Keep exactly `m ≥ 1` components (`--components`).
+ */
+shg_status shg_model_options_set_components(struct shg_model_options *options, size_t m);
+
+/**
+ * Clusters (`--clusters`): `n = 0` none (the default), `n ≥ 1` a Gaussian mixture of n
+ * components; see `shg_model_options_set_clusters_auto`.
+ */
+shg_status shg_model_options_set_clusters(struct shg_model_options *options, size_t n);
+
+/**
+ * Clusters chosen automatically (`--clusters auto`: Gaussian mixture, Nc = 1..8 by silhouette).
+ */
+shg_status shg_model_options_set_clusters_auto(struct shg_model_options *options);
+
+/**
+ * Size modelled jointly with shape (`joint` ≠ 0, `--size joint`) or independently (0).
+ */
+shg_status shg_model_options_set_size_joint(struct shg_model_options *options, int32_t joint);
+
+/**
+ * Folds of the cross-validation, ≥ 2 (`--folds`).
+ */
+shg_status shg_model_options_set_folds(struct shg_model_options *options, size_t folds);
+
+/**
+ * Seed of every random step of the fit (`--seed`).
+ */
+shg_status shg_model_options_set_seed(struct shg_model_options *options, uint64_t seed);
+
+/**
+ * Fits a model to a population: the same computation and result as `shgrain model fit`
+ * on the population's coefficient table with the same options.
+ *
+ * # Errors
+ * `SHG_ERR_EMPTY` (no grains), `SHG_ERR_PARAM` (too few grains, components out of range),
+ * `SHG_ERR_NUMERIC`, `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_model_fit(const struct shg_population *population,
+                         const struct shg_model_options *options,
+                         struct shg_model **out_model);
+
+/**
+ * Releases a model; NULL does nothing.
+ */
+void shg_model_free(struct shg_model *model);
+
+/**
+ * Reads a model file written by `shgrain model fit` or `shg_model_write`.
+ *
+ * # Errors
+ * `SHG_ERR_IO`, `SHG_ERR_PARSE` (not a model, or a newer format version), `SHG_ERR_PARAM`
+ * (inconsistent contents), `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_model_read(const char *path, struct shg_model **out_model);
+
+/**
+ * Parses a model from JSON text `(text, len)`.
+ *
+ * # Errors
+ * As `shg_model_read` without `SHG_ERR_IO`.
+ */
+shg_status shg_model_parse(const char *text, size_t len, struct shg_model **out_model);
+
+/**
+ * Writes the model file (atomically).
+ *
+ * # Errors
+ * `SHG_ERR_IO` with the path, `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_model_write(const struct shg_model *model, const char *path);
+
+/**
+ * The model file's JSON text.
+ */
+shg_status shg_model_to_json(const struct shg_model *model, struct shg_string **out_text);
+
+/**
+ * Degree lmax of the coefficient sets the model samples (0 for NULL).
+ */
+size_t shg_model_lmax(const struct shg_model *model);
+
+/**
+ * Number of principal components m the model keeps (0 for NULL).
+ */
+size_t shg_model_component_count(const struct shg_model *model);
+
+/**
+ * Samples `n` virtual grains with `seed` into a new population named `virtual_<i>`:
+ * the same bytes as `shgrain sample -n N --seed S` (grain i draws from ChaCha8(seed, stream
+ * i), so the result does not depend on the thread count).
+ *
+ * # Errors
+ * `SHG_ERR_EMPTY` for `n = 0`, `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_model_sample(const struct shg_model *model,
+                            size_t n,
+                            uint64_t seed,
+                            struct shg_population **out_population);
+
+/**
  * Counts the pairs of `meshes[0..n_meshes]` whose solids overlap (share a point; touching
  * counts), each mesh being closed and outward, in the same coordinates (placed grains).
  * Writes the count to `*out_count` and the first overlapping pair `(i, j)`, `i < j`, in
@@ -859,6 +1320,70 @@ shg_status shg_mesh_count_overlaps(const struct shg_mesh *const *meshes,
                                    size_t n_meshes,
                                    size_t *out_count,
                                    size_t *out_first);
+
+/**
+ * An empty population; the first grain pushed sets its conventions.
+ */
+shg_status shg_population_new(struct shg_population **out_population);
+
+/**
+ * Releases a population; NULL does nothing.
+ */
+void shg_population_free(struct shg_population *population);
+
+/**
+ * Appends a copy of `coeffs` named `name` (NUL-terminated UTF-8).
+ *
+ * # Errors
+ * `SHG_ERR_MISMATCH` when its lmax, filter or frame differ from the grains already in,
+ * `SHG_ERR_PARAM` for an empty name or one with a comma, quote or line break (names are a
+ * CSV column), `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_population_push(struct shg_population *population,
+                               const char *name,
+                               const struct shg_coeffs *coeffs);
+
+/**
+ * Reads a coefficient CSV (with its `.json` sidecar) or one `.anm` file.
+ *
+ * # Errors
+ * `SHG_ERR_IO`, `SHG_ERR_PARSE` (the message names file and line), `SHG_ERR_EMPTY` for a
+ * table without grains, `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_population_read(const char *path, struct shg_population **out_population);
+
+/**
+ * Writes the population as a coefficient CSV and its `.json` sidecar (atomically).
+ *
+ * # Errors
+ * `SHG_ERR_IO` with the path, `SHG_ERR_EMPTY` for no grains, `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_population_write(const struct shg_population *population, const char *path);
+
+/**
+ * Number of grains (0 for NULL or an empty population).
+ */
+size_t shg_population_len(const struct shg_population *population);
+
+/**
+ * A new coefficient handle with grain `index`'s coefficients.
+ *
+ * # Errors
+ * `SHG_ERR_PARAM` for an index out of range, `SHG_ERR_EMPTY`, `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_population_get(const struct shg_population *population,
+                              size_t index,
+                              struct shg_coeffs **out_coeffs);
+
+/**
+ * The name of grain `index` as a text result.
+ *
+ * # Errors
+ * As `shg_population_get`.
+ */
+shg_status shg_population_name(const struct shg_population *population,
+                               size_t index,
+                               struct shg_string **out_name);
 
 /**
  * Byte length of the text, without a terminating NUL (0 for NULL).

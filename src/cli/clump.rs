@@ -2,8 +2,7 @@
 
 use crate::cli::batch::{report_failures, run_batch};
 use crate::clump::{clump_mesh, Clump, ClumpOptions, Method, Target};
-use crate::error::{Error, Result};
-use crate::io::atomic::write_atomic;
+use crate::error::Result;
 use crate::sh::Coeffs;
 use crate::Mesh;
 use clap::{Args, ValueEnum};
@@ -112,21 +111,7 @@ pub fn run(a: ClumpArgs) -> i32 {
         }
     }
     if !written.is_empty() {
-        let p = a.output.join("quality.csv");
-        let r = write_atomic(&p, |w| {
-            let e = |e: std::io::Error| Error::io(&p, e);
-            writeln!(w, "name,n_spheres,r_min,r_max,volume,volume_error,com_offset,inertia_error,surface_mean,surface_max").map_err(e)?;
-            for (n, q) in &written {
-                writeln!(
-                    w,
-                    "{n},{},{:.9e},{:.9e},{:.9e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
-                    q.n_spheres, q.r_min, q.r_max, q.volume, q.volume_error, q.com_offset, q.inertia_error, q.surface_mean, q.surface_max
-                )
-                .map_err(e)?;
-            }
-            Ok(())
-        });
-        if let Err(e) = r {
+        if let Err(e) = crate::io::clump::write_quality_csv(&a.output.join("quality.csv"), &written) {
             eprintln!("shgrain clump: {e}");
             return 1;
         }
@@ -140,14 +125,8 @@ pub fn run(a: ClumpArgs) -> i32 {
 }
 
 fn write_clump(dir: &Path, name: &str, c: &Clump, coeffs: Option<&Coeffs>, input_frame: bool) -> Result<()> {
-    let p = dir.join(format!("{name}.txt"));
     let spheres = if input_frame { c.spheres_in_input_frame() } else { c.spheres.clone() };
-    write_atomic(&p, |w| {
-        for s in &spheres {
-            writeln!(w, "{:.12e} {:.12e} {:.12e} {:.12e}", s.c[0], s.c[1], s.c[2], s.r).map_err(|e| Error::io(&p, e))?;
-        }
-        Ok(())
-    })?;
+    crate::io::clump::write_clump_file(&dir.join(format!("{name}.txt")), &spheres)?;
     if let Some(k) = coeffs {
         crate::io::anm::write_anm(&dir.join(format!("{name}.anm")), k)?;
     }

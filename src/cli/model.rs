@@ -1,5 +1,6 @@
 //! `shgrain model fit`: fit a generative model to a coefficient table and write it as JSON.
 
+use crate::generate::labels::{cluster_labels, Clusters};
 use crate::generate::model::{Components, FitOptions, Model, ModelKind, SizeMode};
 use crate::io::coeffs::read_coeff_inputs;
 use crate::{Error, Result};
@@ -54,26 +55,6 @@ pub struct FitArgs {
     pub output: PathBuf,
 }
 
-/// Labels from a Gaussian mixture on the first m PCA scores (`nc = None`: Nc by silhouette).
-fn gmm_labels(c: &DMatrix<f64>, components: Components, nc: Option<usize>, seed: u64) -> Result<Vec<usize>> {
-    let p = crate::generate::model::prepare(c)?;
-    let m = match components {
-        Components::Variance(f) => p.pca.components_for_variance(f)?,
-        Components::Count(m) => m.clamp(1, p.pca.dim()),
-    };
-    let z = p.pca.project(&p.rel, m)?;
-    match nc {
-        None => {
-            let o = crate::stats::selection::SelectionOptions { seed, ..Default::default() };
-            Ok(crate::stats::selection::select_clusters(&z, &o)?.gmm_labels)
-        }
-        Some(k) => {
-            let o = crate::stats::gmm::GmmOptions { seed, ..Default::default() };
-            crate::stats::gmm::gmm(&z, k, &o)?.predict(&z)
-        }
-    }
-}
-
 fn labels_from(spec: &str, names: &[String]) -> Result<Option<Vec<usize>>> {
     if spec == "none" {
         return Ok(None);
@@ -115,20 +96,13 @@ fn go(a: &FitArgs) -> Result<Model> {
     let d = crate::sh::n_coeffs(t.conventions.lmax);
     let c = DMatrix::from_fn(t.values.len(), d, |j, i| t.values[j][i]);
     let labels = match a.clusters.as_str() {
-        "auto" => Some(gmm_labels(&c, components, None, a.seed)?),
-        s if s.parse::<usize>().is_ok() => {
-            let k: usize = s.parse().unwrap_or(1);
-            if k == 0 {
-                return Err(Error::Param("--clusters 0: expected none, auto, N ≥ 1 or FILE:COLUMN".into()));
-            }
-            Some(gmm_labels(&c, components, Some(k), a.seed)?)
-        }
+        "auto" => cluster_labels(&c, components, Clusters::Auto, a.seed)?,
+        s if s.parse::<usize>().is_ok() => cluster_labels(&c, components, Clusters::Count(s.parse().unwrap_or(0)), a.seed)?,
         s => labels_from(s, &t.names)?,
     };
     let opts = FitOptions { kind, components, size, folds: a.folds, seed: a.seed };
     let model = Model::fit(&c, &t.conventions, &opts, labels.as_deref())?;
-    let json = model.to_json()?;
-    crate::io::atomic::write_atomic(&a.output, |w| w.write_all(json.as_bytes()).map_err(|e| Error::io(&a.output, e)))?;
+    crate::io::model::write_model(&a.output, &model)?;
     Ok(model)
 }
 

@@ -1,6 +1,5 @@
 //! `shgrain sample`: draw virtual grains from a model file.
 
-use crate::generate::model::Model;
 use crate::io::coeffs::{write_coeff_table, CoeffTable};
 use crate::sh::Coeffs;
 use crate::{Error, Result};
@@ -30,20 +29,12 @@ pub struct SampleArgs {
     pub resolution: usize,
 }
 
-/// Reads and checks a model file.
-///
-/// # Errors
-/// [`Error::Io`] and the errors of [`Model::from_json`].
-pub fn read_model(path: &std::path::Path) -> Result<Model> {
-    let s = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    Model::from_json(&s, &path.display().to_string())
-}
+pub use crate::io::model::read_model;
 
 fn go(a: &SampleArgs) -> Result<(usize, usize)> {
     let model = read_model(&a.model)?;
     let rows = model.sample(a.n, a.seed)?;
-    let width = a.n.to_string().len();
-    let names: Vec<String> = (0..a.n).map(|i| format!("virtual_{i:0width$}")).collect();
+    let names = crate::generate::virtual_names(a.n);
     let mut failures = 0;
     if let Some(dir) = &a.meshes {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;

@@ -26,6 +26,37 @@ use nalgebra::{Matrix3, SymmetricEigen};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+/// A DEM code to write for (see [`crate::io::dem::write_dem`] for the files of each).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// LIGGGHTS 3.x (verified by running 3.8.0).
+    Liggghts,
+    /// YADE (verified by running 2023.02a).
+    Yade,
+    /// LAMMPS (verified by running 29 Sep 2021).
+    Lammps,
+    /// Itasca PFC 3D (not verified by a run).
+    Pfc,
+    /// MercuryDPM (not verified by a run).
+    Mercurydpm,
+}
+
+impl Format {
+    /// Every format, in the order of their C ABI codes.
+    pub const ALL: [Format; 5] = [Format::Liggghts, Format::Yade, Format::Lammps, Format::Pfc, Format::Mercurydpm];
+
+    /// Lower-case name (`liggghts`, `yade`, `lammps`, `pfc`, `mercurydpm`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::Liggghts => "liggghts",
+            Format::Yade => "yade",
+            Format::Lammps => "lammps",
+            Format::Pfc => "pfc",
+            Format::Mercurydpm => "mercurydpm",
+        }
+    }
+}
+
 /// A clump template in its principal frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Template {
@@ -53,14 +84,18 @@ impl Template {
         let e = SymmetricEigen::new(Matrix3::from_fn(|a, b| u.inertia[a][b]));
         let mut idx = [0usize, 1, 2];
         idx.sort_by(|&a, &b| e.eigenvalues[b].partial_cmp(&e.eigenvalues[a]).unwrap_or(std::cmp::Ordering::Equal));
+        // Axis signs do not depend on the eigen-solver: each of the first two axes points so
+        // that its largest component is positive, and the third completes a right-handed
+        // frame (so nearly equal inputs give nearly equal templates).
         let mut r = [[0.0; 3]; 3];
-        for (row, &k) in idx.iter().enumerate() {
+        for (row, &k) in idx.iter().enumerate().take(2) {
             let v = e.eigenvectors.column(k);
-            r[row] = [v[0], v[1], v[2]];
+            let big = (0..3).max_by(|&a, &b| v[a].abs().partial_cmp(&v[b].abs()).unwrap_or(std::cmp::Ordering::Equal)).unwrap_or(0);
+            let s = if v[big] < 0.0 { -1.0 } else { 1.0 };
+            r[row] = [s * v[0], s * v[1], s * v[2]];
         }
-        if det3(&r) < 0.0 {
-            r[2] = [-r[2][0], -r[2][1], -r[2][2]];
-        }
+        let (x, y) = (r[0], r[1]);
+        r[2] = [x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]];
         let local: Vec<Sphere> = spheres
             .iter()
             .map(|s| {
@@ -140,7 +175,7 @@ impl Setup {
 }
 
 /// Options of [`setup`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct SetupOptions {
     /// Density (kg/m³), default 2650.
     pub density: f64,
@@ -156,11 +191,16 @@ pub struct SetupOptions {
     pub young: f64,
     /// Explicit mass and inertia (default true).
     pub explicit_mass: bool,
+    /// The grains as already placed (an assembly built elsewhere, e.g. in Blender) instead of
+    /// the lattice draw; `n` must then be `None` or their number, and `box_size` is needed.
+    /// Codes that insert grains themselves (LIGGGHTS, LAMMPS) take only the number of grains
+    /// of each template from them.
+    pub placements: Option<Vec<Placed>>,
 }
 
 impl Default for SetupOptions {
     fn default() -> Self {
-        SetupOptions { density: 2650.0, n: None, box_size: None, seed: 0, steps: 20000, young: 5e7, explicit_mass: true }
+        SetupOptions { density: 2650.0, n: None, box_size: None, seed: 0, steps: 20000, young: 5e7, explicit_mass: true, placements: None }
     }
 }
 
@@ -175,12 +215,16 @@ pub fn setup(templates: Vec<Template>, o: &SetupOptions) -> Result<Setup> {
     if templates.is_empty() {
         return Err(Error::Empty("no clump templates".into()));
     }
-    let n = o.n.unwrap_or(templates.len());
+    let n = o.n.unwrap_or(o.placements.as_ref().map_or(templates.len(), |p| p.len()));
     if n == 0 {
         return Err(Error::Empty("--assembly N: N = 0 grains".into()));
     }
     if !(o.density.is_finite() && o.density > 0.0) {
         return Err(Error::Param(format!("--density {} must be positive", o.density)));
+    }
+    if let Some(p) = &o.placements {
+        let grains = check_placements(&templates, p, n, o.box_size)?;
+        return Ok(finish(templates, o, o.box_size.unwrap_or_default(), grains));
     }
     let pitch = 1.05 * 2.0 * templates.iter().map(|t| t.bound).fold(0.0, f64::max);
     let box_size = match o.box_size {
@@ -221,11 +265,44 @@ pub fn setup(templates: Vec<Template>, o: &SetupOptions) -> Result<Setup> {
         let position = [off[0] + ix as f64 * pitch, off[1] + iy as f64 * pitch, off[2] + iz as f64 * pitch];
         grains.push(Placed { template, position, quaternion: [q[3], q[0], q[1], q[2]] });
     }
+    Ok(finish(templates, o, box_size, grains))
+}
+
+/// Checks given placements: as many as asked, known templates, finite positions inside the
+/// box, unit quaternions (normalised here).
+fn check_placements(templates: &[Template], p: &[Placed], n: usize, box_size: Option<[f64; 3]>) -> Result<Vec<Placed>> {
+    let b = box_size.ok_or_else(|| Error::Param("placed grains need the box size".into()))?;
+    if !b.iter().all(|v| v.is_finite() && *v > 0.0) {
+        return Err(Error::Param(format!("box {b:?} must be three positive lengths")));
+    }
+    if p.len() != n {
+        return Err(Error::Mismatch(format!("{} placed grains but N = {n} asked", p.len())));
+    }
+    p.iter()
+        .enumerate()
+        .map(|(i, g)| {
+            if g.template >= templates.len() {
+                return Err(Error::Param(format!("grain {i}: template {} of {} templates", g.template, templates.len())));
+            }
+            if !(0..3).all(|k| g.position[k].is_finite() && g.position[k] >= 0.0 && g.position[k] <= b[k]) {
+                return Err(Error::Param(format!("grain {i}: position {:?} is outside the box [0, {b:?}]", g.position)));
+            }
+            let qn = g.quaternion.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if !(qn.is_finite() && (qn - 1.0).abs() < 1e-6) {
+                return Err(Error::Param(format!("grain {i}: quaternion {:?} is not a unit quaternion", g.quaternion)));
+            }
+            Ok(Placed { quaternion: g.quaternion.map(|v| v / qn), ..*g })
+        })
+        .collect()
+}
+
+/// The time step and the rest of a [`Setup`] once the grains stand.
+fn finish(templates: Vec<Template>, o: &SetupOptions, box_size: [f64; 3], grains: Vec<Placed>) -> Setup {
     let r_min = templates.iter().map(|t| t.r_min()).fold(f64::INFINITY, f64::min);
     let nu: f64 = 0.3;
     let g_mod = o.young / (2.0 * (1.0 + nu));
     let rayleigh = std::f64::consts::PI * r_min * (o.density / g_mod).sqrt() / (0.1631 * nu + 0.8766);
-    Ok(Setup {
+    Setup {
         templates,
         density: o.density,
         box_size,
@@ -235,7 +312,7 @@ pub fn setup(templates: Vec<Template>, o: &SetupOptions) -> Result<Setup> {
         young: o.young,
         dt: 0.15 * rayleigh,
         explicit_mass: o.explicit_mass,
-    })
+    }
 }
 
 /// Rotation matrix (body → world) of a unit quaternion `(w, x, y, z)`.
@@ -258,10 +335,6 @@ pub fn quat_axis_angle(q: [f64; 4]) -> (f64, [f64; 3]) {
     (2.0 * s.atan2(w).to_degrees(), [x / s, y / s, z / s])
 }
 
-fn det3(r: &[[f64; 3]; 3]) -> f64 {
-    r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1]) - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0])
-        + r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0])
-}
 fn mat_vec(r: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
     [0, 1, 2].map(|i| r[i][0] * v[0] + r[i][1] * v[1] + r[i][2] * v[2])
 }

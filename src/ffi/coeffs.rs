@@ -191,9 +191,7 @@ pub extern "C" fn shg_coeffs_parse_anm(
 ) -> shg_status {
     guard(|| {
         let o = out(out_coeffs, "out_coeffs")?;
-        let bytes = slice(text.cast::<u8>(), len, "text")?;
-        let s = std::str::from_utf8(bytes)
-            .map_err(|e| Error::Parse(format!(".anm text is not UTF-8 (byte {})", e.valid_up_to())))?;
+        let s = super::text_arg(text, len, "text", ".anm text")?;
         put(o, shg_coeffs { coeffs: crate::io::anm::parse_anm(s, "<memory>")? });
         Ok(())
     })

@@ -26,12 +26,16 @@
 // nothing for C callers, so the lint is allowed for this module only.
 #![allow(clippy::not_unsafe_ptr_arg_deref)]
 
+pub mod clump;
 pub mod coeffs;
+pub mod dem;
 pub mod descriptors;
 pub mod fit;
 pub mod frame;
 pub mod mesh;
+pub mod model;
 pub mod overlap;
+pub mod population;
 pub mod string;
 pub mod triage;
 
@@ -262,6 +266,23 @@ pub(crate) fn path_arg(p: *const c_char, name: &'static str) -> FfiResult<std::p
             .map(std::path::PathBuf::from)
             .map_err(|e| FfiError::Core(Error::Param(format!("`{name}` is not UTF-8: {e}"))))
     }
+}
+
+/// Text given as `(text, len)` bytes (no NUL needed), which must be UTF-8; `what` names the
+/// content in the error message.
+pub(crate) fn text_arg<'a>(text: *const c_char, len: usize, name: &'static str, what: &str) -> FfiResult<&'a str> {
+    let bytes = slice(text.cast::<u8>(), len, name)?;
+    Ok(std::str::from_utf8(bytes).map_err(|e| Error::Parse(format!("{what} is not UTF-8 (byte {})", e.valid_up_to())))?)
+}
+
+/// A NUL-terminated UTF-8 string argument (a grain name, ...).
+pub(crate) fn cstr_arg<'a>(p: *const c_char, name: &'static str) -> FfiResult<&'a str> {
+    if p.is_null() {
+        return Err(FfiError::Null(name));
+    }
+    // SAFETY: the caller promises a NUL-terminated string.
+    let c = unsafe { std::ffi::CStr::from_ptr(p) };
+    Ok(c.to_str().map_err(|e| Error::Param(format!("`{name}` is not UTF-8 (byte {})", e.valid_up_to())))?)
 }
 
 /// Moves a value into a new handle and writes it to `*out` (the last step of a constructor).

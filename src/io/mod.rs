@@ -5,9 +5,12 @@
 
 pub mod anm;
 pub mod atomic;
+pub mod clump;
 pub mod coeffs;
+pub mod dem;
 pub mod gltf;
 pub mod mesh;
+pub mod model;
 pub mod obj;
 pub mod ply;
 pub mod stl;

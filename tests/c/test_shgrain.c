@@ -10,6 +10,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 static int passed = 0, failed = 0;
 
@@ -730,6 +731,418 @@ static void test_descriptors(void) {
     shg_mesh_free(m);
 }
 
+
+static int file_exists(const char *dir, const char *name) {
+    char p[600];
+    FILE *f;
+    sprintf(p, "%s/%s", dir, name);
+    f = fopen(p, "r");
+    if (f) fclose(f);
+    return f != NULL;
+}
+
+static void test_dem(const shg_clump *sphere, const shg_clump *ellipsoid) {
+    shg_dem_options *o = NULL;
+    const shg_clump *both[2];
+    const char *names[2] = {"sphere", "ellipsoid"}, *bad_names[2] = {"sphere", "two words"};
+    const uint32_t tpl[3] = {0, 1, 1};
+    const double pos[9] = {5, 5, 2, 5, 5, 6, 5, 5, 9}, quat[12] = {1, 0, 0, 0, 0, 0, 0, 1, 0.5, 0.5, 0.5, 0.5};
+    const double far_pos[9] = {5, 5, 2, 5, 5, 6, 5, 5, 19}, bad_quat[12] = {2, 0, 0, 0, 0, 0, 0, 1, 0.5, 0.5, 0.5, 0.5};
+    double nan_pos[9];
+    char dir[512], folder[512];
+    size_t files = 77;
+    both[0] = sphere;
+    both[1] = ellipsoid;
+    EXPECT(shg_dem_options_new(&o), SHG_OK);
+    EXPECT(shg_dem_options_new(NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_dem_options_set_format(o, 5), SHG_ERR_PARAM);
+    EXPECT(shg_dem_options_set_format(NULL, SHG_DEM_YADE), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_dem_options_set_density(o, -1.0), SHG_ERR_PARAM);
+    EXPECT(shg_dem_options_set_density(o, 2650.0), SHG_OK);
+    EXPECT(shg_dem_options_set_box(o, 10, 0, 10), SHG_ERR_PARAM);
+    EXPECT(shg_dem_options_set_steps(o, 0), SHG_ERR_PARAM);
+    EXPECT(shg_dem_options_set_steps(o, 1000), SHG_OK);
+    EXPECT(shg_dem_options_set_young(o, NAN), SHG_ERR_PARAM);
+    EXPECT(shg_dem_options_set_young(o, 5e7), SHG_OK);
+    EXPECT(shg_dem_options_set_seed(o, 5), SHG_OK);
+    EXPECT(shg_dem_options_set_seed(NULL, 5), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_dem_options_set_dem_computes_mass(o, 0), SHG_OK);
+    EXPECT(shg_dem_options_set_dem_computes_mass(NULL, 0), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_dem_options_set_assembly(o, 4), SHG_OK);
+    EXPECT(shg_dem_options_set_assembly(NULL, 4), SHG_ERR_NULL_ARGUMENT);
+    /* LIGGGHTS: two templates and the script */
+    EXPECT(shg_dem_options_set_format(o, SHG_DEM_LIGGGHTS), SHG_OK);
+    sprintf(dir, "%s/dem_liggghts", tmpdir);
+    EXPECT(shg_dem_export(both, names, 2, o, dir, &files), SHG_OK);
+    CHECK(files == 3 && file_exists(dir, "in.liggghts"), "liggghts: %lu files", (unsigned long)files);
+    /* names may be NULL; bad names, no clumps and NULLs fail without touching the count */
+    sprintf(dir, "%s/dem_lammps", tmpdir);
+    EXPECT(shg_dem_options_set_format(o, SHG_DEM_LAMMPS), SHG_OK);
+    EXPECT(shg_dem_export(both, NULL, 2, o, dir, &files), SHG_OK);
+    CHECK(files == 3 && file_exists(dir, "in.lammps") && file_exists(dir, "templates/0000_clump_0000.mol"), "lammps: %lu files", (unsigned long)files);
+    files = 77;
+    EXPECT(shg_dem_export(both, bad_names, 2, o, dir, &files), SHG_ERR_PARAM);
+    EXPECT(shg_dem_export(both, names, 0, o, dir, &files), SHG_ERR_EMPTY);
+    EXPECT(shg_dem_export(NULL, names, 2, o, dir, &files), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_dem_export(both, names, 2, NULL, dir, &files), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_dem_export(both, names, 2, o, NULL, &files), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_dem_export(both, names, 2, o, dir, NULL), SHG_ERR_NULL_ARGUMENT);
+    CHECK(files == 77, "count untouched on failure");
+    /* a box too small for the lattice */
+    EXPECT(shg_dem_options_set_box(o, 1, 1, 1), SHG_OK);
+    EXPECT(shg_dem_export(both, names, 2, o, dir, &files), SHG_ERR_PARAM);
+    CHECK(last_error_contains("holds only"), "says how many fit");
+    /* grains placed by the host (YADE, PFC and MercuryDPM use them) */
+    EXPECT(shg_dem_options_set_box(o, 10, 10, 10), SHG_OK);
+    EXPECT(shg_dem_options_set_assembly(o, 0), SHG_OK);
+    EXPECT(shg_dem_options_set_format(o, SHG_DEM_YADE), SHG_OK);
+    EXPECT(shg_dem_options_set_placements(o, tpl, pos, quat, 3), SHG_OK);
+    sprintf(dir, "%s/dem_yade", tmpdir);
+    EXPECT(shg_dem_export(both, names, 2, o, dir, &files), SHG_OK);
+    CHECK(files == 1 && file_exists(dir, "yade_run.py"), "yade: %lu files", (unsigned long)files);
+    EXPECT(shg_dem_options_set_format(o, SHG_DEM_PFC), SHG_OK);
+    EXPECT(shg_dem_export(both, names, 2, o, dir, &files), SHG_OK);
+    CHECK(files == 1 && file_exists(dir, "pfc_run.p3dat"), "pfc: %lu files", (unsigned long)files);
+    EXPECT(shg_dem_options_set_format(o, SHG_DEM_MERCURYDPM), SHG_OK);
+    EXPECT(shg_dem_export(both, names, 2, o, dir, &files), SHG_OK);
+    CHECK(files == 3 && file_exists(dir, "mercury_assembly.txt"), "mercurydpm: %lu files", (unsigned long)files);
+    EXPECT(shg_dem_options_set_assembly(o, 2), SHG_OK);
+    EXPECT(shg_dem_export(both, names, 2, o, dir, &files), SHG_ERR_MISMATCH);
+    EXPECT(shg_dem_options_set_assembly(o, 0), SHG_OK);
+    EXPECT(shg_dem_options_set_placements(o, tpl, far_pos, quat, 3), SHG_OK);
+    EXPECT(shg_dem_export(both, names, 2, o, dir, &files), SHG_ERR_PARAM);
+    CHECK(last_error_contains("outside the box"), "outside the box");
+    EXPECT(shg_dem_options_set_placements(o, tpl, pos, bad_quat, 3), SHG_OK);
+    EXPECT(shg_dem_export(both, names, 2, o, dir, &files), SHG_ERR_PARAM);
+    CHECK(last_error_contains("unit quaternion"), "unit quaternion");
+    EXPECT(shg_dem_export(both, names, 1, o, dir, &files), SHG_ERR_PARAM); /* template 1 of 1 */
+    memcpy(nan_pos, pos, sizeof nan_pos);
+    nan_pos[4] = NAN;
+    EXPECT(shg_dem_options_set_placements(o, tpl, nan_pos, quat, 3), SHG_ERR_PARAM);
+    EXPECT(shg_dem_options_set_placements(o, NULL, pos, quat, 3), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_dem_options_set_placements(NULL, tpl, pos, quat, 3), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_dem_options_set_placements(o, NULL, NULL, NULL, 0), SHG_OK); /* cleared */
+    /* from the clump folder, as `shgrain export-dem` */
+    EXPECT(shg_dem_options_set_format(o, SHG_DEM_LIGGGHTS), SHG_OK);
+    sprintf(folder, "%s/clumps", tmpdir);
+    sprintf(dir, "%s/dem_folder", tmpdir);
+    EXPECT(shg_dem_export_folder(folder, o, dir, &files), SHG_OK);
+    CHECK(files == 3 && file_exists(dir, "in.liggghts"), "folder: %lu files", (unsigned long)files);
+    sprintf(folder, "%s/no/such/dir", tmpdir);
+    EXPECT(shg_dem_export_folder(folder, o, dir, &files), SHG_ERR_IO);
+    EXPECT(shg_dem_export_folder(NULL, o, dir, &files), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_dem_export_folder(folder, NULL, dir, &files), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_dem_export_folder(folder, o, NULL, &files), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_dem_export_folder(folder, o, dir, NULL), SHG_ERR_NULL_ARGUMENT);
+    shg_dem_options_free(o);
+    shg_dem_options_free(NULL);
+}
+
+/* A population of 30 grains at lmax 2: sizes R = 1..3.9 and two shape modes. */
+static shg_population *make_population(void) {
+    shg_population *p = NULL;
+    size_t k, j;
+    if (shg_population_new(&p) != SHG_OK) abort();
+    for (k = 0; k < 30; k++) {
+        double v[9], r = 1.0 + 0.1 * (double)k;
+        shg_coeffs *c = NULL;
+        char name[32];
+        v[0] = sqrt(4.0 * M_PI) * r;
+        v[1] = v[2] = v[3] = 0.0;
+        for (j = 4; j < 9; j++) v[j] = r * (0.05 * sin(0.7 * (double)(k * (j - 3))) + 0.02 * cos(1.3 * (double)k) * (double)(j % 2));
+        sprintf(name, "grain_%02lu", (unsigned long)k);
+        if (shg_coeffs_new(v, 9, SHG_FRAME_PRINCIPAL, &c) != SHG_OK || shg_population_push(p, name, c) != SHG_OK) abort();
+        shg_coeffs_free(c);
+    }
+    return p;
+}
+
+/* The coefficients of every grain, concatenated (caller frees). */
+static double *population_values(const shg_population *p, size_t *n) {
+    size_t i, len = shg_population_len(p);
+    double *all = malloc(sizeof(double) * 9 * (len ? len : 1));
+    for (i = 0; i < len; i++) {
+        shg_coeffs *c = NULL;
+        if (shg_population_get(p, i, &c) != SHG_OK || shg_coeffs_copy_into(c, all + 9 * i, 9) != SHG_OK) abort();
+        shg_coeffs_free(c);
+    }
+    *n = len;
+    return all;
+}
+
+static void test_population(void) {
+    shg_population *p = make_population(), *back = NULL, *empty = NULL, *sentinel = (shg_population *)&passed;
+    shg_coeffs *c = NULL, *c1 = NULL, *csent = (shg_coeffs *)&passed;
+    shg_string *name = NULL;
+    char path[512], bad[512], buf[64];
+    double *a, *b, one[4] = {3.5, 0, 0, 0};
+    size_t na, nb;
+    CHECK(shg_population_len(p) == 30 && shg_population_len(NULL) == 0, "len %lu", (unsigned long)shg_population_len(p));
+    EXPECT(shg_population_name(p, 7, &name), SHG_OK);
+    EXPECT(shg_string_copy_into(name, buf, sizeof buf), SHG_OK);
+    CHECK(strcmp(buf, "grain_07") == 0, "name %s", buf);
+    shg_string_free(name);
+    EXPECT(shg_population_get(p, 30, &c), SHG_ERR_PARAM);
+    CHECK(last_error_contains("30") && c == NULL, "names the index");
+    EXPECT(shg_population_name(p, 99, &name), SHG_ERR_PARAM);
+    EXPECT(shg_population_get(NULL, 0, &c), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_population_get(p, 0, NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_population_name(p, 0, NULL), SHG_ERR_NULL_ARGUMENT);
+    /* pushing: bad names, other lmax, NULLs */
+    EXPECT(shg_population_get(p, 0, &c), SHG_OK);
+    EXPECT(shg_population_push(p, "a,b", c), SHG_ERR_PARAM);
+    EXPECT(shg_population_push(p, "", c), SHG_ERR_PARAM);
+    EXPECT(shg_population_push(p, NULL, c), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_population_push(p, "x", NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_population_push(NULL, "x", c), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_coeffs_new(one, 4, SHG_FRAME_PRINCIPAL, &c1), SHG_OK);
+    EXPECT(shg_population_push(p, "lmax1", c1), SHG_ERR_MISMATCH);
+    CHECK(shg_population_len(p) == 30, "nothing pushed on failure");
+    shg_coeffs_free(c1);
+    shg_coeffs_free(c);
+    /* an empty population */
+    EXPECT(shg_population_new(&empty), SHG_OK);
+    EXPECT(shg_population_new(NULL), SHG_ERR_NULL_ARGUMENT);
+    CHECK(shg_population_len(empty) == 0, "empty");
+    c = csent;
+    EXPECT(shg_population_get(empty, 0, &c), SHG_ERR_EMPTY);
+    CHECK(c == csent, "out untouched");
+    sprintf(path, "%s/empty.csv", tmpdir);
+    EXPECT(shg_population_write(empty, path), SHG_ERR_EMPTY);
+    shg_population_free(empty);
+    shg_population_free(NULL);
+    /* CSV + sidecar round trip, bit for bit */
+    sprintf(path, "%s/population.csv", tmpdir);
+    EXPECT(shg_population_write(p, path), SHG_OK);
+    EXPECT(shg_population_write(NULL, path), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_population_write(p, NULL), SHG_ERR_NULL_ARGUMENT);
+    sprintf(bad, "%s/no/such/dir/p.csv", tmpdir);
+    EXPECT(shg_population_write(p, bad), SHG_ERR_IO);
+    EXPECT(shg_population_read(path, &back), SHG_OK);
+    a = population_values(p, &na);
+    b = population_values(back, &nb);
+    CHECK(na == nb && memcmp(a, b, sizeof(double) * 9 * na) == 0, "CSV round trip");
+    free(a);
+    free(b);
+    shg_population_free(back);
+    back = sentinel;
+    EXPECT(shg_population_read(bad, &back), SHG_ERR_IO);
+    EXPECT(shg_population_read(NULL, &back), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_population_read(path, NULL), SHG_ERR_NULL_ARGUMENT);
+    CHECK(back == sentinel, "out untouched");
+    shg_population_free(p);
+}
+
+static void test_model(void) {
+    shg_population *p = make_population(), *v1 = NULL, *v2 = NULL, *v3 = NULL;
+    shg_model_options *o = NULL;
+    shg_model *m = NULL, *back = NULL, *parsed = NULL, *msent = (shg_model *)&passed;
+    shg_string *json = NULL, *name = NULL;
+    char path[512], bad[512], buf[64], *text;
+    double *a, *b, *c;
+    size_t na, nb, nc, len;
+    EXPECT(shg_model_options_new(&o), SHG_OK);
+    EXPECT(shg_model_options_new(NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_model_options_set_kind(o, 9), SHG_ERR_PARAM);
+    EXPECT(shg_model_options_set_kind(NULL, SHG_MODEL_KDE), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_model_options_set_variance(o, 1.5), SHG_ERR_PARAM);
+    EXPECT(shg_model_options_set_variance(o, 0.99), SHG_OK);
+    EXPECT(shg_model_options_set_components(o, 0), SHG_ERR_PARAM);
+    EXPECT(shg_model_options_set_folds(o, 1), SHG_ERR_PARAM);
+    EXPECT(shg_model_options_set_folds(o, 4), SHG_OK);
+    EXPECT(shg_model_options_set_clusters_auto(o), SHG_OK);
+    EXPECT(shg_model_options_set_clusters_auto(NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_model_options_set_clusters(o, 0), SHG_OK);
+    EXPECT(shg_model_options_set_clusters(NULL, 0), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_model_options_set_size_joint(o, 0), SHG_OK);
+    EXPECT(shg_model_options_set_size_joint(NULL, 0), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_model_options_set_seed(o, 7), SHG_OK);
+    EXPECT(shg_model_options_set_seed(NULL, 7), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_model_options_set_kind(o, SHG_MODEL_GAUSSIAN), SHG_OK);
+    EXPECT(shg_model_options_set_components(o, 2), SHG_OK);
+    EXPECT(shg_model_fit(p, o, &m), SHG_OK);
+    CHECK(shg_model_lmax(m) == 2 && shg_model_component_count(m) == 2, "lmax %lu m %lu",
+          (unsigned long)shg_model_lmax(m), (unsigned long)shg_model_component_count(m));
+    CHECK(shg_model_lmax(NULL) == 0 && shg_model_component_count(NULL) == 0, "NULL getters");
+    EXPECT(shg_model_fit(NULL, o, &m), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_model_fit(p, NULL, &m), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_model_fit(p, o, NULL), SHG_ERR_NULL_ARGUMENT);
+    {
+        /* a Gaussian mixture of 40 clusters cannot be fitted to 30 grains */
+        shg_model *none = msent;
+        EXPECT(shg_model_options_set_clusters(o, 40), SHG_OK);
+        CHECK(shg_model_fit(p, o, &none) != SHG_OK && none == msent, "40 clusters on 30 grains");
+        EXPECT(shg_model_options_set_clusters(o, 0), SHG_OK);
+    }
+    /* sampling: the same seed gives the same bytes; names virtual_<i> */
+    EXPECT(shg_model_sample(m, 50, 3, &v1), SHG_OK);
+    EXPECT(shg_model_sample(m, 50, 3, &v2), SHG_OK);
+    EXPECT(shg_model_sample(m, 50, 4, &v3), SHG_OK);
+    a = population_values(v1, &na);
+    b = population_values(v2, &nb);
+    c = population_values(v3, &nc);
+    CHECK(na == 50 && nb == 50 && memcmp(a, b, sizeof(double) * 9 * na) == 0, "same seed, same grains");
+    CHECK(memcmp(a, c, sizeof(double) * 9 * na) != 0, "another seed, other grains");
+    CHECK(a[0] > sqrt(4.0 * M_PI) * 0.5 && a[0] < sqrt(4.0 * M_PI) * 6.0, "size in range: c0 %g", a[0]);
+    EXPECT(shg_population_name(v1, 49, &name), SHG_OK);
+    EXPECT(shg_string_copy_into(name, buf, sizeof buf), SHG_OK);
+    CHECK(strcmp(buf, "virtual_49") == 0, "name %s", buf);
+    shg_string_free(name);
+    EXPECT(shg_model_sample(m, 0, 3, &v3), SHG_ERR_EMPTY);
+    EXPECT(shg_model_sample(NULL, 5, 3, &v3), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_model_sample(m, 5, 3, NULL), SHG_ERR_NULL_ARGUMENT);
+    free(b);
+    free(c);
+    /* file and JSON round trips sample the same grains */
+    sprintf(path, "%s/model.json", tmpdir);
+    EXPECT(shg_model_write(m, path), SHG_OK);
+    EXPECT(shg_model_write(NULL, path), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_model_write(m, NULL), SHG_ERR_NULL_ARGUMENT);
+    sprintf(bad, "%s/no/such/dir/model.json", tmpdir);
+    EXPECT(shg_model_write(m, bad), SHG_ERR_IO);
+    EXPECT(shg_model_read(path, &back), SHG_OK);
+    shg_population_free(v2);
+    v2 = NULL;
+    EXPECT(shg_model_sample(back, 50, 3, &v2), SHG_OK);
+    b = population_values(v2, &nb);
+    CHECK(nb == 50 && memcmp(a, b, sizeof(double) * 9 * na) == 0, "file round trip samples the same grains");
+    free(b);
+    EXPECT(shg_model_to_json(m, &json), SHG_OK);
+    EXPECT(shg_model_to_json(NULL, &json), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_model_to_json(m, NULL), SHG_ERR_NULL_ARGUMENT);
+    len = shg_string_len(json);
+    text = malloc(len + 1);
+    EXPECT(shg_string_copy_into(json, text, len + 1), SHG_OK);
+    EXPECT(shg_model_parse(text, len, &parsed), SHG_OK);
+    shg_population_free(v3);
+    v3 = NULL;
+    EXPECT(shg_model_sample(parsed, 50, 3, &v3), SHG_OK);
+    c = population_values(v3, &nc);
+    CHECK(nc == 50 && memcmp(a, c, sizeof(double) * 9 * na) == 0, "JSON round trip samples the same grains");
+    free(c);
+    shg_model_free(back);
+    back = msent;
+    EXPECT(shg_model_parse(text, len / 2, &back), SHG_ERR_PARSE);
+    EXPECT(shg_model_parse("{\"format\": 1}", 13, &back), SHG_ERR_PARSE);
+    EXPECT(shg_model_parse(NULL, 5, &back), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_model_parse(text, len, NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_model_read(bad, &back), SHG_ERR_IO);
+    EXPECT(shg_model_read(NULL, &back), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_model_read(path, NULL), SHG_ERR_NULL_ARGUMENT);
+    CHECK(back == msent, "out untouched");
+    free(text);
+    free(a);
+    shg_string_free(json);
+    shg_model_free(parsed);
+    shg_model_free(NULL);
+    shg_population_free(v1);
+    shg_population_free(v2);
+    shg_population_free(v3);
+    shg_model_options_free(o);
+    shg_model_options_free(NULL);
+    shg_population_free(p);
+    shg_model_free(m);
+}
+
+static void test_clump(void) {
+    shg_mesh *sph = NULL, *ell = ellipsoid_mesh(), *open = NULL;
+    shg_clump_options *o = NULL;
+    shg_clump *c1 = NULL, *ce = NULL, *csent = (shg_clump *)&passed;
+    shg_clump_quality q, keep;
+    double s4[4], *se;
+    char path[512], bad[512];
+    size_t i, n;
+    EXPECT(shg_clump_options_new(&o), SHG_OK);
+    EXPECT(shg_clump_options_new(NULL), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_clump_options_set_method(o, 7), SHG_ERR_PARAM);
+    EXPECT(shg_clump_options_set_method(NULL, SHG_CLUMP_EDT), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_clump_options_set_method(o, SHG_CLUMP_EDT), SHG_OK);
+    EXPECT(shg_clump_options_set_method(o, SHG_CLUMP_COVERAGE), SHG_OK);
+    EXPECT(shg_clump_options_set_spheres(o, 0), SHG_ERR_PARAM);
+    EXPECT(shg_clump_options_set_max_volume_error(o, -0.1), SHG_ERR_PARAM);
+    EXPECT(shg_clump_options_set_max_volume_error(o, 0.05), SHG_OK);
+    EXPECT(shg_clump_options_set_max_surface_error(o, NAN), SHG_ERR_PARAM);
+    EXPECT(shg_clump_options_set_max_surface_error(o, 0.05), SHG_OK);
+    EXPECT(shg_clump_options_set_min_radius(o, -1.0), SHG_ERR_PARAM);
+    EXPECT(shg_clump_options_set_min_radius(o, 0.0), SHG_OK);
+    EXPECT(shg_clump_options_set_equal_radius(o, 0), SHG_OK);
+    EXPECT(shg_clump_options_set_equal_radius(NULL, 0), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_clump_options_set_voxels(o, 4), SHG_ERR_PARAM);
+    EXPECT(shg_clump_options_set_voxels(o, 32), SHG_OK);
+    EXPECT(shg_clump_options_set_max_spheres(o, 0), SHG_ERR_PARAM);
+    EXPECT(shg_clump_options_set_max_spheres(o, 500), SHG_OK);
+    EXPECT(shg_clump_options_set_spheres(o, 1), SHG_OK);
+    /* a sphere: one sphere of (nearly) its radius at its centre */
+    EXPECT(shg_mesh_new_geodesic_sphere(12, &sph), SHG_OK);
+    EXPECT(shg_mesh_clump(sph, o, &c1), SHG_OK);
+    CHECK(shg_clump_sphere_count(c1) == 1 && shg_clump_sphere_count(NULL) == 0, "one sphere");
+    EXPECT(shg_clump_copy_spheres(c1, 0, s4, 4), SHG_OK);
+    CHECK(fabs(s4[0]) < 1e-9 && fabs(s4[1]) < 1e-9 && fabs(s4[2]) < 1e-9, "centred %g %g %g", s4[0], s4[1], s4[2]);
+    CHECK(s4[3] > 0.95 && s4[3] <= 1.0, "radius %.17g", s4[3]);
+    EXPECT(shg_clump_get_quality(c1, &q), SHG_OK);
+    CHECK(q.n_spheres == 1 && q.r_min == s4[3] && q.r_max == s4[3] && fabs(q.volume_error) < 0.1, "quality: %lu spheres, volume error %g",
+          (unsigned long)q.n_spheres, q.volume_error);
+    CHECK(q.volume_error_bound > 0 && q.volume_error_bound < 1e-3, "bound %g", q.volume_error_bound);
+    /* the ellipsoid (coverage spheres may reach past the surface): 10 spheres centred in its box */
+    EXPECT(shg_clump_options_set_spheres(o, 10), SHG_OK);
+    EXPECT(shg_mesh_clump(ell, o, &ce), SHG_OK);
+    n = shg_clump_sphere_count(ce);
+    CHECK(n >= 2 && n <= 10, "%lu spheres", (unsigned long)n);
+    se = malloc(sizeof(double) * 4 * n);
+    EXPECT(shg_clump_copy_spheres(ce, 1, se, 4 * n), SHG_OK);
+    for (i = 0; i < n; i++)
+        CHECK(fabs(se[4 * i] - 3) < 1.0 && fabs(se[4 * i + 1] + 1) < 1.5 && fabs(se[4 * i + 2] - 0.5) < 2.0 && se[4 * i + 3] < 2.0,
+              "sphere %lu (%g %g %g r %g): centre outside the ellipsoid's box", (unsigned long)i, se[4 * i], se[4 * i + 1],
+              se[4 * i + 2], se[4 * i + 3]);
+    se[0] = -7;
+    EXPECT(shg_clump_copy_spheres(ce, 0, se, 4 * n - 1), SHG_ERR_BAD_SIZE);
+    CHECK(se[0] == -7, "nothing written on failure");
+    EXPECT(shg_clump_copy_spheres(ce, 0, NULL, 4 * n), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_clump_copy_spheres(NULL, 0, se, 4 * n), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_clump_get_quality(ce, &q), SHG_OK);
+    CHECK(q.n_spheres == n && q.r_min <= q.r_max && fabs(q.volume_error) < 0.2 && q.surface_mean > 0 &&
+              q.surface_mean <= q.surface_max,
+          "ellipsoid quality: volume error %g, surface %g / %g", q.volume_error, q.surface_mean, q.surface_max);
+    keep = q;
+    EXPECT(shg_clump_get_quality(NULL, &q), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_clump_get_quality(ce, NULL), SHG_ERR_NULL_ARGUMENT);
+    CHECK(q.volume == keep.volume && q.n_spheres == keep.n_spheres, "untouched on failure");
+    free(se);
+    /* bad meshes and arguments */
+    EXPECT(shg_mesh_new(CUBE_P, 8, CUBE_T, 11, &open), SHG_OK);
+    {
+        shg_clump *none = csent;
+        EXPECT(shg_mesh_clump(open, o, &none), SHG_ERR_MESH);
+        EXPECT(shg_mesh_clump(NULL, o, &none), SHG_ERR_NULL_ARGUMENT);
+        EXPECT(shg_mesh_clump(sph, NULL, &none), SHG_ERR_NULL_ARGUMENT);
+        EXPECT(shg_mesh_clump(sph, o, NULL), SHG_ERR_NULL_ARGUMENT);
+        EXPECT(shg_clump_options_set_min_radius(o, 5.0), SHG_OK);
+        EXPECT(shg_mesh_clump(sph, o, &none), SHG_ERR_PARAM);
+        CHECK(last_error_contains("radius") && none == csent, "thinner than min radius");
+        EXPECT(shg_clump_options_set_min_radius(o, 0.0), SHG_OK);
+    }
+    /* clump files */
+    sprintf(path, "%s/clumps", tmpdir);
+    mkdir(path, 0755);
+    sprintf(path, "%s/clumps/sphere.txt", tmpdir);
+    EXPECT(shg_clump_write(c1, 0, path), SHG_OK);
+    sprintf(path, "%s/clumps/ellipsoid.txt", tmpdir);
+    EXPECT(shg_clump_write(ce, 0, path), SHG_OK);
+    sprintf(bad, "%s/no/such/dir/c.txt", tmpdir);
+    EXPECT(shg_clump_write(ce, 0, bad), SHG_ERR_IO);
+    EXPECT(shg_clump_write(NULL, 0, path), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_clump_write(ce, 1, NULL), SHG_ERR_NULL_ARGUMENT);
+    test_dem(c1, ce);
+    shg_clump_free(c1);
+    shg_clump_free(ce);
+    shg_clump_free(NULL);
+    shg_clump_options_free(o);
+    shg_clump_options_free(NULL);
+    shg_mesh_free(open);
+    shg_mesh_free(sph);
+    shg_mesh_free(ell);
+}
+
 /* Independent handles from several threads at once. */
 static void *worker(void *arg) {
     size_t n = (size_t)arg, k;
@@ -802,6 +1215,9 @@ int main(int argc, char **argv) {
     test_io_and_triage();
     test_descriptors();
     test_overlaps();
+    test_population();
+    test_model();
+    test_clump();
     test_threads();
     printf("%d passed, %d failed\n", passed, failed);
     return failed == 0 ? 0 : 1;

@@ -259,7 +259,7 @@ fn dem_case(format: &str, extra: &[&str]) -> (tempfile::TempDir, PathBuf, Vec<sh
     args.extend(extra);
     let (code, err) = shgrain(&args);
     assert_eq!(code, 0, "{err}");
-    let (t, _) = shgrain::cli::export_dem::read_templates(&cl).unwrap();
+    let (t, _) = shgrain::io::clump::read_templates(&cl).unwrap();
     (d, ex, t)
 }
 

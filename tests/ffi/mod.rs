@@ -291,3 +291,95 @@ fn c_test_calls_every_exported_function() {
     let missing: Vec<&String> = names.iter().filter(|n| !test.contains(&format!("{n}("))).collect();
     assert!(missing.is_empty(), "tests/c/test_shgrain.c never calls {missing:?}");
 }
+
+/// The ABI's model fit, sampling, clumps and DEM export run the commands' own code: the same
+/// bytes as `shgrain model fit`, `sample`, `clump` and `export-dem` with the same options.
+#[test]
+fn abi_model_sample_clump_and_dem_give_the_commands_bytes() {
+    use shgrain::ffi::{clump::*, dem::*, mesh::*, model::*, population::*, triage::shg_mesh_outer_shell, SHG_OK};
+    use std::ffi::CString;
+    let d = tempfile::tempdir().unwrap();
+    let p = |n: &str| d.path().join(n);
+    let c = |q: &Path| CString::new(q.to_str().unwrap()).unwrap();
+    let cli = |args: &[&str]| {
+        run_ok(Command::new(crate::common::shgrain_bin()).args(args).current_dir(d.path()), &format!("shgrain {}", args.join(" ")));
+    };
+    cli(&["manufacture", "prolate", "-n", "40", "--seed", "3", "--lmax", "8", "-o", "pop.csv"]);
+    cli(&["model", "fit", "pop.csv", "--model", "kde", "--components", "3", "--seed", "5", "-o", "cli_model.json"]);
+    cli(&["sample", "cli_model.json", "-n", "25", "--seed", "9", "-o", "cli_v.csv"]);
+
+    let (mut pop, mut opts, mut model, mut virt) = (std::ptr::null_mut(), std::ptr::null_mut(), std::ptr::null_mut(), std::ptr::null_mut());
+    assert_eq!(shg_population_read(c(&p("pop.csv")).as_ptr(), &mut pop), SHG_OK);
+    assert_eq!(shg_model_options_new(&mut opts), SHG_OK);
+    assert_eq!(shg_model_options_set_kind(opts, SHG_MODEL_KDE), SHG_OK);
+    assert_eq!(shg_model_options_set_components(opts, 3), SHG_OK);
+    assert_eq!(shg_model_options_set_seed(opts, 5), SHG_OK);
+    assert_eq!(shg_model_fit(pop, opts, &mut model), SHG_OK);
+    assert_eq!(shg_model_write(model, c(&p("abi_model.json")).as_ptr()), SHG_OK);
+    assert_eq!(shg_model_sample(model, 25, 9, &mut virt), SHG_OK);
+    assert_eq!(shg_population_write(virt, c(&p("abi_v.csv")).as_ptr()), SHG_OK);
+    shg_population_free(virt);
+    shg_model_free(model);
+    shg_model_options_free(opts);
+    shg_population_free(pop);
+    let same = |a: &str, b: &str| {
+        let (x, y) = (std::fs::read(p(a)).unwrap(), std::fs::read(p(b)).unwrap());
+        assert!(x == y, "{a} and {b} differ ({} vs {} bytes)", x.len(), y.len());
+    };
+    same("cli_model.json", "abi_model.json");
+    same("cli_v.csv", "abi_v.csv");
+    same("cli_v.csv.json", "abi_v.csv.json");
+
+    // clumps of a polyhedral ellipsoid, then LIGGGHTS and YADE inputs from the clump folder
+    let mut g = shgrain::mesh::sphere::geodesic_sphere(8);
+    for v in &mut g.positions {
+        *v = [v[0], 1.4 * v[1], 2.0 * v[2]];
+    }
+    shgrain::io::mesh::write_mesh(&p("grain.stl"), &g).unwrap();
+    cli(&["clump", "grain.stl", "--spheres", "6", "--voxels", "24", "-o", "cli_clumps"]);
+    let (mut m, mut shell, mut co, mut cl) = (std::ptr::null_mut(), std::ptr::null_mut(), std::ptr::null_mut(), std::ptr::null_mut());
+    assert_eq!(shg_mesh_read(c(&p("grain.stl")).as_ptr(), &mut m), SHG_OK);
+    assert_eq!(shg_mesh_outer_shell(m, std::ptr::null(), &mut shell), SHG_OK);
+    assert_eq!(shg_clump_options_new(&mut co), SHG_OK);
+    assert_eq!(shg_clump_options_set_spheres(co, 6), SHG_OK);
+    assert_eq!(shg_clump_options_set_voxels(co, 24), SHG_OK);
+    assert_eq!(shg_mesh_clump(shell, co, &mut cl), SHG_OK);
+    std::fs::create_dir(p("abi_clumps")).unwrap();
+    assert_eq!(shg_clump_write(cl, 0, c(&p("abi_clumps/grain.txt")).as_ptr()), SHG_OK);
+    same("cli_clumps/grain.txt", "abi_clumps/grain.txt");
+    for (fmt, code, file) in [("liggghts", SHG_DEM_LIGGGHTS, "in.liggghts"), ("yade", SHG_DEM_YADE, "yade_run.py")] {
+        cli(&["export-dem", "--format", fmt, "cli_clumps", "-o", &format!("cli_{fmt}"), "--assembly", "6", "--seed", "2"]);
+        let (mut dopt, mut files) = (std::ptr::null_mut(), 0usize);
+        assert_eq!(shg_dem_options_new(&mut dopt), SHG_OK);
+        assert_eq!(shg_dem_options_set_format(dopt, code), SHG_OK);
+        assert_eq!(shg_dem_options_set_assembly(dopt, 6), SHG_OK);
+        assert_eq!(shg_dem_options_set_seed(dopt, 2), SHG_OK);
+        let out = p(&format!("abi_{fmt}"));
+        assert_eq!(shg_dem_export_folder(c(&p("abi_clumps")).as_ptr(), dopt, c(&out).as_ptr(), &mut files), SHG_OK);
+        same(&format!("cli_{fmt}/{file}"), &format!("abi_{fmt}/{file}"));
+        // from the clump handle (full-precision spheres, where the folder route reads the
+        // file's 13 digits): the same script, numbers equal to 1e-9 relative (1e-12 absolute near zero)
+        let close = |a: &str, b: &str| {
+            let (x, y) = (std::fs::read_to_string(p(a)).unwrap(), std::fs::read_to_string(p(b)).unwrap());
+            let tx: Vec<&str> = x.split(|ch: char| ch.is_whitespace() || "[](),=".contains(ch)).collect();
+            let ty: Vec<&str> = y.split(|ch: char| ch.is_whitespace() || "[](),=".contains(ch)).collect();
+            assert_eq!(tx.len(), ty.len(), "{a} and {b} have different token counts");
+            for (u, v) in tx.iter().zip(&ty) {
+                match (u.parse::<f64>(), v.parse::<f64>()) {
+                    (Ok(f), Ok(g)) => assert!((f - g).abs() <= 1e-9 * f.abs().max(g.abs()) + 1e-12, "{a}: {u} vs {v}"),
+                    _ => assert_eq!(u, v, "{a} vs {b}"),
+                }
+            }
+        };
+        let name = CString::new("grain").unwrap();
+        let (clumps, names) = ([cl as *const shg_clump], [name.as_ptr()]);
+        let out2 = p(&format!("abi_handle_{fmt}"));
+        assert_eq!(shg_dem_export(clumps.as_ptr(), names.as_ptr(), 1, dopt, c(&out2).as_ptr(), &mut files), SHG_OK);
+        close(&format!("cli_{fmt}/{file}"), &format!("abi_handle_{fmt}/{file}"));
+        shg_dem_options_free(dopt);
+    }
+    shg_clump_free(cl);
+    shg_clump_options_free(co);
+    shg_mesh_free(shell);
+    shg_mesh_free(m);
+}
