@@ -395,8 +395,51 @@ mod tests {
                 assert!(g.position[k] - t.bound > 0.0 && g.position[k] + t.bound < a.box_size[k]);
             }
         }
-        let small = SetupOptions { box_size: Some([1.0, 1.0, 1.0]), ..o };
+        let small = SetupOptions { box_size: Some([1.0, 1.0, 1.0]), ..o.clone() };
         assert!(setup(vec![t.clone()], &small).unwrap_err().to_string().contains("holds only"));
         assert!(matches!(setup(vec![t], &SetupOptions { n: Some(0), ..o }), Err(Error::Empty(_))));
+    }
+
+    #[test]
+    fn given_placements_are_kept_and_checked() {
+        let t = Template::new("t", &three()).unwrap();
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let g = vec![
+            Placed { template: 1, position: [2.0, 2.0, 1.0], quaternion: [1.0, 0.0, 0.0, 0.0] },
+            Placed { template: 0, position: [2.0, 2.0, 3.0], quaternion: [h, 0.0, 0.0, h] },
+        ];
+        let o = SetupOptions { box_size: Some([4.0, 4.0, 6.0]), placements: Some(g.clone()), ..Default::default() };
+        let s = setup(vec![t.clone(), t.clone()], &o).unwrap();
+        assert_eq!(s.grains.len(), 2);
+        assert_eq!(s.counts(), vec![1, 1]);
+        for (a, b) in s.grains.iter().zip(&g) {
+            assert_eq!((a.template, a.position), (b.template, b.position));
+            assert!(a.quaternion.iter().zip(&b.quaternion).all(|(x, y)| (x - y).abs() < 1e-15));
+        }
+        assert_eq!(s.box_size, [4.0, 4.0, 6.0]);
+        let mut far = g.clone();
+        far[1].position[2] = 7.0;
+        let e = setup(vec![t.clone(), t.clone()], &SetupOptions { placements: Some(far), ..o.clone() }).unwrap_err();
+        assert!(e.to_string().contains("outside the box"), "{e}");
+        let mut skew = g.clone();
+        skew[0].quaternion = [1.0, 1.0, 0.0, 0.0];
+        assert!(setup(vec![t.clone(), t.clone()], &SetupOptions { placements: Some(skew), ..o.clone() }).is_err());
+        assert!(setup(vec![t.clone()], &o).unwrap_err().to_string().contains("template 1 of 1"));
+        assert!(matches!(setup(vec![t.clone(), t.clone()], &SetupOptions { n: Some(3), ..o.clone() }), Err(Error::Mismatch(_))));
+        assert!(setup(vec![t.clone(), t], &SetupOptions { box_size: None, ..o }).unwrap_err().to_string().contains("box size"));
+    }
+
+    #[test]
+    fn template_axes_do_not_flip_under_tiny_perturbations() {
+        let a = Template::new("a", &three()).unwrap();
+        let mut s = three();
+        s[0].c[1] += 1e-9;
+        s[2].r *= 1.0 + 1e-9;
+        let b = Template::new("b", &s).unwrap();
+        for (x, y) in a.spheres.iter().zip(&b.spheres) {
+            for k in 0..3 {
+                assert!((x.c[k] - y.c[k]).abs() < 1e-6, "{:?} vs {:?}", x.c, y.c);
+            }
+        }
     }
 }
