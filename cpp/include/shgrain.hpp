@@ -376,6 +376,173 @@ inline Fit fit(const Mesh& m, const FitOptions& o = FitOptions()) {
     return Fit(f);
 }
 
+/// A population: named coefficient sets of one set of conventions (a coefficient table).
+class Population : public detail::Handle<shg_population, shg_population_free> {
+public:
+    /// Takes ownership of a C handle.
+    explicit Population(shg_population* h) noexcept : Handle(h) {}
+    /// An empty population; the first grain pushed sets its conventions.
+    Population() : Handle(make()) {}
+    /// Reads a coefficient CSV (with its .json sidecar) or one .anm file.
+    static Population read(const std::string& path) {
+        shg_population* p = nullptr;
+        check(shg_population_read(path.c_str(), &p));
+        return Population(p);
+    }
+    /// Writes the coefficient CSV and its .json sidecar (atomically).
+    void write(const std::string& path) const { check(shg_population_write(get(), path.c_str())); }
+    /// Appends a copy of `c` named `name` (no comma, quote or line break).
+    void push(const std::string& name, const Coeffs& c) {
+        check(shg_population_push(get(), name.c_str(), c.get()));
+    }
+    std::size_t size() const noexcept { return shg_population_len(get()); }
+    /// Grain `i`'s coefficients (a new handle).
+    Coeffs coeffs(std::size_t i) const {
+        shg_coeffs* c = nullptr;
+        check(shg_population_get(get(), i, &c));
+        return Coeffs(c);
+    }
+    /// Grain `i`'s name.
+    std::string name(std::size_t i) const {
+        shg_string* s = nullptr;
+        check(shg_population_name(get(), i, &s));
+        return detail::take(s);
+    }
+
+private:
+    static shg_population* make() {
+        shg_population* p = nullptr;
+        check(shg_population_new(&p));
+        return p;
+    }
+};
+
+/// Model-fit options (defaults as `shgrain model fit`: KDE, 99% of the variance, no clusters,
+/// size independent of shape, 4 folds, seed 0).
+class ModelOptions : public detail::Handle<shg_model_options, shg_model_options_free> {
+public:
+    ModelOptions() : Handle(make()) {}
+    /// SHG_MODEL_GAUSSIAN, _NATAF, _KDE or _MKDE.
+    ModelOptions& kind(std::uint32_t k) { check(shg_model_options_set_kind(get(), k)); return *this; }
+    ModelOptions& variance(double fraction) { check(shg_model_options_set_variance(get(), fraction)); return *this; }
+    ModelOptions& components(std::size_t m) { check(shg_model_options_set_components(get(), m)); return *this; }
+    /// A Gaussian mixture of n clusters (0: none).
+    ModelOptions& clusters(std::size_t n) { check(shg_model_options_set_clusters(get(), n)); return *this; }
+    ModelOptions& clusters_auto() { check(shg_model_options_set_clusters_auto(get())); return *this; }
+    ModelOptions& size_joint(bool joint) { check(shg_model_options_set_size_joint(get(), joint ? 1 : 0)); return *this; }
+    ModelOptions& folds(std::size_t n) { check(shg_model_options_set_folds(get(), n)); return *this; }
+    ModelOptions& seed(std::uint64_t s) { check(shg_model_options_set_seed(get(), s)); return *this; }
+
+private:
+    static shg_model_options* make() {
+        shg_model_options* o = nullptr;
+        check(shg_model_options_new(&o));
+        return o;
+    }
+};
+
+/// A generative model of a population (read-only once made; may be sampled from threads).
+class Model : public detail::Handle<shg_model, shg_model_free> {
+public:
+    /// Takes ownership of a C handle.
+    explicit Model(shg_model* h) noexcept : Handle(h) {}
+    /// Fits a model to `p` (as `shgrain model fit`).
+    Model(const Population& p, const ModelOptions& o = ModelOptions()) : Handle(make(p, o)) {}
+    /// Reads a model file (`shgrain model fit` or `write`).
+    static Model read(const std::string& path) {
+        shg_model* m = nullptr;
+        check(shg_model_read(path.c_str(), &m));
+        return Model(m);
+    }
+    /// Parses a model file's JSON text.
+    static Model parse(const std::string& text) {
+        shg_model* m = nullptr;
+        check(shg_model_parse(text.data(), text.size(), &m));
+        return Model(m);
+    }
+    /// Writes the model file (atomically).
+    void write(const std::string& path) const { check(shg_model_write(get(), path.c_str())); }
+    /// The model file's JSON text.
+    std::string to_json() const {
+        shg_string* s = nullptr;
+        check(shg_model_to_json(get(), &s));
+        return detail::take(s);
+    }
+    std::size_t lmax() const noexcept { return shg_model_lmax(get()); }
+    std::size_t component_count() const noexcept { return shg_model_component_count(get()); }
+    /// `n` virtual grains drawn with `seed`, named virtual_<i> (as `shgrain sample`).
+    Population sample(std::size_t n, std::uint64_t seed) const {
+        shg_population* p = nullptr;
+        check(shg_model_sample(get(), n, seed, &p));
+        return Population(p);
+    }
+
+private:
+    static shg_model* make(const Population& p, const ModelOptions& o) {
+        shg_model* m = nullptr;
+        check(shg_model_fit(p.get(), o.get(), &m));
+        return m;
+    }
+};
+
+/// Clump options (defaults as `shgrain clump`: coverage, 20 spheres, 48 voxels, free radii).
+class ClumpOptions : public detail::Handle<shg_clump_options, shg_clump_options_free> {
+public:
+    ClumpOptions() : Handle(make()) {}
+    /// SHG_CLUMP_EDT or SHG_CLUMP_COVERAGE.
+    ClumpOptions& method(std::uint32_t m) { check(shg_clump_options_set_method(get(), m)); return *this; }
+    ClumpOptions& spheres(std::size_t n) { check(shg_clump_options_set_spheres(get(), n)); return *this; }
+    ClumpOptions& max_volume_error(double e) { check(shg_clump_options_set_max_volume_error(get(), e)); return *this; }
+    ClumpOptions& max_surface_error(double e) { check(shg_clump_options_set_max_surface_error(get(), e)); return *this; }
+    ClumpOptions& min_radius(double r) { check(shg_clump_options_set_min_radius(get(), r)); return *this; }
+    ClumpOptions& equal_radius(bool equal) { check(shg_clump_options_set_equal_radius(get(), equal ? 1 : 0)); return *this; }
+    ClumpOptions& voxels(std::size_t n) { check(shg_clump_options_set_voxels(get(), n)); return *this; }
+    ClumpOptions& max_spheres(std::size_t n) { check(shg_clump_options_set_max_spheres(get(), n)); return *this; }
+
+private:
+    static shg_clump_options* make() {
+        shg_clump_options* o = nullptr;
+        check(shg_clump_options_new(&o));
+        return o;
+    }
+};
+
+/// Quality of a clump against its grain (the columns of `quality.csv`).
+using ClumpQuality = shg_clump_quality;
+
+/// A sphere clump of a closed grain mesh (as `shgrain clump` on its outer shell).
+class Clump : public detail::Handle<shg_clump, shg_clump_free> {
+public:
+    /// Takes ownership of a C handle.
+    explicit Clump(shg_clump* h) noexcept : Handle(h) {}
+    /// The clump of `m` (closed, outward: pass `outer_shell()` of a raw scan).
+    Clump(const Mesh& m, const ClumpOptions& o = ClumpOptions()) : Handle(make(m, o)) {}
+    std::size_t sphere_count() const noexcept { return shg_clump_sphere_count(get()); }
+    /// The spheres as x y z r: in the principal frame with the clump's centre of mass at the
+    /// origin (the clump file's convention), or in the input mesh's coordinates.
+    std::vector<double> spheres(bool input_frame = false) const {
+        std::vector<double> s(4 * sphere_count());
+        check(shg_clump_copy_spheres(get(), input_frame ? 1 : 0, s.data(), s.size()));
+        return s;
+    }
+    ClumpQuality quality() const {
+        ClumpQuality q{};
+        check(shg_clump_get_quality(get(), &q));
+        return q;
+    }
+    /// Writes the clump file (x y z r per line, atomically), the frame chosen as in `spheres`.
+    void write(const std::string& path, bool input_frame = false) const {
+        check(shg_clump_write(get(), input_frame ? 1 : 0, path.c_str()));
+    }
+
+private:
+    static shg_clump* make(const Mesh& m, const ClumpOptions& o) {
+        shg_clump* c = nullptr;
+        check(shg_mesh_clump(m.get(), o.get(), &c));
+        return c;
+    }
+};
+
 }  // namespace shg
 
 #endif  // SHGRAIN_HPP

@@ -4,8 +4,12 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <string>
 #include <utility>
+
+#include <unistd.h>
 
 static int passed = 0, failed = 0;
 #define CHECK(cond)                                                         \
@@ -98,6 +102,63 @@ int main() {
     CHECK(r.size() == 2 && std::fabs(r[0] - 2.0) < 0.02);  // along local z (the longest axis)
     CHECK(throws([&] { c.eval({0.0}, {}); }, SHG_ERR_BAD_SIZE, "differ"));
     CHECK(throws([&] { shg::Coeffs({1, 2}, SHG_FRAME_INPUT); }, SHG_ERR_BAD_SIZE, "(lmax+1)^2"));
+
+    // Populations and models: twelve fitted ellipsoids, a Gaussian model, sampling by seed.
+    char tmpl[] = "/tmp/shg-cpp-test-XXXXXX";
+    const std::string dir = mkdtemp(tmpl);
+    shg::Population pop;
+    CHECK(pop.size() == 0);
+    for (int i = 0; i < 12; ++i) {
+        shg::Mesh g = shg::Mesh::geodesic_sphere(6);
+        const double s = 1.0 + 0.05 * i, q = 1.0 + 0.03 * ((i * 7) % 5);
+        g.transform({s, 0, 0, 0, s * q, 0, 0, 0, 1.6 + 0.02 * ((i * 5) % 7)}, {0, 0, 0});
+        pop.push("g" + std::to_string(i), shg::fit(g, shg::FitOptions().lmax(4)).coeffs());
+    }
+    CHECK(pop.size() == 12 && pop.name(3) == "g3" && pop.coeffs(3).lmax() == 4);
+    CHECK(throws([&] { pop.coeffs(12); }, SHG_ERR_PARAM, "12"));
+    CHECK(throws([&] { pop.push("a,b", c); }, SHG_ERR_PARAM, "name"));
+    CHECK(throws([&] { pop.push("lmax6", c); }, SHG_ERR_MISMATCH, "lmax"));
+    pop.write(dir + "/pop.csv");
+    shg::Population again = shg::Population::read(dir + "/pop.csv");
+    CHECK(again.size() == 12 && again.name(11) == "g11" && again.coeffs(5).values() == pop.coeffs(5).values());
+    CHECK(throws([&] { shg::Population::read(dir + "/none.csv"); }, SHG_ERR_IO, "none.csv"));
+    shg::Model model(pop, shg::ModelOptions().kind(SHG_MODEL_GAUSSIAN).components(2).seed(3));
+    CHECK(model.lmax() == 4 && model.component_count() == 2);
+    shg::Population v1 = model.sample(3, 7), v2 = model.sample(3, 7), v3 = model.sample(3, 8);
+    CHECK(v1.size() == 3 && v1.name(0) == "virtual_0" && v1.coeffs(2).size() == 25);
+    CHECK(v1.coeffs(1).values() == v2.coeffs(1).values() && v1.coeffs(1).values() != v3.coeffs(1).values());
+    CHECK(throws([&] { model.sample(0, 1); }, SHG_ERR_EMPTY, ""));
+    model.write(dir + "/model.json");
+    shg::Model read = shg::Model::read(dir + "/model.json");
+    CHECK(read.to_json() == model.to_json() && read.sample(3, 7).coeffs(2).values() == v1.coeffs(2).values());
+    CHECK(shg::Model::parse(model.to_json()).component_count() == 2);
+    CHECK(throws([&] { shg::Model::parse("{"); }, SHG_ERR_PARSE, ""));
+    CHECK(throws([&] { shg::Model::read(dir + "/none.json"); }, SHG_ERR_IO, "none.json"));
+    CHECK(throws([&] { shg::ModelOptions().kind(99); }, SHG_ERR_PARAM, ""));
+    CHECK(throws([&] { shg::Model{shg::Population()}; }, SHG_ERR_EMPTY, ""));
+
+    // Clumps of the ellipsoid (centred at 1, 2, 3): counts, frames, quality, the file.
+    shg::Clump clump(e, shg::ClumpOptions().spheres(5).voxels(24).method(SHG_CLUMP_EDT));
+    CHECK(clump.sphere_count() == 5 && clump.spheres().size() == 20);
+    const std::vector<double> local = clump.spheres(), world = clump.spheres(true);
+    CHECK(local[3] == world[3] && std::fabs(world[2] - 3.0) < 2.0 && std::fabs(local[2]) < 2.0);
+    const shg::ClumpQuality cq = clump.quality();
+    CHECK(cq.n_spheres == 5 && cq.r_min <= cq.r_max && std::fabs(cq.volume_error) < 1.0);
+    clump.write(dir + "/clump.txt");
+    std::ifstream in(dir + "/clump.txt");
+    std::string line;
+    int lines = 0;
+    while (std::getline(in, line))
+        lines += line.empty() ? 0 : 1;
+    CHECK(lines == 5);
+    shg::Clump moved_clump = std::move(clump);
+    CHECK(clump.get() == nullptr && moved_clump.sphere_count() == 5);
+    CHECK(throws([&] { shg::Clump(e, shg::ClumpOptions().voxels(2)); }, SHG_ERR_PARAM, "voxels"));
+    CHECK(throws([&] { shg::Clump{open}; }, SHG_ERR_MESH, ""));
+    CHECK(throws([&] { moved_clump.write("/nonexistent/c.txt"); }, SHG_ERR_IO, "/nonexistent/"));
+    for (const char* f : {"/pop.csv", "/pop.csv.json", "/model.json", "/clump.txt"})
+        std::remove((dir + f).c_str());
+    rmdir(dir.c_str());
 
     std::printf("%d passed, %d failed\n", passed, failed);
     return failed == 0 ? 0 : 1;
