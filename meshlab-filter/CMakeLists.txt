@@ -42,7 +42,9 @@ endif()
 # MeshLab/vcglib headers as SYSTEM: their own warnings are not ours.
 target_include_directories(filter_shgrain SYSTEM PRIVATE ${MESHLAB_SRC}/src ${VCG_DIR})
 target_include_directories(filter_shgrain PRIVATE ${SHGRAIN_INCLUDE} ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_options(filter_shgrain PRIVATE -Wall -Wextra)
+# -ffp-contract=off: no fused multiply-adds, so the few sums done here (toWorld) round as the
+# library's do.
+target_compile_options(filter_shgrain PRIVATE -Wall -Wextra -ffp-contract=off)
 target_link_directories(filter_shgrain PRIVATE ${MESHLAB_COMMON_DIR} ${SHGRAIN_LIB_DIR})
 # -lshgrain (not the full path): a Rust cdylib has no SONAME, so linking it by path would
 # record that path; by name the plugin needs "libshgrain.so", found through the run path

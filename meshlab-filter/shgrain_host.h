@@ -50,7 +50,9 @@ class ShgrainFilters
 public:
 	enum {
 		SH_FIT_DESCRIBE,   ///< measure: SH fit of the current mesh + every descriptor
-		SH_RECONSTRUCT     ///< new layer: SH reconstruction (current mesh's fit or a file)
+		SH_RECONSTRUCT,    ///< new layer: SH reconstruction (current mesh's fit or a file)
+		VIRTUAL_GRAINS,    ///< new layers: grains sampled from a model file with a seed
+		SPHERE_CLUMP       ///< new layer: the current mesh's sphere clump (+ clump file)
 	};
 	virtual ~ShgrainFilters() {}
 
