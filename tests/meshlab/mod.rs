@@ -32,7 +32,12 @@ macro_rules! need {
 }
 
 /// The filters this build offers, by their pymeshlab names (sorted).
-const FILTERS: [&str; 2] = ["shgrain_sh_fit_and_descriptors", "shgrain_sh_reconstruction"];
+const FILTERS: [&str; 4] = [
+    "shgrain_sh_fit_and_descriptors",
+    "shgrain_sh_reconstruction",
+    "shgrain_sphere_clump",
+    "shgrain_virtual_grains",
+];
 
 fn stone(name: &str) -> Result<PathBuf, String> {
     crate::common::shared_data("stones")
@@ -189,6 +194,66 @@ fn manufactured_grain(dir: &Path) -> PathBuf {
     let path = dir.join("manufactured-ellipsoid.stl");
     write_stl(&path, &m);
     path
+}
+
+/// Runs the `shgrain` command line; panics with its stderr when it fails.
+fn cli(args: &[&dyn AsRef<std::ffi::OsStr>]) {
+    let o = Command::new(crate::common::shgrain_bin())
+        .args(args.iter().map(|a| a.as_ref()))
+        .output()
+        .expect("start shgrain");
+    assert!(
+        o.status.success(),
+        "shgrain {:?}: {}",
+        args.iter().map(|a| a.as_ref().to_string_lossy().into_owned()).collect::<Vec<_>>(),
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+/// A manufactured population made by the command line: `shgrain manufacture prolate -n 12
+/// --lmax 10 --meshes` (coefficients and each grain's analytic surface as an STL mesh) and a
+/// Gaussian model of it (`shgrain model fit --model gaussian`).
+struct Manufactured {
+    /// `prolate_0.stl`, a manufactured grain mesh.
+    mesh: PathBuf,
+    /// `model.json`.
+    model: PathBuf,
+}
+
+fn manufactured(dir: &Path) -> Manufactured {
+    let (pop, meshes, model) = (dir.join("pop.csv"), dir.join("meshes"), dir.join("model.json"));
+    cli(&[&"manufacture", &"prolate", &"-n", &"12", &"--seed", &"1", &"--lmax", &"10", &"-o", &pop, &"--meshes", &meshes]);
+    cli(&[&"model", &"fit", &pop, &"--model", &"gaussian", &"-o", &model]);
+    Manufactured { mesh: meshes.join("prolate_0.stl"), model }
+}
+
+/// `shgrain describe --repr both` on a file: (repr, column) -> value.
+fn describe(input: &Path, dir: &Path) -> Vec<(String, String, f64)> {
+    let out = dir.join(format!("{}-describe.csv", input.file_stem().unwrap().to_string_lossy()));
+    cli(&[&"describe", &input, &"--repr", &"both", &"-o", &out]);
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let mut v = Vec::new();
+    for line in lines {
+        let row: Vec<&str> = line.split(',').collect();
+        for (k, h) in head.iter().enumerate().skip(2) {
+            v.push((row[1].to_string(), h.clone(), row[k].parse().unwrap()));
+        }
+    }
+    assert_eq!(v.len(), 2 * 25, "two rows of 25 descriptors: {text}");
+    v
+}
+
+/// The volume of each mesh `shgrain reconstruct --format ply` makes from a coefficient CSV, in
+/// the table's order (file names virtual_<i>.ply).
+fn cli_reconstruction_volumes(csv: &Path, res: usize, dir: &Path) -> Vec<f64> {
+    cli(&[&"reconstruct", &csv, &"-o", &dir, &"--format", &"ply", &"--resolution", &res.to_string()]);
+    (0..)
+        .map(|i| dir.join(format!("virtual_{i}.ply")))
+        .take_while(|p| p.is_file())
+        .map(|p| shgrain::mesh::mass::mass_properties(&shgrain::io::mesh::read_mesh(&p).unwrap()).volume)
+        .collect()
 }
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -348,6 +413,10 @@ fn pymeshlab_library_errors_become_exceptions_with_the_message() {
             {"filter": "shgrain_sh_fit_and_descriptors", "params": {"lmax": 500, "representation": "mesh"}},
             {"filter": "shgrain_sh_fit_and_descriptors", "params": {"lmax": -1, "representation": "mesh"}},
             {"filter": "shgrain_sh_fit_and_descriptors", "params": {"lmax": 8, "representation": "mesh"}},
+            {"filter": "shgrain_virtual_grains", "params": {"model_file": bad}},
+            {"filter": "shgrain_virtual_grains", "params": {"model_file": missing}},
+            {"filter": "shgrain_sphere_clump", "params": {"voxels": 2}},
+            {"filter": "shgrain_sh_fit_and_descriptors", "params": {"lmax": 8, "representation": "sh", "sh_oversampling": 0.5}},
         ]}),
     );
     let err = |i: usize| {
@@ -378,20 +447,202 @@ fn pymeshlab_library_errors_become_exceptions_with_the_message() {
         81.0,
         "the host still works after errors"
     );
+    let e = err(5);
+    assert!(
+        e.contains("shgrain: SHG_ERR_PARSE") && e.contains("bad.anm") && e.contains("not a JSON model file"),
+        "bad model file: {e}"
+    );
+    let e = err(6);
+    assert!(e.contains("shgrain: SHG_ERR_IO") && e.contains("no-such-file.anm"), "missing model file: {e}");
+    let e = err(7);
+    assert!(e.contains("shgrain: SHG_ERR_PARAM") && e.contains("voxels"), "voxels 2: {e}");
+    let e = err(8);
+    assert!(e.contains("shgrain: SHG_ERR_PARAM") && e.contains("oversampling"), "oversampling 0.5: {e}");
+}
+
+/// The fit filter with `representation = both` on a stone and on a grain made by `shgrain
+/// manufacture --meshes` returns every descriptor of `shgrain describe --repr both` on the same
+/// file (25 columns, mesh_ and sh_ keys) to 1e-12 relative: the same outer shell, the same fit
+/// (lmax 20) and the library's descriptor functions with describe's default oversampling 4,
+/// the SH centroid and inscribed centre moved to world coordinates as describe does. The
+/// reconstruction filter on the same mesh has the geodesic sphere's counts, reports its layer's
+/// volume (numpy on MeshLab's arrays) to 1e-12 and is the SH form's volume to 1 %.
+#[test]
+fn pymeshlab_descriptors_equal_shgrain_describe() {
+    let plugin = need!(host::plugin(Host::Py2025));
+    let dir = tempfile::tempdir().unwrap();
+    let m = manufactured(dir.path());
+    for input in [need!(stone("stone-4.stl")), m.mesh] {
+        let out = pymeshlab_job(
+            &plugin,
+            &json!({"mesh": input, "steps": [
+                {"filter": "shgrain_sh_fit_and_descriptors", "params": {"lmax": 20, "representation": "both"}},
+                {"filter": "shgrain_sh_reconstruction", "params": {"lmax": 20, "resolution": 24}},
+            ]}),
+        );
+        let ours = &out["steps"][0];
+        assert!(ours.get("error").is_none(), "{}: {}", input.display(), ours["error"]);
+        for (repr, col, want) in describe(&input, dir.path()) {
+            let got = value(ours, &format!("{repr}_{col}"));
+            assert!(
+                (got - want).abs() <= 1e-12 * want.abs(),
+                "{}: {repr}_{col} = {got} but shgrain describe says {want}",
+                input.display()
+            );
+        }
+        let r = &out["steps"][1];
+        assert!(r.get("error").is_none(), "{}: {}", input.display(), r["error"]);
+        let layer = &r["layers"][0];
+        assert_eq!(layer["vn"].as_u64(), Some(10 * 24 * 24 + 2));
+        assert_eq!(layer["fn"].as_u64(), Some(20 * 24 * 24));
+        let v = layer["volume"].as_f64().unwrap();
+        assert!(rel(v, value(r, "volume")) < 1e-12, "layer volume {v} vs reported {}", value(r, "volume"));
+        let sh = value(ours, "sh_volume");
+        assert!(rel(v, sh) < 1e-2, "{}: reconstruction volume {v} vs SH volume {sh}", input.display());
+    }
+}
+
+/// The virtual grains filter on a model made by `shgrain model fit` on `shgrain manufacture`
+/// output: the same seed gives the same vertices and faces (sha256 of MeshLab's arrays), another
+/// seed other grains; each layer is the mesh `shgrain sample` + `shgrain reconstruct` make with
+/// that seed (counts, and volume to 1e-12); the grid layout is one layer holding the same grains
+/// (total volume to 1e-9, the shifts only round).
+#[test]
+fn pymeshlab_virtual_grains_are_shgrain_sample_and_reproducible_by_seed() {
+    let plugin = need!(host::plugin(Host::Py2025));
+    let dir = tempfile::tempdir().unwrap();
+    let m = manufactured(dir.path());
+    let (n, seed, res) = (3usize, 5u64, 8usize);
+    let sample = dir.path().join("virtual.csv");
+    cli(&[&"sample", &m.model, &"-n", &n.to_string(), &"--seed", &seed.to_string(), &"-o", &sample]);
+    let want = cli_reconstruction_volumes(&sample, res, &dir.path().join("virtual-meshes"));
+    assert_eq!(want.len(), n);
+    let vg = |seed: u64, layout: &str| {
+        json!({"filter": "shgrain_virtual_grains",
+               "params": {"model_file": m.model, "n": n, "seed": seed, "resolution": res, "layout": layout}})
+    };
+    let out = pymeshlab_job(
+        &plugin,
+        &json!({"mesh": need!(stone("stone-2.stl")), "steps": [
+            vg(seed, "layers"), vg(seed, "layers"), vg(seed + 1, "layers"), vg(seed, "grid")]}),
+    );
+    for (i, s) in out["steps"].as_array().unwrap().iter().enumerate() {
+        assert!(s.get("error").is_none(), "step {i}: {}", s["error"]);
+    }
+    let layers = |i: usize| out["steps"][i]["layers"].as_array().unwrap().clone();
+    let (a, b, c, grid) = (layers(0), layers(1), layers(2), layers(3));
+    assert_eq!((a.len(), b.len(), c.len(), grid.len()), (n, n, n, 1), "layers per step");
+    let nv = 10 * res * res + 2;
+    for i in 0..n {
+        assert_eq!(a[i]["vn"].as_u64(), Some(nv as u64));
+        assert_eq!(a[i]["fn"].as_u64(), Some((20 * res * res) as u64));
+        assert_eq!(a[i]["sha256"], b[i]["sha256"], "grain {i}: the same seed must give the same mesh");
+        assert_ne!(a[i]["sha256"], c[i]["sha256"], "grain {i}: another seed must give another grain");
+        let v = a[i]["volume"].as_f64().unwrap();
+        assert!(rel(v, want[i]) < 1e-12, "grain {i}: volume {v} vs shgrain sample + reconstruct {}", want[i]);
+    }
+    let total: f64 = want.iter().sum();
+    assert_eq!(grid[0]["vn"].as_u64(), Some((n * nv) as u64));
+    let v = grid[0]["volume"].as_f64().unwrap();
+    assert!(rel(v, total) < 1e-9, "grid layer volume {v} vs the grains' {total}");
+    let s = &out["steps"][3];
+    assert!(rel(value(s, "volume"), total) < 1e-12, "reported volume {} vs {total}", value(s, "volume"));
+    assert_eq!(value(s, "grains"), n as f64);
+    assert_eq!(value(s, "lmax"), 10.0);
+}
+
+/// The sphere clump filter on a stone (principal-frame file, coverage) and on a manufactured
+/// grain (file in the mesh's coordinates, EDT): the clump file it writes is byte for byte the
+/// one `shgrain clump` writes for the same file and options, its output values are the CLI's
+/// quality.csv (printed with 10 or 7 digits), and the layer holds one geodesic sphere per line
+/// of that file (counts; volume Σ r³·V(unit geodesic sphere) to 1e-9: numpy sums about the
+/// origin, far from the small spheres), placed on the mesh
+/// (its bounding box inside the mesh's, which lies far from the origin for the stone).
+#[test]
+fn pymeshlab_sphere_clump_equals_shgrain_clump() {
+    let plugin = need!(host::plugin(Host::Py2025));
+    let dir = tempfile::tempdir().unwrap();
+    let m = manufactured(dir.path());
+    let sres = 3usize;
+    let unit = shgrain::mesh::mass::mass_properties(&shgrain::mesh::sphere::geodesic_sphere(sres)).volume;
+    // (input, spheres, voxels, method, in the mesh's coordinates)
+    let cases = [(need!(stone("stone-4.stl")), 10, 32, "coverage", false), (m.mesh, 6, 24, "edt", true)];
+    for (input, n, voxels, method, input_frame) in &cases {
+        let stem = input.file_stem().unwrap().to_string_lossy().into_owned();
+        let cli_dir = dir.path().join(format!("{stem}-cli"));
+        let (ns, vs) = (n.to_string(), voxels.to_string());
+        let mut args: Vec<&dyn AsRef<std::ffi::OsStr>> =
+            vec![&"clump", input, &"-o", &cli_dir, &"--spheres", &ns, &"--voxels", &vs, &"--method", method];
+        if *input_frame {
+            args.push(&"--input-frame");
+        }
+        cli(&args);
+        let ours = dir.path().join(format!("{stem}-plugin.txt"));
+        let out = pymeshlab_job(
+            &plugin,
+            &json!({"mesh": input, "steps": [
+                {"filter": "shgrain_sphere_clump", "params": {"spheres": n, "voxels": voxels, "method": method,
+                 "sphere_resolution": sres, "clump_out": ours, "clump_in_input_frame": input_frame}},
+            ]}),
+        );
+        let s = &out["steps"][0];
+        assert!(s.get("error").is_none(), "{}: {}", input.display(), s["error"]);
+        let want = std::fs::read_to_string(cli_dir.join(format!("{stem}.txt"))).unwrap();
+        assert_eq!(std::fs::read_to_string(&ours).unwrap(), want, "{}: clump file", input.display());
+        let radii: Vec<f64> = want.lines().map(|l| l.split_whitespace().nth(3).unwrap().parse().unwrap()).collect();
+        assert_eq!(radii.len(), *n, "{}: spheres in the file", input.display());
+        // quality.csv: name,n_spheres,r_min,r_max,volume,volume_error,com_offset,inertia_error,surface_mean,surface_max
+        let q = std::fs::read_to_string(cli_dir.join("quality.csv")).unwrap();
+        let row: Vec<&str> = q.lines().nth(1).unwrap().split(',').collect();
+        for (k, key, tol) in [
+            (1, "n_spheres", 0.0),
+            (2, "r_min", 1e-9),
+            (3, "r_max", 1e-9),
+            (4, "clump_volume", 1e-9),
+            (5, "volume_error", 1e-6),
+            (6, "com_offset", 1e-6),
+            (7, "inertia_error", 1e-6),
+            (8, "surface_mean", 1e-6),
+            (9, "surface_max", 1e-6),
+        ] {
+            let (got, want): (f64, f64) = (value(s, key), row[k].parse().unwrap());
+            assert!(rel(got, want) <= tol, "{}: {key} = {got} but quality.csv says {want}", input.display());
+        }
+        let layer = &s["layers"][0];
+        assert_eq!(layer["vn"].as_u64(), Some((n * (10 * sres * sres + 2)) as u64));
+        assert_eq!(layer["fn"].as_u64(), Some((n * 20 * sres * sres) as u64));
+        let v = layer["volume"].as_f64().unwrap();
+        let want_v: f64 = radii.iter().map(|r| r * r * r * unit).sum();
+        assert!(rel(v, want_v) < 1e-9, "{}: layer volume {v} vs {want_v}", input.display());
+        let mesh = shgrain::io::mesh::read_mesh(input).unwrap();
+        let (lo, hi) = (floats(&layer["bbox_min"]), floats(&layer["bbox_max"]));
+        let mlo: Vec<f64> = (0..3).map(|k| mesh.positions.iter().map(|p| p[k]).fold(f64::MAX, f64::min)).collect();
+        let mhi: Vec<f64> = (0..3).map(|k| mesh.positions.iter().map(|p| p[k]).fold(f64::MIN, f64::max)).collect();
+        for k in 0..3 {
+            assert!(
+                lo[k] >= mlo[k] - 1e-9 && hi[k] <= mhi[k] + 1e-9 && lo[k] < hi[k],
+                "{}: spheres' box [{lo:?}, {hi:?}] must lie in the mesh's [{mlo:?}, {mhi:?}]",
+                input.display()
+            );
+        }
+    }
 }
 
 // ---- desktop MeshLab 2020.09 (meshlabserver under xvfb) -----------------------------------------
 
 const FIT_2020: &str = "shgrain: SH Fit and Shape Descriptors";
 const RECON_2020: &str = "shgrain: SH Reconstruction";
+const VIRTUAL_2020: &str = "shgrain: Virtual Grains";
+const CLUMP_2020: &str = "shgrain: Sphere Clump";
 
 /// Every parameter of the fit filter (Debian's meshlabserver 2020.09 aborts on an `assert`
-/// when a script leaves one out, see docs/meshlab.md).
-fn fit_params(lmax: i64, coeffs_out: &str, json_out: &str) -> Vec<String> {
+/// when a script leaves one out, see docs/meshlab.md); `repr` 0 mesh, 1 sh, 2 both.
+fn fit_params(lmax: i64, repr: usize, coeffs_out: &str, json_out: &str) -> Vec<String> {
     vec![
         param("RichInt", "lmax", lmax),
         param("RichInt", "lanczos_l0", 0),
-        param_enum("representation", 0, &["mesh"]),
+        param_enum("representation", repr, &["mesh", "sh", "both"]),
+        param("RichFloat", "sh_oversampling", 4),
         param("RichString", "coeffs_out", coeffs_out),
         param("RichString", "json_out", json_out),
     ]
@@ -409,17 +660,50 @@ fn recon_params(coeffs_in: &str, resolution: usize, json_out: &str) -> Vec<Strin
     ]
 }
 
+/// Every parameter of the virtual grains filter (layout: one layer per grain).
+fn virtual_params(model: &str, n: usize, seed: u64, resolution: usize, json_out: &str) -> Vec<String> {
+    vec![
+        param("RichString", "model_file", model),
+        param("RichInt", "n", n),
+        param("RichInt", "seed", seed),
+        param("RichInt", "resolution", resolution),
+        param_enum("layout", 0, &["layers", "grid"]),
+        param("RichString", "json_out", json_out),
+    ]
+}
+
+/// Every parameter of the sphere clump filter (n spheres, coverage, file in the principal frame).
+fn clump_params(n: usize, voxels: usize, clump_out: &str, json_out: &str) -> Vec<String> {
+    vec![
+        param_enum("target", 0, &["spheres", "max_volume_error", "max_surface_error"]),
+        param("RichInt", "spheres", n),
+        param("RichFloat", "max_error", 0.05),
+        param_enum("method", 0, &["coverage", "edt"]),
+        param("RichFloat", "min_radius", 0),
+        param("RichBool", "equal_radius", "false"),
+        param("RichInt", "voxels", voxels),
+        param("RichInt", "max_spheres", 1000),
+        param("RichInt", "sphere_resolution", 3),
+        param("RichString", "clump_out", clump_out),
+        param("RichBool", "clump_in_input_frame", "false"),
+        param("RichString", "json_out", json_out),
+    ]
+}
+
 fn read_json(p: &Path, log: &str) -> Value {
     let text = std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}; log:\n{log}", p.display()));
     serde_json::from_str(&text).unwrap()
 }
 
-/// An .mlx script runs the fit (writing the coefficients), a reconstruction from that fit and
-/// one from the written .anm file on a stone: meshlabserver exits 0, every filter writes its
-/// JSON, and the values equal those of the double-precision pymeshlab host on the same stone.
-/// The STL coordinates are float32, so MeshLab's float mesh hands the library the very same
-/// numbers and the results agree to 1e-12, far inside float precision; the reconstruction's
-/// own numbers are computed by the library in double before the float layer is made. The
+/// An .mlx script runs all four filters on a stone: the fit (both representations, writing the
+/// coefficients), a reconstruction from that fit, the sphere clump of the stone (after MeshLab's
+/// own "Change the current layer" back to the stone), a reconstruction from the written .anm
+/// file and virtual grains from a model file. meshlabserver exits 0 and every filter writes its
+/// JSON. The STL coordinates are float32, so MeshLab's float mesh hands the library the very
+/// same numbers as the double hosts: the fit's values equal `shgrain describe --repr both` and
+/// the pymeshlab host to 1e-12, far inside float precision (the library computes in double
+/// before a float layer is made); the clump file is `shgrain clump`'s byte for byte; the
+/// virtual grains' volume is that of `shgrain sample` + `reconstruct` to 1e-12. The
 /// reconstruction from the written .anm agrees to the file's 10 decimals (1e-8).
 #[test]
 fn meshlabserver_2020_runs_the_filters_and_writes_json() {
@@ -428,34 +712,64 @@ fn meshlabserver_2020_runs_the_filters_and_writes_json() {
     let input = need!(stone("stone-4.stl"));
     let dir = tempfile::tempdir().unwrap();
     let d = |n: &str| dir.path().join(n).display().to_string();
+    let m = manufactured(dir.path());
+    let (n, seed, res) = (2usize, 9u64, 6usize);
+    let sample = dir.path().join("virtual.csv");
+    cli(&[&"sample", &m.model, &"-n", &n.to_string(), &"--seed", &seed.to_string(), &"-o", &sample]);
+    let virtual_volume: f64 = cli_reconstruction_volumes(&sample, res, &dir.path().join("virtual-meshes")).iter().sum();
+    let cli_clump = dir.path().join("clump-cli");
+    cli(&[&"clump", &input, &"-o", &cli_clump, &"--spheres", &"6", &"--voxels", &"24"]);
     let script = mlx(&[
-        mlx_filter(FIT_2020, &fit_params(20, &d("stone.anm"), &d("fit.json"))),
+        mlx_filter(FIT_2020, &fit_params(20, 2, &d("stone.anm"), &d("fit.json"))),
         mlx_filter(RECON_2020, &recon_params("", 24, &d("recon-fit.json"))),
+        mlx_filter("Change the current layer", &[param("RichMesh", "layer", 0)]),
+        mlx_filter(CLUMP_2020, &clump_params(6, 24, &d("clump.txt"), &d("clump.json"))),
         mlx_filter(RECON_2020, &recon_params(&d("stone.anm"), 24, &d("recon-anm.json"))),
+        mlx_filter(VIRTUAL_2020, &virtual_params(&m.model.display().to_string(), n, seed, res, &d("virtual.json"))),
     ]);
     let (rc, log) = meshlabserver(&plugin, &input, &script);
     assert_eq!(rc, 0, "meshlabserver exit status; log:\n{log}");
     let fit = read_json(&dir.path().join("fit.json"), &log);
     let recon_fit = read_json(&dir.path().join("recon-fit.json"), &log);
     let recon_anm = read_json(&dir.path().join("recon-anm.json"), &log);
-    assert!(log.contains("mesh_volume = "), "the values are logged too; log:\n{log}");
+    let clump = read_json(&dir.path().join("clump.json"), &log);
+    let virt = read_json(&dir.path().join("virtual.json"), &log);
+    assert!(log.contains("mesh_volume = ") && log.contains("sh_roundness = "), "the values are logged too; log:\n{log}");
+
+    for (repr, col, want) in describe(&input, dir.path()) {
+        let key = format!("{repr}_{col}");
+        let got = fit[&key].as_f64().unwrap_or_else(|| panic!("2020.09 JSON lacks {key}: {fit}"));
+        assert!(
+            (got - want).abs() <= 1e-12 * want.abs(),
+            "{key}: MeshLab 2020.09 {got} but shgrain describe says {want}"
+        );
+    }
+    let want = std::fs::read_to_string(cli_clump.join("stone-4.txt")).unwrap();
+    assert_eq!(std::fs::read_to_string(d("clump.txt")).unwrap(), want, "clump file");
+    assert_eq!(clump["n_spheres"].as_f64(), Some(6.0), "{clump}");
+    assert_eq!(virt["grains"].as_f64(), Some(n as f64), "{virt}");
+    assert_eq!(virt["vertices"].as_f64(), Some((n * (10 * res * res + 2)) as f64), "{virt}");
+    let v = virt["volume"].as_f64().unwrap();
+    assert!(rel(v, virtual_volume) < 1e-12, "virtual grains' volume {v} vs shgrain sample + reconstruct {virtual_volume}");
 
     // The same filters in pymeshlab (double) on the same file.
     let py_plugin = need!(host::plugin(Host::Py2025));
     let out = pymeshlab_job(
         &py_plugin,
         &json!({"mesh": input, "steps": [
-            {"filter": "shgrain_sh_fit_and_descriptors", "params": {"lmax": 20, "representation": "mesh"}},
+            {"filter": "shgrain_sh_fit_and_descriptors", "params": {"lmax": 20, "representation": "both"}},
             {"filter": "shgrain_sh_reconstruction", "params": {"lmax": 20, "resolution": 24, "on_the_mesh": false}},
+            {"filter": "shgrain_sphere_clump", "params": {"spheres": 6, "voxels": 24, "sphere_resolution": 3}},
         ]}),
     );
     let keys: Vec<&String> = out["steps"][0]["values"].as_object().unwrap().keys().collect();
-    assert!(keys.len() >= 15, "fit values: {keys:?}");
+    assert_eq!(keys.len(), 5 + 2 * 25, "fit values: {keys:?}");
     // The .anm file keeps 10 decimals (NIST's format): |dc| <= 5e-11 on coefficients of about
     // 0.1 (metres) moves r, volume and area by about 1e-10 relative; 1e-8 bounds that.
     for (json2020, step, tol) in [
         (&fit, &out["steps"][0], 1e-12),
         (&recon_fit, &out["steps"][1], 1e-12),
+        (&clump, &out["steps"][2], 1e-12),
         (&recon_anm, &out["steps"][1], 1e-8),
     ] {
         for (k, v) in step["values"].as_object().unwrap() {
@@ -471,8 +785,8 @@ fn meshlabserver_2020_runs_the_filters_and_writes_json() {
     }
 }
 
-/// Failures inside meshlabserver: a bad coefficient file and an out-of-range lmax make it exit
-/// 255 with the library's message in the log; a parameter our filter does not have makes
+/// Failures inside meshlabserver: a bad coefficient file, an out-of-range lmax and a bad model
+/// file (not JSON) make it exit 255 with the library's message in the log; a parameter our filter does not have makes
 /// MeshLab itself refuse the script (exit 255, MeshLab's message) before the filter runs.
 #[test]
 fn meshlabserver_2020_failures_exit_255_with_the_message() {
@@ -482,7 +796,7 @@ fn meshlabserver_2020_failures_exit_255_with_the_message() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.anm");
     std::fs::write(&bad, "0 0 1.0 0.0\n1 1 oops 0\n").unwrap();
-    let mut extra = fit_params(20, "", "");
+    let mut extra = fit_params(20, 0, "", "");
     extra.push(param("RichInt", "no_such_parameter", 1));
     let cases: Vec<(String, &str)> = vec![
         (
@@ -490,8 +804,12 @@ fn meshlabserver_2020_failures_exit_255_with_the_message() {
             "shgrain: SHG_ERR_PARSE",
         ),
         (
-            mlx(&[mlx_filter(FIT_2020, &fit_params(500, "", ""))]),
+            mlx(&[mlx_filter(FIT_2020, &fit_params(500, 0, "", ""))]),
             "shgrain: SHG_ERR_PARAM",
+        ),
+        (
+            mlx(&[mlx_filter(VIRTUAL_2020, &virtual_params(&bad.display().to_string(), 2, 0, 4, ""))]),
+            "bad.anm: not a JSON model file",
         ),
         (
             mlx(&[mlx_filter(FIT_2020, &extra)]),
