@@ -465,8 +465,9 @@ fn pymeshlab_library_errors_become_exceptions_with_the_message() {
 /// file (25 columns, mesh_ and sh_ keys) to 1e-12 relative: the same outer shell, the same fit
 /// (lmax 20) and the library's descriptor functions with describe's default oversampling 4,
 /// the SH centroid and inscribed centre moved to world coordinates as describe does. The
-/// reconstruction filter on the same mesh has the geodesic sphere's counts, reports its layer's
-/// volume (numpy on MeshLab's arrays) to 1e-12 and is the SH form's volume to 1 %.
+/// reconstruction filter on the same mesh (in the principal frame, so numpy's sums about the
+/// origin keep their digits) has the geodesic sphere's counts, reports its layer's volume
+/// (numpy on MeshLab's arrays) to 1e-12 and is the SH form's volume to 1 %.
 #[test]
 fn pymeshlab_descriptors_equal_shgrain_describe() {
     let plugin = need!(host::plugin(Host::Py2025));
@@ -477,7 +478,7 @@ fn pymeshlab_descriptors_equal_shgrain_describe() {
             &plugin,
             &json!({"mesh": input, "steps": [
                 {"filter": "shgrain_sh_fit_and_descriptors", "params": {"lmax": 20, "representation": "both"}},
-                {"filter": "shgrain_sh_reconstruction", "params": {"lmax": 20, "resolution": 24}},
+                {"filter": "shgrain_sh_reconstruction", "params": {"lmax": 20, "resolution": 24, "on_the_mesh": false}},
             ]}),
         );
         let ours = &out["steps"][0];
@@ -556,8 +557,8 @@ fn pymeshlab_virtual_grains_are_shgrain_sample_and_reproducible_by_seed() {
 /// one `shgrain clump` writes for the same file and options, its output values are the CLI's
 /// quality.csv (printed with 10 or 7 digits), and the layer holds one geodesic sphere per line
 /// of that file (counts; volume Σ r³·V(unit geodesic sphere) to 1e-9: numpy sums about the
-/// origin, far from the small spheres), placed on the mesh
-/// (its bounding box inside the mesh's, which lies far from the origin for the stone).
+/// origin, far from the small spheres), placed on the mesh (its bounding box is the mesh's to
+/// 10 % of the extent; the stone lies about 40 extents from the origin).
 #[test]
 fn pymeshlab_sphere_clump_equals_shgrain_clump() {
     let plugin = need!(host::plugin(Host::Py2025));
@@ -619,9 +620,11 @@ fn pymeshlab_sphere_clump_equals_shgrain_clump() {
         let mlo: Vec<f64> = (0..3).map(|k| mesh.positions.iter().map(|p| p[k]).fold(f64::MAX, f64::min)).collect();
         let mhi: Vec<f64> = (0..3).map(|k| mesh.positions.iter().map(|p| p[k]).fold(f64::MIN, f64::max)).collect();
         for k in 0..3 {
+            // Spheres may bulge a little out of the grain: 10 % of its extent.
+            let slack = 0.1 * (mhi[k] - mlo[k]);
             assert!(
-                lo[k] >= mlo[k] - 1e-9 && hi[k] <= mhi[k] + 1e-9 && lo[k] < hi[k],
-                "{}: spheres' box [{lo:?}, {hi:?}] must lie in the mesh's [{mlo:?}, {mhi:?}]",
+                (lo[k] - mlo[k]).abs() < slack && (hi[k] - mhi[k]).abs() < slack,
+                "{}: spheres' box [{lo:?}, {hi:?}] must be the mesh's [{mlo:?}, {mhi:?}] to 10 %",
                 input.display()
             );
         }
