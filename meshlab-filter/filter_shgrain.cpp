@@ -59,32 +59,16 @@ shg::Mesh fromHost(const CMeshO& cm)
 	return shg::Mesh(pos, tri);
 }
 
-/// Appends a mesh, shifted by `shift`, to a MeshLab mesh.
-void appendToHost(CMeshO& cm, const shg::Mesh& m, const double shift[3])
+/// Appends copies of `m` to a MeshLab mesh, one per placement (x, y, z, s in `placements`):
+/// scaled by s, then moved by (x, y, z). A mesh as it is: {0, 0, 0, 1}; spheres of a clump:
+/// the unit sphere at each (centre, radius).
+void appendToHost(CMeshO& cm, const shg::Mesh& m, const std::vector<double>& placements)
 {
 	const std::vector<double> pos = m.positions();
 	const std::vector<uint32_t> tri = m.triangles();
-	const size_t v0 = cm.vert.size();
-	const size_t nv = pos.size() / 3, nf = tri.size() / 3;
-	auto vi = vcg::tri::Allocator<CMeshO>::AddVertices(cm, nv);
-	for (size_t i = 0; i < nv; ++i, ++vi)
-		vi->P() = Point3m(Scalarm(pos[3 * i] + shift[0]), Scalarm(pos[3 * i + 1] + shift[1]),
-			Scalarm(pos[3 * i + 2] + shift[2]));
-	auto fi = vcg::tri::Allocator<CMeshO>::AddFaces(cm, nf);
-	for (size_t f = 0; f < nf; ++f, ++fi)
-		for (int k = 0; k < 3; ++k)
-			fi->V(k) = &cm.vert[v0 + tri[3 * f + k]];
-}
-
-/// Appends each sphere (x, y, z, r in `spheres`) to a MeshLab mesh as a copy of `unit` (a unit
-/// sphere mesh) scaled by r and moved to (x, y, z).
-void appendSpheres(CMeshO& cm, const shg::Mesh& unit, const std::vector<double>& spheres)
-{
-	const std::vector<double> pos = unit.positions();
-	const std::vector<uint32_t> tri = unit.triangles();
-	const size_t nv = pos.size() / 3, nf = tri.size() / 3, n = spheres.size() / 4;
+	const size_t nv = pos.size() / 3, nf = tri.size() / 3, n = placements.size() / 4;
 	for (size_t s = 0; s < n; ++s) {
-		const double* c = &spheres[4 * s];
+		const double* c = &placements[4 * s];
 		const size_t v0 = cm.vert.size();
 		auto vi = vcg::tri::Allocator<CMeshO>::AddVertices(cm, nv);
 		for (size_t i = 0; i < nv; ++i, ++vi)
@@ -237,8 +221,7 @@ void reconstruct(const RichParameterList& par, MeshDocument& md, const Put& put)
 	}
 	const shg::Measures ms = m.measures();
 	MeshModel* mm = newLayer(md, QString("SH reconstruction (lmax %1)").arg(c.lmax()));
-	const double zero[3] = {0, 0, 0};
-	appendToHost(mm->cm, m, zero);
+	appendToHost(mm->cm, m, {0, 0, 0, 1});
 	finishLayer(mm);
 	put("lmax", double(c.lmax()));
 	put("vertices", double(m.vertex_count()));
@@ -275,12 +258,10 @@ void virtualGrains(const RichParameterList& par, MeshDocument& md, const Put& pu
 		? newLayer(md, QString("virtual grains (%1, seed %2)").arg(n).arg(seed)) : nullptr;
 	for (size_t i = 0; i < grains.size(); ++i) {
 		if (grid) {
-			const double shift[3] = {spacing * double(i % cols), spacing * double(i / cols), 0};
-			appendToHost(grid->cm, grains[i], shift);
+			appendToHost(grid->cm, grains[i], {spacing * double(i % cols), spacing * double(i / cols), 0, 1});
 		} else {
 			MeshModel* mm = newLayer(md, QString::fromStdString(pop.name(i)));
-			const double zero[3] = {0, 0, 0};
-			appendToHost(mm->cm, grains[i], zero);
+			appendToHost(mm->cm, grains[i], {0, 0, 0, 1});
 			finishLayer(mm);
 		}
 	}
@@ -318,7 +299,7 @@ void sphereClump(const RichParameterList& par, MeshDocument& md, const Put& put)
 	if (!out.isEmpty())
 		clump.write(utf8(out), par.getBool("clump_in_input_frame"));
 	MeshModel* mm = newLayer(md, QString("sphere clump (%1 spheres)").arg(clump.sphere_count()));
-	appendSpheres(mm->cm, unit, clump.spheres(true));
+	appendToHost(mm->cm, unit, clump.spheres(true));
 	finishLayer(mm);
 	const shg::ClumpQuality q = clump.quality();
 	put("n_spheres", double(q.n_spheres));

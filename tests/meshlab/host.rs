@@ -196,12 +196,24 @@ fn build_uncached(host: Host) -> Built {
     };
     let out = repo().join("target/meshlab-plugin").join(host.code());
     let build = out.join("build");
+    // A build folder copied from another checkout (a copied target/) still names that
+    // checkout's sources: its generated makefiles would compile them. Start it afresh.
+    let src_dir = repo().join("meshlab-filter");
+    if let Ok(cache) = std::fs::read_to_string(build.join("CMakeCache.txt")) {
+        let home = cache
+            .lines()
+            .find_map(|l| l.strip_prefix("CMAKE_HOME_DIRECTORY:INTERNAL="))
+            .map(PathBuf::from);
+        if home.as_deref() != Some(src_dir.as_path()) {
+            std::fs::remove_dir_all(&build).expect("remove a stale plugin build folder");
+        }
+    }
     std::fs::create_dir_all(&build).expect("create the plugin build folder");
     let libdir = lib.parent().unwrap().to_path_buf();
     let r = run(
         Command::new("cmake")
             .arg("-S")
-            .arg(repo().join("meshlab-filter"))
+            .arg(&src_dir)
             .arg("-B")
             .arg(&build)
             .arg(format!("-DSHG_HOST={}", host.code()))
