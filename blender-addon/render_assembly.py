@@ -6,7 +6,7 @@
         --out docs/img/assembly.png [--n 250] [--frames 100] [--seed 3] [--table virtual.csv] \\
         [--model model.json] [--samples 16] [--size 640x400]
 
-Grains come from ``--model`` (sampled by the library, when the C ABI offers model sampling),
+Grains come from ``--model`` (sampled by the library),
 else from ``--table`` (a coefficient table such as ``shgrain sample``'s virtual.csv), else
 from the test fixture table of blender-addon/tests/fixtures.py. They are placed without
 overlap in a box by Generate Assembly, settled with rigid-body physics, and rendered.

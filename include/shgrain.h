@@ -707,6 +707,21 @@ shg_status shg_clump_get_quality(const struct shg_clump *clump,
 shg_status shg_clump_write(const struct shg_clump *clump, int32_t input_frame, const char *path);
 
 /**
+ * The body frame `shg_dem_export` gives this clump's template (its union's centre of mass
+ * and principal axes, as `shgrain export-dem` re-frames clump files), in the input mesh's
+ * coordinates: `out_centroid[3]` and `out_rotation[9]` (row-major, row i = body axis i), so
+ * that a template point `b` lies at `centroid + rotationᵀ·b`. A host that placed the input
+ * mesh with the world rotation `R` and translation `t` gives `shg_dem_options_set_placements`
+ * the position `R·centroid + t` and the orientation `R·rotationᵀ` (body → world).
+ *
+ * # Errors
+ * As the union volume of the spheres; `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_clump_template_pose(const struct shg_clump *clump,
+                                   double *out_centroid,
+                                   double *out_rotation);
+
+/**
  * Makes an unfiltered coefficient set from `len = (lmax+1)²` values (copied) in the frame
  * `frame` (`SHG_FRAME_PRINCIPAL` or `SHG_FRAME_INPUT`).
  *

@@ -26,7 +26,6 @@ if "bpy" in locals():
     importlib.reload(_native)  # noqa: F821
     importlib.reload(meshdata)  # noqa: F821
     importlib.reload(placement)  # noqa: F821
-    importlib.reload(tables)  # noqa: F821
     importlib.reload(operators)  # noqa: F821
     importlib.reload(ui)  # noqa: F821
     importlib.reload(preferences)  # noqa: F821
@@ -34,7 +33,7 @@ else:
     import bpy
     from bpy.props import PointerProperty
 
-    from . import _native, meshdata, operators, placement, preferences, tables, ui
+    from . import _native, meshdata, operators, placement, preferences, ui
 
 classes = (
     preferences.ShgrainPreferences,

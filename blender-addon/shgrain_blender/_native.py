@@ -9,7 +9,7 @@ Arrays cross as flat numpy buffers: positions ``float64[3·nv]``, triangles ``ui
 
 import ctypes
 import os
-from ctypes import POINTER, c_char_p, c_double, c_int, c_size_t, c_uint32, c_uint64, c_void_p
+from ctypes import POINTER, c_char_p, c_double, c_int32, c_size_t, c_uint32, c_uint64, c_void_p
 
 import numpy as np
 
@@ -87,6 +87,50 @@ class Frame(ctypes.Structure):
     ]
 
 
+class Descriptors(ctypes.Structure):
+    """``shg_descriptors``: the shape descriptors of ``shgrain describe`` (one representation)."""
+
+    _fields_ = [
+        ("repr", c_uint32),
+        ("volume", c_double),
+        ("area", c_double),
+        ("centroid", c_double * 3),
+        ("inertia", c_double * 9),
+        ("moments", c_double * 3),
+        ("axes", c_double * 9),
+        ("semi_axes", c_double * 3),
+        ("ei", c_double),
+        ("fi", c_double),
+        ("sphericity", c_double),
+        ("hull_volume", c_double),
+        ("convexity", c_double),
+        ("inscribed_center", c_double * 3),
+        ("inscribed_radius", c_double),
+        ("roundness", c_double),
+        ("mean_h", c_double),
+        ("mean_k", c_double),
+        ("gauss_bonnet", c_double),
+        ("corner_fraction", c_double),
+    ]
+
+
+class ClumpQuality(ctypes.Structure):
+    """``shg_clump_quality``: the ``quality.csv`` columns of a clump."""
+
+    _fields_ = [
+        ("n_spheres", c_size_t),
+        ("r_min", c_double),
+        ("r_max", c_double),
+        ("volume", c_double),
+        ("volume_error", c_double),
+        ("com_offset", c_double),
+        ("inertia_error", c_double),
+        ("surface_mean", c_double),
+        ("surface_max", c_double),
+        ("volume_error_bound", c_double),
+    ]
+
+
 _D = POINTER(c_double)
 _U32 = POINTER(c_uint32)
 _H = c_void_p  # every opaque handle (shg_mesh*, shg_coeffs*, shg_string*, ...)
@@ -141,20 +185,68 @@ SIGNATURES = {
     "shg_fit_multi_fraction": (c_double, [_H], False),
     "shg_fit_miss_fraction": (c_double, [_H], False),
     "shg_mesh_count_overlaps": (_S, [POINTER(c_void_p), c_size_t, POINTER(c_size_t), POINTER(c_size_t)], False),
+    "shg_mesh_descriptors": (_S, [_H, POINTER(Descriptors)], False),
+    "shg_coeffs_descriptors": (_S, [_H, c_double, POINTER(Descriptors)], False),
+    "shg_population_new": (_S, [_OUT], False),
+    "shg_population_free": (None, [_H], False),
+    "shg_population_push": (_S, [_H, c_char_p, _H], False),
+    "shg_population_read": (_S, [c_char_p, _OUT], False),
+    "shg_population_write": (_S, [_H, c_char_p], False),
+    "shg_population_len": (c_size_t, [_H], False),
+    "shg_population_get": (_S, [_H, c_size_t, _OUT], False),
+    "shg_population_name": (_S, [_H, c_size_t, _OUT], False),
+    "shg_model_options_new": (_S, [_OUT], False),
+    "shg_model_options_free": (None, [_H], False),
+    "shg_model_options_set_kind": (_S, [_H, c_uint32], False),
+    "shg_model_options_set_variance": (_S, [_H, c_double], False),
+    "shg_model_options_set_components": (_S, [_H, c_size_t], False),
+    "shg_model_options_set_clusters": (_S, [_H, c_size_t], False),
+    "shg_model_options_set_clusters_auto": (_S, [_H], False),
+    "shg_model_options_set_size_joint": (_S, [_H, c_int32], False),
+    "shg_model_options_set_folds": (_S, [_H, c_size_t], False),
+    "shg_model_options_set_seed": (_S, [_H, c_uint64], False),
+    "shg_model_fit": (_S, [_H, _H, _OUT], False),
+    "shg_model_free": (None, [_H], False),
+    "shg_model_read": (_S, [c_char_p, _OUT], False),
+    "shg_model_write": (_S, [_H, c_char_p], False),
+    "shg_model_lmax": (c_size_t, [_H], False),
+    "shg_model_component_count": (c_size_t, [_H], False),
+    "shg_model_sample": (_S, [_H, c_size_t, c_uint64, _OUT], False),
+    "shg_clump_options_new": (_S, [_OUT], False),
+    "shg_clump_options_free": (None, [_H], False),
+    "shg_clump_options_set_spheres": (_S, [_H, c_size_t], False),
+    "shg_clump_options_set_voxels": (_S, [_H, c_size_t], False),
+    "shg_mesh_clump": (_S, [_H, _H, _OUT], False),
+    "shg_clump_free": (None, [_H], False),
+    "shg_clump_sphere_count": (c_size_t, [_H], False),
+    "shg_clump_copy_spheres": (_S, [_H, c_int32, _D, c_size_t], False),
+    "shg_clump_get_quality": (_S, [_H, POINTER(ClumpQuality)], False),
+    "shg_clump_template_pose": (_S, [_H, _D, _D], False),
+    "shg_clump_write": (_S, [_H, c_int32, c_char_p], False),
+    "shg_dem_options_new": (_S, [_OUT], False),
+    "shg_dem_options_free": (None, [_H], False),
+    "shg_dem_options_set_format": (_S, [_H, c_uint32], False),
+    "shg_dem_options_set_density": (_S, [_H, c_double], False),
+    "shg_dem_options_set_box": (_S, [_H, c_double, c_double, c_double], False),
+    "shg_dem_options_set_seed": (_S, [_H, c_uint64], False),
+    "shg_dem_options_set_steps": (_S, [_H, c_size_t], False),
+    "shg_dem_options_set_placements": (_S, [_H, _U32, _D, _D, c_size_t], False),
+    "shg_dem_export": (_S, [POINTER(c_void_p), POINTER(c_char_p), c_size_t, _H, c_char_p, POINTER(c_size_t)], False),
 }
 
-#: What each operator needs that the C ABI does not offer yet (checked by :func:`require`).
+#: What each optional function is needed for (named by :func:`require`'s error).
 PENDING = {
     "shg_fit_mesh": "the SH fit of a mesh (Fit SH)",
     "shg_mesh_outer_shell": "mesh triage / outer shell (Fit SH on raw scans)",
-    "shg_descriptors": "the shape descriptors of `shgrain describe` (Fit SH)",
+    "shg_mesh_descriptors": "the shape descriptors of `shgrain describe` (Fit SH)",
     "shg_coeffs_read_anm": "reading .anm files",
+    "shg_population_read": "reading coefficient tables and .anm files",
     "shg_model_fit": "fitting a population model (Fit Population)",
-    "shg_model_load": "loading a model file (Generate Assembly)",
+    "shg_model_read": "loading a model file (Generate Assembly)",
     "shg_model_sample": "sampling virtual grains (Generate Assembly)",
     "shg_mesh_count_overlaps": "the non-overlap check of placed grains (Generate Assembly)",
-    "shg_coeff_table_read": "reading coefficient tables and .anm files (Fit Population)",
-    "shg_clump_new": "sphere clumps (Export for DEM)",
+    "shg_mesh_clump": "sphere clumps (Export for DEM)",
+    "shg_clump_template_pose": "the body frames of DEM templates (Export for DEM)",
     "shg_dem_export": "DEM export (Export for DEM)",
 }
 
@@ -371,6 +463,34 @@ def mesh_measures(positions, triangles):
     return Mesh.from_arrays(positions, triangles).measures()
 
 
+#: The descriptor columns of ``shgrain describe`` (its CSV header after ``name,repr``), in order.
+DESCRIPTOR_COLUMNS = (
+    "volume", "area", "cx", "cy", "cz", "I1", "I2", "I3", "a", "b", "c", "EI", "FI", "sphericity",
+    "convexity", "inscribed_radius", "roundness", "mean_H", "mean_K", "gauss_bonnet", "hull_volume",
+    "inscribed_cx", "inscribed_cy", "inscribed_cz", "corner_fraction",
+)
+
+#: Representations ``shgrain describe`` describes: the mesh and the SH form.
+REPRESENTATIONS = ("mesh", "sh")
+
+
+def _to_world(centroid, rotation, q):
+    """``frame.to_world``: ``centroid + rotationᵀ·q`` (rows of ``rotation`` = local axes), summed
+    in the library's order so that the numbers are its own."""
+    p = [float(v) for v in centroid]
+    for i in range(3):
+        p[i] += rotation[0][i] * q[0] + rotation[1][i] * q[1] + rotation[2][i] * q[2]
+    return p
+
+
+def _descriptor_row(d, centroid, inscribed):
+    """``{column: value}`` of a :class:`Descriptors`, as ``shgrain describe`` writes its row."""
+    v = [d.volume, d.area, *centroid, *d.moments[:], *d.semi_axes[:], d.ei, d.fi, d.sphericity, d.convexity,
+         d.inscribed_radius, d.roundness, d.mean_h, d.mean_k, d.gauss_bonnet, d.hull_volume, *inscribed,
+         d.corner_fraction]
+    return dict(zip(DESCRIPTOR_COLUMNS, (float(x) for x in v)))
+
+
 class FitResult:
     """What Fit SH stores: coefficient values, descriptors, principal frame."""
 
@@ -381,16 +501,19 @@ class FitResult:
         self.rotation = rotation
 
 
-def fit_mesh(positions, triangles, lmax, lanczos=None, outer_shell=True):
+def fit_mesh(positions, triangles, lmax, lanczos=None, outer_shell=True, describe=REPRESENTATIONS,
+             oversampling=4.0):
     """SH fit of a closed, outward grain mesh (one body: its outer shell).
 
     ``lanczos`` is the degree l0 the Lanczos σ filter starts from, or ``None``. With
     ``outer_shell`` the library's triage first keeps the grain's outer closed shell, turned
     outward (``shg_mesh_outer_shell``, as ``shgrain fit`` does); a defective mesh is an error
-    naming the reason. Returns a
-    :class:`FitResult`: coefficients (principal frame), the frame, and descriptors: the
-    library's frame summary (volume, equivalent-ellipsoid semi-axes a ≤ b ≤ c, principal
-    inertias) and the fit's star-shape fractions.
+    naming the reason. ``describe`` names the representations (``"mesh"``, ``"sh"``) whose
+    descriptors are computed as ``shgrain describe --repr …`` computes them: the mesh row on
+    the fitted mesh, the SH row on the coefficients (grid ``oversampling``) with its centroid and
+    inscribed centre in world coordinates. Returns a :class:`FitResult`: coefficients
+    (principal frame), the frame, and descriptors ``{"mesh_volume": …, "sh_EI": …,
+    "multi_fraction": …, "miss_fraction": …}`` (the last two: the fit's star-shape fractions).
     """
     require("shg_fit_mesh")
     c = _c()
@@ -418,20 +541,23 @@ def fit_mesh(positions, triangles, lmax, lanczos=None, outer_shell=True):
     finally:
         c.shg_fit_free(fit)
         c.shg_fit_options_free(opts)
-    a, b, cc = fr.semi_axes[:]
-    descriptors = {
-        "volume": fr.volume,
-        "semi_axis_a": a,
-        "semi_axis_b": b,
-        "semi_axis_c": cc,
-        "inertia_1": fr.moments[0],
-        "inertia_2": fr.moments[1],
-        "inertia_3": fr.moments[2],
-        "multi_fraction": multi,
-        "miss_fraction": miss,
-    }
-    return FitResult(coeffs.values(), descriptors, np.array(fr.centroid[:]),
-                     np.array(fr.rotation[:]).reshape(3, 3))
+    rotation = np.array(fr.rotation[:]).reshape(3, 3)
+    descriptors = {"multi_fraction": multi, "miss_fraction": miss}
+    for rep in describe:
+        d = Descriptors()
+        if rep == "mesh":
+            require("shg_mesh_descriptors")
+            call("shg_mesh_descriptors", mesh._h, ctypes.byref(d))
+            row = _descriptor_row(d, d.centroid[:], d.inscribed_center[:])
+        elif rep == "sh":
+            require("shg_coeffs_descriptors")
+            call("shg_coeffs_descriptors", coeffs._h, oversampling, ctypes.byref(d))
+            r = rotation.tolist()
+            row = _descriptor_row(d, _to_world(fr.centroid, r, d.centroid), _to_world(fr.centroid, r, d.inscribed_center))
+        else:
+            raise ValueError("unknown representation {!r}: expected one of {}".format(rep, REPRESENTATIONS))
+        descriptors.update(("{}_{}".format(rep, k), v) for k, v in row.items())
+    return FitResult(coeffs.values(), descriptors, np.array(fr.centroid[:]), rotation)
 
 
 def reconstruct(values, resolution):
@@ -455,11 +581,14 @@ def reconstruct(values, resolution):
 
 
 class CoeffTable:
-    """Named coefficient rows (one grain per row)."""
+    """Named coefficient rows (one grain per row), as a library population holds them."""
 
     def __init__(self, names, values):
         self.names = list(names)
         self.values = np.asarray(values, dtype=np.float64)
+
+    def __len__(self):
+        return len(self.names)
 
     @classmethod
     def from_rows(cls, names, values):
@@ -467,25 +596,127 @@ class CoeffTable:
 
     @classmethod
     def read(cls, path):
-        require("shg_coeff_table_read")
+        """A coefficient CSV (with its ``.json`` sidecar; without one the library assumes its
+        conventions) or an ``.anm`` file, read by the library (``shg_population_read``)."""
+        require("shg_population_read")
+        out = c_void_p()
+        call("shg_population_read", os.fsencode(path), ctypes.byref(out))
+        return cls._from_population(out.value)
+
+    @classmethod
+    def _from_population(cls, handle):
+        c = _c()
+        try:
+            names, rows = [], []
+            for i in range(c.shg_population_len(handle)):
+                ch, nh = c_void_p(), c_void_p()
+                call("shg_population_get", handle, i, ctypes.byref(ch))
+                rows.append(Coeffs(ch.value).values())
+                call("shg_population_name", handle, i, ctypes.byref(nh))
+                names.append(_string(nh))
+        finally:
+            c.shg_population_free(handle)
+        return cls(names, np.array(rows, dtype=np.float64))
+
+    def _population(self):
+        """A new library population of these rows (principal frame); the caller frees it."""
+        require("shg_population_new")
+        out = c_void_p()
+        call("shg_population_new", ctypes.byref(out))
+        try:
+            for name, v in zip(self.names, self.values):
+                call("shg_population_push", out, name.encode("utf-8"), Coeffs.from_values(v)._h)
+        except ShgrainError:
+            _c().shg_population_free(out)
+            raise
+        return out
+
+    def write(self, path):
+        """The coefficient CSV and its ``.json`` sidecar (atomically), as ``shgrain fit`` writes."""
+        pop = self._population()
+        try:
+            call("shg_population_write", pop, os.fsencode(path))
+        finally:
+            _c().shg_population_free(pop)
+
+
+#: ``shgrain model fit --model`` names → ``SHG_MODEL_*`` codes.
+MODEL_KINDS = {"gaussian": 0, "nataf": 1, "kde": 2, "mkde": 3}
 
 
 class Model:
-    """A population model (fitted, or loaded from a model file)."""
+    """A population model (fitted, or loaded from a model file), owned by the library."""
+
+    def __init__(self, handle):
+        self._h = c_void_p(handle)
 
     @classmethod
-    def fit(cls, table, kind, variance, clusters, size, seed):
+    def fit(cls, table, kind="kde", variance=None, components=None, clusters="none", size_joint=False,
+            folds=4, seed=0):
+        """``shgrain model fit`` on the rows of ``table`` (a :class:`CoeffTable`): ``kind`` one of
+        :data:`MODEL_KINDS`; ``components`` (exactly m) or ``variance`` (the smallest m reaching
+        the fraction; 0.99 when both are ``None``); ``clusters`` ``"none"``, ``"auto"`` or a count;
+        size modelled jointly with shape when ``size_joint``."""
         require("shg_model_fit")
+        if kind not in MODEL_KINDS:
+            raise ValueError("model {!r}: expected one of {}".format(kind, ", ".join(MODEL_KINDS)))
+        c = _c()
+        opts = c_void_p()
+        call("shg_model_options_new", ctypes.byref(opts))
+        pop = None
+        try:
+            call("shg_model_options_set_kind", opts, MODEL_KINDS[kind])
+            if components is not None:
+                call("shg_model_options_set_components", opts, int(components))
+            elif variance is not None:
+                call("shg_model_options_set_variance", opts, float(variance))
+            if clusters == "auto":
+                call("shg_model_options_set_clusters_auto", opts)
+            elif clusters != "none":
+                call("shg_model_options_set_clusters", opts, int(clusters))
+            call("shg_model_options_set_size_joint", opts, 1 if size_joint else 0)
+            call("shg_model_options_set_folds", opts, int(folds))
+            call("shg_model_options_set_seed", opts, int(seed))
+            pop = table._population()
+            out = c_void_p()
+            call("shg_model_fit", pop, opts, ctypes.byref(out))
+        finally:
+            c.shg_population_free(pop)
+            c.shg_model_options_free(opts)
+        return cls(out.value)
 
     @classmethod
     def load(cls, path):
-        require("shg_model_load")
+        """A model file (``shgrain model fit``'s JSON)."""
+        require("shg_model_read")
+        out = c_void_p()
+        call("shg_model_read", os.fsencode(path), ctypes.byref(out))
+        return cls(out.value)
 
     def save(self, path):
-        require("shg_model_fit")
+        """Write the model file (atomically)."""
+        call("shg_model_write", self._h, os.fsencode(path))
+
+    @property
+    def lmax(self):
+        return int(_c().shg_model_lmax(self._h))
+
+    @property
+    def components(self):
+        return int(_c().shg_model_component_count(self._h))
 
     def sample(self, n, seed):
+        """``n`` virtual grains (the rows of ``shgrain sample -n N --seed S``) as a
+        :class:`CoeffTable` named ``virtual_<i>``; their sizes come from the model."""
         require("shg_model_sample")
+        out = c_void_p()
+        call("shg_model_sample", self._h, n, seed, ctypes.byref(out))
+        return CoeffTable._from_population(out.value)
+
+    def __del__(self):
+        if _lib is not None and self._h:
+            _lib.cdll.shg_model_free(self._h)
+            self._h = c_void_p()
 
 
 def count_overlaps(placed):
@@ -501,6 +732,94 @@ def count_overlaps(placed):
     return count.value, ((first[0], first[1]) if count.value else None)
 
 
-def export_dem(out_dir, fmt, spheres, coeffs, matrices):
-    """Write the clumps of grains (coefficients + world matrices) for a DEM code."""
+class Clump:
+    """A sphere clump of a grain mesh (``shgrain clump``), owned by the library."""
+
+    def __init__(self, handle):
+        self._h = c_void_p(handle)
+
+    @classmethod
+    def of_mesh(cls, positions, triangles, spheres=20, voxels=48):
+        """The clump of a closed grain mesh with at most ``spheres`` spheres on a voxel grid of
+        ``voxels`` along the grain's longest side."""
+        require("shg_mesh_clump")
+        c = _c()
+        mesh = Mesh.from_arrays(positions, triangles)
+        opts = c_void_p()
+        call("shg_clump_options_new", ctypes.byref(opts))
+        try:
+            call("shg_clump_options_set_spheres", opts, spheres)
+            call("shg_clump_options_set_voxels", opts, voxels)
+            out = c_void_p()
+            call("shg_mesh_clump", mesh._h, opts, ctypes.byref(out))
+        finally:
+            c.shg_clump_options_free(opts)
+        return cls(out.value)
+
+    def spheres(self, input_frame=True):
+        """``(n, 4)`` rows ``x y z r``: in the input mesh's coordinates, or (``input_frame``
+        false) in the clump file's frame."""
+        n = _c().shg_clump_sphere_count(self._h)
+        buf = np.empty(4 * n, dtype=np.float64)
+        call("shg_clump_copy_spheres", self._h, 1 if input_frame else 0, _ptr(buf, c_double), buf.size)
+        return buf.reshape(n, 4)
+
+    def quality(self):
+        q = ClumpQuality()
+        call("shg_clump_get_quality", self._h, ctypes.byref(q))
+        return {name: getattr(q, name) for name, _ in ClumpQuality._fields_}
+
+    def template_pose(self):
+        """``(centroid, rotation)`` of the DEM template's body frame in the input mesh's
+        coordinates (rows of ``rotation`` = body axes): a body point b lies at
+        ``centroid + rotationᵀ·b``."""
+        require("shg_clump_template_pose")
+        centroid = np.empty(3, dtype=np.float64)
+        rotation = np.empty(9, dtype=np.float64)
+        call("shg_clump_template_pose", self._h, _ptr(centroid, c_double), _ptr(rotation, c_double))
+        return centroid, rotation.reshape(3, 3)
+
+    def write(self, path):
+        """The clump file of ``shgrain clump`` (``x y z r`` per line, its frame)."""
+        call("shg_clump_write", self._h, 0, os.fsencode(path))
+
+    def __del__(self):
+        if _lib is not None and self._h:
+            _lib.cdll.shg_clump_free(self._h)
+            self._h = c_void_p()
+
+
+#: ``shgrain export-dem --format`` names → ``SHG_DEM_*`` codes.
+DEM_FORMATS = {"liggghts": 0, "yade": 1, "lammps": 2, "pfc": 3, "mercurydpm": 4}
+
+
+def export_dem(out_dir, fmt, clumps, names, templates, positions, quaternions, box, density=2650.0,
+               steps=20000, seed=0):
+    """``shgrain export-dem`` of ``clumps`` (:class:`Clump`, named ``names``) with grains placed
+    by the host: grain i is template ``templates[i]`` with its centre of mass at
+    ``positions[i]`` and orientation ``quaternions[i]`` (``w x y z``, body → world) in the box
+    ``[0, box]``. Returns the number of files written into ``out_dir``."""
     require("shg_dem_export")
+    if fmt not in DEM_FORMATS:
+        raise ValueError("DEM format {!r}: expected one of {}".format(fmt, ", ".join(DEM_FORMATS)))
+    c = _c()
+    tpl = np.ascontiguousarray(templates, dtype=np.uint32)
+    pos = np.ascontiguousarray(positions, dtype=np.float64).reshape(-1)
+    quat = np.ascontiguousarray(quaternions, dtype=np.float64).reshape(-1)
+    opts = c_void_p()
+    call("shg_dem_options_new", ctypes.byref(opts))
+    try:
+        call("shg_dem_options_set_format", opts, DEM_FORMATS[fmt])
+        call("shg_dem_options_set_density", opts, density)
+        call("shg_dem_options_set_steps", opts, steps)
+        call("shg_dem_options_set_seed", opts, seed)
+        call("shg_dem_options_set_box", opts, *[float(v) for v in box])
+        call("shg_dem_options_set_placements", opts, _ptr(tpl, c_uint32), _ptr(pos, c_double),
+             _ptr(quat, c_double), tpl.size)
+        handles = (c_void_p * len(clumps))(*[k._h.value for k in clumps])
+        cnames = (c_char_p * len(names))(*[n.encode("utf-8") for n in names])
+        files = c_size_t()
+        call("shg_dem_export", handles, cnames, len(clumps), opts, os.fsencode(out_dir), ctypes.byref(files))
+    finally:
+        c.shg_dem_options_free(opts)
+    return files.value

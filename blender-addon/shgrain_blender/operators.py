@@ -20,7 +20,7 @@ from bpy.props import (
 )
 from bpy.types import Operator, PropertyGroup
 
-from . import _native, meshdata, placement, tables
+from . import _native, meshdata, placement
 
 #: Custom-property prefix of everything the add-on stores on objects.
 PREFIX = "shgrain_"
@@ -59,6 +59,16 @@ class ShgrainSceneProperties(PropertyGroup):
     reconstruction_resolution: IntProperty(
         name="Resolution", description="Geodesic sphere resolution n (20·n² triangles)",
         default=16, min=1, max=200)
+    describe_repr: EnumProperty(
+        name="Descriptors",
+        items=(("BOTH", "Both", "Descriptors of the mesh and of the SH form (`shgrain describe --repr both`)"),
+               ("MESH", "Mesh", "Descriptors of the fitted mesh (`--repr mesh`)"),
+               ("SH", "SH", "Descriptors of the SH form (`--repr sh`)"),
+               ("NONE", "None", "Coefficients and frame only")),
+        default="BOTH")
+    describe_oversampling: FloatProperty(
+        name="Oversampling", description="Grid oversampling of the SH area and curvature integrals "
+        "(`shgrain describe --oversampling`)", default=4.0, min=1.0, max=16.0)
     # Fit population
     population_source: EnumProperty(
         name="Source",
@@ -72,10 +82,16 @@ class ShgrainSceneProperties(PropertyGroup):
                ("nataf", "Nataf", "Marginals transformed to normal, then PCA"),
                ("kde", "KDE", "Gaussian-kernel density estimate on the components"),
                ("mkde", "Manifold KDE", "Per-point covariance from nearest neighbours")),
-        default="gaussian")
+        default="kde")
+    model_reduction: EnumProperty(
+        name="Components",
+        items=(("VARIANCE", "Variance", "Keep the fewest components reaching a variance fraction (--variance)"),
+               ("COUNT", "Count", "Keep a fixed number of components (--components)")),
+        default="VARIANCE")
     model_variance: FloatProperty(
         name="Variance", description="Fraction of the variance kept by the PCA", default=0.99,
-        min=0.5, max=1.0)
+        min=0.01, max=1.0)
+    model_components: IntProperty(name="Count", description="Principal components kept", default=3, min=1)
     model_clusters: EnumProperty(
         name="Clusters",
         items=(("auto", "Auto", "Number of clusters chosen by the silhouette"),
@@ -88,6 +104,8 @@ class ShgrainSceneProperties(PropertyGroup):
         items=(("independent", "Independent", "Size independent of shape"),
                ("joint", "Joint", "Size modelled jointly with shape")),
         default="independent")
+    model_folds: IntProperty(name="Folds", description="Folds of the cross-validation (KDE, M-KDE)",
+                             default=4, min=2)
     model_seed: IntProperty(name="Seed", default=0, min=0)
     model_output_path: StringProperty(name="Save model", subtype="FILE_PATH", default="//grains-model.json")
     # Generate assembly
@@ -118,14 +136,39 @@ class ShgrainSceneProperties(PropertyGroup):
     # Export for DEM
     dem_format: EnumProperty(
         name="Format",
-        items=(("liggghts", "LIGGGHTS", ""), ("yade", "YADE", ""), ("csv", "CSV", "")),
-        default="liggghts")
+        items=(("liggghts", "LIGGGHTS", "in.liggghts + templates/ (inserts the grains itself)"),
+               ("yade", "YADE", "yade_run.py with the assembly's positions and orientations"),
+               ("lammps", "LAMMPS", "in.lammps + templates/*.mol (inserts the grains itself)"),
+               ("pfc", "PFC", "pfc_run.p3dat with the assembly's positions and orientations"),
+               ("mercurydpm", "MercuryDPM", "templates/*.clump + mercury_assembly.txt")),
+        default="yade")
     dem_spheres: IntProperty(name="Spheres", description="Spheres per clump", default=20, min=1)
+    dem_voxels: IntProperty(name="Voxels", description="Voxels along a grain's longest side", default=48,
+                            min=8, max=1024)
+    dem_density: FloatProperty(name="Density", description="Grain density (kg/m³)", default=2650.0, min=1e-6)
+    dem_steps: IntProperty(name="Steps", description="Time steps of the DEM run", default=20000, min=1)
     dem_output_dir: StringProperty(name="Output folder", subtype="DIR_PATH", default="//dem")
+
 
 
 def _selected_meshes(context):
     return [o for o in context.selected_objects if o.type == "MESH"]
+
+
+#: The representations each choice of ``describe_repr`` describes.
+DESCRIBE = {"BOTH": ("mesh", "sh"), "MESH": ("mesh",), "SH": ("sh",), "NONE": ()}
+
+
+def descriptor_key(rep, column):
+    """The custom property of descriptor ``column`` (``shgrain describe``'s name) of ``rep``."""
+    return "{}{}_{}".format(PREFIX, rep, column)
+
+
+def _clear_descriptors(obj):
+    """Remove the descriptors of an earlier fit (another representation may not be recomputed)."""
+    for rep in _native.REPRESENTATIONS:
+        for col in _native.DESCRIPTOR_COLUMNS:
+            obj.pop(descriptor_key(rep, col), None)
 
 
 def _store_fit(obj, fit, lmax, lanczos):
@@ -166,15 +209,17 @@ class MESH_OT_shgrain_fit(Operator):
                 pos, tri = meshdata.object_arrays(obj, depsgraph)
                 # Exact measures of the mesh as it is (all bodies), always stored.
                 measures = _native.mesh_measures(pos, tri)
-                obj[PREFIX + "mesh_volume"] = float(measures["volume"])
-                obj[PREFIX + "mesh_area"] = float(measures["area"])
+                obj[PREFIX + "input_volume"] = float(measures["volume"])
+                obj[PREFIX + "input_area"] = float(measures["area"])
                 try:
                     fit = _native.fit_mesh(pos, tri, props.lmax, props.lanczos_l0 if props.use_lanczos else None,
-                                           props.use_outer_shell)
+                                           props.use_outer_shell, DESCRIBE[props.describe_repr],
+                                           props.describe_oversampling)
                 except _native.MissingFunction as e:
                     missing = str(e)
                     done += 1
                     continue
+                _clear_descriptors(obj)
                 _store_fit(obj, fit, props.lmax, props.lanczos_l0 if props.use_lanczos else None)
                 if props.make_reconstruction:
                     rpos, rtri = _native.reconstruct(fit.coeffs, props.reconstruction_resolution)
@@ -211,8 +256,7 @@ class MESH_OT_shgrain_fit_population(Operator):
         try:
             out = output_path(props.model_output_path, "model")
             if props.population_source == "FILE":
-                names, values = tables.read_table(bpy.path.abspath(props.coefficients_path))
-                table = _native.CoeffTable.from_rows(names, values)
+                table = read_table(props.coefficients_path)
             else:
                 rows, names = [], []
                 for obj in _selected_meshes(context):
@@ -225,15 +269,27 @@ class MESH_OT_shgrain_fit_population(Operator):
                 if len(rows) < 2:
                     raise ValueError("select at least two fitted grains")
                 table = _native.CoeffTable.from_rows(names, np.stack(rows))
-            clusters = props.model_cluster_count if props.model_clusters == "N" else props.model_clusters
-            model = _native.Model.fit(table, props.model_kind, props.model_variance, clusters,
-                                      props.model_size, props.model_seed)
+            model = _native.Model.fit(
+                table, props.model_kind,
+                variance=props.model_variance if props.model_reduction == "VARIANCE" else None,
+                components=props.model_components if props.model_reduction == "COUNT" else None,
+                clusters=props.model_cluster_count if props.model_clusters == "N" else props.model_clusters,
+                size_joint=props.model_size == "joint", folds=props.model_folds, seed=props.model_seed)
+            os.makedirs(os.path.dirname(out), exist_ok=True)
             model.save(out)
         except (_native.ShgrainError, ValueError, OSError) as e:
             self.report({"ERROR"}, str(e))
             return {"CANCELLED"}
-        self.report({"INFO"}, "model saved to {}".format(out))
+        self.report({"INFO"}, "model of {} grains ({} components) saved to {}".format(
+            len(table), model.components, out))
         return {"FINISHED"}
+def read_table(path):
+    """The coefficient table (CSV + sidecar, or ``.anm``) at the user's ``path``, read by the
+    library; a missing file is a ``ValueError`` naming it."""
+    p = bpy.path.abspath(path)
+    if not p or not os.path.isfile(p):
+        raise ValueError("coefficient file {!r} does not exist".format(path))
+    return _native.CoeffTable.read(p)
 
 
 def _ensure_collection(context, name):
@@ -254,10 +310,13 @@ def generate_assembly(context, props):
     n_shapes = min(n, props.prototype_count) if linked else n
     rng = np.random.default_rng(props.assembly_seed)
     if props.assembly_source == "MODEL":
-        model = _native.Model.load(bpy.path.abspath(props.model_path))
-        coeffs = model.sample(n_shapes, props.assembly_seed)
+        path = bpy.path.abspath(props.model_path)
+        if not os.path.isfile(path):
+            raise ValueError("model file {!r} does not exist".format(props.model_path))
+        # Sizes and shapes from the model: `shgrain sample -n N --seed S`'s grains.
+        coeffs = _native.Model.load(path).sample(n_shapes, props.assembly_seed).values
     else:
-        _, table = tables.read_table(bpy.path.abspath(props.assembly_table_path))
+        table = read_table(props.assembly_table_path).values
         # Rows drawn without replacement while the table lasts, then with replacement.
         pick = rng.permutation(len(table))[:n_shapes] if n_shapes <= len(table) else \
             rng.integers(0, len(table), n_shapes)
@@ -364,6 +423,56 @@ class MESH_OT_shgrain_generate_assembly(Operator):
         return {"FINISHED"}
 
 
+def _rigid(m, name):
+    """Rotation and translation of a world matrix that must be a rigid motion (the clump of a
+    grain's mesh is placed as it is: a scaled object would need its own clump)."""
+    r = m[:3, :3]
+    if not np.allclose(r.T @ r, np.eye(3), atol=1e-6) or np.linalg.det(r) <= 0:
+        raise ValueError("{} is scaled or mirrored: apply its scale (Ctrl A) before the export".format(name))
+    return r, m[:3, 3]
+
+
+def export_dem(context, props):
+    """Clump each distinct grain mesh of the assembly collection, place the templates where the
+    grains are and write the DEM input (and the clump files under ``clumps/``); returns
+    ``(output folder, number of grains, number of templates, files written)``."""
+    coll = bpy.data.collections.get(props.collection_name)
+    if coll is None:
+        raise ValueError("no collection named {!r}".format(props.collection_name))
+    grains = sorted((o for o in coll.objects if o.type == "MESH" and PREFIX + "coeffs" in o), key=lambda o: o.name)
+    if not grains:
+        raise ValueError("collection {!r} holds no shgrain grains".format(coll.name))
+    if PREFIX + "box" not in coll:
+        raise ValueError("collection {!r} has no assembly box: generate it with Generate Assembly".format(coll.name))
+    box = [float(v) for v in coll[PREFIX + "box"]]
+    out = output_path(props.dem_output_dir, "DEM files")
+    depsgraph = context.evaluated_depsgraph_get()
+    index, clumps, poses, names, templates = {}, [], [], [], []
+    positions, rotations = np.empty((len(grains), 3)), np.empty((len(grains), 3, 3))
+    for i, obj in enumerate(grains):
+        key = obj.data.name  # linked duplicates share one mesh: one template
+        if key not in index:
+            index[key] = len(clumps)
+            pos, tri = meshdata.object_arrays(obj, depsgraph, world=False)
+            clump = _native.Clump.of_mesh(pos, tri, props.dem_spheres, props.dem_voxels)
+            clumps.append(clump)
+            poses.append(clump.template_pose())
+            names.append("grain_{:04d}".format(len(names)))
+        k = index[key]
+        r, t = _rigid(np.array(obj.matrix_world, dtype=np.float64), obj.name)
+        centroid, body = poses[k]
+        templates.append(k)
+        positions[i] = r @ centroid + t
+        rotations[i] = r @ body.T
+    os.makedirs(os.path.join(out, "clumps"), exist_ok=True)
+    for clump, name in zip(clumps, names):
+        clump.write(os.path.join(out, "clumps", name + ".txt"))
+    files = _native.export_dem(out, props.dem_format, clumps, names, templates, positions,
+                               placement.quaternions(rotations), box, props.dem_density, props.dem_steps,
+                               int(coll.get(PREFIX + "seed", 0)))
+    return out, len(grains), len(clumps), files
+
+
 class MESH_OT_shgrain_export_dem(Operator):
     """Export the grains of the assembly collection as sphere clumps for a DEM code"""
 
@@ -373,18 +482,10 @@ class MESH_OT_shgrain_export_dem(Operator):
     def execute(self, context):
         props = context.scene.shgrain
         try:
-            coll = bpy.data.collections.get(props.collection_name)
-            if coll is None:
-                raise ValueError("no collection named {!r}".format(props.collection_name))
-            grains = [o for o in coll.objects if PREFIX + "coeffs" in o]
-            if not grains:
-                raise ValueError("collection {!r} holds no shgrain grains".format(coll.name))
-            out = output_path(props.dem_output_dir, "DEM files")
-            coeffs = [np.array(o[PREFIX + "coeffs"], dtype=np.float64) for o in grains]
-            matrices = [np.array(o.matrix_world, dtype=np.float64) for o in grains]
-            written = _native.export_dem(out, props.dem_format, props.dem_spheres, coeffs, matrices)
+            out, n, k, files = export_dem(context, props)
         except (_native.ShgrainError, ValueError, OSError) as e:
             self.report({"ERROR"}, str(e))
             return {"CANCELLED"}
-        self.report({"INFO"}, "wrote {}".format(", ".join(written)))
+        self.report({"INFO"}, "{} grains of {} clump templates: {} {} file(s) in {}".format(
+            n, k, files, props.dem_format, out))
         return {"FINISHED"}

@@ -29,6 +29,32 @@ def random_rotations(rng, n):
     return r
 
 
+def quaternions(rotations):
+    """Unit quaternions ``(w, x, y, z)`` of ``(n, 3, 3)`` rotation matrices (the inverse of the
+    map in :func:`random_rotations`), each with ``w ≥ 0``; from the largest of the four
+    diagonal combinations (Shepperd), so every branch is well conditioned."""
+    r = np.asarray(rotations, dtype=np.float64).reshape(-1, 3, 3)
+    q = np.empty((len(r), 4))
+    for k, m in enumerate(r):
+        t = np.array([m[0, 0] + m[1, 1] + m[2, 2], m[0, 0], m[1, 1], m[2, 2]])
+        i = int(np.argmax([t[0], 2 * t[1] - t[0], 2 * t[2] - t[0], 2 * t[3] - t[0]]))
+        if i == 0:
+            s = 2 * np.sqrt(1 + t[0])
+            v = [s / 4, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s]
+        elif i == 1:
+            s = 2 * np.sqrt(1 + m[0, 0] - m[1, 1] - m[2, 2])
+            v = [(m[2, 1] - m[1, 2]) / s, s / 4, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s]
+        elif i == 2:
+            s = 2 * np.sqrt(1 - m[0, 0] + m[1, 1] - m[2, 2])
+            v = [(m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s, s / 4, (m[1, 2] + m[2, 1]) / s]
+        else:
+            s = 2 * np.sqrt(1 - m[0, 0] - m[1, 1] + m[2, 2])
+            v = [(m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, s / 4]
+        v = np.array(v)
+        q[k] = (v if v[0] >= 0 else -v) / np.linalg.norm(v)
+    return q
+
+
 class PlacementError(ValueError):
     """The grains do not fit in the box with the given number of attempts."""
 

@@ -4,6 +4,7 @@
 from bpy.types import Panel
 
 from . import _native
+from .operators import descriptor_key
 
 
 class View3DShgrainPanel:
@@ -40,15 +41,29 @@ class VIEW3D_PT_shgrain_fit(View3DShgrainPanel, Panel):
         sub = row.row()
         sub.enabled = props.make_reconstruction
         sub.prop(props, "reconstruction_resolution", text="Res")
+        col.prop(props, "describe_repr")
+        sub = col.row()
+        sub.enabled = props.describe_repr in ("BOTH", "SH")
+        sub.prop(props, "describe_oversampling")
         layout.operator("mesh.shgrain_fit", icon="MESH_UVSPHERE")
         obj = context.active_object
-        if obj is not None:
-            keys = [k for k in obj.keys() if k.startswith("shgrain_") and isinstance(obj[k], float)]
-            if keys:
-                box = layout.box()
-                box.label(text="Descriptors of {}".format(obj.name))
-                for k in sorted(keys):
-                    box.label(text="{}: {:.6g}".format(k[len("shgrain_"):], obj[k]))
+        if obj is None or "shgrain_coeffs" not in obj:
+            return
+        box = layout.box()
+        box.label(text="Descriptors of {} (lmax {})".format(obj.name, obj.get("shgrain_lmax", "?")))
+        reps = [r for r in _native.REPRESENTATIONS if descriptor_key(r, "volume") in obj]
+        if reps:
+            grid = box.grid_flow(row_major=True, columns=1 + len(reps), even_columns=False, align=True)
+            grid.label(text="")
+            for r in reps:
+                grid.label(text=r)
+            for col_name in _native.DESCRIPTOR_COLUMNS:
+                grid.label(text=col_name)
+                for r in reps:
+                    grid.label(text="{:.6g}".format(obj[descriptor_key(r, col_name)]))
+        for k in ("multi_fraction", "miss_fraction", "input_volume", "input_area"):
+            if "shgrain_" + k in obj:
+                box.label(text="{}: {:.6g}".format(k, obj["shgrain_" + k]))
 
 
 class VIEW3D_PT_shgrain_population(View3DShgrainPanel, Panel):
@@ -64,11 +79,14 @@ class VIEW3D_PT_shgrain_population(View3DShgrainPanel, Panel):
         if props.population_source == "FILE":
             col.prop(props, "coefficients_path")
         col.prop(props, "model_kind")
-        col.prop(props, "model_variance")
+        col.prop(props, "model_reduction")
+        col.prop(props, "model_variance" if props.model_reduction == "VARIANCE" else "model_components")
         col.prop(props, "model_clusters")
         if props.model_clusters == "N":
             col.prop(props, "model_cluster_count")
         col.prop(props, "model_size")
+        if props.model_kind in ("kde", "mkde"):
+            col.prop(props, "model_folds")
         col.prop(props, "model_seed")
         col.prop(props, "model_output_path")
         layout.operator("mesh.shgrain_fit_population", icon="OUTLINER_OB_POINTCLOUD")
@@ -116,5 +134,8 @@ class VIEW3D_PT_shgrain_export(View3DShgrainPanel, Panel):
         col.prop(props, "collection_name")
         col.prop(props, "dem_format")
         col.prop(props, "dem_spheres")
+        col.prop(props, "dem_voxels")
+        col.prop(props, "dem_density")
+        col.prop(props, "dem_steps")
         col.prop(props, "dem_output_dir")
         layout.operator("mesh.shgrain_export_dem", icon="EXPORT")

@@ -25,6 +25,42 @@ def install(mod, opts):
     return {"unregistered": gone}
 
 
+def _float_props(obj):
+    return {k: obj[k] for k in obj.keys() if k.startswith("shgrain_") and isinstance(obj[k], float)}
+
+
+class _Recorder:
+    """Stands in for a panel's ``layout``: records every label text (no UI in background mode)."""
+
+    def __init__(self, texts):
+        self.texts = texts
+        self.enabled = True
+
+    def __getattr__(self, name):
+        def sub(*args, **kw):
+            if name == "label":
+                self.texts.append(kw.get("text", ""))
+            return self
+        return sub
+
+
+def _panel_text(mod, panel):
+    """The labels the panel ``panel`` draws for the active object."""
+    texts = []
+    cls = getattr(sys.modules[mod.__name__ + ".ui"], panel)
+    fake = type("P", (), {"layout": _Recorder(texts)})()
+    cls.draw(fake, bpy.context)
+    return texts
+
+
+def _import_stl(path):
+    if bpy.app.version >= (4, 0, 0):
+        bpy.ops.wm.stl_import(filepath=path)
+    else:
+        bpy.ops.import_mesh.stl(filepath=path)
+    return bpy.context.selected_objects[0]
+
+
 def _collection_meshes(name):
     coll = bpy.data.collections[name]
     objs = sorted(coll.objects, key=lambda o: o.name)
@@ -121,18 +157,14 @@ def assembly(mod, opts):
 
 def stone(mod, opts):
     """Import a scanned stone and run Fit SH on it."""
-    path = opts["stone"]
-    if bpy.app.version >= (4, 0, 0):
-        bpy.ops.wm.stl_import(filepath=path)
-    else:
-        bpy.ops.import_mesh.stl(filepath=path)
-    obj = bpy.context.selected_objects[0]
+    obj = _import_stl(opts["stone"])
     bpy.context.view_layer.objects.active = obj
     n_imported = len(obj.data.polygons)
     # The raw scan, as imported: measures of all bodies; the fit of the library's outer shell.
     _set_props(lmax=int(opts.get("lmax", 20)), use_outer_shell=True, make_reconstruction=False)
     res0, err0 = _run_op(bpy.ops.mesh.shgrain_fit)
-    whole = {k: obj[k] for k in ("shgrain_mesh_volume", "shgrain_mesh_area")}
+    whole = _float_props(obj)
+    panel = _panel_text(mod, "VIEW3D_PT_shgrain_fit")
     coeffs_raw = list(obj["shgrain_coeffs"]) if "shgrain_coeffs" in obj else None
     # The user's clean-up in Blender: keep the largest loose part (the outer shell).
     bpy.ops.object.mode_set(mode="EDIT")
@@ -157,12 +189,105 @@ def stone(mod, opts):
         fit_in_abi = False
     return {
         "whole_scan": {"result": sorted(res0), "error": err0, "n_triangles": n_imported,
-                       "properties": whole, "coeffs": coeffs_raw},
+                       "properties": whole, "coeffs": coeffs_raw, "panel": panel},
         "parts": len(parts),
         "fit": {"result": sorted(res), "error": err},
         "fit_in_abi": fit_in_abi,
         "coeffs": list(obj["shgrain_coeffs"]) if "shgrain_coeffs" in obj else None,
         "reconstruction_triangles": len(rec[0].data.polygons) if rec else 0,
         "n_triangles": len(obj.data.polygons),
-        "properties": {k: obj[k] for k in obj.keys() if k.startswith("shgrain_") and isinstance(obj[k], float)},
+        "properties": _float_props(obj),
     }
+
+
+def population(mod, opts):
+    """Fit Population from the selected grains (imported meshes fitted by Fit SH) and from a
+    coefficient file; the models are written where the user said, never in the add-on folder."""
+    work = opts["work"]
+    meshes = sorted(f for f in os.listdir(opts["meshes"]) if f.endswith(".stl"))
+    bpy.ops.object.select_all(action="DESELECT")
+    objs = []
+    for f in meshes:
+        objs.append(_import_stl(os.path.join(opts["meshes"], f)))
+    for o in objs:
+        o.select_set(True)
+    bpy.context.view_layer.objects.active = objs[0]
+    _set_props(lmax=int(opts["lmax"]), use_outer_shell=True, make_reconstruction=False, describe_repr="NONE")
+    res, err = _run_op(bpy.ops.mesh.shgrain_fit)
+    assert res == {"FINISHED"}, err
+    out = {"n_grains": len(objs)}
+    selected = os.path.join(work, "models", "selected.json")
+    _set_props(population_source="SELECTED", model_kind="kde", model_reduction="VARIANCE", model_variance=0.99,
+               model_clusters="none", model_size="independent", model_seed=0, model_output_path=selected)
+    res, err = _run_op(bpy.ops.mesh.shgrain_fit_population)
+    out["selected"] = {"result": sorted(res), "error": err, "path": selected}
+    from_file = os.path.join(work, "models", "file.json")
+    _set_props(population_source="FILE", coefficients_path=opts["csv"], model_kind="gaussian",
+               model_reduction="COUNT", model_components=2, model_clusters="N", model_cluster_count=2,
+               model_size="joint", model_seed=3, model_output_path=from_file)
+    res, err = _run_op(bpy.ops.mesh.shgrain_fit_population)
+    out["file"] = {"result": sorted(res), "error": err, "path": from_file}
+    # Never inside the add-on's folder; a missing input file is a report, not a crash.
+    inside = os.path.join(os.path.dirname(mod.__file__), "model.json")
+    _set_props(model_output_path=inside)
+    res, err = _run_op(bpy.ops.mesh.shgrain_fit_population)
+    out["inside_addon"] = {"result": sorted(res), "error": err, "written": os.path.exists(inside)}
+    _set_props(coefficients_path=os.path.join(work, "no-such.csv"), model_output_path=from_file + ".x")
+    res, err = _run_op(bpy.ops.mesh.shgrain_fit_population)
+    out["missing_input"] = {"result": sorted(res), "error": err}
+    return out
+
+
+def model_assembly(mod, opts):
+    """Generate Assembly from a model file: the grains are `shgrain sample`'s, placed without
+    overlap in the box; then Export for DEM of a smaller linked assembly."""
+    import numpy as np
+
+    native = sys.modules[mod.__name__ + "._native"]
+    n, seed, box = int(opts["n"]), int(opts["seed"]), float(opts["box"])
+    out = {}
+
+    def generate(coll, s, count, **kw):
+        _set_props(assembly_source="MODEL", model_path=opts["model"], grain_count=count, assembly_seed=s,
+                   box_size=(box, box, box), grain_resolution=4, collection_name=coll, settle=False, **kw)
+        res, err = _run_op(bpy.ops.mesh.shgrain_generate_assembly)
+        assert res == {"FINISHED"}, err
+        return _collection_meshes(coll)
+
+    objs = generate("M", seed, n, instancing="SEPARATE")
+    arrays = _world_arrays(mod, objs)
+    out["n_objects"] = len(objs)
+    out["coeffs"] = [list(o["shgrain_coeffs"]) for o in objs]
+    allpos = np.concatenate([p for p, _ in arrays])
+    out["min_coord"], out["max_coord"] = float(allpos.min()), float(allpos.max())
+    out["overlaps"] = native.count_overlaps(arrays)[0]
+    again = _world_arrays(mod, generate("M2", seed, n, instancing="SEPARATE"))
+    out["same_seed_identical"] = all(np.array_equal(p, q) and np.array_equal(s, t)
+                                     for (p, s), (q, t) in zip(arrays, again))
+    # Export for DEM: a linked assembly (k grains sharing p meshes: p clump templates).
+    k, p = int(opts["dem_n"]), int(opts["dem_templates"])
+    dem = generate("D", seed + 1, k, instancing="LINKED", prototype_count=p)
+    out["dem"] = {}
+    for fmt in opts["formats"].split(","):
+        folder = os.path.join(opts["work"], "dem-" + fmt)
+        _set_props(collection_name="D", dem_format=fmt, dem_spheres=6, dem_voxels=24, dem_steps=int(opts["steps"]),
+                   dem_output_dir=folder)
+        res, err = _run_op(bpy.ops.mesh.shgrain_export_dem)
+        out["dem"][fmt] = {"result": sorted(res), "error": err, "dir": folder}
+    # The spheres of each placed grain in world coordinates, as Blender holds the grain: the
+    # clump of its mesh (computed again, deterministic) mapped by its world matrix.
+    dg = bpy.context.evaluated_depsgraph_get()
+    meshdata = sys.modules[mod.__name__ + ".meshdata"]
+    world = []
+    for o in sorted(dem, key=lambda o: o.name):
+        pos, tri = meshdata.object_arrays(o, dg, world=False)
+        s = native.Clump.of_mesh(pos, tri, 6, 24).spheres()
+        m = np.array(o.matrix_world)
+        world.append([list(c @ m[:3, :3].T + m[:3, 3]) + [float(r)] for c, r in zip(s[:, :3], s[:, 3])])
+    out["dem_world_spheres"] = world
+    out["dem_box"] = box
+    # A collection that is not an assembly is a report, not a crash.
+    _set_props(collection_name="no such collection")
+    res, err = _run_op(bpy.ops.mesh.shgrain_export_dem)
+    out["dem_missing"] = {"result": sorted(res), "error": err}
+    return out

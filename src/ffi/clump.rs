@@ -262,3 +262,56 @@ pub extern "C" fn shg_clump_write(clump: *const shg_clump, input_frame: i32, pat
         Ok(())
     })
 }
+
+/// The body frame `shg_dem_export` gives this clump's template (its union's centre of mass
+/// and principal axes, as `shgrain export-dem` re-frames clump files), in the input mesh's
+/// coordinates: `out_centroid[3]` and `out_rotation[9]` (row-major, row i = body axis i), so
+/// that a template point `b` lies at `centroid + rotationᵀ·b`. A host that placed the input
+/// mesh with the world rotation `R` and translation `t` gives `shg_dem_options_set_placements`
+/// the position `R·centroid + t` and the orientation `R·rotationᵀ` (body → world).
+///
+/// # Errors
+/// As the union volume of the spheres; `SHG_ERR_NULL_ARGUMENT`.
+#[no_mangle]
+pub extern "C" fn shg_clump_template_pose(clump: *const shg_clump, out_centroid: *mut f64, out_rotation: *mut f64) -> shg_status {
+    guard(|| {
+        let c = clump_ref(clump, "clump")?;
+        if out_centroid.is_null() {
+            return Err(super::FfiError::Null("out_centroid"));
+        }
+        if out_rotation.is_null() {
+            return Err(super::FfiError::Null("out_rotation"));
+        }
+        let (centroid, rotation) = template_pose(c)?;
+        fill(&centroid, out_centroid, 3, "out_centroid")?;
+        fill(&rotation, out_rotation, 9, "out_rotation")
+    })
+}
+
+/// The template of `c` (built exactly as the export builds it) and the rigid motion that
+/// carries the clump's spheres onto it, recovered from the sphere centres (the template keeps
+/// their order): `b_j = r·(s_j − u)`; returned in the input frame.
+fn template_pose(c: &Clump) -> crate::Result<([f64; 3], [f64; 9])> {
+    use nalgebra::{Matrix3, Vector3};
+    let t = crate::dem::Template::new("pose", &c.spheres)?;
+    let n = c.spheres.len() as f64;
+    let v = |p: [f64; 3]| Vector3::new(p[0], p[1], p[2]);
+    let s_mean = c.spheres.iter().fold(Vector3::zeros(), |a, s| a + v(s.c)) / n;
+    let b_mean = t.spheres.iter().fold(Vector3::zeros(), |a, s| a + v(s.c)) / n;
+    let mut h = Matrix3::zeros();
+    for (s, b) in c.spheres.iter().zip(&t.spheres) {
+        h += (v(s.c) - s_mean) * (v(b.c) - b_mean).transpose();
+    }
+    // Kabsch: the proper rotation r minimising Σ |r (s_j − s̄) − (b_j − b̄)|².
+    let svd = h.svd(true, true);
+    let (u, vt) = (svd.u.unwrap_or_else(Matrix3::identity), svd.v_t.unwrap_or_else(Matrix3::identity));
+    let d = if (vt.transpose() * u.transpose()).determinant() < 0.0 { -1.0 } else { 1.0 };
+    let r = vt.transpose() * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, d)) * u.transpose();
+    let origin = s_mean - r.transpose() * b_mean;
+    // Spheres frame → input frame: x_in = g + R_fᵀ (x + shift).
+    let (rf, g) = c.frame;
+    let rf = Matrix3::from_fn(|i, j| rf[i][j]);
+    let centroid = v(g) + rf.transpose() * (origin + v(c.shift));
+    let rot = r * rf;
+    Ok(([centroid[0], centroid[1], centroid[2]], std::array::from_fn(|k| rot[(k / 3, k % 3)])))
+}

@@ -331,8 +331,42 @@ fn cli_fit(stl: &Path, dir: &Path) -> (Vec<f64>, Vec<String>, Vec<String>) {
     (coeffs, header, first)
 }
 
+/// Runs `shgrain describe <stl> --repr both --lmax 20`; returns the header and the rows as
+/// (repr, fields).
+fn cli_describe(stl: &Path, dir: &Path) -> (Vec<String>, Vec<(String, Vec<String>)>) {
+    let out = dir.join("describe.csv");
+    shgrain_ok(&[
+        "describe",
+        &stl.display().to_string(),
+        "--repr",
+        "both",
+        "--lmax",
+        "20",
+        "-o",
+        &out.display().to_string(),
+    ]);
+    let mut rd = csv::Reader::from_path(&out).unwrap();
+    let header = rd.headers().unwrap().iter().map(String::from).collect();
+    let rows = rd
+        .records()
+        .map(|r| {
+            let r: Vec<String> = r.unwrap().iter().map(String::from).collect();
+            (r[1].clone(), r)
+        })
+        .collect();
+    (header, rows)
+}
+
+/// Runs the `shgrain` binary and fails with its stderr unless it succeeds.
+fn shgrain_ok(args: &[&str]) -> String {
+    let o = Command::new(crate::common::shgrain_bin()).args(args).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(o.status.success(), "shgrain {args:?} failed: {err}");
+    err
+}
+
 #[test]
-fn fit_sh_on_a_stone_matches_shgrain_fit_in_both_hosts() {
+fn fit_sh_on_a_stone_matches_shgrain_fit_and_describe_in_both_hosts() {
     let Some(stones) = crate::common::shared_data("stones") else {
         return;
     };
@@ -342,6 +376,8 @@ fn fit_sh_on_a_stone_matches_shgrain_fit_in_both_hosts() {
     let area = shgrain::mesh::mass::surface_area(&mesh);
     let dir = tempfile::tempdir().unwrap();
     let (want, fheader, frow) = cli_fit(&stl, dir.path());
+    let (dheader, described) = cli_describe(&stl, dir.path());
+    assert_eq!(described.iter().map(|(r, _)| r.as_str()).collect::<Vec<_>>(), ["mesh", "sh"]);
     let col = |name: &str| -> Option<f64> { fheader.iter().position(|h| h == name).map(|i| frow[i].parse().unwrap()) };
     for host in HOSTS {
         if !available(host) {
@@ -356,8 +392,8 @@ fn fit_sh_on_a_stone_matches_shgrain_fit_in_both_hosts() {
             mesh.n_triangles(),
             "{host:?}: Blender's importer kept every triangle"
         );
-        let v = f(&w["properties"]["shgrain_mesh_volume"]);
-        let a = f(&w["properties"]["shgrain_mesh_area"]);
+        let v = f(&w["properties"]["shgrain_input_volume"]);
+        let a = f(&w["properties"]["shgrain_input_area"]);
         assert!(
             ((v - mp.volume) / mp.volume).abs() < 1e-12,
             "{host:?}: volume {v} vs {}",
@@ -384,23 +420,25 @@ fn fit_sh_on_a_stone_matches_shgrain_fit_in_both_hosts() {
             let worst = got.iter().zip(&want).map(|(g, w)| (g - w).abs()).fold(0.0, f64::max);
             assert!(worst <= tol, "{host:?} {label}: max |Δc| = {worst:e} > {tol:e}");
         }
-        let p = &r["properties"];
-        for (ours, cli) in [
-            ("shgrain_volume", "volume"),
-            ("shgrain_semi_axis_a", "a"),
-            ("shgrain_semi_axis_b", "b"),
-            ("shgrain_semi_axis_c", "c"),
-            ("shgrain_inertia_1", "I1"),
-            ("shgrain_inertia_2", "I2"),
-            ("shgrain_inertia_3", "I3"),
-        ] {
-            if let Some(x) = col(cli) {
-                let y = f(&p[ours]);
-                assert!(
-                    ((y - x) / x).abs() < 1e-12,
-                    "{host:?}: {ours} {y} vs shgrain fit's {cli} {x}"
-                );
+        // The descriptors of `shgrain describe --repr both --lmax 20` on the same stone, every
+        // column of both rows, to 1e-12 relative; the panel shows them.
+        let p = &w["properties"];
+        let panel: Vec<&str> = w["panel"].as_array().unwrap().iter().map(|t| t.as_str().unwrap()).collect();
+        for (repr, row) in &described {
+            for (k, name) in dheader.iter().enumerate().skip(2) {
+                let x: f64 = row[k].parse().unwrap();
+                let key = format!("shgrain_{repr}_{name}");
+                let y = f(&p[key.as_str()]);
+                assert!((y - x).abs() <= 1e-12 * x.abs(), "{host:?}: {key} {y:e} vs shgrain describe's {x:e}");
             }
+        }
+        for (name, k) in [("sphericity", 15), ("EI", 13), ("roundness", 18)] {
+            let (_, row) = &described[0];
+            let shown = format!("{:.6}", row[k].parse::<f64>().unwrap());
+            assert!(
+                panel.contains(&name) && panel.iter().any(|t| t.starts_with(&shown[..shown.len() - 1])),
+                "{host:?}: the panel does not show {name} = {shown}: {panel:?}"
+            );
         }
         if let Some(shell) = col("shell_faces") {
             assert_eq!(
@@ -415,4 +453,188 @@ fn fit_sh_on_a_stone_matches_shgrain_fit_in_both_hosts() {
             "{host:?}: the reconstruction object"
         );
     }
+}
+
+/// `shgrain manufacture` of 20 grains (5 each of four families, lmax 8) with their meshes;
+/// returns the coefficient CSV and the mesh folder.
+fn manufactured(dir: &Path) -> (PathBuf, PathBuf) {
+    let csv = dir.join("grains.csv");
+    let meshes = dir.join("meshes");
+    shgrain_ok(&[
+        "manufacture",
+        "prolate,oblate,spheroid,cube",
+        "--mix",
+        "-n",
+        "5",
+        "--seed",
+        "1",
+        "--lmax",
+        "8",
+        "-o",
+        &csv.display().to_string(),
+        "--meshes",
+        &meshes.display().to_string(),
+        "--resolution",
+        "12",
+    ]);
+    (csv, meshes)
+}
+
+/// Rows of a coefficient CSV (name dropped).
+fn csv_rows(p: &Path) -> Vec<Vec<f64>> {
+    let mut rd = csv::Reader::from_path(p).unwrap();
+    rd.records().map(|r| r.unwrap().iter().skip(1).map(|v| v.parse().unwrap()).collect()).collect()
+}
+
+#[test]
+fn fit_population_on_20_manufactured_grains_writes_models_shgrain_sample_accepts_in_both_hosts() {
+    let dir = tempfile::tempdir().unwrap();
+    let (csv, meshes) = manufactured(dir.path());
+    assert_eq!(std::fs::read_dir(&meshes).unwrap().count(), 20);
+    // The command line's model of the same file with the same choices.
+    let cli = dir.path().join("cli.json");
+    shgrain_ok(&[
+        "model", "fit", &csv.display().to_string(), "--model", "gaussian", "--components", "2", "--clusters", "2",
+        "--size", "joint", "--seed", "3", "-o", &cli.display().to_string(),
+    ]);
+    for host in HOSTS {
+        if !available(host) {
+            continue;
+        }
+        let (r, w) = run(
+            host,
+            "population",
+            &[("meshes", meshes.display().to_string()), ("csv", csv.display().to_string()), ("lmax", "8".into())],
+        );
+        assert_eq!(r["n_grains"], 20, "{host:?}: {r}");
+        for which in ["selected", "file"] {
+            assert_eq!(r[which]["result"], serde_json::json!(["FINISHED"]), "{host:?} {which}: {r}");
+            let model = PathBuf::from(r[which]["path"].as_str().unwrap());
+            let virt = w.path().join(format!("{which}-virtual.csv"));
+            shgrain_ok(&["sample", &model.display().to_string(), "-n", "50", "--seed", "2", "-o", &virt.display().to_string()]);
+            let rows = csv_rows(&virt);
+            assert_eq!(rows.len(), 50, "{host:?} {which}");
+            assert!(rows.iter().all(|v| v.len() == 81 && v[0] > 0.0), "{host:?} {which}: lmax 8, positive sizes");
+        }
+        // From the file, the add-on's model is the command's, byte for byte.
+        let ours = std::fs::read(r["file"]["path"].as_str().unwrap()).unwrap();
+        assert!(ours == std::fs::read(&cli).unwrap(), "{host:?}: the add-on's model differs from `shgrain model fit`'s");
+        assert_eq!(r["inside_addon"]["result"], serde_json::json!(["CANCELLED"]), "{host:?}: {r}");
+        assert_eq!(r["inside_addon"]["written"], false, "{host:?}: {r}");
+        assert!(r["inside_addon"]["error"].as_str().unwrap().contains("inside the add-on folder"), "{host:?}: {r}");
+        assert_eq!(r["missing_input"]["result"], serde_json::json!(["CANCELLED"]), "{host:?}: {r}");
+        assert!(r["missing_input"]["error"].as_str().unwrap().contains("does not exist"), "{host:?}: {r}");
+    }
+}
+
+#[test]
+fn generate_assembly_from_a_model_and_export_for_dem_in_both_hosts() {
+    let dir = tempfile::tempdir().unwrap();
+    let (csv, _) = manufactured(dir.path());
+    let model = dir.path().join("model.json");
+    shgrain_ok(&["model", "fit", &csv.display().to_string(), "-o", &model.display().to_string()]);
+    // The grains Generate Assembly must build: `shgrain sample -n 200 --seed 4`'s.
+    let (n, seed) = (200, 4);
+    let virt = dir.path().join("virtual.csv");
+    shgrain_ok(&["sample", &model.display().to_string(), "-n", &n.to_string(), "--seed", &seed.to_string(), "-o", &virt.display().to_string()]);
+    let want = csv_rows(&virt);
+    // A box whose bounding balls (at most 2.5 equivalent radii) fill about 15 % of it.
+    let r_eq: Vec<f64> = want.iter().map(|v| v[0] / (4.0 * std::f64::consts::PI).sqrt()).collect();
+    let balls: f64 = r_eq.iter().map(|r| 4.0 / 3.0 * std::f64::consts::PI * (2.5 * r).powi(3)).sum();
+    let side = (balls / 0.15).cbrt().max(6.0 * r_eq.iter().cloned().fold(0.0, f64::max));
+    let (dem_n, dem_templates) = (20, 5);
+    let yade = crate::clump::program(&["yade"]);
+    let liggghts = crate::clump::program(&["liggghts"]);
+    for host in HOSTS {
+        if !available(host) {
+            continue;
+        }
+        let (r, _w) = run(
+            host,
+            "model_assembly",
+            &[
+                ("model", model.display().to_string()),
+                ("n", n.to_string()),
+                ("seed", seed.to_string()),
+                ("box", format!("{side}")),
+                ("dem_n", dem_n.to_string()),
+                ("dem_templates", dem_templates.to_string()),
+                ("formats", "yade,liggghts".into()),
+                ("steps", "2000".into()),
+            ],
+        );
+        assert_eq!(r["n_objects"], n, "{host:?}");
+        // Sizes and shapes from the model: the grains are `shgrain sample`'s, exactly.
+        let got: Vec<Vec<f64>> = r["coeffs"].as_array().unwrap().iter().map(|c| c.as_array().unwrap().iter().map(f).collect()).collect();
+        assert!(got == want, "{host:?}: the grains are not `shgrain sample -n {n} --seed {seed}`'s");
+        assert_eq!(r["overlaps"], 0, "{host:?}: the library found overlapping grains");
+        assert!(f(&r["min_coord"]) >= 0.0 && f(&r["max_coord"]) <= side, "{host:?}: outside the box: {r}");
+        assert_eq!(r["same_seed_identical"], true, "{host:?}");
+        // Export for DEM: the files exist, the clump templates parse, and (where installed) YADE
+        // and LIGGGHTS run them and pass the DEM-export tests' checks.
+        for fmt in ["yade", "liggghts"] {
+            let e = &r["dem"][fmt];
+            assert_eq!(e["result"], serde_json::json!(["FINISHED"]), "{host:?} {fmt}: {e}");
+        }
+        let ydir = PathBuf::from(r["dem"]["yade"]["dir"].as_str().unwrap());
+        let ldir = PathBuf::from(r["dem"]["liggghts"]["dir"].as_str().unwrap());
+        assert!(ydir.join("yade_run.py").is_file() && ldir.join("in.liggghts").is_file(), "{host:?}");
+        let (t, _) = shgrain::io::clump::read_templates(&ydir.join("clumps")).unwrap();
+        assert_eq!(t.len(), dem_templates, "{host:?}: one template per distinct grain mesh");
+        for k in 0..dem_templates {
+            assert!(ldir.join(format!("templates/grain_{k:04}.txt")).is_file(), "{host:?}: LIGGGHTS template {k}");
+        }
+        // The placements: every sphere of every grain of the YADE script, taken to the world by
+        // its position and body→world rotation, is where Blender holds that grain's clump.
+        let world = yade_world_spheres(&std::fs::read_to_string(ydir.join("yade_run.py")).unwrap());
+        let blender: Vec<Vec<Vec<f64>>> = serde_json::from_value(r["dem_world_spheres"].clone()).unwrap();
+        assert_eq!(world.len(), dem_n, "{host:?}");
+        let mut worst = 0.0f64;
+        for (g, (ours, theirs)) in world.iter().zip(&blender).enumerate() {
+            assert_eq!(ours.len(), theirs.len(), "{host:?}: grain {g}");
+            for (a, b) in ours.iter().zip(theirs) {
+                worst = worst.max((0..4).map(|k| (a[k] - b[k]).abs()).fold(0.0, f64::max));
+            }
+        }
+        assert!(worst < 1e-9 * side, "{host:?}: YADE's spheres are up to {worst:e} from Blender's grains");
+        if let Some(prog) = &yade {
+            crate::clump::check_yade_run(prog, &ydir, &t, dem_n);
+        }
+        if let Some(prog) = &liggghts {
+            crate::clump::check_liggghts_run(prog, &ldir, &t, dem_n, true);
+        }
+        assert_eq!(r["dem_missing"]["result"], serde_json::json!(["CANCELLED"]), "{host:?}");
+    }
+}
+
+/// The spheres `x y z r` of each grain of a `yade_run.py` in world coordinates: the script's
+/// `TEMPLATES` (body frame) moved by each of its `GRAINS` (position, body→world rows).
+fn yade_world_spheres(script: &str) -> Vec<Vec<[f64; 4]>> {
+    let nums = |l: &str| -> Vec<f64> {
+        l.split(|c: char| !(c.is_ascii_digit() || "+-.eE".contains(c))).filter_map(|x| x.parse().ok()).collect()
+    };
+    let block = |start: &str| -> Vec<&str> {
+        script.lines().skip_while(|l| !l.starts_with(start)).skip(1).take_while(|l| *l != "]").collect()
+    };
+    let templates: Vec<Vec<[f64; 4]>> = block("TEMPLATES = [")
+        .iter()
+        .map(|l| {
+            let sph = &l[l.find('[').unwrap()..];
+            nums(sph).chunks(4).map(|c| [c[0], c[1], c[2], c[3]]).collect()
+        })
+        .collect();
+    block("GRAINS = [")
+        .iter()
+        .map(|l| {
+            let v = nums(l);
+            let (k, p, q) = (v[0] as usize, &v[1..4], &v[4..13]);
+            templates[k]
+                .iter()
+                .map(|s| {
+                    let w: Vec<f64> = (0..3).map(|a| p[a] + q[3 * a] * s[0] + q[3 * a + 1] * s[1] + q[3 * a + 2] * s[2]).collect();
+                    [w[0], w[1], w[2], s[3]]
+                })
+                .collect()
+        })
+        .collect()
 }

@@ -1103,6 +1103,28 @@ static void test_clump(void) {
     CHECK(q.n_spheres == n && q.r_min <= q.r_max && fabs(q.volume_error) < 0.2 && q.surface_mean > 0 &&
               q.surface_mean <= q.surface_max,
           "ellipsoid quality: volume error %g, surface %g / %g", q.volume_error, q.surface_mean, q.surface_max);
+    /* the template's body frame (union principal axes, descending moments) in the input frame:
+       for the 1 x 1.5 x 2 ellipsoid at (3, -1, 0.5) about that centre, axes x, y, z */
+    {
+        double pc[3] = {-7, -7, -7}, pr[9], dot;
+        size_t a, b, k;
+        EXPECT(shg_clump_template_pose(ce, pc, pr), SHG_OK);
+        CHECK(fabs(pc[0] - 3) < 0.2 && fabs(pc[1] + 1) < 0.2 && fabs(pc[2] - 0.5) < 0.2, "pose centre %g %g %g", pc[0], pc[1], pc[2]);
+        for (a = 0; a < 3; a++) {
+            CHECK(pr[4 * a] > 0.9, "body axis %lu along input axis %lu: %g", (unsigned long)a, (unsigned long)a, pr[4 * a]);
+            for (b = 0; b < 3; b++) {
+                for (dot = 0, k = 0; k < 3; k++) dot += pr[3 * a + k] * pr[3 * b + k];
+                CHECK(fabs(dot - (a == b)) < 1e-12, "pose rows %lu.%lu = %.17g", (unsigned long)a, (unsigned long)b, dot);
+            }
+        }
+        CHECK(fabs(pr[0] * (pr[4] * pr[8] - pr[5] * pr[7]) - pr[1] * (pr[3] * pr[8] - pr[5] * pr[6]) + pr[2] * (pr[3] * pr[7] - pr[4] * pr[6]) - 1) < 1e-12,
+              "pose is a proper rotation");
+        pc[0] = -7;
+        EXPECT(shg_clump_template_pose(ce, pc, NULL), SHG_ERR_NULL_ARGUMENT);
+        EXPECT(shg_clump_template_pose(ce, NULL, pr), SHG_ERR_NULL_ARGUMENT);
+        EXPECT(shg_clump_template_pose(NULL, pc, pr), SHG_ERR_NULL_ARGUMENT);
+        CHECK(pc[0] == -7, "nothing written on failure");
+    }
     keep = q;
     EXPECT(shg_clump_get_quality(NULL, &q), SHG_ERR_NULL_ARGUMENT);
     EXPECT(shg_clump_get_quality(ce, NULL), SHG_ERR_NULL_ARGUMENT);

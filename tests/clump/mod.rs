@@ -217,7 +217,7 @@ fn bad_input_gives_clear_errors_and_no_files() {
 // ------------------------------------------------------------------ real DEM runs
 
 /// `program` on PATH, or None with a SKIPPED line.
-fn program(names: &[&str]) -> Option<String> {
+pub(crate) fn program(names: &[&str]) -> Option<String> {
     for n in names {
         if Command::new("sh").args(["-c", &format!("command -v {n}")]).output().map(|o| o.status.success()).unwrap_or(false) {
             return Some(n.to_string());
@@ -263,16 +263,16 @@ fn dem_case(format: &str, extra: &[&str]) -> (tempfile::TempDir, PathBuf, Vec<sh
     (d, ex, t)
 }
 
-fn rel(a: f64, b: f64) -> f64 {
+pub(crate) fn rel(a: f64, b: f64) -> f64 {
     (a / b - 1.0).abs()
 }
 
-fn sorted3(mut v: [f64; 3]) -> [f64; 3] {
+pub(crate) fn sorted3(mut v: [f64; 3]) -> [f64; 3] {
     v.sort_by(|a, b| a.partial_cmp(b).unwrap());
     v
 }
 
-fn run_in(dir: &Path, prog: &str, args: &[&str]) -> String {
+pub(crate) fn run_in(dir: &Path, prog: &str, args: &[&str]) -> String {
     let o = Command::new(prog).args(args).current_dir(dir).output().unwrap();
     let text = String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{prog} failed:\n{text}");
@@ -296,13 +296,13 @@ fn liggghts_templates(log: &str) -> Vec<(f64, [f64; 3])> {
     out
 }
 
-fn check_liggghts_box(ex: &Path, box_size: [f64; 3]) {
+fn check_liggghts_box(ex: &Path, box_size: [f64; 3], n: usize) {
     let dump = std::fs::read_to_string(ex.join("final.dump")).unwrap();
     let frames: Vec<&str> = dump.split("ITEM: TIMESTEP").filter(|f| !f.trim().is_empty()).collect();
     let last = frames.last().unwrap();
     let atoms: Vec<Vec<f64>> = last.split("ITEM: ATOMS").nth(1).unwrap().lines().skip(1).filter(|l| !l.trim().is_empty())
         .map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect()).collect();
-    assert!(atoms.len() >= 20 * 2, "only {} spheres in the final frame", atoms.len());
+    assert!(atoms.len() >= n * 2, "only {} spheres in the final frame", atoms.len());
     for a in &atoms {
         for k in 0..3 {
             assert!(a[2 + k] > 0.0 && a[2 + k] < box_size[k], "sphere {a:?} outside the box {box_size:?}");
@@ -322,23 +322,30 @@ fn liggghts_runs_and_reads_our_mass_and_inertia() {
     for explicit in [true, false] {
         let extra: &[&str] = if explicit { &[] } else { &["--dem-computes-mass"] };
         let (_d, ex, t) = dem_case("liggghts", extra);
-        run_in(&ex, &prog, &["-in", "in.liggghts", "-log", "log.liggghts"]);
-        let log = std::fs::read_to_string(ex.join("log.liggghts")).unwrap();
-        let script = std::fs::read_to_string(ex.join("in.liggghts")).unwrap();
-        let used: Vec<usize> = script.lines().filter_map(|l| l.strip_prefix("fix pts")).map(|l| l.split_whitespace().next().unwrap().parse().unwrap()).collect();
-        let blocks = liggghts_templates(&log);
-        assert_eq!(blocks.len(), used.len());
-        for (&k, (m, mom)) in used.iter().zip(&blocks) {
-            let ours_m = 2650.0 * t[k].volume;
-            let ours_i = sorted3(t[k].moments.map(|v| v * 2650.0));
-            let theirs = sorted3(*mom);
-            assert!(rel(*m, ours_m) < 5e-3, "template {k} (explicit {explicit}): LIGGGHTS mass {m} vs ours {ours_m}");
-            for a in 0..3 {
-                assert!(rel(theirs[a], ours_i[a]) < 5e-3, "template {k} (explicit {explicit}): inertia {theirs:?} vs ours {ours_i:?}");
-            }
-        }
-        check_liggghts_box(&ex, box_of(&script, "region domain block"));
+        check_liggghts_run(&prog, &ex, &t, 20, explicit);
     }
+}
+
+/// Runs LIGGGHTS on the export in `ex` (templates `t`, `n` grains) and checks that it computed
+/// our mass and principal inertias of every template it inserted (to 0.5 %) and kept every
+/// sphere inside the box.
+pub(crate) fn check_liggghts_run(prog: &str, ex: &Path, t: &[shgrain::dem::Template], n: usize, explicit: bool) {
+    run_in(ex, prog, &["-in", "in.liggghts", "-log", "log.liggghts"]);
+    let log = std::fs::read_to_string(ex.join("log.liggghts")).unwrap();
+    let script = std::fs::read_to_string(ex.join("in.liggghts")).unwrap();
+    let used: Vec<usize> = script.lines().filter_map(|l| l.strip_prefix("fix pts")).map(|l| l.split_whitespace().next().unwrap().parse().unwrap()).collect();
+    let blocks = liggghts_templates(&log);
+    assert_eq!(blocks.len(), used.len());
+    for (&k, (m, mom)) in used.iter().zip(&blocks) {
+        let ours_m = 2650.0 * t[k].volume;
+        let ours_i = sorted3(t[k].moments.map(|v| v * 2650.0));
+        let theirs = sorted3(*mom);
+        assert!(rel(*m, ours_m) < 5e-3, "template {k} (explicit {explicit}): LIGGGHTS mass {m} vs ours {ours_m}");
+        for a in 0..3 {
+            assert!(rel(theirs[a], ours_i[a]) < 5e-3, "template {k} (explicit {explicit}): inertia {theirs:?} vs ours {ours_i:?}");
+        }
+    }
+    check_liggghts_box(ex, box_of(&script, "region domain block"), n);
 }
 
 #[test]
@@ -373,7 +380,14 @@ fn lammps_runs_and_reads_our_mass_and_inertia() {
 fn yade_runs_and_reads_our_mass_and_inertia() {
     let Some(prog) = program(&["yade"]) else { return };
     let (_d, ex, t) = dem_case("yade", &[]);
-    run_in(&ex, &prog, &["-n", "-x", "yade_run.py"]);
+    check_yade_run(&prog, &ex, &t, 20);
+}
+
+/// Runs YADE on `yade_run.py` in `ex` (templates `t`, `n` grains) and checks YADE's own mass
+/// and inertia of every grain against ours (0.5 %), that our explicit values held through the
+/// run and that every grain ended inside the box; returns the rows of `yade_result.txt`.
+pub(crate) fn check_yade_run(prog: &str, ex: &Path, t: &[shgrain::dem::Template], n: usize) -> Vec<Vec<f64>> {
+    run_in(ex, prog, &["-n", "-x", "yade_run.py"]);
     let script = std::fs::read_to_string(ex.join("yade_run.py")).unwrap();
     let bl = script.lines().find(|l| l.starts_with("BOX = (")).unwrap();
     let bx: Vec<f64> = bl.trim_start_matches("BOX = (").trim_end_matches(')').split(',').map(|x| x.trim().parse().unwrap()).collect();
@@ -382,8 +396,8 @@ fn yade_runs_and_reads_our_mass_and_inertia() {
     };
     let computed = parse("yade_computed.txt");
     let result = parse("yade_result.txt");
-    assert_eq!(computed.len(), 20);
-    assert_eq!(result.len(), 20);
+    assert_eq!(computed.len(), n);
+    assert_eq!(result.len(), n);
     for (c, r) in computed.iter().zip(&result) {
         let k = c[1] as usize;
         let ours_m = 2650.0 * t[k].volume;
@@ -402,4 +416,5 @@ fn yade_runs_and_reads_our_mass_and_inertia() {
             assert!(r[6 + a] > 0.0 && r[6 + a] < bx[a], "grain at {:?} outside the box {bx:?}", &r[6..9]);
         }
     }
+    result
 }
