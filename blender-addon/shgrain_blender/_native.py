@@ -625,7 +625,8 @@ class CoeffTable:
         call("shg_population_new", ctypes.byref(out))
         try:
             for name, v in zip(self.names, self.values):
-                call("shg_population_push", out, name.encode("utf-8"), Coeffs.from_values(v)._h)
+                coeffs = Coeffs.from_values(v)  # held until the call returns (freed with the object)
+                call("shg_population_push", out, name.encode("utf-8"), coeffs._h)
         except ShgrainError:
             _c().shg_population_free(out)
             raise

@@ -582,7 +582,7 @@ fn generate_assembly_from_a_model_and_export_for_dem_in_both_hosts() {
         let (t, _) = shgrain::io::clump::read_templates(&ydir.join("clumps")).unwrap();
         assert_eq!(t.len(), dem_templates, "{host:?}: one template per distinct grain mesh");
         for k in 0..dem_templates {
-            assert!(ldir.join(format!("templates/grain_{k:04}.txt")).is_file(), "{host:?}: LIGGGHTS template {k}");
+            assert!(ldir.join(format!("templates/{k:04}_grain_{k:04}.txt")).is_file(), "{host:?}: LIGGGHTS template {k}");
         }
         // The placements: every sphere of every grain of the YADE script, taken to the world by
         // its position and body→world rotation, is where Blender holds that grain's clump.
@@ -596,7 +596,11 @@ fn generate_assembly_from_a_model_and_export_for_dem_in_both_hosts() {
                 worst = worst.max((0..4).map(|k| (a[k] - b[k]).abs()).fold(0.0, f64::max));
             }
         }
-        assert!(worst < 1e-9 * side, "{host:?}: YADE's spheres are up to {worst:e} from Blender's grains");
+        // Blender keeps object transforms in float32 (rotations orthonormal to ~1e-7), the
+        // export's quaternions are exact rotations: agreement to float32 precision; a wrong body
+        // frame would be off by a fraction of a grain.
+        assert!(worst < 1e-7 * side, "{host:?}: YADE's spheres are up to {worst:e} from Blender's grains");
+        eprintln!("{host:?}: YADE's world spheres within {worst:.2e} of Blender's (box side {side:.3})");
         if let Some(prog) = &yade {
             crate::clump::check_yade_run(prog, &ydir, &t, dem_n);
         }

@@ -1104,14 +1104,15 @@ static void test_clump(void) {
               q.surface_mean <= q.surface_max,
           "ellipsoid quality: volume error %g, surface %g / %g", q.volume_error, q.surface_mean, q.surface_max);
     /* the template's body frame (union principal axes, descending moments) in the input frame:
-       for the 1 x 1.5 x 2 ellipsoid at (3, -1, 0.5) about that centre, axes x, y, z */
+       for the 1 x 1.5 x 2 ellipsoid at (3, -1, 0.5) about that centre, axes ±x, ±y, ±z (the
+       template's sign rule holds in the grain's principal frame, not in the input frame) */
     {
         double pc[3] = {-7, -7, -7}, pr[9], dot;
         size_t a, b, k;
         EXPECT(shg_clump_template_pose(ce, pc, pr), SHG_OK);
         CHECK(fabs(pc[0] - 3) < 0.2 && fabs(pc[1] + 1) < 0.2 && fabs(pc[2] - 0.5) < 0.2, "pose centre %g %g %g", pc[0], pc[1], pc[2]);
         for (a = 0; a < 3; a++) {
-            CHECK(pr[4 * a] > 0.9, "body axis %lu along input axis %lu: %g", (unsigned long)a, (unsigned long)a, pr[4 * a]);
+            CHECK(fabs(pr[4 * a]) > 0.9, "body axis %lu along input axis %lu: %g", (unsigned long)a, (unsigned long)a, pr[4 * a]);
             for (b = 0; b < 3; b++) {
                 for (dot = 0, k = 0; k < 3; k++) dot += pr[3 * a + k] * pr[3 * b + k];
                 CHECK(fabs(dot - (a == b)) < 1e-12, "pose rows %lu.%lu = %.17g", (unsigned long)a, (unsigned long)b, dot);
