@@ -1,8 +1,9 @@
 //! Coefficient tables: a plain CSV (`name,c0,…,c{d−1}`, one header row, one row per grain)
 //! and a JSON sidecar `<file>.json` holding the [`Conventions`].
 //!
-//! The CSV stays readable by any CSV reader; numbers are written in Rust's shortest
-//! round-trip form, so a table read back is bit-identical. Columns other than `name` and
+//! The CSV stays readable by any CSV reader; numbers are written as the shortest decimal
+//! that parses back to the same `f64` (ryu's form, see [`write_coeff_table`]), so a table
+//! read back is bit-identical. Columns other than `name` and
 //! `c0…` are ignored on reading (e.g. generating parameters written beside the coefficients
 //! by other commands). A CSV without a sidecar is read with this library's conventions,
 //! `frame = input`, unfiltered, and [`CoeffTable::sidecar_found`] is `false` so that the
@@ -10,6 +11,7 @@
 
 use crate::error::{Error, Result};
 use crate::sh::{lmax_of_len, n_coeffs, Coeffs, Conventions, FrameKind};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -85,31 +87,56 @@ pub fn sidecar_path(csv: &Path) -> PathBuf {
     PathBuf::from(s)
 }
 
+/// Rows formatted by one parallel task.
+const ROWS_PER_TASK: usize = 32;
+/// Rows formatted (written) or parsed (read) at once: bounds the memory held
+/// (≈ 2048 · d · 22 bytes, 20 MB at lmax 20).
+const ROWS_PER_BATCH: usize = 2048;
+
 /// Writes the CSV and its sidecar (each atomically).
+///
+/// Rows are formatted in parallel, [`ROWS_PER_TASK`] rows into one byte buffer per task, and
+/// the buffers are written in row order, so the bytes do not depend on the thread count.
 ///
 /// # Errors
 /// [`Error::Io`] for file-system failures; [`Error::Mismatch`] for a row of the wrong length.
 pub fn write_coeff_table(path: &Path, t: &CoeffTable) -> Result<()> {
     let d = n_coeffs(t.conventions.lmax);
+    if t.names.len() != t.values.len() {
+        return Err(Error::Mismatch(format!("{} names for {} rows", t.names.len(), t.values.len())));
+    }
     if let Some(i) = t.values.iter().position(|v| v.len() != d) {
         return Err(Error::Mismatch(format!("row {i} ({}) has {} values, not {d}", t.names[i], t.values[i].len())));
     }
     super::atomic::write_atomic(path, |w| {
-        let mut s = String::from("name");
+        let io = |e| Error::io(path, e);
+        let mut header = String::from("name");
         for i in 0..d {
-            s.push_str(&format!(",c{i}"));
+            header.push_str(&format!(",c{i}"));
         }
-        s.push('\n');
-        w.write_all(s.as_bytes()).map_err(|e| Error::io(path, e))?;
-        for (n, v) in t.names.iter().zip(&t.values) {
-            s.clear();
-            s.push_str(&csv_field(n));
-            for x in v {
-                s.push(',');
-                s.push_str(&format!("{x}"));
-            }
-            s.push('\n');
-            w.write_all(s.as_bytes()).map_err(|e| Error::io(path, e))?;
+        header.push('\n');
+        w.write_all(header.as_bytes()).map_err(io)?;
+        let format_batch = |b: usize| -> Vec<Vec<u8>> {
+            let rows = b * ROWS_PER_BATCH..((b + 1) * ROWS_PER_BATCH).min(t.len());
+            t.names[rows.clone()]
+                .par_chunks(ROWS_PER_TASK)
+                .zip(t.values[rows].par_chunks(ROWS_PER_TASK))
+                .map(|(n, v)| format_rows(n, v))
+                .collect()
+        };
+        // Batch b+1 is formatted on the thread pool while batch b is written here.
+        let n_batches = t.len().div_ceil(ROWS_PER_BATCH);
+        let mut ready = if n_batches > 0 { format_batch(0) } else { Vec::new() };
+        for b in 1..=n_batches {
+            let mut next = Vec::new();
+            let written = rayon::in_place_scope(|s| {
+                if b < n_batches {
+                    s.spawn(|_| next = format_batch(b));
+                }
+                ready.iter().try_for_each(|buf| w.write_all(buf)).map_err(io)
+            });
+            written?;
+            ready = next;
         }
         Ok(())
     })?;
@@ -119,8 +146,27 @@ pub fn write_coeff_table(path: &Path, t: &CoeffTable) -> Result<()> {
     super::atomic::write_atomic(&sp, |w| w.write_all(json.as_bytes()).map_err(|e| Error::io(&sp, e)))
 }
 
+/// CSV lines `name,v0,…` of the given rows, each ending in `\n`. Numbers are the shortest
+/// decimal that parses back to the same `f64` (ryu, as serde_json writes them): plain
+/// decimal for 1e-5 ≤ |x| < 1e16 (`0.25`, `3.0`), exponent form otherwise (`1.5e-7`), which
+/// Rust's, Python's and C's parsers all read back bit-exactly.
+fn format_rows(names: &[String], values: &[Vec<f64>]) -> Vec<u8> {
+    let width = values.first().map_or(0, |v| v.len());
+    let mut out = Vec::with_capacity(names.len() * (16 + 25 * width));
+    let mut fmt = ryu::Buffer::new();
+    for (n, v) in names.iter().zip(values) {
+        out.extend_from_slice(csv_field(n).as_bytes());
+        for &x in v {
+            out.push(b',');
+            out.extend_from_slice(fmt.format(x).as_bytes());
+        }
+        out.push(b'\n');
+    }
+    out
+}
+
 fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
+    if s.contains([',', '"', '\n', '\r']) {
         format!("\"{}\"", s.replace('"', "\"\""))
     } else {
         s.to_string()
@@ -137,7 +183,7 @@ fn csv_field(s: &str) -> String {
 pub fn read_coeff_table(path: &Path) -> Result<CoeffTable> {
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
-        .trim(csv::Trim::All)
+        .trim(csv::Trim::Headers) // fields are trimmed in `parse_row`, in parallel
         .from_path(path)
         .map_err(|e| Error::Io(format!("{}: {e}", path.display())))?;
     let headers = rdr.headers().map_err(|e| Error::Parse(format!("{}: {e}", path.display())))?.clone();
@@ -177,26 +223,76 @@ pub fn read_coeff_table(path: &Path) -> Result<CoeffTable> {
     };
     let mut t = CoeffTable::new(conventions);
     t.sidecar_found = sidecar_found;
-    for (r, rec) in rdr.records().enumerate() {
-        let line = r + 2;
-        let rec = rec.map_err(|e| Error::Parse(format!("{}:{line}: {e}", path.display())))?;
-        let name = rec.get(name_col).unwrap_or("").to_string();
-        let mut v = Vec::with_capacity(ccols.len());
-        for &(i, j) in &ccols {
-            let s = rec.get(j).ok_or_else(|| Error::Parse(format!("{}:{line}: missing column c{i}", path.display())))?;
-            let x: f64 = s.parse().map_err(|_| Error::Parse(format!("{}:{line}: c{i} = {s:?} is not a number", path.display())))?;
-            if !x.is_finite() {
-                return Err(Error::Numeric(format!("{}:{line}: c{i} of grain {name} is {x}", path.display())));
+    // Records are split on this thread (csv quoting is sequential) while the previous batch is
+    // parsed on the thread pool; the first error in row order is reported.
+    let mut cur = vec![csv::ByteRecord::new(); ROWS_PER_BATCH];
+    let mut next = cur.clone();
+    let mut first_line = 2;
+    let (mut n, mut split_error) = split_batch(&mut rdr, &mut cur, path, first_line);
+    loop {
+        let mut rows = Vec::new();
+        let (n_next, next_error) = rayon::in_place_scope(|s| {
+            s.spawn(|_| {
+                rows = cur[..n].par_iter().enumerate().map(|(k, rec)| parse_row(rec, name_col, &ccols, path, first_line + k)).collect();
+            });
+            if n == ROWS_PER_BATCH && split_error.is_none() {
+                split_batch(&mut rdr, &mut next, path, first_line + n)
+            } else {
+                (0, None)
             }
-            v.push(x);
+        });
+        for r in rows {
+            let (name, v): (String, Vec<f64>) = r?;
+            t.names.push(name);
+            t.values.push(v);
         }
-        t.names.push(name);
-        t.values.push(v);
+        if let Some(e) = split_error {
+            return Err(e);
+        }
+        if n < ROWS_PER_BATCH {
+            break;
+        }
+        first_line += n;
+        std::mem::swap(&mut cur, &mut next);
+        (n, split_error) = (n_next, next_error);
     }
     if t.is_empty() {
         return Err(Error::Empty(format!("{}: no grains in the table", path.display())));
     }
     Ok(t)
+}
+
+/// Splits up to `batch.len()` records into `batch`, the first being on line `first_line` of
+/// `path`; returns how many were read and the error that stopped the reading, if any.
+fn split_batch<R: std::io::Read>(rdr: &mut csv::Reader<R>, batch: &mut [csv::ByteRecord], path: &Path, first_line: usize) -> (usize, Option<Error>) {
+    for (n, rec) in batch.iter_mut().enumerate() {
+        match rdr.read_byte_record(rec) {
+            Ok(true) => {}
+            Ok(false) => return (n, None),
+            Err(e) => return (n, Some(Error::Parse(format!("{}:{}: {e}", path.display(), first_line + n)))),
+        }
+    }
+    (batch.len(), None)
+}
+
+/// One data row, on `line` of `path`: the name and the coefficients `c0…` (`ccols`:
+/// (coefficient index, column)). Fields are trimmed of ASCII white space.
+fn parse_row(rec: &csv::ByteRecord, name_col: usize, ccols: &[(usize, usize)], path: &Path, line: usize) -> Result<(String, Vec<f64>)> {
+    let at = || format!("{}:{line}", path.display());
+    let name = std::str::from_utf8(rec.get(name_col).unwrap_or(b"").trim_ascii())
+        .map_err(|_| Error::Parse(format!("{}: the name is not UTF-8", at())))?
+        .to_string();
+    let mut v = Vec::with_capacity(ccols.len());
+    for &(i, j) in ccols {
+        let b = rec.get(j).ok_or_else(|| Error::Parse(format!("{}: missing column c{i}", at())))?.trim_ascii();
+        let not_a_number = || Error::Parse(format!("{}: c{i} = {:?} is not a number", at(), String::from_utf8_lossy(b)));
+        let x: f64 = std::str::from_utf8(b).map_err(|_| not_a_number())?.parse().map_err(|_| not_a_number())?;
+        if !x.is_finite() {
+            return Err(Error::Numeric(format!("{}: c{i} of grain {name} is {x}", at())));
+        }
+        v.push(x);
+    }
+    Ok((name, v))
 }
 
 /// Reads what a coefficient-consuming command is given: one coefficient CSV, or any number
@@ -263,6 +359,93 @@ mod tests {
         let back = read_coeff_table(&p).unwrap();
         assert!(!back.sidecar_found);
         assert_eq!(back.conventions.frame, FrameKind::Input);
+    }
+
+    /// A table of `n` grains at lmax 1 whose values are awkward for a float formatter.
+    fn awkward_table(n: usize) -> CoeffTable {
+        let special = [0.0, -0.0, 1.0, -3.0, 0.1, 1e-5, 9.999999999999999e-6, 1e16, 1e-7, 5e-324, f64::MIN_POSITIVE, f64::MAX, -f64::MAX, 1.0 / 3.0, 123456789012345680.0];
+        let mut t = CoeffTable::new(Conventions::new(1, FrameKind::Principal));
+        let mut bits = 0x9E37_79B9_7F4A_7C15u64;
+        for i in 0..n {
+            let v: Vec<f64> = (0..4)
+                .map(|k| {
+                    bits = bits.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    let x = f64::from_bits(bits);
+                    if (i + k) % 3 == 0 || !x.is_finite() {
+                        special[(i * 4 + k) % special.len()]
+                    } else {
+                        x
+                    }
+                })
+                .collect();
+            t.push(format!("g{i}"), &Coeffs::new(v, t.conventions.clone()).unwrap()).unwrap();
+        }
+        t
+    }
+
+    #[test]
+    fn awkward_values_round_trip_bit_for_bit_across_batches() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("c.csv");
+        let t = awkward_table(2 * ROWS_PER_BATCH + 7);
+        write_coeff_table(&p, &t).unwrap();
+        let back = read_coeff_table(&p).unwrap();
+        assert_eq!(back.names, t.names);
+        for (a, b) in back.values.iter().zip(&t.values) {
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(a), bits(b));
+        }
+    }
+
+    #[test]
+    fn bytes_do_not_depend_on_the_thread_count() {
+        let d = tempfile::tempdir().unwrap();
+        let t = awkward_table(ROWS_PER_BATCH + 3 * ROWS_PER_TASK + 1);
+        let bytes = |threads: usize| {
+            let p = d.path().join(format!("c{threads}.csv"));
+            rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| write_coeff_table(&p, &t)).unwrap();
+            std::fs::read(&p).unwrap()
+        };
+        assert_eq!(bytes(1), bytes(3));
+    }
+
+    #[test]
+    fn numbers_are_written_in_ryu_form() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("c.csv");
+        let mut t = CoeffTable::new(Conventions::new(1, FrameKind::Principal));
+        t.push("a \"b\"".into(), &Coeffs::new(vec![3.0, 0.25, -1.5e-7, 1e20], t.conventions.clone()).unwrap()).unwrap();
+        write_coeff_table(&p, &t).unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "name,c0,c1,c2,c3\n\"a \"\"b\"\"\",3.0,0.25,-1.5e-7,1e20\n");
+    }
+
+    #[test]
+    fn errors_in_later_batches_name_their_line() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("c.csv");
+        let rows = ROWS_PER_BATCH + 10;
+        let table = |bad_row: usize, bad: &str| {
+            let mut s = String::from("name,c0,c1,c2,c3\n");
+            for r in 0..rows {
+                s.push_str(&if r == bad_row { format!("g{r},{bad}\n") } else { format!("g{r}, 1,2,3,4\n") });
+            }
+            s
+        };
+        // a non-number in the second batch, and a parse error before a split error
+        std::fs::write(&p, table(ROWS_PER_BATCH + 3, "1,2,x,4")).unwrap();
+        let e = read_coeff_table(&p).unwrap_err().to_string();
+        assert!(e.contains(&format!(":{}: c2", ROWS_PER_BATCH + 5)), "{e}");
+        std::fs::write(&p, table(ROWS_PER_BATCH - 1, "1,2,3")).unwrap();
+        let e = read_coeff_table(&p).unwrap_err().to_string();
+        assert!(e.contains(&format!(":{}:", ROWS_PER_BATCH + 1)), "{e}");
+        let mut s = table(5, "1,2,x,4");
+        s.push_str("short,1\n");
+        std::fs::write(&p, s).unwrap();
+        let e = read_coeff_table(&p).unwrap_err().to_string();
+        assert!(e.contains(":7: c2"), "{e}");
+        // trimmed fields still parse
+        std::fs::write(&p, table(usize::MAX, "")).unwrap();
+        assert_eq!(read_coeff_table(&p).unwrap().values[0], vec![1.0, 2.0, 3.0, 4.0]);
     }
 
     #[test]

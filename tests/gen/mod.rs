@@ -102,8 +102,9 @@ fn mkde_is_closest_to_the_family_manifold() {
     }
 }
 
-/// The whole pipeline on the 95 real FDOT #57 grains: four models, 10,000 virtual grains each,
-/// and the compare report.
+/// The whole pipeline on the 95 real FDOT #57 grains, through the command line as a user types
+/// it: `convert` the `.anm` files, `analyze`, then for each of the four models `model fit`,
+/// `sample -n 10000` and `compare`, whose report is checked.
 #[test]
 fn fdot57_pipeline_produces_reports() {
     let Some(dir) = shared_data("fdot57") else { return };
@@ -114,11 +115,25 @@ fn fdot57_pipeline_produces_reports() {
         .collect();
     anm.sort();
     assert_eq!(anm.len(), 95);
-    let t = shgrain::io::coeffs::read_coeff_inputs(&anm).unwrap();
     let tmp = tempfile::tempdir().unwrap();
     let real = tmp.path().join("fdot57.csv");
-    write_coeff_table(&real, &t).unwrap();
     let r = real.to_str().unwrap();
+    let mut convert: Vec<&str> = vec!["convert"];
+    convert.extend(anm.iter().map(|p| p.to_str().unwrap()));
+    convert.extend(["-o", r]);
+    let (code, err) = run(&convert, &[]);
+    assert_eq!(code, 0, "convert: {err}");
+    assert_eq!(shgrain::io::coeffs::read_coeff_table(&real).unwrap().len(), 95);
+    let an = tmp.path().join("analysis");
+    let (code, err) = run(&["analyze", r, "-o", an.to_str().unwrap(), "--seed", "1"], &[]);
+    assert_eq!(code, 0, "analyze: {err}");
+    let clusters = std::fs::read_to_string(an.join("clusters.csv")).unwrap();
+    assert_eq!(clusters.lines().count(), 96, "one row per grain");
+    let cv: Vec<f64> = std::fs::read_to_string(an.join("pca.csv")).unwrap().lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
+    assert!(cv.windows(2).all(|w| w[0] <= w[1] + 1e-12) && (cv[cv.len() - 1] - 1.0).abs() < 1e-9, "CV(q) rises to 1");
+    for f in ["selection.csv", "tests.csv", "summary.json"] {
+        assert!(std::fs::metadata(an.join(f)).unwrap().len() > 20, "{f}");
+    }
     for m in ["gaussian", "nataf", "kde", "mkde"] {
         let mj = tmp.path().join(format!("{m}.json"));
         let vc = tmp.path().join(format!("{m}.csv"));
@@ -132,20 +147,28 @@ fn fdot57_pipeline_produces_reports() {
         let d = std::fs::read_to_string(out.join("distances.csv")).unwrap();
         let lines: Vec<&str> = d.lines().collect();
         assert_eq!(lines[0], "descriptor,ks,wasserstein");
-        assert_eq!(lines.len(), 5, "{d}");
+        let names: Vec<&str> = lines[1..].iter().map(|l| l.split(',').next().unwrap()).collect();
+        assert_eq!(names, DESCRIPTOR_NAMES, "{d}");
         for l in &lines[1..] {
-            let f: Vec<&str> = l.split(',').collect();
-            let ks: f64 = f[1].parse().unwrap();
-            assert!((0.0..=1.0).contains(&ks), "{m}: {l}");
+            let f: Vec<f64> = l.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
+            assert!(f.len() == 2 && (0.0..=1.0).contains(&f[0]) && f[1].is_finite() && f[1] >= 0.0, "{m}: {l}");
         }
         let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
         assert_eq!(s["n_real"], 95);
         assert_eq!(s["n_virtual"], 10000);
         assert!(s["mmd2"].as_f64().unwrap().is_finite());
+        let copy = s["copy_check"]["copy_fraction"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&copy), "{m}: copy fraction {copy}");
+        let coverage = s["coverage"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&coverage), "{m}: coverage {coverage}");
+        let invalid = s["n_virtual_invalid"].as_u64().unwrap();
+        assert!(invalid < 10000, "{m}: every virtual grain invalid");
         for n in DESCRIPTOR_NAMES {
             assert!(out.join(format!("hist_{n}.svg")).exists());
         }
-        println!("fdot57 {m}: {} | coverage {} | copy fraction {} | invalid {}", lines[1..].join(" "), s["coverage"], s["copy_check"]["copy_fraction"], s["n_virtual_invalid"]);
+        let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+        assert!(report.contains("copy"), "{m}: the report has no copy check");
+        println!("fdot57 {m}: {} | coverage {coverage} | copy fraction {copy} | invalid {invalid}", lines[1..].join(" "));
     }
 }
 
