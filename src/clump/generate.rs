@@ -2,7 +2,7 @@
 
 use super::edt::squared_edt;
 use super::quality::{assess, Quality};
-use super::solid::{check_closed, surface_samples, voxelize, SurfaceDistance, VoxelGrid};
+use super::solid::{check_closed, surface_samples, voxelize, LocalSurface, SurfaceDistance, VoxelGrid};
 use super::union::{norm, sub, union_properties, UnionOptions, UnionProperties};
 use super::Sphere;
 use crate::error::{Error, Result};
@@ -283,12 +283,14 @@ impl<'a> Greedy<'a> {
     /// (compass search on the exact distance, steps h/2 down to h/256); returns the centre
     /// and its exact distance to the surface. Equal-radius clumps keep the voxel centre.
     fn refine(&self, c0: [f64; 3], keep: bool) -> ([f64; 3], f64) {
-        let mut c = c0;
-        let mut d = self.sd.distance(c);
         if keep {
-            return (c, d);
+            return (c0, self.sd.distance(c0));
         }
         let h = self.grid.h;
+        // every probe stays within h of c0 per axis, so within √3·h: the local triangle set
+        // gives the exact distance at each of them
+        let (local, d0) = LocalSurface::new(self.sd, c0, 3f64.sqrt() * h);
+        let (mut c, mut d) = (c0, d0);
         let mut step = 0.5 * h;
         while step > h / 256.0 {
             let mut moved = false;
@@ -299,7 +301,7 @@ impl<'a> Greedy<'a> {
                     if (q[k] - c0[k]).abs() > h {
                         continue;
                     }
-                    let dq = self.sd.distance(q);
+                    let dq = local.distance(q);
                     if dq > d {
                         c = q;
                         d = dq;

@@ -156,16 +156,62 @@ impl<'a> SurfaceDistance<'a> {
         SurfaceDistance { mesh, lo, h, dims, start: counts, items }
     }
 
+    /// Calls `f(distance, corners)` for every triangle within `radius` of `p`, once each,
+    /// in triangle order.
+    pub fn for_each_within(&self, p: [f64; 3], radius: f64, mut f: impl FnMut(f64, [[f64; 3]; 3])) {
+        let h = self.h;
+        let cell_of = |x: f64, k: usize| (((x - self.lo[k]) / h).floor().max(0.0) as usize).min(self.dims[k] - 1);
+        let lo = [0, 1, 2].map(|k| cell_of(p[k] - radius, k));
+        let hi = [0, 1, 2].map(|k| cell_of(p[k] + radius, k));
+        let gap2 = |k: usize, n: usize| {
+            let a = self.lo[k] + n as f64 * h;
+            let g = (a - p[k]).max(p[k] - a - h).max(0.0);
+            g * g
+        };
+        let r2 = radius * radius;
+        let mut ids = Vec::new();
+        for i in lo[0]..=hi[0] {
+            for j in lo[1]..=hi[1] {
+                let gij = gap2(0, i) + gap2(1, j);
+                for k in lo[2]..=hi[2] {
+                    if gij + gap2(2, k) > r2 {
+                        continue;
+                    }
+                    let cell = (i * self.dims[1] + j) * self.dims[2] + k;
+                    ids.extend_from_slice(&self.items[self.start[cell] as usize..self.start[cell + 1] as usize]);
+                }
+            }
+        }
+        ids.sort_unstable();
+        ids.dedup();
+        for t in ids {
+            let c = self.mesh.corners(t as usize);
+            let d = norm(sub(p, closest_point_on_triangle(p, c[0], c[1], c[2])));
+            if d <= radius {
+                f(d, c);
+            }
+        }
+    }
+
     /// Exact distance from `p` to the nearest point of the surface.
     ///
     /// # Performance
-    /// Searches bucket shells outwards from `p` and stops once the shell is farther than the
-    /// best distance found: O(triangles near p) for points near the surface.
+    /// Searches bucket shells outwards from `p`, skips every bucket whose box is farther
+    /// than the best distance found (a valid lower bound, so the result is unchanged) and
+    /// stops once a whole shell is: only the triangles in buckets that reach into the ball
+    /// of the answer are tested, also for points deep inside the grain.
     pub fn distance(&self, p: [f64; 3]) -> f64 {
         let h = self.h;
         let ci = [0, 1, 2].map(|k| ((p[k] - self.lo[k]) / h).floor() as i64);
         let maxr = (0..3).map(|k| ci[k].abs().max((ci[k] - self.dims[k] as i64).abs())).max().unwrap_or(0) + 1;
+        // squared distance from p to the slab [lo + n h, lo + (n + 1) h] along axis k
+        let gap2 = |k: usize, n: i64| {
+            let a = self.lo[k] + n as f64 * h;
+            let g = (a - p[k]).max(p[k] - a - h).max(0.0);
+            g * g
+        };
         let mut best = f64::INFINITY;
+        let mut best2 = f64::INFINITY;
         for ring in 0..=maxr {
             // every point of a cell at Chebyshev ring `ring` is at least (ring − 1)·h from p
             if ((ring - 1).max(0) as f64) * h > best {
@@ -176,9 +222,17 @@ impl<'a> SurfaceDistance<'a> {
                 if i < 0 || i >= self.dims[0] as i64 {
                     continue;
                 }
+                let gi = gap2(0, i);
+                if gi >= best2 {
+                    continue;
+                }
                 for dj in -ring..=ring {
                     let j = ci[1] + dj;
                     if j < 0 || j >= self.dims[1] as i64 {
+                        continue;
+                    }
+                    let gij = gi + gap2(1, j);
+                    if gij >= best2 {
                         continue;
                     }
                     let edge = di.abs() == ring || dj.abs() == ring;
@@ -186,13 +240,14 @@ impl<'a> SurfaceDistance<'a> {
                     let mut dk = -ring;
                     while dk <= ring {
                         let k = ci[2] + dk;
-                        if k >= 0 && k < self.dims[2] as i64 {
+                        if k >= 0 && k < self.dims[2] as i64 && gij + gap2(2, k) < best2 {
                             let cell = ((i as usize * self.dims[1] + j as usize) * self.dims[2]) + k as usize;
                             for &f in &self.items[self.start[cell] as usize..self.start[cell + 1] as usize] {
                                 let [a, b, c] = self.mesh.corners(f as usize);
                                 let d = norm(sub(p, closest_point_on_triangle(p, a, b, c)));
                                 if d < best {
                                     best = d;
+                                    best2 = d * d;
                                 }
                             }
                         }
@@ -200,6 +255,49 @@ impl<'a> SurfaceDistance<'a> {
                     }
                 }
             }
+        }
+        best
+    }
+}
+
+/// The triangles of a mesh that can be nearest to any point of a small region: a local,
+/// exact stand-in for [`SurfaceDistance::distance`] during a local search.
+///
+/// Built about a point `c` with radius `rho`: for every `q` with `|q − c| ≤ rho` the nearest
+/// triangle `T` of `q` has `dist(c, T) ≤ dist(q, T) + rho ≤ dist(c) + 2 rho`, so the triangles
+/// within `dist(c) + 2 rho` of `c` contain it and [`LocalSurface::distance`] is exact there.
+pub struct LocalSurface {
+    c: [f64; 3],
+    rho: f64,
+    /// `(dist(c, T), corners of T)`, by increasing distance from `c`.
+    tris: Vec<(f64, [[f64; 3]; 3])>,
+}
+
+impl LocalSurface {
+    /// The triangles of `sd`'s mesh that can be nearest to a point within `rho` of `c`;
+    /// also returns the exact distance from `c` to the surface.
+    pub fn new(sd: &SurfaceDistance, c: [f64; 3], rho: f64) -> (Self, f64) {
+        let d0 = sd.distance(c);
+        let mut tris = Vec::new();
+        sd.for_each_within(c, d0 + 2.0 * rho, |d, t| tris.push((d, t)));
+        tris.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
+        (LocalSurface { c, rho, tris }, d0)
+    }
+
+    /// Exact distance from `q` (`|q − c| ≤ rho`) to the surface.
+    ///
+    /// # Panics
+    /// In debug builds, when `q` is outside the region.
+    pub fn distance(&self, q: [f64; 3]) -> f64 {
+        let off = norm(sub(q, self.c));
+        debug_assert!(off <= self.rho * (1.0 + 1e-12), "{q:?} is outside the local region");
+        let mut best = f64::INFINITY;
+        for (dc, [a, b, c]) in &self.tris {
+            // triangle inequality: dist(q, T) ≥ dist(c, T) − |q − c|
+            if dc - off >= best {
+                break;
+            }
+            best = best.min(norm(sub(q, closest_point_on_triangle(q, *a, *b, *c))));
         }
         best
     }
