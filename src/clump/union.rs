@@ -18,12 +18,18 @@
 //! spheres in chains are integrated to rounding error. Other kinks converge as `O(n⁻²)`.
 //!
 //! # Error bound
-//! [`union_properties`] evaluates the rule with `n` and `2n` polar nodes (`2n`, `4n` azimuths)
-//! and doubles `n` until the two volumes agree to [`UnionOptions::rel_tol`] (default 1e-4)
-//! or `n` reaches [`UnionOptions::max_nodes`]; it returns the finer result with
-//! `error_estimate = |V₂ₙ − Vₙ| / V₂ₙ`. Since the error at least halves with each doubling
-//! (second order), the finer result is within that estimate; the tests check it against exact
-//! lens formulas (three balls in a row: < 1e-9) and sampling.
+//! [`union_properties`] evaluates every ball's piece with `n` and `2n` polar nodes (`2n`,
+//! `4n` azimuths) and keeps doubling `n` for the pieces that still change most, until the sum
+//! of the last changes `Σᵢ |Vᵢ,₂ₙ − Vᵢ,ₙ|` is at most [`UnionOptions::rel_tol`] (default 1e-4)
+//! of the volume, or `n` reaches [`UnionOptions::max_nodes`]; it returns the finest results
+//! with `error_estimate = Σᵢ |ΔVᵢ| / V` (pieces frozen early keep their last change in the
+//! sum, so it bounds the total as the single-`n` rule did). Since the error at least halves
+//! with each doubling (second order), the result is within that estimate; the tests check it
+//! against exact lens formulas (three balls in a row: < 1e-9) and sampling.
+//!
+//! # Performance
+//! Rings of rays that no cell plane cuts are summed in closed form, and each ring only tests
+//! the planes that can cut one of its rays.
 
 use super::Sphere;
 use crate::error::{Error, Result};
@@ -75,6 +81,19 @@ struct Sums {
     m2: [[f64; 3]; 3],
 }
 
+impl Sums {
+    fn add(mut self, o: &Sums) -> Sums {
+        self.v += o.v;
+        for a in 0..3 {
+            self.m1[a] += o.m1[a];
+            for b in 0..3 {
+                self.m2[a][b] += o.m2[a][b];
+            }
+        }
+        self
+    }
+}
+
 /// Volume, centre of mass and inertia of the union of `spheres` (see the module docs).
 ///
 /// # Errors
@@ -93,16 +112,38 @@ pub fn union_properties(spheres: &[Sphere], opts: &UnionOptions) -> Result<Union
         }
     }
     let cells = cells(spheres);
+    // per-ball refinement: stop once Σᵢ |ΔVᵢ| ≤ tol·V (ΔVᵢ = the change of ball i's piece
+    // at its last doubling); until then the balls with the smallest changes are frozen while
+    // their sum stays within half the budget, and only the others are refined
     let mut n = opts.start_nodes.max(4);
-    let mut prev = integrate(spheres, &cells, n);
+    let mut sums: Vec<Sums> = integrate(spheres, &cells, n, &vec![true; spheres.len()]);
+    let mut open = vec![true; spheres.len()];
+    let mut diff = vec![0.0f64; spheres.len()];
     loop {
         let n2 = 2 * n;
-        let cur = integrate(spheres, &cells, n2);
-        let err = ((cur.v - prev.v) / cur.v).abs();
-        if err <= opts.rel_tol || n2 >= opts.max_nodes {
-            return Ok(finish(cur, err));
+        let cur = integrate(spheres, &cells, n2, &open);
+        for i in 0..spheres.len() {
+            if open[i] {
+                diff[i] = (cur[i].v - sums[i].v).abs();
+                sums[i] = cur[i];
+            }
         }
-        prev = cur;
+        let vol: f64 = sums.iter().map(|s| s.v).sum();
+        let budget = opts.rel_tol * vol;
+        if diff.iter().sum::<f64>() <= budget || n2 >= opts.max_nodes {
+            let total = sums.iter().fold(Sums::default(), |a, b| a.add(b));
+            return Ok(finish(total, diff.iter().sum::<f64>() / total.v));
+        }
+        let mut frozen: f64 = (0..spheres.len()).filter(|&i| !open[i]).map(|i| diff[i]).sum();
+        let mut by_change: Vec<usize> = (0..spheres.len()).filter(|&i| open[i]).collect();
+        by_change.sort_by(|&a, &b| diff[a].partial_cmp(&diff[b]).unwrap_or(std::cmp::Ordering::Equal).then(a.cmp(&b)));
+        for i in by_change {
+            if frozen + diff[i] > 0.5 * budget {
+                break;
+            }
+            frozen += diff[i];
+            open[i] = false;
+        }
         n = n2;
     }
 }
@@ -146,15 +187,21 @@ fn cells(spheres: &[Sphere]) -> Vec<Option<Vec<Plane>>> {
     out
 }
 
-/// Integrates the union with `n` polar nodes per sub-interval layout.
-fn integrate(spheres: &[Sphere], cells: &[Option<Vec<Plane>>], n: usize) -> Sums {
+/// Integrates every `open` ball's piece `Bᵢ ∩ Cellᵢ` with `n` polar nodes per sub-interval
+/// (about the origin; closed or non-owning balls give zero sums).
+fn integrate(spheres: &[Sphere], cells: &[Option<Vec<Plane>>], n: usize, open: &[bool]) -> Vec<Sums> {
     let (gx, gw) = gauss_legendre(n);
     let nlon = 2 * n;
     let dlon = 2.0 * PI / nlon as f64;
     let (sl, cl): (Vec<f64>, Vec<f64>) = (0..nlon).map(|k| ((k as f64 + 0.5) * dlon).sin_cos()).unzip();
-    let mut total = Sums::default();
-    for (s, cell) in spheres.iter().zip(cells) {
+    let az = AzimuthSums::new(&sl, &cl);
+    let mut out = vec![Sums::default(); spheres.len()];
+    let mut ring: Vec<&Plane> = Vec::new();
+    for (i, (s, cell)) in spheres.iter().zip(cells).enumerate() {
         let Some(planes) = cell else { continue };
+        if !open[i] {
+            continue;
+        }
         // polar axis: towards the neighbour with the deepest plane (smallest a / r)
         let axis = planes
             .iter()
@@ -162,6 +209,8 @@ fn integrate(spheres: &[Sphere], cells: &[Option<Vec<Plane>>], n: usize) -> Sums
             .map(|p| p.e)
             .unwrap_or([0.0, 0.0, 1.0]);
         let (ex, ey) = perp_basis(axis);
+        // each plane's direction in the ball's polar frame: along the axis, and across it
+        let tilt: Vec<(f64, f64)> = planes.iter().map(|p| (dot(p.e, axis), dot(p.e, ex).hypot(dot(p.e, ey)))).collect();
         // split points in cos(polar) where planes parallel to the axis meet the sphere
         let mut cuts = vec![-1.0, 1.0];
         for p in planes {
@@ -186,6 +235,26 @@ fn integrate(spheres: &[Sphere], cells: &[Option<Vec<Plane>>], n: usize) -> Sums
                 let z = mid + half * x;
                 let rho = (1.0 - z * z).max(0.0).sqrt();
                 let wz = w * half * dlon;
+                // the planes that cut some ray of this ring: a plane with a ≥ 0 cuts the ray
+                // u only where u·e > a/r, and max over the ring of u·e is z·e_z + ρ·|e_⊥|
+                ring.clear();
+                ring.extend(planes.iter().zip(&tilt).filter(|(p, &(ez, exy))| p.a < 0.0 || z * ez + rho * exy > p.a / s.r - 1e-12).map(|(p, _)| p));
+                if ring.is_empty() {
+                    // every ray of the ring runs from 0 to r: the azimuth sums in closed form,
+                    // Σ u = N z ê + ρ Σ w_k and Σ u uᵀ = N z² ê êᵀ + z ρ (ê Σw_kᵀ + Σw_k êᵀ) + ρ² Σ w_k w_kᵀ
+                    let w1 = [0, 1, 2].map(|a| az.c * ex[a] + az.s * ey[a]);
+                    let (r3, r4, r5) = (s.r.powi(3), s.r.powi(4), s.r.powi(5));
+                    v += nlon as f64 * r3 / 3.0 * wz;
+                    for a in 0..3 {
+                        m1[a] += r4 / 4.0 * wz * (nlon as f64 * z * axis[a] + rho * w1[a]);
+                        for b in a..3 {
+                            let ww = az.cc * ex[a] * ex[b] + az.ss * ey[a] * ey[b] + az.cs * (ex[a] * ey[b] + ey[a] * ex[b]);
+                            let uu = nlon as f64 * z * z * axis[a] * axis[b] + z * rho * (axis[a] * w1[b] + w1[a] * axis[b]) + rho * rho * ww;
+                            m2[a][b] += r5 / 5.0 * wz * uu;
+                        }
+                    }
+                    continue;
+                }
                 for k in 0..nlon {
                     let (sk, ck) = (sl[k], cl[k]);
                     let u = [
@@ -194,7 +263,7 @@ fn integrate(spheres: &[Sphere], cells: &[Option<Vec<Plane>>], n: usize) -> Sums
                         z * axis[2] + rho * (ck * ex[2] + sk * ey[2]),
                     ];
                     let (mut t0, mut t1) = (0.0f64, s.r);
-                    for p in planes {
+                    for p in &ring {
                         let c = dot(u, p.e);
                         if c > 0.0 {
                             t1 = t1.min(p.a / c);
@@ -231,15 +300,39 @@ fn integrate(spheres: &[Sphere], cells: &[Option<Vec<Plane>>], n: usize) -> Sums
         }
         // shift from the ball's centre to the origin: x = c + t u
         let c = s.c;
-        total.v += v;
+        let o = &mut out[i];
+        o.v = v;
         for a in 0..3 {
-            total.m1[a] += c[a] * v + m1[a];
+            o.m1[a] = c[a] * v + m1[a];
             for b in 0..3 {
-                total.m2[a][b] += c[a] * c[b] * v + c[a] * m1[b] + m1[a] * c[b] + m2[a][b];
+                o.m2[a][b] = c[a] * c[b] * v + c[a] * m1[b] + m1[a] * c[b] + m2[a][b];
             }
         }
     }
-    total
+    out
+}
+
+/// Sums over the azimuth nodes of cos, sin and their products (for rings no plane cuts).
+struct AzimuthSums {
+    c: f64,
+    s: f64,
+    cc: f64,
+    ss: f64,
+    cs: f64,
+}
+
+impl AzimuthSums {
+    fn new(sl: &[f64], cl: &[f64]) -> Self {
+        let mut a = AzimuthSums { c: 0.0, s: 0.0, cc: 0.0, ss: 0.0, cs: 0.0 };
+        for (s, c) in sl.iter().zip(cl) {
+            a.c += c;
+            a.s += s;
+            a.cc += c * c;
+            a.ss += s * s;
+            a.cs += c * s;
+        }
+        a
+    }
 }
 
 fn finish(s: Sums, err: f64) -> UnionProperties {
