@@ -1,5 +1,6 @@
 //! Greedy clump generation on a voxelised grain (see the [module docs](super)).
 
+use super::cover::Coverage;
 use super::edt::squared_edt;
 use super::quality::{assess, Quality};
 use super::solid::{check_closed, surface_samples, voxelize, LocalSurface, SurfaceDistance, VoxelGrid};
@@ -333,7 +334,7 @@ impl<'a> Greedy<'a> {
             for j in lo[1]..=hi[1].min(ny - 1) {
                 for kk in lo[2]..=hi[2].min(nz - 1) {
                     let id = (i * ny + j) * nz + kk;
-                    let d = norm(sub(grid.center(id), c));
+                    let d = norm(sub(grid.center_ijk([i, j, kk]), c));
                     if d <= r0 || d > rmax {
                         continue;
                     }
@@ -363,8 +364,7 @@ impl<'a> Greedy<'a> {
             _ => self.opts.max_spheres,
         };
         let rmin = fixed.unwrap_or(self.opts.min_radius);
-                let mut rejected = vec![false; grid.inside.len()];
-        let mut n_cov = 0usize;
+        let mut rejected = vec![false; grid.inside.len()];
         // outside voxels already inside some sphere (each counted once as a loss)
         let mut out_cov = vec![false; grid.inside.len()];
         let mut dev: Vec<f64> = vec![f64::INFINITY; self.samples.len()];
@@ -372,7 +372,7 @@ impl<'a> Greedy<'a> {
         let mut best = f64::INFINITY;
         let mut met = false;
         let mut next_check = 1usize;
-        let mut uncovered: Vec<bool> = grid.inside.clone();
+        let mut cov = Coverage::new(grid);
         // lazy greedy (coverage): max-heap of gain upper bounds over the candidate centres;
         // gains only shrink as coverage grows (submodular), so a re-evaluated top that still
         // beats the next bound is the true best
@@ -381,19 +381,19 @@ impl<'a> Greedy<'a> {
             for &c in &self.candidates {
                 let r = fixed.unwrap_or(self.depth[c] + 0.5 * h);
                 if self.depth[c] + 0.9 * h >= rmin {
-                    heap.push((count_ball(grid, &uncovered, c, r), std::cmp::Reverse(c)));
+                    heap.push((cov.count_ball(grid, c, r), std::cmp::Reverse(c)));
                 }
             }
         }
         while spheres.len() < cap {
-            if n_cov >= self.n_inside {
+            if cov.n_covered >= self.n_inside {
                 break;
             }
             let pick = match self.opts.method {
                 Method::Edt => {
-                    let not_u: Vec<bool> = uncovered.iter().map(|&u| !u).collect();
+                    let not_u: Vec<bool> = cov.uncovered.iter().map(|&u| !u).collect();
                     let eu = squared_edt(&not_u, grid.dims);
-                    let ok = |i: usize| uncovered[i] && !rejected[i] && self.depth[i] + 0.9 * h >= rmin;
+                    let ok = |i: usize| cov.uncovered[i] && !rejected[i] && self.depth[i] + 0.9 * h >= rmin;
                     (0..eu.len())
                         .filter(|&i| ok(i))
                         .max_by(|&a, &b| eu[a].partial_cmp(&eu[b]).unwrap_or(std::cmp::Ordering::Equal).then(b.cmp(&a)))
@@ -405,7 +405,7 @@ impl<'a> Greedy<'a> {
                             continue;
                         }
                         let r = fixed.unwrap_or(self.depth[c] + 0.5 * h);
-                        let g = count_ball(grid, &uncovered, c, r);
+                        let g = cov.count_ball(grid, c, r);
                         if g == 0 {
                             continue;
                         }
@@ -417,8 +417,8 @@ impl<'a> Greedy<'a> {
                     }
                     if found.is_none() {
                         // candidates exhausted: fall back to the deepest uncovered voxel
-                        found = (0..uncovered.len())
-                            .filter(|&i| uncovered[i] && !rejected[i] && self.depth[i] + 0.9 * h >= rmin)
+                        found = (0..cov.uncovered.len())
+                            .filter(|&i| cov.uncovered[i] && !rejected[i] && self.depth[i] + 0.9 * h >= rmin)
                             .max_by(|&a, &b| self.depth[a].partial_cmp(&self.depth[b]).unwrap_or(std::cmp::Ordering::Equal).then(b.cmp(&a)));
                     }
                     found
@@ -436,7 +436,7 @@ impl<'a> Greedy<'a> {
                     rejected[ci] = true;
                     continue;
                 }
-                None if self.opts.method == Method::Coverage => self.grow(c, exact, &uncovered, &out_cov),
+                None if self.opts.method == Method::Coverage => self.grow(c, exact, &cov.uncovered, &out_cov),
                 None => exact,
             };
             let s = Sphere { c, r };
@@ -448,29 +448,24 @@ impl<'a> Greedy<'a> {
                 for j in lo[1]..=hi[1].min(ny - 1) {
                     for kk in lo[2]..=hi[2].min(nz - 1) {
                         let id = (i * ny + j) * nz + kk;
-                        if norm(sub(grid.center(id), c)) <= r {
-                            if uncovered[id] {
-                                uncovered[id] = false;
-                                n_cov += 1;
-                            } else if !grid.inside[id] {
-                                out_cov[id] = true;
-                            }
+                        if norm(sub(grid.center_ijk([i, j, kk]), c)) <= r && !cov.cover(id) && !grid.inside[id] {
+                            out_cov[id] = true;
                         }
                     }
                 }
             }
-            if uncovered[ci] {
-                uncovered[ci] = false;
-                n_cov += 1;
-            }
-            for (d, p) in dev.iter_mut().zip(self.samples) {
-                *d = d.min((norm(sub(*p, c)) - r).max(0.0));
+            cov.cover(ci);
+            cov.refresh();
+            if matches!(self.opts.target, Target::MaxSurfaceError(_)) {
+                for (d, p) in dev.iter_mut().zip(self.samples) {
+                    *d = d.min((norm(sub(*p, c)) - r).max(0.0));
+                }
             }
             // stop rules
             match self.opts.target {
                 Target::Spheres(_) => {}
                 Target::MaxVolumeError(e) => {
-                    let proxy = 1.0 - n_cov as f64 / self.n_inside as f64;
+                    let proxy = 1.0 - cov.n_covered as f64 / self.n_inside as f64;
                     // the voxel proxy ignores protrusion: check the union volume (coarse rule,
                     // 1e-3, then the accurate one) after every sphere once the proxy is near
                     // the target, so that a clump that starts to overshoot is caught in passing
@@ -512,41 +507,8 @@ impl<'a> Greedy<'a> {
                 }
             }
         }
-        Ok(Pass { spheres, uncovered_fraction: 1.0 - n_cov as f64 / self.n_inside as f64, met, best })
+        Ok(Pass { spheres, uncovered_fraction: 1.0 - cov.n_covered as f64 / self.n_inside as f64, met, best })
     }
-}
-
-/// Number of `mask` voxels whose centre lies in the ball of radius `r` about voxel `ci`.
-fn count_ball(grid: &VoxelGrid, mask: &[bool], ci: usize, r: f64) -> usize {
-    let [nx, ny, nz] = grid.dims;
-    let k0 = ci % nz;
-    let j0 = (ci / nz) % ny;
-    let i0 = ci / (ny * nz);
-    let rv = r / grid.h;
-    let m = rv.floor() as i64;
-    let r2 = rv * rv;
-    let mut n = 0;
-    for di in -m..=m {
-        let i = i0 as i64 + di;
-        if i < 0 || i >= nx as i64 {
-            continue;
-        }
-        let rem = r2 - (di * di) as f64;
-        let mj = rem.max(0.0).sqrt().floor() as i64;
-        for dj in -mj..=mj {
-            let j = j0 as i64 + dj;
-            if j < 0 || j >= ny as i64 {
-                continue;
-            }
-            let rem2 = rem - (dj * dj) as f64;
-            let mk = rem2.max(0.0).sqrt().floor() as i64;
-            let kl = (k0 as i64 - mk).max(0) as usize;
-            let kh = ((k0 as i64 + mk) as usize).min(nz - 1);
-            let base = (i as usize * ny + j as usize) * nz;
-            n += mask[base + kl..=base + kh].iter().filter(|&&b| b).count();
-        }
-    }
-    n
 }
 
 #[cfg(test)]

@@ -25,6 +25,7 @@
 //!
 //! Units are those of the mesh; densities are 1 (multiply volume and inertia by ρ).
 
+pub mod cover;
 pub mod edt;
 pub mod generate;
 pub mod quality;

@@ -60,11 +60,14 @@ pub fn distance_to_union(p: [f64; 3], spheres: &[Sphere]) -> f64 {
         spheres.iter().enumerate().all(|(k, s)| k == skip.0 || k == skip.1 || norm(sub(q, s.c)) >= s.r - tol)
     };
     let mut best = f64::INFINITY;
+    // gap[i] = distance from p to sphere i's surface: a lower bound of the distance to any
+    // point of it, so pairs whose larger gap is not below the best are skipped
+    let gap: Vec<f64> = spheres.iter().map(|s| (s.r - norm(sub(p, s.c))).abs()).collect();
     for (i, s) in spheres.iter().enumerate() {
         let d = sub(p, s.c);
         let l = norm(d);
         let u = if l > 0.0 { [d[0] / l, d[1] / l, d[2] / l] } else { [0.0, 0.0, 1.0] };
-        let dist = (s.r - l).abs();
+        let dist = gap[i];
         if dist < best {
             let q = [s.c[0] + s.r * u[0], s.c[1] + s.r * u[1], s.c[2] + s.r * u[2]];
             if exposed(q, (i, i)) {
@@ -73,7 +76,13 @@ pub fn distance_to_union(p: [f64; 3], spheres: &[Sphere]) -> f64 {
         }
     }
     for i in 0..spheres.len() {
+        if gap[i] >= best {
+            continue;
+        }
         for j in i + 1..spheres.len() {
+            if gap[i].max(gap[j]) >= best {
+                continue;
+            }
             let (a, b) = (spheres[i], spheres[j]);
             let e = sub(b.c, a.c);
             let dd = norm(e);

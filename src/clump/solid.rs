@@ -336,7 +336,11 @@ impl VoxelGrid {
         let [_, ny, nz] = self.dims;
         let k = idx % nz;
         let j = (idx / nz) % ny;
-        let i = idx / (ny * nz);
+        self.center_ijk([idx / (ny * nz), j, k])
+    }
+
+    /// Centre of voxel `(i, j, k)`.
+    pub fn center_ijk(&self, [i, j, k]: [usize; 3]) -> [f64; 3] {
         [self.origin[0] + i as f64 * self.h, self.origin[1] + j as f64 * self.h, self.origin[2] + k as f64 * self.h]
     }
 }

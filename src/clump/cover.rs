@@ -1,0 +1,117 @@
+//! The not-yet-covered inside voxels of a greedy pass, with prefix counts per voxel column
+//! (along z) so that the uncovered voxels of a ball are counted in O(columns), not O(voxels).
+
+use super::solid::VoxelGrid;
+
+/// Uncovered inside voxels (flat index `(i·ny + j)·nz + k`, as [`VoxelGrid`]).
+pub struct Coverage {
+    dims: [usize; 3],
+    /// `true` for an inside voxel that no sphere covers yet.
+    pub uncovered: Vec<bool>,
+    /// Per column `(i, j)`: `prefix[col·(nz+1) + k]` = uncovered voxels with index `< k`.
+    prefix: Vec<u32>,
+    /// Columns changed since the last [`Coverage::refresh`].
+    dirty: Vec<usize>,
+    /// Number of inside voxels covered so far.
+    pub n_covered: usize,
+}
+
+impl Coverage {
+    /// Nothing covered: every inside voxel of `grid` is uncovered.
+    pub fn new(grid: &VoxelGrid) -> Self {
+        let [nx, ny, nz] = grid.dims;
+        let mut c = Coverage { dims: grid.dims, uncovered: grid.inside.clone(), prefix: vec![0; nx * ny * (nz + 1)], dirty: (0..nx * ny).collect(), n_covered: 0 };
+        c.refresh();
+        c
+    }
+
+    /// Marks voxel `id` covered; `true` when it was an uncovered inside voxel.
+    pub fn cover(&mut self, id: usize) -> bool {
+        if !self.uncovered[id] {
+            return false;
+        }
+        self.uncovered[id] = false;
+        self.n_covered += 1;
+        let col = id / self.dims[2];
+        if self.dirty.last() != Some(&col) {
+            self.dirty.push(col);
+        }
+        true
+    }
+
+    /// Brings the column counts up to date after [`Coverage::cover`] calls.
+    pub fn refresh(&mut self) {
+        let nz = self.dims[2];
+        for &col in &self.dirty {
+            let p = &mut self.prefix[col * (nz + 1)..(col + 1) * (nz + 1)];
+            let u = &self.uncovered[col * nz..(col + 1) * nz];
+            for k in 0..nz {
+                p[k + 1] = p[k] + u[k] as u32;
+            }
+        }
+        self.dirty.clear();
+    }
+
+    /// Number of uncovered voxels whose centre lies in the ball of radius `r` (length units
+    /// of `grid`) about the centre of voxel `ci` (counts as of the last refresh).
+    pub fn count_ball(&self, grid: &VoxelGrid, ci: usize, r: f64) -> usize {
+        let [nx, ny, nz] = self.dims;
+        let k0 = ci % nz;
+        let j0 = (ci / nz) % ny;
+        let i0 = ci / (ny * nz);
+        let rv = r / grid.h;
+        let m = rv.floor() as i64;
+        let r2 = rv * rv;
+        let mut n = 0;
+        for di in -m..=m {
+            let i = i0 as i64 + di;
+            if i < 0 || i >= nx as i64 {
+                continue;
+            }
+            let rem = r2 - (di * di) as f64;
+            let mj = rem.max(0.0).sqrt().floor() as i64;
+            for dj in -mj..=mj {
+                let j = j0 as i64 + dj;
+                if j < 0 || j >= ny as i64 {
+                    continue;
+                }
+                let rem2 = rem - (dj * dj) as f64;
+                let mk = rem2.max(0.0).sqrt().floor() as i64;
+                let kl = (k0 as i64 - mk).max(0) as usize;
+                let kh = ((k0 as i64 + mk) as usize).min(nz - 1);
+                let p = &self.prefix[(i as usize * ny + j as usize) * (nz + 1)..];
+                n += (p[kh + 1] - p[kl]) as usize;
+            }
+        }
+        n
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ball_counts_follow_coverage() {
+        let dims = [9, 8, 7];
+        let inside: Vec<bool> = (0..9 * 8 * 7).map(|i| (i * 31 + 7) % 5 != 0).collect();
+        let grid = VoxelGrid { origin: [0.0; 3], h: 0.5, dims, inside: inside.clone() };
+        let mut c = Coverage::new(&grid);
+        let brute = |u: &[bool], ci: usize, r: f64| {
+            let p = grid.center(ci);
+            (0..u.len()).filter(|&i| u[i] && super::super::union::norm(super::super::union::sub(grid.center(i), p)) <= r * (1.0 + 1e-12)).count()
+        };
+        let ci = (4 * 8 + 3) * 7 + 3;
+        assert_eq!(c.count_ball(&grid, ci, 1.3), brute(&inside, ci, 1.3));
+        for id in (0..inside.len()).step_by(3) {
+            c.cover(id);
+        }
+        c.refresh();
+        for r in [0.4, 1.0, 1.3, 2.2] {
+            for ci in [ci, 0, inside.len() - 1] {
+                assert_eq!(c.count_ball(&grid, ci, r), brute(&c.uncovered, ci, r), "r {r} voxel {ci}");
+            }
+        }
+        assert_eq!(c.n_covered, (0..inside.len()).step_by(3).filter(|&i| inside[i]).count());
+    }
+}
