@@ -156,8 +156,8 @@ impl<'a> SurfaceDistance<'a> {
         SurfaceDistance { mesh, lo, h, dims, start: counts, items }
     }
 
-    /// Calls `f(distance, corners)` for every triangle within `radius` of `p`, once each,
-    /// in triangle order.
+    /// Calls `f(distance, corners)` for every triangle within `radius` of `p`, once each, in
+    /// bucket order (deterministic).
     pub fn for_each_within(&self, p: [f64; 3], radius: f64, mut f: impl FnMut(f64, [[f64; 3]; 3])) {
         let h = self.h;
         let cell_of = |x: f64, k: usize| (((x - self.lo[k]) / h).floor().max(0.0) as usize).min(self.dims[k] - 1);
@@ -169,6 +169,7 @@ impl<'a> SurfaceDistance<'a> {
             g * g
         };
         let r2 = radius * radius;
+        let mut seen = vec![false; self.mesh.triangles.len()];
         let mut ids = Vec::new();
         for i in lo[0]..=hi[0] {
             for j in lo[1]..=hi[1] {
@@ -178,12 +179,14 @@ impl<'a> SurfaceDistance<'a> {
                         continue;
                     }
                     let cell = (i * self.dims[1] + j) * self.dims[2] + k;
-                    ids.extend_from_slice(&self.items[self.start[cell] as usize..self.start[cell + 1] as usize]);
+                    for &t in &self.items[self.start[cell] as usize..self.start[cell + 1] as usize] {
+                        if !std::mem::replace(&mut seen[t as usize], true) {
+                            ids.push(t);
+                        }
+                    }
                 }
             }
         }
-        ids.sort_unstable();
-        ids.dedup();
         for t in ids {
             let c = self.mesh.corners(t as usize);
             let d = norm(sub(p, closest_point_on_triangle(p, c[0], c[1], c[2])));
@@ -465,6 +468,22 @@ mod tests {
                 })
                 .fold(f64::INFINITY, f64::min);
             assert!((d - brute).abs() < 1e-15, "{d} vs {brute}");
+        }
+    }
+
+    #[test]
+    fn local_surface_is_exact_in_its_region() {
+        let mut m = geodesic_sphere(12);
+        m.transform(&[[1.0, 0.0, 0.0], [0.0, 0.6, 0.0], [0.0, 0.0, 0.3]], [0.0; 3]);
+        let sd = SurfaceDistance::new(&m);
+        let c = [0.2, -0.1, 0.05];
+        let (local, d0) = LocalSurface::new(&sd, c, 0.1);
+        assert_eq!(d0, sd.distance(c));
+        assert!(local.tris.len() < m.triangles.len() / 2, "{} of {}", local.tris.len(), m.triangles.len());
+        for k in 0..50 {
+            let t = k as f64;
+            let q = [c[0] + 0.057 * (1.7 * t).sin(), c[1] + 0.057 * (2.3 * t).cos(), c[2] + 0.057 * (0.9 * t).sin()];
+            assert_eq!(local.distance(q), sd.distance(q), "{q:?}");
         }
     }
 

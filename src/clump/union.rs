@@ -191,10 +191,14 @@ fn cells(spheres: &[Sphere]) -> Vec<Option<Vec<Plane>>> {
 /// (about the origin; closed or non-owning balls give zero sums).
 fn integrate(spheres: &[Sphere], cells: &[Option<Vec<Plane>>], n: usize, open: &[bool]) -> Vec<Sums> {
     let (gx, gw) = gauss_legendre(n);
-    let nlon = 2 * n;
-    let dlon = 2.0 * PI / nlon as f64;
-    let (sl, cl): (Vec<f64>, Vec<f64>) = (0..nlon).map(|k| ((k as f64 + 0.5) * dlon).sin_cos()).unzip();
-    let az = AzimuthSums::new(&sl, &cl);
+    // azimuth rules of 2n, 3n/2, n, n/2, n/4 nodes (at least 8): a ring of radius ρ takes the
+    // smallest with at least 2n·ρ nodes, so that the spacing along it stays ≤ 2π/(2n)
+    let rules: Vec<AzimuthRule> = [4, 3, 2, 1]
+        .iter()
+        .map(|q| (q * n / 2).max(8))
+        .chain([(n / 4).max(8)])
+        .map(AzimuthRule::new)
+        .collect();
     let mut out = vec![Sums::default(); spheres.len()];
     let mut ring: Vec<&Plane> = Vec::new();
     for (i, (s, cell)) in spheres.iter().zip(cells).enumerate() {
@@ -234,7 +238,9 @@ fn integrate(spheres: &[Sphere], cells: &[Option<Vec<Plane>>], n: usize, open: &
             for (x, w) in gx.iter().zip(&gw) {
                 let z = mid + half * x;
                 let rho = (1.0 - z * z).max(0.0).sqrt();
-                let wz = w * half * dlon;
+                let az = rules.iter().rev().find(|a| a.nodes as f64 >= 2.0 * n as f64 * rho).unwrap_or(&rules[0]);
+                let (nlon, sl, cl) = (az.nodes, &az.sin, &az.cos);
+                let wz = w * half * 2.0 * PI / nlon as f64;
                 // the planes that cut some ray of this ring: a plane with a ≥ 0 cuts the ray
                 // u only where u·e > a/r, and max over the ring of u·e is z·e_z + ρ·|e_⊥|
                 ring.clear();
@@ -312,8 +318,12 @@ fn integrate(spheres: &[Sphere], cells: &[Option<Vec<Plane>>], n: usize, open: &
     out
 }
 
-/// Sums over the azimuth nodes of cos, sin and their products (for rings no plane cuts).
-struct AzimuthSums {
+/// A uniform azimuth rule (nodes at `(k + ½)·2π/N`) and its sums of cos, sin and their
+/// products (for the closed form of rings no plane cuts).
+struct AzimuthRule {
+    nodes: usize,
+    sin: Vec<f64>,
+    cos: Vec<f64>,
     c: f64,
     s: f64,
     cc: f64,
@@ -321,10 +331,12 @@ struct AzimuthSums {
     cs: f64,
 }
 
-impl AzimuthSums {
-    fn new(sl: &[f64], cl: &[f64]) -> Self {
-        let mut a = AzimuthSums { c: 0.0, s: 0.0, cc: 0.0, ss: 0.0, cs: 0.0 };
-        for (s, c) in sl.iter().zip(cl) {
+impl AzimuthRule {
+    fn new(nodes: usize) -> Self {
+        let d = 2.0 * PI / nodes as f64;
+        let (sin, cos): (Vec<f64>, Vec<f64>) = (0..nodes).map(|k| ((k as f64 + 0.5) * d).sin_cos()).unzip();
+        let mut a = AzimuthRule { nodes, sin, cos, c: 0.0, s: 0.0, cc: 0.0, ss: 0.0, cs: 0.0 };
+        for (s, c) in a.sin.iter().zip(&a.cos) {
             a.c += c;
             a.s += s;
             a.cc += c * c;
@@ -409,6 +421,27 @@ mod tests {
         let big = ball([0.0; 3], 1.0);
         let p = union_properties(&[big, ball([0.2, 0.1, 0.0], 0.3), big], &UnionOptions::default()).unwrap();
         assert!((p.volume / (4.0 / 3.0 * PI) - 1.0).abs() < 1e-12, "{}", p.volume);
+    }
+
+    #[test]
+    fn overlapping_clump_is_within_its_error_estimate() {
+        // 20 deterministic, heavily overlapping balls (each meets several others at oblique
+        // angles), against the same rule refined far beyond the default tolerance
+        let s: Vec<Sphere> = (0..20)
+            .map(|i| {
+                let t = i as f64;
+                ball([(1.3 * t).sin() * 1.2, (0.7 * t).cos() * 0.8, 0.11 * t - 1.0], 0.45 + 0.2 * (2.1 * t).sin().abs())
+            })
+            .collect();
+        let p = union_properties(&s, &UnionOptions::default()).unwrap();
+        let r = union_properties(&s, &UnionOptions { rel_tol: 1e-9, start_nodes: 96, max_nodes: 1536 }).unwrap();
+        let err = (p.volume / r.volume - 1.0).abs();
+        assert!(p.error_estimate <= 1e-4, "{}", p.error_estimate);
+        assert!(err <= p.error_estimate.max(1e-12) && err < 1e-4, "error {err} vs estimate {}", p.error_estimate);
+        let (ip, ir) = (super::super::quality::principal_moments(&p.inertia), super::super::quality::principal_moments(&r.inertia));
+        for k in 0..3 {
+            assert!((ip[k] / ir[k] - 1.0).abs() < 1e-4, "moment {k}: {} vs {}", ip[k], ir[k]);
+        }
     }
 
     #[test]
