@@ -54,6 +54,11 @@ pub fn squared_edt(feature: &[bool], dims: [usize; 3]) -> Vec<f64> {
 /// 1-D squared distance transform of the sampled function `f` (∞ = no feature).
 fn dt1(f: &[f64], out: &mut [f64], v: &mut [usize], z: &mut [f64]) {
     let n = f.len();
+    // a line of features only (grid padding, the solid outside the grain) is its own transform
+    if f.iter().all(|&x| x == 0.0) {
+        out.iter_mut().for_each(|o| *o = 0.0);
+        return;
+    }
     let mut k: isize = -1;
     for q in 0..n {
         if !f[q].is_finite() {
