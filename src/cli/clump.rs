@@ -6,6 +6,7 @@ use crate::error::Result;
 use crate::sh::Coeffs;
 use crate::Mesh;
 use clap::{Args, ValueEnum};
+use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
 /// Centre selection rule (see `shgrain::clump`).
@@ -148,11 +149,12 @@ fn load_inputs(inputs: &[PathBuf], resolution: usize) -> (Vec<Grain>, Vec<(Strin
     if !coeff.is_empty() {
         match crate::io::coeffs::read_coeff_inputs(&coeff) {
             Ok(t) => {
-                for i in 0..t.len() {
-                    let c = t.coeffs(i);
+                // reconstructed in parallel, kept in table order
+                let meshes: Vec<_> = (0..t.len()).into_par_iter().map(|i| crate::reconstruct::reconstruct(&t.coeffs(i), resolution)).collect();
+                for (i, m) in meshes.into_iter().enumerate() {
                     let name = grain_name(&t.names[i]);
-                    match crate::reconstruct::reconstruct(&c, resolution) {
-                        Ok(mesh) => grains.push(Grain { name, mesh, coeffs: Some(c) }),
+                    match m {
+                        Ok(mesh) => grains.push(Grain { name, mesh, coeffs: Some(t.coeffs(i)) }),
                         Err(e) => failed.push((name, e.to_string())),
                     }
                 }
