@@ -17,6 +17,7 @@
 
 pub mod curvature_mesh;
 pub mod curvature_sh;
+pub mod distance;
 pub mod ellipsoid;
 pub mod hull;
 pub mod inscribed;
@@ -176,11 +177,12 @@ fn sh_inscribed(c: &Coeffs, fine: &sh_integrals::ShSurface, hint: [f64; 3]) -> R
     let nlat = (l + 2).max(8);
     let coarse = sh_integrals::ShSurface::new(c, sh_integrals::ShQuadrature { lmax: l, nlat, nlon: 2 * nlat - 1 })?;
     let cm = coarse.grid_mesh();
-    let ins = inscribed::inscribed_sphere_tol(&cm, hint, 1e-6)?;
     let sd = inscribed::SignedDistance::new(&cm)?;
+    let ins = inscribed::inscribed_sphere_in(&sd, hint, 1e-6)?;
+    let near = inscribed::NearDistance::new(&sd);
     let pe = std::cell::RefCell::new(PointEval::new(l));
     let dist = |p: [f64; 3]| {
-        let (d, t) = sd.query(p);
+        let (d, t) = near.query(p);
         let (th, ph) = (t[1].atan2(t[0]), (t[2] / (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt()).clamp(-1.0, 1.0).acos());
         d.signum() * sh_integrals::refine_distance(&mut pe.borrow_mut(), c, p, th, ph)
     };

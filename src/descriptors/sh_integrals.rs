@@ -180,11 +180,9 @@ pub fn refine_distance(pe: &mut PointEval, c: &Coeffs, p: [f64; 3], theta0: f64,
         ([d.r * u[0], d.r * u[1], d.r * u[2]], xt, xp)
     };
     let (mut t, mut f) = (theta0, phi0.clamp(1e-6, PI - 1e-6));
-    let d0 = pe.eval_d2(&c.values, t, f);
-    let (x0, _, _) = pos(&d0, t, f);
-    let mut best = dist(x0, p);
+    let mut d = pe.eval_d2(&c.values, t, f);
+    let mut best = dist(pos(&d, t, f).0, p);
     for _ in 0..20 {
-        let d = pe.eval_d2(&c.values, t, f);
         let (x, xt, xp) = pos(&d, t, f);
         let e = [x[0] - p[0], x[1] - p[1], x[2] - p[2]];
         let (a11, a12, a22) = (dot(xt, xt), dot(xt, xp), dot(xp, xp));
@@ -196,12 +194,13 @@ pub fn refine_distance(pe: &mut PointEval, c: &Coeffs, p: [f64; 3], theta0: f64,
         let dt = (a22 * b1 - a12 * b2) / det;
         let df = (a11 * b2 - a12 * b1) / det;
         let (nt, nf) = (t + dt, (f + df).clamp(1e-9, PI - 1e-9));
-        let (xn, _, _) = pos(&pe.eval_d2(&c.values, nt, nf), nt, nf);
-        let dn = dist(xn, p);
+        let dnew = pe.eval_d2(&c.values, nt, nf);
+        let dn = dist(pos(&dnew, nt, nf).0, p);
         if dn >= best {
             break;
         }
         best = dn;
+        d = dnew;
         t = nt;
         f = nf;
         if dt.abs() + df.abs() < 1e-14 {
