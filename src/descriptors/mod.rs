@@ -161,7 +161,8 @@ pub fn describe_sh(c: &Coeffs, opt: &ShOptions) -> Result<Descriptors> {
     let area = s.area();
     let gm = s.grid_mesh();
     let gmv = mass_properties(&gm).volume;
-    let hull = hull::convex_hull(&gm.positions)?;
+    let hc = sh_integrals::hull_candidates(&gm, s.grid.nlat, s.grid.nlon);
+    let hull = hull::convex_hull(&hc)?;
     let ins = sh_inscribed(c, &s, mp.centroid)?;
     let k2: Vec<f64> = s.curv.iter().map(|v| v.k2).collect();
     let ih: f64 = s.curv.iter().zip(&s.area_weight).map(|(v, a)| v.h * a).sum();

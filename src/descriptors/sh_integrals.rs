@@ -167,6 +167,50 @@ impl ShSurface {
     }
 }
 
+/// The grid-mesh points (same order as [`ShSurface::grid_mesh`]) that can be vertices of its
+/// convex hull: the poles, the first and last rows, and every node that is not strictly inside
+/// a tetrahedron `(o, a, b, c)` of the origin and three of its four grid neighbours. The origin
+/// is in the hull (on the segment between the poles), so a node strictly inside such a
+/// tetrahedron is a strict convex combination of hull points and not a vertex: the hull of the
+/// candidates is the hull of all nodes (exact; a node is kept unless its barycentric
+/// coordinates are all > 0 with `Σλ < 1 − 1e-12`, so rounding never drops a vertex).
+///
+/// # Performance
+/// O(n); on a bumpy grain it drops the concave half of the nodes.
+pub fn hull_candidates(mesh: &Mesh, nlat: usize, nlon: usize) -> Vec<[f64; 3]> {
+    let p = &mesh.positions;
+    let at = |j: usize, k: usize| p[1 + j * nlon + k % nlon];
+    let mut out = Vec::with_capacity(p.len());
+    out.push(p[0]);
+    out.push(p[p.len() - 1]);
+    for j in 0..nlat {
+        for k in 0..nlon {
+            let x = at(j, k);
+            if j == 0 || j + 1 == nlat {
+                out.push(x);
+                continue;
+            }
+            let (n, e, s, w) = (at(j - 1, k), at(j, k + 1), at(j + 1, k), at(j, k + nlon - 1));
+            if ![[n, e, s], [n, s, w], [e, s, w], [e, w, n]].iter().any(|t| in_origin_tetra(x, t)) {
+                out.push(x);
+            }
+        }
+    }
+    out
+}
+
+/// Whether `x = Σ λ_i t_i` with every `λ_i > 0` and `Σλ_i < 1 − 1e-12` (strictly inside the
+/// tetrahedron of the origin and `t`).
+fn in_origin_tetra(x: [f64; 3], t: &[[f64; 3]; 3]) -> bool {
+    let det = dot(t[0], cross(t[1], t[2]));
+    if !(det.abs() > 0.0) {
+        return false;
+    }
+    // Cramer's rule
+    let l = [dot(x, cross(t[1], t[2])) / det, dot(t[0], cross(x, t[2])) / det, dot(t[0], cross(t[1], x)) / det];
+    l.iter().all(|&v| v > 0.0) && l[0] + l[1] + l[2] < 1.0 - 1e-12
+}
+
 /// Distance from `p` to the SH surface, refined by Gauss–Newton on `|x(θ,φ) − p|²` from the
 /// start `(θ0, φ0)`; returns the distance to the best surface point found (an upper bound on
 /// the true distance, equal to it at convergence).
@@ -210,9 +254,7 @@ pub fn refine_distance(pe: &mut PointEval, c: &Coeffs, p: [f64; 3], theta0: f64,
     best
 }
 
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
+use crate::mesh::mass::{cross, dot};
 fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
@@ -235,6 +277,24 @@ mod tests {
         let m = s.grid_mesh();
         m.validate().unwrap();
         assert!(crate::mesh::mass::mass_properties(&m).volume > 0.0, "grid mesh must be outward");
+    }
+
+    #[test]
+    fn hull_of_the_candidates_is_the_hull_of_every_node() {
+        // a bumpy grain (concave dimples between bumps): the filter must drop nodes and keep the hull
+        let mut c = Coeffs::zeros(12, crate::sh::FrameKind::Input);
+        c.values[0] = (4.0 * PI).sqrt();
+        for (i, v) in c.values.iter_mut().enumerate().skip(1) {
+            let l = (i as f64).sqrt().floor();
+            *v = 0.08 / l * ((i as f64) * 2.399).sin();
+        }
+        let s = ShSurface::new(&c, ShQuadrature::for_lmax(12, 4.0).unwrap()).unwrap();
+        let m = s.grid_mesh();
+        let cand = hull_candidates(&m, s.grid.nlat, s.grid.nlon);
+        assert!(cand.len() < m.positions.len() * 9 / 10, "{} of {}", cand.len(), m.positions.len());
+        let (all, some) = (super::super::hull::convex_hull(&m.positions).unwrap(), super::super::hull::convex_hull(&cand).unwrap());
+        assert!((all.volume / some.volume - 1.0).abs() < 1e-14, "{} vs {}", all.volume, some.volume);
+        assert!((all.area / some.area - 1.0).abs() < 1e-13, "{} vs {}", all.area, some.area);
     }
 
     #[test]
