@@ -116,14 +116,16 @@ impl Default for ShOptions {
 /// # Errors
 /// [`Error::Mesh`] for an invalid, open or non-manifold mesh (an edge not shared by exactly
 /// two triangles of opposite orientation: the message names the edge), a zero or negative
-/// signed volume (inside-out: flip it); errors of the hull and inscribed sphere.
-/// Self-intersections are not detected.
+/// signed volume (inside-out: flip it), a self-intersecting surface (two faces that cross
+/// or touch away from their shared edges: the message names one pair, see
+/// [`crate::mesh::selfintersect`]); errors of the hull and inscribed sphere.
 ///
 /// # Performance
 /// O(#F log #F); about 0.1 s for a 78k-triangle stone (docs/desc.md).
 pub fn describe_mesh(mesh: &Mesh) -> Result<Descriptors> {
     mesh.validate()?;
     check_closed(mesh)?;
+    check_no_self_intersection(mesh)?;
     let mp = mass_properties(mesh);
     if !(mp.volume > 0.0) {
         return Err(Error::Mesh(if mp.volume < 0.0 {
@@ -234,6 +236,21 @@ fn finish(
         gauss_bonnet,
         corner_fraction: corner / total,
     })
+}
+
+/// Checks that no two faces of the mesh cross or touch away from their shared edges (volume,
+/// inertia and curvature of such a surface are not those of a solid).
+///
+/// # Errors
+/// [`Error::Mesh`] naming the first intersecting pair of faces (0-based indices).
+pub fn check_no_self_intersection(mesh: &Mesh) -> Result<()> {
+    match crate::mesh::selfintersect::self_intersections(mesh, 1).first() {
+        None => Ok(()),
+        Some(&(f, g)) => Err(Error::Mesh(format!(
+            "faces {f} {:?} and {g} {:?} intersect: the mesh is self-intersecting (repair it, e.g. remove the intersecting faces and fill the holes)",
+            mesh.triangles[f as usize], mesh.triangles[g as usize]
+        ))),
+    }
 }
 
 /// Checks that every edge is shared by exactly two triangles traversing it in opposite

@@ -8,6 +8,7 @@
 
 pub mod mass;
 pub mod overlap;
+pub mod selfintersect;
 pub mod topology;
 pub mod triage;
 pub mod weld;

@@ -408,6 +408,13 @@ fn bad_input_is_refused_with_a_reason() {
     let flat = Mesh::new(vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], vec![[0, 1, 2], [0, 2, 1]]).unwrap();
     let e = describe_mesh(&flat).unwrap_err().to_string();
     assert!(e.contains("no volume"), "{e}");
+    // self-intersecting: a vertex pushed through the far side (closed, outward, positive volume)
+    let mut si = geodesic_sphere(8);
+    let top = (0..si.positions.len()).max_by(|&a, &b| si.positions[a][2].total_cmp(&si.positions[b][2])).unwrap();
+    si.positions[top] = [0.01, 0.02, -1.5];
+    assert!(shgrain::mesh::mass::mass_properties(&si).volume > 0.0);
+    let e = describe_mesh(&si).unwrap_err().to_string();
+    assert!(e.contains("self-intersecting") && e.contains("faces "), "{e}");
     // SH form with r < 0 somewhere
     let mut c = Shape::Sphere { r: 1.0 }.coefficients(4, 2.0).unwrap();
     c.values[2] = 5.0;
@@ -460,6 +467,21 @@ fn fdot57_volume_area_and_gauss_bonnet_match_nist() {
     // (huge |K| on a few nodes: H-00001, L-00002) that even this grid under-resolves.
     eprintln!("fdot57: Gauss–Bonnet within 1e-2 of 1: {gb_near_one}/95; within 5e-2 of NIST: {gb_near_nist}/95");
     assert!(gb_near_one >= 93 && gb_near_nist >= 90, "{gb_near_one} {gb_near_nist}");
+}
+
+#[test]
+fn self_intersection_check_has_no_false_positives_on_stones_and_a_100k_face_sphere() {
+    use shgrain::mesh::selfintersect::self_intersections;
+    let big = geodesic_sphere(71);
+    assert!(big.triangles.len() > 100_000);
+    let t = std::time::Instant::now();
+    assert!(self_intersections(&big, 1).is_empty());
+    eprintln!("self-intersection check, {} faces: {:.3} s", big.triangles.len(), t.elapsed().as_secs_f64());
+    for (name, m) in &stone_shells() {
+        let t = std::time::Instant::now();
+        assert!(self_intersections(m, 1).is_empty(), "{name}: {:?}", self_intersections(m, 1));
+        eprintln!("{name}: {} faces clean in {:.3} s", m.triangles.len(), t.elapsed().as_secs_f64());
+    }
 }
 
 #[test]
