@@ -17,6 +17,7 @@
 
 pub mod curvature_mesh;
 pub mod curvature_sh;
+pub mod distance;
 pub mod ellipsoid;
 pub mod hull;
 pub mod inscribed;
@@ -115,14 +116,16 @@ impl Default for ShOptions {
 /// # Errors
 /// [`Error::Mesh`] for an invalid, open or non-manifold mesh (an edge not shared by exactly
 /// two triangles of opposite orientation: the message names the edge), a zero or negative
-/// signed volume (inside-out: flip it); errors of the hull and inscribed sphere.
-/// Self-intersections are not detected.
+/// signed volume (inside-out: flip it), a self-intersecting surface (two faces that cross
+/// or touch away from their shared edges: the message names one pair, see
+/// [`crate::mesh::selfintersect`]); errors of the hull and inscribed sphere.
 ///
 /// # Performance
 /// O(#F log #F); about 0.1 s for a 78k-triangle stone (docs/desc.md).
 pub fn describe_mesh(mesh: &Mesh) -> Result<Descriptors> {
     mesh.validate()?;
     check_closed(mesh)?;
+    check_no_self_intersection(mesh)?;
     let mp = mass_properties(mesh);
     if !(mp.volume > 0.0) {
         return Err(Error::Mesh(if mp.volume < 0.0 {
@@ -160,7 +163,8 @@ pub fn describe_sh(c: &Coeffs, opt: &ShOptions) -> Result<Descriptors> {
     let area = s.area();
     let gm = s.grid_mesh();
     let gmv = mass_properties(&gm).volume;
-    let hull = hull::convex_hull(&gm.positions)?;
+    let hc = sh_integrals::hull_candidates(&gm, s.grid.nlat, s.grid.nlon);
+    let hull = hull::convex_hull(&hc)?;
     let ins = sh_inscribed(c, &s, mp.centroid)?;
     let k2: Vec<f64> = s.curv.iter().map(|v| v.k2).collect();
     let ih: f64 = s.curv.iter().zip(&s.area_weight).map(|(v, a)| v.h * a).sum();
@@ -176,11 +180,12 @@ fn sh_inscribed(c: &Coeffs, fine: &sh_integrals::ShSurface, hint: [f64; 3]) -> R
     let nlat = (l + 2).max(8);
     let coarse = sh_integrals::ShSurface::new(c, sh_integrals::ShQuadrature { lmax: l, nlat, nlon: 2 * nlat - 1 })?;
     let cm = coarse.grid_mesh();
-    let ins = inscribed::inscribed_sphere_tol(&cm, hint, 1e-6)?;
     let sd = inscribed::SignedDistance::new(&cm)?;
+    let ins = inscribed::inscribed_sphere_in(&sd, hint, 1e-6)?;
+    let near = inscribed::NearDistance::new(&sd);
     let pe = std::cell::RefCell::new(PointEval::new(l));
     let dist = |p: [f64; 3]| {
-        let (d, t) = sd.query(p);
+        let (d, t) = near.query(p);
         let (th, ph) = (t[1].atan2(t[0]), (t[2] / (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt()).clamp(-1.0, 1.0).acos());
         d.signum() * sh_integrals::refine_distance(&mut pe.borrow_mut(), c, p, th, ph)
     };
@@ -231,6 +236,21 @@ fn finish(
         gauss_bonnet,
         corner_fraction: corner / total,
     })
+}
+
+/// Checks that no two faces of the mesh cross or touch away from their shared edges (volume,
+/// inertia and curvature of such a surface are not those of a solid).
+///
+/// # Errors
+/// [`Error::Mesh`] naming the first intersecting pair of faces (0-based indices).
+pub fn check_no_self_intersection(mesh: &Mesh) -> Result<()> {
+    match crate::mesh::selfintersect::self_intersections(mesh, 1).first() {
+        None => Ok(()),
+        Some(&(f, g)) => Err(Error::Mesh(format!(
+            "faces {f} {:?} and {g} {:?} intersect: the mesh is self-intersecting (repair it, e.g. remove the intersecting faces and fill the holes)",
+            mesh.triangles[f as usize], mesh.triangles[g as usize]
+        ))),
+    }
 }
 
 /// Checks that every edge is shared by exactly two triangles traversing it in opposite
