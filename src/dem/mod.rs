@@ -80,6 +80,16 @@ impl Template {
     /// # Errors
     /// As [`union_properties`].
     pub fn new(name: &str, spheres: &[Sphere]) -> Result<Template> {
+        Ok(Template::with_pose(name, spheres)?.0)
+    }
+
+    /// [`Template::new`] and the pose it takes the spheres' frame to: the union's centre of
+    /// mass `centroid` and the rotation `rotation` (rows = the template's body axes) in the
+    /// spheres' frame, so that a template point `b` lies at `centroid + rotationᵀ·b`.
+    ///
+    /// # Errors
+    /// As [`union_properties`].
+    pub fn with_pose(name: &str, spheres: &[Sphere]) -> Result<(Template, [f64; 3], [[f64; 3]; 3])> {
         let u = union_properties(spheres, &UnionOptions::default())?;
         let e = SymmetricEigen::new(Matrix3::from_fn(|a, b| u.inertia[a][b]));
         let mut idx = [0usize, 1, 2];
@@ -104,13 +114,14 @@ impl Template {
             })
             .collect();
         let bound = local.iter().map(|s| norm(s.c) + s.r).fold(0.0, f64::max);
-        Ok(Template {
+        let t = Template {
             name: name.to_string(),
             spheres: local,
             volume: u.volume,
             moments: [e.eigenvalues[idx[0]], e.eigenvalues[idx[1]], e.eigenvalues[idx[2]]],
             bound,
-        })
+        };
+        Ok((t, u.centroid, r))
     }
 
     /// Smallest sphere radius.

@@ -288,30 +288,17 @@ pub extern "C" fn shg_clump_template_pose(clump: *const shg_clump, out_centroid:
     })
 }
 
-/// The template of `c` (built exactly as the export builds it) and the rigid motion that
-/// carries the clump's spheres onto it, recovered from the sphere centres (the template keeps
-/// their order): `b_j = r·(s_j − u)`; returned in the input frame.
+/// The pose of `c`'s template (built exactly as the export builds it: [`Template::with_pose`])
+/// in the input frame.
 fn template_pose(c: &Clump) -> crate::Result<([f64; 3], [f64; 9])> {
-    use nalgebra::{Matrix3, Vector3};
-    let t = crate::dem::Template::new("pose", &c.spheres)?;
-    let n = c.spheres.len() as f64;
-    let v = |p: [f64; 3]| Vector3::new(p[0], p[1], p[2]);
-    let s_mean = c.spheres.iter().fold(Vector3::zeros(), |a, s| a + v(s.c)) / n;
-    let b_mean = t.spheres.iter().fold(Vector3::zeros(), |a, s| a + v(s.c)) / n;
-    let mut h = Matrix3::zeros();
-    for (s, b) in c.spheres.iter().zip(&t.spheres) {
-        h += (v(s.c) - s_mean) * (v(b.c) - b_mean).transpose();
-    }
-    // Kabsch: the proper rotation r minimising Σ |r (s_j − s̄) − (b_j − b̄)|².
-    let svd = h.svd(true, true);
-    let (u, vt) = (svd.u.unwrap_or_else(Matrix3::identity), svd.v_t.unwrap_or_else(Matrix3::identity));
-    let d = if (vt.transpose() * u.transpose()).determinant() < 0.0 { -1.0 } else { 1.0 };
-    let r = vt.transpose() * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, d)) * u.transpose();
-    let origin = s_mean - r.transpose() * b_mean;
-    // Spheres frame → input frame: x_in = g + R_fᵀ (x + shift).
+    let (_, u, r) = crate::dem::Template::with_pose("pose", &c.spheres)?;
+    // spheres' frame → input frame: x_in = g + R_fᵀ (x + shift); body axes: rows of r·R_f
     let (rf, g) = c.frame;
-    let rf = Matrix3::from_fn(|i, j| rf[i][j]);
-    let centroid = v(g) + rf.transpose() * (origin + v(c.shift));
-    let rot = r * rf;
-    Ok(([centroid[0], centroid[1], centroid[2]], std::array::from_fn(|k| rot[(k / 3, k % 3)])))
+    let q = [u[0] + c.shift[0], u[1] + c.shift[1], u[2] + c.shift[2]];
+    let centroid = [0, 1, 2].map(|i| g[i] + rf[0][i] * q[0] + rf[1][i] * q[1] + rf[2][i] * q[2]);
+    let rot: [f64; 9] = std::array::from_fn(|k| {
+        let (a, b) = (k / 3, k % 3);
+        r[a][0] * rf[0][b] + r[a][1] * rf[1][b] + r[a][2] * rf[2][b]
+    });
+    Ok((centroid, rot))
 }
