@@ -104,9 +104,18 @@ pub fn run(a: ClumpArgs) -> i32 {
             return 1;
         }
     }
-    for (name, c) in &out.ok {
-        let g = grains.iter().find(|g| &g.name == name);
-        match write_clump(&a.output, name, c, g.and_then(|g| g.coeffs.as_ref()), a.input_frame) {
+    // files written in parallel (each atomically: the fsyncs overlap), outcomes in input order
+    let mut by_name: std::collections::HashMap<&str, &Grain> = std::collections::HashMap::new();
+    for g in &grains {
+        by_name.entry(g.name.as_str()).or_insert(g);
+    }
+    let results: Vec<Result<()>> = out
+        .ok
+        .par_iter()
+        .map(|(name, c)| write_clump(&a.output, name, c, by_name.get(name.as_str()).and_then(|g| g.coeffs.as_ref()), a.input_frame))
+        .collect();
+    for ((name, c), r) in out.ok.iter().zip(results) {
+        match r {
             Ok(()) => written.push((name.clone(), c.quality)),
             Err(e) => failed.push((name.clone(), e.to_string())),
         }

@@ -312,9 +312,11 @@ pub fn read_coeff_inputs(paths: &[PathBuf]) -> Result<CoeffTable> {
         }
         return read_coeff_table(&paths[0]);
     }
+    // parsed in parallel; checked and collected in input order (the first bad file is reported)
+    let parsed: Vec<Result<Coeffs>> = paths.par_iter().map(|p| super::anm::read_anm(p)).collect();
     let mut table: Option<CoeffTable> = None;
-    for p in paths {
-        let c = super::anm::read_anm(p)?;
+    for (p, c) in paths.iter().zip(parsed) {
+        let c = c?;
         let name = p.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         match &mut table {
             None => {
