@@ -1,6 +1,7 @@
 //! `shgrain sample`: draw virtual grains from a model file.
 
 use crate::io::coeffs::{write_coeff_table, CoeffTable};
+use crate::io::model::read_model;
 use crate::sh::Coeffs;
 use crate::{Error, Result};
 use clap::Args;
@@ -28,8 +29,6 @@ pub struct SampleArgs {
     #[arg(long, default_value_t = 12)]
     pub resolution: usize,
 }
-
-pub use crate::io::model::read_model;
 
 fn go(a: &SampleArgs) -> Result<(usize, usize)> {
     let model = read_model(&a.model)?;

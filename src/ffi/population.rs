@@ -83,11 +83,8 @@ pub extern "C" fn shg_population_read(path: *const c_char, out_population: *mut 
     guard(|| {
         let p = path_arg(path, "path")?;
         let o = out(out_population, "out_population")?;
-        let t = read_coeff_inputs(&[p.clone()])?;
-        if t.is_empty() {
-            return Err(Error::Empty(format!("{}: no grains", p.display())).into());
-        }
-        put(o, shg_population { table: Some(t) });
+        // the readers refuse a table without grains (`SHG_ERR_EMPTY`)
+        put(o, shg_population { table: Some(read_coeff_inputs(&[p])?) });
         Ok(())
     })
 }
