@@ -392,7 +392,7 @@ void ShgrainFilters::parametersFor(int id, const MeshModel*, RichParameterList& 
 		par.addParam(RichInt("lanczos_l0", 0, "Lanczos l0 (0: none)", "When > 0, the fitted coefficients are Lanczos-filtered from degree l0 (thesis eq. 2.30)."));
 		par.addParam(RichEnum("representation", REPR_MESH, REPR_NAMES, "Representation",
 			"Descriptors of the mesh itself (its outer shell), of the fitted SH form, or both (shgrain describe --repr)."));
-		par.addParam(RichFloat("sh_oversampling", 4, "SH grid oversampling",
+		par.addParam(RichFloat("sh_oversampling", 3, "SH grid oversampling",
 			"Grid oversampling (>= 1) of the SH form's area and curvature integrals (shgrain describe --oversampling)."));
 		par.addParam(RichString("coeffs_out", "", "Coefficient file (optional)",
 			"When not empty, the fitted coefficients (principal frame) are written there as a NIST .anm file."));

@@ -502,7 +502,7 @@ class FitResult:
 
 
 def fit_mesh(positions, triangles, lmax, lanczos=None, outer_shell=True, describe=REPRESENTATIONS,
-             oversampling=4.0):
+             oversampling=3.0):
     """SH fit of a closed, outward grain mesh (one body: its outer shell).
 
     ``lanczos`` is the degree l0 the Lanczos σ filter starts from, or ``None``. With

@@ -68,7 +68,7 @@ class ShgrainSceneProperties(PropertyGroup):
         default="BOTH")
     describe_oversampling: FloatProperty(
         name="Oversampling", description="Grid oversampling of the SH area and curvature integrals "
-        "(`shgrain describe --oversampling`)", default=4.0, min=1.0, max=16.0)
+        "(`shgrain describe --oversampling`)", default=3.0, min=1.0, max=16.0)
     # Fit population
     population_source: EnumProperty(
         name="Source",

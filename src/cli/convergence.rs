@@ -22,7 +22,7 @@ pub struct ConvergenceArgs {
     #[arg(long, default_value_t = 5)]
     pub step: usize,
     /// Grid oversampling of the SH integrals.
-    #[arg(long, default_value_t = 4.0)]
+    #[arg(long, default_value_t = 3.0)]
     pub oversampling: f64,
     /// Write the table as CSV here (it is printed otherwise).
     #[arg(short, long)]

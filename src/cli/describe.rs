@@ -37,8 +37,8 @@ pub struct DescribeArgs {
     /// input's own degree for coefficients).
     #[arg(long)]
     pub lmax: Option<usize>,
-    /// Grid oversampling of the SH area and curvature integrals (≥ 1).
-    #[arg(long, default_value_t = 4.0)]
+    /// Grid oversampling of the SH area and curvature integrals and of the hull (≥ 1).
+    #[arg(long, default_value_t = 3.0)]
     pub oversampling: f64,
     /// Geodesic resolution of the mesh reconstructed from SH input for `--repr mesh`
     /// (20·res² triangles).

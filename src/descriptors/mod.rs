@@ -9,7 +9,7 @@
 //! | sphericity (eq. 3.18) | [`sphericity`] | [`sphericity`] |
 //! | convexity (eq. 3.21) | Qhull hull of the vertices / V | hull of the grid nodes / volume of the grid mesh ([`hull`]) |
 //! | κ1, κ2, H, K, ⟨H⟩, ⟨K⟩, ∫K dA/4π | Meyer et al. 2003 ([`curvature_mesh`]) | analytic (appendix B, [`curvature_sh`]) |
-//! | largest inscribed sphere | [`inscribed`] | [`inscribed`] on the grid mesh, radius refined on the series |
+//! | largest inscribed sphere | [`inscribed`] (Nelder–Mead on the exact distance) | [`inscribed_sh`] (bundle ascent on the series) |
 //! | roundness (eqs. 3.19–3.20) | [`roundness`] on vertex values | [`roundness`] on grid-node values |
 //!
 //! Everything here is pure computation on in-memory values (no I/O). Units are those of
@@ -21,6 +21,7 @@ pub mod distance;
 pub mod ellipsoid;
 pub mod hull;
 pub mod inscribed;
+pub mod inscribed_sh;
 pub mod roundness;
 pub mod sh_integrals;
 pub mod sphericity;
@@ -28,7 +29,6 @@ pub mod sphericity;
 use crate::error::{Error, Result};
 use crate::mesh::mass::{mass_properties, surface_area};
 use crate::mesh::Mesh;
-use crate::sh::transform::PointEval;
 use crate::sh::Coeffs;
 use std::collections::HashMap;
 use std::f64::consts::PI;
@@ -100,14 +100,14 @@ pub struct Descriptors {
 /// Options of [`describe_sh`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ShOptions {
-    /// Grid oversampling for the area and curvature integrals (≥ 1; default 4). Volume and
-    /// inertia are exact on every grid this gives.
+    /// Grid oversampling for the area and curvature integrals and the hull (≥ 1; default 3).
+    /// Volume and inertia are exact on every grid this gives.
     pub oversampling: f64,
 }
 
 impl Default for ShOptions {
     fn default() -> Self {
-        ShOptions { oversampling: 4.0 }
+        ShOptions { oversampling: 3.0 }
     }
 }
 
@@ -146,9 +146,10 @@ pub fn describe_mesh(mesh: &Mesh) -> Result<Descriptors> {
 
 /// Descriptors of the SH surface `r(θ, φ) = Σ c_i Y_i(θ, φ)` in the coefficients' frame.
 ///
-/// Convexity is `V_hull(nodes) / V(grid mesh)`: both volumes come from the same polyhedron
-/// through the grid nodes, so their O(h²) discretisation errors largely cancel and a convex
-/// series (a sphere) gives 1 to rounding.
+/// Convexity is [`sh_integrals::ShSurface::convexity`]: `V_hull(nodes) / V(grid mesh)` on the
+/// grid and on its every-second-node sub-grid, Richardson-extrapolated (a convex series gives 1
+/// to rounding); `hull_volume` is that convexity times the exact volume. The inscribed sphere is
+/// [`inscribed_sh::inscribed_sphere_sh`] on the series, its centre located to `1e-8·max r`.
 ///
 /// # Errors
 /// [`Error::Numeric`] when `r ≤ 0` somewhere on the grid (not star-shaped); errors of
@@ -161,38 +162,13 @@ pub fn describe_sh(c: &Coeffs, opt: &ShOptions) -> Result<Descriptors> {
         return Err(Error::Numeric(format!("SH volume {:e} is not positive", mp.volume)));
     }
     let area = s.area();
-    let gm = s.grid_mesh();
-    let gmv = mass_properties(&gm).volume;
-    let hc = sh_integrals::hull_candidates(&gm, s.grid.nlat, s.grid.nlon);
-    let hull = hull::convex_hull(&hc)?;
-    let ins = sh_inscribed(c, &s, mp.centroid)?;
+    let (convexity, _) = s.convexity()?;
+    let scale = s.r.iter().fold(0.0f64, |a, &b| a.max(b));
+    let ins = inscribed_sh::inscribed_sphere_sh(c, &s, mp.centroid, 1e-8 * scale)?;
     let k2: Vec<f64> = s.curv.iter().map(|v| v.k2).collect();
     let ih: f64 = s.curv.iter().zip(&s.area_weight).map(|(v, a)| v.h * a).sum();
     let ik: f64 = s.curv.iter().zip(&s.area_weight).map(|(v, a)| v.k * a).sum();
-    finish(Repr::Sh, mp, area, hull.volume / gmv, hull.volume * mp.volume / gmv, ins, &k2, &s.area_weight, ih / area, ik / area, ik / (4.0 * PI))
-}
-
-/// Largest inscribed sphere of the series: Nelder–Mead on a coarse grid polyhedron
-/// (`nlat = L + 2`, cheap queries), then a polish of the centre by Nelder–Mead on the distance
-/// to the series itself (Gauss–Newton from the direction of the polyhedron's closest point).
-fn sh_inscribed(c: &Coeffs, fine: &sh_integrals::ShSurface, hint: [f64; 3]) -> Result<inscribed::InscribedSphere> {
-    let l = c.lmax();
-    let nlat = (l + 2).max(8);
-    let coarse = sh_integrals::ShSurface::new(c, sh_integrals::ShQuadrature { lmax: l, nlat, nlon: 2 * nlat - 1 })?;
-    let cm = coarse.grid_mesh();
-    let sd = inscribed::SignedDistance::new(&cm)?;
-    let ins = inscribed::inscribed_sphere_in(&sd, hint, 1e-6)?;
-    let near = inscribed::NearDistance::new(&sd);
-    let pe = std::cell::RefCell::new(PointEval::new(l));
-    let dist = |p: [f64; 3]| {
-        let (d, t) = near.query(p);
-        let (th, ph) = (t[1].atan2(t[0]), (t[2] / (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt()).clamp(-1.0, 1.0).acos());
-        d.signum() * sh_integrals::refine_distance(&mut pe.borrow_mut(), c, p, th, ph)
-    };
-    let scale = fine.r.iter().fold(0.0f64, |a, &b| a.max(b));
-    let (v, center) = inscribed::nelder_mead(&|p| -dist(p), ins.center, 0.05 * ins.radius, 1e-9 * scale);
-    let (center, radius) = if -v >= ins.radius * (1.0 - 0.05) { (center, -v) } else { (ins.center, dist(ins.center)) };
-    Ok(inscribed::InscribedSphere { center, radius, touch: sd.query(center).1 })
+    finish(Repr::Sh, mp, area, convexity, convexity * mp.volume, ins, &k2, &s.area_weight, ih / area, ik / area, ik / (4.0 * PI))
 }
 
 #[allow(clippy::too_many_arguments)]

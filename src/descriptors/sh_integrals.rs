@@ -143,27 +143,63 @@ impl ShSurface {
 
     /// The closed triangle mesh through the grid nodes and the two poles (outward,
     /// `2 + nlat·nlon` vertices: north pole, rows north to south, south pole). Used for the
-    /// convex hull and as the start of the inscribed-sphere search.
+    /// convex hull.
     pub fn grid_mesh(&self) -> Mesh {
+        self.sub_grid_mesh(1).0
+    }
+
+    /// [`Self::grid_mesh`] through every `stride`-th row and every `stride`-th column only (rows
+    /// `0, s, 2s, …`, columns likewise: a grid about `stride` times coarser, for the Richardson
+    /// extrapolation of the convexity), with its numbers of rows and columns.
+    pub fn sub_grid_mesh(&self, stride: usize) -> (Mesh, usize, usize) {
         let (nlat, nlon) = (self.grid.nlat, self.grid.nlon);
-        let mut p = Vec::with_capacity(2 + nlat * nlon);
+        let stride = stride.max(1);
+        let rows: Vec<usize> = (0..nlat).step_by(stride).collect();
+        let cols: Vec<usize> = (0..nlon).step_by(stride).collect();
+        let (nr, nc) = (rows.len(), cols.len());
+        let mut p = Vec::with_capacity(2 + nr * nc);
         p.push([0.0, 0.0, self.poles[0]]);
-        p.extend(self.curv.iter().map(|c| c.point));
-        p.push([0.0, 0.0, -self.poles[1]]);
-        let v = |j: usize, k: usize| (1 + j * nlon + k % nlon) as u32;
-        let s = (1 + nlat * nlon) as u32;
-        let mut t = Vec::with_capacity(2 * nlat * nlon);
-        for k in 0..nlon {
-            t.push([0, v(0, k), v(0, k + 1)]);
-            t.push([v(nlat - 1, k), s, v(nlat - 1, k + 1)]);
+        for &j in &rows {
+            p.extend(cols.iter().map(|&k| self.curv[j * nlon + k].point));
         }
-        for j in 0..nlat - 1 {
-            for k in 0..nlon {
+        p.push([0.0, 0.0, -self.poles[1]]);
+        let v = |j: usize, k: usize| (1 + j * nc + k % nc) as u32;
+        let s = (1 + nr * nc) as u32;
+        let mut t = Vec::with_capacity(2 * nr * nc);
+        for k in 0..nc {
+            t.push([0, v(0, k), v(0, k + 1)]);
+            t.push([v(nr - 1, k), s, v(nr - 1, k + 1)]);
+        }
+        for j in 0..nr - 1 {
+            for k in 0..nc {
                 t.push([v(j, k), v(j + 1, k), v(j, k + 1)]);
                 t.push([v(j + 1, k), v(j + 1, k + 1), v(j, k + 1)]);
             }
         }
-        Mesh { positions: p, triangles: t }
+        (Mesh { positions: p, triangles: t }, nr, nc)
+    }
+
+    /// Convexity of the series, `V_hull / V`, by Richardson extrapolation of the grid
+    /// polyhedra's ratio: `C(h) = V_hull(nodes) / V(grid polyhedron)` on this grid and on its
+    /// every-second-node sub-grid, `C ≈ C(h) + (C(h) − C(2h))/3`, at least 1. Both volumes of
+    /// one `C(h)` come from the same polyhedron, so a convex series gives 1 at every `h`; for a
+    /// non-convex one `C(h)` falls short by `O(h²)` (the hull rests on bump tops between nodes).
+    /// Returns `(C, C(h))`.
+    ///
+    /// Measured on random L = 20 grains (docs/desc.md): `C(h)` at oversampling 3 is
+    /// 1.7e-3 below the converged value, the extrapolation within 3e-4.
+    ///
+    /// # Errors
+    /// Errors of the hull.
+    pub fn convexity(&self) -> Result<(f64, f64)> {
+        let ratio = |stride: usize| -> Result<f64> {
+            let (m, nr, nc) = self.sub_grid_mesh(stride);
+            let v = crate::mesh::mass::mass_properties(&m).volume;
+            Ok(super::hull::convex_hull(&hull_candidates(&m, nr, nc))?.volume / v)
+        };
+        let fine = ratio(1)?;
+        let coarse = ratio(2)?;
+        Ok(((fine + (fine - coarse) / 3.0).max(1.0), fine))
     }
 }
 
@@ -211,53 +247,77 @@ fn in_origin_tetra(x: [f64; 3], t: &[[f64; 3]; 3]) -> bool {
     l.iter().all(|&v| v > 0.0) && l[0] + l[1] + l[2] < 1.0 - 1e-12
 }
 
-/// Distance from `p` to the SH surface, refined by Gauss–Newton on `|x(θ,φ) − p|²` from the
-/// start `(θ0, φ0)`; returns the distance to the best surface point found (an upper bound on
-/// the true distance, equal to it at convergence).
-pub fn refine_distance(pe: &mut PointEval, c: &Coeffs, p: [f64; 3], theta0: f64, phi0: f64) -> f64 {
-    let pos = |d: &PointDerivs, t: f64, f: f64| {
+/// The surface point closest to `p` near the start `(θ0, φ0)`: damped Newton
+/// (Levenberg–Marquardt) on `f(θ, φ) = ½|x(θ, φ) − p|²` with the exact Hessian
+/// `JᵀJ + Σ (x − p)·∂²x`, each step kept only when it lowers `f`. Gauss–Newton alone (without
+/// the second term) overshoots where the surface nearly osculates the sphere of radius `|x − p|`
+/// — exactly at the touch points of an inscribed sphere — and stops short there. Returns the
+/// distance, the point, its `(θ, φ)` (a point of the surface, so the distance is an upper bound on `p`'s
+/// distance to the surface, equal to it when the start lies in the basin of the closest point).
+pub fn refine_closest(pe: &mut PointEval, c: &Coeffs, p: [f64; 3], theta0: f64, phi0: f64) -> (f64, [f64; 3], [f64; 2]) {
+    // x, x_θ, x_φ, x_θθ, x_θφ, x_φφ at (t, f)
+    let geom = |d: &PointDerivs, t: f64, f: f64| {
         let (st, ct) = t.sin_cos();
         let (sp, cp) = f.sin_cos();
         let u = [ct * sp, st * sp, cp];
-        let xt = [d.r_t * u[0] - d.r * st * sp, d.r_t * u[1] + d.r * ct * sp, d.r_t * u[2]];
-        let xp = [d.r_p * u[0] + d.r * ct * cp, d.r_p * u[1] + d.r * st * cp, d.r_p * u[2] - d.r * sp];
-        ([d.r * u[0], d.r * u[1], d.r * u[2]], xt, xp)
+        let ut = [-st * sp, ct * sp, 0.0];
+        let uf = [ct * cp, st * cp, -sp];
+        let utt = [-ct * sp, -st * sp, 0.0];
+        let utf = [-st * cp, ct * cp, 0.0];
+        let lin = |a: f64, x: [f64; 3], b: f64, y: [f64; 3], cc: f64, z: [f64; 3]| [0, 1, 2].map(|i| a * x[i] + b * y[i] + cc * z[i]);
+        let x = u.map(|v| d.r * v);
+        let xt = lin(d.r_t, u, d.r, ut, 0.0, u);
+        let xf = lin(d.r_p, u, d.r, uf, 0.0, u);
+        let xtt = lin(d.r_tt, u, 2.0 * d.r_t, ut, d.r, utt);
+        let xtf = [0, 1, 2].map(|i| d.r_tp * u[i] + d.r_t * uf[i] + d.r_p * ut[i] + d.r * utf[i]);
+        let xff = lin(d.r_pp, u, 2.0 * d.r_p, uf, -d.r, u);
+        [x, xt, xf, xtt, xtf, xff]
     };
+    let half_d2 = |x: [f64; 3]| 0.5 * ((x[0] - p[0]).powi(2) + (x[1] - p[1]).powi(2) + (x[2] - p[2]).powi(2));
     let (mut t, mut f) = (theta0, phi0.clamp(1e-6, PI - 1e-6));
-    let mut d = pe.eval_d2(&c.values, t, f);
-    let mut best = dist(pos(&d, t, f).0, p);
-    for _ in 0..20 {
-        let (x, xt, xp) = pos(&d, t, f);
-        let e = [x[0] - p[0], x[1] - p[1], x[2] - p[2]];
-        let (a11, a12, a22) = (dot(xt, xt), dot(xt, xp), dot(xp, xp));
-        let (b1, b2) = (-dot(xt, e), -dot(xp, e));
-        let det = a11 * a22 - a12 * a12;
-        if !(det > 0.0) {
-            break;
+    let mut g = geom(&pe.eval_d2(&c.values, t, f), t, f);
+    let mut fx = half_d2(g[0]);
+    let mut mu = 0.0f64;
+    for _ in 0..30 {
+        let e = [g[0][0] - p[0], g[0][1] - p[1], g[0][2] - p[2]];
+        let grad = [dot(g[1], e), dot(g[2], e)];
+        let (h11, h12, h22) = (dot(g[1], g[1]) + dot(g[3], e), dot(g[1], g[2]) + dot(g[4], e), dot(g[2], g[2]) + dot(g[5], e));
+        let scale = (dot(g[1], g[1]) + dot(g[2], g[2])).max(1e-300);
+        // smallest eigenvalue of the Hessian: damp to keep the step a descent direction
+        let lmin = 0.5 * (h11 + h22) - (0.25 * (h11 - h22).powi(2) + h12 * h12).sqrt();
+        mu = mu.max(if lmin > 1e-8 * scale { 0.0 } else { 1e-3 * scale - lmin });
+        let mut accepted = false;
+        for _ in 0..12 {
+            let (a11, a22) = (h11 + mu, h22 + mu);
+            let det = a11 * a22 - h12 * h12;
+            if !(det > 0.0) {
+                mu = mu.max(1e-3 * scale) * 4.0;
+                continue;
+            }
+            let dt = -(a22 * grad[0] - h12 * grad[1]) / det;
+            let df = -(a11 * grad[1] - h12 * grad[0]) / det;
+            let (nt, nf) = (t + dt, (f + df).clamp(1e-9, PI - 1e-9));
+            let ng = geom(&pe.eval_d2(&c.values, nt, nf), nt, nf);
+            let nfx = half_d2(ng[0]);
+            if nfx < fx {
+                // Newton converges quadratically: after a step of 1e-7 the point is good to
+                // ~1e-14 and the distance (stationary there) to rounding
+                let small = dt.abs() + df.abs() < 1e-7;
+                (t, f, g, fx) = (nt, nf, ng, nfx);
+                mu *= 0.25;
+                accepted = !small;
+                break;
+            }
+            mu = mu.max(1e-6 * scale) * 4.0;
         }
-        let dt = (a22 * b1 - a12 * b2) / det;
-        let df = (a11 * b2 - a12 * b1) / det;
-        let (nt, nf) = (t + dt, (f + df).clamp(1e-9, PI - 1e-9));
-        let dnew = pe.eval_d2(&c.values, nt, nf);
-        let dn = dist(pos(&dnew, nt, nf).0, p);
-        if dn >= best {
-            break;
-        }
-        best = dn;
-        d = dnew;
-        t = nt;
-        f = nf;
-        if dt.abs() + df.abs() < 1e-14 {
+        if !accepted {
             break;
         }
     }
-    best
+    ((2.0 * fx).sqrt(), g[0], [t, f])
 }
 
 use crate::mesh::mass::{cross, dot};
-fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-}
 
 #[cfg(test)]
 mod tests {
@@ -295,6 +355,24 @@ mod tests {
         let (all, some) = (super::super::hull::convex_hull(&m.positions).unwrap(), super::super::hull::convex_hull(&cand).unwrap());
         assert!((all.volume / some.volume - 1.0).abs() < 1e-14, "{} vs {}", all.volume, some.volume);
         assert!((all.area / some.area - 1.0).abs() < 1e-13, "{} vs {}", all.area, some.area);
+    }
+
+    #[test]
+    fn extrapolated_convexity_converges_faster_than_the_grid_ratio() {
+        // the bumpy grain of the previous test: against a dense-grid reference (nlat 240, itself
+        // extrapolated; its raw ratio differs from it by < 1e-4), the default grid's extrapolated
+        // convexity must be several times closer than its raw ratio, and both ≥ 1
+        let mut c = Coeffs::zeros(12, crate::sh::FrameKind::Input);
+        c.values[0] = (4.0 * PI).sqrt();
+        for (i, v) in c.values.iter_mut().enumerate().skip(1) {
+            let l = (i as f64).sqrt().floor();
+            *v = 0.08 / l * ((i as f64) * 2.399).sin();
+        }
+        let (reference, dense_raw) = ShSurface::new(&c, ShQuadrature { lmax: 12, nlat: 240, nlon: 479 }).unwrap().convexity().unwrap();
+        assert!((reference - dense_raw).abs() < 1e-4, "{reference} vs {dense_raw}");
+        let (rich, raw) = ShSurface::new(&c, ShQuadrature::for_lmax(12, 3.0).unwrap()).unwrap().convexity().unwrap();
+        assert!(raw >= 1.0 && rich >= raw, "{rich} {raw}");
+        assert!((rich - reference).abs() * 4.0 < (raw - reference).abs(), "extrapolated {rich}, raw {raw}, reference {reference}");
     }
 
     #[test]
