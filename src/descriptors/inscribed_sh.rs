@@ -339,12 +339,7 @@ mod tests {
         // be the true distance from the centre to the series — never above the brute-force
         // distance to a dense sample (an upper bound of the true one), and within that sample's
         // resolution below it (nlat 400: spacing ≤ 0.009, gap error ≤ 0.0045²/2d ≈ 1.2e-5)
-        let mut c = Coeffs::zeros(12, crate::sh::FrameKind::Input);
-        c.values[0] = (4.0 * std::f64::consts::PI).sqrt();
-        for (i, v) in c.values.iter_mut().enumerate().skip(1) {
-            let l = (i as f64).sqrt().floor();
-            *v = 0.08 / l * ((i as f64) * 2.399).sin();
-        }
+        let c = crate::descriptors::sh_integrals::tests::bumpy_grain();
         let s = ShSurface::new(&c, ShQuadrature::for_lmax(12, 3.0).unwrap()).unwrap();
         let ins = inscribed_sphere_sh(&c, &s, s.mass_properties().centroid, 1e-9).unwrap();
         let dense = ShSurface::new(&c, ShQuadrature { lmax: 12, nlat: 400, nlon: 799 }).unwrap();

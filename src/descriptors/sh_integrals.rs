@@ -320,7 +320,7 @@ pub fn refine_closest(pe: &mut PointEval, c: &Coeffs, p: [f64; 3], theta0: f64, 
 use crate::mesh::mass::{cross, dot};
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::sh::analytic::Shape;
 
@@ -339,15 +339,21 @@ mod tests {
         assert!(crate::mesh::mass::mass_properties(&m).volume > 0.0, "grid mesh must be outward");
     }
 
-    #[test]
-    fn hull_of_the_candidates_is_the_hull_of_every_node() {
-        // a bumpy grain (concave dimples between bumps): the filter must drop nodes and keep the hull
+    /// A bumpy degree-12 grain (concave dimples between bumps), shared by the tests.
+    pub(crate) fn bumpy_grain() -> Coeffs {
         let mut c = Coeffs::zeros(12, crate::sh::FrameKind::Input);
         c.values[0] = (4.0 * PI).sqrt();
         for (i, v) in c.values.iter_mut().enumerate().skip(1) {
             let l = (i as f64).sqrt().floor();
             *v = 0.08 / l * ((i as f64) * 2.399).sin();
         }
+        c
+    }
+
+    #[test]
+    fn hull_of_the_candidates_is_the_hull_of_every_node() {
+        // a bumpy grain (concave dimples between bumps): the filter must drop nodes and keep the hull
+        let c = bumpy_grain();
         let s = ShSurface::new(&c, ShQuadrature::for_lmax(12, 4.0).unwrap()).unwrap();
         let m = s.grid_mesh();
         let cand = hull_candidates(&m, s.grid.nlat, s.grid.nlon);
@@ -362,12 +368,7 @@ mod tests {
         // the bumpy grain of the previous test: against a dense-grid reference (nlat 240, itself
         // extrapolated; its raw ratio differs from it by < 1e-4), the default grid's extrapolated
         // convexity must be several times closer than its raw ratio, and both ≥ 1
-        let mut c = Coeffs::zeros(12, crate::sh::FrameKind::Input);
-        c.values[0] = (4.0 * PI).sqrt();
-        for (i, v) in c.values.iter_mut().enumerate().skip(1) {
-            let l = (i as f64).sqrt().floor();
-            *v = 0.08 / l * ((i as f64) * 2.399).sin();
-        }
+        let c = bumpy_grain();
         let (reference, dense_raw) = ShSurface::new(&c, ShQuadrature { lmax: 12, nlat: 240, nlon: 479 }).unwrap().convexity().unwrap();
         assert!((reference - dense_raw).abs() < 1e-4, "{reference} vs {dense_raw}");
         let (rich, raw) = ShSurface::new(&c, ShQuadrature::for_lmax(12, 3.0).unwrap()).unwrap().convexity().unwrap();
