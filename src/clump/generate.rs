@@ -466,17 +466,11 @@ impl<'a> Greedy<'a> {
                 Target::Spheres(_) => {}
                 Target::MaxVolumeError(e) => {
                     let proxy = 1.0 - cov.n_covered as f64 / self.n_inside as f64;
-                    // the voxel proxy ignores protrusion: check the union volume (coarse rule,
-                    // 1e-3, then the accurate one) after every sphere once the proxy is near
-                    // the target, so that a clump that starts to overshoot is caught in passing
+                    // the voxel proxy ignores protrusion: check the union volume after every
+                    // sphere once the proxy is near the target, so that a clump that starts to
+                    // overshoot is caught in passing
                     if spheres.len() >= next_check {
                         next_check = spheres.len() + 1;
-                        let coarse = union_properties(&spheres, &UnionOptions { rel_tol: 1e-3, start_nodes: 16, max_nodes: 64 })?;
-                        let err = ((coarse.volume - self.volume) / self.volume).abs();
-                        if err > e {
-                            best = best.min(err);
-                            continue;
-                        }
                         let u = union_properties(&spheres, &UnionOptions::default())?;
                         let err = ((u.volume - self.volume) / self.volume).abs();
                         best = best.min(err);

@@ -27,6 +27,7 @@
 
 pub mod cover;
 pub mod edt;
+pub mod exposed;
 pub mod generate;
 pub mod quality;
 pub mod solid;

@@ -1,40 +1,31 @@
 //! Volume, centre of mass and inertia of a union of overlapping balls (density 1).
 //!
-//! # Method: power-cell ownership, exact radial integrals, split Gauss–Legendre in angle
-//! Every point of the union is owned by the ball of least *power* `|x − cᵢ|² − rᵢ²` (the
-//! power, or Laguerre, diagram). The owner of a point of the union contains it, so the union
-//! is the disjoint union of the pieces `Bᵢ ∩ Cellᵢ`: no inclusion–exclusion, no double
-//! counting. Only balls that overlap `Bᵢ` bound its cell, each by the plane
-//! `t (u·ê) ≤ a`, `a = (d² + rᵢ² − rⱼ²)/(2d)` along the ray `x = cᵢ + t u` (ê the unit vector
-//! from `cᵢ` to `cⱼ`, `d` their distance). Along every ray the piece is one interval
-//! `[t₀, t₁]` (a ball meets a convex cell in a convex set), so the radial integrals of
-//! `1, x, x xᵀ` are exact: `(t₁³−t₀³)/3`, `(t₁⁴−t₀⁴)/4 u`, `(t₁⁵−t₀⁵)/5 u uᵀ`.
-//!
-//! The angular integral is a Gauss–Legendre rule in the polar angle about an axis chosen per
-//! ball (towards its deepest-overlapping neighbour) × a uniform rule in azimuth. The integrand
-//! is smooth except on the circles where a cell plane meets the sphere; the polar interval is
-//! split exactly at every such circle whose axis is parallel to the chosen one (the only kink
-//! for a ball with one neighbour, both kinks for the middle ball of a row), so pieces of
-//! spheres in chains are integrated to rounding error. Other kinks converge as `O(n⁻²)`.
+//! # Method: divergence theorem on the exposed spheres
+//! The boundary of the union is the *exposed* part of every sphere: the points of sphere `i`
+//! inside no other ball (a ball `j` that overlaps ball `i` covers the open cap
+//! `u·ê > κ = (d² + rᵢ² − rⱼ²)/(2 d rᵢ)` of its directions `u`, `ê` the unit vector from `cᵢ`
+//! to `cⱼ` and `d` their distance). With `x = cᵢ + rᵢ u`, `n = u`, `dA = rᵢ² dΩ` the
+//! divergence theorem turns every mass integral into a surface integral of a cubic in `u`:
+//! `V = ∮ x·n/3`, `∫x = ∮ x (x·n)/4`, `∫x xᵀ = ∮ x xᵀ (x·n)/5`, and those are the moments of
+//! degree ≤ 3 of the exposed regions ([`super::exposed`]): Stokes' theorem along the exposed
+//! arcs, which are found exactly. No inclusion–exclusion, never a sum of sphere volumes.
 //!
 //! # Error bound
-//! [`union_properties`] evaluates every ball's piece with `n` and `2n` polar nodes (`2n`,
-//! `4n` azimuths) and keeps doubling `n` for the pieces that still change most, until the sum
-//! of the last changes `Σᵢ |Vᵢ,₂ₙ − Vᵢ,ₙ|` is at most [`UnionOptions::rel_tol`] (default 1e-4)
-//! of the volume, or `n` reaches [`UnionOptions::max_nodes`]; it returns the finest results
-//! with `error_estimate = Σᵢ |ΔVᵢ| / V` (pieces frozen early keep their last change in the
-//! sum, so it bounds the total as the single-`n` rule did). Since the error at least halves
-//! with each doubling (second order), the result is within that estimate; the tests check it
-//! against exact lens formulas (three balls in a row: < 1e-9) and sampling.
+//! The only approximation is the Gauss–Legendre rule along the arcs, whose integrands are
+//! analytic: [`union_properties`] evaluates it with `n` and `2n` nodes per arc piece and keeps
+//! doubling until `|V₂ₙ − Vₙ| ≤` [`UnionOptions::rel_tol`]` · V` (default 1e-9) or `2n` reaches
+//! [`UnionOptions::max_nodes`]; it returns the `2n` result with `error_estimate = |V₂ₙ − Vₙ|/V`.
+//! The `2n` rule's error is far below that difference (exponential convergence); the tests
+//! check it against exact lens and solid-of-revolution formulas (< 1e-12) and an independent
+//! line-by-line integration.
 //!
 //! # Performance
-//! Rings of rays that no cell plane cuts are summed in closed form, and each ring only tests
-//! the planes that can cut one of its rays.
+//! O(n² + Σᵢ kᵢ²) for n balls with kᵢ overlapping neighbours, plus a few hundred arc nodes per
+//! ball: no angular grid.
 
 use super::Sphere;
 use crate::error::{Error, Result};
-use crate::sh::grid::gauss_legendre;
-use std::f64::consts::PI;
+use super::exposed::{exposed_moments, ArcRule, Cap};
 
 /// Mass properties of a union of balls (density 1; units length³, length, length⁵).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -53,27 +44,21 @@ pub struct UnionProperties {
 /// Accuracy controls of [`union_properties`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UnionOptions {
-    /// Relative volume tolerance between two refinements (default 1e-4).
+    /// Relative volume tolerance between two refinements of the arc rule (default 1e-9).
     pub rel_tol: f64,
-    /// First number of polar nodes (default 24).
+    /// First number of Gauss–Legendre nodes per arc piece (default 8).
     pub start_nodes: usize,
-    /// Largest number of polar nodes (default 768).
+    /// Largest number of nodes per arc piece (default 64).
     pub max_nodes: usize,
 }
 
 impl Default for UnionOptions {
     fn default() -> Self {
-        UnionOptions { rel_tol: 1e-4, start_nodes: 24, max_nodes: 768 }
+        UnionOptions { rel_tol: 1e-9, start_nodes: 8, max_nodes: 64 }
     }
 }
 
-/// One neighbour plane of a ball's power cell, in the ball's frame: `t (u·e) ≤ a`.
-struct Plane {
-    e: [f64; 3],
-    a: f64,
-}
-
-/// Raw sums `∫1, ∫x, ∫x xᵀ` over the union.
+/// Raw sums `∫1, ∫x, ∫x xᵀ` over the union (about a reference point).
 #[derive(Default, Clone, Copy)]
 struct Sums {
     v: f64,
@@ -81,27 +66,11 @@ struct Sums {
     m2: [[f64; 3]; 3],
 }
 
-impl Sums {
-    fn add(mut self, o: &Sums) -> Sums {
-        self.v += o.v;
-        for a in 0..3 {
-            self.m1[a] += o.m1[a];
-            for b in 0..3 {
-                self.m2[a][b] += o.m2[a][b];
-            }
-        }
-        self
-    }
-}
-
 /// Volume, centre of mass and inertia of the union of `spheres` (see the module docs).
 ///
 /// # Errors
 /// [`Error::Empty`] for no spheres; [`Error::Param`] for a non-positive or non-finite
 /// radius or centre.
-///
-/// # Performance
-/// O(n² + n · k · N²) for n balls with k overlapping neighbours each and N polar nodes.
 pub fn union_properties(spheres: &[Sphere], opts: &UnionOptions) -> Result<UnionProperties> {
     if spheres.is_empty() {
         return Err(Error::Empty("a clump needs at least one sphere".into()));
@@ -111,243 +80,88 @@ pub fn union_properties(spheres: &[Sphere], opts: &UnionOptions) -> Result<Union
             return Err(Error::Param(format!("sphere {i}: centre {:?}, radius {} must be finite with r > 0", s.c, s.r)));
         }
     }
-    let cells = cells(spheres);
-    // per-ball refinement: stop once Σᵢ |ΔVᵢ| ≤ tol·V (ΔVᵢ = the change of ball i's piece
-    // at its last doubling); until then the balls with the smallest changes are frozen while
-    // their sum stays within half the budget, and only the others are refined
-    let mut n = opts.start_nodes.max(4);
-    let mut sums: Vec<Sums> = integrate(spheres, &cells, n, &vec![true; spheres.len()]);
-    let mut open = vec![true; spheres.len()];
-    let mut diff = vec![0.0f64; spheres.len()];
+    // moments about the mean centre (well-conditioned sums)
+    let nf = spheres.len() as f64;
+    let o = [0, 1, 2].map(|a| spheres.iter().map(|s| s.c[a]).sum::<f64>() / nf);
+    let caps: Vec<Option<Vec<Cap>>> = (0..spheres.len()).map(|i| caps_of(spheres, i)).collect();
+    let mut n = opts.start_nodes.max(2);
+    let mut last = sums(spheres, &caps, o, &ArcRule::new(n));
     loop {
         let n2 = 2 * n;
-        let cur = integrate(spheres, &cells, n2, &open);
-        for i in 0..spheres.len() {
-            if open[i] {
-                diff[i] = (cur[i].v - sums[i].v).abs();
-                sums[i] = cur[i];
-            }
+        let cur = sums(spheres, &caps, o, &ArcRule::new(n2));
+        let change = (cur.v - last.v).abs() / cur.v;
+        if change <= opts.rel_tol || n2 >= opts.max_nodes {
+            return Ok(finish(cur, o, change));
         }
-        let vol: f64 = sums.iter().map(|s| s.v).sum();
-        let budget = opts.rel_tol * vol;
-        if diff.iter().sum::<f64>() <= budget || n2 >= opts.max_nodes {
-            let total = sums.iter().fold(Sums::default(), |a, b| a.add(b));
-            return Ok(finish(total, diff.iter().sum::<f64>() / total.v));
-        }
-        let mut frozen: f64 = (0..spheres.len()).filter(|&i| !open[i]).map(|i| diff[i]).sum();
-        let mut by_change: Vec<usize> = (0..spheres.len()).filter(|&i| open[i]).collect();
-        by_change.sort_by(|&a, &b| diff[a].partial_cmp(&diff[b]).unwrap_or(std::cmp::Ordering::Equal).then(a.cmp(&b)));
-        for i in by_change {
-            if frozen + diff[i] > 0.5 * budget {
-                break;
-            }
-            frozen += diff[i];
-            open[i] = false;
-        }
+        last = cur;
         n = n2;
     }
 }
 
-/// The power-cell planes of every ball, and whether the ball owns anything at all.
-fn cells(spheres: &[Sphere]) -> Vec<Option<Vec<Plane>>> {
-    let mut out = Vec::with_capacity(spheres.len());
-    for (i, si) in spheres.iter().enumerate() {
-        let mut planes = Vec::new();
-        let mut owns = true;
-        for (j, sj) in spheres.iter().enumerate() {
-            if i == j {
-                continue;
-            }
-            let d = sub(sj.c, si.c);
-            let dist = norm(d);
-            if dist >= si.r + sj.r {
-                continue;
-            }
-            if dist <= 1e-14 * (si.r + sj.r) {
-                // concentric: the larger ball (or the first of equal ones) owns everything
-                if sj.r > si.r || (sj.r == si.r && j < i) {
-                    owns = false;
-                    break;
-                }
-                continue;
-            }
-            let e = [d[0] / dist, d[1] / dist, d[2] / dist];
-            let a = (dist * dist + si.r * si.r - sj.r * sj.r) / (2.0 * dist);
-            if a <= -si.r {
-                owns = false; // the whole ball lies beyond the plane
-                break;
-            }
-            if a >= si.r {
-                continue; // the plane misses the ball
-            }
-            planes.push(Plane { e, a });
-        }
-        out.push(if owns { Some(planes) } else { None });
-    }
-    out
-}
-
-/// Integrates every `open` ball's piece `Bᵢ ∩ Cellᵢ` with `n` polar nodes per sub-interval
-/// (about the origin; closed or non-owning balls give zero sums).
-fn integrate(spheres: &[Sphere], cells: &[Option<Vec<Plane>>], n: usize, open: &[bool]) -> Vec<Sums> {
-    let (gx, gw) = gauss_legendre(n);
-    // azimuth rules of 2n, 3n/2, n, n/2, n/4 nodes (at least 8): a ring of radius ρ takes the
-    // smallest with at least 2n·ρ nodes, so that the spacing along it stays ≤ 2π/(2n)
-    let rules: Vec<AzimuthRule> = [4, 3, 2, 1]
-        .iter()
-        .map(|q| (q * n / 2).max(8))
-        .chain([(n / 4).max(8)])
-        .map(AzimuthRule::new)
-        .collect();
-    let mut out = vec![Sums::default(); spheres.len()];
-    let mut ring: Vec<&Plane> = Vec::new();
-    for (i, (s, cell)) in spheres.iter().zip(cells).enumerate() {
-        let Some(planes) = cell else { continue };
-        if !open[i] {
+/// The caps of sphere `i` covered by the other balls; `None` when no point of its sphere is
+/// exposed (inside another ball, or a duplicate of a ball of lower index).
+fn caps_of(spheres: &[Sphere], i: usize) -> Option<Vec<Cap>> {
+    let si = spheres[i];
+    let mut caps = Vec::new();
+    for (j, sj) in spheres.iter().enumerate() {
+        if i == j {
             continue;
         }
-        // polar axis: towards the neighbour with the deepest plane (smallest a / r)
-        let axis = planes
-            .iter()
-            .min_by(|p, q| p.a.partial_cmp(&q.a).unwrap_or(std::cmp::Ordering::Equal))
-            .map(|p| p.e)
-            .unwrap_or([0.0, 0.0, 1.0]);
-        let (ex, ey) = perp_basis(axis);
-        // each plane's direction in the ball's polar frame: along the axis, and across it
-        let tilt: Vec<(f64, f64)> = planes.iter().map(|p| (dot(p.e, axis), dot(p.e, ex).hypot(dot(p.e, ey)))).collect();
-        // split points in cos(polar) where planes parallel to the axis meet the sphere
-        let mut cuts = vec![-1.0, 1.0];
-        for p in planes {
-            let c = dot(p.e, axis);
-            if c.abs() > 1.0 - 1e-12 {
-                let z = (p.a / s.r) * c.signum();
-                if z > -1.0 && z < 1.0 {
-                    cuts.push(z);
-                }
-            }
+        let d = sub(sj.c, si.c);
+        let dist = norm(d);
+        if dist >= si.r + sj.r {
+            continue;
         }
-        cuts.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
-        cuts.dedup_by(|a, b| (*a - *b).abs() < 1e-14);
-        let mut v = 0.0;
-        let mut m1 = [0.0; 3];
-        let mut m2 = [[0.0; 3]; 3];
-        for seg in cuts.windows(2) {
-            let (lo, hi) = (seg[0], seg[1]);
-            let half = 0.5 * (hi - lo);
-            let mid = 0.5 * (hi + lo);
-            for (x, w) in gx.iter().zip(&gw) {
-                let z = mid + half * x;
-                let rho = (1.0 - z * z).max(0.0).sqrt();
-                let az = rules.iter().rev().find(|a| a.nodes as f64 >= 2.0 * n as f64 * rho).unwrap_or(&rules[0]);
-                let (nlon, sl, cl) = (az.nodes, &az.sin, &az.cos);
-                let wz = w * half * 2.0 * PI / nlon as f64;
-                // the planes that cut some ray of this ring: a plane with a ≥ 0 cuts the ray
-                // u only where u·e > a/r, and max over the ring of u·e is z·e_z + ρ·|e_⊥|
-                ring.clear();
-                ring.extend(planes.iter().zip(&tilt).filter(|(p, &(ez, exy))| p.a < 0.0 || z * ez + rho * exy > p.a / s.r - 1e-12).map(|(p, _)| p));
-                if ring.is_empty() {
-                    // every ray of the ring runs from 0 to r: the azimuth sums in closed form,
-                    // Σ u = N z ê + ρ Σ w_k and Σ u uᵀ = N z² ê êᵀ + z ρ (ê Σw_kᵀ + Σw_k êᵀ) + ρ² Σ w_k w_kᵀ
-                    let w1 = [0, 1, 2].map(|a| az.c * ex[a] + az.s * ey[a]);
-                    let (r3, r4, r5) = (s.r.powi(3), s.r.powi(4), s.r.powi(5));
-                    v += nlon as f64 * r3 / 3.0 * wz;
-                    for a in 0..3 {
-                        m1[a] += r4 / 4.0 * wz * (nlon as f64 * z * axis[a] + rho * w1[a]);
-                        for b in a..3 {
-                            let ww = az.cc * ex[a] * ex[b] + az.ss * ey[a] * ey[b] + az.cs * (ex[a] * ey[b] + ey[a] * ex[b]);
-                            let uu = nlon as f64 * z * z * axis[a] * axis[b] + z * rho * (axis[a] * w1[b] + w1[a] * axis[b]) + rho * rho * ww;
-                            m2[a][b] += r5 / 5.0 * wz * uu;
-                        }
-                    }
-                    continue;
-                }
-                for k in 0..nlon {
-                    let (sk, ck) = (sl[k], cl[k]);
-                    let u = [
-                        z * axis[0] + rho * (ck * ex[0] + sk * ey[0]),
-                        z * axis[1] + rho * (ck * ex[1] + sk * ey[1]),
-                        z * axis[2] + rho * (ck * ex[2] + sk * ey[2]),
-                    ];
-                    let (mut t0, mut t1) = (0.0f64, s.r);
-                    for p in &ring {
-                        let c = dot(u, p.e);
-                        if c > 0.0 {
-                            t1 = t1.min(p.a / c);
-                        } else if c < 0.0 {
-                            t0 = t0.max(p.a / c);
-                        } else if p.a < 0.0 {
-                            t1 = t0;
-                        }
-                        if t1 <= t0 {
-                            break;
-                        }
-                    }
-                    if t1 <= t0 {
-                        continue;
-                    }
-                    let (a3, b3) = (t0 * t0 * t0, t1 * t1 * t1);
-                    let i3 = (b3 - a3) / 3.0 * wz;
-                    let i4 = (b3 * t1 - a3 * t0) / 4.0 * wz;
-                    let i5 = (b3 * t1 * t1 - a3 * t0 * t0) / 5.0 * wz;
-                    v += i3;
-                    for a in 0..3 {
-                        m1[a] += i4 * u[a];
-                        for b in a..3 {
-                            m2[a][b] += i5 * u[a] * u[b];
-                        }
-                    }
-                }
+        if dist <= 1e-14 * (si.r + sj.r) {
+            // concentric: the larger ball (or the first of equal ones) keeps the surface
+            if sj.r > si.r || (sj.r == si.r && j < i) {
+                return None;
             }
+            continue;
         }
+        let kappa = (dist * dist + si.r * si.r - sj.r * sj.r) / (2.0 * dist * si.r);
+        if kappa <= -1.0 {
+            return None; // sphere i lies inside ball j
+        }
+        if kappa < 1.0 {
+            caps.push(Cap { e: [d[0] / dist, d[1] / dist, d[2] / dist], kappa });
+        }
+    }
+    Some(caps)
+}
+
+/// `∫1, ∫x, ∫x xᵀ` over the union, `x` relative to `o`, with the arc rule `rule`.
+fn sums(spheres: &[Sphere], caps: &[Option<Vec<Cap>>], o: [f64; 3], rule: &ArcRule) -> Sums {
+    let mut t = Sums::default();
+    for (s, caps) in spheres.iter().zip(caps) {
+        let Some(caps) = caps else { continue };
+        let m = exposed_moments(caps, rule);
+        let (c, r) = (sub(s.c, o), s.r);
+        let r2 = r * r;
+        // ∫_E (c·u + r) dΩ and the first-moment contractions
+        let cm1 = dot(c, m.m1);
+        let m2c = [0, 1, 2].map(|a| dot(m.m2[a], c));
+        let base = cm1 + r * m.m0; // ∫ (x·n) dΩ
+        t.v += r2 / 3.0 * base;
         for a in 0..3 {
-            for b in 0..a {
-                m2[a][b] = m2[b][a];
-            }
-        }
-        // shift from the ball's centre to the origin: x = c + t u
-        let c = s.c;
-        let o = &mut out[i];
-        o.v = v;
-        for a in 0..3 {
-            o.m1[a] = c[a] * v + m1[a];
+            // ∫ x_a (x·n) = c_a (c·M1 + r M0) + r ((M2 c)_a + r M1_a)
+            let xa = c[a] * base + r * (m2c[a] + r * m.m1[a]);
+            t.m1[a] += r2 / 4.0 * xa;
             for b in 0..3 {
-                o.m2[a][b] = c[a] * c[b] * v + c[a] * m1[b] + m1[a] * c[b] + m2[a][b];
+                let m3c: f64 = (0..3).map(|k| m.m3[a][b][k] * c[k]).sum();
+                let xab = c[a] * c[b] * base
+                    + r * c[a] * (m2c[b] + r * m.m1[b])
+                    + r * c[b] * (m2c[a] + r * m.m1[a])
+                    + r2 * (m3c + r * m.m2[a][b]);
+                t.m2[a][b] += r2 / 5.0 * xab;
             }
         }
     }
-    out
+    t
 }
 
-/// A uniform azimuth rule (nodes at `(k + ½)·2π/N`) and its sums of cos, sin and their
-/// products (for the closed form of rings no plane cuts).
-struct AzimuthRule {
-    nodes: usize,
-    sin: Vec<f64>,
-    cos: Vec<f64>,
-    c: f64,
-    s: f64,
-    cc: f64,
-    ss: f64,
-    cs: f64,
-}
-
-impl AzimuthRule {
-    fn new(nodes: usize) -> Self {
-        let d = 2.0 * PI / nodes as f64;
-        let (sin, cos): (Vec<f64>, Vec<f64>) = (0..nodes).map(|k| ((k as f64 + 0.5) * d).sin_cos()).unzip();
-        let mut a = AzimuthRule { nodes, sin, cos, c: 0.0, s: 0.0, cc: 0.0, ss: 0.0, cs: 0.0 };
-        for (s, c) in a.sin.iter().zip(&a.cos) {
-            a.c += c;
-            a.s += s;
-            a.cc += c * c;
-            a.ss += s * s;
-            a.cs += c * s;
-        }
-        a
-    }
-}
-
-fn finish(s: Sums, err: f64) -> UnionProperties {
+/// Centroid (`o` + the mean of `x`) and inertia about it from sums relative to `o`.
+fn finish(s: Sums, o: [f64; 3], err: f64) -> UnionProperties {
     let c = [s.m1[0] / s.v, s.m1[1] / s.v, s.m1[2] / s.v];
     let mut m = [[0.0; 3]; 3];
     for a in 0..3 {
@@ -357,18 +171,10 @@ fn finish(s: Sums, err: f64) -> UnionProperties {
     }
     UnionProperties {
         volume: s.v,
-        centroid: c,
+        centroid: [o[0] + c[0], o[1] + c[1], o[2] + c[2]],
         inertia: crate::mesh::mass::inertia_from_second_moment(&m),
         error_estimate: err,
     }
-}
-
-fn perp_basis(a: [f64; 3]) -> ([f64; 3], [f64; 3]) {
-    let t = if a[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
-    let x = cross(a, t);
-    let nx = norm(x);
-    let x = [x[0] / nx, x[1] / nx, x[2] / nx];
-    (x, cross(a, x))
 }
 
 pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -387,6 +193,7 @@ pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::PI;
 
     fn ball(c: [f64; 3], r: f64) -> Sphere {
         Sphere { c, r }
@@ -413,7 +220,7 @@ mod tests {
         // off-axis orientation so that nothing is aligned with a coordinate axis
         let u = [0.48, -0.6, 0.64];
         let p = union_properties(&[ball([0.0; 3], rr), ball([d * u[0], d * u[1], d * u[2]], r)], &UnionOptions::default()).unwrap();
-        assert!((p.volume / exact - 1.0).abs() < 1e-9, "{} vs {exact}", p.volume);
+        assert!((p.volume / exact - 1.0).abs() < 1e-12, "{} vs {exact}", p.volume);
     }
 
     #[test]
@@ -423,24 +230,90 @@ mod tests {
         assert!((p.volume / (4.0 / 3.0 * PI) - 1.0).abs() < 1e-12, "{}", p.volume);
     }
 
-    #[test]
-    fn overlapping_clump_is_within_its_error_estimate() {
-        // 20 deterministic, heavily overlapping balls (each meets several others at oblique
-        // angles), against the same rule refined far beyond the default tolerance
-        let s: Vec<Sphere> = (0..20)
+    /// 20 deterministic, heavily overlapping balls (each meets several others at oblique angles).
+    fn clump20() -> Vec<Sphere> {
+        (0..20)
             .map(|i| {
                 let t = i as f64;
                 ball([(1.3 * t).sin() * 1.2, (0.7 * t).cos() * 0.8, 0.11 * t - 1.0], 0.45 + 0.2 * (2.1 * t).sin().abs())
             })
-            .collect();
+            .collect()
+    }
+
+    /// Independent reference: exact unions of the balls' chords along z, midpoint rule on an
+    /// `n × n` grid in (x, y); returns (V, centroid, second moment about the centroid).
+    fn by_chords(s: &[Sphere], n: usize) -> (f64, [f64; 3], [[f64; 3]; 3]) {
+        let lo = [0, 1].map(|a| s.iter().map(|b| b.c[a] - b.r).fold(f64::INFINITY, f64::min));
+        let hi = [0, 1].map(|a| s.iter().map(|b| b.c[a] + b.r).fold(f64::NEG_INFINITY, f64::max));
+        let h = [(hi[0] - lo[0]) / n as f64, (hi[1] - lo[1]) / n as f64];
+        let (mut v, mut m1, mut m2) = (0.0, [0.0; 3], [[0.0; 3]; 3]);
+        let mut iv: Vec<(f64, f64)> = Vec::new();
+        for i in 0..n {
+            let x = lo[0] + (i as f64 + 0.5) * h[0];
+            for j in 0..n {
+                let y = lo[1] + (j as f64 + 0.5) * h[1];
+                iv.clear();
+                for b in s {
+                    let q = b.r * b.r - (x - b.c[0]).powi(2) - (y - b.c[1]).powi(2);
+                    if q > 0.0 {
+                        iv.push((b.c[2] - q.sqrt(), b.c[2] + q.sqrt()));
+                    }
+                }
+                iv.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap());
+                let mut k = 0;
+                while k < iv.len() {
+                    let (z0, mut z1) = iv[k];
+                    while k + 1 < iv.len() && iv[k + 1].0 <= z1 {
+                        k += 1;
+                        z1 = z1.max(iv[k].1);
+                    }
+                    k += 1;
+                    let w = h[0] * h[1];
+                    let (l, zm, zz) = (z1 - z0, (z1 * z1 - z0 * z0) / 2.0, (z1.powi(3) - z0.powi(3)) / 3.0);
+                    v += w * l;
+                    let p = [x * l, y * l, zm];
+                    for a in 0..3 {
+                        m1[a] += w * p[a];
+                    }
+                    let q = [[x * x * l, x * y * l, x * zm], [x * y * l, y * y * l, y * zm], [x * zm, y * zm, zz]];
+                    for a in 0..3 {
+                        for b in 0..3 {
+                            m2[a][b] += w * q[a][b];
+                        }
+                    }
+                }
+            }
+        }
+        let c = m1.map(|m| m / v);
+        for a in 0..3 {
+            for b in 0..3 {
+                m2[a][b] -= v * c[a] * c[b];
+            }
+        }
+        (v, c, m2)
+    }
+
+    #[test]
+    fn overlapping_clump_matches_an_independent_integration() {
+        let s = clump20();
         let p = union_properties(&s, &UnionOptions::default()).unwrap();
-        let r = union_properties(&s, &UnionOptions { rel_tol: 1e-9, start_nodes: 96, max_nodes: 1536 }).unwrap();
-        let err = (p.volume / r.volume - 1.0).abs();
-        assert!(p.error_estimate <= 1e-4, "{}", p.error_estimate);
-        assert!(err <= p.error_estimate.max(1e-12) && err < 1e-4, "error {err} vs estimate {}", p.error_estimate);
-        let (ip, ir) = (super::super::quality::principal_moments(&p.inertia), super::super::quality::principal_moments(&r.inertia));
+        assert!(p.error_estimate <= 1e-9, "{}", p.error_estimate);
+        let (v, c, m2) = by_chords(&s, 1500);
+        assert!((p.volume / v - 1.0).abs() < 1e-5, "{} vs {v}", p.volume);
+        let ir = crate::mesh::mass::inertia_from_second_moment(&m2);
+        let (ip, ir) = (super::super::quality::principal_moments(&p.inertia), super::super::quality::principal_moments(&ir));
         for k in 0..3 {
-            assert!((ip[k] / ir[k] - 1.0).abs() < 1e-4, "moment {k}: {} vs {}", ip[k], ir[k]);
+            assert!((p.centroid[k] - c[k]).abs() < 1e-5, "centroid {:?} vs {c:?}", p.centroid);
+            assert!((ip[k] / ir[k] - 1.0).abs() < 1e-5, "moment {k}: {} vs {}", ip[k], ir[k]);
+        }
+        // the same clump rotated and moved: other caps, poles and arcs, the same union
+        let (ca, sa) = (0.6f64, 0.8f64);
+        let moved: Vec<Sphere> = s.iter().map(|b| ball([ca * b.c[0] - sa * b.c[2] + 3.0, b.c[1] - 2.0, sa * b.c[0] + ca * b.c[2] + 0.5], b.r)).collect();
+        let q = union_properties(&moved, &UnionOptions::default()).unwrap();
+        assert!((q.volume / p.volume - 1.0).abs() < 1e-12, "{} vs {}", q.volume, p.volume);
+        let iq = super::super::quality::principal_moments(&q.inertia);
+        for k in 0..3 {
+            assert!((iq[k] / ip[k] - 1.0).abs() < 1e-11, "moment {k}: {} vs {}", iq[k], ip[k]);
         }
     }
 

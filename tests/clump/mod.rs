@@ -42,16 +42,16 @@ fn three_equal_spheres_in_a_row_match_the_exact_union() {
         let o = [0.3, 1.1, -0.7];
         let s: Vec<Sphere> = [-d, 0.0, d].iter().map(|t| Sphere { c: [o[0] + t * u[0], o[1] + t * u[1], o[2] + t * u[2]], r }).collect();
         let p = union_properties(&s, &UnionOptions::default()).unwrap();
-        assert!((p.volume / v - 1.0).abs() < 1e-4, "r {r} d {d}: V {} vs exact {v}", p.volume);
+        assert!((p.volume / v - 1.0).abs() < 1e-10, "r {r} d {d}: V {} vs exact {v}", p.volume);
         // inertia along u and across it
         let iu: f64 = (0..3).map(|a| (0..3).map(|b| u[a] * p.inertia[a][b] * u[b]).sum::<f64>()).sum();
         let tr = p.inertia[0][0] + p.inertia[1][1] + p.inertia[2][2];
-        assert!((iu / ia - 1.0).abs() < 1e-4, "axial {iu} vs {ia}");
-        assert!(((tr - iu) / 2.0 / it - 1.0).abs() < 1e-4, "transverse {} vs {it}", (tr - iu) / 2.0);
+        assert!((iu / ia - 1.0).abs() < 1e-10, "axial {iu} vs {ia}");
+        assert!(((tr - iu) / 2.0 / it - 1.0).abs() < 1e-10, "transverse {} vs {it}", (tr - iu) / 2.0);
         for a in 0..3 {
             assert!((p.centroid[a] - o[a]).abs() < 1e-9 * r);
         }
-        assert!(p.error_estimate <= 1e-4, "{}", p.error_estimate);
+        assert!(p.error_estimate <= 1e-9, "{}", p.error_estimate);
         // never the sum of the sphere volumes: the two lenses are missing
         let lens = std::f64::consts::PI * (4.0 * r + d) * (2.0 * r - d).powi(2) / 12.0;
         let sum = 3.0 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
