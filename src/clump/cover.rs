@@ -60,7 +60,8 @@ impl Coverage {
         let j0 = (ci / nz) % ny;
         let i0 = ci / (ny * nz);
         let rv = r / grid.h;
-        let m = rv.floor() as i64;
+        // truncation is floor for these non-negative values (and no libm call)
+        let m = rv as i64;
         let r2 = rv * rv;
         let mut n = 0;
         for di in -m..=m {
@@ -69,14 +70,14 @@ impl Coverage {
                 continue;
             }
             let rem = r2 - (di * di) as f64;
-            let mj = rem.max(0.0).sqrt().floor() as i64;
+            let mj = rem.max(0.0).sqrt() as i64;
             for dj in -mj..=mj {
                 let j = j0 as i64 + dj;
                 if j < 0 || j >= ny as i64 {
                     continue;
                 }
                 let rem2 = rem - (dj * dj) as f64;
-                let mk = rem2.max(0.0).sqrt().floor() as i64;
+                let mk = rem2.max(0.0).sqrt() as i64;
                 let kl = (k0 as i64 - mk).max(0) as usize;
                 let kh = ((k0 as i64 + mk) as usize).min(nz - 1);
                 let p = &self.prefix[(i as usize * ny + j as usize) * (nz + 1)..];

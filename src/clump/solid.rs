@@ -272,8 +272,18 @@ impl<'a> SurfaceDistance<'a> {
 pub struct LocalSurface {
     c: [f64; 3],
     rho: f64,
-    /// `(dist(c, T), corners of T)`, by increasing distance from `c`.
-    tris: Vec<(f64, [[f64; 3]; 3])>,
+    /// The triangles by increasing distance from `c`.
+    tris: Vec<LocalTriangle>,
+}
+
+/// A triangle of a [`LocalSurface`] with its distance from the centre and a bounding ball.
+struct LocalTriangle {
+    /// `dist(c, T)`.
+    dc: f64,
+    /// Centre `m` of the bounding ball (the centroid) and its radius `s`: `dist(q, T) ≥ |q − m| − s`.
+    m: [f64; 3],
+    s: f64,
+    corners: [[f64; 3]; 3],
 }
 
 impl LocalSurface {
@@ -282,12 +292,22 @@ impl LocalSurface {
     pub fn new(sd: &SurfaceDistance, c: [f64; 3], rho: f64) -> (Self, f64) {
         let d0 = sd.distance(c);
         let mut tris = Vec::new();
-        sd.for_each_within(c, d0 + 2.0 * rho, |d, t| tris.push((d, t)));
-        tris.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
+        sd.for_each_within(c, d0 + 2.0 * rho, |dc, t| {
+            let m = [0, 1, 2].map(|k| (t[0][k] + t[1][k] + t[2][k]) / 3.0);
+            let s = t.iter().map(|v| norm(sub(*v, m))).fold(0.0, f64::max);
+            tris.push(LocalTriangle { dc, m, s, corners: t })
+        });
+        tris.sort_by(|a, b| a.dc.partial_cmp(&b.dc).unwrap_or(std::cmp::Ordering::Equal));
         (LocalSurface { c, rho, tris }, d0)
     }
 
     /// Exact distance from `q` (`|q − c| ≤ rho`) to the surface.
+    ///
+    /// # Performance
+    /// Triangles are visited by increasing `dist(c, T)` and the visit stops once
+    /// `dist(c, T) − |q − c|` (a lower bound of `dist(q, T)`) reaches the best distance; a
+    /// triangle whose bounding ball is farther than the best is skipped without its closest
+    /// point. Both bounds are valid, so the result is the minimum over all triangles.
     ///
     /// # Panics
     /// In debug builds, when `q` is outside the region.
@@ -295,12 +315,18 @@ impl LocalSurface {
         let off = norm(sub(q, self.c));
         debug_assert!(off <= self.rho * (1.0 + 1e-12), "{q:?} is outside the local region");
         let mut best = f64::INFINITY;
-        for (dc, [a, b, c]) in &self.tris {
+        for t in &self.tris {
             // triangle inequality: dist(q, T) ≥ dist(c, T) − |q − c|
-            if dc - off >= best {
+            if t.dc - off >= best {
                 break;
             }
-            best = best.min(norm(sub(q, closest_point_on_triangle(q, *a, *b, *c))));
+            let g = sub(q, t.m);
+            let reach = (best + t.s) * (1.0 + 1e-12);
+            if dot(g, g) >= reach * reach {
+                continue;
+            }
+            let [a, b, c] = t.corners;
+            best = best.min(norm(sub(q, closest_point_on_triangle(q, a, b, c))));
         }
         best
     }
