@@ -55,36 +55,52 @@ impl Coverage {
     /// Number of uncovered voxels whose centre lies in the ball of radius `r` (length units
     /// of `grid`) about the centre of voxel `ci` (counts as of the last refresh).
     pub fn count_ball(&self, grid: &VoxelGrid, ci: usize, r: f64) -> usize {
+        self.count_columns(ci, &BallColumns::new(r / grid.h))
+    }
+
+    /// [`Coverage::count_ball`] with the ball's columns given (the same count).
+    pub fn count_columns(&self, ci: usize, ball: &BallColumns) -> usize {
         let [nx, ny, nz] = self.dims;
         let k0 = ci % nz;
         let j0 = (ci / nz) % ny;
         let i0 = ci / (ny * nz);
-        let rv = r / grid.h;
+        let mut n = 0;
+        for &(di, dj, mk) in &ball.cols {
+            let (i, j) = (i0 as i64 + di, j0 as i64 + dj);
+            if i < 0 || i >= nx as i64 || j < 0 || j >= ny as i64 {
+                continue;
+            }
+            let kl = (k0 as i64 - mk).max(0) as usize;
+            let kh = ((k0 as i64 + mk) as usize).min(nz - 1);
+            let p = &self.prefix[(i as usize * ny + j as usize) * (nz + 1)..];
+            n += (p[kh + 1] - p[kl]) as usize;
+        }
+        n
+    }
+}
+
+/// The voxel columns of a ball about a voxel centre: `(di, dj, mk)` = the column at offset
+/// `(di, dj)` holds the voxels `k0 − mk ..= k0 + mk` (radius in voxel units).
+pub struct BallColumns {
+    cols: Vec<(i64, i64, i64)>,
+}
+
+impl BallColumns {
+    /// The columns of the ball of radius `rv` voxels.
+    pub fn new(rv: f64) -> Self {
         // truncation is floor for these non-negative values (and no libm call)
         let m = rv as i64;
         let r2 = rv * rv;
-        let mut n = 0;
+        let mut cols = Vec::new();
         for di in -m..=m {
-            let i = i0 as i64 + di;
-            if i < 0 || i >= nx as i64 {
-                continue;
-            }
             let rem = r2 - (di * di) as f64;
             let mj = rem.max(0.0).sqrt() as i64;
             for dj in -mj..=mj {
-                let j = j0 as i64 + dj;
-                if j < 0 || j >= ny as i64 {
-                    continue;
-                }
                 let rem2 = rem - (dj * dj) as f64;
-                let mk = rem2.max(0.0).sqrt() as i64;
-                let kl = (k0 as i64 - mk).max(0) as usize;
-                let kh = ((k0 as i64 + mk) as usize).min(nz - 1);
-                let p = &self.prefix[(i as usize * ny + j as usize) * (nz + 1)..];
-                n += (p[kh + 1] - p[kl]) as usize;
+                cols.push((di, dj, rem2.max(0.0).sqrt() as i64));
             }
         }
-        n
+        BallColumns { cols }
     }
 }
 

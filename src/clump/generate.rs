@@ -1,6 +1,6 @@
 //! Greedy clump generation on a voxelised grain (see the [module docs](super)).
 
-use super::cover::Coverage;
+use super::cover::{BallColumns, Coverage};
 use super::edt::squared_edt;
 use super::quality::{assess, Quality};
 use super::solid::{check_closed, surface_samples, voxelize, LocalSurface, SurfaceDistance, VoxelGrid};
@@ -162,6 +162,9 @@ struct Greedy<'a> {
     /// Candidate centres of the coverage method: ridge voxels of the depth field (a local
     /// maximum along at least one axis), a superset of the voxelised medial axis.
     candidates: Vec<usize>,
+    /// Squared EDT (voxel units) to the nearest outside voxel: the edt method's field before
+    /// any sphere.
+    sq_outside: Vec<f64>,
 }
 
 /// Result of one greedy pass.
@@ -216,7 +219,7 @@ impl<'a> Greedy<'a> {
                 })
             })
             .collect();
-        Ok(Greedy { grid, sd, samples, weights, volume, req, opts: *opts, depth, n_inside, r_big, candidates })
+        Ok(Greedy { grid, sd, samples, weights, volume, req, opts: *opts, depth, n_inside, r_big, candidates, sq_outside: sq })
     }
 
     fn run(&mut self) -> Result<Vec<Sphere>> {
@@ -283,14 +286,16 @@ impl<'a> Greedy<'a> {
     /// Moves a centre by at most one voxel to where the inscribed sphere is largest
     /// (compass search on the exact distance, steps h/2 down to h/256); returns the centre
     /// and its exact distance to the surface. Equal-radius clumps keep the voxel centre.
-    fn refine(&self, c0: [f64; 3], keep: bool) -> ([f64; 3], f64) {
+    fn refine(&self, ci: usize, keep: bool) -> ([f64; 3], f64) {
+        let c0 = self.grid.center(ci);
         if keep {
             return (c0, self.sd.distance(c0));
         }
         let h = self.grid.h;
         // every probe stays within h of c0 per axis, so within √3·h: the local triangle set
-        // gives the exact distance at each of them
-        let (local, d0) = LocalSurface::new(self.sd, c0, 3f64.sqrt() * h);
+        // gives the exact distance at each of them; the nearest outside voxel centre, at
+        // depth + h/2, is beyond the surface, so depth + h bounds the distance from c0
+        let (local, d0) = LocalSurface::new(self.sd, c0, 3f64.sqrt() * h, Some(self.depth[ci] + h));
         let (mut c, mut d) = (c0, d0);
         let mut step = 0.5 * h;
         while step > h / 256.0 {
@@ -373,15 +378,22 @@ impl<'a> Greedy<'a> {
         let mut met = false;
         let mut next_check = 1usize;
         let mut cov = Coverage::new(grid);
+        // edt method: squared EDT of the uncovered region (to the nearest covered or outside
+        // voxel), updated after each sphere
+        let mut eu: Vec<f64> = if self.opts.method == Method::Edt { self.sq_outside.clone() } else { Vec::new() };
+        let mut newly: Vec<usize> = Vec::new();
         // lazy greedy (coverage): max-heap of gain upper bounds over the candidate centres;
         // gains only shrink as coverage grows (submodular), so a re-evaluated top that still
         // beats the next bound is the true best
         let mut heap: std::collections::BinaryHeap<(usize, std::cmp::Reverse<usize>)> = std::collections::BinaryHeap::new();
+        // the ball columns of each radius in use (candidates share few distinct depths)
+        let mut balls: std::collections::HashMap<u64, BallColumns> = std::collections::HashMap::new();
+        let mut count = |cov: &Coverage, c: usize, r: f64| cov.count_columns(c, balls.entry(r.to_bits()).or_insert_with(|| BallColumns::new(r / h)));
         if self.opts.method == Method::Coverage {
             for &c in &self.candidates {
                 let r = fixed.unwrap_or(self.depth[c] + 0.5 * h);
                 if self.depth[c] + 0.9 * h >= rmin {
-                    heap.push((cov.count_ball(grid, c, r), std::cmp::Reverse(c)));
+                    heap.push((count(&cov, c, r), std::cmp::Reverse(c)));
                 }
             }
         }
@@ -391,8 +403,6 @@ impl<'a> Greedy<'a> {
             }
             let pick = match self.opts.method {
                 Method::Edt => {
-                    let not_u: Vec<bool> = cov.uncovered.iter().map(|&u| !u).collect();
-                    let eu = squared_edt(&not_u, grid.dims);
                     let ok = |i: usize| cov.uncovered[i] && !rejected[i] && self.depth[i] + 0.9 * h >= rmin;
                     (0..eu.len())
                         .filter(|&i| ok(i))
@@ -405,7 +415,7 @@ impl<'a> Greedy<'a> {
                             continue;
                         }
                         let r = fixed.unwrap_or(self.depth[c] + 0.5 * h);
-                        let g = cov.count_ball(grid, c, r);
+                        let g = count(&cov, c, r);
                         if g == 0 {
                             continue;
                         }
@@ -425,7 +435,7 @@ impl<'a> Greedy<'a> {
                 }
             };
             let Some(ci) = pick else { break };
-            let (c, exact) = self.refine(grid.center(ci), fixed.is_some());
+            let (c, exact) = self.refine(ci, fixed.is_some());
             let r = match fixed {
                 Some(rf) if exact + 1e-12 * rf < rf => {
                     rejected[ci] = true;
@@ -448,14 +458,24 @@ impl<'a> Greedy<'a> {
                 for j in lo[1]..=hi[1].min(ny - 1) {
                     for kk in lo[2]..=hi[2].min(nz - 1) {
                         let id = (i * ny + j) * nz + kk;
-                        if norm(sub(grid.center_ijk([i, j, kk]), c)) <= r && !cov.cover(id) && !grid.inside[id] {
-                            out_cov[id] = true;
+                        if norm(sub(grid.center_ijk([i, j, kk]), c)) <= r {
+                            if cov.cover(id) {
+                                newly.push(id);
+                            } else if !grid.inside[id] {
+                                out_cov[id] = true;
+                            }
                         }
                     }
                 }
             }
-            cov.cover(ci);
+            if cov.cover(ci) {
+                newly.push(ci);
+            }
             cov.refresh();
+            if self.opts.method == Method::Edt {
+                lower_edt(&mut eu, grid.dims, &newly);
+            }
+            newly.clear();
             if matches!(self.opts.target, Target::MaxSurfaceError(_)) {
                 for (d, p) in dev.iter_mut().zip(self.samples) {
                     *d = d.min((norm(sub(*p, c)) - r).max(0.0));
@@ -505,6 +525,49 @@ impl<'a> Greedy<'a> {
     }
 }
 
+/// Lowers the squared EDT `eu` (voxel units, flat index as [`VoxelGrid`]) after the voxels
+/// `new` became features: `eu ← min(eu, EDT of new)`, exact and equal to recomputing it.
+///
+/// # Performance
+/// A voxel can only get nearer to a new feature than its old value `eu ≤ max eu = R²` if it
+/// lies within `R` of one, so the transform runs on the box of the new features grown by `R`.
+fn lower_edt(eu: &mut [f64], dims: [usize; 3], new: &[usize]) {
+    if new.is_empty() {
+        return;
+    }
+    let [_, ny, nz] = dims;
+    let ijk = |id: usize| [id / (ny * nz), (id / nz) % ny, id % nz];
+    let rmax = eu.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max).sqrt().ceil() as usize;
+    let mut lo = [usize::MAX; 3];
+    let mut hi = [0usize; 3];
+    for &id in new {
+        let p = ijk(id);
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let lo = [0, 1, 2].map(|k| lo[k].saturating_sub(rmax));
+    let hi = [0, 1, 2].map(|k| (hi[k] + rmax).min(dims[k] - 1));
+    let sub = [0, 1, 2].map(|k| hi[k] - lo[k] + 1);
+    let at = |p: [usize; 3]| ((p[0] - lo[0]) * sub[1] + (p[1] - lo[1])) * sub[2] + (p[2] - lo[2]);
+    let mut feat = vec![false; sub[0] * sub[1] * sub[2]];
+    for &id in new {
+        feat[at(ijk(id))] = true;
+    }
+    let d = squared_edt(&feat, sub);
+    for i in lo[0]..=hi[0] {
+        for j in lo[1]..=hi[1] {
+            let row = (i * ny + j) * nz;
+            let srow = at([i, j, lo[2]]);
+            for k in lo[2]..=hi[2] {
+                let v = &mut eu[row + k];
+                *v = v.min(d[srow + k - lo[2]]);
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -520,6 +583,22 @@ mod tests {
             // the inscribed radius of the icosphere is within cos(half edge angle) of 1
             assert!((c.spheres[0].r - 1.0).abs() < 2e-3, "{:?}", c.spheres[0]);
             assert!(norm(c.spheres[0].c) < 1e-12);
+        }
+    }
+
+    #[test]
+    fn lowered_edt_equals_the_recomputed_one() {
+        let dims = [11, 9, 13];
+        let n = dims[0] * dims[1] * dims[2];
+        let mut feat: Vec<bool> = (0..n).map(|i| (i * 7919 + 13) % 97 == 0).collect();
+        let mut eu = squared_edt(&feat, dims);
+        for step in 0..4 {
+            let new: Vec<usize> = (0..n).filter(|&i| !feat[i] && (i * 31 + step * 17) % 53 == 0).collect();
+            for &i in &new {
+                feat[i] = true;
+            }
+            lower_edt(&mut eu, dims, &new);
+            assert_eq!(eu, squared_edt(&feat, dims), "step {step}");
         }
     }
 

@@ -103,6 +103,8 @@ pub fn closest_point_on_triangle(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64;
 /// Exact unsigned distances from points to a mesh surface, over a bucket grid.
 pub struct SurfaceDistance<'a> {
     mesh: &'a Mesh,
+    /// Per triangle, a bounding ball (centroid `m`, radius `s`): `dist(p, T) ≥ |p − m| − s`.
+    balls: Vec<([f64; 3], f64)>,
     lo: [f64; 3],
     h: f64,
     dims: [usize; 3],
@@ -153,12 +155,25 @@ impl<'a> SurfaceDistance<'a> {
             items[*slot as usize] = f;
             *slot += 1;
         }
-        SurfaceDistance { mesh, lo, h, dims, start: counts, items }
+        let balls = (0..mesh.triangles.len())
+            .map(|f| {
+                let t = mesh.corners(f);
+                let m = [0, 1, 2].map(|k| (t[0][k] + t[1][k] + t[2][k]) / 3.0);
+                (m, t.iter().map(|v| norm(sub(*v, m))).fold(0.0, f64::max))
+            })
+            .collect();
+        SurfaceDistance { mesh, balls, lo, h, dims, start: counts, items }
     }
 
-    /// Calls `f(distance, corners)` for every triangle within `radius` of `p`, once each, in
-    /// bucket order (deterministic).
-    pub fn for_each_within(&self, p: [f64; 3], radius: f64, mut f: impl FnMut(f64, [[f64; 3]; 3])) {
+    /// `true` when triangle `f` is certainly not nearer to `p` than `limit`.
+    fn ball_misses(&self, f: usize, p: [f64; 3], limit: f64) -> bool {
+        let (m, s) = self.balls[f];
+        ball_misses(m, s, p, limit)
+    }
+
+    /// Calls `f(distance, triangle index)` for every triangle within `radius` of `p`, once
+    /// each, in bucket order (deterministic).
+    pub fn for_each_within(&self, p: [f64; 3], radius: f64, mut f: impl FnMut(f64, usize)) {
         let h = self.h;
         let cell_of = |x: f64, k: usize| (((x - self.lo[k]) / h).floor().max(0.0) as usize).min(self.dims[k] - 1);
         let lo = [0, 1, 2].map(|k| cell_of(p[k] - radius, k));
@@ -188,10 +203,14 @@ impl<'a> SurfaceDistance<'a> {
             }
         }
         for t in ids {
+            // strictly farther than radius when the ball misses a slightly larger radius
+            if self.ball_misses(t as usize, p, radius * (1.0 + 1e-9)) {
+                continue;
+            }
             let c = self.mesh.corners(t as usize);
             let d = norm(sub(p, closest_point_on_triangle(p, c[0], c[1], c[2])));
             if d <= radius {
-                f(d, c);
+                f(d, t as usize);
             }
         }
     }
@@ -246,6 +265,9 @@ impl<'a> SurfaceDistance<'a> {
                         if k >= 0 && k < self.dims[2] as i64 && gij + gap2(2, k) < best2 {
                             let cell = ((i as usize * self.dims[1] + j as usize) * self.dims[2]) + k as usize;
                             for &f in &self.items[self.start[cell] as usize..self.start[cell + 1] as usize] {
+                                if self.ball_misses(f as usize, p, best) {
+                                    continue;
+                                }
                                 let [a, b, c] = self.mesh.corners(f as usize);
                                 let d = norm(sub(p, closest_point_on_triangle(p, a, b, c)));
                                 if d < best {
@@ -288,15 +310,26 @@ struct LocalTriangle {
 
 impl LocalSurface {
     /// The triangles of `sd`'s mesh that can be nearest to a point within `rho` of `c`;
-    /// also returns the exact distance from `c` to the surface.
-    pub fn new(sd: &SurfaceDistance, c: [f64; 3], rho: f64) -> (Self, f64) {
-        let d0 = sd.distance(c);
-        let mut tris = Vec::new();
-        sd.for_each_within(c, d0 + 2.0 * rho, |dc, t| {
-            let m = [0, 1, 2].map(|k| (t[0][k] + t[1][k] + t[2][k]) / 3.0);
-            let s = t.iter().map(|v| norm(sub(*v, m))).fold(0.0, f64::max);
-            tris.push(LocalTriangle { dc, m, s, corners: t })
-        });
+    /// also returns the exact distance from `c` to the surface. `guess`: an upper bound of
+    /// that distance if one is known (it saves the search for it; a wrong guess only costs a
+    /// second search, the result is the same).
+    pub fn new(sd: &SurfaceDistance, c: [f64; 3], rho: f64, guess: Option<f64>) -> (Self, f64) {
+        let collect = |reach: f64| {
+            let mut tris = Vec::new();
+            sd.for_each_within(c, reach, |dc, f| {
+                let (m, s) = sd.balls[f];
+                tris.push(LocalTriangle { dc, m, s, corners: sd.mesh.corners(f) })
+            });
+            tris
+        };
+        let mut tris = guess.map(|g| collect(g + 2.0 * rho)).unwrap_or_default();
+        // the nearest triangle is among them when the guess holds (then d0 ≤ guess and every
+        // triangle within d0 + 2 rho is in): otherwise search again about the exact distance
+        let mut d0 = tris.iter().map(|t| t.dc).fold(f64::INFINITY, f64::min);
+        if guess.is_none_or(|g| !(d0 <= g)) {
+            d0 = sd.distance(c);
+            tris = collect(d0 + 2.0 * rho);
+        }
         tris.sort_by(|a, b| a.dc.partial_cmp(&b.dc).unwrap_or(std::cmp::Ordering::Equal));
         (LocalSurface { c, rho, tris }, d0)
     }
@@ -320,9 +353,7 @@ impl LocalSurface {
             if t.dc - off >= best {
                 break;
             }
-            let g = sub(q, t.m);
-            let reach = (best + t.s) * (1.0 + 1e-12);
-            if dot(g, g) >= reach * reach {
+            if ball_misses(t.m, t.s, q, best) {
                 continue;
             }
             let [a, b, c] = t.corners;
@@ -330,6 +361,14 @@ impl LocalSurface {
         }
         best
     }
+}
+
+/// `true` when a triangle inside the ball (centre `m`, radius `s`) is certainly not nearer to
+/// `p` than `limit`: `|p − m| − s ≥ limit`, with a relative margin against rounding.
+fn ball_misses(m: [f64; 3], s: f64, p: [f64; 3], limit: f64) -> bool {
+    let g = sub(p, m);
+    let reach = (limit + s) * (1.0 + 1e-12);
+    dot(g, g) >= reach * reach
 }
 
 /// Axis-aligned bounding box `(lo, hi)` of points.
@@ -503,7 +542,16 @@ mod tests {
         m.transform(&[[1.0, 0.0, 0.0], [0.0, 0.6, 0.0], [0.0, 0.0, 0.3]], [0.0; 3]);
         let sd = SurfaceDistance::new(&m);
         let c = [0.2, -0.1, 0.05];
-        let (local, d0) = LocalSurface::new(&sd, c, 0.1);
+        let (local, d0) = LocalSurface::new(&sd, c, 0.1, None);
+        // a guess, too small or large, changes nothing
+        for g in [0.01, 0.5, 3.0] {
+            let (l, d) = LocalSurface::new(&sd, c, 0.1, Some(g));
+            assert_eq!(d, d0);
+            for k in 0..20 {
+                let q = [c[0] + 0.05 * (1.1 * k as f64).sin(), c[1] - 0.04, c[2] + 0.03 * (0.7 * k as f64).cos()];
+                assert_eq!(l.distance(q), sd.distance(q), "{q:?}");
+            }
+        }
         assert_eq!(d0, sd.distance(c));
         assert!(local.tris.len() < m.triangles.len() / 2, "{} of {}", local.tris.len(), m.triangles.len());
         for k in 0..50 {
