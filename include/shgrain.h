@@ -958,8 +958,8 @@ shg_status shg_mesh_descriptors(const struct shg_mesh *mesh,
                                 struct shg_descriptors *out_descriptors);
 
 /**
- * Descriptors of the SH surface of `coeffs` in its frame; `oversampling` (≥ 1; 4 is the
- * default of `shgrain describe`) sets the grid of the area and curvature integrals.
+ * Descriptors of the SH surface of `coeffs` in its frame; `oversampling` (≥ 1; 3 is the
+ * default of `shgrain describe`) sets the grid of the area and curvature integrals and the hull.
  *
  * # Errors
  * `SHG_ERR_NUMERIC` where r ≤ 0 (not star-shaped), `SHG_ERR_PARAM` for a bad oversampling,

@@ -1082,7 +1082,7 @@ static void test_clump(void) {
     EXPECT(shg_clump_get_quality(c1, &q), SHG_OK);
     CHECK(q.n_spheres == 1 && q.r_min == s4[3] && q.r_max == s4[3] && fabs(q.volume_error) < 0.1, "quality: %lu spheres, volume error %g",
           (unsigned long)q.n_spheres, q.volume_error);
-    CHECK(q.volume_error_bound > 0 && q.volume_error_bound < 1e-3, "bound %g", q.volume_error_bound);
+    CHECK(q.volume_error_bound >= 0 && q.volume_error_bound < 1e-9, "bound %g (one ball: exact)", q.volume_error_bound);
     /* the ellipsoid (coverage spheres may reach past the surface): 10 spheres centred in its box */
     EXPECT(shg_clump_options_set_spheres(o, 10), SHG_OK);
     EXPECT(shg_mesh_clump(ell, o, &ce), SHG_OK);

@@ -463,7 +463,7 @@ fn pymeshlab_library_errors_become_exceptions_with_the_message() {
 /// The fit filter with `representation = both` on a stone and on a grain made by `shgrain
 /// manufacture --meshes` returns every descriptor of `shgrain describe --repr both` on the same
 /// file (25 columns, mesh_ and sh_ keys) to 1e-12 relative: the same outer shell, the same fit
-/// (lmax 20) and the library's descriptor functions with describe's default oversampling 4,
+/// (lmax 20) and the library's descriptor functions with describe's default oversampling 3,
 /// the SH centroid and inscribed centre moved to world coordinates as describe does. The
 /// reconstruction filter on the same mesh (in the principal frame, so numpy's sums about the
 /// origin keep their digits) has the geodesic sphere's counts, reports its layer's volume
@@ -645,7 +645,7 @@ fn fit_params(lmax: i64, repr: usize, coeffs_out: &str, json_out: &str) -> Vec<S
         param("RichInt", "lmax", lmax),
         param("RichInt", "lanczos_l0", 0),
         param_enum("representation", repr, &["mesh", "sh", "both"]),
-        param("RichFloat", "sh_oversampling", 4),
+        param("RichFloat", "sh_oversampling", 3),
         param("RichString", "coeffs_out", coeffs_out),
         param("RichString", "json_out", json_out),
     ]
