@@ -17,7 +17,8 @@
 //!   from its dual `min_{λ ∈ simplex} Σλ_k(e_k − d) + ρ/2·|Σλ_k g_k|²`
 //!   (accelerated projected gradient, Beck & Teboulle 2009), `s = ρ·Σλ_k g_k`. A step is kept
 //!   when the true `d` gains at least a quarter of the model's gain; `ρ` doubles when it gains
-//!   three quarters and is quartered when the step is refused; `ρ ≤ d/2`, so every step stays
+//!   three quarters and is quartered when the step is refused (a null step: the touch points
+//!   found at the refused point join the model); `ρ ≤ d/2`, so every step stays
 //!   inside the sphere already found and inside the grain. It stops when the step is shorter
 //!   than `tol`. Unlike a simplex search it climbs along a ridge (two opposite touch points)
 //!   instead of stalling on it; the result is a local maximum of `d`.
@@ -235,8 +236,16 @@ impl<'a> Field<'a> {
                 t = tq;
                 t.retain(|x| x.dist <= d + 4.0 * rho);
             } else {
-                rho *= 0.25;
+                // a null step: the touch points found at q join the model at p (what the model
+                // lacked made the step fail), then the proximity parameter shrinks
+                for x in tq {
+                    if !t.iter().any(|y| dist2(y.point, x.point) <= (1e-9 * d).powi(2)) {
+                        t.push(Touch { point: x.point, dist: norm(sub(p, x.point)) });
+                    }
+                }
                 t.retain(|x| x.dist <= d + 4.0 * rho);
+                t.sort_by(|a, b| a.dist.total_cmp(&b.dist));
+                rho *= 0.25;
             }
         }
         (p, d, t[0].point)

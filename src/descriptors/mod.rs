@@ -149,7 +149,8 @@ pub fn describe_mesh(mesh: &Mesh) -> Result<Descriptors> {
 /// Convexity is [`sh_integrals::ShSurface::convexity`]: `V_hull(nodes) / V(grid mesh)` on the
 /// grid and on its every-second-node sub-grid, Richardson-extrapolated (a convex series gives 1
 /// to rounding); `hull_volume` is that convexity times the exact volume. The inscribed sphere is
-/// [`inscribed_sh::inscribed_sphere_sh`] on the series, its centre located to `1e-8·max r`.
+/// [`inscribed_sh::inscribed_sphere_sh`] on the series, its centre located to `1e-9·max r` (the
+/// radius is the distance at that centre).
 ///
 /// # Errors
 /// [`Error::Numeric`] when `r ≤ 0` somewhere on the grid (not star-shaped); errors of
@@ -164,7 +165,7 @@ pub fn describe_sh(c: &Coeffs, opt: &ShOptions) -> Result<Descriptors> {
     let area = s.area();
     let (convexity, _) = s.convexity()?;
     let scale = s.r.iter().fold(0.0f64, |a, &b| a.max(b));
-    let ins = inscribed_sh::inscribed_sphere_sh(c, &s, mp.centroid, 1e-8 * scale)?;
+    let ins = inscribed_sh::inscribed_sphere_sh(c, &s, mp.centroid, 1e-9 * scale)?;
     let k2: Vec<f64> = s.curv.iter().map(|v| v.k2).collect();
     let ih: f64 = s.curv.iter().zip(&s.area_weight).map(|(v, a)| v.h * a).sum();
     let ik: f64 = s.curv.iter().zip(&s.area_weight).map(|(v, a)| v.k * a).sum();

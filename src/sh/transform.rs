@@ -336,8 +336,15 @@ impl PointEval {
         let lc = super::lmax_of_len(c.len()).unwrap_or(0).min(self.lg.lmax());
         self.lg.eval_d2(phi.cos(), phi.sin(), &mut self.p, &mut self.dp, &mut self.d2p);
         let mut o = PointDerivs::default();
+        let (s1, c1) = theta.sin_cos();
+        let (mut cm, mut sm) = (1.0, 0.0);
         for m in 0..=lc {
-            let (sm, cm) = (m as f64 * theta).sin_cos();
+            if m > 0 {
+                // cos, sin of mθ by the angle-addition recurrence (one sin_cos per point)
+                let t = cm * c1 - sm * s1;
+                sm = sm * c1 + cm * s1;
+                cm = t;
+            }
             let f = if m == 0 { 1.0 } else { SQRT_2 };
             let mf = m as f64;
             for l in m..=lc {
