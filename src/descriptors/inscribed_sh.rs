@@ -303,8 +303,17 @@ fn bundle_step(t: &[Touch], p: [f64; 3], d: f64, rho: f64) -> ([f64; 3], f64) {
 
 /// Euclidean projection onto the probability simplex (sort-based; Held, Wolfe & Crowder 1974).
 fn project_simplex(v: &mut [f64]) {
-    let mut u: Vec<f64> = v.to_vec();
-    u.sort_by(|a, b| b.total_cmp(a));
+    // a stack copy for the usual bundle sizes (no allocation in the dual's inner loop)
+    let mut buf = [0.0f64; 32];
+    let mut heap = Vec::new();
+    let u: &mut [f64] = if v.len() <= buf.len() {
+        buf[..v.len()].copy_from_slice(v);
+        &mut buf[..v.len()]
+    } else {
+        heap.extend_from_slice(v);
+        &mut heap
+    };
+    u.sort_unstable_by(|a, b| b.total_cmp(a));
     let (mut cum, mut theta) = (0.0, 0.0);
     for (i, &ui) in u.iter().enumerate() {
         cum += ui;
