@@ -292,45 +292,6 @@ impl PointEval {
         r
     }
 
-    /// Value and first derivatives `r, r_θ, r_φ` at `(θ, φ)`, `φ ∈ [0, π]` (the second-derivative
-    /// fields are 0): what a closest-point search needs, about half the work of [`Self::eval_d2`].
-    pub fn eval_d1(&mut self, c: &[f64], theta: f64, phi: f64) -> PointDerivs {
-        let lc = super::lmax_of_len(c.len()).unwrap_or(0).min(self.lg.lmax());
-        self.lg.eval_d2(phi.cos(), phi.sin(), &mut self.p, &mut self.dp, &mut self.d2p);
-        let mut o = PointDerivs::default();
-        let (s1, c1) = theta.sin_cos();
-        let (mut cm, mut sm) = (1.0, 0.0);
-        for m in 0..=lc {
-            if m > 0 {
-                let t = cm * c1 - sm * s1;
-                sm = sm * c1 + cm * s1;
-                cm = t;
-            }
-            let (mut a, mut b, mut da, mut db) = (0.0, 0.0, 0.0, 0.0);
-            for l in m..=lc {
-                let k = tri(l, m);
-                let cp = c[l * l + l + m];
-                a += cp * self.p[k];
-                da += cp * self.dp[k];
-                if m > 0 {
-                    let cn = c[l * l + l - m];
-                    b += cn * self.p[k];
-                    db += cn * self.dp[k];
-                }
-            }
-            if m == 0 {
-                o.r += a;
-                o.r_p += da;
-            } else {
-                let mf = m as f64;
-                o.r += SQRT_2 * (a * cm + b * sm);
-                o.r_p += SQRT_2 * (da * cm + db * sm);
-                o.r_t += SQRT_2 * mf * (b * cm - a * sm);
-            }
-        }
-        o
-    }
-
     /// Value and first and second derivatives at `(θ, φ)`, `φ ∈ [0, π]`.
     pub fn eval_d2(&mut self, c: &[f64], theta: f64, phi: f64) -> PointDerivs {
         let lc = super::lmax_of_len(c.len()).unwrap_or(0).min(self.lg.lmax());
@@ -438,10 +399,6 @@ mod tests {
                     assert!((a - b).abs() < 1e-11, "{a} vs {b}");
                 }
                 assert!((pe.eval(&c, th, ph) - p.r).abs() < 1e-12);
-                let d1 = pe.eval_d1(&c, th, ph);
-                for (a, b) in [(d1.r, p.r), (d1.r_t, p.r_t), (d1.r_p, p.r_p)] {
-                    assert!((a - b).abs() < 1e-12, "eval_d1 {a} vs eval_d2 {b}");
-                }
                 // finite differences in θ and φ
                 let h = 1e-5;
                 let fd_t = (pe.eval(&c, th + h, ph) - pe.eval(&c, th - h, ph)) / (2.0 * h);

@@ -569,3 +569,47 @@ fn convergence_command_tables_and_plots() {
     assert_eq!(st.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&st.stderr).contains("unknown shape"));
 }
+
+/// The documented accuracy of the SH inscribed sphere and convexity on random grains (the
+/// spectrum of `bench/make_grains.py`: c₀ = √(4π), c_lm ~ N(0, (0.06/l)²), L = 20, seeded), at
+/// the default grid. Inscribed radius: never above the distance from its centre to a dense
+/// sample of the series (320k points, an upper bound of the true distance) and within the
+/// sample's resolution (2e-5) below it. Convexity: within 4e-4 of a dense-grid reference
+/// (nlat 252, extrapolated), while the raw grid ratio is more than 1e-3 off. Figures are
+/// printed (`-- --nocapture`) for docs/desc.md.
+#[test]
+fn random_grains_inscribed_radius_and_convexity_are_accurate() {
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(20);
+    let l = 20;
+    for g in 0..4 {
+        let mut c = shgrain::sh::Coeffs::zeros(l, shgrain::sh::FrameKind::Input);
+        c.values[0] = (4.0 * PI).sqrt();
+        for i in 1..c.values.len() {
+            let deg = (i as f64).sqrt().floor();
+            c.values[i] = Normal::new(0.0, 0.06 / deg).unwrap().sample(&mut rng);
+        }
+        let d = describe_sh(&c, &ShOptions::default()).unwrap();
+        let dense = ShSurface::new(&c, ShQuadrature { lmax: l, nlat: 400, nlon: 799 }).unwrap();
+        let brute = dense
+            .curv
+            .iter()
+            .map(|v| (0..3).map(|a| (v.point[a] - d.inscribed_center[a]).powi(2)).sum::<f64>())
+            .fold(f64::INFINITY, f64::min)
+            .sqrt();
+        let (reference, _) = ShSurface::new(&c, ShQuadrature { lmax: l, nlat: 252, nlon: 503 }).unwrap().convexity().unwrap();
+        let (_, raw) = ShSurface::new(&c, ShQuadrature::for_lmax(l, ShOptions::default().oversampling).unwrap()).unwrap().convexity().unwrap();
+        eprintln!(
+            "grain {g}: radius {:.6} − dense distance {:+.1e}; convexity {:.6} − reference {:+.1e} (raw grid ratio {:+.1e})",
+            d.inscribed_radius,
+            d.inscribed_radius - brute,
+            d.convexity,
+            d.convexity - reference,
+            raw - reference
+        );
+        assert!(d.inscribed_radius <= brute + 1e-12 && d.inscribed_radius > brute - 2e-5, "grain {g}: radius {} vs {brute}", d.inscribed_radius);
+        assert!((d.convexity - reference).abs() < 4e-4, "grain {g}: convexity {} vs {reference}", d.convexity);
+        assert!((raw - reference).abs() > 1e-3, "grain {g}: raw ratio {raw} vs {reference}");
+    }
+}
