@@ -142,8 +142,8 @@ impl ShSurface {
     }
 
     /// The closed triangle mesh through the grid nodes and the two poles (outward,
-    /// `2 + nlat·nlon` vertices: north pole, rows north to south, south pole). Used for the
-    /// convex hull.
+    /// `2 + nlat·nlon` vertices: north pole, rows north to south, south pole):
+    /// [`Self::sub_grid_mesh`] with stride 1.
     pub fn grid_mesh(&self) -> Mesh {
         self.sub_grid_mesh(1).0
     }
