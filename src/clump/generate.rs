@@ -196,7 +196,8 @@ impl<'a> Greedy<'a> {
         // exact largest inscribed radius near the deepest voxels
         let mut order: Vec<usize> = (0..depth.len()).filter(|&i| grid.inside[i]).collect();
         order.sort_by(|&a, &b| depth[b].partial_cmp(&depth[a]).unwrap_or(std::cmp::Ordering::Equal).then(a.cmp(&b)));
-        let r_big = order.iter().take(16).map(|&i| sd.distance(grid.center(i))).fold(0.0, f64::max);
+        // (the nearest outside voxel centre, depth + h/2 away, is beyond the surface)
+        let r_big = order.iter().take(16).map(|&i| sd.distance_below(grid.center(i), depth[i] + h)).fold(0.0, f64::max);
         if r_big < opts.min_radius {
             return Err(Error::Param(format!(
                 "grain is thinner than --min-radius {}: its largest inscribed sphere has radius {:.6}",
@@ -289,7 +290,7 @@ impl<'a> Greedy<'a> {
     fn refine(&self, ci: usize, keep: bool) -> ([f64; 3], f64) {
         let c0 = self.grid.center(ci);
         if keep {
-            return (c0, self.sd.distance(c0));
+            return (c0, self.sd.distance_below(c0, self.depth[ci] + self.grid.h));
         }
         let h = self.grid.h;
         // every probe stays within h of c0 per axis, so within √3·h: the local triangle set
@@ -307,8 +308,7 @@ impl<'a> Greedy<'a> {
                     if (q[k] - c0[k]).abs() > h {
                         continue;
                     }
-                    let dq = local.distance(q);
-                    if dq > d {
+                    if let Some(dq) = local.distance_if_above(q, d) {
                         c = q;
                         d = dq;
                         moved = true;

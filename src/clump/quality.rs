@@ -3,7 +3,7 @@
 //! All lengths are made relative to the grain's equivalent-sphere radius
 //! `R_eq = (3V/4π)^{1/3}`; volumes and inertias relative to the grain's own.
 
-use super::union::{norm, sub, UnionProperties};
+use super::union::{cross, dot, norm, sub, UnionProperties};
 use super::Sphere;
 use nalgebra::{Matrix3, SymmetricEigen};
 
@@ -47,86 +47,170 @@ pub fn principal_moments(i: &[[f64; 3]; 3]) -> [f64; 3] {
 ///
 /// Outside the union it is `min_i (|p − c_i| − r_i)` (exact). Inside, the nearest boundary
 /// point is an exposed radial projection `c_i + r_i (p − c_i)/|p − c_i|`, or the nearest
-/// point of an exposed pairwise intersection circle, or a triple point; the first two kinds
-/// are searched (exposed = not strictly inside another sphere), which is exact unless the
-/// nearest point is a triple point (then it is an upper bound).
+/// point of an exposed pairwise intersection circle, or an exposed triple point (a point on
+/// three spheres, where an exposed arc ends); all three kinds are searched (exposed = not
+/// strictly inside another sphere), so the distance is exact up to rounding.
 pub fn distance_to_union(p: [f64; 3], spheres: &[Sphere]) -> f64 {
-    let out = spheres.iter().map(|s| norm(sub(p, s.c)) - s.r).fold(f64::INFINITY, f64::min);
+    distance_to_union_near(p, spheres, &mut 0)
+}
+
+/// `min_i (|p − c_i| − r_i)` and the `i` that attains it, starting from sphere `first`; a
+/// sphere is skipped without its square root when `|p − c_i|² ≥ (best + r_i)²` (with a
+/// margin against rounding), so the minimum is the same as over every sphere.
+fn signed_gap(p: [f64; 3], spheres: &[Sphere], first: usize) -> (f64, usize) {
+    let first = first.min(spheres.len().saturating_sub(1));
+    let mut best = f64::INFINITY;
+    let mut arg = first;
+    for (i, s) in spheres[first..].iter().enumerate().map(|(k, s)| (k + first, s)).chain(spheres[..first].iter().enumerate()) {
+        let g = sub(p, s.c);
+        let d2 = dot(g, g);
+        let reach = (best + s.r) * (1.0 + 1e-12);
+        if reach <= 0.0 || d2 >= reach * reach {
+            continue;
+        }
+        let v = d2.sqrt() - s.r;
+        if v < best {
+            best = v;
+            arg = i;
+        }
+    }
+    (best, arg)
+}
+
+/// [`distance_to_union`], trying sphere `*hint` first and leaving there the sphere nearest
+/// to `p` (neighbouring samples of a surface share it, which makes the pruning tight).
+fn distance_to_union_near(p: [f64; 3], spheres: &[Sphere], hint: &mut usize) -> f64 {
+    let (out, arg) = signed_gap(p, spheres, *hint);
+    *hint = arg;
     if out >= 0.0 {
         return out;
     }
     let tol = 1e-12 * spheres.iter().map(|s| s.r).fold(0.0, f64::max);
-    let exposed = |q: [f64; 3], skip: (usize, usize)| {
-        spheres.iter().enumerate().all(|(k, s)| k == skip.0 || k == skip.1 || norm(sub(q, s.c)) >= s.r - tol)
-    };
+    let exposed = |q: [f64; 3], skip: [usize; 3]| spheres.iter().enumerate().all(|(k, s)| skip.contains(&k) || norm(sub(q, s.c)) >= s.r - tol);
     let mut best = f64::INFINITY;
     // gap[i] = distance from p to sphere i's surface: a lower bound of the distance to any
-    // point of it, so pairs whose larger gap is not below the best are skipped
+    // point of it. Radial projections are tried by increasing gap, so the first exposed one
+    // is the nearest; then only spheres with a gap below the best can hold a nearer circle or
+    // triple point (usually one to three of them).
+    let n = spheres.len();
     let gap: Vec<f64> = spheres.iter().map(|s| (s.r - norm(sub(p, s.c))).abs()).collect();
-    for (i, s) in spheres.iter().enumerate() {
+    let mut tried = vec![false; n];
+    while let Some((i, g)) = gap.iter().copied().enumerate().filter(|&(i, g)| g < best && !tried[i]).min_by(|a, b| a.1.total_cmp(&b.1)) {
+        let s = spheres[i];
         let d = sub(p, s.c);
         let l = norm(d);
         let u = if l > 0.0 { [d[0] / l, d[1] / l, d[2] / l] } else { [0.0, 0.0, 1.0] };
-        let dist = gap[i];
-        if dist < best {
-            let q = [s.c[0] + s.r * u[0], s.c[1] + s.r * u[1], s.c[2] + s.r * u[2]];
-            if exposed(q, (i, i)) {
-                best = dist;
-            }
+        let q = [s.c[0] + s.r * u[0], s.c[1] + s.r * u[1], s.c[2] + s.r * u[2]];
+        if exposed(q, [i; 3]) {
+            best = g;
+            break;
         }
+        tried[i] = true;
     }
-    for i in 0..spheres.len() {
-        if gap[i] >= best {
-            continue;
-        }
-        for j in i + 1..spheres.len() {
+    let near: Vec<usize> = (0..n).filter(|&i| gap[i] < best).collect();
+    for (k, &i) in near.iter().enumerate() {
+        for &j in &near[k + 1..] {
             if gap[i].max(gap[j]) >= best {
                 continue;
             }
-            let (a, b) = (spheres[i], spheres[j]);
-            let e = sub(b.c, a.c);
-            let dd = norm(e);
-            if dd >= a.r + b.r || dd <= (a.r - b.r).abs() || dd == 0.0 {
-                continue;
+            if let Some(q) = circle_point_nearest(p, spheres[i], spheres[j]) {
+                let dist = norm(sub(p, q));
+                if dist < best && exposed(q, [i, j, j]) {
+                    best = dist;
+                }
             }
-            let n = [e[0] / dd, e[1] / dd, e[2] / dd];
-            let x = (dd * dd + a.r * a.r - b.r * b.r) / (2.0 * dd);
-            let rho = (a.r * a.r - x * x).max(0.0).sqrt();
-            let m = [a.c[0] + x * n[0], a.c[1] + x * n[1], a.c[2] + x * n[2]];
-            let w = sub(p, m);
-            let wn = super::union::dot(w, n);
-            let wp = [w[0] - wn * n[0], w[1] - wn * n[1], w[2] - wn * n[2]];
-            let lw = norm(wp);
-            // on the axis every point of the circle is equally near: take any perpendicular
-            let dir = if lw > 0.0 {
-                [wp[0] / lw, wp[1] / lw, wp[2] / lw]
-            } else {
-                let t = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
-                let c = [n[1] * t[2] - n[2] * t[1], n[2] * t[0] - n[0] * t[2], n[0] * t[1] - n[1] * t[0]];
-                let lc = norm(c);
-                [c[0] / lc, c[1] / lc, c[2] / lc]
-            };
-            let q = [m[0] + rho * dir[0], m[1] + rho * dir[1], m[2] + rho * dir[2]];
-            let dist = norm(sub(p, q));
-            if dist < best && exposed(q, (i, j)) {
-                best = dist;
+        }
+    }
+    // where the circle's nearest point is covered, the nearest point of its exposed arcs is
+    // an arc end: a point common to three spheres (a triple point)
+    let near: Vec<usize> = near.into_iter().filter(|&i| gap[i] < best).collect();
+    for (a, &i) in near.iter().enumerate() {
+        for (b, &j) in near.iter().enumerate().skip(a + 1) {
+            for &k in &near[b + 1..] {
+                if gap[i].max(gap[j]).max(gap[k]) >= best {
+                    continue;
+                }
+                for q in triple_points(spheres[i], spheres[j], spheres[k]).into_iter().flatten() {
+                    let dist = norm(sub(p, q));
+                    if dist < best && exposed(q, [i, j, k]) {
+                        best = dist;
+                    }
+                }
             }
         }
     }
     if best.is_finite() {
         best
     } else {
-        // nearest point is a triple point: fall back to the depth in the deepest sphere (a lower bound)
+        // no exposed point found (a degenerate configuration): the depth in the deepest
+        // sphere, a lower bound
         spheres.iter().map(|s| s.r - norm(sub(p, s.c))).fold(0.0, f64::max)
     }
+}
+
+/// The point of the intersection circle of two spheres nearest to `p` (`None` when the
+/// spheres do not cross).
+fn circle_point_nearest(p: [f64; 3], a: Sphere, b: Sphere) -> Option<[f64; 3]> {
+    let e = sub(b.c, a.c);
+    let dd = norm(e);
+    if dd >= a.r + b.r || dd <= (a.r - b.r).abs() || dd == 0.0 {
+        return None;
+    }
+    let n = [e[0] / dd, e[1] / dd, e[2] / dd];
+    let x = (dd * dd + a.r * a.r - b.r * b.r) / (2.0 * dd);
+    let rho = (a.r * a.r - x * x).max(0.0).sqrt();
+    let m = [a.c[0] + x * n[0], a.c[1] + x * n[1], a.c[2] + x * n[2]];
+    let w = sub(p, m);
+    let wn = dot(w, n);
+    let wp = [w[0] - wn * n[0], w[1] - wn * n[1], w[2] - wn * n[2]];
+    let lw = norm(wp);
+    // on the axis every point of the circle is equally near: take any perpendicular
+    let dir = if lw > 0.0 {
+        [wp[0] / lw, wp[1] / lw, wp[2] / lw]
+    } else {
+        let t = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+        let c = cross(n, t);
+        let lc = norm(c);
+        [c[0] / lc, c[1] / lc, c[2] / lc]
+    };
+    Some([m[0] + rho * dir[0], m[1] + rho * dir[1], m[2] + rho * dir[2]])
+}
+
+/// The (up to two) points common to the surfaces of three spheres; `None` where there are
+/// none or the centres are (nearly) collinear.
+fn triple_points(a: Sphere, b: Sphere, c: Sphere) -> [Option<[f64; 3]>; 2] {
+    let (ab, ac) = (sub(b.c, a.c), sub(c.c, a.c));
+    let d = norm(ab);
+    if d == 0.0 {
+        return [None, None];
+    }
+    let ex = ab.map(|v| v / d);
+    let i = dot(ex, ac);
+    let ey = [ac[0] - i * ex[0], ac[1] - i * ex[1], ac[2] - i * ex[2]];
+    let j = norm(ey);
+    if j <= 1e-12 * (d + norm(ac)) {
+        return [None, None];
+    }
+    let ey = ey.map(|v| v / j);
+    let ez = cross(ex, ey);
+    let x = (a.r * a.r - b.r * b.r + d * d) / (2.0 * d);
+    let y = (a.r * a.r - c.r * c.r + i * i + j * j) / (2.0 * j) - i / j * x;
+    let z2 = a.r * a.r - x * x - y * y;
+    if z2 < 0.0 {
+        return [None, None];
+    }
+    let z = z2.sqrt();
+    let at = |z: f64| [0, 1, 2].map(|m| a.c[m] + x * ex[m] + y * ey[m] + z * ez[m]);
+    [Some(at(z)), Some(at(-z))]
 }
 
 /// Surface deviations `(mean, max)` (absolute, length units) of sample points with weights
 /// (weight 0 = counts for the maximum only).
 pub fn surface_deviation(samples: &[[f64; 3]], weights: &[f64], spheres: &[Sphere]) -> (f64, f64) {
     let (mut sw, mut swd, mut mx) = (0.0, 0.0, 0.0f64);
+    let mut hint = 0;
     for (p, &w) in samples.iter().zip(weights) {
-        let d = distance_to_union(*p, spheres);
+        let d = distance_to_union_near(*p, spheres, &mut hint);
         sw += w;
         swd += w * d;
         mx = mx.max(d);
@@ -179,6 +263,47 @@ mod tests {
         let t = [Sphere { c: [0.0; 3], r: 1.0 }, Sphere { c: [1.0, 0.0, 0.0], r: 1.0 }];
         let d = distance_to_union([0.5, 0.0, 0.0], &t);
         assert!((d - (1.0f64 - 0.25).sqrt()).abs() < 1e-15, "{d}");
+    }
+
+    #[test]
+    fn distance_matches_a_dense_sampling_of_the_union_boundary() {
+        // 12 overlapping spheres (a deterministic scatter) and points inside and outside
+        let h = |k: usize, a: f64| ((k as f64 + 1.0) * a).sin();
+        let spheres: Vec<Sphere> = (0..12).map(|k| Sphere { c: [0.8 * h(k, 1.3), 0.6 * h(k, 2.1), 0.5 * h(k, 0.7)], r: 0.45 + 0.25 * h(k, 3.7).abs() }).collect();
+        // the boundary: Fibonacci points of every sphere that lie in no other ball
+        let n = 40_000;
+        let mut boundary = Vec::new();
+        for (i, s) in spheres.iter().enumerate() {
+            for k in 0..n {
+                let z = 1.0 - (2.0 * k as f64 + 1.0) / n as f64;
+                let t = k as f64 * std::f64::consts::PI * (3.0 - 5f64.sqrt());
+                let w = (1.0 - z * z).sqrt();
+                let q = [s.c[0] + s.r * w * t.cos(), s.c[1] + s.r * w * t.sin(), s.c[2] + s.r * z];
+                if spheres.iter().enumerate().all(|(j, o)| j == i || norm(sub(q, o.c)) >= o.r) {
+                    boundary.push(q);
+                }
+            }
+        }
+        // spacing of the sample on the largest sphere (r < 0.7): a nearest sampled point is
+        // within it of the nearest boundary point
+        let spacing = 0.7 * (4.0 * std::f64::consts::PI / n as f64).sqrt();
+        let (mut inside, mut hint) = (0, 0);
+        for k in 0..300 {
+            let p = [1.3 * h(k, 0.37), 1.0 * h(k, 0.53), 0.8 * h(k, 0.91)];
+            let d = distance_to_union(p, &spheres);
+            // the running hint changes nothing
+            assert_eq!(distance_to_union_near(p, &spheres, &mut hint), d);
+            let sampled = boundary.iter().map(|q| norm(sub(p, *q))).fold(f64::INFINITY, f64::min);
+            let out = spheres.iter().map(|s| norm(sub(p, s.c)) - s.r).fold(f64::INFINITY, f64::min);
+            if out >= 0.0 {
+                assert_eq!(d, out);
+            } else {
+                inside += 1;
+            }
+            // exact: never above a boundary point's distance, and within the sample spacing
+            assert!(d <= sampled + 1e-12 && d >= sampled - spacing, "{p:?}: {d} vs sampled {sampled}");
+        }
+        assert!(inside > 50 && inside < 250, "{inside} of 300 points inside");
     }
 
     #[test]

@@ -2,9 +2,9 @@
 //! voxelisation of the interior by exact ray parity.
 //!
 //! * Distance: the exact closest point on each triangle (Voronoi regions of the vertices,
-//!   edges and face, as in Ericson, *Real-Time Collision Detection* §5.1.5), over a uniform
-//!   grid of triangle buckets searched in growing shells, so a query touches only the
-//!   triangles near the point. Exact up to rounding.
+//!   edges and face, as in Ericson, *Real-Time Collision Detection* §5.1.5), computed only
+//!   for the triangles whose bounding ball is nearer than the best distance so far. Exact up
+//!   to rounding.
 //! * Interior: for every voxel column (x, y) the crossings of the +z ray with the triangles
 //!   are computed exactly (barycentric test in the xy-plane, with the column shifted off the
 //!   lattice by an irrational fraction of a voxel so that no ray meets an edge or vertex), and
@@ -17,40 +17,29 @@
 use super::union::{cross, dot, norm, sub};
 use crate::error::{Error, Result};
 use crate::Mesh;
-use std::collections::HashMap;
+use crate::mesh::topology::{Edge, EdgeTable};
 
 /// Checks that every edge of `mesh` is shared by exactly two triangles with opposite
-/// orientation (closed, oriented, edge-manifold).
+/// orientation (closed, oriented, edge-manifold; the definitions of [`crate::mesh::topology`]).
 ///
 /// # Errors
-/// [`Error::Mesh`] saying how many edges are open or non-manifold, with one example edge.
+/// [`Error::Mesh`] saying how many edges are open or non-manifold or inconsistently
+/// oriented, with one example edge.
 pub fn check_closed(mesh: &Mesh) -> Result<()> {
     mesh.validate()?;
     if mesh.triangles.is_empty() {
         return Err(Error::Mesh("mesh has no triangles".into()));
     }
-    let mut count: HashMap<(u32, u32), i32> = HashMap::with_capacity(mesh.triangles.len() * 3);
-    for t in &mesh.triangles {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            *count.entry((a, b)).or_insert(0) += 1;
-        }
-    }
-    let mut bad = 0usize;
-    let mut example = None;
-    for (&(a, b), &n) in &count {
-        let back = count.get(&(b, a)).copied().unwrap_or(0);
-        if n != 1 || back != 1 {
-            bad += 1;
-            if example.is_none() || Some((a, b)) < example {
-                example = Some((a, b));
-            }
-        }
-    }
-    if bad > 0 {
-        let (a, b) = example.unwrap_or((0, 0));
+    let table = EdgeTable::new(mesh, |_| true);
+    let bad = |e: &&Edge| e.count != 2 || {
+        let s = table.sides_of(e);
+        s[0].forward == s[1].forward
+    };
+    let n_bad = table.edges.iter().filter(bad).count();
+    if let Some(e) = table.edges.iter().find(bad) {
+        let [a, b] = e.v;
         return Err(Error::Mesh(format!(
-            "mesh is not closed: {bad} directed edges are open, non-manifold or inconsistently oriented (e.g. vertices {a}-{b}); give a closed outer shell"
+            "mesh is not closed: {n_bad} edges are open, non-manifold or inconsistently oriented (e.g. vertices {a}-{b}); give a closed outer shell"
         )));
     }
     Ok(())
@@ -100,186 +89,56 @@ pub fn closest_point_on_triangle(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64;
     [a[0] + ab[0] * v + ac[0] * w, a[1] + ab[1] * v + ac[1] * w, a[2] + ab[2] * v + ac[2] * w]
 }
 
-/// Exact unsigned distances from points to a mesh surface, over a bucket grid.
-pub struct SurfaceDistance<'a> {
-    mesh: &'a Mesh,
-    /// Per triangle, a bounding ball (centroid `m`, radius `s`): `dist(p, T) ≥ |p − m| − s`.
-    balls: Vec<([f64; 3], f64)>,
-    lo: [f64; 3],
-    h: f64,
-    dims: [usize; 3],
-    start: Vec<u32>,
-    items: Vec<u32>,
+/// Exact unsigned distances from points to a mesh surface.
+///
+/// Every triangle carries a bounding ball (its centroid `m` and the largest corner distance
+/// `s`, so `dist(p, T) ≥ |p − m| − s`); a query scans the balls and computes the exact
+/// closest point only on triangles whose ball is nearer than the best distance so far. No
+/// spatial index: the clump queries are few (tens per grain) and mostly deep inside, where a
+/// grid or a box hierarchy prunes little (the ball around a deep point reaches most of a
+/// compact grain's surface), and one scan of the balls is a few nanoseconds a triangle.
+pub struct SurfaceDistance<'m> {
+    mesh: &'m Mesh,
+    /// Per triangle, its bounding ball `[m_x, m_y, m_z, s]`.
+    balls: Vec<[f64; 4]>,
 }
 
-impl<'a> SurfaceDistance<'a> {
-    /// Buckets the triangles of `mesh` (about 2 triangles per occupied bucket).
-    pub fn new(mesh: &'a Mesh) -> Self {
-        let (lo, hi) = bbox(&mesh.positions);
-        let ext = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
-        let vol = (ext[0] * ext[1] * ext[2]).max(1e-300);
-        let target = (mesh.triangles.len() as f64 / 2.0).max(1.0);
-        // buckets on the surface scale like area: pick h so that the bbox holds ~target^(3/2) cells, capped
-        let cells = target.powf(1.5).min(2.0e6).max(1.0);
-        let mut h = (vol / cells).cbrt();
-        let maxe = ext[0].max(ext[1]).max(ext[2]).max(1e-300);
-        h = h.max(maxe / 200.0).min(maxe);
-        let dims = [0, 1, 2].map(|k| ((ext[k] / h).floor() as usize + 1).max(1));
-        let idx = |p: [f64; 3], k: usize| (((p[k] - lo[k]) / h).floor().max(0.0) as usize).min(dims[k] - 1);
-        let ncell = dims[0] * dims[1] * dims[2];
-        let mut counts = vec![0u32; ncell + 1];
-        let mut pairs: Vec<(u32, u32)> = Vec::new();
-        for f in 0..mesh.triangles.len() {
-            let [a, b, c] = mesh.corners(f);
-            let (tl, th) = bbox(&[a, b, c]);
-            let (i0, i1) = (idx(tl, 0), idx(th, 0));
-            let (j0, j1) = (idx(tl, 1), idx(th, 1));
-            let (k0, k1) = (idx(tl, 2), idx(th, 2));
-            for i in i0..=i1 {
-                for j in j0..=j1 {
-                    for k in k0..=k1 {
-                        let cell = (i * dims[1] + j) * dims[2] + k;
-                        pairs.push((cell as u32, f as u32));
-                        counts[cell + 1] += 1;
-                    }
-                }
-            }
-        }
-        for c in 1..=ncell {
-            counts[c] += counts[c - 1];
-        }
-        let mut fill = counts.clone();
-        let mut items = vec![0u32; pairs.len()];
-        for (cell, f) in pairs {
-            let slot = &mut fill[cell as usize];
-            items[*slot as usize] = f;
-            *slot += 1;
-        }
+impl<'m> SurfaceDistance<'m> {
+    /// The triangles of `mesh` with their bounding balls.
+    pub fn new(mesh: &'m Mesh) -> Self {
         let balls = (0..mesh.triangles.len())
             .map(|f| {
                 let t = mesh.corners(f);
                 let m = [0, 1, 2].map(|k| (t[0][k] + t[1][k] + t[2][k]) / 3.0);
-                (m, t.iter().map(|v| norm(sub(*v, m))).fold(0.0, f64::max))
+                [m[0], m[1], m[2], t.iter().map(|v| norm(sub(*v, m))).fold(0.0, f64::max)]
             })
             .collect();
-        SurfaceDistance { mesh, balls, lo, h, dims, start: counts, items }
-    }
-
-    /// `true` when triangle `f` is certainly not nearer to `p` than `limit`.
-    fn ball_misses(&self, f: usize, p: [f64; 3], limit: f64) -> bool {
-        let (m, s) = self.balls[f];
-        ball_misses(m, s, p, limit)
-    }
-
-    /// Calls `f(distance, triangle index)` for every triangle within `radius` of `p`, once
-    /// each, in bucket order (deterministic).
-    pub fn for_each_within(&self, p: [f64; 3], radius: f64, mut f: impl FnMut(f64, usize)) {
-        let h = self.h;
-        let cell_of = |x: f64, k: usize| (((x - self.lo[k]) / h).floor().max(0.0) as usize).min(self.dims[k] - 1);
-        let lo = [0, 1, 2].map(|k| cell_of(p[k] - radius, k));
-        let hi = [0, 1, 2].map(|k| cell_of(p[k] + radius, k));
-        let gap2 = |k: usize, n: usize| {
-            let a = self.lo[k] + n as f64 * h;
-            let g = (a - p[k]).max(p[k] - a - h).max(0.0);
-            g * g
-        };
-        let r2 = radius * radius;
-        let mut seen = vec![false; self.mesh.triangles.len()];
-        let mut ids = Vec::new();
-        for i in lo[0]..=hi[0] {
-            for j in lo[1]..=hi[1] {
-                let gij = gap2(0, i) + gap2(1, j);
-                for k in lo[2]..=hi[2] {
-                    if gij + gap2(2, k) > r2 {
-                        continue;
-                    }
-                    let cell = (i * self.dims[1] + j) * self.dims[2] + k;
-                    for &t in &self.items[self.start[cell] as usize..self.start[cell + 1] as usize] {
-                        if !std::mem::replace(&mut seen[t as usize], true) {
-                            ids.push(t);
-                        }
-                    }
-                }
-            }
-        }
-        for t in ids {
-            // strictly farther than radius when the ball misses a slightly larger radius
-            if self.ball_misses(t as usize, p, radius * (1.0 + 1e-9)) {
-                continue;
-            }
-            let c = self.mesh.corners(t as usize);
-            let d = norm(sub(p, closest_point_on_triangle(p, c[0], c[1], c[2])));
-            if d <= radius {
-                f(d, t as usize);
-            }
-        }
+        SurfaceDistance { mesh, balls }
     }
 
     /// Exact distance from `p` to the nearest point of the surface.
-    ///
-    /// # Performance
-    /// Searches bucket shells outwards from `p`, skips every bucket whose box is farther
-    /// than the best distance found (a valid lower bound, so the result is unchanged) and
-    /// stops once a whole shell is: only the triangles in buckets that reach into the ball
-    /// of the answer are tested, also for points deep inside the grain.
     pub fn distance(&self, p: [f64; 3]) -> f64 {
-        let h = self.h;
-        let ci = [0, 1, 2].map(|k| ((p[k] - self.lo[k]) / h).floor() as i64);
-        let maxr = (0..3).map(|k| ci[k].abs().max((ci[k] - self.dims[k] as i64).abs())).max().unwrap_or(0) + 1;
-        // squared distance from p to the slab [lo + n h, lo + (n + 1) h] along axis k
-        let gap2 = |k: usize, n: i64| {
-            let a = self.lo[k] + n as f64 * h;
-            let g = (a - p[k]).max(p[k] - a - h).max(0.0);
-            g * g
-        };
-        let mut best = f64::INFINITY;
-        let mut best2 = f64::INFINITY;
-        for ring in 0..=maxr {
-            // every point of a cell at Chebyshev ring `ring` is at least (ring − 1)·h from p
-            if ((ring - 1).max(0) as f64) * h > best {
-                break;
+        self.distance_below(p, f64::INFINITY)
+    }
+
+    /// Exact distance from `p` to the surface, given an upper bound `ub` of it (a point of
+    /// the surface known to be that near, e.g. a boundary crossing): triangles whose ball is
+    /// farther than `ub` are never looked at. A wrong `ub` (below the distance) only costs a
+    /// second scan; the result is the same minimum over all triangles.
+    pub fn distance_below(&self, p: [f64; 3], ub: f64) -> f64 {
+        let mut best = ub;
+        for (f, b) in self.balls.iter().enumerate() {
+            if ball_misses([b[0], b[1], b[2]], b[3], p, best) {
+                continue;
             }
-            for di in -ring..=ring {
-                let i = ci[0] + di;
-                if i < 0 || i >= self.dims[0] as i64 {
-                    continue;
-                }
-                let gi = gap2(0, i);
-                if gi >= best2 {
-                    continue;
-                }
-                for dj in -ring..=ring {
-                    let j = ci[1] + dj;
-                    if j < 0 || j >= self.dims[1] as i64 {
-                        continue;
-                    }
-                    let gij = gi + gap2(1, j);
-                    if gij >= best2 {
-                        continue;
-                    }
-                    let edge = di.abs() == ring || dj.abs() == ring;
-                    let step = if edge { 1 } else { (2 * ring).max(1) };
-                    let mut dk = -ring;
-                    while dk <= ring {
-                        let k = ci[2] + dk;
-                        if k >= 0 && k < self.dims[2] as i64 && gij + gap2(2, k) < best2 {
-                            let cell = ((i as usize * self.dims[1] + j as usize) * self.dims[2]) + k as usize;
-                            for &f in &self.items[self.start[cell] as usize..self.start[cell + 1] as usize] {
-                                if self.ball_misses(f as usize, p, best) {
-                                    continue;
-                                }
-                                let [a, b, c] = self.mesh.corners(f as usize);
-                                let d = norm(sub(p, closest_point_on_triangle(p, a, b, c)));
-                                if d < best {
-                                    best = d;
-                                    best2 = d * d;
-                                }
-                            }
-                        }
-                        dk += step;
-                    }
-                }
+            let t = self.mesh.corners(f);
+            let d = norm(sub(p, closest_point_on_triangle(p, t[0], t[1], t[2])));
+            if d < best {
+                best = d;
             }
+        }
+        if best >= ub && ub < f64::INFINITY {
+            return self.distance(p);
         }
         best
     }
@@ -290,76 +149,138 @@ impl<'a> SurfaceDistance<'a> {
 ///
 /// Built about a point `c` with radius `rho`: for every `q` with `|q − c| ≤ rho` the nearest
 /// triangle `T` of `q` has `dist(c, T) ≤ dist(q, T) + rho ≤ dist(c) + 2 rho`, so the triangles
-/// within `dist(c) + 2 rho` of `c` contain it and [`LocalSurface::distance`] is exact there.
-pub struct LocalSurface {
+/// whose bounding ball reaches within `dist(c) + 2 rho` of `c` contain it and
+/// [`LocalSurface::distance`] is exact there.
+pub struct LocalSurface<'s> {
+    sd: &'s SurfaceDistance<'s>,
     c: [f64; 3],
     rho: f64,
-    /// The triangles by increasing distance from `c`.
-    tris: Vec<LocalTriangle>,
+    /// Triangle indices, in bins of increasing ball lower bound `ℓ(T) = |c − m| − s`.
+    ids: Vec<u32>,
+    /// Per bin: the end of its indices in `ids` and the smallest `ℓ` of this and every later
+    /// bin.
+    bins: Vec<(u32, f64)>,
 }
 
-/// A triangle of a [`LocalSurface`] with its distance from the centre and a bounding ball.
-struct LocalTriangle {
-    /// `dist(c, T)`.
-    dc: f64,
-    /// Centre `m` of the bounding ball (the centroid) and its radius `s`: `dist(q, T) ≥ |q − m| − s`.
-    m: [f64; 3],
-    s: f64,
-    corners: [[f64; 3]; 3],
-}
+/// Bins of a [`LocalSurface`] (the distance query stops at the first bin entirely beyond
+/// the best distance).
+const LOCAL_BINS: usize = 48;
 
-impl LocalSurface {
+impl<'s> LocalSurface<'s> {
     /// The triangles of `sd`'s mesh that can be nearest to a point within `rho` of `c`;
     /// also returns the exact distance from `c` to the surface. `guess`: an upper bound of
     /// that distance if one is known (it saves the search for it; a wrong guess only costs a
     /// second search, the result is the same).
-    pub fn new(sd: &SurfaceDistance, c: [f64; 3], rho: f64, guess: Option<f64>) -> (Self, f64) {
-        let collect = |reach: f64| {
-            let mut tris = Vec::new();
-            sd.for_each_within(c, reach, |dc, f| {
-                let (m, s) = sd.balls[f];
-                tris.push(LocalTriangle { dc, m, s, corners: sd.mesh.corners(f) })
-            });
-            tris
-        };
-        let mut tris = guess.map(|g| collect(g + 2.0 * rho)).unwrap_or_default();
-        // the nearest triangle is among them when the guess holds (then d0 ≤ guess and every
-        // triangle within d0 + 2 rho is in): otherwise search again about the exact distance
-        let mut d0 = tris.iter().map(|t| t.dc).fold(f64::INFINITY, f64::min);
-        if guess.is_none_or(|g| !(d0 <= g)) {
-            d0 = sd.distance(c);
-            tris = collect(d0 + 2.0 * rho);
+    pub fn new(sd: &'s SurfaceDistance<'s>, c: [f64; 3], rho: f64, guess: Option<f64>) -> (Self, f64) {
+        if let Some(g) = guess.filter(|g| *g >= 0.0 && g.is_finite()) {
+            let local = Self::within(sd, c, rho, g + 2.0 * rho);
+            let d0 = local.distance(c);
+            // the nearest triangle is among them when the guess holds (then d0 ≤ guess and
+            // every triangle within d0 + 2 rho is in)
+            if d0 <= g {
+                return (local, d0);
+            }
         }
-        tris.sort_by(|a, b| a.dc.partial_cmp(&b.dc).unwrap_or(std::cmp::Ordering::Equal));
-        (LocalSurface { c, rho, tris }, d0)
+        let d0 = sd.distance(c);
+        (Self::within(sd, c, rho, d0 + 2.0 * rho), d0)
+    }
+
+    /// The triangles whose bounding ball comes within `reach` of `c`, binned by `ℓ`.
+    fn within(sd: &'s SurfaceDistance<'s>, c: [f64; 3], rho: f64, reach: f64) -> Self {
+        let mut near: Vec<(f64, u32)> = Vec::new();
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for (f, b) in sd.balls.iter().enumerate() {
+            let g = [c[0] - b[0], c[1] - b[1], c[2] - b[2]];
+            let g2 = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
+            let r = (reach + b[3]) * (1.0 + 1e-12);
+            if g2 <= r * r {
+                let l = g2.sqrt() - b[3];
+                lo = lo.min(l);
+                hi = hi.max(l);
+                near.push((l, f as u32));
+            }
+        }
+        let nb = if near.is_empty() { 0 } else { LOCAL_BINS };
+        let w = (hi - lo) / nb as f64;
+        let bin = |l: f64| if w > 0.0 { (((l - lo) / w) as usize).min(nb - 1) } else { 0 };
+        let mut start = vec![0u32; nb + 1];
+        let mut least = vec![f64::INFINITY; nb];
+        for &(l, _) in &near {
+            let b = bin(l);
+            start[b + 1] += 1;
+            least[b] = least[b].min(l);
+        }
+        for b in 0..nb {
+            start[b + 1] += start[b];
+        }
+        let mut fill = start.clone();
+        let mut ids = vec![0u32; near.len()];
+        for &(l, f) in &near {
+            let slot = &mut fill[bin(l)];
+            ids[*slot as usize] = f;
+            *slot += 1;
+        }
+        for b in (0..nb.saturating_sub(1)).rev() {
+            least[b] = least[b].min(least[b + 1]);
+        }
+        let bins = (0..nb).map(|b| (start[b + 1], least[b])).collect();
+        LocalSurface { sd, c, rho, ids, bins }
+    }
+
+    /// Number of triangles kept.
+    pub fn len(&self) -> usize {
+        self.ids.len()
+    }
+
+    /// `true` when no triangle is kept (never, for a region about a closed mesh).
+    pub fn is_empty(&self) -> bool {
+        self.ids.is_empty()
     }
 
     /// Exact distance from `q` (`|q − c| ≤ rho`) to the surface.
     ///
     /// # Performance
-    /// Triangles are visited by increasing `dist(c, T)` and the visit stops once
-    /// `dist(c, T) − |q − c|` (a lower bound of `dist(q, T)`) reaches the best distance; a
-    /// triangle whose bounding ball is farther than the best is skipped without its closest
-    /// point. Both bounds are valid, so the result is the minimum over all triangles.
+    /// Bins are visited by increasing `ℓ` and the visit stops once `ℓ − |q − c|` (a lower
+    /// bound of `dist(q, T)`, by the triangle inequality) reaches the best distance for every
+    /// later bin; a triangle whose bounding ball is farther than the best is skipped without
+    /// its closest point. Both bounds are valid, so the result is the minimum over all
+    /// triangles.
     ///
     /// # Panics
     /// In debug builds, when `q` is outside the region.
     pub fn distance(&self, q: [f64; 3]) -> f64 {
+        self.distance_if_above(q, f64::NEG_INFINITY).unwrap_or(f64::INFINITY)
+    }
+
+    /// The exact distance from `q` (`|q − c| ≤ rho`) to the surface if it is above `t`,
+    /// `None` otherwise: the search stops at the first triangle within `t` of `q` (a local
+    /// search rejects most of its probes that way).
+    ///
+    /// # Panics
+    /// In debug builds, when `q` is outside the region.
+    pub fn distance_if_above(&self, q: [f64; 3], t: f64) -> Option<f64> {
         let off = norm(sub(q, self.c));
         debug_assert!(off <= self.rho * (1.0 + 1e-12), "{q:?} is outside the local region");
         let mut best = f64::INFINITY;
-        for t in &self.tris {
-            // triangle inequality: dist(q, T) ≥ dist(c, T) − |q − c|
-            if t.dc - off >= best {
+        let mut from = 0usize;
+        for &(end, least) in &self.bins {
+            if least - off >= best * (1.0 + 1e-12) {
                 break;
             }
-            if ball_misses(t.m, t.s, q, best) {
-                continue;
+            for &f in &self.ids[from..end as usize] {
+                let b = &self.sd.balls[f as usize];
+                if ball_misses([b[0], b[1], b[2]], b[3], q, best) {
+                    continue;
+                }
+                let tri = self.sd.mesh.corners(f as usize);
+                best = best.min(norm(sub(q, closest_point_on_triangle(q, tri[0], tri[1], tri[2]))));
+                if best <= t {
+                    return None;
+                }
             }
-            let [a, b, c] = t.corners;
-            best = best.min(norm(sub(q, closest_point_on_triangle(q, a, b, c))));
+            from = end as usize;
         }
-        best
+        Some(best)
     }
 }
 
@@ -533,6 +454,10 @@ mod tests {
                 })
                 .fold(f64::INFINITY, f64::min);
             assert!((d - brute).abs() < 1e-15, "{d} vs {brute}");
+            // an upper bound, tight, loose or wrong (below the distance), changes nothing
+            for ub in [brute, 1.5 * brute + 0.1, 0.5 * brute, 0.0] {
+                assert_eq!(sd.distance_below(p, ub), d, "{p:?} ub {ub}");
+            }
         }
     }
 
@@ -553,11 +478,16 @@ mod tests {
             }
         }
         assert_eq!(d0, sd.distance(c));
-        assert!(local.tris.len() < m.triangles.len() / 2, "{} of {}", local.tris.len(), m.triangles.len());
+        assert!(local.len() < m.triangles.len() / 2, "{} of {}", local.len(), m.triangles.len());
         for k in 0..50 {
             let t = k as f64;
             let q = [c[0] + 0.057 * (1.7 * t).sin(), c[1] + 0.057 * (2.3 * t).cos(), c[2] + 0.057 * (0.9 * t).sin()];
-            assert_eq!(local.distance(q), sd.distance(q), "{q:?}");
+            let d = sd.distance(q);
+            assert_eq!(local.distance(q), d, "{q:?}");
+            // the thresholded query: the exact distance above the threshold, None at or below it
+            assert_eq!(local.distance_if_above(q, d - 1e-9), Some(d), "{q:?}");
+            assert_eq!(local.distance_if_above(q, d), None, "{q:?}");
+            assert_eq!(local.distance_if_above(q, d + 1e-3), None, "{q:?}");
         }
     }
 
@@ -577,6 +507,18 @@ mod tests {
         m.triangles.pop();
         let e = check_closed(&m).unwrap_err();
         assert!(e.to_string().contains("not closed"), "{e}");
+        assert!(e.to_string().contains(": 3 edges"), "{e}");
+        // closed but one face turned over: its three edges are traversed twice the same way
+        let mut m = geodesic_sphere(2);
+        m.triangles[5].swap(0, 1);
+        let e = check_closed(&m).unwrap_err();
+        assert!(e.to_string().contains(": 3 edges") && e.to_string().contains("inconsistently"), "{e}");
+        // a fin: a fourth face on an existing edge makes it non-manifold
+        let mut m = geodesic_sphere(2);
+        let [a, b, _] = m.triangles[0];
+        m.positions.push([3.0, 3.0, 3.0]);
+        m.triangles.push([b, a, (m.positions.len() - 1) as u32]);
+        assert!(check_closed(&m).is_err());
         check_closed(&geodesic_sphere(3)).unwrap();
     }
 }
