@@ -116,7 +116,7 @@ mod tests {
         let mut c = Coverage::new(&grid);
         let brute = |u: &[bool], ci: usize, r: f64| {
             let p = grid.center(ci);
-            (0..u.len()).filter(|&i| u[i] && super::super::union::norm(super::super::union::sub(grid.center(i), p)) <= r * (1.0 + 1e-12)).count()
+            (0..u.len()).filter(|&i| u[i] && crate::mesh::mass::norm(crate::mesh::mass::sub(grid.center(i), p)) <= r * (1.0 + 1e-12)).count()
         };
         let ci = (4 * 8 + 3) * 7 + 3;
         assert_eq!(c.count_ball(&grid, ci, 1.3), brute(&inside, ci, 1.3));

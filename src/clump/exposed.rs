@@ -22,7 +22,7 @@
 //! Ties: a circle lying exactly on another cap's circle (equal caps) is covered by the cap of
 //! lower index, so coincident boundaries are counted once.
 
-use super::union::{cross, dot, norm};
+use crate::mesh::mass::{cross, dot, norm};
 use std::f64::consts::PI;
 
 /// An open spherical cap `{u : u·e > kappa}` (`e` a unit vector).

@@ -3,7 +3,8 @@
 //! All lengths are made relative to the grain's equivalent-sphere radius
 //! `R_eq = (3V/4π)^{1/3}`; volumes and inertias relative to the grain's own.
 
-use super::union::{cross, dot, norm, sub, UnionProperties};
+use super::union::UnionProperties;
+use crate::mesh::mass::{cross, dot, norm, sub};
 use super::Sphere;
 use nalgebra::{Matrix3, SymmetricEigen};
 

@@ -1,10 +1,9 @@
 //! A closed triangle mesh as a solid: closedness check, exact point–surface distance, and
 //! voxelisation of the interior by exact ray parity.
 //!
-//! * Distance: the exact closest point on each triangle (Voronoi regions of the vertices,
-//!   edges and face, as in Ericson, *Real-Time Collision Detection* §5.1.5), computed only
-//!   for the triangles whose bounding ball is nearer than the best distance so far. Exact up
-//!   to rounding.
+//! * Distance: the exact closest point on each triangle ([`crate::mesh::closest`], the
+//!   routine the descriptors' signed distance uses too), computed only for the triangles
+//!   whose bounding ball is nearer than the best distance so far. Exact up to rounding.
 //! * Interior: for every voxel column (x, y) the crossings of the +z ray with the triangles
 //!   are computed exactly (barycentric test in the xy-plane, with the column shifted off the
 //!   lattice by an irrational fraction of a voxel so that no ray meets an edge or vertex), and
@@ -14,7 +13,8 @@
 //! mesh type and a large dependency for two short routines; these are tested against
 //! analytic spheres instead.
 
-use super::union::{cross, dot, norm, sub};
+use crate::mesh::closest::closest_point_on_triangle;
+use crate::mesh::mass::{cross, dot, norm, sub};
 use crate::error::{Error, Result};
 use crate::Mesh;
 use crate::mesh::topology::{Edge, EdgeTable};
@@ -43,50 +43,6 @@ pub fn check_closed(mesh: &Mesh) -> Result<()> {
         )));
     }
     Ok(())
-}
-
-/// Exact closest point to `p` on triangle `(a, b, c)`.
-pub fn closest_point_on_triangle(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
-    let ab = sub(b, a);
-    let ac = sub(c, a);
-    let ap = sub(p, a);
-    let d1 = dot(ab, ap);
-    let d2 = dot(ac, ap);
-    if d1 <= 0.0 && d2 <= 0.0 {
-        return a;
-    }
-    let bp = sub(p, b);
-    let d3 = dot(ab, bp);
-    let d4 = dot(ac, bp);
-    if d3 >= 0.0 && d4 <= d3 {
-        return b;
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        let v = d1 / (d1 - d3);
-        return [a[0] + v * ab[0], a[1] + v * ab[1], a[2] + v * ab[2]];
-    }
-    let cp = sub(p, c);
-    let d5 = dot(ab, cp);
-    let d6 = dot(ac, cp);
-    if d6 >= 0.0 && d5 <= d6 {
-        return c;
-    }
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        let w = d2 / (d2 - d6);
-        return [a[0] + w * ac[0], a[1] + w * ac[1], a[2] + w * ac[2]];
-    }
-    let va = d3 * d6 - d5 * d4;
-    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        let bc = sub(c, b);
-        return [b[0] + w * bc[0], b[1] + w * bc[1], b[2] + w * bc[2]];
-    }
-    let denom = 1.0 / (va + vb + vc);
-    let v = vb * denom;
-    let w = vc * denom;
-    [a[0] + ab[0] * v + ac[0] * w, a[1] + ab[1] * v + ac[1] * w, a[2] + ab[2] * v + ac[2] * w]
 }
 
 /// Exact unsigned distances from points to a mesh surface.
@@ -132,7 +88,7 @@ impl<'m> SurfaceDistance<'m> {
                 continue;
             }
             let t = self.mesh.corners(f);
-            let d = norm(sub(p, closest_point_on_triangle(p, t[0], t[1], t[2])));
+            let d = norm(sub(p, closest_point_on_triangle(p, t).0));
             if d < best {
                 best = d;
             }
@@ -273,7 +229,7 @@ impl<'s> LocalSurface<'s> {
                     continue;
                 }
                 let tri = self.sd.mesh.corners(f as usize);
-                best = best.min(norm(sub(q, closest_point_on_triangle(q, tri[0], tri[1], tri[2]))));
+                best = best.min(norm(sub(q, closest_point_on_triangle(q, tri).0)));
                 if best <= t {
                     return None;
                 }
@@ -428,17 +384,6 @@ mod tests {
     use crate::mesh::sphere::geodesic_sphere;
 
     #[test]
-    fn closest_point_regions() {
-        let (a, b, c) = ([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]);
-        let q = closest_point_on_triangle([0.2, 0.2, 3.0], a, b, c);
-        assert!((q[0] - 0.2).abs() < 1e-15 && (q[1] - 0.2).abs() < 1e-15 && q[2] == 0.0, "{q:?}");
-        assert_eq!(closest_point_on_triangle([-1.0, -1.0, 0.0], a, b, c), a);
-        assert_eq!(closest_point_on_triangle([0.5, -2.0, 1.0], a, b, c), [0.5, 0.0, 0.0]);
-        let q = closest_point_on_triangle([1.0, 1.0, 0.0], a, b, c);
-        assert!((q[0] - 0.5).abs() < 1e-15 && (q[1] - 0.5).abs() < 1e-15);
-    }
-
-    #[test]
     fn distance_to_a_sphere_mesh() {
         let m = geodesic_sphere(16);
         let sd = SurfaceDistance::new(&m);
@@ -450,7 +395,7 @@ mod tests {
             let brute = (0..m.triangles.len())
                 .map(|f| {
                     let [a, b, c] = m.corners(f);
-                    norm(sub(p, closest_point_on_triangle(p, a, b, c)))
+                    norm(sub(p, closest_point_on_triangle(p, [a, b, c]).0))
                 })
                 .fold(f64::INFINITY, f64::min);
             assert!((d - brute).abs() < 1e-15, "{d} vs {brute}");

@@ -24,6 +24,7 @@
 //! ball: no angular grid.
 
 use super::Sphere;
+use crate::mesh::mass::{dot, norm, sub};
 use crate::error::{Error, Result};
 use super::exposed::{exposed_moments, ArcRule, Cap};
 
@@ -175,19 +176,6 @@ fn finish(s: Sums, o: [f64; 3], err: f64) -> UnionProperties {
         inertia: crate::mesh::mass::inertia_from_second_moment(&m),
         error_estimate: err,
     }
-}
-
-pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-pub(crate) fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
-}
-pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
 #[cfg(test)]

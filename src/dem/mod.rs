@@ -22,6 +22,7 @@ pub mod yade;
 use crate::clump::union::{union_properties, UnionOptions};
 use crate::clump::Sphere;
 use crate::error::{Error, Result};
+use crate::mesh::mass::norm;
 use nalgebra::{Matrix3, SymmetricEigen};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -348,9 +349,6 @@ pub fn quat_axis_angle(q: [f64; 4]) -> (f64, [f64; 3]) {
 
 fn mat_vec(r: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
     [0, 1, 2].map(|i| r[i][0] * v[0] + r[i][1] * v[1] + r[i][2] * v[2])
-}
-fn norm(v: [f64; 3]) -> f64 {
-    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }
 
 /// Maps a formatting error to [`Error::Io`] naming what was being written.

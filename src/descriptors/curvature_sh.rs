@@ -21,6 +21,7 @@
 //!   that `κ2 − κ1 = 2√(((s11 − s22)/2)² + s12²)` has no cancellation at umbilics (a naive
 //!   `√(H² − K)` is ~1e-8 wrong on a sphere).
 
+use crate::mesh::mass::{cross, dot};
 use crate::sh::transform::PointDerivs;
 
 /// Curvatures and geometry of a radial surface at one point.
@@ -88,14 +89,6 @@ pub fn radial_curvature(d: &PointDerivs, theta: f64, phi: f64) -> RadialCurvatur
     RadialCurvature { k1: h - disc, k2: h + disc, h, k, point: [r * u[0], r * u[1], r * u[2]], normal: n, jacobian: jac }
 }
 
-#[inline]
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-#[inline]
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
 
 /// Mean and Gaussian curvature of the ellipsoid `x²/a² + y²/b² + z²/c² = 1` at a surface
 /// point (positive on a convex surface): with `q = x²/a⁴ + y²/b⁴ + z²/c⁴`,

@@ -122,7 +122,7 @@ impl<'m> SignedDistance<'m> {
             &mut out,
             |_, d2| d2 <= b2,
             |sd, out, f| {
-                if dist2(p, closest_on_triangle(p, sd.mesh.corners(f as usize)).0) <= b2 {
+                if dist2(p, closest_point_on_triangle(p, sd.mesh.corners(f as usize)).0) <= b2 {
                     out.push(f);
                 }
             },
@@ -161,7 +161,7 @@ impl<'m> SignedDistance<'m> {
     /// Updates `best` with triangle `f` if it is closer to `p`.
     fn offer(&self, p: [f64; 3], f: u32, best: &mut Best) {
         let t = self.mesh.triangles[f as usize];
-        let (q, feat) = closest_on_triangle(p, self.mesh.corners(f as usize));
+        let (q, feat) = closest_point_on_triangle(p, self.mesh.corners(f as usize));
         let d2 = dist2(p, q);
         if d2 < best.d2 {
             let pn = match feat {
@@ -245,52 +245,6 @@ fn build(mesh: &Mesh, cent: &[[f64; 3]], order: &mut [u32], start: usize, end: u
     id
 }
 
-#[derive(Debug, Clone, Copy)]
-enum Feature {
-    Face,
-    Vertex(usize),
-    Edge(usize, usize),
-}
-
-/// Closest point on triangle `abc` to `p` (Ericson 2005, §5.1.5) and its feature.
-fn closest_on_triangle(p: [f64; 3], [a, b, c]: [[f64; 3]; 3]) -> ([f64; 3], Feature) {
-    let ab = sub(b, a);
-    let ac = sub(c, a);
-    let ap = sub(p, a);
-    let (d1, d2) = (dot(ab, ap), dot(ac, ap));
-    if d1 <= 0.0 && d2 <= 0.0 {
-        return (a, Feature::Vertex(0));
-    }
-    let bp = sub(p, b);
-    let (d3, d4) = (dot(ab, bp), dot(ac, bp));
-    if d3 >= 0.0 && d4 <= d3 {
-        return (b, Feature::Vertex(1));
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        let v = d1 / (d1 - d3);
-        return (axpy(a, ab, v), Feature::Edge(0, 1));
-    }
-    let cp = sub(p, c);
-    let (d5, d6) = (dot(ab, cp), dot(ac, cp));
-    if d6 >= 0.0 && d5 <= d6 {
-        return (c, Feature::Vertex(2));
-    }
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        let w = d2 / (d2 - d6);
-        return (axpy(a, ac, w), Feature::Edge(0, 2));
-    }
-    let va = d3 * d6 - d5 * d4;
-    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        return (axpy(b, sub(c, b), w), Feature::Edge(1, 2));
-    }
-    let den = 1.0 / (va + vb + vc);
-    let (v, w) = (vb * den, vc * den);
-    ([a[0] + ab[0] * v + ac[0] * w, a[1] + ab[1] * v + ac[1] * w, a[2] + ab[2] * v + ac[2] * w], Feature::Face)
-}
-
 fn box_dist2(n: &Node, p: [f64; 3]) -> f64 {
     let mut d = 0.0;
     for a in 0..3 {
@@ -304,17 +258,12 @@ fn add(a: &mut [f64; 3], b: [f64; 3], s: f64) {
         a[i] += s * b[i];
     }
 }
-fn axpy(a: [f64; 3], d: [f64; 3], t: f64) -> [f64; 3] {
-    [a[0] + t * d[0], a[1] + t * d[1], a[2] + t * d[2]]
-}
-pub(crate) fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
-}
 fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
     let d = sub(a, b);
     dot(d, d)
 }
-use crate::mesh::mass::{cross, dot, sub};
+use crate::mesh::closest::{closest_point_on_triangle, Feature};
+use crate::mesh::mass::{cross, dot, norm, sub};
 
 #[cfg(test)]
 mod tests {
@@ -323,7 +272,7 @@ mod tests {
     use rand::{Rng, SeedableRng};
 
     fn brute(m: &Mesh, p: [f64; 3]) -> f64 {
-        (0..m.triangles.len()).map(|f| dist2(p, closest_on_triangle(p, m.corners(f)).0)).fold(f64::INFINITY, f64::min).sqrt()
+        (0..m.triangles.len()).map(|f| dist2(p, closest_point_on_triangle(p, m.corners(f)).0)).fold(f64::INFINITY, f64::min).sqrt()
     }
 
     #[test]

@@ -13,9 +13,8 @@
 //!   bound of `d`).
 
 pub use super::distance::{NearDistance, SignedDistance};
-use super::distance::norm;
 use crate::error::{Error, Result};
-use crate::mesh::mass::sub;
+use crate::mesh::mass::{norm, sub};
 use crate::mesh::Mesh;
 
 /// The largest inscribed sphere.

@@ -27,11 +27,10 @@
 //!   climbed to `10⁻³·d`, the better one then to `tol`. A global maximum is not guaranteed for
 //!   very irregular grains with several far-apart local maxima.
 
-use super::distance::norm;
 use super::inscribed::InscribedSphere;
 use super::sh_integrals::{refine_closest, ShSurface};
 use crate::error::{Error, Result};
-use crate::mesh::mass::{dot, sub};
+use crate::mesh::mass::{dot, norm, sub};
 use crate::sh::transform::PointEval;
 use crate::sh::Coeffs;
 

@@ -6,6 +6,7 @@
 //! clockwise seen from outside). Across the C ABI the same data travels flat: positions
 //! `double[3·nv]`, triangles `uint32_t[3·nf]`.
 
+pub mod closest;
 pub mod mass;
 pub mod overlap;
 pub mod selfintersect;

@@ -17,26 +17,11 @@ use std::borrow::Borrow;
 
 use rayon::prelude::*;
 
+use super::mass::{cross, dot, norm, sub};
 use super::Mesh;
 
 type V = [f64; 3];
 
-fn sub(a: V, b: V) -> V {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn dot(a: V, b: V) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn cross(a: V, b: V) -> V {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn norm(a: V) -> f64 {
-    dot(a, a).sqrt()
-}
 
 /// An axis-aligned box `[lo, hi]`.
 #[derive(Debug, Clone, Copy)]
