@@ -9,15 +9,15 @@
 //!   lattice by an irrational fraction of a voxel so that no ray meets an edge or vertex), and
 //!   voxel centres between the 1st–2nd, 3rd–4th, … crossings are inside.
 //!
-//! No crate: parry3d-f64 would bring the same closest-point and a BVH, but with a second
-//! mesh type and a large dependency for two short routines; these are tested against
-//! analytic spheres instead.
+//! No crate: parry3d-f64 would bring the same closest point and a BVH, but with a second
+//! mesh type and a large dependency for a short scan; the distances are tested against
+//! brute force and analytic spheres instead.
 
+use crate::error::{Error, Result};
 use crate::mesh::closest::closest_point_on_triangle;
 use crate::mesh::mass::{cross, dot, norm, sub};
-use crate::error::{Error, Result};
-use crate::Mesh;
 use crate::mesh::topology::{Edge, EdgeTable};
+use crate::Mesh;
 
 /// Checks that every edge of `mesh` is shared by exactly two triangles with opposite
 /// orientation (closed, oriented, edge-manifold; the definitions of [`crate::mesh::topology`]).
