@@ -512,7 +512,7 @@ impl<'a> Greedy<'a> {
                     // the clamped running value is a lower bound: confirm with the exact one
                     let mut mean = swd / sw / self.req;
                     if mean <= e {
-                        mean = super::quality::surface_deviation(self.samples, self.weights, &spheres).0 / self.req;
+                        mean = super::quality::surface_deviation_given(self.samples, self.weights, &spheres, Some(&dev)).0 / self.req;
                     }
                     best = best.min(mean);
                     if mean <= e {

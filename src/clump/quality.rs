@@ -208,10 +208,21 @@ fn triple_points(a: Sphere, b: Sphere, c: Sphere) -> [Option<[f64; 3]>; 2] {
 /// Surface deviations `(mean, max)` (absolute, length units) of sample points with weights
 /// (weight 0 = counts for the maximum only).
 pub fn surface_deviation(samples: &[[f64; 3]], weights: &[f64], spheres: &[Sphere]) -> (f64, f64) {
+    surface_deviation_given(samples, weights, spheres, None)
+}
+
+/// [`surface_deviation`] with `gaps[k] = min_i max(0, |p_k − c_i| − r_i)` over `spheres`
+/// already known (a greedy pass keeps it up to date sphere by sphere): that is the exact
+/// distance wherever it is positive (the sample is outside the union), so only the samples
+/// inside the union are searched. The same numbers as without `gaps`.
+pub fn surface_deviation_given(samples: &[[f64; 3]], weights: &[f64], spheres: &[Sphere], gaps: Option<&[f64]>) -> (f64, f64) {
     let (mut sw, mut swd, mut mx) = (0.0, 0.0, 0.0f64);
     let mut hint = 0;
-    for (p, &w) in samples.iter().zip(weights) {
-        let d = distance_to_union_near(*p, spheres, &mut hint);
+    for (k, (p, &w)) in samples.iter().zip(weights).enumerate() {
+        let d = match gaps {
+            Some(g) if g[k] > 0.0 => g[k],
+            _ => distance_to_union_near(*p, spheres, &mut hint),
+        };
         sw += w;
         swd += w * d;
         mx = mx.max(d);
@@ -305,6 +316,23 @@ mod tests {
             assert!(d <= sampled + 1e-12 && d >= sampled - spacing, "{p:?}: {d} vs sampled {sampled}");
         }
         assert!(inside > 50 && inside < 250, "{inside} of 300 points inside");
+    }
+
+    #[test]
+    fn known_outside_gaps_give_the_same_deviation() {
+        let h = |k: usize, a: f64| ((k as f64 + 1.0) * a).sin();
+        let spheres: Vec<Sphere> = (0..9).map(|k| Sphere { c: [0.7 * h(k, 1.9), 0.5 * h(k, 2.3), 0.4 * h(k, 0.8)], r: 0.3 + 0.2 * h(k, 2.9).abs() }).collect();
+        let samples: Vec<[f64; 3]> = (0..500).map(|k| [1.2 * h(k, 0.41), 0.9 * h(k, 0.67), 0.7 * h(k, 1.13)]).collect();
+        let weights: Vec<f64> = (0..500).map(|k| if k % 7 == 0 { 0.0 } else { 1.0 + h(k, 0.3).abs() }).collect();
+        // the running clamped gaps of a greedy pass, sphere by sphere
+        let mut gaps = vec![f64::INFINITY; samples.len()];
+        for s in &spheres {
+            for (g, p) in gaps.iter_mut().zip(&samples) {
+                *g = g.min((norm(sub(*p, s.c)) - s.r).max(0.0));
+            }
+        }
+        assert!(gaps.iter().filter(|&&g| g == 0.0).count() > 50, "too few samples inside");
+        assert_eq!(surface_deviation_given(&samples, &weights, &spheres, Some(&gaps)), surface_deviation(&samples, &weights, &spheres));
     }
 
     #[test]
