@@ -291,7 +291,7 @@ fn index(e: [usize; 3]) -> usize {
 }
 
 /// A right-handed orthonormal pair `(x, y)` with `x × y = a` (`a` unit).
-fn perp_basis(a: [f64; 3]) -> ([f64; 3], [f64; 3]) {
+pub(crate) fn perp_basis(a: [f64; 3]) -> ([f64; 3], [f64; 3]) {
     let t = if a[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
     let x = cross(t, a);
     let nx = norm(x);

@@ -5,10 +5,9 @@ use super::edt::squared_edt;
 use super::quality::{assess, Quality};
 use super::solid::{check_closed, surface_samples, voxelize, LocalSurface, SurfaceDistance, VoxelGrid};
 use super::union::{union_properties, UnionOptions, UnionProperties};
-use crate::mesh::mass::{norm, sub};
 use super::Sphere;
 use crate::error::{Error, Result};
-use crate::mesh::mass::mass_properties;
+use crate::mesh::mass::{mass_properties, norm, sub};
 use crate::Mesh;
 
 /// How the next sphere's centre is chosen.

@@ -166,14 +166,7 @@ fn circle_point_nearest(p: [f64; 3], a: Sphere, b: Sphere) -> Option<[f64; 3]> {
     let wp = [w[0] - wn * n[0], w[1] - wn * n[1], w[2] - wn * n[2]];
     let lw = norm(wp);
     // on the axis every point of the circle is equally near: take any perpendicular
-    let dir = if lw > 0.0 {
-        [wp[0] / lw, wp[1] / lw, wp[2] / lw]
-    } else {
-        let t = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
-        let c = cross(n, t);
-        let lc = norm(c);
-        [c[0] / lc, c[1] / lc, c[2] / lc]
-    };
+    let dir = if lw > 0.0 { [wp[0] / lw, wp[1] / lw, wp[2] / lw] } else { super::exposed::perp_basis(n).0 };
     Some([m[0] + rho * dir[0], m[1] + rho * dir[1], m[2] + rho * dir[2]])
 }
 

@@ -258,12 +258,8 @@ fn add(a: &mut [f64; 3], b: [f64; 3], s: f64) {
         a[i] += s * b[i];
     }
 }
-fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
-    let d = sub(a, b);
-    dot(d, d)
-}
 use crate::mesh::closest::{closest_point_on_triangle, Feature};
-use crate::mesh::mass::{cross, dot, norm, sub};
+use crate::mesh::mass::{cross, dist2, dot, norm, sub};
 
 #[cfg(test)]
 mod tests {

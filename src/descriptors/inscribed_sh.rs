@@ -30,7 +30,7 @@
 use super::inscribed::InscribedSphere;
 use super::sh_integrals::{refine_closest, ShSurface};
 use crate::error::{Error, Result};
-use crate::mesh::mass::{dot, norm, sub};
+use crate::mesh::mass::{dist2, dot, norm, sub};
 use crate::sh::transform::PointEval;
 use crate::sh::Coeffs;
 
@@ -324,11 +324,6 @@ fn project_simplex(v: &mut [f64]) {
     for x in v.iter_mut() {
         *x = (*x - theta).max(0.0);
     }
-}
-
-fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
-    let d = sub(a, b);
-    dot(d, d)
 }
 
 #[cfg(test)]
