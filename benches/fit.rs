@@ -10,8 +10,8 @@ use shgrain::io::stl::{read_stl_soup, write_stl_binary};
 use shgrain::mesh::triage::{outer_shell, TriageRules};
 use shgrain::mesh::weld::weld_exact;
 use shgrain::raycast::{cast, cast_grid};
-use shgrain::sh::grid::Grid;
 use shgrain::sh::analytic::Shape;
+use shgrain::sh::grid::Grid;
 
 fn grain_stl() -> Vec<u8> {
     let mut m = Shape::Superquadric { a: 1.0, re: 0.7, rf: 0.8, e1: 0.7, e2: 0.9 }.mesh(64).unwrap();
@@ -38,7 +38,9 @@ fn stages(c: &mut Criterion) {
     g.sample_size(20);
     g.bench_function("decode_stl", |b| b.iter(|| read_stl_soup(black_box(&bytes)).unwrap()));
     g.bench_function("weld", |b| b.iter(|| weld_exact(black_box(&soup))));
-    g.bench_function("read_and_decode (decode + weld)", |b| b.iter(|| decode_mesh(black_box(&bytes), MeshFormat::Stl, None, &ReadOptions::default()).unwrap()));
+    g.bench_function("read_and_decode (decode + weld)", |b| {
+        b.iter(|| decode_mesh(black_box(&bytes), MeshFormat::Stl, None, &ReadOptions::default()).unwrap())
+    });
     g.bench_function("triage_outer_shell", |b| b.iter(|| outer_shell(black_box(&mesh), &TriageRules::default()).unwrap()));
     g.bench_function("principal_frame", |b| b.iter(|| principal_frame(black_box(&shell)).unwrap()));
     let grid = Grid::for_lmax(20, 2.0).unwrap();

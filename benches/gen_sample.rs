@@ -38,7 +38,12 @@ fn main() {
     let sample_s = t1.elapsed().as_secs_f64();
     let cs = cpu_s();
     let width = n.to_string().len();
-    let t = CoeffTable { names: (0..n).map(|i| format!("virtual_{i:0width$}")).collect(), conventions: conv, values: rows, sidecar_found: true };
+    let t = CoeffTable {
+        names: (0..n).map(|i| format!("virtual_{i:0width$}")).collect(),
+        conventions: conv,
+        values: rows,
+        sidecar_found: true,
+    };
     write_coeff_table(&path, &t).expect("write");
     let total = t1.elapsed().as_secs_f64();
     let c2 = cpu_s();

@@ -31,21 +31,21 @@
 //! the input (a mesh in metres gives coefficients in metres).
 #![warn(missing_docs)]
 
-pub mod error;
+pub mod clump;
+pub mod dem;
 pub mod descriptors;
+pub mod error;
+pub mod generate;
 pub mod mesh;
 pub mod sh;
 pub mod stats;
-pub mod generate;
-pub mod clump;
-pub mod dem;
 
 pub use error::{Error, Result};
 pub use mesh::Mesh;
+pub mod cli;
+pub mod ffi;
 pub mod fit;
 pub mod frame;
 pub mod io;
 pub mod raycast;
 pub mod reconstruct;
-pub mod cli;
-pub mod ffi;

@@ -321,7 +321,13 @@ pub fn cast_grid(mesh: &Mesh, grid: &Grid) -> Result<RadialSamples> {
         th.sort_by(f64::total_cmp);
         let tau = 2.0 * std::f64::consts::PI;
         let gaps = [th[1] - th[0], th[2] - th[1], th[0] + tau - th[2]];
-        let gi = if gaps[0] >= gaps[1] && gaps[0] >= gaps[2] { 0 } else if gaps[1] >= gaps[2] { 1 } else { 2 };
+        let gi = if gaps[0] >= gaps[1] && gaps[0] >= gaps[2] {
+            0
+        } else if gaps[1] >= gaps[2] {
+            1
+        } else {
+            2
+        };
         let (tlo, thi) = match gi {
             0 => (th[1], th[0] + tau),
             1 => (th[2], th[1] + tau),
@@ -336,16 +342,15 @@ pub fn cast_grid(mesh: &Mesh, grid: &Grid) -> Result<RadialSamples> {
         let tri = mesh_tri(mesh, t);
         let (r0, r1) = if wide {
             // with a pole inside, z reaches ±1 on that side
-            (zrow.partition_point(|&z| z < zlo.min(if u.iter().any(|d| d[2] < 0.0) { -1.0 } else { zlo }) - eps),
-             zrow.partition_point(|&z| z <= zhi.max(if u.iter().any(|d| d[2] > 0.0) { 1.0 } else { zhi }) + eps))
+            (
+                zrow.partition_point(|&z| z < zlo.min(if u.iter().any(|d| d[2] < 0.0) { -1.0 } else { zlo }) - eps),
+                zrow.partition_point(|&z| z <= zhi.max(if u.iter().any(|d| d[2] > 0.0) { 1.0 } else { zhi }) + eps),
+            )
         } else {
             (r0, r1)
         };
-        let (k0, k1) = if wide {
-            (0isize, nlon as isize - 1)
-        } else {
-            (((tlo - eps) / dth).ceil() as isize, ((thi + eps) / dth).floor() as isize)
-        };
+        let (k0, k1) =
+            if wide { (0isize, nlon as isize - 1) } else { (((tlo - eps) / dth).ceil() as isize, ((thi + eps) / dth).floor() as isize) };
         if k0 > k1 {
             continue;
         }
@@ -527,7 +532,8 @@ mod tests {
             let s = 1.0 + 0.3 * rng.gen_range(-1.0..1.0) + 0.4 * p[0] * p[1];
             *p = p.map(|v| v * s);
         }
-        let dirs: Vec<[f64; 3]> = (0..2000).map(|_| [rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0)]).collect();
+        let dirs: Vec<[f64; 3]> =
+            (0..2000).map(|_| [rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0)]).collect();
         let s = cast(&m, &dirs).unwrap();
         let b = cast_brute_force(&m, &dirs);
         assert_eq!(s.crossings, b.crossings);

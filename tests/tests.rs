@@ -3,13 +3,13 @@
 //! Tests that need `../shared/data` (outside the repository) skip with a message when it is
 //! absent: see [`common::shared_data`].
 
-mod common;
 mod blender;
+mod clump;
+mod common;
 mod core;
+mod desc;
 mod ffi;
+mod gen;
 mod io;
 mod meshlab;
-mod gen;
 mod stats;
-mod desc;
-mod clump;

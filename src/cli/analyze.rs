@@ -116,7 +116,12 @@ fn plot_pca(a: &Analysis, path: &Path) -> PlotResult {
     let root = SVGBackend::new(path, (640, 420)).into_drawing_area();
     root.fill(&WHITE)?;
     let lo = cv[0].clamp(0.0, 0.9);
-    let mut ch = ChartBuilder::on(&root).caption("Cumulative variance CV(q)", ("sans-serif", 18)).margin(12).x_label_area_size(36).y_label_area_size(52).build_cartesian_2d(0.5f64..q as f64 + 0.5, lo..1.001f64)?;
+    let mut ch = ChartBuilder::on(&root)
+        .caption("Cumulative variance CV(q)", ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(52)
+        .build_cartesian_2d(0.5f64..q as f64 + 0.5, lo..1.001f64)?;
     ch.configure_mesh().x_desc("q").y_desc("CV").draw()?;
     ch.draw_series(LineSeries::new((0..q).map(|i| ((i + 1) as f64, cv[i])), &BLUE))?;
     ch.draw_series((0..q).map(|i| Circle::new(((i + 1) as f64, cv[i]), 3, BLUE.filled())))?;
@@ -152,7 +157,12 @@ fn plot_selection(a: &Analysis, path: &Path) -> PlotResult {
         let pad = 0.05 * (hi - lo);
         lo -= pad;
         hi += pad;
-        let mut ch = ChartBuilder::on(panel).caption(*title, ("sans-serif", 16)).margin(10).x_label_area_size(30).y_label_area_size(60).build_cartesian_2d(0.5f64..nmax, lo..hi)?;
+        let mut ch = ChartBuilder::on(panel)
+            .caption(*title, ("sans-serif", 16))
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.5f64..nmax, lo..hi)?;
         ch.configure_mesh().x_desc("Nc").draw()?;
         for (l, c) in lines {
             ch.draw_series(LineSeries::new(l.iter().copied(), c))?;
@@ -175,7 +185,12 @@ fn plot_clusters(z: &nalgebra::DMatrix<f64>, labels: &[usize], path: &Path) -> P
         let p = 0.05 * (hi - lo).max(1e-12);
         (lo - p)..(hi + p)
     };
-    let mut ch = ChartBuilder::on(&root).caption("mixture clusters on x1, x2", ("sans-serif", 16)).margin(10).x_label_area_size(30).y_label_area_size(50).build_cartesian_2d(r(0), r(1))?;
+    let mut ch = ChartBuilder::on(&root)
+        .caption("mixture clusters on x1, x2", ("sans-serif", 16))
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(50)
+        .build_cartesian_2d(r(0), r(1))?;
     ch.configure_mesh().x_desc("x1").y_desc("x2").draw()?;
     ch.draw_series((0..z.nrows()).map(|j| Circle::new((z[(j, 0)], z[(j, 1)]), 2, Palette99::pick(labels[j]).filled())))?;
     root.present()?;

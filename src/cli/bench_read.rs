@@ -18,14 +18,18 @@ pub struct BenchReadArgs {
 
 /// Runs `shgrain bench-read`; prints the number of triangles read.
 pub fn run(a: BenchReadArgs) -> i32 {
-    let out = run_batch(&a.meshes, |p| p.display().to_string(), |p| {
-        if a.decode_only {
-            let bytes = std::fs::read(p).map_err(|e| crate::Error::io(p, e))?;
-            Ok(crate::io::stl::read_stl_soup(&bytes)?.len())
-        } else {
-            Ok(crate::io::mesh::read_mesh(p)?.n_triangles())
-        }
-    });
+    let out = run_batch(
+        &a.meshes,
+        |p| p.display().to_string(),
+        |p| {
+            if a.decode_only {
+                let bytes = std::fs::read(p).map_err(|e| crate::Error::io(p, e))?;
+                Ok(crate::io::stl::read_stl_soup(&bytes)?.len())
+            } else {
+                Ok(crate::io::mesh::read_mesh(p)?.n_triangles())
+            }
+        },
+    );
     println!("{} triangles", out.ok.iter().map(|(_, n)| n).sum::<usize>());
     report_failures("bench-read", &out)
 }

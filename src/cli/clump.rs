@@ -159,7 +159,8 @@ fn load_inputs(inputs: &[PathBuf], resolution: usize) -> (Vec<Grain>, Vec<(Strin
         match crate::io::coeffs::read_coeff_inputs(&coeff) {
             Ok(t) => {
                 // reconstructed in parallel, kept in table order
-                let meshes: Vec<_> = (0..t.len()).into_par_iter().map(|i| crate::reconstruct::reconstruct(&t.coeffs(i), resolution)).collect();
+                let meshes: Vec<_> =
+                    (0..t.len()).into_par_iter().map(|i| crate::reconstruct::reconstruct(&t.coeffs(i), resolution)).collect();
                 for (i, m) in meshes.into_iter().enumerate() {
                     let name = grain_name(&t.names[i]);
                     match m {

@@ -49,7 +49,8 @@ pub fn register_plot_font() -> crate::Result<()> {
             .find_map(|p| std::fs::read(p).ok())
             .ok_or_else(|| "no DejaVuSans.ttf font found for the plot labels (apt install fonts-dejavu-core)".to_string())?;
         let font: &'static [u8] = Box::leak(font.into_boxed_slice());
-        plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, font).map_err(|_| "the DejaVu Sans font could not be loaded".to_string())
+        plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, font)
+            .map_err(|_| "the DejaVu Sans font could not be loaded".to_string())
     })
     .clone()
     .map_err(crate::Error::Io)

@@ -1,7 +1,10 @@
 //! `shgrain compare`: virtual against real grains (descriptor histograms and distances, MMD,
 //! copy check, coverage, manifold distance for manufactured families).
 
-use crate::generate::compare::{copy_check, coverage, descriptor_plan, descriptors, ks_statistic, median_distance, mmd2, relative, wasserstein1, CopyCheck, DESCRIPTOR_NAMES};
+use crate::generate::compare::{
+    copy_check, coverage, descriptor_plan, descriptors, ks_statistic, median_distance, mmd2, relative, wasserstein1, CopyCheck,
+    DESCRIPTOR_NAMES,
+};
 use crate::generate::manifold::fit_member;
 use crate::io::atomic::write_atomic;
 use crate::io::coeffs::{read_coeff_inputs, CoeffTable};
@@ -130,20 +133,44 @@ fn histogram_svg(path: &Path, name: &str, real: &[f64], virt: &[f64]) -> Result<
     let (x0, y0, pw, ph) = (60.0, 40.0, 560.0, 320.0);
     let mut svg = String::new();
     let _ = writeln!(svg, r#"<svg xmlns="http://www.w3.org/2000/svg" width="640" height="420" font-family="sans-serif" font-size="12">"#);
-    let _ = writeln!(svg, r#"<rect width="640" height="420" fill="white"/><text x="320" y="22" text-anchor="middle" font-size="16">{name}: real (blue, {}) vs virtual (red, {})</text>"#, real.len(), virt.len());
+    let _ = writeln!(
+        svg,
+        r#"<rect width="640" height="420" fill="white"/><text x="320" y="22" text-anchor="middle" font-size="16">{name}: real (blue, {}) vs virtual (red, {})</text>"#,
+        real.len(),
+        virt.len()
+    );
     for (h, col) in [(&hr, "#1f4fd8"), (&hv, "#d81f1f")] {
         for (b, v) in h.iter().enumerate() {
             let bh = v / top * ph;
-            let _ = writeln!(svg, r#"<rect x="{:.2}" y="{:.2}" width="{:.2}" height="{:.2}" fill="{col}" fill-opacity="0.45"/>"#, x0 + b as f64 * pw / nb as f64, y0 + ph - bh, pw / nb as f64, bh);
+            let _ = writeln!(
+                svg,
+                r#"<rect x="{:.2}" y="{:.2}" width="{:.2}" height="{:.2}" fill="{col}" fill-opacity="0.45"/>"#,
+                x0 + b as f64 * pw / nb as f64,
+                y0 + ph - bh,
+                pw / nb as f64,
+                bh
+            );
         }
     }
     let _ = writeln!(svg, r#"<path d="M{x0} {y0} V{} H{}" stroke="black" fill="none"/>"#, y0 + ph, x0 + pw);
     for k in 0..=4 {
         let f = k as f64 / 4.0;
-        let _ = writeln!(svg, r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{:.4}</text>"#, x0 + f * pw, y0 + ph + 18.0, lo + f * (hi - lo));
+        let _ = writeln!(
+            svg,
+            r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{:.4}</text>"#,
+            x0 + f * pw,
+            y0 + ph + 18.0,
+            lo + f * (hi - lo)
+        );
         let _ = writeln!(svg, r#"<text x="{:.1}" y="{:.1}" text-anchor="end">{:.3}</text>"#, x0 - 4.0, y0 + ph - f * ph + 4.0, f * top);
     }
-    let _ = writeln!(svg, r#"<text x="{}" y="412" text-anchor="middle">{name}</text><text x="14" y="{}" transform="rotate(-90 14 {})" text-anchor="middle">density</text></svg>"#, x0 + pw / 2.0, y0 + ph / 2.0, y0 + ph / 2.0);
+    let _ = writeln!(
+        svg,
+        r#"<text x="{}" y="412" text-anchor="middle">{name}</text><text x="14" y="{}" transform="rotate(-90 14 {})" text-anchor="middle">density</text></svg>"#,
+        x0 + pw / 2.0,
+        y0 + ph / 2.0,
+        y0 + ph / 2.0
+    );
     write_atomic(path, |w| w.write_all(svg.as_bytes()).map_err(|e| Error::io(path, e)))
 }
 
@@ -190,9 +217,8 @@ fn go(a: &CompareArgs) -> Result<Summary> {
         Some(f) => {
             let t = Transform::for_lmax(real.conventions.lmax, a.oversampling)?;
             let n = a.manifold_max.min(real.len()).min(virt.len());
-            let dist = |v: &[Vec<f64>]| -> Vec<f64> {
-                v[..n].par_iter().map(|c| fit_member(c, f, &t).map_or(f64::NAN, |m| m.distance)).collect()
-            };
+            let dist =
+                |v: &[Vec<f64>]| -> Vec<f64> { v[..n].par_iter().map(|c| fit_member(c, f, &t).map_or(f64::NAN, |m| m.distance)).collect() };
             let (fr, fv) = (dist(&real.values), dist(&virt.values));
             let mpath = a.output.join("manifold.csv");
             write_atomic(&mpath, |w| {
@@ -215,14 +241,32 @@ fn go(a: &CompareArgs) -> Result<Summary> {
             })
         }
     };
-    let s = Summary { n_real: real.len(), n_virtual: virt.len(), n_virtual_invalid: n_invalid, mmd2: mmd, mmd_bandwidth: ell, copy_check: cc, coverage: cov, manifold };
+    let s = Summary {
+        n_real: real.len(),
+        n_virtual: virt.len(),
+        n_virtual_invalid: n_invalid,
+        mmd2: mmd,
+        mmd_bandwidth: ell,
+        copy_check: cc,
+        coverage: cov,
+        manifold,
+    };
     let spath = a.output.join("summary.json");
     let json = serde_json::to_string_pretty(&s).map_err(|e| Error::Numeric(e.to_string()))?;
     write_atomic(&spath, |w| w.write_all(json.as_bytes()).map_err(|e| Error::io(&spath, e)))?;
     let rpath = a.output.join("report.md");
     write_atomic(&rpath, |w| {
         let e = |x: std::io::Error| Error::io(&rpath, x);
-        writeln!(w, "# shgrain compare\n\nreal: {} ({} grains), virtual: {} ({} grains, {} invalid)\n", a.real.display(), s.n_real, a.virtual_.display(), s.n_virtual, s.n_virtual_invalid).map_err(e)?;
+        writeln!(
+            w,
+            "# shgrain compare\n\nreal: {} ({} grains), virtual: {} ({} grains, {} invalid)\n",
+            a.real.display(),
+            s.n_real,
+            a.virtual_.display(),
+            s.n_virtual,
+            s.n_virtual_invalid
+        )
+        .map_err(e)?;
         writeln!(w, "| descriptor | KS | Wasserstein-1 | histogram |\n|---|---|---|---|").map_err(e)?;
         for (n, k, ws) in &rows {
             writeln!(w, "| {n} | {k:.4} | {ws:.4e} | ![]({}) |", format_args!("hist_{n}.svg")).map_err(e)?;
@@ -231,7 +275,12 @@ fn go(a: &CompareArgs) -> Result<Summary> {
         writeln!(w, "copy check: median virtual→real NN distance {:.4e}, real leave-one-out median {:.4e}; fraction of virtual grains nearer than the real 5% quantile: {:.3} (≈ 0.05 for fresh draws)\n", s.copy_check.virtual_median, s.copy_check.real_median, s.copy_check.copy_fraction).map_err(e)?;
         writeln!(w, "coverage: {:.3}\n", s.coverage).map_err(e)?;
         if let Some(m) = &s.manifold {
-            writeln!(w, "manifold distance ({}, first {} grains): real mean {:.4e}, virtual mean {:.4e}, median {:.4e}", m.family, m.n, m.real_mean, m.virtual_mean, m.virtual_median).map_err(e)?;
+            writeln!(
+                w,
+                "manifold distance ({}, first {} grains): real mean {:.4e}, virtual mean {:.4e}, median {:.4e}",
+                m.family, m.n, m.real_mean, m.virtual_mean, m.virtual_median
+            )
+            .map_err(e)?;
         }
         Ok(())
     })?;
@@ -242,7 +291,14 @@ fn go(a: &CompareArgs) -> Result<Summary> {
 pub fn run(a: CompareArgs) -> i32 {
     match go(&a) {
         Ok(s) => {
-            eprintln!("shgrain compare: {} real vs {} virtual grains -> {} (coverage {:.3}, MMD² {:.3e})", s.n_real, s.n_virtual, a.output.display(), s.coverage, s.mmd2);
+            eprintln!(
+                "shgrain compare: {} real vs {} virtual grains -> {} (coverage {:.3}, MMD² {:.3e})",
+                s.n_real,
+                s.n_virtual,
+                a.output.display(),
+                s.coverage,
+                s.mmd2
+            );
             0
         }
         Err(e) => {

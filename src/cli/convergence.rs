@@ -33,10 +33,26 @@ pub struct ConvergenceArgs {
 }
 
 /// Descriptors compared, with their accessors.
-pub const QUANTITIES: [&str; 14] = ["volume", "area", "I1", "I2", "I3", "a", "b", "c", "sphericity", "convexity", "inscribed_radius", "roundness", "mean_H", "mean_K"];
+pub const QUANTITIES: [&str; 14] =
+    ["volume", "area", "I1", "I2", "I3", "a", "b", "c", "sphericity", "convexity", "inscribed_radius", "roundness", "mean_H", "mean_K"];
 
 fn values(d: &Descriptors) -> [f64; 14] {
-    [d.volume, d.area, d.moments[0], d.moments[1], d.moments[2], d.semi_axes[0], d.semi_axes[1], d.semi_axes[2], d.sphericity, d.convexity, d.inscribed_radius, d.roundness, d.mean_h, d.mean_k]
+    [
+        d.volume,
+        d.area,
+        d.moments[0],
+        d.moments[1],
+        d.moments[2],
+        d.semi_axes[0],
+        d.semi_axes[1],
+        d.semi_axes[2],
+        d.sphericity,
+        d.convexity,
+        d.inscribed_radius,
+        d.roundness,
+        d.mean_h,
+        d.mean_k,
+    ]
 }
 
 /// Parses an analytic spec (`ellipsoid:1,1,2`, ...).
@@ -45,7 +61,10 @@ fn values(d: &Descriptors) -> [f64; 14] {
 /// [`Error::Param`] for an unknown name or wrong number of parameters.
 pub fn parse_shape(s: &str) -> Result<Shape> {
     let (name, args) = s.split_once(':').ok_or_else(|| Error::Param(format!("{s:?} is neither a mesh file nor NAME:PARAMS")))?;
-    let p: Vec<f64> = args.split(',').map(|x| x.trim().parse::<f64>().map_err(|_| Error::Param(format!("bad number {x:?} in {s:?}")))).collect::<Result<_>>()?;
+    let p: Vec<f64> = args
+        .split(',')
+        .map(|x| x.trim().parse::<f64>().map_err(|_| Error::Param(format!("bad number {x:?} in {s:?}"))))
+        .collect::<Result<_>>()?;
     let need = |n: usize| if p.len() == n { Ok(()) } else { Err(Error::Param(format!("{name} takes {n} parameters, got {}", p.len()))) };
     let shape = match name {
         "sphere" => need(1).map(|_| Shape::Sphere { r: p[0] })?,
@@ -97,7 +116,11 @@ fn table(a: &ConvergenceArgs) -> Result<(Vec<usize>, Vec<[f64; 14]>, String)> {
             s.sort_by(f64::total_cmp);
             r.semi_axes = s;
         }
-        (r, format!("analytic (volume exact; the rest from lmax {lref})"), Box::new(move |l| describe_sh(&shape.coefficients(l, 4.0)?, &opt)))
+        (
+            r,
+            format!("analytic (volume exact; the rest from lmax {lref})"),
+            Box::new(move |l| describe_sh(&shape.coefficients(l, 4.0)?, &opt)),
+        )
     };
     let rv = values(&reference);
     let mut rows = Vec::new();
@@ -116,7 +139,8 @@ fn table(a: &ConvergenceArgs) -> Result<(Vec<usize>, Vec<[f64; 14]>, String)> {
 fn plot(path: &std::path::Path, title: &str, ls: &[usize], rows: &[[f64; 14]]) -> Result<()> {
     use plotters::prelude::*;
     super::common::register_plot_font()?;
-    let (lo, hi) = rows.iter().flatten().filter(|v| **v > 0.0 && v.is_finite()).fold((f64::INFINITY, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+    let (lo, hi) =
+        rows.iter().flatten().filter(|v| **v > 0.0 && v.is_finite()).fold((f64::INFINITY, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
     let (lo, hi) = if lo.is_finite() { (lo / 2.0, hi * 2.0) } else { (1e-16, 1.0) };
     let x0 = *ls.first().unwrap_or(&0) as f64;
     let x1 = *ls.last().unwrap_or(&1) as f64;
@@ -152,16 +176,27 @@ fn draw_chart<DB: plotters::prelude::DrawingBackend>(
         .y_label_area_size(70)
         .build_cartesian_2d(x0..x1.max(x0 + 1.0), (lo..hi).log_scale())
         .map_err(|e| e.to_string())?;
-    ch.configure_mesh().x_desc("lmax").y_desc("relative error").y_label_formatter(&|v| format!("{v:.0e}")).draw().map_err(|e| e.to_string())?;
+    ch.configure_mesh()
+        .x_desc("lmax")
+        .y_desc("relative error")
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .draw()
+        .map_err(|e| e.to_string())?;
     for (k, name) in QUANTITIES.iter().enumerate() {
         let col = Palette99::pick(k).to_rgba();
-        let pts: Vec<(f64, f64)> = ls.iter().zip(rows).filter(|(_, r)| r[k] > 0.0 && r[k].is_finite()).map(|(&l, r)| (l as f64, r[k])).collect();
+        let pts: Vec<(f64, f64)> =
+            ls.iter().zip(rows).filter(|(_, r)| r[k] > 0.0 && r[k].is_finite()).map(|(&l, r)| (l as f64, r[k])).collect();
         ch.draw_series(LineSeries::new(pts, col.stroke_width(2)))
             .map_err(|e| e.to_string())?
             .label(*name)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], col));
     }
-    ch.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).position(SeriesLabelPosition::LowerLeft).draw().map_err(|e| e.to_string())?;
+    ch.configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::LowerLeft)
+        .draw()
+        .map_err(|e| e.to_string())?;
     root.present().map_err(|e| e.to_string())
 }
 

@@ -64,7 +64,10 @@ fn demo(a: &DemoArgs) -> crate::Result<()> {
     let fitter = Fitter::new(FitOptions::default())?;
     let mut table: Option<CoeffTable> = None;
     println!("shgrain demo: analytic grains -> STL -> triage -> SH (lmax 20) -> mesh; files in {}", dir.display());
-    println!("{:<12} {:>9} {:>12} {:>12} {:>12} {:>11} {:>10} {:>9}", "grain", "triangles", "V exact", "dV mesh", "dV recon", "E(20)/E(0)", "max dE(l)", "non-star");
+    println!(
+        "{:<12} {:>9} {:>12} {:>12} {:>12} {:>11} {:>10} {:>9}",
+        "grain", "triangles", "V exact", "dV mesh", "dV recon", "E(20)/E(0)", "max dE(l)", "non-star"
+    );
     for (name, shape) in demo_shapes() {
         // a mesh file, as a scanner would give it, posed away from the origin
         let mut m = shape.mesh(a.resolution)?;
@@ -117,15 +120,50 @@ fn population_pipeline(dir: &std::path::Path, n: usize) -> crate::Result<()> {
     for m in ["gaussian", "nataf", "kde", "mkde"] {
         let model = d(&format!("models/{m}.json"));
         let virt = d(&format!("virtual/{m}.csv"));
-        steps.push((format!("model fit {m}"), vec!["model", "fit", &real, "--model", m, "--variance", "0.99", "--seed", "1", "-o", &model].into_iter().map(String::from).collect()));
-        steps.push((format!("sample {m}"), vec!["sample", &model, "-n", &n_s, "--seed", "2", "-o", &virt].into_iter().map(String::from).collect()));
+        steps.push((
+            format!("model fit {m}"),
+            vec!["model", "fit", &real, "--model", m, "--variance", "0.99", "--seed", "1", "-o", &model]
+                .into_iter()
+                .map(String::from)
+                .collect(),
+        ));
+        steps.push((
+            format!("sample {m}"),
+            vec!["sample", &model, "-n", &n_s, "--seed", "2", "-o", &virt].into_iter().map(String::from).collect(),
+        ));
         steps.push((format!("compare {m}"), vec!["compare".to_string(), real.clone(), virt, "-o".into(), d(&format!("compare/{m}"))]));
     }
     let dem_grains = d("virtual/for-dem.csv");
-    steps.push(("sample for DEM".into(), vec!["sample".to_string(), d("models/mkde.json"), "-n".into(), "20".into(), "--seed".into(), "3".into(), "-o".into(), dem_grains.clone()]));
+    steps.push((
+        "sample for DEM".into(),
+        vec![
+            "sample".to_string(),
+            d("models/mkde.json"),
+            "-n".into(),
+            "20".into(),
+            "--seed".into(),
+            "3".into(),
+            "-o".into(),
+            dem_grains.clone(),
+        ],
+    ));
     steps.push(("clump".into(), vec!["clump".to_string(), dem_grains, "-o".into(), d("clumps"), "--spheres".into(), "12".into()]));
     for f in ["liggghts", "yade", "lammps"] {
-        steps.push((format!("export-dem {f}"), vec!["export-dem".to_string(), "--format".into(), f.into(), d("clumps"), "-o".into(), d(&format!("dem/{f}")), "--assembly".into(), "20".into(), "--seed".into(), "4".into()]));
+        steps.push((
+            format!("export-dem {f}"),
+            vec![
+                "export-dem".to_string(),
+                "--format".into(),
+                f.into(),
+                d("clumps"),
+                "-o".into(),
+                d(&format!("dem/{f}")),
+                "--assembly".into(),
+                "20".into(),
+                "--seed".into(),
+                "4".into(),
+            ],
+        ));
     }
     let mut report = String::from("# shgrain demo report\n\n| step | command | status |\n| --- | --- | --- |\n");
     for d in ["population", "models", "virtual"] {

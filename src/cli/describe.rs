@@ -52,9 +52,31 @@ pub const HEADER: &str = "name,repr,volume,area,cx,cy,cz,I1,I2,I3,a,b,c,EI,FI,sp
 /// One CSV row (numbers with 17 significant digits: round-trip exact).
 pub fn csv_row(name: &str, d: &Descriptors) -> String {
     let v = [
-        d.volume, d.area, d.centroid[0], d.centroid[1], d.centroid[2], d.moments[0], d.moments[1], d.moments[2], d.semi_axes[0], d.semi_axes[1], d.semi_axes[2], d.ei, d.fi,
-        d.sphericity, d.convexity, d.inscribed_radius, d.roundness, d.mean_h, d.mean_k, d.gauss_bonnet, d.hull_volume, d.inscribed_center[0], d.inscribed_center[1],
-        d.inscribed_center[2], d.corner_fraction,
+        d.volume,
+        d.area,
+        d.centroid[0],
+        d.centroid[1],
+        d.centroid[2],
+        d.moments[0],
+        d.moments[1],
+        d.moments[2],
+        d.semi_axes[0],
+        d.semi_axes[1],
+        d.semi_axes[2],
+        d.ei,
+        d.fi,
+        d.sphericity,
+        d.convexity,
+        d.inscribed_radius,
+        d.roundness,
+        d.mean_h,
+        d.mean_k,
+        d.gauss_bonnet,
+        d.hull_volume,
+        d.inscribed_center[0],
+        d.inscribed_center[1],
+        d.inscribed_center[2],
+        d.corner_fraction,
     ];
     let nums: Vec<String> = v.iter().map(|x| format!("{x:.16e}")).collect();
     let quoted = if name.contains([',', '"', '\n']) { format!("\"{}\"", name.replace('"', "\"\"")) } else { name.to_string() };
@@ -159,4 +181,3 @@ pub fn run(a: DescribeArgs) -> i32 {
     }
     report_failures("shgrain describe", &outcome)
 }
-

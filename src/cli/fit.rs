@@ -105,11 +105,31 @@ pub fn run(a: FitArgs) -> i32 {
             s.push_str(&format!(
                 "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\",\"{}\"\n",
                 grain_name(std::path::Path::new(p)),
-                f.centroid[0], f.centroid[1], f.centroid[2],
-                r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
-                f.moments[0], f.moments[1], f.moments[2], f.volume, f.semi_axes[0], f.semi_axes[1], f.semi_axes[2],
-                fit.multi_fraction, fit.miss_fraction, fit.n_rays, rep.shell.len(),
-                rep.set_aside_summary().replace('"', "'"), rep.reason.replace('"', "'")
+                f.centroid[0],
+                f.centroid[1],
+                f.centroid[2],
+                r[0][0],
+                r[0][1],
+                r[0][2],
+                r[1][0],
+                r[1][1],
+                r[1][2],
+                r[2][0],
+                r[2][1],
+                r[2][2],
+                f.moments[0],
+                f.moments[1],
+                f.moments[2],
+                f.volume,
+                f.semi_axes[0],
+                f.semi_axes[1],
+                f.semi_axes[2],
+                fit.multi_fraction,
+                fit.miss_fraction,
+                fit.n_rays,
+                rep.shell.len(),
+                rep.set_aside_summary().replace('"', "'"),
+                rep.reason.replace('"', "'")
             ));
         }
         if let Err(e) = crate::io::atomic::write_atomic(fp, |w| w.write_all(s.as_bytes()).map_err(|e| crate::Error::io(fp, e))) {

@@ -5,21 +5,21 @@ use clap::{Parser, Subcommand};
 
 pub mod analyze;
 pub mod batch;
-pub mod compare;
-pub mod model;
-pub mod sample;
 pub mod bench_read;
-pub mod manufacture;
+pub mod clump;
 pub mod common;
+pub mod compare;
+pub mod convergence;
 pub mod convert;
 pub mod demo;
-pub mod fit;
-pub mod convergence;
 pub mod describe;
-pub mod clump;
 pub mod export_dem;
+pub mod fit;
+pub mod manufacture;
+pub mod model;
 pub mod quadrature;
 pub mod reconstruct;
+pub mod sample;
 pub mod spectrum;
 pub mod triage;
 

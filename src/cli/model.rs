@@ -70,7 +70,9 @@ fn labels_from(spec: &str, names: &[String]) -> Result<Option<Vec<usize>>> {
     let mut map = std::collections::HashMap::new();
     for (ln, rec) in rdr.records().enumerate() {
         let rec = rec.map_err(|e| Error::Parse(format!("{}: {e}", path.display())))?;
-        let lab: usize = rec[ci].trim().parse().map_err(|_| Error::Parse(format!("{}: line {}: label {:?} is not a non-negative integer", path.display(), ln + 2, &rec[ci])))?;
+        let lab: usize = rec[ci].trim().parse().map_err(|_| {
+            Error::Parse(format!("{}: line {}: label {:?} is not a non-negative integer", path.display(), ln + 2, &rec[ci]))
+        })?;
         map.insert(rec[ni].to_string(), lab);
     }
     names

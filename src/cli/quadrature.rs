@@ -24,7 +24,9 @@ pub fn run(a: QuadratureArgs) -> i32 {
     let mut rows = vec!["layout,l,m,n_elements,n_points,abs_error".to_string()];
     for (l, m) in [(15usize, 0isize), (20, 10), (10, 10)] {
         let i = crate::sh::index(l, m);
-        for (name, layout) in [("uniform", ElementLayout::Uniform), ("semi-uniform", ElementLayout::SemiUniform), ("igloo", ElementLayout::Igloo)] {
+        for (name, layout) in
+            [("uniform", ElementLayout::Uniform), ("semi-uniform", ElementLayout::SemiUniform), ("igloo", ElementLayout::Igloo)]
+        {
             for &ne in &a.elements {
                 match element_rule(layout, ne, a.ng) {
                     Ok(r) => {

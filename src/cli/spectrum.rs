@@ -72,7 +72,12 @@ fn spectrum_svg(spectra: &[Vec<f64>]) -> String {
     let mut s = format!(r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12">"#);
     let _ = write!(s, r#"<rect x="{m}" y="{m}" width="{}" height="{}" fill="none" stroke="black"/>"#, w - 2.0 * m, h - 2.0 * m);
     let _ = write!(s, r#"<text x="{}" y="{}" text-anchor="middle">l + 1 (log scale, 1 to {})</text>"#, w / 2.0, h - 15.0, lmax + 1);
-    let _ = write!(s, r#"<text x="15" y="{}" transform="rotate(-90 15 {})" text-anchor="middle">log10 E(l): {lo} to {hi}</text>"#, h / 2.0, h / 2.0);
+    let _ = write!(
+        s,
+        r#"<text x="15" y="{}" transform="rotate(-90 15 {})" text-anchor="middle">log10 E(l): {lo} to {hi}</text>"#,
+        h / 2.0,
+        h / 2.0
+    );
     for (i, e) in spectra.iter().enumerate() {
         let pts: Vec<String> = e.iter().enumerate().filter(|(_, v)| **v > 0.0).map(|(l, v)| format!("{:.1},{:.1}", x(l), y(*v))).collect();
         let hue = (i * 137) % 360;

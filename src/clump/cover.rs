@@ -20,7 +20,13 @@ impl Coverage {
     /// Nothing covered: every inside voxel of `grid` is uncovered.
     pub fn new(grid: &VoxelGrid) -> Self {
         let [nx, ny, nz] = grid.dims;
-        let mut c = Coverage { dims: grid.dims, uncovered: grid.inside.clone(), prefix: vec![0; nx * ny * (nz + 1)], dirty: (0..nx * ny).collect(), n_covered: 0 };
+        let mut c = Coverage {
+            dims: grid.dims,
+            uncovered: grid.inside.clone(),
+            prefix: vec![0; nx * ny * (nz + 1)],
+            dirty: (0..nx * ny).collect(),
+            n_covered: 0,
+        };
         c.refresh();
         c
     }
@@ -116,7 +122,9 @@ mod tests {
         let mut c = Coverage::new(&grid);
         let brute = |u: &[bool], ci: usize, r: f64| {
             let p = grid.center(ci);
-            (0..u.len()).filter(|&i| u[i] && crate::mesh::mass::norm(crate::mesh::mass::sub(grid.center(i), p)) <= r * (1.0 + 1e-12)).count()
+            (0..u.len())
+                .filter(|&i| u[i] && crate::mesh::mass::norm(crate::mesh::mass::sub(grid.center(i), p)) <= r * (1.0 + 1e-12))
+                .count()
         };
         let ci = (4 * 8 + 3) * 7 + 3;
         assert_eq!(c.count_ball(&grid, ci, 1.3), brute(&inside, ci, 1.3));

@@ -174,7 +174,17 @@ fn exposed_arcs(caps: &[Cap], j: usize, p: [f64; 3], q: [f64; 3], sj: f64) -> Ve
 /// Adds `∫ G_p dφ` along the arc `t ∈ [t0, t1]` of cap `cj`'s circle, traversed with the
 /// exposed region on its left (decreasing `t`), for every monomial `p` of the local frame.
 #[allow(clippy::too_many_arguments)]
-fn integrate_arc(cj: &Cap, p: [f64; 3], q: [f64; 3], sj: f64, t0: f64, t1: f64, frame: &[[f64; 3]; 3], rule: &ArcRule, out: &mut [f64; 20]) {
+fn integrate_arc(
+    cj: &Cap,
+    p: [f64; 3],
+    q: [f64; 3],
+    sj: f64,
+    t0: f64,
+    t1: f64,
+    frame: &[[f64; 3]; 3],
+    rule: &ArcRule,
+    out: &mut [f64; 20],
+) {
     let pieces = ((t1 - t0) / (PI / 4.0)).ceil().max(1.0) as usize;
     let len = (t1 - t0) / pieces as f64;
     // the circle's centre and axes in the local frame

@@ -50,7 +50,14 @@ pub struct ClumpOptions {
 
 impl Default for ClumpOptions {
     fn default() -> Self {
-        ClumpOptions { method: Method::Coverage, target: Target::Spheres(20), min_radius: 0.0, equal_radius: false, voxels: 48, max_spheres: 1000 }
+        ClumpOptions {
+            method: Method::Coverage,
+            target: Target::Spheres(20),
+            min_radius: 0.0,
+            equal_radius: false,
+            voxels: 48,
+            max_spheres: 1000,
+        }
     }
 }
 
@@ -191,7 +198,10 @@ impl<'a> Greedy<'a> {
         let depth: Vec<f64> = sq.iter().zip(&grid.inside).map(|(&d, &ins)| if ins { (d.sqrt() - 0.5) * h } else { 0.0 }).collect();
         let n_inside = grid.inside.iter().filter(|&&b| b).count();
         if n_inside == 0 {
-            return Err(Error::Mesh(format!("no voxel centre lies inside the grain at {} voxels along its longest side (grain too thin)", opts.voxels)));
+            return Err(Error::Mesh(format!(
+                "no voxel centre lies inside the grain at {} voxels along its longest side (grain too thin)",
+                opts.voxels
+            )));
         }
         // exact largest inscribed radius near the deepest voxels
         let mut order: Vec<usize> = (0..depth.len()).filter(|&i| grid.inside[i]).collect();
@@ -388,7 +398,8 @@ impl<'a> Greedy<'a> {
         let mut heap: std::collections::BinaryHeap<(usize, std::cmp::Reverse<usize>)> = std::collections::BinaryHeap::new();
         // the ball columns of each radius in use (candidates share few distinct depths)
         let mut balls: std::collections::HashMap<u64, BallColumns> = std::collections::HashMap::new();
-        let mut count = |cov: &Coverage, c: usize, r: f64| cov.count_columns(c, balls.entry(r.to_bits()).or_insert_with(|| BallColumns::new(r / h)));
+        let mut count =
+            |cov: &Coverage, c: usize, r: f64| cov.count_columns(c, balls.entry(r.to_bits()).or_insert_with(|| BallColumns::new(r / h)));
         if self.opts.method == Method::Coverage {
             for &c in &self.candidates {
                 let r = fixed.unwrap_or(self.depth[c] + 0.5 * h);
@@ -429,7 +440,9 @@ impl<'a> Greedy<'a> {
                         // candidates exhausted: fall back to the deepest uncovered voxel
                         found = (0..cov.uncovered.len())
                             .filter(|&i| cov.uncovered[i] && !rejected[i] && self.depth[i] + 0.9 * h >= rmin)
-                            .max_by(|&a, &b| self.depth[a].partial_cmp(&self.depth[b]).unwrap_or(std::cmp::Ordering::Equal).then(b.cmp(&a)));
+                            .max_by(|&a, &b| {
+                                self.depth[a].partial_cmp(&self.depth[b]).unwrap_or(std::cmp::Ordering::Equal).then(b.cmp(&a))
+                            });
                     }
                     found
                 }

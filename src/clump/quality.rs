@@ -4,8 +4,8 @@
 //! `R_eq = (3V/4π)^{1/3}`; volumes and inertias relative to the grain's own.
 
 use super::union::UnionProperties;
-use crate::mesh::mass::{cross, dot, norm, sub};
 use super::Sphere;
+use crate::mesh::mass::{cross, dot, norm, sub};
 use nalgebra::{Matrix3, SymmetricEigen};
 
 /// Quality of one clump against its grain (the columns of `quality.csv`).
@@ -87,7 +87,8 @@ fn distance_to_union_near(p: [f64; 3], spheres: &[Sphere], hint: &mut usize) -> 
         return out;
     }
     let tol = 1e-12 * spheres.iter().map(|s| s.r).fold(0.0, f64::max);
-    let exposed = |q: [f64; 3], skip: [usize; 3]| spheres.iter().enumerate().all(|(k, s)| skip.contains(&k) || norm(sub(q, s.c)) >= s.r - tol);
+    let exposed =
+        |q: [f64; 3], skip: [usize; 3]| spheres.iter().enumerate().all(|(k, s)| skip.contains(&k) || norm(sub(q, s.c)) >= s.r - tol);
     let mut best = f64::INFINITY;
     // gap[i] = distance from p to sphere i's surface: a lower bound of the distance to any
     // point of it. Radial projections are tried by increasing gap, so the first exposed one
@@ -274,7 +275,8 @@ mod tests {
     fn distance_matches_a_dense_sampling_of_the_union_boundary() {
         // 12 overlapping spheres (a deterministic scatter) and points inside and outside
         let h = |k: usize, a: f64| ((k as f64 + 1.0) * a).sin();
-        let spheres: Vec<Sphere> = (0..12).map(|k| Sphere { c: [0.8 * h(k, 1.3), 0.6 * h(k, 2.1), 0.5 * h(k, 0.7)], r: 0.45 + 0.25 * h(k, 3.7).abs() }).collect();
+        let spheres: Vec<Sphere> =
+            (0..12).map(|k| Sphere { c: [0.8 * h(k, 1.3), 0.6 * h(k, 2.1), 0.5 * h(k, 0.7)], r: 0.45 + 0.25 * h(k, 3.7).abs() }).collect();
         // the boundary: Fibonacci points of every sphere that lie in no other ball
         let n = 40_000;
         let mut boundary = Vec::new();
@@ -314,7 +316,8 @@ mod tests {
     #[test]
     fn known_outside_gaps_give_the_same_deviation() {
         let h = |k: usize, a: f64| ((k as f64 + 1.0) * a).sin();
-        let spheres: Vec<Sphere> = (0..9).map(|k| Sphere { c: [0.7 * h(k, 1.9), 0.5 * h(k, 2.3), 0.4 * h(k, 0.8)], r: 0.3 + 0.2 * h(k, 2.9).abs() }).collect();
+        let spheres: Vec<Sphere> =
+            (0..9).map(|k| Sphere { c: [0.7 * h(k, 1.9), 0.5 * h(k, 2.3), 0.4 * h(k, 0.8)], r: 0.3 + 0.2 * h(k, 2.9).abs() }).collect();
         let samples: Vec<[f64; 3]> = (0..500).map(|k| [1.2 * h(k, 0.41), 0.9 * h(k, 0.67), 0.7 * h(k, 1.13)]).collect();
         let weights: Vec<f64> = (0..500).map(|k| if k % 7 == 0 { 0.0 } else { 1.0 + h(k, 0.3).abs() }).collect();
         // the running clamped gaps of a greedy pass, sphere by sphere

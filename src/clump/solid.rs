@@ -31,9 +31,11 @@ pub fn check_closed(mesh: &Mesh) -> Result<()> {
         return Err(Error::Mesh("mesh has no triangles".into()));
     }
     let table = EdgeTable::new(mesh, |_| true);
-    let bad = |e: &&Edge| e.count != 2 || {
-        let s = table.sides_of(e);
-        s[0].forward == s[1].forward
+    let bad = |e: &&Edge| {
+        e.count != 2 || {
+            let s = table.sides_of(e);
+            s[0].forward == s[1].forward
+        }
     };
     let n_bad = table.edges.iter().filter(bad).count();
     if let Some(e) = table.edges.iter().find(bad) {

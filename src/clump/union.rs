@@ -23,10 +23,10 @@
 //! O(n² + Σᵢ kᵢ²) for n balls with kᵢ overlapping neighbours, plus a few hundred arc nodes per
 //! ball: no angular grid.
 
-use super::Sphere;
-use crate::mesh::mass::{dot, norm, sub};
-use crate::error::{Error, Result};
 use super::exposed::{exposed_moments, ArcRule, Cap};
+use super::Sphere;
+use crate::error::{Error, Result};
+use crate::mesh::mass::{dot, norm, sub};
 
 /// Mass properties of a union of balls (density 1; units length³, length, length⁵).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -203,7 +203,8 @@ mod tests {
     fn two_balls_match_the_lens_formula() {
         // V(B1 ∪ B2) = V1 + V2 − V_lens, lens of balls r, R at distance d
         let (r, rr, d) = (0.6f64, 1.0f64, 1.1f64);
-        let lens = PI * (rr + r - d).powi(2) * (d * d + 2.0 * d * r - 3.0 * r * r + 2.0 * d * rr + 6.0 * r * rr - 3.0 * rr * rr) / (12.0 * d);
+        let lens =
+            PI * (rr + r - d).powi(2) * (d * d + 2.0 * d * r - 3.0 * r * r + 2.0 * d * rr + 6.0 * r * rr - 3.0 * rr * rr) / (12.0 * d);
         let exact = 4.0 / 3.0 * PI * (r.powi(3) + rr.powi(3)) - lens;
         // off-axis orientation so that nothing is aligned with a coordinate axis
         let u = [0.48, -0.6, 0.64];
@@ -296,7 +297,8 @@ mod tests {
         }
         // the same clump rotated and moved: other caps, poles and arcs, the same union
         let (ca, sa) = (0.6f64, 0.8f64);
-        let moved: Vec<Sphere> = s.iter().map(|b| ball([ca * b.c[0] - sa * b.c[2] + 3.0, b.c[1] - 2.0, sa * b.c[0] + ca * b.c[2] + 0.5], b.r)).collect();
+        let moved: Vec<Sphere> =
+            s.iter().map(|b| ball([ca * b.c[0] - sa * b.c[2] + 3.0, b.c[1] - 2.0, sa * b.c[0] + ca * b.c[2] + 0.5], b.r)).collect();
         let q = union_properties(&moved, &UnionOptions::default()).unwrap();
         assert!((q.volume / p.volume - 1.0).abs() < 1e-12, "{} vs {}", q.volume, p.volume);
         let iq = super::super::quality::principal_moments(&q.inertia);

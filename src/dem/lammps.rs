@@ -28,7 +28,13 @@ pub fn write_template(w: &mut dyn Write, t: &Template, density: f64) -> Result<(
     let i = t.moments.map(|v| v * density);
     let masses = t.sphere_masses(density);
     let mut o = format!("# shgrain clump {} ({} spheres), principal frame, SI units\n\n", t.name, t.spheres.len());
-    o += &format!("{} atoms\n{m:.12e} mass\n0 0 0 com\n{:.12e} {:.12e} {:.12e} 0 0 0 inertia\n\nCoords\n\n", t.spheres.len(), i[0], i[1], i[2]);
+    o += &format!(
+        "{} atoms\n{m:.12e} mass\n0 0 0 com\n{:.12e} {:.12e} {:.12e} 0 0 0 inertia\n\nCoords\n\n",
+        t.spheres.len(),
+        i[0],
+        i[1],
+        i[2]
+    );
     for (k, s) in t.spheres.iter().enumerate() {
         o += &format!("{} {:.12e} {:.12e} {:.12e}\n", k + 1, s.c[0], s.c[1], s.c[2]);
     }

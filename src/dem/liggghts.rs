@@ -69,7 +69,14 @@ pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
     o += "pair_style gran model hertz tangential history\npair_coeff * *\n";
     o += &format!("timestep {:e}\n", s.dt);
     o += "fix gravi all gravity 9.81 vector 0.0 0.0 -1.0\n";
-    for (id, plane, v) in [("wz0", "zplane", 0.0), ("wz1", "zplane", bz), ("wx0", "xplane", 0.0), ("wx1", "xplane", bx), ("wy0", "yplane", 0.0), ("wy1", "yplane", by)] {
+    for (id, plane, v) in [
+        ("wz0", "zplane", 0.0),
+        ("wz1", "zplane", bz),
+        ("wx0", "xplane", 0.0),
+        ("wx1", "xplane", bx),
+        ("wy0", "yplane", 0.0),
+        ("wy1", "yplane", by),
+    ] {
         o += &format!("fix {id} all wall/gran model hertz tangential history primitive type 1 {plane} {v}\n");
     }
     let total_mass: f64 = used.iter().map(|&k| counts[k] as f64 * s.templates[k].volume).sum();

@@ -32,7 +32,10 @@ pub fn write_assembly(w: &mut dyn Write, s: &Setup) -> Result<()> {
     let mut o = format!("# box {} {} {}; template x y z qw qx qy qz\n", s.box_size[0], s.box_size[1], s.box_size[2]);
     for g in &s.grains {
         let q = g.quaternion;
-        o += &format!("{} {:.12e} {:.12e} {:.12e} {:.15} {:.15} {:.15} {:.15}\n", g.template, g.position[0], g.position[1], g.position[2], q[0], q[1], q[2], q[3]);
+        o += &format!(
+            "{} {:.12e} {:.12e} {:.12e} {:.15} {:.15} {:.15} {:.15}\n",
+            g.template, g.position[0], g.position[1], g.position[2], q[0], q[1], q[2], q[3]
+        );
     }
     w.write_all(o.as_bytes()).map_err(&e)
 }

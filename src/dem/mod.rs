@@ -362,11 +362,7 @@ mod tests {
 
     fn three() -> Vec<Sphere> {
         // a bent chain in a skew frame
-        vec![
-            Sphere { c: [0.1, 0.2, 0.3], r: 0.4 },
-            Sphere { c: [0.5, 0.4, 0.1], r: 0.3 },
-            Sphere { c: [0.3, 0.9, 0.2], r: 0.35 },
-        ]
+        vec![Sphere { c: [0.1, 0.2, 0.3], r: 0.4 }, Sphere { c: [0.5, 0.4, 0.1], r: 0.3 }, Sphere { c: [0.3, 0.9, 0.2], r: 0.35 }]
     }
 
     #[test]

@@ -30,7 +30,15 @@ pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
         let (ang, ax) = quat_axis_angle(g.quaternion);
         o += &format!(
             "clump replicate name 't{}' position ({:.9e},{:.9e},{:.9e}) axis ({:.9},{:.9},{:.9}) angle {:.9} id {}\n",
-            g.template, g.position[0], g.position[1], g.position[2], ax[0], ax[1], ax[2], ang, i + 1
+            g.template,
+            g.position[0],
+            g.position[1],
+            g.position[2],
+            ax[0],
+            ax[1],
+            ax[2],
+            ang,
+            i + 1
         );
     }
     o += &format!("clump attribute density {}\n", s.density);

@@ -45,7 +45,19 @@ pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
         let r = quat_matrix(g.quaternion);
         o += &format!(
             "  ({}, ({:.12e}, {:.12e}, {:.12e}), (({:.15}, {:.15}, {:.15}), ({:.15}, {:.15}, {:.15}), ({:.15}, {:.15}, {:.15}))),\n",
-            g.template, g.position[0], g.position[1], g.position[2], r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2]
+            g.template,
+            g.position[0],
+            g.position[1],
+            g.position[2],
+            r[0][0],
+            r[0][1],
+            r[0][2],
+            r[1][0],
+            r[1][1],
+            r[1][2],
+            r[2][0],
+            r[2][1],
+            r[2][2]
         );
     }
     o += "]\n";

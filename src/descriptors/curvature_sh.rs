@@ -70,7 +70,15 @@ pub fn radial_curvature(d: &PointDerivs, theta: f64, phi: f64) -> RadialCurvatur
     }
     let c = cross(xp, xt);
     let jac = dot(c, c).sqrt();
-    let nan = RadialCurvature { k1: f64::NAN, k2: f64::NAN, h: f64::NAN, k: f64::NAN, point: [f64::NAN; 3], normal: [f64::NAN; 3], jacobian: f64::NAN };
+    let nan = RadialCurvature {
+        k1: f64::NAN,
+        k2: f64::NAN,
+        h: f64::NAN,
+        k: f64::NAN,
+        point: [f64::NAN; 3],
+        normal: [f64::NAN; 3],
+        jacobian: f64::NAN,
+    };
     if !(r > 0.0) || !(jac > 0.0) || !jac.is_finite() {
         return nan;
     }
@@ -88,7 +96,6 @@ pub fn radial_curvature(d: &PointDerivs, theta: f64, phi: f64) -> RadialCurvatur
     let disc = (0.25 * (sa - sc) * (sa - sc) + sb * sb).sqrt();
     RadialCurvature { k1: h - disc, k2: h + disc, h, k, point: [r * u[0], r * u[1], r * u[2]], normal: n, jacobian: jac }
 }
-
 
 /// Mean and Gaussian curvature of the ellipsoid `x²/a² + y²/b² + z²/c² = 1` at a surface
 /// point (positive on a convex surface): with `q = x²/a⁴ + y²/b⁴ + z²/c⁴`,
@@ -128,7 +135,13 @@ pub fn power_surface_principal(q: f64, p: [f64; 3]) -> (f64, f64) {
     let hd = p.map(|x| q * (q - 1.0) * x.abs().powf(q - 2.0));
     let gn = dot(g, g).sqrt();
     let n = g.map(|v| v / gn);
-    let e = if n[0].abs() <= n[1].abs() && n[0].abs() <= n[2].abs() { [1.0, 0.0, 0.0] } else if n[1].abs() <= n[2].abs() { [0.0, 1.0, 0.0] } else { [0.0, 0.0, 1.0] };
+    let e = if n[0].abs() <= n[1].abs() && n[0].abs() <= n[2].abs() {
+        [1.0, 0.0, 0.0]
+    } else if n[1].abs() <= n[2].abs() {
+        [0.0, 1.0, 0.0]
+    } else {
+        [0.0, 0.0, 1.0]
+    };
     let t1 = cross(n, e);
     let l = dot(t1, t1).sqrt();
     let t1 = t1.map(|v| v / l);
@@ -189,7 +202,12 @@ mod tests {
         for (t, p) in [(0.4, 0.9), (2.2, 1.4)] {
             let rc = radial_curvature(&pe.eval_d2(&co.values, t, p), t, p);
             let (h, k) = power_surface_curvature(4.0, rc.point);
-            assert!((rc.h - h).abs() < 1e-3 * h.abs() && (rc.k - k).abs() < 1e-3 * k.abs().max(1.0), "H {} vs {h}, K {} vs {k}", rc.h, rc.k);
+            assert!(
+                (rc.h - h).abs() < 1e-3 * h.abs() && (rc.k - k).abs() < 1e-3 * k.abs().max(1.0),
+                "H {} vs {h}, K {} vs {k}",
+                rc.h,
+                rc.k
+            );
             let (k1, k2) = power_surface_principal(4.0, rc.point);
             assert!(((k1 + k2) / 2.0 - h).abs() < 1e-12 * h.abs() && (k1 * k2 - k).abs() < 1e-12 * k.abs().max(1.0));
         }

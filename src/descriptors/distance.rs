@@ -235,7 +235,13 @@ fn build(mesh: &Mesh, cent: &[[f64; 3]], order: &mut [u32], start: usize, end: u
     nodes.push(Node { lo, hi, a: start as u32, b: (end - start) as u32, leaf: true });
     if end - start > LEAF {
         let ext = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
-        let ax = if ext[0] >= ext[1] && ext[0] >= ext[2] { 0 } else if ext[1] >= ext[2] { 1 } else { 2 };
+        let ax = if ext[0] >= ext[1] && ext[0] >= ext[2] {
+            0
+        } else if ext[1] >= ext[2] {
+            1
+        } else {
+            2
+        };
         let mid = (start + end) / 2;
         order[start..end].select_nth_unstable_by(mid - start, |&x, &y| cent[x as usize][ax].total_cmp(&cent[y as usize][ax]));
         let l = build(mesh, cent, order, start, mid, nodes);
@@ -248,7 +254,13 @@ fn build(mesh: &Mesh, cent: &[[f64; 3]], order: &mut [u32], start: usize, end: u
 fn box_dist2(n: &Node, p: [f64; 3]) -> f64 {
     let mut d = 0.0;
     for a in 0..3 {
-        let v = if p[a] < n.lo[a] { n.lo[a] - p[a] } else if p[a] > n.hi[a] { p[a] - n.hi[a] } else { 0.0 };
+        let v = if p[a] < n.lo[a] {
+            n.lo[a] - p[a]
+        } else if p[a] > n.hi[a] {
+            p[a] - n.hi[a]
+        } else {
+            0.0
+        };
         d += v * v;
     }
     d

@@ -37,8 +37,8 @@ pub fn principal_moments(inertia: &[[f64; 3]; 3]) -> Result<([f64; 3], [[f64; 3]
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::f64::consts::PI;
     use crate::frame::equivalent_ellipsoid;
+    use std::f64::consts::PI;
 
     #[test]
     fn ellipsoid_inertias_give_back_the_semi_axes() {

@@ -82,7 +82,8 @@ mod tests {
 
     #[test]
     fn cube_with_interior_and_coplanar_points() {
-        let mut p: Vec<[f64; 3]> = (0..8).map(|i| [(i & 1) as f64 * 2.0, ((i >> 1) & 1) as f64 * 3.0, ((i >> 2) & 1) as f64 * 5.0]).collect();
+        let mut p: Vec<[f64; 3]> =
+            (0..8).map(|i| [(i & 1) as f64 * 2.0, ((i >> 1) & 1) as f64 * 3.0, ((i >> 2) & 1) as f64 * 5.0]).collect();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
         for _ in 0..500 {
             p.push([rng.gen_range(0.0..2.0), rng.gen_range(0.0..3.0), rng.gen_range(0.0..5.0)]);

@@ -128,7 +128,8 @@ impl<'a> Field<'a> {
             }
         }
         let (nlat, nlon) = (self.s.grid.nlat, self.s.grid.nlon);
-        let sub_sample: Vec<[f64; 3]> = (0..nlat).step_by(3).flat_map(|j| (0..nlon).step_by(3).map(move |k| j * nlon + k)).map(|i| pts[i]).chain(self.poles).collect();
+        let sub_sample: Vec<[f64; 3]> =
+            (0..nlat).step_by(3).flat_map(|j| (0..nlon).step_by(3).map(move |k| j * nlon + k)).map(|i| pts[i]).chain(self.poles).collect();
         let n = 5;
         let mut cands: Vec<(f64, [f64; 3])> = Vec::with_capacity(n * n * n);
         for i in 0..n {

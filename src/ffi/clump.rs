@@ -188,11 +188,7 @@ pub extern "C" fn shg_clump_options_set_max_spheres(options: *mut shg_clump_opti
 /// than the minimum radius, a target that cannot be met: the message gives the best value
 /// reached), `SHG_ERR_NULL_ARGUMENT`.
 #[no_mangle]
-pub extern "C" fn shg_mesh_clump(
-    mesh: *const shg_mesh,
-    options: *const shg_clump_options,
-    out_clump: *mut *mut shg_clump,
-) -> shg_status {
+pub extern "C" fn shg_mesh_clump(mesh: *const shg_mesh, options: *const shg_clump_options, out_clump: *mut *mut shg_clump) -> shg_status {
     guard(|| {
         let m = mesh_ref(mesh, "mesh")?;
         let o = &arg(options, "options")?.opts;

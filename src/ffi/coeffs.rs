@@ -28,8 +28,7 @@ pub(crate) fn frame_of(code: u32) -> FfiResult<FrameKind> {
     match code {
         SHG_FRAME_PRINCIPAL => Ok(FrameKind::Principal),
         SHG_FRAME_INPUT => Ok(FrameKind::Input),
-        _ => Err(Error::Param(format!("frame code {code} is neither SHG_FRAME_PRINCIPAL (0) nor SHG_FRAME_INPUT (1)"))
-            .into()),
+        _ => Err(Error::Param(format!("frame code {code} is neither SHG_FRAME_PRINCIPAL (0) nor SHG_FRAME_INPUT (1)")).into()),
     }
 }
 
@@ -40,18 +39,12 @@ pub(crate) fn frame_of(code: u32) -> FfiResult<FrameKind> {
 /// `SHG_ERR_BAD_SIZE` when `len` is not a square `(lmax+1)²`, `SHG_ERR_NUMERIC` for a
 /// non-finite value, `SHG_ERR_PARAM` for an unknown frame code, `SHG_ERR_NULL_ARGUMENT`.
 #[no_mangle]
-pub extern "C" fn shg_coeffs_new(
-    values: *const f64,
-    len: usize,
-    frame: u32,
-    out_coeffs: *mut *mut shg_coeffs,
-) -> shg_status {
+pub extern "C" fn shg_coeffs_new(values: *const f64, len: usize, frame: u32, out_coeffs: *mut *mut shg_coeffs) -> shg_status {
     guard(|| {
         let o = out(out_coeffs, "out_coeffs")?;
         let frame = frame_of(frame)?;
-        let lmax = lmax_of_len(len).ok_or_else(|| {
-            super::FfiError::BadSize(format!("{len} coefficient values is not (lmax+1)^2 for any lmax"))
-        })?;
+        let lmax =
+            lmax_of_len(len).ok_or_else(|| super::FfiError::BadSize(format!("{len} coefficient values is not (lmax+1)^2 for any lmax")))?;
         let v = slice(values, len, "values")?;
         let c = Coeffs::new(v.to_vec(), Conventions::new(lmax, frame))?;
         put(o, shg_coeffs { coeffs: c });
@@ -113,8 +106,8 @@ pub extern "C" fn shg_coeffs_conventions_json(coeffs: *const shg_coeffs, out_jso
     guard(|| {
         let c = coeffs_ref(coeffs, "coeffs")?;
         let o = out(out_json, "out_json")?;
-        let text = serde_json::to_string(&c.conventions)
-            .map_err(|e| Error::Numeric(format!("conventions could not be written as JSON: {e}")))?;
+        let text =
+            serde_json::to_string(&c.conventions).map_err(|e| Error::Numeric(format!("conventions could not be written as JSON: {e}")))?;
         put(o, shg_string::new(text));
         Ok(())
     })
@@ -126,11 +119,7 @@ pub extern "C" fn shg_coeffs_conventions_json(coeffs: *const shg_coeffs, out_jso
 /// # Errors
 /// `SHG_ERR_PARAM` when `l0 > lmax`, `SHG_ERR_MISMATCH` when the set is already filtered.
 #[no_mangle]
-pub extern "C" fn shg_coeffs_lanczos(
-    coeffs: *const shg_coeffs,
-    l0: usize,
-    out_coeffs: *mut *mut shg_coeffs,
-) -> shg_status {
+pub extern "C" fn shg_coeffs_lanczos(coeffs: *const shg_coeffs, l0: usize, out_coeffs: *mut *mut shg_coeffs) -> shg_status {
     guard(|| {
         let c = coeffs_ref(coeffs, "coeffs")?;
         let o = out(out_coeffs, "out_coeffs")?;
@@ -157,13 +146,7 @@ pub extern "C" fn shg_coeffs_energy_spectrum(coeffs: *const shg_coeffs, energy: 
 /// `SHG_ERR_NULL_ARGUMENT` (an array NULL with `n > 0`), `SHG_ERR_PARAM` for a non-finite
 /// angle.
 #[no_mangle]
-pub extern "C" fn shg_coeffs_eval(
-    coeffs: *const shg_coeffs,
-    theta: *const f64,
-    phi: *const f64,
-    n: usize,
-    r: *mut f64,
-) -> shg_status {
+pub extern "C" fn shg_coeffs_eval(coeffs: *const shg_coeffs, theta: *const f64, phi: *const f64, n: usize, r: *mut f64) -> shg_status {
     guard(|| {
         let c = coeffs_ref(coeffs, "coeffs")?;
         let t = slice(theta, n, "theta")?;
@@ -184,11 +167,7 @@ pub extern "C" fn shg_coeffs_eval(
 /// `SHG_ERR_PARSE` naming the line (malformed line, wrong `(n, m)` label, incomplete last
 /// degree, not UTF-8), `SHG_ERR_NULL_ARGUMENT`.
 #[no_mangle]
-pub extern "C" fn shg_coeffs_parse_anm(
-    text: *const std::ffi::c_char,
-    len: usize,
-    out_coeffs: *mut *mut shg_coeffs,
-) -> shg_status {
+pub extern "C" fn shg_coeffs_parse_anm(text: *const std::ffi::c_char, len: usize, out_coeffs: *mut *mut shg_coeffs) -> shg_status {
     guard(|| {
         let o = out(out_coeffs, "out_coeffs")?;
         let s = super::text_arg(text, len, "text", ".anm text")?;

@@ -100,29 +100,17 @@ pub extern "C" fn shg_fit_options_set_gauss_legendre(options: *mut shg_fit_optio
 /// The thesis's element quadrature (eq. 2.23): `layout` (`SHG_LAYOUT_*`), about
 /// `n_elements` elements, `ng × ng` Gauss points per element (`--quadrature elements`).
 #[no_mangle]
-pub extern "C" fn shg_fit_options_set_elements(
-    options: *mut shg_fit_options,
-    layout: u32,
-    n_elements: usize,
-    ng: usize,
-) -> shg_status {
+pub extern "C" fn shg_fit_options_set_elements(options: *mut shg_fit_options, layout: u32, n_elements: usize, ng: usize) -> shg_status {
     guard(|| {
         let o = opts_mut(options)?;
         let layout = match layout {
             SHG_LAYOUT_UNIFORM => ElementLayout::Uniform,
             SHG_LAYOUT_SEMI_UNIFORM => ElementLayout::SemiUniform,
             SHG_LAYOUT_IGLOO => ElementLayout::Igloo,
-            _ => {
-                return Err(
-                    Error::Param(format!("element layout code {layout} is not one of SHG_LAYOUT_* (0, 1, 2)")).into()
-                )
-            }
+            _ => return Err(Error::Param(format!("element layout code {layout} is not one of SHG_LAYOUT_* (0, 1, 2)")).into()),
         };
         if n_elements == 0 || ng == 0 {
-            return Err(Error::Param(format!(
-                "element quadrature needs n_elements ≥ 1 and ng ≥ 1 (got {n_elements}, {ng})"
-            ))
-            .into());
+            return Err(Error::Param(format!("element quadrature needs n_elements ≥ 1 and ng ≥ 1 (got {n_elements}, {ng})")).into());
         }
         o.quadrature = Quadrature::Elements { layout, n_elements, ng };
         Ok(())
@@ -161,11 +149,7 @@ pub extern "C" fn shg_fitter_ray_count(fitter: *const shg_fitter) -> usize {
 /// `SHG_ERR_MESH` when the frame cannot be computed (open, inside out, flat) or rays escape
 /// (a hole), `SHG_ERR_NUMERIC`, `SHG_ERR_NULL_ARGUMENT`.
 #[no_mangle]
-pub extern "C" fn shg_fitter_fit(
-    fitter: *const shg_fitter,
-    mesh: *const shg_mesh,
-    out_fit: *mut *mut shg_fit,
-) -> shg_status {
+pub extern "C" fn shg_fitter_fit(fitter: *const shg_fitter, mesh: *const shg_mesh, out_fit: *mut *mut shg_fit) -> shg_status {
     guard(|| {
         let f = arg(fitter, "fitter")?;
         let m = mesh_ref(mesh, "mesh")?;
@@ -181,11 +165,7 @@ pub extern "C" fn shg_fitter_fit(
 /// # Errors
 /// As `shg_fitter_new` and `shg_fitter_fit`.
 #[no_mangle]
-pub extern "C" fn shg_fit_mesh(
-    mesh: *const shg_mesh,
-    options: *const shg_fit_options,
-    out_fit: *mut *mut shg_fit,
-) -> shg_status {
+pub extern "C" fn shg_fit_mesh(mesh: *const shg_mesh, options: *const shg_fit_options, out_fit: *mut *mut shg_fit) -> shg_status {
     guard(|| {
         let m = mesh_ref(mesh, "mesh")?;
         let opts = arg(options, "options")?;

@@ -78,11 +78,7 @@ pub extern "C" fn shg_mesh_principal_frame(mesh: *const shg_mesh, out_frame: *mu
 /// # Errors
 /// `SHG_ERR_NULL_ARGUMENT`, `SHG_ERR_PARAM` for a frame with a non-finite entry.
 #[no_mangle]
-pub extern "C" fn shg_mesh_to_frame(
-    mesh: *const shg_mesh,
-    frame: *const shg_frame,
-    out_mesh: *mut *mut shg_mesh,
-) -> shg_status {
+pub extern "C" fn shg_mesh_to_frame(mesh: *const shg_mesh, frame: *const shg_frame, out_mesh: *mut *mut shg_mesh) -> shg_status {
     guard(|| {
         let m = mesh_ref(mesh, "mesh")?;
         let f = arg(frame, "frame")?;

@@ -262,9 +262,7 @@ pub(crate) fn path_arg(p: *const c_char, name: &'static str) -> FfiResult<std::p
     }
     #[cfg(not(unix))]
     {
-        c.to_str()
-            .map(std::path::PathBuf::from)
-            .map_err(|e| FfiError::Core(Error::Param(format!("`{name}` is not UTF-8: {e}"))))
+        c.to_str().map(std::path::PathBuf::from).map_err(|e| FfiError::Core(Error::Param(format!("`{name}` is not UTF-8: {e}"))))
     }
 }
 
@@ -316,10 +314,7 @@ pub extern "C" fn shg_abi_version() -> u32 {
 #[no_mangle]
 pub extern "C" fn shg_status_name(status: shg_status) -> *const c_char {
     guard_value(c"SHG_UNKNOWN_STATUS".as_ptr(), || {
-        STATUS_NAMES
-            .iter()
-            .find(|(s, _)| *s == status)
-            .map_or(c"SHG_UNKNOWN_STATUS".as_ptr(), |(_, n)| n.as_ptr().cast())
+        STATUS_NAMES.iter().find(|(s, _)| *s == status).map_or(c"SHG_UNKNOWN_STATUS".as_ptr(), |(_, n)| n.as_ptr().cast())
     })
 }
 

@@ -254,12 +254,7 @@ pub extern "C" fn shg_model_component_count(model: *const shg_model) -> usize {
 /// # Errors
 /// `SHG_ERR_EMPTY` for `n = 0`, `SHG_ERR_NULL_ARGUMENT`.
 #[no_mangle]
-pub extern "C" fn shg_model_sample(
-    model: *const shg_model,
-    n: usize,
-    seed: u64,
-    out_population: *mut *mut shg_population,
-) -> shg_status {
+pub extern "C" fn shg_model_sample(model: *const shg_model, n: usize, seed: u64, out_population: *mut *mut shg_population) -> shg_status {
     guard(|| {
         let m = &arg(model, "model")?.model;
         let o = out(out_population, "out_population")?;

@@ -26,10 +26,7 @@ pub extern "C" fn shg_mesh_count_overlaps(
 ) -> shg_status {
     guard(|| {
         let list = slice(meshes, n_meshes, "meshes")?;
-        let ms = list
-            .iter()
-            .map(|&p| arg(p, "meshes[i]").map(|m| &m.mesh))
-            .collect::<Result<Vec<_>, _>>()?;
+        let ms = list.iter().map(|&p| arg(p, "meshes[i]").map(|m| &m.mesh)).collect::<Result<Vec<_>, _>>()?;
         let count = out(out_count, "out_count")?;
         if out_first.is_null() {
             return Err(super::FfiError::Null("out_first"));

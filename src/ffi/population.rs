@@ -49,11 +49,7 @@ pub extern "C" fn shg_population_free(population: *mut shg_population) {
 /// `SHG_ERR_PARAM` for an empty name or one with a comma, quote or line break (names are a
 /// CSV column), `SHG_ERR_NULL_ARGUMENT`.
 #[no_mangle]
-pub extern "C" fn shg_population_push(
-    population: *mut shg_population,
-    name: *const c_char,
-    coeffs: *const shg_coeffs,
-) -> shg_status {
+pub extern "C" fn shg_population_push(population: *mut shg_population, name: *const c_char, coeffs: *const shg_coeffs) -> shg_status {
     guard(|| {
         let p = out(population, "population")?;
         let name = cstr_arg(name, "name")?;
@@ -117,11 +113,7 @@ pub extern "C" fn shg_population_len(population: *const shg_population) -> usize
 /// # Errors
 /// `SHG_ERR_PARAM` for an index out of range, `SHG_ERR_EMPTY`, `SHG_ERR_NULL_ARGUMENT`.
 #[no_mangle]
-pub extern "C" fn shg_population_get(
-    population: *const shg_population,
-    index: usize,
-    out_coeffs: *mut *mut shg_coeffs,
-) -> shg_status {
+pub extern "C" fn shg_population_get(population: *const shg_population, index: usize, out_coeffs: *mut *mut shg_coeffs) -> shg_status {
     guard(|| {
         let (t, i) = row(population, index)?;
         put(out(out_coeffs, "out_coeffs")?, shg_coeffs { coeffs: t.coeffs(i) });
@@ -134,11 +126,7 @@ pub extern "C" fn shg_population_get(
 /// # Errors
 /// As `shg_population_get`.
 #[no_mangle]
-pub extern "C" fn shg_population_name(
-    population: *const shg_population,
-    index: usize,
-    out_name: *mut *mut shg_string,
-) -> shg_status {
+pub extern "C" fn shg_population_name(population: *const shg_population, index: usize, out_name: *mut *mut shg_string) -> shg_status {
     guard(|| {
         let (t, i) = row(population, index)?;
         put(out(out_name, "out_name")?, shg_string::new(t.names[i].clone()));

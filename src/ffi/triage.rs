@@ -133,11 +133,7 @@ pub extern "C" fn shg_triage_rules_default(rules: *mut shg_triage_rules) -> shg_
 /// # Performance
 /// O(#F log #F) plus a winding-number test per set-aside part (O(#F) each).
 #[no_mangle]
-pub extern "C" fn shg_mesh_triage(
-    mesh: *const shg_mesh,
-    rules: *const shg_triage_rules,
-    out_triage: *mut *mut shg_triage,
-) -> shg_status {
+pub extern "C" fn shg_mesh_triage(mesh: *const shg_mesh, rules: *const shg_triage_rules, out_triage: *mut *mut shg_triage) -> shg_status {
     guard(|| {
         let m = mesh_ref(mesh, "mesh")?;
         let r = rules_of(rules)?;
@@ -154,11 +150,7 @@ pub extern "C" fn shg_mesh_triage(
 /// `SHG_ERR_MESH` with the triage's reason when the mesh is defective, `SHG_ERR_PARAM`,
 /// `SHG_ERR_NULL_ARGUMENT`.
 #[no_mangle]
-pub extern "C" fn shg_mesh_outer_shell(
-    mesh: *const shg_mesh,
-    rules: *const shg_triage_rules,
-    out_mesh: *mut *mut shg_mesh,
-) -> shg_status {
+pub extern "C" fn shg_mesh_outer_shell(mesh: *const shg_mesh, rules: *const shg_triage_rules, out_mesh: *mut *mut shg_mesh) -> shg_status {
     guard(|| {
         let m = mesh_ref(mesh, "mesh")?;
         let r = rules_of(rules)?;

@@ -11,10 +11,10 @@
 //!   distance is the L² distance of `r/⟨r⟩` over the sphere, up to √(4π)).
 //! * [`descriptors`]: volume, equivalent-ellipsoid EI and FI, sphericity of a coefficient set.
 
-use crate::error::{Error, Result};
 use crate::descriptors::ellipsoid::principal_moments;
 use crate::descriptors::sh_integrals::{ShQuadrature, ShSurface};
 use crate::descriptors::sphericity::sphericity;
+use crate::error::{Error, Result};
 use crate::sh::{Coeffs, Conventions, FrameKind};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -77,7 +77,8 @@ pub fn wasserstein1(a: &[f64], b: &[f64]) -> Result<f64> {
 
 /// Median of the pairwise Euclidean distances of `x` (the MMD bandwidth heuristic).
 pub fn median_distance(x: &[Vec<f64>]) -> f64 {
-    let mut d: Vec<f64> = (0..x.len()).flat_map(|i| (i + 1..x.len()).map(move |j| (i, j))).map(|(i, j)| super::sq_dist(&x[i], &x[j]).sqrt()).collect();
+    let mut d: Vec<f64> =
+        (0..x.len()).flat_map(|i| (i + 1..x.len()).map(move |j| (i, j))).map(|(i, j)| super::sq_dist(&x[i], &x[j]).sqrt()).collect();
     if d.is_empty() {
         return 0.0;
     }
@@ -102,10 +103,17 @@ pub fn mmd2(x: &[Vec<f64>], y: &[Vec<f64>], ell: f64) -> Result<f64> {
     let k = |a: &[f64], b: &[f64]| (g * super::sq_dist(a, b)).exp();
     let within = |s: &[Vec<f64>]| -> f64 {
         let n = s.len() as f64;
-        let t: f64 = (0..s.len()).into_par_iter().map(|i| (0..s.len()).filter(|&j| j != i).map(|j| k(&s[i], &s[j])).sum::<f64>()).collect::<Vec<_>>().iter().sum();
+        let t: f64 = (0..s.len())
+            .into_par_iter()
+            .map(|i| (0..s.len()).filter(|&j| j != i).map(|j| k(&s[i], &s[j])).sum::<f64>())
+            .collect::<Vec<_>>()
+            .iter()
+            .sum();
         t / (n * (n - 1.0))
     };
-    let cross: f64 = (0..x.len()).into_par_iter().map(|i| y.iter().map(|b| k(&x[i], b)).sum::<f64>()).collect::<Vec<_>>().iter().sum::<f64>() / (x.len() * y.len()) as f64;
+    let cross: f64 =
+        (0..x.len()).into_par_iter().map(|i| y.iter().map(|b| k(&x[i], b)).sum::<f64>()).collect::<Vec<_>>().iter().sum::<f64>()
+            / (x.len() * y.len()) as f64;
     Ok(within(x) + within(y) - 2.0 * cross)
 }
 
@@ -249,8 +257,7 @@ pub fn descriptor_plan(lmax: usize) -> Result<ShQuadrature> {
 /// below, [`Error::Numeric`] for a grain whose `r` is not positive everywhere on the grid or that
 /// is flat (no equivalent ellipsoid).
 pub fn descriptors(c: &[f64], plan: &ShQuadrature) -> Result<Descriptors> {
-    let lmax = crate::sh::lmax_of_len(c.len())
-        .ok_or_else(|| Error::Mismatch(format!("{} coefficients is not (lmax+1)^2", c.len())))?;
+    let lmax = crate::sh::lmax_of_len(c.len()).ok_or_else(|| Error::Mismatch(format!("{} coefficients is not (lmax+1)^2", c.len())))?;
     let coeffs = Coeffs::new(c.to_vec(), Conventions::new(lmax, FrameKind::Input))?;
     let surf = ShSurface::new(&coeffs, *plan)?;
     let mp = surf.mass_properties();

@@ -54,9 +54,7 @@ impl Gaussian {
     pub fn from_covariance(mean: Vec<f64>, cov: DMatrix<f64>) -> Gaussian {
         let m = mean.len();
         let e = SymmetricEigen::new(cov);
-        let factor = (0..m)
-            .map(|i| (0..m).map(|a| e.eigenvectors[(i, a)] * e.eigenvalues[a].max(0.0).sqrt()).collect())
-            .collect();
+        let factor = (0..m).map(|i| (0..m).map(|a| e.eigenvectors[(i, a)] * e.eigenvalues[a].max(0.0).sqrt()).collect()).collect();
         Gaussian { mean, factor }
     }
 

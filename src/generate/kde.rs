@@ -160,9 +160,7 @@ impl Kde {
         let z: Vec<Vec<f64>> = kde.points.iter().map(|p| p.iter().zip(&kde.sigma).map(|(v, s)| v / s).collect()).collect();
         let d2: Vec<Vec<f64>> = (0..n)
             .into_par_iter()
-            .map(|t| {
-                (0..n).filter(|&j| fold[j] != fold[t]).map(|j| super::sq_dist(&z[t], &z[j])).collect()
-            })
+            .map(|t| (0..n).filter(|&j| fold[j] != fold[t]).map(|j| super::sq_dist(&z[t], &z[j])).collect())
             .collect();
         let log_sigma: f64 = kde.sigma.iter().map(|s| s.ln()).sum();
         let ntrain: Vec<f64> = (0..folds).map(|f| (n - fold.iter().filter(|&&g| g == f).count()) as f64).collect();
@@ -170,10 +168,8 @@ impl Kde {
             let c = -(dim as f64) * (h.ln() + 0.5 * LN_2PI) - log_sigma;
             let inv = -0.5 / (h * h);
             // collect, then sum in index order: the same bits on any thread count
-            let per: Vec<f64> = (0..n)
-                .into_par_iter()
-                .map(|t| log_sum_exp(d2[t].iter().map(|&d| d * inv)) - ntrain[fold[t]].ln() + c)
-                .collect();
+            let per: Vec<f64> =
+                (0..n).into_par_iter().map(|t| log_sum_exp(d2[t].iter().map(|&d| d * inv)) - ntrain[fold[t]].ln() + c).collect();
             per.iter().sum::<f64>() / n as f64
         };
         let mut trace = Vec::new();
@@ -202,9 +198,7 @@ impl Kde {
         let dim = self.dim();
         let w: Vec<f64> = self.sigma.iter().map(|s| self.h * s).collect();
         let c = -(dim as f64) * 0.5 * LN_2PI - w.iter().map(|v| v.ln()).sum::<f64>() - (self.points.len() as f64).ln();
-        log_sum_exp(self.points.iter().map(|p| {
-            -0.5 * p.iter().zip(x).zip(&w).map(|((a, b), w)| ((a - b) / w).powi(2)).sum::<f64>()
-        })) + c
+        log_sum_exp(self.points.iter().map(|p| -0.5 * p.iter().zip(x).zip(&w).map(|((a, b), w)| ((a - b) / w).powi(2)).sum::<f64>())) + c
     }
 
     /// One draw: a training point chosen uniformly, plus `h σ_i ξ_i`, `ξ ~ N(0, I)`.
@@ -224,8 +218,7 @@ impl Kde {
     /// CDF `F(x) = (1/N) Σ_j Φ((x − x_j)/w)` of a one-dimensional KDE (`w = h σ`).
     pub fn cdf_1d(&self, x: f64) -> f64 {
         let w = self.width_1d();
-        self.points.iter().map(|p| 0.5 * erfc(-(x - p[0]) / (w * std::f64::consts::SQRT_2))).sum::<f64>()
-            / self.points.len() as f64
+        self.points.iter().map(|p| 0.5 * erfc(-(x - p[0]) / (w * std::f64::consts::SQRT_2))).sum::<f64>() / self.points.len() as f64
     }
 
     /// Density of a one-dimensional KDE.
@@ -301,8 +294,7 @@ mod tests {
         let x = [0.3, 0.4];
         let g = |p: &[f64]| {
             let (w0, w1) = (0.5, 1.0);
-            (-0.5 * ((x[0] - p[0]) / w0).powi(2) - 0.5 * ((x[1] - p[1]) / w1).powi(2)).exp()
-                / (2.0 * std::f64::consts::PI * w0 * w1)
+            (-0.5 * ((x[0] - p[0]) / w0).powi(2) - 0.5 * ((x[1] - p[1]) / w1).powi(2)).exp() / (2.0 * std::f64::consts::PI * w0 * w1)
         };
         let want = 0.5 * (g(&[0.0, 0.0]) + g(&[1.0, 2.0]));
         assert!((k.log_density(&x) - want.ln()).abs() < 1e-13);

@@ -176,7 +176,8 @@ impl Mkde {
         }
         let scale = (var / m as f64).max(1e-300);
         let hgrid: Vec<f64> = (-40..=8).map(|e| scale * 2f64.powf(e as f64 / 2.0)).collect();
-        let ks: Vec<usize> = [1, 2, 3, 4, 5, 6, 8, 12, 16, 24, 32, 48].into_iter().filter(|&k| k < min_train && (k < m || m == 1)).collect();
+        let ks: Vec<usize> =
+            [1, 2, 3, 4, 5, 6, 8, 12, 16, 24, 32, 48].into_iter().filter(|&k| k < min_train && (k < m || m == 1)).collect();
         if ks.is_empty() {
             return Err(Error::Empty(format!("M-KDE needs more points for {folds}-fold cross-validation (N = {n})")));
         }
@@ -185,9 +186,7 @@ impl Mkde {
         for &k in &ks {
             // per fold: local eigen-decompositions of the training kernels
             let locals: Vec<Vec<Local>> = (0..folds)
-                .map(|f| {
-                    train[f].par_iter().map(|&j| local_eigen(&points, j, &knn(&points, j, &train[f], k))).collect()
-                })
+                .map(|f| train[f].par_iter().map(|&j| local_eigen(&points, j, &knn(&points, j, &train[f], k))).collect())
                 .collect();
             // log-likelihood of every held-out point for every h on the grid; per kernel and
             // h the log-determinant and the weights 1/(λ_a+h) − 1/h are tabulated once

@@ -44,9 +44,8 @@ impl Nataf {
     pub fn fit(points: &[Vec<f64>]) -> Result<Nataf> {
         let m = check_points(points, 2, "Nataf model")?;
         let n = points.len();
-        let marginals = (0..m)
-            .map(|i| Kde::sorted_1d(points.iter().map(|p| p[i]).collect(), Kde::scott(n, 1)))
-            .collect::<Result<Vec<_>>>()?;
+        let marginals =
+            (0..m).map(|i| Kde::sorted_1d(points.iter().map(|p| p[i]).collect(), Kde::scott(n, 1))).collect::<Result<Vec<_>>>()?;
         let z: Vec<Vec<f64>> = points
             .iter()
             .map(|p| p.iter().zip(&marginals).map(|(x, k)| norm_quantile(k.cdf_1d(*x).clamp(1e-300, 1.0 - 1e-16))).collect())

@@ -44,11 +44,7 @@ pub fn parse_anm(text: &str, source: &str) -> Result<Coeffs> {
         let l = if (l + 1) * (l + 1) <= row as i64 { l + 1 } else { l };
         let em = l - (row as i64 - l * l);
         if n != l || m != em {
-            return Err(Error::Parse(format!(
-                "{source}:{}: labels (n={n}, m={m}) but row {} must be (n={l}, m={em})",
-                ln + 1,
-                row + 1
-            )));
+            return Err(Error::Parse(format!("{source}:{}: labels (n={n}, m={m}) but row {} must be (n={l}, m={em})", ln + 1, row + 1)));
         }
         a.push((re, im));
         row += 1;

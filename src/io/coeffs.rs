@@ -70,8 +70,12 @@ impl CoeffTable {
         if c.conventions != self.conventions {
             return Err(Error::Mismatch(format!(
                 "grain {name}: conventions (lmax {}, filter {:?}, frame {:?}) differ from the table's (lmax {}, filter {:?}, frame {:?})",
-                c.conventions.lmax, c.conventions.filter, c.conventions.frame,
-                self.conventions.lmax, self.conventions.filter, self.conventions.frame
+                c.conventions.lmax,
+                c.conventions.filter,
+                c.conventions.frame,
+                self.conventions.lmax,
+                self.conventions.filter,
+                self.conventions.frame
             )));
         }
         self.names.push(name);
@@ -188,11 +192,8 @@ pub fn read_coeff_table(path: &Path) -> Result<CoeffTable> {
         .map_err(|e| Error::Io(format!("{}: {e}", path.display())))?;
     let headers = rdr.headers().map_err(|e| Error::Parse(format!("{}: {e}", path.display())))?.clone();
     let name_col = headers.iter().position(|h| h == "name").ok_or_else(|| Error::Parse(format!("{}: no `name` column", path.display())))?;
-    let mut ccols: Vec<(usize, usize)> = headers
-        .iter()
-        .enumerate()
-        .filter_map(|(j, h)| h.strip_prefix('c').and_then(|r| r.parse::<usize>().ok()).map(|i| (i, j)))
-        .collect();
+    let mut ccols: Vec<(usize, usize)> =
+        headers.iter().enumerate().filter_map(|(j, h)| h.strip_prefix('c').and_then(|r| r.parse::<usize>().ok()).map(|i| (i, j))).collect();
     ccols.sort();
     if ccols.is_empty() || ccols.iter().enumerate().any(|(k, &(i, _))| k != i) {
         return Err(Error::Parse(format!("{}: coefficient columns must be c0, c1, … without gaps", path.display())));
@@ -215,7 +216,11 @@ pub fn read_coeff_table(path: &Path) -> Result<CoeffTable> {
         }
         side.conventions.check_supported()?;
         if side.conventions.lmax != lmax {
-            return Err(Error::Mismatch(format!("{}: sidecar says lmax {} but the CSV has lmax {lmax}", sp.display(), side.conventions.lmax)));
+            return Err(Error::Mismatch(format!(
+                "{}: sidecar says lmax {} but the CSV has lmax {lmax}",
+                sp.display(),
+                side.conventions.lmax
+            )));
         }
         (side.conventions, true)
     } else {
@@ -264,7 +269,12 @@ pub fn read_coeff_table(path: &Path) -> Result<CoeffTable> {
 
 /// Splits up to `batch.len()` records into `batch`, the first being on line `first_line` of
 /// `path`; returns how many were read and the error that stopped the reading, if any.
-fn split_batch<R: std::io::Read>(rdr: &mut csv::Reader<R>, batch: &mut [csv::ByteRecord], path: &Path, first_line: usize) -> (usize, Option<Error>) {
+fn split_batch<R: std::io::Read>(
+    rdr: &mut csv::Reader<R>,
+    batch: &mut [csv::ByteRecord],
+    path: &Path,
+    first_line: usize,
+) -> (usize, Option<Error>) {
     for (n, rec) in batch.iter_mut().enumerate() {
         match rdr.read_byte_record(rec) {
             Ok(true) => {}
@@ -365,7 +375,23 @@ mod tests {
 
     /// A table of `n` grains at lmax 1 whose values are awkward for a float formatter.
     fn awkward_table(n: usize) -> CoeffTable {
-        let special = [0.0, -0.0, 1.0, -3.0, 0.1, 1e-5, 9.999999999999999e-6, 1e16, 1e-7, 5e-324, f64::MIN_POSITIVE, f64::MAX, -f64::MAX, 1.0 / 3.0, 123456789012345680.0];
+        let special = [
+            0.0,
+            -0.0,
+            1.0,
+            -3.0,
+            0.1,
+            1e-5,
+            9.999999999999999e-6,
+            1e16,
+            1e-7,
+            5e-324,
+            f64::MIN_POSITIVE,
+            f64::MAX,
+            -f64::MAX,
+            1.0 / 3.0,
+            123456789012345680.0,
+        ];
         let mut t = CoeffTable::new(Conventions::new(1, FrameKind::Principal));
         let mut bits = 0x9E37_79B9_7F4A_7C15u64;
         for i in 0..n {

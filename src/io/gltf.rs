@@ -26,8 +26,7 @@ pub fn read_gltf(bytes: &[u8], base: Option<&Path>) -> Result<Mesh> {
         return Err(Error::Parse("empty file (0 bytes)".into()));
     }
     let g = gltf::Gltf::from_slice(bytes).map_err(|e| Error::Parse(format!("glTF: {e}")))?;
-    let buffers = gltf::import_buffers(&g.document, base, g.blob.clone())
-        .map_err(|e| Error::Parse(format!("glTF buffers: {e}")))?;
+    let buffers = gltf::import_buffers(&g.document, base, g.blob.clone()).map_err(|e| Error::Parse(format!("glTF buffers: {e}")))?;
     let mut out = Mesh::default();
     const I: [[f64; 4]; 4] = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]];
     let scenes: Vec<gltf::Scene> = match g.document.default_scene() {
@@ -51,13 +50,7 @@ pub fn read_gltf(bytes: &[u8], base: Option<&Path>) -> Result<Mesh> {
     Ok(out)
 }
 
-fn visit(
-    n: &gltf::Node,
-    parent: &[[f64; 4]; 4],
-    bufs: &[gltf::buffer::Data],
-    out: &mut Mesh,
-    depth: usize,
-) -> Result<()> {
+fn visit(n: &gltf::Node, parent: &[[f64; 4]; 4], bufs: &[gltf::buffer::Data], out: &mut Mesh, depth: usize) -> Result<()> {
     if depth > 256 {
         return Err(Error::Parse("glTF: node hierarchy deeper than 256 (a cycle?)".into()));
     }

@@ -32,16 +32,10 @@ pub fn read_obj(bytes: &[u8], triangulate_polygons: bool) -> Result<ObjMesh> {
     }
     // `..Default::default()` covers the fields that exist only with some tobj features
     #[allow(clippy::needless_update)]
-    let opts = tobj::LoadOptions {
-        triangulate: false,
-        single_index: false,
-        ignore_points: true,
-        ignore_lines: true,
-        ..Default::default()
-    };
+    let opts = tobj::LoadOptions { triangulate: false, single_index: false, ignore_points: true, ignore_lines: true, ..Default::default() };
     let mut rd = std::io::BufReader::new(bytes);
-    let (models, _materials) = tobj::load_obj_buf(&mut rd, &opts, |_| Err(tobj::LoadError::OpenFileFailed))
-        .map_err(|e| Error::Parse(format!("OBJ: {e}")))?;
+    let (models, _materials) =
+        tobj::load_obj_buf(&mut rd, &opts, |_| Err(tobj::LoadError::OpenFileFailed)).map_err(|e| Error::Parse(format!("OBJ: {e}")))?;
     let mut positions: Vec<[f64; 3]> = Vec::new();
     let mut triangles: Vec<[u32; 3]> = Vec::new();
     let mut fans = 0;
@@ -58,8 +52,7 @@ pub fn read_obj(bytes: &[u8], triangulate_polygons: bool) -> Result<ObjMesh> {
             }
             positions.push([p[0] as f64, p[1] as f64, p[2] as f64]);
         }
-        let arities: Vec<u32> =
-            if m.face_arities.is_empty() { vec![3; m.indices.len() / 3] } else { m.face_arities.clone() };
+        let arities: Vec<u32> = if m.face_arities.is_empty() { vec![3; m.indices.len() / 3] } else { m.face_arities.clone() };
         let mut at = 0usize;
         for (f, &n) in arities.iter().enumerate() {
             let n = n as usize;

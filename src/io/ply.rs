@@ -116,8 +116,7 @@ impl<'a> Reader<'a> {
         if start == self.pos {
             return Err(Error::Parse(format!("PLY: line {}: file ends early (more values expected)", self.line)));
         }
-        std::str::from_utf8(&b[start..self.pos])
-            .map_err(|_| Error::Parse(format!("PLY: line {}: bytes that are not text", self.line)))
+        std::str::from_utf8(&b[start..self.pos]).map_err(|_| Error::Parse(format!("PLY: line {}: bytes that are not text", self.line)))
     }
 
     fn value(&mut self, s: Scalar) -> Result<f64> {
@@ -125,11 +124,7 @@ impl<'a> Reader<'a> {
             let t = self.token()?;
             let bad = || Error::Parse(format!("PLY: line {}: `{t}` is not a number", self.line));
             // a `float` value is the f32 nearest to the decimal, as a binary file would hold it
-            let v: f64 = if s == Scalar::F32 {
-                t.parse::<f32>().map_err(|_| bad())? as f64
-            } else {
-                t.parse().map_err(|_| bad())?
-            };
+            let v: f64 = if s == Scalar::F32 { t.parse::<f32>().map_err(|_| bad())? as f64 } else { t.parse().map_err(|_| bad())? };
             return Ok(v);
         }
         let n = s.size();
@@ -177,9 +172,8 @@ pub fn read_ply(bytes: &[u8], opts: &PlyOptions) -> Result<PlyMesh> {
     let mut ended = false;
     while pos < bytes.len() {
         let end = bytes[pos..].iter().position(|&b| b == b'\n').map(|e| pos + e).unwrap_or(bytes.len());
-        let line = std::str::from_utf8(&bytes[pos..end])
-            .map_err(|_| Error::Parse(format!("PLY: header line {}: not text", line_no + 1)))?
-            .trim();
+        let line =
+            std::str::from_utf8(&bytes[pos..end]).map_err(|_| Error::Parse(format!("PLY: header line {}: not text", line_no + 1)))?.trim();
         line_no += 1;
         pos = (end + 1).min(bytes.len());
         let w: Vec<&str> = line.split_ascii_whitespace().collect();
@@ -235,12 +229,8 @@ pub fn read_ply(bytes: &[u8], opts: &PlyOptions) -> Result<PlyMesh> {
         return Err(Error::Parse("PLY: the header has no `end_header`".into()));
     }
     let format = format.ok_or_else(|| Error::Parse("PLY: the header has no `format` line".into()))?;
-    let vi = elements
-        .iter()
-        .position(|e| e.name == "vertex")
-        .ok_or_else(|| Error::Parse("PLY: no `vertex` element".into()))?;
-    let fi =
-        elements.iter().position(|e| e.name == "face").ok_or_else(|| Error::Parse("PLY: no `face` element".into()))?;
+    let vi = elements.iter().position(|e| e.name == "vertex").ok_or_else(|| Error::Parse("PLY: no `vertex` element".into()))?;
+    let fi = elements.iter().position(|e| e.name == "face").ok_or_else(|| Error::Parse("PLY: no `face` element".into()))?;
     let xyz: Vec<usize> = ["x", "y", "z"]
         .iter()
         .map(|n| {
@@ -293,9 +283,7 @@ pub fn read_ply(bytes: &[u8], opts: &PlyOptions) -> Result<PlyMesh> {
                                     if c >= 0.0 && c.fract() == 0.0 && (c as usize) < nv {
                                         Ok(c as u32)
                                     } else {
-                                        Err(Error::Parse(format!(
-                                            "PLY: face {item} ({at}): index {c} is not a vertex (there are {nv})"
-                                        )))
+                                        Err(Error::Parse(format!("PLY: face {item} ({at}): index {c} is not a vertex (there are {nv})")))
                                     }
                                 })
                                 .collect::<Result<Vec<u32>>>()?;
@@ -368,8 +356,7 @@ pub fn write_ply(w: &mut dyn Write, mesh: &Mesh) -> Result<()> {
 mod tests {
     use super::*;
 
-    const ASCII_QUAD: &str =
-        "ply\nformat ascii 1.0\ncomment a unit square\nelement vertex 4\nproperty float x\nproperty float y\n\
+    const ASCII_QUAD: &str = "ply\nformat ascii 1.0\ncomment a unit square\nelement vertex 4\nproperty float x\nproperty float y\n\
 property float z\nproperty uchar red\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n\
 0 0 0 255\n1 0 0 255\n1 1 0 255\n0 1 0 255\n4 0 1 2 3\n";
 

@@ -76,10 +76,7 @@ pub fn read_stl_soup(bytes: &[u8]) -> Result<Soup> {
 /// One pass over the bytes, O(#F); no allocation besides the output.
 pub fn read_stl_binary_soup(bytes: &[u8]) -> Result<Soup> {
     if bytes.len() < 84 {
-        return Err(Error::Parse(format!(
-            "truncated binary STL: {} bytes, less than the 84 of the header and face count",
-            bytes.len()
-        )));
+        return Err(Error::Parse(format!("truncated binary STL: {} bytes, less than the 84 of the header and face count", bytes.len())));
     }
     let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64;
     let expected = 84 + 50 * n;
@@ -110,11 +107,7 @@ pub fn read_stl_binary_soup(bytes: &[u8]) -> Result<Soup> {
     }
     if !all_finite {
         let (f, k) = first_non_finite(&soup).expect("some coordinate is not finite");
-        return Err(Error::Parse(format!(
-            "vertex {} (triangle {f}, corner {k}) has a non-finite coordinate {:?}",
-            3 * f + k,
-            soup[f][k]
-        )));
+        return Err(Error::Parse(format!("vertex {} (triangle {f}, corner {k}) has a non-finite coordinate {:?}", 3 * f + k, soup[f][k])));
     }
     Ok(soup)
 }
@@ -149,10 +142,8 @@ pub fn read_stl_ascii_soup(bytes: &[u8]) -> Result<Soup> {
     let last_line = text.lines().count().max(1);
     let mut i = 0usize;
     fn take<'a>(toks: &[(usize, &'a str)], i: &mut usize, last_line: usize, what: &str) -> Result<(usize, &'a str)> {
-        let r = toks
-            .get(*i)
-            .copied()
-            .ok_or_else(|| Error::Parse(format!("ASCII STL: line {last_line}: file ends where {what} was expected")));
+        let r =
+            toks.get(*i).copied().ok_or_else(|| Error::Parse(format!("ASCII STL: line {last_line}: file ends where {what} was expected")));
         *i += 1;
         r
     }
@@ -200,10 +191,7 @@ pub fn read_stl_ascii_soup(bytes: &[u8]) -> Result<Soup> {
             }
         }
         if !t.eq_ignore_ascii_case("facet") {
-            return Err(Error::Parse(format!(
-                "ASCII STL: line {l}: expected `facet` or `endsolid`, found `{}`",
-                shorten(t)
-            )));
+            return Err(Error::Parse(format!("ASCII STL: line {l}: expected `facet` or `endsolid`, found `{}`", shorten(t))));
         }
         skip_line = 0;
         let (l, t) = next!("`normal`")?;
@@ -374,7 +362,8 @@ mod tests {
 
     #[test]
     fn ascii_with_several_solids_and_names() {
-        let one = "solid a b c\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid a b c\n";
+        let one =
+            "solid a b c\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid a b c\n";
         let two = format!("{one}{}", one.replace("vertex 1 0 0", "vertex 2 0 0"));
         let s = read_stl_soup(two.as_bytes()).unwrap();
         assert_eq!(s.len(), 2);

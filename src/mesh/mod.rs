@@ -10,10 +10,10 @@ pub mod closest;
 pub mod mass;
 pub mod overlap;
 pub mod selfintersect;
+pub mod sphere;
 pub mod topology;
 pub mod triage;
 pub mod weld;
-pub mod sphere;
 
 use crate::error::{Error, Result};
 

@@ -22,7 +22,6 @@ use super::Mesh;
 
 type V = [f64; 3];
 
-
 /// An axis-aligned box `[lo, hi]`.
 #[derive(Debug, Clone, Copy)]
 struct Aabb {
@@ -32,10 +31,7 @@ struct Aabb {
 
 impl Aabb {
     fn of(points: impl IntoIterator<Item = V>) -> Aabb {
-        let mut b = Aabb {
-            lo: [f64::INFINITY; 3],
-            hi: [f64::NEG_INFINITY; 3],
-        };
+        let mut b = Aabb { lo: [f64::INFINITY; 3], hi: [f64::NEG_INFINITY; 3] };
         for p in points {
             for (k, &x) in p.iter().enumerate() {
                 b.lo[k] = b.lo[k].min(x);
@@ -206,21 +202,9 @@ mod tests {
 
     /// A unit cube [0,1]³, outward.
     fn cube() -> Mesh {
-        let p = (0..8)
-            .map(|i| [(i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64])
-            .collect();
-        let quads = [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ];
-        let t = quads
-            .iter()
-            .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
-            .collect();
+        let p = (0..8).map(|i| [(i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64]).collect();
+        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+        let t = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
         Mesh::new(p, t).unwrap()
     }
 
@@ -253,12 +237,7 @@ mod tests {
     #[test]
     fn winding_number_of_a_sphere_is_one_inside_and_zero_outside() {
         let s = geodesic_sphere(8);
-        for (p, want) in [
-            ([0.0, 0.0, 0.0], 1.0),
-            ([0.3, -0.2, 0.5], 1.0),
-            ([1.5, 0.0, 0.0], 0.0),
-            ([0.0, 3.0, -2.0], 0.0),
-        ] {
+        for (p, want) in [([0.0, 0.0, 0.0], 1.0), ([0.3, -0.2, 0.5], 1.0), ([1.5, 0.0, 0.0], 0.0), ([0.0, 3.0, -2.0], 0.0)] {
             let w = winding_number(&s, p);
             assert!((w - want).abs() < 1e-12, "{p:?}: {w}");
         }
@@ -269,13 +248,7 @@ mod tests {
         // Inscribed polyhedra of the unit ball: apart beyond 2 they cannot meet; below twice
         // the inradius (> 0.99 at n = 8) they must.
         let s = geodesic_sphere(8);
-        for (d, want) in [
-            (2.0 + 1e-9, false),
-            (2.5, false),
-            (1.97, true),
-            (1.0, true),
-            (0.0, true),
-        ] {
+        for (d, want) in [(2.0 + 1e-9, false), (2.5, false), (1.97, true), (1.0, true), (0.0, true)] {
             let b = moved(&s, 1.0, [d, 0.0, 0.0]);
             assert_eq!(meshes_overlap(&s, &b), want, "d = {d}");
         }

@@ -434,10 +434,8 @@ mod tests {
 
     #[test]
     fn zero_area_without_repeated_index() {
-        let m = Mesh {
-            positions: vec![[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
-            triangles: vec![[0, 1, 2], [0, 1, 3]],
-        };
+        let m =
+            Mesh { positions: vec![[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 1.0, 0.0]], triangles: vec![[0, 1, 2], [0, 1, 3]] };
         assert_eq!(degenerate_faces(&m, 0.0), vec![true, false]);
     }
 

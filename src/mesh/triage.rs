@@ -26,9 +26,7 @@
 //!
 //! Nothing set aside is ever mixed into the shell: [`outer_shell`] returns the shell alone.
 
-use super::topology::{
-    component_info, degenerate_faces, dot, edge_components, vertex_components, winding_number, EdgeTable, UnionFind,
-};
+use super::topology::{component_info, degenerate_faces, dot, edge_components, vertex_components, winding_number, EdgeTable, UnionFind};
 use super::Mesh;
 use crate::error::{Error, Result};
 
@@ -228,9 +226,7 @@ pub fn triage(mesh: &Mesh, rules: &TriageRules) -> TriageReport {
         rep.set_aside = degenerate_pieces(mesh, &deg);
         return rep;
     }
-    let s = (0..n)
-        .max_by(|&a, &b| info[a].signed_volume.abs().total_cmp(&info[b].signed_volume.abs()).then(b.cmp(&a)))
-        .unwrap_or(0);
+    let s = (0..n).max_by(|&a, &b| info[a].signed_volume.abs().total_cmp(&info[b].signed_volume.abs()).then(b.cmp(&a))).unwrap_or(0);
     let mut shell = info[s].faces.clone();
     let mut shell_vol = info[s].signed_volume;
     let mut sb = info[s].boundary_edges;
@@ -272,11 +268,7 @@ pub fn triage(mesh: &Mesh, rules: &TriageRules) -> TriageReport {
         if c == s {
             continue;
         }
-        let f = *ci
-            .faces
-            .iter()
-            .max_by(|&&a, &&b| tri_area2(mesh, a).total_cmp(&tri_area2(mesh, b)))
-            .expect("components have faces");
+        let f = *ci.faces.iter().max_by(|&&a, &&b| tri_area2(mesh, a).total_cmp(&tri_area2(mesh, b))).expect("components have faces");
         let [a, b, d] = mesh.corners(f as usize);
         let p = [(a[0] + b[0] + d[0]) / 3.0, (a[1] + b[1] + d[1]) / 3.0, (a[2] + b[2] + d[2]) / 3.0];
         let w = sign * winding_number(mesh, &shell, p);
@@ -313,11 +305,8 @@ pub fn triage(mesh: &Mesh, rules: &TriageRules) -> TriageReport {
     if shell_vol == 0.0 {
         why.push("outer shell encloses no volume".into());
     }
-    let big: Vec<&SetAside> = rep
-        .set_aside
-        .iter()
-        .filter(|p| p.closed && p.volume.abs() > rules.max_extra_body_fraction * shell_vol.abs())
-        .collect();
+    let big: Vec<&SetAside> =
+        rep.set_aside.iter().filter(|p| p.closed && p.volume.abs() > rules.max_extra_body_fraction * shell_vol.abs()).collect();
     if !big.is_empty() {
         let largest = big.iter().map(|p| p.volume.abs()).fold(0.0, f64::max);
         why.push(format!(
@@ -374,9 +363,8 @@ fn degenerate_pieces(mesh: &Mesh, deg: &[bool]) -> Vec<SetAside> {
         }
     }
     let (labels, n) = super::topology::label(mesh.triangles.len(), |f| uf.find(mesh.triangles[f][0]), |f| deg[f]);
-    let mut out: Vec<SetAside> = (0..n)
-        .map(|_| SetAside { kind: PartKind::DegenerateFaces, faces: Vec::new(), closed: false, volume: 0.0 })
-        .collect();
+    let mut out: Vec<SetAside> =
+        (0..n).map(|_| SetAside { kind: PartKind::DegenerateFaces, faces: Vec::new(), closed: false, volume: 0.0 }).collect();
     for (f, &l) in labels.iter().enumerate() {
         if l != u32::MAX {
             out[l as usize].faces.push(f as u32);
@@ -424,15 +412,8 @@ mod tests {
 
     fn add(m: &mut Mesh, b: &Mesh, scale: f64, off: [f64; 3], flip: bool) {
         let o = m.positions.len() as u32;
-        m.positions
-            .extend(b.positions.iter().map(|p| [scale * p[0] + off[0], scale * p[1] + off[1], scale * p[2] + off[2]]));
-        m.triangles.extend(b.triangles.iter().map(|t| {
-            if flip {
-                [t[0] + o, t[2] + o, t[1] + o]
-            } else {
-                [t[0] + o, t[1] + o, t[2] + o]
-            }
-        }));
+        m.positions.extend(b.positions.iter().map(|p| [scale * p[0] + off[0], scale * p[1] + off[1], scale * p[2] + off[2]]));
+        m.triangles.extend(b.triangles.iter().map(|t| if flip { [t[0] + o, t[2] + o, t[1] + o] } else { [t[0] + o, t[1] + o, t[2] + o] }));
     }
 
     #[test]

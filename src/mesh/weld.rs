@@ -174,11 +174,8 @@ pub fn weld_exact(soup: &[[[f32; 3]; 3]]) -> Mesh {
             triangles.push(t);
         }
     }
-    let positions = table
-        .keys
-        .iter()
-        .map(|k| [f32::from_bits(k[0]) as f64, f32::from_bits(k[1]) as f64, f32::from_bits(k[2]) as f64])
-        .collect();
+    let positions =
+        table.keys.iter().map(|k| [f32::from_bits(k[0]) as f64, f32::from_bits(k[1]) as f64, f32::from_bits(k[2]) as f64]).collect();
     Mesh { positions, triangles }
 }
 
@@ -205,8 +202,7 @@ pub fn weld_indexed(mesh: &Mesh) -> Mesh {
         }
         triangles.push(o);
     }
-    let positions =
-        table.keys.iter().map(|k| [f64::from_bits(k[0]), f64::from_bits(k[1]), f64::from_bits(k[2])]).collect();
+    let positions = table.keys.iter().map(|k| [f64::from_bits(k[0]), f64::from_bits(k[1]), f64::from_bits(k[2])]).collect();
     Mesh { positions, triangles }
 }
 
@@ -229,8 +225,7 @@ mod tests {
     fn welding_is_exact_not_approximate() {
         let a = 1.0f32;
         let b = f32::from_bits(a.to_bits() + 1); // one ulp apart: must stay two vertices
-        let soup =
-            vec![[[a, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [[b, 0.0, 0.0], [0.0, 1.0, 0.0], [-0.0, 0.0, 1.0]]];
+        let soup = vec![[[a, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [[b, 0.0, 0.0], [0.0, 1.0, 0.0], [-0.0, 0.0, 1.0]]];
         let m = weld_exact(&soup);
         assert_eq!(m.positions.len(), 4, "{:?}", m.positions);
         assert_eq!(m.triangles[1], [3, 1, 2], "-0.0 welds with +0.0, the 1-ulp neighbour does not");

@@ -43,9 +43,7 @@ pub fn lanczos(c: &Coeffs, l0: usize) -> Result<Coeffs> {
 /// rotations of the grain.
 pub fn energy_spectrum(values: &[f64]) -> Vec<f64> {
     let lmax = super::lmax_of_len(values.len()).unwrap_or(0);
-    (0..=lmax)
-        .map(|l| values[l * l..(l + 1) * (l + 1)].iter().map(|v| v * v).sum::<f64>().sqrt())
-        .collect()
+    (0..=lmax).map(|l| values[l * l..(l + 1) * (l + 1)].iter().map(|v| v * v).sum::<f64>().sqrt()).collect()
 }
 
 /// The squared L² error `‖I − Σ c_i Y_i‖²` over the sphere (thesis eq. 2.25) between samples

@@ -151,11 +151,7 @@ impl Coeffs {
     pub fn new(values: Vec<f64>, conventions: Conventions) -> Result<Self> {
         let n = n_coeffs(conventions.lmax);
         if values.len() != n {
-            return Err(Error::Mismatch(format!(
-                "{} coefficients given for lmax {} (which needs {n})",
-                values.len(),
-                conventions.lmax
-            )));
+            return Err(Error::Mismatch(format!("{} coefficients given for lmax {} (which needs {n})", values.len(), conventions.lmax)));
         }
         if let Some(i) = values.iter().position(|v| !v.is_finite()) {
             let (l, m) = degree_order(i);

@@ -161,8 +161,7 @@ impl Transform {
     }
 
     fn synth_impl(&self, c: &[f64], derivs: bool) -> Result<GridDerivs> {
-        let lc = super::lmax_of_len(c.len())
-            .ok_or_else(|| Error::Mismatch(format!("{} coefficients is not (lmax+1)^2", c.len())))?;
+        let lc = super::lmax_of_len(c.len()).ok_or_else(|| Error::Mismatch(format!("{} coefficients is not (lmax+1)^2", c.len())))?;
         if lc > self.lmax {
             return Err(Error::Mismatch(format!("coefficients of degree {lc} on a degree-{} plan", self.lmax)));
         }
@@ -395,7 +394,9 @@ mod tests {
                 let (th, ph) = (g.theta(k), g.phi(j));
                 let p = pe.eval_d2(&c, th, ph);
                 let i = j * g.nlon + k;
-                for (a, b) in [(p.r, d.r[i]), (p.r_t, d.r_t[i]), (p.r_p, d.r_p[i]), (p.r_tt, d.r_tt[i]), (p.r_tp, d.r_tp[i]), (p.r_pp, d.r_pp[i])] {
+                for (a, b) in
+                    [(p.r, d.r[i]), (p.r_t, d.r_t[i]), (p.r_p, d.r_p[i]), (p.r_tt, d.r_tt[i]), (p.r_tp, d.r_tp[i]), (p.r_pp, d.r_pp[i])]
+                {
                     assert!((a - b).abs() < 1e-11, "{a} vs {b}");
                 }
                 assert!((pe.eval(&c, th, ph) - p.r).abs() < 1e-12);

@@ -100,7 +100,8 @@ impl Analysis {
 
     /// Bonferroni count of `test` on the whole data (thesis 5.2.3).
     pub fn bonferroni(&self, test: &str, alpha: f64) -> usize {
-        let p: Vec<f64> = self.tests.iter().filter(|r| r.test == test && r.subset == "all").filter_map(|r| r.result.map(|t| t.p_value)).collect();
+        let p: Vec<f64> =
+            self.tests.iter().filter(|r| r.test == test && r.subset == "all").filter_map(|r| r.result.map(|t| t.p_value)).collect();
         bonferroni_rejections(&p, alpha)
     }
 }
@@ -160,8 +161,18 @@ pub fn analyze(coeffs: &DMatrix<f64>, o: &AnalysisOptions) -> Result<Analysis> {
     for i in 0..norm.ncols() {
         let v = column(&norm, i, &all);
         let constant = is_constant(&v);
-        tests.push(TestRow { test: "dagostino", subset: "all".into(), coefficient: i, result: if constant { None } else { dagostino_k2(&v).ok() } });
-        tests.push(TestRow { test: "shapiro", subset: "all".into(), coefficient: i, result: if constant { None } else { shapiro_wilk(&v).ok() } });
+        tests.push(TestRow {
+            test: "dagostino",
+            subset: "all".into(),
+            coefficient: i,
+            result: if constant { None } else { dagostino_k2(&v).ok() },
+        });
+        tests.push(TestRow {
+            test: "shapiro",
+            subset: "all".into(),
+            coefficient: i,
+            result: if constant { None } else { shapiro_wilk(&v).ok() },
+        });
     }
     seconds.push(("normality", t0.elapsed().as_secs_f64()));
 
@@ -179,7 +190,12 @@ pub fn analyze(coeffs: &DMatrix<f64>, o: &AnalysisOptions) -> Result<Analysis> {
         for i in 1..=kmax {
             let v = column(&norm, i, rows);
             let ok = !is_constant(&v) && !is_constant(&s);
-            tests.push(TestRow { test: "spearman", subset: name.clone(), coefficient: i, result: if ok { spearman(&s, &v).ok() } else { None } });
+            tests.push(TestRow {
+                test: "spearman",
+                subset: name.clone(),
+                coefficient: i,
+                result: if ok { spearman(&s, &v).ok() } else { None },
+            });
             if o.mi_resamples > 0 {
                 let seed = o.seed ^ ((i as u64) << 20) ^ (name.len() as u64) ^ rows.len() as u64;
                 let r = if ok { mi_independence_test(&s, &v, o.mi_k, o.mi_resamples, seed).ok() } else { None };
@@ -199,7 +215,12 @@ mod tests {
     #[test]
     fn pipeline_on_two_families() {
         let p = manufacture(&[Family::Prolate, Family::Oblate], 30, 4, 8, 2.0).unwrap();
-        let o = AnalysisOptions { mi_resamples: 9, independence_coeffs: 5, selection: SelectionOptions { nc_max: 3, ..SelectionOptions::default() }, ..AnalysisOptions::default() };
+        let o = AnalysisOptions {
+            mi_resamples: 9,
+            independence_coeffs: 5,
+            selection: SelectionOptions { nc_max: 3, ..SelectionOptions::default() },
+            ..AnalysisOptions::default()
+        };
         let a = analyze(&p.coeffs, &o).unwrap();
         let cv = a.pca.cumulative_variance();
         // m is the first q with CV(q) ≥ 0.95, and the loss is the discarded variance (thesis A.2)

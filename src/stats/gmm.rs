@@ -61,7 +61,10 @@ struct Comp {
 
 fn factor(c: &DMatrix<f64>, i: usize) -> Result<Comp> {
     let m = c.nrows();
-    let ch = c.clone().cholesky().ok_or_else(|| Error::Numeric(format!("GMM: covariance of component {i} is not positive definite; raise reg_covar")))?;
+    let ch = c
+        .clone()
+        .cholesky()
+        .ok_or_else(|| Error::Numeric(format!("GMM: covariance of component {i} is not positive definite; raise reg_covar")))?;
     let l = ch.l();
     let half_logdet = l.diagonal().iter().map(|v| v.ln()).sum::<f64>();
     let linv = l.solve_lower_triangular(&DMatrix::identity(m, m)).ok_or_else(|| Error::Numeric(format!("GMM: singular covariance {i}")))?;
@@ -153,7 +156,15 @@ pub fn gmm(x: &DMatrix<f64>, k: usize, o: &GmmOptions) -> Result<Gmm> {
     let n = x.nrows();
     let mut best: Option<Gmm> = None;
     for r in 0..o.n_init.max(1) {
-        let km = kmeans(x, k, &KMeansOptions { n_init: 1, seed: o.seed.wrapping_add(0x9e37_79b9_7f4a_7c15).wrapping_add(r as u64), ..KMeansOptions::default() })?;
+        let km = kmeans(
+            x,
+            k,
+            &KMeansOptions {
+                n_init: 1,
+                seed: o.seed.wrapping_add(0x9e37_79b9_7f4a_7c15).wrapping_add(r as u64),
+                ..KMeansOptions::default()
+            },
+        )?;
         let mut resp = DMatrix::zeros(n, k);
         for (j, &l) in km.labels.iter().enumerate() {
             resp[(j, l)] = 1.0;

@@ -86,9 +86,7 @@ fn init_pp(x: &DMatrix<f64>, k: usize, rng: &mut ChaCha8Rng) -> DMatrix<f64> {
                 }
                 t -= d;
             }
-            let newd: Vec<f64> = (0..n)
-                .map(|j| closest[j].min((0..x.ncols()).map(|i| (x[(j, i)] - x[(cand, i)]).powi(2)).sum()))
-                .collect();
+            let newd: Vec<f64> = (0..n).map(|j| closest[j].min((0..x.ncols()).map(|i| (x[(j, i)] - x[(cand, i)]).powi(2)).sum())).collect();
             let p: f64 = newd.iter().sum();
             if best.as_ref().map_or(true, |b| p < b.0) {
                 best = Some((p, cand, newd));
@@ -135,7 +133,8 @@ fn lloyd(x: &DMatrix<f64>, mut c: DMatrix<f64>, o: &KMeansOptions, tol_abs: f64)
         for (kk, ck) in cnt.iter_mut().enumerate() {
             if *ck == 0 {
                 // an empty cluster takes the sample farthest from its centre
-                let far = (0..n).max_by(|&a, &b| sq_dist_row(x, a, &c, labels[a]).total_cmp(&sq_dist_row(x, b, &c, labels[b]))).unwrap_or(0);
+                let far =
+                    (0..n).max_by(|&a, &b| sq_dist_row(x, a, &c, labels[a]).total_cmp(&sq_dist_row(x, b, &c, labels[b]))).unwrap_or(0);
                 sum.row_mut(kk).copy_from(&x.row(far));
                 *ck = 1;
             }

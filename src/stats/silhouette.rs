@@ -121,7 +121,9 @@ pub fn silhouette_volume_free(x: &DMatrix<f64>, labels: &[usize], covariances: &
         let ch = c.clone().cholesky().ok_or_else(|| Error::Numeric(format!("covariance of cluster {i} is not positive definite")))?;
         let l = ch.l();
         let logdet: f64 = 2.0 * l.diagonal().iter().map(|v| v.ln()).sum::<f64>();
-        let linv = l.solve_lower_triangular(&DMatrix::identity(m, m)).ok_or_else(|| Error::Numeric(format!("singular covariance of cluster {i}")))?;
+        let linv = l
+            .solve_lower_triangular(&DMatrix::identity(m, m))
+            .ok_or_else(|| Error::Numeric(format!("singular covariance of cluster {i}")))?;
         let scale = (logdet / (2.0 * m as f64)).exp();
         // samples in cluster i's whitened coordinates, one contiguous column per sample
         white.push(((linv * x.transpose()) * scale).as_slice().to_vec());

@@ -45,11 +45,7 @@ fn blender_ext_tool() -> PathBuf {
 /// Whether `host` is installed; prints the SKIPPED line when it is not.
 fn available(host: Host) -> bool {
     let ok = match host {
-        Host::Legacy => Command::new("blender")
-            .arg("--version")
-            .output()
-            .map(|o| o.status.success())
-            .unwrap_or(false),
+        Host::Legacy => Command::new("blender").arg("--version").output().map(|o| o.status.success()).unwrap_or(false),
         Host::Extension => venv_python().exists(),
     };
     if !ok {
@@ -69,18 +65,8 @@ fn available(host: Host) -> bool {
 fn library() -> PathBuf {
     let exe = std::env::current_exe().expect("test binary path");
     let deps = exe.parent().expect("target/<profile>/deps");
-    let lib = [
-        deps.join("libshgrain.so"),
-        deps.parent().unwrap_or(deps).join("libshgrain.so"),
-    ]
-    .into_iter()
-    .find(|p| p.exists());
-    lib.unwrap_or_else(|| {
-        panic!(
-            "libshgrain.so is missing beside {}: the cdylib is built by `cargo test`",
-            exe.display()
-        )
-    })
+    let lib = [deps.join("libshgrain.so"), deps.parent().unwrap_or(deps).join("libshgrain.so")].into_iter().find(|p| p.exists());
+    lib.unwrap_or_else(|| panic!("libshgrain.so is missing beside {}: the cdylib is built by `cargo test`", exe.display()))
 }
 
 fn copy_dir(from: &Path, to: &Path) {
@@ -113,12 +99,7 @@ fn package(host: Host, work: &Path) -> PathBuf {
         Host::Legacy => {
             // A plain zip with the package folder at its root, made with Blender's own Python's
             // stdlib through the system python3 (no zip crate needed).
-            let st = Command::new("python3")
-                .args(["-m", "zipfile", "-c"])
-                .arg(&zip)
-                .arg(&stage)
-                .status()
-                .expect("python3 -m zipfile");
+            let st = Command::new("python3").args(["-m", "zipfile", "-c"]).arg(&zip).arg(&stage).status().expect("python3 -m zipfile");
             assert!(st.success(), "zipping the add-on failed");
         }
         Host::Extension => {
@@ -133,12 +114,7 @@ fn package(host: Host, work: &Path) -> PathBuf {
                 ],
                 vec!["validate".to_string(), zip.display().to_string()],
             ] {
-                let out = Command::new(venv_python())
-                    .arg(&tool)
-                    .args(&args)
-                    .env("HOME", work)
-                    .output()
-                    .unwrap();
+                let out = Command::new(venv_python()).arg(&tool).args(&args).env("HOME", work).output().unwrap();
                 assert!(
                     out.status.success(),
                     "blender_ext.py {} failed:\n{}{}",
@@ -177,9 +153,7 @@ fn run(host: Host, scenario: &str, opts: &[(&str, String)]) -> (serde_json::Valu
     let mut cmd = match host {
         Host::Legacy => {
             let mut c = Command::new("blender");
-            c.args(["-b", "--factory-startup", "--python-exit-code", "1", "--python"])
-                .arg(&driver)
-                .arg("--");
+            c.args(["-b", "--factory-startup", "--python-exit-code", "1", "--python"]).arg(&driver).arg("--");
             c
         }
         Host::Extension => {
@@ -188,18 +162,8 @@ fn run(host: Host, scenario: &str, opts: &[(&str, String)]) -> (serde_json::Valu
             c
         }
     };
-    let o = cmd
-        .args(&args)
-        .env("HOME", &home)
-        .env_remove("SHGRAIN_LIB")
-        .current_dir(work.path())
-        .output()
-        .unwrap();
-    let log = format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let o = cmd.args(&args).env("HOME", &home).env_remove("SHGRAIN_LIB").current_dir(work.path()).output().unwrap();
+    let log = format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
     assert!(o.status.success(), "{host:?} scenario {scenario} failed:\n{log}");
     let text = std::fs::read_to_string(&out).unwrap_or_else(|e| panic!("{host:?}: no report ({e}):\n{log}"));
     (serde_json::from_str(&text).unwrap(), work)
@@ -216,28 +180,17 @@ fn addon_installs_and_enables_in_both_hosts() {
         assert_eq!(r["library_version"], want_version, "{host:?}: {r}");
         assert_eq!(
             r["operators"],
-            serde_json::json!([
-                "shgrain_export_dem",
-                "shgrain_fit",
-                "shgrain_fit_population",
-                "shgrain_generate_assembly"
-            ]),
+            serde_json::json!(["shgrain_export_dem", "shgrain_fit", "shgrain_fit_population", "shgrain_generate_assembly"]),
             "{host:?}: {r}"
         );
         let module = r["module"].as_str().unwrap();
         match host {
             Host::Legacy => assert_eq!(module, "shgrain_blender"),
-            Host::Extension => assert!(
-                module.starts_with("bl_ext.") && module.ends_with(".shgrain_blender"),
-                "{module}"
-            ),
+            Host::Extension => assert!(module.starts_with("bl_ext.") && module.ends_with(".shgrain_blender"), "{module}"),
         }
         // The library is the one shipped inside the installed package, not the build tree's.
         let lib = r["library_path"].as_str().unwrap();
-        assert!(
-            lib.ends_with("shgrain_blender/lib/libshgrain.so") && lib.contains("/home/"),
-            "{host:?}: {lib}"
-        );
+        assert!(lib.ends_with("shgrain_blender/lib/libshgrain.so") && lib.contains("/home/"), "{host:?}: {lib}");
         assert_eq!(r["unregistered"], true, "{host:?}: {r}");
     }
 }
@@ -256,31 +209,17 @@ fn generate_assembly_places_200_grains_without_overlap_in_the_box_in_both_hosts(
         assert_eq!(r["n_objects"], 200, "{host:?}: {r}");
         // Checked by the library (shg_mesh_count_overlaps) on the placed world meshes.
         assert_eq!(r["overlaps"], 0, "{host:?}: {r}");
-        assert!(
-            f(&r["overlaps_after_moving_one"]) >= 1.0,
-            "{host:?}: the overlap check must see a moved grain: {r}"
-        );
-        assert!(
-            f(&r["min_coord"]) >= 0.0 && f(&r["max_coord"]) <= 11.0,
-            "{host:?}: outside the box: {r}"
-        );
+        assert!(f(&r["overlaps_after_moving_one"]) >= 1.0, "{host:?}: the overlap check must see a moved grain: {r}");
+        assert!(f(&r["min_coord"]) >= 0.0 && f(&r["max_coord"]) <= 11.0, "{host:?}: outside the box: {r}");
         assert_eq!(r["same_seed_identical"], true, "{host:?}: {r}");
         assert_eq!(r["other_seed_differs"], true, "{host:?}: {r}");
         assert_eq!(
-            (
-                r["linked_objects"].clone(),
-                r["linked_meshes"].clone(),
-                r["linked_overlaps"].clone()
-            ),
+            (r["linked_objects"].clone(), r["linked_meshes"].clone(), r["linked_overlaps"].clone()),
             (50.into(), 5.into(), 0.into()),
             "{host:?}: {r}"
         );
         // 500 grains in a 3³ box: an error report naming the problem, not a crash.
-        assert_eq!(
-            r["too_small_box"]["result"],
-            serde_json::json!(["CANCELLED"]),
-            "{host:?}: {r}"
-        );
+        assert_eq!(r["too_small_box"]["result"], serde_json::json!(["CANCELLED"]), "{host:?}: {r}");
         let err = r["too_small_box"]["error"].as_str().unwrap_or_default();
         assert!(err.contains("larger box"), "{host:?}: {err}");
     }
@@ -290,16 +229,8 @@ fn generate_assembly_places_200_grains_without_overlap_in_the_box_in_both_hosts(
 fn read_stl(path: &Path) -> shgrain::Mesh {
     let mut file = std::fs::File::open(path).unwrap();
     let m = stl_io::read_stl(&mut file).unwrap();
-    let positions = m
-        .vertices
-        .iter()
-        .map(|v| [v[0] as f64, v[1] as f64, v[2] as f64])
-        .collect();
-    let triangles = m
-        .faces
-        .iter()
-        .map(|t| [t.vertices[0] as u32, t.vertices[1] as u32, t.vertices[2] as u32])
-        .collect();
+    let positions = m.vertices.iter().map(|v| [v[0] as f64, v[1] as f64, v[2] as f64]).collect();
+    let triangles = m.faces.iter().map(|t| [t.vertices[0] as u32, t.vertices[1] as u32, t.vertices[2] as u32]).collect();
     shgrain::Mesh::new(positions, triangles).unwrap()
 }
 
@@ -317,11 +248,7 @@ fn cli_fit(stl: &Path, dir: &Path) -> (Vec<f64>, Vec<String>, Vec<String>) {
         .arg(&frames)
         .output()
         .unwrap();
-    assert!(
-        o.status.success(),
-        "shgrain fit failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    assert!(o.status.success(), "shgrain fit failed: {}", String::from_utf8_lossy(&o.stderr));
     let mut rd = csv::Reader::from_path(&csv_path).unwrap();
     let row = rd.records().next().unwrap().unwrap();
     let coeffs = row.iter().skip(1).map(|v| v.parse::<f64>().unwrap()).collect();
@@ -335,16 +262,7 @@ fn cli_fit(stl: &Path, dir: &Path) -> (Vec<f64>, Vec<String>, Vec<String>) {
 /// (repr, fields).
 fn cli_describe(stl: &Path, dir: &Path) -> (Vec<String>, Vec<(String, Vec<String>)>) {
     let out = dir.join("describe.csv");
-    shgrain_ok(&[
-        "describe",
-        &stl.display().to_string(),
-        "--repr",
-        "both",
-        "--lmax",
-        "20",
-        "-o",
-        &out.display().to_string(),
-    ]);
+    shgrain_ok(&["describe", &stl.display().to_string(), "--repr", "both", "--lmax", "20", "-o", &out.display().to_string()]);
     let mut rd = csv::Reader::from_path(&out).unwrap();
     let header = rd.headers().unwrap().iter().map(String::from).collect();
     let rows = rd
@@ -387,34 +305,18 @@ fn fit_sh_on_a_stone_matches_shgrain_fit_and_describe_in_both_hosts() {
         // Whole scan as imported: Blender import -> foreach_get (float32 widened exactly) ->
         // ctypes -> library gives the core's exact measures of the STL to 1e-12 relative.
         let w = &r["whole_scan"];
-        assert_eq!(
-            w["n_triangles"],
-            mesh.n_triangles(),
-            "{host:?}: Blender's importer kept every triangle"
-        );
+        assert_eq!(w["n_triangles"], mesh.n_triangles(), "{host:?}: Blender's importer kept every triangle");
         let v = f(&w["properties"]["shgrain_input_volume"]);
         let a = f(&w["properties"]["shgrain_input_area"]);
-        assert!(
-            ((v - mp.volume) / mp.volume).abs() < 1e-12,
-            "{host:?}: volume {v} vs {}",
-            mp.volume
-        );
+        assert!(((v - mp.volume) / mp.volume).abs() < 1e-12, "{host:?}: volume {v} vs {}", mp.volume);
         assert!(((a - area) / area).abs() < 1e-12, "{host:?}: area {a} vs {area}");
         // Fit SH gives the coefficients of `shgrain fit` to 1e-12·c0 both on the raw scan (the
         // library's outer shell) and after the user kept the largest loose part in Blender.
         assert_eq!(w["result"], serde_json::json!(["FINISHED"]), "{host:?}: {w}");
-        assert_eq!(
-            r["fit"]["result"],
-            serde_json::json!(["FINISHED"]),
-            "{host:?}: {}",
-            r["fit"]
-        );
+        assert_eq!(r["fit"]["result"], serde_json::json!(["FINISHED"]), "{host:?}: {}", r["fit"]);
         assert_eq!(r["parts"], 4, "{host:?}: stone 2 is one shell and 3 extra bodies");
         let tol = 1e-12 * want[0].abs();
-        for (label, c) in [
-            ("raw scan, outer shell", &w["coeffs"]),
-            ("largest loose part", &r["coeffs"]),
-        ] {
+        for (label, c) in [("raw scan, outer shell", &w["coeffs"]), ("largest loose part", &r["coeffs"])] {
             let got: Vec<f64> = c.as_array().expect("coefficients stored").iter().map(f).collect();
             assert_eq!(got.len(), want.len(), "{host:?} {label}");
             let worst = got.iter().zip(&want).map(|(g, w)| (g - w).abs()).fold(0.0, f64::max);
@@ -441,17 +343,9 @@ fn fit_sh_on_a_stone_matches_shgrain_fit_and_describe_in_both_hosts() {
             );
         }
         if let Some(shell) = col("shell_faces") {
-            assert_eq!(
-                f(&r["n_triangles"]),
-                shell,
-                "{host:?}: the kept loose part is triage's outer shell"
-            );
+            assert_eq!(f(&r["n_triangles"]), shell, "{host:?}: the kept loose part is triage's outer shell");
         }
-        assert_eq!(
-            r["reconstruction_triangles"],
-            20 * 8 * 8,
-            "{host:?}: the reconstruction object"
-        );
+        assert_eq!(r["reconstruction_triangles"], 20 * 8 * 8, "{host:?}: the reconstruction object");
     }
 }
 
@@ -494,18 +388,28 @@ fn fit_population_on_20_manufactured_grains_writes_models_shgrain_sample_accepts
     // The command line's model of the same file with the same choices.
     let cli = dir.path().join("cli.json");
     shgrain_ok(&[
-        "model", "fit", &csv.display().to_string(), "--model", "gaussian", "--components", "2", "--clusters", "2",
-        "--size", "joint", "--seed", "3", "-o", &cli.display().to_string(),
+        "model",
+        "fit",
+        &csv.display().to_string(),
+        "--model",
+        "gaussian",
+        "--components",
+        "2",
+        "--clusters",
+        "2",
+        "--size",
+        "joint",
+        "--seed",
+        "3",
+        "-o",
+        &cli.display().to_string(),
     ]);
     for host in HOSTS {
         if !available(host) {
             continue;
         }
-        let (r, w) = run(
-            host,
-            "population",
-            &[("meshes", meshes.display().to_string()), ("csv", csv.display().to_string()), ("lmax", "8".into())],
-        );
+        let (r, w) =
+            run(host, "population", &[("meshes", meshes.display().to_string()), ("csv", csv.display().to_string()), ("lmax", "8".into())]);
         assert_eq!(r["n_grains"], 20, "{host:?}: {r}");
         for which in ["selected", "file"] {
             assert_eq!(r[which]["result"], serde_json::json!(["FINISHED"]), "{host:?} {which}: {r}");
@@ -536,7 +440,16 @@ fn generate_assembly_from_a_model_and_export_for_dem_in_both_hosts() {
     // The grains Generate Assembly must build: `shgrain sample -n 200 --seed 4`'s.
     let (n, seed) = (200, 4);
     let virt = dir.path().join("virtual.csv");
-    shgrain_ok(&["sample", &model.display().to_string(), "-n", &n.to_string(), "--seed", &seed.to_string(), "-o", &virt.display().to_string()]);
+    shgrain_ok(&[
+        "sample",
+        &model.display().to_string(),
+        "-n",
+        &n.to_string(),
+        "--seed",
+        &seed.to_string(),
+        "-o",
+        &virt.display().to_string(),
+    ]);
     let want = csv_rows(&virt);
     // A box whose bounding balls (at most 2.5 equivalent radii) fill about 15 % of it.
     let r_eq: Vec<f64> = want.iter().map(|v| v[0] / (4.0 * std::f64::consts::PI).sqrt()).collect();
@@ -614,12 +527,10 @@ fn generate_assembly_from_a_model_and_export_for_dem_in_both_hosts() {
 /// The spheres `x y z r` of each grain of a `yade_run.py` in world coordinates: the script's
 /// `TEMPLATES` (body frame) moved by each of its `GRAINS` (position, body→world rows).
 fn yade_world_spheres(script: &str) -> Vec<Vec<[f64; 4]>> {
-    let nums = |l: &str| -> Vec<f64> {
-        l.split(|c: char| !(c.is_ascii_digit() || "+-.eE".contains(c))).filter_map(|x| x.parse().ok()).collect()
-    };
-    let block = |start: &str| -> Vec<&str> {
-        script.lines().skip_while(|l| !l.starts_with(start)).skip(1).take_while(|l| *l != "]").collect()
-    };
+    let nums =
+        |l: &str| -> Vec<f64> { l.split(|c: char| !(c.is_ascii_digit() || "+-.eE".contains(c))).filter_map(|x| x.parse().ok()).collect() };
+    let block =
+        |start: &str| -> Vec<&str> { script.lines().skip_while(|l| !l.starts_with(start)).skip(1).take_while(|l| *l != "]").collect() };
     let templates: Vec<Vec<[f64; 4]>> = block("TEMPLATES = [")
         .iter()
         .map(|l| {

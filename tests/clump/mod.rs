@@ -140,14 +140,13 @@ fn stones_meet_the_volume_target() {
 fn read_quality(p: &Path) -> Vec<(String, Vec<String>)> {
     let t = std::fs::read_to_string(p).unwrap();
     let mut lines = t.lines();
-    assert_eq!(
-        lines.next().unwrap(),
-        "name,n_spheres,r_min,r_max,volume,volume_error,com_offset,inertia_error,surface_mean,surface_max"
-    );
-    lines.map(|l| {
-        let mut f = l.split(',').map(String::from);
-        (f.next().unwrap(), f.collect())
-    }).collect()
+    assert_eq!(lines.next().unwrap(), "name,n_spheres,r_min,r_max,volume,volume_error,com_offset,inertia_error,surface_mean,surface_max");
+    lines
+        .map(|l| {
+            let mut f = l.split(',').map(String::from);
+            (f.next().unwrap(), f.collect())
+        })
+        .collect()
 }
 
 #[test]
@@ -178,7 +177,10 @@ fn write_stl(p: &Path, m: &shgrain::Mesh) {
     let tris: Vec<stl_io::Triangle> = (0..m.triangles.len())
         .map(|f| {
             let c = m.corners(f);
-            stl_io::Triangle { normal: stl_io::Normal::new([0.0; 3]), vertices: c.map(|v| stl_io::Vertex::new([v[0] as f32, v[1] as f32, v[2] as f32])) }
+            stl_io::Triangle {
+                normal: stl_io::Normal::new([0.0; 3]),
+                vertices: c.map(|v| stl_io::Vertex::new([v[0] as f32, v[1] as f32, v[2] as f32])),
+            }
         })
         .collect();
     let mut f = std::fs::File::create(p).unwrap();
@@ -255,7 +257,20 @@ fn dem_case(format: &str, extra: &[&str]) -> (tempfile::TempDir, PathBuf, Vec<sh
     let (code, err) = shgrain(&args);
     assert_eq!(code, 0, "{err}");
     let ex = d.path().join(format!("dem-{format}"));
-    let mut args = vec!["export-dem", "--format", format, cl.to_str().unwrap(), "-o", ex.to_str().unwrap(), "--assembly", "20", "--seed", "5", "--steps", "3000"];
+    let mut args = vec![
+        "export-dem",
+        "--format",
+        format,
+        cl.to_str().unwrap(),
+        "-o",
+        ex.to_str().unwrap(),
+        "--assembly",
+        "20",
+        "--seed",
+        "5",
+        "--steps",
+        "3000",
+    ];
     args.extend(extra);
     let (code, err) = shgrain(&args);
     assert_eq!(code, 0, "{err}");
@@ -300,8 +315,15 @@ fn check_liggghts_box(ex: &Path, box_size: [f64; 3], n: usize) {
     let dump = std::fs::read_to_string(ex.join("final.dump")).unwrap();
     let frames: Vec<&str> = dump.split("ITEM: TIMESTEP").filter(|f| !f.trim().is_empty()).collect();
     let last = frames.last().unwrap();
-    let atoms: Vec<Vec<f64>> = last.split("ITEM: ATOMS").nth(1).unwrap().lines().skip(1).filter(|l| !l.trim().is_empty())
-        .map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect()).collect();
+    let atoms: Vec<Vec<f64>> = last
+        .split("ITEM: ATOMS")
+        .nth(1)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect())
+        .collect();
     assert!(atoms.len() >= n * 2, "only {} spheres in the final frame", atoms.len());
     for a in &atoms {
         for k in 0..3 {
@@ -333,7 +355,8 @@ pub(crate) fn check_liggghts_run(prog: &str, ex: &Path, t: &[shgrain::dem::Templ
     run_in(ex, prog, &["-in", "in.liggghts", "-log", "log.liggghts"]);
     let log = std::fs::read_to_string(ex.join("log.liggghts")).unwrap();
     let script = std::fs::read_to_string(ex.join("in.liggghts")).unwrap();
-    let used: Vec<usize> = script.lines().filter_map(|l| l.strip_prefix("fix pts")).map(|l| l.split_whitespace().next().unwrap().parse().unwrap()).collect();
+    let used: Vec<usize> =
+        script.lines().filter_map(|l| l.strip_prefix("fix pts")).map(|l| l.split_whitespace().next().unwrap().parse().unwrap()).collect();
     let blocks = liggghts_templates(&log);
     assert_eq!(blocks.len(), used.len());
     for (&k, (m, mom)) in used.iter().zip(&blocks) {
@@ -392,7 +415,12 @@ pub(crate) fn check_yade_run(prog: &str, ex: &Path, t: &[shgrain::dem::Template]
     let bl = script.lines().find(|l| l.starts_with("BOX = (")).unwrap();
     let bx: Vec<f64> = bl.trim_start_matches("BOX = (").trim_end_matches(')').split(',').map(|x| x.trim().parse().unwrap()).collect();
     let parse = |f: &str| -> Vec<Vec<f64>> {
-        std::fs::read_to_string(ex.join(f)).unwrap().lines().filter(|l| !l.starts_with('#')).map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect()).collect()
+        std::fs::read_to_string(ex.join(f))
+            .unwrap()
+            .lines()
+            .filter(|l| !l.starts_with('#'))
+            .map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect())
+            .collect()
     };
     let computed = parse("yade_computed.txt");
     let result = parse("yade_result.txt");

@@ -34,7 +34,12 @@ fn stones_fit_and_reconstruct_within_two_percent() {
         assert!(v > 0.0, "shell must be outward");
         let r = read_mesh(&rec.join(format!("stone-{}.stl", i + 1))).unwrap();
         let vr = mass_properties(&r).volume;
-        eprintln!("stone-{}: shell V {v:.6e}, SH lmax 20 V {vr:.6e} ({:+.3}%), set aside: {}", i + 1, 100.0 * (vr / v - 1.0), rep.set_aside_summary());
+        eprintln!(
+            "stone-{}: shell V {v:.6e}, SH lmax 20 V {vr:.6e} ({:+.3}%), set aside: {}",
+            i + 1,
+            100.0 * (vr / v - 1.0),
+            rep.set_aside_summary()
+        );
         assert!((vr / v - 1.0).abs() < 0.02, "stone-{}: {vr} vs {v}", i + 1);
     }
 }
@@ -69,7 +74,8 @@ fn batch_keeps_going_past_bad_files_and_writes_nothing_half() {
     let st = Command::new(shgrain_bin()).arg("fit").arg(d.join("empty.stl")).arg("-o").arg(&csv2).output().unwrap();
     assert!(!st.status.success());
     assert!(!csv2.exists());
-    let leftovers: Vec<_> = std::fs::read_dir(d).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().contains(".tmp-")).collect();
+    let leftovers: Vec<_> =
+        std::fs::read_dir(d).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().contains(".tmp-")).collect();
     assert!(leftovers.is_empty(), "temporary files left behind");
 }
 

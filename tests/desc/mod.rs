@@ -20,8 +20,15 @@ fn rel(a: f64, b: f64) -> f64 {
 /// `Γ(x)` by the Lanczos approximation (g = 7, 9 terms; ~1e-15 relative for x > 0).
 fn gamma(x: f64) -> f64 {
     const G: [f64; 9] = [
-        0.999_999_999_999_809_9, 676.5203681218851, -1259.1392167224028, 771.323_428_777_653_1, -176.615_029_162_140_6, 12.507343278686905, -0.13857109526572012,
-        9.984_369_578_019_572e-6, 1.5056327351493116e-7,
+        0.999_999_999_999_809_9,
+        676.5203681218851,
+        -1259.1392167224028,
+        771.323_428_777_653_1,
+        -176.615_029_162_140_6,
+        12.507343278686905,
+        -0.13857109526572012,
+        9.984_369_578_019_572e-6,
+        1.5056327351493116e-7,
     ];
     if x < 0.5 {
         return PI / ((PI * x).sin() * gamma(1.0 - x));
@@ -94,7 +101,16 @@ fn revolution_ellipsoid_sh_descriptors() {
     }
     for w in errs.windows(2) {
         assert!(w[1].1 < w[0].1 && w[1].2 < w[0].2, "V and S errors fall: {} {}", w[0].0, w[1].0);
-        assert!(w[1].3 < w[0].3 && w[1].4 < w[0].4, "<H>, <K> errors fall: lmax {} -> {}: {:e} {:e} -> {:e} {:e}", w[0].0, w[1].0, w[0].3, w[0].4, w[1].3, w[1].4);
+        assert!(
+            w[1].3 < w[0].3 && w[1].4 < w[0].4,
+            "<H>, <K> errors fall: lmax {} -> {}: {:e} {:e} -> {:e} {:e}",
+            w[0].0,
+            w[1].0,
+            w[0].3,
+            w[0].4,
+            w[1].3,
+            w[1].4
+        );
     }
     let (_, ev, es, eh, ek, d) = &errs[4];
     eprintln!("ellipsoid lmax 20: V {ev:.2e} S {es:.2e} <H> {eh:.2e} <K> {ek:.2e}");
@@ -120,7 +136,9 @@ fn sphere_is_one_everywhere() {
     let r = 1.7;
     let co = Shape::Sphere { r }.coefficients(12, 2.0).unwrap();
     let d = describe_sh(&co, &ShOptions::default()).unwrap();
-    for (what, v) in [("sphericity", d.sphericity), ("convexity", d.convexity), ("roundness", d.roundness), ("gauss_bonnet", d.gauss_bonnet)] {
+    for (what, v) in
+        [("sphericity", d.sphericity), ("convexity", d.convexity), ("roundness", d.roundness), ("gauss_bonnet", d.gauss_bonnet)]
+    {
         assert!((v - 1.0).abs() < 1e-9, "{what} = {v}");
     }
     assert!(rel(d.inscribed_radius, r) < 1e-9, "inscribed {}", d.inscribed_radius);
@@ -199,7 +217,13 @@ fn smooth_cube_roundness_starts_at_one_and_falls() {
 fn superquadric_mesh(seed: u64) -> Mesh {
     use rand::{Rng, SeedableRng};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let s = Shape::Superquadric { a: rng.gen_range(0.5..2.0), re: rng.gen_range(0.5..1.0), rf: rng.gen_range(0.5..1.0), e1: rng.gen_range(0.4..1.5), e2: rng.gen_range(0.4..1.5) };
+    let s = Shape::Superquadric {
+        a: rng.gen_range(0.5..2.0),
+        re: rng.gen_range(0.5..1.0),
+        rf: rng.gen_range(0.5..1.0),
+        e1: rng.gen_range(0.4..1.5),
+        e2: rng.gen_range(0.4..1.5),
+    };
     let mut m = geodesic_sphere(14);
     for p in &mut m.positions {
         let th = p[1].atan2(p[0]);
@@ -294,7 +318,8 @@ fn mesh_descriptors_match_meshlab_and_scipy() {
         for (a, b) in d.centroid.iter().zip(v3("com")) {
             assert!((a - b).abs() < 1e-9 * size, "{name} centroid {a} vs {b}");
         }
-        let it: Vec<Vec<f64>> = o["inertia"].as_array().unwrap().iter().map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()).collect();
+        let it: Vec<Vec<f64>> =
+            o["inertia"].as_array().unwrap().iter().map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()).collect();
         let scale = d.moments[0];
         for i in 0..3 {
             for j in 0..3 {
@@ -306,7 +331,8 @@ fn mesh_descriptors_match_meshlab_and_scipy() {
             assert!((d.moments[k] - am[2 - k]).abs() < 1e-9 * scale, "{name} moment {k}: {} vs {}", d.moments[k], am[2 - k]);
         }
         // principal axes (rows of pca, ascending) up to sign, where the moments are distinct
-        let pca: Vec<Vec<f64>> = o["pca"].as_array().unwrap().iter().map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()).collect();
+        let pca: Vec<Vec<f64>> =
+            o["pca"].as_array().unwrap().iter().map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()).collect();
         for k in 0..3 {
             let gap = (0..3).filter(|&l| l != k).map(|l| (d.moments[k] - d.moments[l]).abs()).fold(f64::INFINITY, f64::min);
             if gap > 1e-3 * scale {
@@ -527,13 +553,23 @@ fn describe_command_writes_the_issue_columns_and_lists_failures() {
     let bad = tmp.path().join("bad.stl");
     std::fs::write(&bad, b"not a mesh").unwrap();
     let out = tmp.path().join("d.csv");
-    let st = std::process::Command::new(shgrain_bin()).args(["describe"]).arg(&a).arg(&bad).arg("-o").arg(&out).args(["--repr", "both", "--lmax", "8"]).output().unwrap();
+    let st = std::process::Command::new(shgrain_bin())
+        .args(["describe"])
+        .arg(&a)
+        .arg(&bad)
+        .arg("-o")
+        .arg(&out)
+        .args(["--repr", "both", "--lmax", "8"])
+        .output()
+        .unwrap();
     assert_eq!(st.status.code(), Some(1), "one input failed");
     assert!(String::from_utf8_lossy(&st.stderr).contains("bad.stl"));
     let text = std::fs::read_to_string(&out).unwrap();
     let mut lines = text.lines();
     let head = lines.next().unwrap();
-    assert!(head.starts_with("name,repr,volume,area,cx,cy,cz,I1,I2,I3,a,b,c,EI,FI,sphericity,convexity,inscribed_radius,roundness,mean_H,mean_K,gauss_bonnet"));
+    assert!(head.starts_with(
+        "name,repr,volume,area,cx,cy,cz,I1,I2,I3,a,b,c,EI,FI,sphericity,convexity,inscribed_radius,roundness,mean_H,mean_K,gauss_bonnet"
+    ));
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 2);
     assert_eq!((rows[0][0], rows[0][1], rows[1][1]), ("a.ply", "mesh", "sh"));
@@ -548,7 +584,14 @@ fn convergence_command_tables_and_plots() {
     let tmp = tempfile::tempdir().unwrap();
     let csv = tmp.path().join("c.csv");
     let svg = tmp.path().join("c.svg");
-    let st = std::process::Command::new(shgrain_bin()).args(["convergence", "ellipsoid:1,1,2", "--lmax", "4,8,12"]).arg("-o").arg(&csv).arg("--plot").arg(&svg).output().unwrap();
+    let st = std::process::Command::new(shgrain_bin())
+        .args(["convergence", "ellipsoid:1,1,2", "--lmax", "4,8,12"])
+        .arg("-o")
+        .arg(&csv)
+        .arg("--plot")
+        .arg(&svg)
+        .output()
+        .unwrap();
     let font = Path::new("/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf").exists();
     if !font {
         eprintln!("SKIPPED (plot part): DejaVuSans.ttf is absent");
@@ -599,7 +642,8 @@ fn random_grains_inscribed_radius_and_convexity_are_accurate() {
             .fold(f64::INFINITY, f64::min)
             .sqrt();
         let (reference, _) = ShSurface::new(&c, ShQuadrature { lmax: l, nlat: 252, nlon: 503 }).unwrap().convexity().unwrap();
-        let (_, raw) = ShSurface::new(&c, ShQuadrature::for_lmax(l, ShOptions::default().oversampling).unwrap()).unwrap().convexity().unwrap();
+        let (_, raw) =
+            ShSurface::new(&c, ShQuadrature::for_lmax(l, ShOptions::default().oversampling).unwrap()).unwrap().convexity().unwrap();
         eprintln!(
             "grain {g}: radius {:.6} − dense distance {:+.1e}; convexity {:.6} − reference {:+.1e} (raw grid ratio {:+.1e})",
             d.inscribed_radius,
@@ -608,7 +652,11 @@ fn random_grains_inscribed_radius_and_convexity_are_accurate() {
             d.convexity - reference,
             raw - reference
         );
-        assert!(d.inscribed_radius <= brute + 1e-12 && d.inscribed_radius > brute - 2e-5, "grain {g}: radius {} vs {brute}", d.inscribed_radius);
+        assert!(
+            d.inscribed_radius <= brute + 1e-12 && d.inscribed_radius > brute - 2e-5,
+            "grain {g}: radius {} vs {brute}",
+            d.inscribed_radius
+        );
         assert!((d.convexity - reference).abs() < 4e-4, "grain {g}: convexity {} vs {reference}", d.convexity);
         assert!((raw - reference).abs() > 1e-3, "grain {g}: raw ratio {raw} vs {reference}");
     }

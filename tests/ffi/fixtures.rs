@@ -38,11 +38,7 @@ pub fn radial_mesh(shape: Shape, n: usize) -> Mesh {
 pub fn cases() -> Vec<Case> {
     let mut v = Vec::new();
     for (n, r) in [(1usize, 1.0), (4, 0.37), (16, 2.5)] {
-        v.push(Case {
-            name: format!("icosphere-n{n}-r{r}"),
-            mesh: radial_mesh(Shape::Sphere { r }, n),
-            shape: Shape::Sphere { r },
-        });
+        v.push(Case { name: format!("icosphere-n{n}-r{r}"), mesh: radial_mesh(Shape::Sphere { r }, n), shape: Shape::Sphere { r } });
     }
     let sq = [
         ("ellipsoid", Shape::Superquadric { a: 1.5, re: 1.25, rf: 1.6, e1: 1.0, e2: 1.0 }),

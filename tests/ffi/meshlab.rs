@@ -13,8 +13,7 @@ use std::process::Command;
 fn oracle_python() -> Option<PathBuf> {
     let venvs = std::env::var("SHGRAIN_VENVS").unwrap_or_else(|_| "/opt/shgrain-venvs".into());
     let py = PathBuf::from(venvs).join("oracle/bin/python");
-    let ok =
-        Command::new(&py).args(["-c", "import pymeshlab, numpy"]).output().map(|o| o.status.success()).unwrap_or(false);
+    let ok = Command::new(&py).args(["-c", "import pymeshlab, numpy"]).output().map(|o| o.status.success()).unwrap_or(false);
     if !ok {
         eprintln!("SKIPPED: {} with pymeshlab is absent (.ci/install-oracle.sh makes it)", py.display());
         return None;
@@ -66,19 +65,12 @@ fn assert_agree(v: &serde_json::Value, what: &str, inertia_tol: f64) {
         "{what}: inertia MeshLab vs shgrain {d:.1e}, MeshLab vs reference {:.1e}, shgrain vs reference {dref:.1e}",
         (im - ir).norm() / ir.norm()
     );
-    assert!(
-        d <= inertia_tol,
-        "{what}: inertia tensors differ by {d:e} (Frobenius, relative)\nMeshLab {im}\nshgrain {is}"
-    );
+    assert!(d <= inertia_tol, "{what}: inertia tensors differ by {d:e} (Frobenius, relative)\nMeshLab {im}\nshgrain {is}");
     let mut ev: Vec<f64> = is.symmetric_eigen().eigenvalues.iter().cloned().collect();
     ev.sort_by(|a, b| a.partial_cmp(b).unwrap());
     for i in 0..3 {
         let m = f(&ml["axis_momenta"][i]);
-        assert!(
-            (m - ev[i]).abs() <= inertia_tol * is.norm(),
-            "{what}: principal moment {i} shgrain {:e} MeshLab {m:e}",
-            ev[i]
-        );
+        assert!((m - ev[i]).abs() <= inertia_tol * is.norm(), "{what}: principal moment {i} shgrain {:e} MeshLab {m:e}", ev[i]);
     }
     let hull = f(&ml["hull_volume"]);
     assert!(hull >= vs.abs() * (1.0 - 1e-9), "{what}: hull volume {hull:e} below the volume {vs:e}");
@@ -127,23 +119,18 @@ fn meshlab_curvature_against_analytic_curvature() {
         .into_iter()
         .filter_map(|c| match c.shape {
             Shape::Sphere { r } => Some((c, (r, r, r))),
-            Shape::Superquadric { a, re, rf, e1, e2 } if e1 == 1.0 && e2 == 1.0 => {
-                Some((c, (a, a / rf, a / (rf * re))))
-            }
+            Shape::Superquadric { a, re, rf, e1, e2 } if e1 == 1.0 && e2 == 1.0 => Some((c, (a, a / rf, a / (rf * re)))),
             _ => None,
         })
         .collect();
     let jobs: Vec<(PathBuf, String)> = cs
         .iter()
-        .map(|(c, _)| {
-            (write_obj(dir.path(), &c.name, &c.mesh), dir.path().join(format!("{}.tsv", c.name)).display().to_string())
-        })
+        .map(|(c, _)| (write_obj(dir.path(), &c.name, &c.mesh), dir.path().join(format!("{}.tsv", c.name)).display().to_string()))
         .collect();
     run(&py, &jobs);
     for ((c, (a, b, cc)), (_, tsv)) in cs.iter().zip(&jobs) {
         let text = std::fs::read_to_string(tsv).unwrap();
-        let rows: Vec<Vec<f64>> =
-            text.lines().map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect()).collect();
+        let rows: Vec<Vec<f64>> = text.lines().map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect()).collect();
         assert_eq!(rows.len(), c.mesh.n_vertices());
         let mut errs = vec![Vec::new(); 4];
         for r in &rows {

@@ -109,11 +109,7 @@ fn header_is_up_to_date() {
     let dir = tempfile::tempdir().unwrap();
     let fresh = dir.path().join("shgrain.h");
     run_ok(
-        Command::new(&bin)
-            .current_dir(root())
-            .args(["--quiet", "--config", "cbindgen.toml", "--output"])
-            .arg(&fresh)
-            .arg("src/ffi/mod.rs"),
+        Command::new(&bin).current_dir(root()).args(["--quiet", "--config", "cbindgen.toml", "--output"]).arg(&fresh).arg("src/ffi/mod.rs"),
         "cbindgen",
     );
     let committed = std::fs::read_to_string(root().join("include/shgrain.h")).unwrap();
@@ -130,7 +126,11 @@ fn header_compiles_as_c89_and_cpp17() {
     let dir = tempfile::tempdir().unwrap();
     let src = dir.path().join("h.c");
     // Included twice: the include guard and the extern "C" block must nest.
-    std::fs::write(&src, "#include \"shgrain.h\"\n#include \"shgrain.h\"\nint main(void) { return shg_abi_version() == SHG_ABI_VERSION ? 0 : 1; }\n").unwrap();
+    std::fs::write(
+        &src,
+        "#include \"shgrain.h\"\n#include \"shgrain.h\"\nint main(void) { return shg_abi_version() == SHG_ABI_VERSION ? 0 : 1; }\n",
+    )
+    .unwrap();
     let cpp = dir.path().join("h.cpp");
     std::fs::copy(&src, &cpp).unwrap();
     let inc = format!("-I{}", root().join("include").display());
@@ -154,12 +154,7 @@ fn c_test_program_under_valgrind() {
     }
     let dir = tempfile::tempdir().unwrap();
     let exe = dir.path().join("test_shgrain");
-    compile(
-        "cc",
-        &[root().join("tests/c/test_shgrain.c")],
-        &exe,
-        &["-std=c99", "-D_DEFAULT_SOURCE", "-lpthread", "-lm"],
-    );
+    compile("cc", &[root().join("tests/c/test_shgrain.c")], &exe, &["-std=c99", "-D_DEFAULT_SOURCE", "-lpthread", "-lm"]);
     run_counted(&exe, &[dir.path().as_os_str()], "tests/c/test_shgrain.c");
 }
 
@@ -223,10 +218,7 @@ fn python_ctypes_loads_the_library_and_fits_a_mesh() {
         return;
     }
     let lib = lib_dir().join("libshgrain.so");
-    let out = run_ok(
-        Command::new("python3").arg(root().join("tests/ffi/ctypes_fit.py")).arg(&lib),
-        "tests/ffi/ctypes_fit.py",
-    );
+    let out = run_ok(Command::new("python3").arg(root().join("tests/ffi/ctypes_fit.py")).arg(&lib), "tests/ffi/ctypes_fit.py");
     let last = out.lines().last().unwrap_or("");
     assert!(last.ends_with(" passed, 0 failed") && !last.starts_with("0 "), "ctypes summary: {last}");
 }
@@ -261,10 +253,7 @@ fn abi_fit_of_a_stone_is_the_rust_fit_bit_for_bit() {
     let o = shgrain::fit::FitOptions { lmax: 12, lanczos: Some(8), ..Default::default() };
     let rust = shgrain::fit::fit_mesh(&shell, &o).unwrap();
     assert_eq!(via_abi.len(), 169);
-    assert!(
-        via_abi.iter().zip(&rust.coeffs.values).all(|(a, b)| a.to_bits() == b.to_bits()),
-        "ABI and Rust fits differ"
-    );
+    assert!(via_abi.iter().zip(&rust.coeffs.values).all(|(a, b)| a.to_bits() == b.to_bits()), "ABI and Rust fits differ");
 }
 
 /// Every function the header declares is called by the C test program (so the ABI cannot grow

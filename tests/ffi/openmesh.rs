@@ -79,8 +79,7 @@ fn assert_agree(v: &serde_json::Value, what: &str) {
 pub(super) fn ellipsoid_curvature(a: f64, b: f64, c: f64, p: [f64; 3]) -> (f64, f64) {
     let g = (p[0] / (a * a)).powi(2) + (p[1] / (b * b)).powi(2) + (p[2] / (c * c)).powi(2);
     let k = 1.0 / ((a * b * c).powi(2) * g * g);
-    let h =
-        (a * a + b * b + c * c - (p[0] * p[0] + p[1] * p[1] + p[2] * p[2])) / (2.0 * (a * b * c).powi(2) * g.powf(1.5));
+    let h = (a * a + b * b + c * c - (p[0] * p[0] + p[1] * p[1] + p[2] * p[2])) / (2.0 * (a * b * c).powi(2) * g.powf(1.5));
     (k, h)
 }
 
@@ -167,10 +166,7 @@ fn openmesh_curvature_pieces_against_analytic_curvature() {
         }
         let (mk, mh) = (median(ek.clone()), median(eh.clone()));
         let (xk, xh) = (ek.iter().cloned().fold(0.0, f64::max), eh.iter().cloned().fold(0.0, f64::max));
-        eprintln!(
-            "{}: OpenMesh-piece curvature vs analytic: K median {mk:.2e} max {xk:.2e}; H median {mh:.2e} max {xh:.2e}",
-            case.name
-        );
+        eprintln!("{}: OpenMesh-piece curvature vs analytic: K median {mk:.2e} max {xk:.2e}; H median {mh:.2e} max {xh:.2e}", case.name);
         let fine = case.mesh.n_triangles() >= 5000;
         if fine {
             assert!(mh < 1.5e-3 && mk < 3e-3, "{}: H median {mh:e}, K median {mk:e}", case.name);

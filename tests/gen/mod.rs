@@ -49,7 +49,8 @@ fn run(args: &[&str], env: &[(&str, &str)]) -> (i32, String) {
 fn kde_reproduces_box_and_diamond_descriptors() {
     for f in [Family::Box, Family::Diamond] {
         let (c, conv) = population(f, 1000, 7, 20, 4.0);
-        let opts = FitOptions { kind: ModelKind::Kde, components: Components::Variance(0.99), size: SizeMode::Independent, folds: 4, seed: 1 };
+        let opts =
+            FitOptions { kind: ModelKind::Kde, components: Components::Variance(0.99), size: SizeMode::Independent, folds: 4, seed: 1 };
         let model = Model::fit(&c, &conv, &opts, None).unwrap();
         let virt = model.sample(4000, 11).unwrap();
         let plan = descriptor_plan(20).unwrap();
@@ -129,7 +130,12 @@ fn fdot57_pipeline_produces_reports() {
     assert_eq!(code, 0, "analyze: {err}");
     let clusters = std::fs::read_to_string(an.join("clusters.csv")).unwrap();
     assert_eq!(clusters.lines().count(), 96, "one row per grain");
-    let cv: Vec<f64> = std::fs::read_to_string(an.join("pca.csv")).unwrap().lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
+    let cv: Vec<f64> = std::fs::read_to_string(an.join("pca.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+        .collect();
     assert!(cv.windows(2).all(|w| w[0] <= w[1] + 1e-12) && (cv[cv.len() - 1] - 1.0).abs() < 1e-9, "CV(q) rises to 1");
     for f in ["selection.csv", "tests.csv", "summary.json"] {
         assert!(std::fs::metadata(an.join(f)).unwrap().len() > 20, "{f}");
@@ -215,7 +221,8 @@ fn bad_input_gives_clear_errors() {
     assert!(err.contains("at least 2 grains"), "{err}");
     // clusters: a Gaussian mixture with 2 components, and auto
     for cl in ["2", "auto"] {
-        let (code, err) = run(&["model", "fit", csv.to_str().unwrap(), "--model", "gaussian", "--clusters", cl, "-o", mj.to_str().unwrap()], &[]);
+        let (code, err) =
+            run(&["model", "fit", csv.to_str().unwrap(), "--model", "gaussian", "--clusters", cl, "-o", mj.to_str().unwrap()], &[]);
         assert_eq!(code, 0, "--clusters {cl}: {err}");
         let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&mj).unwrap()).unwrap();
         let w: f64 = m["clusters"].as_array().unwrap().iter().map(|c| c["weight"].as_f64().unwrap()).sum();
@@ -246,7 +253,10 @@ fn sampling_is_reproducible_across_thread_counts() {
             let mj = tmp.path().join(format!("{m}{threads}.json"));
             let v = tmp.path().join(format!("{m}{threads}.csv"));
             let env = [("RAYON_NUM_THREADS", threads)];
-            let (code, err) = run(&["model", "fit", csv.to_str().unwrap(), "--model", m, "--size", "joint", "--seed", "4", "-o", mj.to_str().unwrap()], &env);
+            let (code, err) = run(
+                &["model", "fit", csv.to_str().unwrap(), "--model", m, "--size", "joint", "--seed", "4", "-o", mj.to_str().unwrap()],
+                &env,
+            );
             assert_eq!(code, 0, "{err}");
             let (code, err) = run(&["sample", mj.to_str().unwrap(), "-n", "3000", "--seed", "9", "-o", v.to_str().unwrap()], &env);
             assert_eq!(code, 0, "{err}");

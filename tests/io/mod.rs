@@ -76,9 +76,7 @@ fn binary_stl_with_ascii_looking_headers_and_ascii_stl() {
     let m = f32_mesh();
     let s = soup(&m);
     for (i, h) in
-        [&b"solid shgrain (binary, despite the header)"[..], b"COLOR=\x7f\x7f\x7f MATERIAL=\x7f\x7f\x7f", b"solid"]
-            .iter()
-            .enumerate()
+        [&b"solid shgrain (binary, despite the header)"[..], b"COLOR=\x7f\x7f\x7f MATERIAL=\x7f\x7f\x7f", b"solid"].iter().enumerate()
     {
         let p = d.path().join(format!("h{i}.stl"));
         std::fs::write(&p, bin_stl(h, &s)).unwrap();
@@ -191,22 +189,10 @@ fn bad_inputs_give_clear_errors() {
         ("truncated.stl", good[..good.len() - 20].to_vec(), vec!["truncated binary STL", "ends inside triangle"]),
         ("short.stl", good[..50].to_vec(), vec!["truncated binary STL: 50 bytes"]),
         ("count.stl", wrong_count, vec!["face count disagrees with the file size"]),
-        (
-            "garbage.stl",
-            ascii_ok.replace("outer loop", "outer lop").into_bytes(),
-            vec!["line 3", "expected `loop`, found `lop`"],
-        ),
-        (
-            "garbage2.stl",
-            b"solid x\nthis is not an STL file\n".to_vec(),
-            vec!["line 2", "expected `facet` or `endsolid`"],
-        ),
+        ("garbage.stl", ascii_ok.replace("outer loop", "outer lop").into_bytes(), vec!["line 3", "expected `loop`, found `lop`"]),
+        ("garbage2.stl", b"solid x\nthis is not an STL file\n".to_vec(), vec!["line 2", "expected `facet` or `endsolid`"]),
         ("nan.stl", bin_stl(b"", &nan), vec!["vertex 13 (triangle 4, corner 1)", "non-finite"]),
-        (
-            "inf.stl",
-            ascii_ok.replace("vertex 1 0 0", "vertex 1 inf 0").into_bytes(),
-            vec!["line 5", "vertex 1", "non-finite"],
-        ),
+        ("inf.stl", ascii_ok.replace("vertex 1 0 0", "vertex 1 inf 0").into_bytes(), vec!["line 5", "vertex 1", "non-finite"]),
         ("empty.stl", vec![], vec!["empty file"]),
         ("empty.ply", vec![], vec!["empty file"]),
         ("empty.obj", vec![], vec!["empty file"]),
@@ -274,12 +260,7 @@ fn triage_command_keeps_going_past_bad_files() {
     inside_out.flip();
     let mut open = m.clone();
     open.triangles.pop();
-    let files = [
-        ("good.stl", Some(m.clone())),
-        ("inverted.ply", Some(inside_out)),
-        ("open.obj", Some(open)),
-        ("good.glb", Some(m)),
-    ];
+    let files = [("good.stl", Some(m.clone())), ("inverted.ply", Some(inside_out)), ("open.obj", Some(open)), ("good.glb", Some(m))];
     let mut args: Vec<String> = vec!["triage".into()];
     for (n, mesh) in &files {
         let p = d.path().join(n);
@@ -326,8 +307,7 @@ fn triage_command_on_the_stones() {
     let d = tempfile::tempdir().unwrap();
     let csv = d.path().join("stones.csv");
     let files: Vec<String> = (1..=5).map(|k| dir.join(format!("stone-{k}.stl")).display().to_string()).collect();
-    let out =
-        std::process::Command::new(shgrain_bin()).arg("triage").args(&files).arg("-o").arg(&csv).output().unwrap();
+    let out = std::process::Command::new(shgrain_bin()).arg("triage").args(&files).arg("-o").arg(&csv).output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(0), "{stdout} {}", String::from_utf8_lossy(&out.stderr));
     assert!(stdout.contains("| usable    |      5 |"), "{stdout}");
@@ -348,13 +328,8 @@ fn triage_command_on_the_stones() {
 /// Expected triage of each shared stone (from `../shared/data/README.md`): inside-out,
 /// extra bodies (cavities + fragments), suspended degenerate 2-triangle pieces, whether it
 /// has degenerate faces and non-manifold edges.
-const STONES: [(usize, bool, usize, usize, bool); 5] = [
-    (1, true, 14, 1, true),
-    (2, false, 3, 0, false),
-    (3, true, 3, 0, false),
-    (4, false, 0, 2, true),
-    (5, false, 0, 2, true),
-];
+const STONES: [(usize, bool, usize, usize, bool); 5] =
+    [(1, true, 14, 1, true), (2, false, 3, 0, false), (3, true, 3, 0, false), (4, false, 0, 2, true), (5, false, 0, 2, true)];
 
 #[test]
 fn stones_triage_matches_their_known_defects() {

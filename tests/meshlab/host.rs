@@ -39,50 +39,33 @@ pub fn repo() -> PathBuf {
 
 /// `${SHGRAIN_CACHE:-/opt/shgrain-cache}/meshlab`, where the install script unpacks MeshLab.
 pub fn cache() -> PathBuf {
-    std::env::var_os("SHGRAIN_CACHE")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("/opt/shgrain-cache"))
-        .join("meshlab")
+    std::env::var_os("SHGRAIN_CACHE").map(PathBuf::from).unwrap_or_else(|| PathBuf::from("/opt/shgrain-cache")).join("meshlab")
 }
 
 /// Is `prog` on PATH?
 pub fn have(prog: &str) -> bool {
-    std::env::var_os("PATH")
-        .map(|p| std::env::split_paths(&p).any(|d| d.join(prog).is_file()))
-        .unwrap_or(false)
+    std::env::var_os("PATH").map(|p| std::env::split_paths(&p).any(|d| d.join(prog).is_file())).unwrap_or(false)
 }
 
 /// The Python that imports pymeshlab (the oracle venv, or the install script's own venv).
 pub fn pymeshlab_python() -> Result<PathBuf, String> {
-    let venvs = std::env::var_os("SHGRAIN_VENVS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("/opt/shgrain-venvs"));
+    let venvs = std::env::var_os("SHGRAIN_VENVS").map(PathBuf::from).unwrap_or_else(|| PathBuf::from("/opt/shgrain-venvs"));
     for name in ["oracle", "meshlab"] {
         let py = venvs.join(name).join("bin/python");
         if py.is_file() {
-            let ok = Command::new(&py)
-                .args(["-c", "import pymeshlab"])
-                .output()
-                .map(|o| o.status.success())
-                .unwrap_or(false);
+            let ok = Command::new(&py).args(["-c", "import pymeshlab"]).output().map(|o| o.status.success()).unwrap_or(false);
             if ok {
                 return Ok(py);
             }
         }
     }
-    Err(format!(
-        "no Python with pymeshlab under {} (run .ci/install-meshlab.sh)",
-        venvs.display()
-    ))
+    Err(format!("no Python with pymeshlab under {} (run .ci/install-meshlab.sh)", venvs.display()))
 }
 
 /// The folder of the wheel's own libraries (libmeshlab-common.so and its Qt).
 fn pymeshlab_lib_dir(py: &Path) -> Result<PathBuf, String> {
     let o = Command::new(py)
-        .args([
-            "-c",
-            "import os, pymeshlab; print(os.path.join(os.path.dirname(pymeshlab.__file__), 'lib'))",
-        ])
+        .args(["-c", "import os, pymeshlab; print(os.path.join(os.path.dirname(pymeshlab.__file__), 'lib'))"])
         .output()
         .map_err(|e| format!("cannot run {}: {e}", py.display()))?;
     let d = PathBuf::from(String::from_utf8_lossy(&o.stdout).trim());
@@ -98,21 +81,13 @@ fn meshlab_source(host: Host) -> Result<PathBuf, String> {
     let c = cache();
     let missing = c.join(format!("src-{}.missing", host.source_name()));
     if let Ok(why) = std::fs::read_to_string(&missing) {
-        return Err(format!(
-            "MeshLab {} headers unavailable: {}",
-            host.source_name(),
-            why.trim()
-        ));
+        return Err(format!("MeshLab {} headers unavailable: {}", host.source_name(), why.trim()));
     }
     let d = c.join(format!("src-{}", host.source_name()));
     if d.join(".ok").is_file() {
         Ok(d)
     } else {
-        Err(format!(
-            "MeshLab {} source is not unpacked in {} (run .ci/install-meshlab.sh)",
-            host.source_name(),
-            d.display()
-        ))
+        Err(format!("MeshLab {} source is not unpacked in {} (run .ci/install-meshlab.sh)", host.source_name(), d.display()))
     }
 }
 
@@ -122,10 +97,7 @@ fn meshlab_source(host: Host) -> Result<PathBuf, String> {
 pub fn libshgrain() -> Result<PathBuf, String> {
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
     let deps = exe.parent().ok_or("test binary has no folder")?;
-    let candidates = [
-        deps.join("libshgrain.so"),
-        deps.parent().unwrap_or(deps).join("libshgrain.so"),
-    ];
+    let candidates = [deps.join("libshgrain.so"), deps.parent().unwrap_or(deps).join("libshgrain.so")];
     candidates
         .iter()
         .filter_map(|p| Some((std::fs::metadata(p).ok()?.modified().ok()?, p.clone())))
@@ -152,12 +124,7 @@ fn run(cmd: &mut Command, what: &str) -> Result<(), String> {
     if o.status.success() {
         Ok(())
     } else {
-        Err(format!(
-            "{what} failed ({}):\n{}\n{}",
-            o.status,
-            String::from_utf8_lossy(&o.stdout),
-            String::from_utf8_lossy(&o.stderr)
-        ))
+        Err(format!("{what} failed ({}):\n{}\n{}", o.status, String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr)))
     }
 }
 
@@ -200,10 +167,7 @@ fn build_uncached(host: Host) -> Built {
     // checkout's sources: its generated makefiles would compile them. Start it afresh.
     let src_dir = repo().join("meshlab-filter");
     if let Ok(cache) = std::fs::read_to_string(build.join("CMakeCache.txt")) {
-        let home = cache
-            .lines()
-            .find_map(|l| l.strip_prefix("CMAKE_HOME_DIRECTORY:INTERNAL="))
-            .map(PathBuf::from);
+        let home = cache.lines().find_map(|l| l.strip_prefix("CMAKE_HOME_DIRECTORY:INTERNAL=")).map(PathBuf::from);
         if home.as_deref() != Some(src_dir.as_path()) {
             std::fs::remove_dir_all(&build).expect("remove a stale plugin build folder");
         }

@@ -32,17 +32,11 @@ macro_rules! need {
 }
 
 /// The filters this build offers, by their pymeshlab names (sorted).
-const FILTERS: [&str; 4] = [
-    "shgrain_sh_fit_and_descriptors",
-    "shgrain_sh_reconstruction",
-    "shgrain_sphere_clump",
-    "shgrain_virtual_grains",
-];
+const FILTERS: [&str; 4] =
+    ["shgrain_sh_fit_and_descriptors", "shgrain_sh_reconstruction", "shgrain_sphere_clump", "shgrain_virtual_grains"];
 
 fn stone(name: &str) -> Result<PathBuf, String> {
-    crate::common::shared_data("stones")
-        .map(|d| d.join(name))
-        .ok_or_else(|| "../shared/data/stones is absent".to_string())
+    crate::common::shared_data("stones").map(|d| d.join(name)).ok_or_else(|| "../shared/data/stones is absent".to_string())
 }
 
 /// Runs the pymeshlab driver on a job; returns its JSON answer.
@@ -67,24 +61,14 @@ fn pymeshlab_job(plugin: &Path, job: &Value) -> Value {
         String::from_utf8_lossy(&o.stdout),
         String::from_utf8_lossy(&o.stderr)
     );
-    serde_json::from_slice(&o.stdout).unwrap_or_else(|e| {
-        panic!(
-            "driver output is not JSON ({e}): {}",
-            String::from_utf8_lossy(&o.stdout)
-        )
-    })
+    serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("driver output is not JSON ({e}): {}", String::from_utf8_lossy(&o.stdout)))
 }
 
 #[test]
 fn pymeshlab_loads_the_plugin_and_lists_its_filters() {
     let plugin = need!(host::plugin(Host::Py2025));
     let out = pymeshlab_job(&plugin, &json!({"mesh": null, "steps": []}));
-    let names: Vec<&str> = out["filters"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_str().unwrap())
-        .collect();
+    let names: Vec<&str> = out["filters"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
     assert_eq!(names, FILTERS, "filters pymeshlab sees from our plugin");
 }
 
@@ -106,11 +90,7 @@ fn meshlabserver(plugin: &Path, input: &Path, mlx: &str) -> (i32, String) {
         .env_remove("LD_LIBRARY_PATH")
         .output()
         .expect("start xvfb-run");
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let text = format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
     (o.status.code().unwrap_or(-1), text)
 }
 
@@ -127,22 +107,12 @@ fn param(ty: &str, name: &str, value: impl std::fmt::Display) -> String {
 
 /// A RichEnum parameter: MeshLab 2020.09 wants the list of values in the script too.
 fn param_enum(name: &str, index: usize, values: &[&str]) -> String {
-    let vals: String = values
-        .iter()
-        .enumerate()
-        .map(|(i, v)| format!(" enum_val{i}=\"{v}\""))
-        .collect();
-    format!(
-        "  <Param type=\"RichEnum\" name=\"{name}\" value=\"{index}\" enum_cardinality=\"{}\"{vals}/>\n",
-        values.len()
-    )
+    let vals: String = values.iter().enumerate().map(|(i, v)| format!(" enum_val{i}=\"{v}\"")).collect();
+    format!("  <Param type=\"RichEnum\" name=\"{name}\" value=\"{index}\" enum_cardinality=\"{}\"{vals}/>\n", values.len())
 }
 
 fn mlx(filters: &[String]) -> String {
-    format!(
-        "<!DOCTYPE FilterScript>\n<FilterScript>\n{}</FilterScript>\n",
-        filters.concat()
-    )
+    format!("<!DOCTYPE FilterScript>\n<FilterScript>\n{}</FilterScript>\n", filters.concat())
 }
 
 #[test]
@@ -156,10 +126,7 @@ fn meshlabserver_2020_loads_the_plugin_from_the_private_prefix() {
     assert!(log.contains("not found"), "unknown filter message; log:\n{log}");
     // ... and the plugins folder is ours: MeshLab reports it and lists our filter count.
     assert!(
-        log.contains(&format!(
-            "Current Plugins Dir is: {}",
-            plugin.parent().unwrap().display()
-        )),
+        log.contains(&format!("Current Plugins Dir is: {}", plugin.parent().unwrap().display())),
         "meshlabserver must load plugins from the private prefix; log:\n{log}"
     );
 }
@@ -198,10 +165,7 @@ fn manufactured_grain(dir: &Path) -> PathBuf {
 
 /// Runs the `shgrain` command line; panics with its stderr when it fails.
 fn cli(args: &[&dyn AsRef<std::ffi::OsStr>]) {
-    let o = Command::new(crate::common::shgrain_bin())
-        .args(args.iter().map(|a| a.as_ref()))
-        .output()
-        .expect("start shgrain");
+    let o = Command::new(crate::common::shgrain_bin()).args(args.iter().map(|a| a.as_ref())).output().expect("start shgrain");
     assert!(
         o.status.success(),
         "shgrain {:?}: {}",
@@ -261,9 +225,7 @@ fn rel(a: f64, b: f64) -> f64 {
 }
 
 fn value(step: &Value, key: &str) -> f64 {
-    step["values"][key]
-        .as_f64()
-        .unwrap_or_else(|| panic!("output value {key} missing; step: {step}"))
+    step["values"][key].as_f64().unwrap_or_else(|| panic!("output value {key} missing; step: {step}"))
 }
 
 // ---- pymeshlab 2025.07 --------------------------------------------------------------------------
@@ -293,40 +255,20 @@ fn pymeshlab_fit_descriptors_agree_with_meshlab_measures() {
         assert_eq!(value(ours, "miss_fraction"), 0.0, "every ray hits a closed shell");
         let ml_f = |k: &str| ml[k].as_f64().unwrap_or_else(|| panic!("MeshLab value {k}: {ml}"));
         let vol = value(ours, "mesh_volume");
-        assert!(
-            rel(vol, ml_f("mesh_volume")) < 1e-9,
-            "{}: volume {vol} vs MeshLab {}",
-            input.display(),
-            ml_f("mesh_volume")
-        );
+        assert!(rel(vol, ml_f("mesh_volume")) < 1e-9, "{}: volume {vol} vs MeshLab {}", input.display(), ml_f("mesh_volume"));
         let area = value(ours, "mesh_area");
-        assert!(
-            rel(area, ml_f("surface_area")) < 1e-7,
-            "{}: area {area} vs MeshLab {}",
-            input.display(),
-            ml_f("surface_area")
-        );
+        assert!(rel(area, ml_f("surface_area")) < 1e-7, "{}: area {area} vs MeshLab {}", input.display(), ml_f("surface_area"));
         let com = floats(&ml["center_of_mass"]);
         assert_eq!(com.len(), 3, "MeshLab center_of_mass: {ml}");
         for (k, name) in ["mesh_cx", "mesh_cy", "mesh_cz"].iter().enumerate() {
             let c = value(ours, name);
-            assert!(
-                (c - com[k]).abs() < 1e-9 * com[k].abs().max(vol.cbrt()),
-                "{}: {name} {c} vs {}",
-                input.display(),
-                com[k]
-            );
+            assert!((c - com[k]).abs() < 1e-9 * com[k].abs().max(vol.cbrt()), "{}: {name} {c} vs {}", input.display(), com[k]);
         }
         let mom = floats(&ml["axis_momenta"]);
         assert_eq!(mom.len(), 3, "MeshLab axis_momenta: {ml}");
         for (k, name) in ["mesh_I3", "mesh_I2", "mesh_I1"].iter().enumerate() {
             let i = value(ours, name);
-            assert!(
-                rel(i, mom[k]) < 1e-6,
-                "{}: {name} {i} vs MeshLab {}",
-                input.display(),
-                mom[k]
-            );
+            assert!(rel(i, mom[k]) < 1e-6, "{}: {name} {i} vs MeshLab {}", input.display(), mom[k]);
         }
         let (a, b, c) = (value(ours, "mesh_a"), value(ours, "mesh_b"), value(ours, "mesh_c"));
         assert!(a <= b && b <= c, "semi-axes ascending: {a} {b} {c}");
@@ -342,9 +284,7 @@ fn pymeshlab_fit_descriptors_agree_with_meshlab_measures() {
 
 /// A JSON list of numbers (MeshLab's vectors come through the driver as lists).
 fn floats(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .map(|a| a.iter().filter_map(Value::as_f64).collect())
-        .unwrap_or_default()
+    v.as_array().map(|a| a.iter().filter_map(Value::as_f64).collect()).unwrap_or_default()
 }
 
 /// The reconstruction filter from an `.anm` file of a spheroid with known semi-axes (Thames
@@ -374,25 +314,15 @@ fn pymeshlab_reconstruction_layer_counts_and_volume() {
     assert_eq!(layer["vn"].as_u64(), Some((10 * res * res + 2) as u64));
     assert_eq!(layer["fn"].as_u64(), Some((20 * res * res) as u64));
     let v = layer["volume"].as_f64().unwrap();
-    assert!(
-        rel(v, value(s, "volume")) < 1e-12,
-        "layer volume {v} vs reported {}",
-        value(s, "volume")
-    );
-    assert!(
-        rel(v, exact) < 1e-3,
-        "reconstructed spheroid volume {v} vs 4/3 pi abc = {exact}"
-    );
+    assert!(rel(v, value(s, "volume")) < 1e-12, "layer volume {v} vs reported {}", value(s, "volume"));
+    assert!(rel(v, exact) < 1e-3, "reconstructed spheroid volume {v} vs 4/3 pi abc = {exact}");
     let s = &out["steps"][1];
     assert!(s.get("error").is_none(), "{}", s["error"]);
     assert_eq!(s["layers"][0]["vn"].as_u64(), Some(10 * 24 * 24 + 2));
     assert_eq!(s["layers"][0]["fn"].as_u64(), Some(20 * 24 * 24));
     let stone_volume = out["steps"][2]["values"]["mesh_volume"].as_f64().unwrap();
     let v = s["layers"][0]["volume"].as_f64().unwrap();
-    assert!(
-        rel(v, stone_volume) < 2e-2,
-        "stone reconstruction volume {v} vs the scan's {stone_volume}"
-    );
+    assert!(rel(v, stone_volume) < 2e-2, "stone reconstruction volume {v} vs the scan's {stone_volume}");
 }
 
 /// Library errors come back as pymeshlab exceptions carrying the library's message; the
@@ -419,39 +349,18 @@ fn pymeshlab_library_errors_become_exceptions_with_the_message() {
             {"filter": "shgrain_sh_fit_and_descriptors", "params": {"lmax": 8, "representation": "sh", "sh_oversampling": 0.5}},
         ]}),
     );
-    let err = |i: usize| {
-        out["steps"][i]["error"]
-            .as_str()
-            .unwrap_or_else(|| panic!("step {i} must fail: {}", out["steps"][i]))
-            .to_string()
-    };
+    let err = |i: usize| out["steps"][i]["error"].as_str().unwrap_or_else(|| panic!("step {i} must fail: {}", out["steps"][i])).to_string();
     let e = err(0);
-    assert!(
-        e.contains("shgrain: SHG_ERR_IO") && e.contains("no-such-file.anm"),
-        "missing file: {e}"
-    );
+    assert!(e.contains("shgrain: SHG_ERR_IO") && e.contains("no-such-file.anm"), "missing file: {e}");
     let e = err(1);
-    assert!(
-        e.contains("shgrain: SHG_ERR_PARSE") && e.contains("bad.anm"),
-        "bad .anm: {e}"
-    );
+    assert!(e.contains("shgrain: SHG_ERR_PARSE") && e.contains("bad.anm"), "bad .anm: {e}");
     let e = err(2);
-    assert!(
-        e.contains("shgrain: SHG_ERR_PARAM") && e.contains("lmax 500"),
-        "lmax 500: {e}"
-    );
+    assert!(e.contains("shgrain: SHG_ERR_PARAM") && e.contains("lmax 500"), "lmax 500: {e}");
     let e = err(3);
     assert!(e.contains("lmax = -1 must be >= 0"), "lmax -1: {e}");
-    assert_eq!(
-        value(&out["steps"][4], "n_coeffs"),
-        81.0,
-        "the host still works after errors"
-    );
+    assert_eq!(value(&out["steps"][4], "n_coeffs"), 81.0, "the host still works after errors");
     let e = err(5);
-    assert!(
-        e.contains("shgrain: SHG_ERR_PARSE") && e.contains("bad.anm") && e.contains("not a JSON model file"),
-        "bad model file: {e}"
-    );
+    assert!(e.contains("shgrain: SHG_ERR_PARSE") && e.contains("bad.anm") && e.contains("not a JSON model file"), "bad model file: {e}");
     let e = err(6);
     assert!(e.contains("shgrain: SHG_ERR_IO") && e.contains("no-such-file.anm"), "missing model file: {e}");
     let e = err(7);
@@ -485,11 +394,7 @@ fn pymeshlab_descriptors_equal_shgrain_describe() {
         assert!(ours.get("error").is_none(), "{}: {}", input.display(), ours["error"]);
         for (repr, col, want) in describe(&input, dir.path()) {
             let got = value(ours, &format!("{repr}_{col}"));
-            assert!(
-                (got - want).abs() <= 1e-12 * want.abs(),
-                "{}: {repr}_{col} = {got} but shgrain describe says {want}",
-                input.display()
-            );
+            assert!((got - want).abs() <= 1e-12 * want.abs(), "{}: {repr}_{col} = {got} but shgrain describe says {want}", input.display());
         }
         let r = &out["steps"][1];
         assert!(r.get("error").is_none(), "{}: {}", input.display(), r["error"]);
@@ -742,10 +647,7 @@ fn meshlabserver_2020_runs_the_filters_and_writes_json() {
     for (repr, col, want) in describe(&input, dir.path()) {
         let key = format!("{repr}_{col}");
         let got = fit[&key].as_f64().unwrap_or_else(|| panic!("2020.09 JSON lacks {key}: {fit}"));
-        assert!(
-            (got - want).abs() <= 1e-12 * want.abs(),
-            "{key}: MeshLab 2020.09 {got} but shgrain describe says {want}"
-        );
+        assert!((got - want).abs() <= 1e-12 * want.abs(), "{key}: MeshLab 2020.09 {got} but shgrain describe says {want}");
     }
     let want = std::fs::read_to_string(cli_clump.join("stone-4.txt")).unwrap();
     assert_eq!(std::fs::read_to_string(d("clump.txt")).unwrap(), want, "clump file");
@@ -777,13 +679,8 @@ fn meshlabserver_2020_runs_the_filters_and_writes_json() {
     ] {
         for (k, v) in step["values"].as_object().unwrap() {
             let want = v.as_f64().unwrap();
-            let got = json2020[k]
-                .as_f64()
-                .unwrap_or_else(|| panic!("2020.09 JSON lacks {k}: {json2020}"));
-            assert!(
-                (got - want).abs() <= tol * want.abs().max(1e-300),
-                "{k}: MeshLab 2020.09 {got} vs pymeshlab {want} (tolerance {tol})"
-            );
+            let got = json2020[k].as_f64().unwrap_or_else(|| panic!("2020.09 JSON lacks {k}: {json2020}"));
+            assert!((got - want).abs() <= tol * want.abs().max(1e-300), "{k}: MeshLab 2020.09 {got} vs pymeshlab {want} (tolerance {tol})");
         }
     }
 }
@@ -802,22 +699,10 @@ fn meshlabserver_2020_failures_exit_255_with_the_message() {
     let mut extra = fit_params(20, 0, "", "");
     extra.push(param("RichInt", "no_such_parameter", 1));
     let cases: Vec<(String, &str)> = vec![
-        (
-            mlx(&[mlx_filter(RECON_2020, &recon_params(&bad.display().to_string(), 8, ""))]),
-            "shgrain: SHG_ERR_PARSE",
-        ),
-        (
-            mlx(&[mlx_filter(FIT_2020, &fit_params(500, 0, "", ""))]),
-            "shgrain: SHG_ERR_PARAM",
-        ),
-        (
-            mlx(&[mlx_filter(VIRTUAL_2020, &virtual_params(&bad.display().to_string(), 2, 0, 4, ""))]),
-            "bad.anm: not a JSON model file",
-        ),
-        (
-            mlx(&[mlx_filter(FIT_2020, &extra)]),
-            "The parameters in the script file are more than the filter",
-        ),
+        (mlx(&[mlx_filter(RECON_2020, &recon_params(&bad.display().to_string(), 8, ""))]), "shgrain: SHG_ERR_PARSE"),
+        (mlx(&[mlx_filter(FIT_2020, &fit_params(500, 0, "", ""))]), "shgrain: SHG_ERR_PARAM"),
+        (mlx(&[mlx_filter(VIRTUAL_2020, &virtual_params(&bad.display().to_string(), 2, 0, 4, ""))]), "bad.anm: not a JSON model file"),
+        (mlx(&[mlx_filter(FIT_2020, &extra)]), "The parameters in the script file are more than the filter"),
     ];
     for (script, message) in cases {
         let (rc, log) = meshlabserver(&plugin, &input, &script);
@@ -839,12 +724,7 @@ fn pymeshlab_fit_equals_shgrain_fit_on_the_same_file() {
     let dir = tempfile::tempdir().unwrap();
     let grain = manufactured_grain(dir.path());
     // (file, Lanczos l0; 0 = none)
-    let inputs = [
-        (need!(stone("stone-2.stl")), 0),
-        (need!(stone("stone-4.stl")), 0),
-        (grain.clone(), 0),
-        (grain, 10),
-    ];
+    let inputs = [(need!(stone("stone-2.stl")), 0), (need!(stone("stone-4.stl")), 0), (grain.clone(), 0), (grain, 10)];
     for (input, l0) in &inputs {
         let stem = format!("{}-l{l0}", input.file_stem().unwrap().to_str().unwrap());
         let cli_csv = dir.path().join(format!("{stem}.csv"));
@@ -858,31 +738,13 @@ fn pymeshlab_fit_equals_shgrain_fit_on_the_same_file() {
             .arg(&frames)
             .arg("--lmax")
             .arg("20")
-            .args(if *l0 > 0 {
-                vec!["--lanczos".to_string(), l0.to_string()]
-            } else {
-                vec![]
-            })
+            .args(if *l0 > 0 { vec!["--lanczos".to_string(), l0.to_string()] } else { vec![] })
             .output()
             .unwrap();
-        assert!(
-            st.status.success(),
-            "shgrain fit: {}",
-            String::from_utf8_lossy(&st.stderr)
-        );
+        assert!(st.status.success(), "shgrain fit: {}", String::from_utf8_lossy(&st.stderr));
         let anm_dir = dir.path().join(format!("{stem}-anm"));
-        let st = Command::new(crate::common::shgrain_bin())
-            .arg("convert")
-            .arg(&cli_csv)
-            .arg("-o")
-            .arg(&anm_dir)
-            .output()
-            .unwrap();
-        assert!(
-            st.status.success(),
-            "shgrain convert: {}",
-            String::from_utf8_lossy(&st.stderr)
-        );
+        let st = Command::new(crate::common::shgrain_bin()).arg("convert").arg(&cli_csv).arg("-o").arg(&anm_dir).output().unwrap();
+        assert!(st.status.success(), "shgrain convert: {}", String::from_utf8_lossy(&st.stderr));
         let cli_anm = std::fs::read_dir(&anm_dir).unwrap().next().unwrap().unwrap().path();
 
         let plugin_anm = dir.path().join(format!("{stem}-plugin.anm"));
@@ -921,11 +783,7 @@ fn pymeshlab_fit_equals_shgrain_fit_on_the_same_file() {
             ("shell_faces", "shell_faces"),
         ] {
             let (want, got) = (col(cli), value(ours, key));
-            assert!(
-                (got - want).abs() <= 1e-12 * want.abs(),
-                "{}: {key} = {got} but shgrain fit says {cli} = {want}",
-                input.display()
-            );
+            assert!((got - want).abs() <= 1e-12 * want.abs(), "{}: {key} = {got} but shgrain fit says {cli} = {want}", input.display());
         }
     }
 }
@@ -949,16 +807,9 @@ fn pymeshlab_reconstruction_with_lanczos_equals_shgrain_reconstruct() {
         .args(["--format", "ply", "--resolution", "16", "--lanczos", "5"])
         .output()
         .unwrap();
-    assert!(
-        st.status.success(),
-        "shgrain reconstruct: {}",
-        String::from_utf8_lossy(&st.stderr)
-    );
-    let ply = std::fs::read_dir(dir.path())
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .find(|p| p.extension().is_some_and(|e| e == "ply"))
-        .unwrap();
+    assert!(st.status.success(), "shgrain reconstruct: {}", String::from_utf8_lossy(&st.stderr));
+    let ply =
+        std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().path()).find(|p| p.extension().is_some_and(|e| e == "ply")).unwrap();
     let cli = shgrain::io::mesh::read_mesh(&ply).unwrap();
     let cli_volume = shgrain::mesh::mass::mass_properties(&cli).volume;
     let out = pymeshlab_job(
@@ -974,10 +825,7 @@ fn pymeshlab_reconstruction_with_lanczos_equals_shgrain_reconstruct() {
     assert_eq!(layer["vn"].as_u64(), Some(cli.positions.len() as u64));
     assert_eq!(layer["fn"].as_u64(), Some(cli.triangles.len() as u64));
     let v = layer["volume"].as_f64().unwrap();
-    assert!(
-        rel(v, cli_volume) < 1e-12,
-        "layer volume {v} vs shgrain reconstruct {cli_volume}"
-    );
+    assert!(rel(v, cli_volume) < 1e-12, "layer volume {v} vs shgrain reconstruct {cli_volume}");
     let v0 = plain["layers"][0]["volume"].as_f64().unwrap();
     assert!(rel(v0, v) > 1e-6, "Lanczos l0 5 must change the surface: {v0} vs {v}");
 }

@@ -50,9 +50,19 @@ fn normality_tests_match_scipy() {
         let n = case["n"].as_u64().unwrap();
         let k = dagostino_k2(&x).unwrap();
         let w = shapiro_wilk(&x).unwrap();
-        let (gk, gkp, gw, gwp) = (case["k2"].as_f64().unwrap(), case["k2_p"].as_f64().unwrap(), case["w"].as_f64().unwrap(), case["w_p"].as_f64().unwrap());
-        println!("n={n:5} {:12}: K² {:.6e} (scipy {gk:.6e}) p {:.4e} ({gkp:.4e}); W {:.8} ({gw:.8}) p {:.4e} ({gwp:.4e})", case["kind"], k.statistic, k.p_value, w.statistic, w.p_value);
-        println!("   relative errors: K² {:.1e}, p {:.1e}, W {:.1e}, p {:.1e}", rel(k.statistic, gk), rel(k.p_value, gkp), rel(w.statistic, gw), rel(w.p_value, gwp));
+        let (gk, gkp, gw, gwp) =
+            (case["k2"].as_f64().unwrap(), case["k2_p"].as_f64().unwrap(), case["w"].as_f64().unwrap(), case["w_p"].as_f64().unwrap());
+        println!(
+            "n={n:5} {:12}: K² {:.6e} (scipy {gk:.6e}) p {:.4e} ({gkp:.4e}); W {:.8} ({gw:.8}) p {:.4e} ({gwp:.4e})",
+            case["kind"], k.statistic, k.p_value, w.statistic, w.p_value
+        );
+        println!(
+            "   relative errors: K² {:.1e}, p {:.1e}, W {:.1e}, p {:.1e}",
+            rel(k.statistic, gk),
+            rel(k.p_value, gkp),
+            rel(w.statistic, gw),
+            rel(w.p_value, gwp)
+        );
         assert!(rel(k.statistic, gk) < 1e-11 && rel(k.p_value, gkp) < 1e-11, "K², n = {n}");
         assert!(rel(w.statistic, gw) < 1e-8, "W, n = {n}");
         assert!(rel(w.p_value, gwp) < 1e-6, "Shapiro p, n = {n}");
@@ -196,21 +206,41 @@ fn appendix_c() -> Vec<Case> {
     let (x, y): (Vec<f64>, Vec<f64>) = (0..n).map(|_| (u(0.0, 1.0, &mut rng), u(0.0, 1.0, &mut rng))).unzip();
     out.push(("C.1 uniform", x, y, false, false));
     // C.2 linear: X ~ U(0, 10), Y = X + ε
-    let (x, y): (Vec<f64>, Vec<f64>) = (0..n).map(|_| { let x = u(0.0, 10.0, &mut rng); (x, x + g(&mut rng)) }).unzip();
+    let (x, y): (Vec<f64>, Vec<f64>) = (0..n)
+        .map(|_| {
+            let x = u(0.0, 10.0, &mut rng);
+            (x, x + g(&mut rng))
+        })
+        .unzip();
     out.push(("C.2 linear", x, y, true, true));
     // C.3 quadratic: the thesis prints X ~ U(0, 10) but reports ρ ≈ 0, which only a symmetric
     // X gives; X ~ U(−10, 10), Y = X² + ε
-    let (x, y): (Vec<f64>, Vec<f64>) = (0..n).map(|_| { let x = u(-10.0, 10.0, &mut rng); (x, x * x + g(&mut rng)) }).unzip();
+    let (x, y): (Vec<f64>, Vec<f64>) = (0..n)
+        .map(|_| {
+            let x = u(-10.0, 10.0, &mut rng);
+            (x, x * x + g(&mut rng))
+        })
+        .unzip();
     out.push(("C.3 quadratic", x, y, false, true));
     // C.4 independent Gaussians
     let (x, y): (Vec<f64>, Vec<f64>) = (0..n).map(|_| (g(&mut rng), g(&mut rng))).unzip();
     out.push(("C.4 independent Gaussians", x, y, false, false));
     // C.5 correlated Gaussians, correlation −0.77 (the thesis's Σ is not printed)
     let rho = -0.77f64;
-    let (x, y): (Vec<f64>, Vec<f64>) = (0..n).map(|_| { let (a, b) = (g(&mut rng), g(&mut rng)); (a, rho * a + (1.0 - rho * rho).sqrt() * b) }).unzip();
+    let (x, y): (Vec<f64>, Vec<f64>) = (0..n)
+        .map(|_| {
+            let (a, b) = (g(&mut rng), g(&mut rng));
+            (a, rho * a + (1.0 - rho * rho).sqrt() * b)
+        })
+        .unzip();
     out.push(("C.5 correlated Gaussians", x, y, true, true));
     // C.6 uniform on the square |x| + |y| ≤ 1 (a rotated square: dependent, uncorrelated)
-    let (x, y): (Vec<f64>, Vec<f64>) = (0..n).map(|_| { let (a, b) = (u(-1.0, 1.0, &mut rng), u(-1.0, 1.0, &mut rng)); ((a + b) / 2.0, (a - b) / 2.0) }).unzip();
+    let (x, y): (Vec<f64>, Vec<f64>) = (0..n)
+        .map(|_| {
+            let (a, b) = (u(-1.0, 1.0, &mut rng), u(-1.0, 1.0, &mut rng));
+            ((a + b) / 2.0, (a - b) / 2.0)
+        })
+        .unzip();
     out.push(("C.6 square", x, y, false, true));
     out
 }
@@ -236,17 +266,32 @@ fn bin() -> PathBuf {
 fn manufacture_and_analyze_write_their_tables() {
     let d = tempfile::tempdir().unwrap();
     let csv = d.path().join("mix.csv");
-    let o = Command::new(bin()).args(["manufacture", "prolate,cube", "--mix", "-n", "40", "--seed", "5", "--lmax", "8", "-o"]).arg(&csv).output().unwrap();
+    let o = Command::new(bin())
+        .args(["manufacture", "prolate,cube", "--mix", "-n", "40", "--seed", "5", "--lmax", "8", "-o"])
+        .arg(&csv)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let params = std::fs::read_to_string(d.path().join("mix.params.csv")).unwrap();
     assert!(params.starts_with("name,family,L,A,rE,rF,e1,e2\nprolate_0,prolate,"));
     assert_eq!(params.lines().count(), 81);
     // the same seed gives the same bytes
     let csv2 = d.path().join("again.csv");
-    Command::new(bin()).args(["manufacture", "prolate,cube", "--mix", "-n", "40", "--seed", "5", "--lmax", "8", "-o"]).arg(&csv2).output().unwrap();
+    Command::new(bin())
+        .args(["manufacture", "prolate,cube", "--mix", "-n", "40", "--seed", "5", "--lmax", "8", "-o"])
+        .arg(&csv2)
+        .output()
+        .unwrap();
     assert_eq!(std::fs::read(&csv).unwrap(), std::fs::read(&csv2).unwrap());
     let out = d.path().join("an");
-    let o = Command::new(bin()).args(["analyze"]).arg(&csv).arg("-o").arg(&out).args(["--components", "3", "--mi-resamples", "9", "--nc-max", "4"]).output().unwrap();
+    let o = Command::new(bin())
+        .args(["analyze"])
+        .arg(&csv)
+        .arg("-o")
+        .arg(&out)
+        .args(["--components", "3", "--mi-resamples", "9", "--nc-max", "4"])
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let head = |f: &str| std::fs::read_to_string(out.join(f)).unwrap().lines().next().unwrap().to_string();
     assert_eq!(head("pca.csv"), "q,cv,variance");
@@ -294,7 +339,8 @@ fn analyze_rejects_bad_input_with_a_message() {
 #[test]
 fn manufacture_rejects_bad_arguments() {
     let d = tempfile::tempdir().unwrap();
-    for args in [vec!["manufacture", "torus", "-n", "3"], vec!["manufacture", "box", "-n", "0"], vec!["manufacture", "box,cube", "-n", "3"]] {
+    for args in [vec!["manufacture", "torus", "-n", "3"], vec!["manufacture", "box", "-n", "0"], vec!["manufacture", "box,cube", "-n", "3"]]
+    {
         let o = Command::new(bin()).args(&args).arg("-o").arg(d.path().join("x.csv")).output().unwrap();
         assert_eq!(o.status.code(), Some(2), "{args:?}");
         assert!(!d.path().join("x.csv").exists());
@@ -305,7 +351,11 @@ fn manufacture_rejects_bad_arguments() {
 fn analyze_is_byte_identical_on_any_thread_count() {
     let d = tempfile::tempdir().unwrap();
     let csv = d.path().join("db.csv");
-    let o = Command::new(bin()).args(["manufacture", "diamond,box", "--mix", "-n", "60", "--seed", "9", "--lmax", "10", "-o"]).arg(&csv).output().unwrap();
+    let o = Command::new(bin())
+        .args(["manufacture", "diamond,box", "--mix", "-n", "60", "--seed", "9", "--lmax", "10", "-o"])
+        .arg(&csv)
+        .output()
+        .unwrap();
     assert!(o.status.success());
     let run = |threads: &str| {
         let out = d.path().join(format!("an{threads}"));
