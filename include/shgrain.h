@@ -125,6 +125,11 @@ extern "C" {
 #define SHG_MODEL_MKDE 3
 
 /**
+ * Model kind code: form–texture KDE of the log-radius (the default; docs/gen.md).
+ */
+#define SHG_MODEL_FTKDE 4
+
+/**
  * A clump and its quality, owned by the library.
  */
 typedef struct shg_clump shg_clump;
@@ -177,8 +182,10 @@ typedef struct shg_mesh shg_mesh;
 typedef struct shg_model shg_model;
 
 /**
- * Options of a model fit. Defaults as `shgrain model fit`: KDE, components for 99% of the
- * variance, no clusters, size independent of shape, 4 folds, seed 0.
+ * Options of a model fit. Defaults as `shgrain model fit`: the form–texture KDE
+ * (`SHG_MODEL_FTKDE`, which chooses its own components and models size jointly; for the
+ * other kinds: components for 99% of the variance, size independent of shape), no clusters,
+ * 4 folds, seed 0.
  */
 typedef struct shg_model_options shg_model_options;
 

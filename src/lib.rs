@@ -25,6 +25,7 @@
 //! * [`clump`]: sphere clumps of grains (greedy inscribed spheres on an exact distance
 //!   transform) and the exact-to-quadrature mass properties of unions of balls.
 //! * [`dem`]: DEM input files (LIGGGHTS, YADE, LAMMPS, PFC, MercuryDPM) over `impl Write`.
+//! * [`psd`]: particle-size distributions (sieve tables, log-normal laws; mass and number bases).
 //!
 //! ## Rules
 //! Everything outside [`io`] takes and returns in-memory values (no I/O). Units are those of
@@ -37,6 +38,7 @@ pub mod descriptors;
 pub mod error;
 pub mod generate;
 pub mod mesh;
+pub mod psd;
 pub mod sh;
 pub mod stats;
 

@@ -17,7 +17,7 @@ pub struct ModelArgs {
 
 #[derive(Subcommand, Debug)]
 enum ModelCmd {
-    /// Fit a model (gaussian, nataf, kde, mkde) to coefficients; write model.json.
+    /// Fit a model (ftkde — the default —, gaussian, nataf, kde, mkde) to coefficients; write model.json.
     Fit(FitArgs),
 }
 
@@ -27,8 +27,9 @@ pub struct FitArgs {
     /// Coefficient CSV (with its `.json` sidecar) or `.anm` files.
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
-    /// Density of the principal components: gaussian, nataf, kde or mkde.
-    #[arg(long, default_value = "kde")]
+    /// Density: ftkde (form–texture KDE of the log-radius, the default: docs/gen.md), or the
+    /// thesis's densities of the principal components: gaussian, nataf, kde, mkde.
+    #[arg(long, default_value = "ftkde")]
     pub model: String,
     /// Keep the smallest m with cumulative variance ≥ this fraction (eq. 4.26).
     #[arg(long, conflicts_with = "components")]
@@ -41,9 +42,10 @@ pub struct FitArgs {
     /// `FILE:COLUMN` (labels per grain name, e.g. `analyze`'s clusters.csv:gmm).
     #[arg(long, default_value = "none")]
     pub clusters: String,
-    /// Size ĉ0 independent of shape (H0, eq. 4.41) or modelled jointly.
-    #[arg(long, default_value = "independent")]
-    pub size: String,
+    /// Size ĉ0 independent of shape (H0, eq. 4.41) or modelled jointly (gaussian, nataf, kde,
+    /// mkde; default independent). ftkde always models size jointly.
+    #[arg(long)]
+    pub size: Option<String>,
     /// Folds of the cross-validation (KDE, M-KDE).
     #[arg(long, default_value_t = 4)]
     pub folds: usize,
@@ -84,10 +86,15 @@ fn labels_from(spec: &str, names: &[String]) -> Result<Option<Vec<usize>>> {
 
 fn go(a: &FitArgs) -> Result<Model> {
     let kind = ModelKind::parse(&a.model)?;
-    let size = match a.size.as_str() {
-        "independent" => SizeMode::Independent,
-        "joint" => SizeMode::Joint,
-        s => return Err(Error::Param(format!("--size {s:?}: expected independent or joint"))),
+    let size = match (a.size.as_deref(), kind) {
+        (None, _) | (Some("independent"), ModelKind::Gaussian | ModelKind::Nataf | ModelKind::Kde | ModelKind::Mkde) => {
+            SizeMode::Independent
+        }
+        (Some("joint"), _) => SizeMode::Joint,
+        (Some("independent"), ModelKind::Ftkde) => {
+            return Err(Error::Param("--size independent: the ftkde model always models size jointly with shape".into()))
+        }
+        (Some(s), _) => return Err(Error::Param(format!("--size {s:?}: expected independent or joint"))),
     };
     let components = match (a.variance, a.components) {
         (_, Some(m)) => Components::Count(m),
@@ -113,6 +120,9 @@ pub fn run(a: ModelArgs) -> i32 {
     match a.cmd {
         ModelCmd::Fit(f) => match go(&f) {
             Ok(m) => {
+                if m.n_excluded > 0 {
+                    eprintln!("shgrain model fit: {} grain(s) left out: their series has r ≤ 0 somewhere (no log-radius)", m.n_excluded);
+                }
                 eprintln!(
                     "shgrain model fit: {} model of {} grains, m = {} (CV {:.4}), {} cluster(s) -> {}",
                     m.kind.name(),

@@ -28,11 +28,50 @@ pub struct SampleArgs {
     /// Geodesic-sphere subdivision of the meshes (20·res² faces).
     #[arg(long, default_value_t = 12)]
     pub resolution: usize,
+    /// Particle-size distribution to draw the sizes from: a CSV of `size,passing` (sieve
+    /// size → fraction or percent passing, sizes in the data's length unit; docs/gen.md).
+    /// Size = equivalent-sphere diameter.
+    #[arg(long, conflicts_with = "psd_lognormal")]
+    pub psd: Option<PathBuf>,
+    /// A log-normal gradation instead: `D50,SIGMA` (median size and the standard deviation of
+    /// ln d).
+    #[arg(long, value_name = "D50,SIGMA")]
+    pub psd_lognormal: Option<String>,
+    /// What the gradation's fractions count: `mass` (sieve analyses) or `number`.
+    #[arg(long, default_value = "mass")]
+    pub psd_basis: String,
 }
 
-fn go(a: &SampleArgs) -> Result<(usize, usize)> {
+/// The gradation asked for, if any.
+fn gradation(a: &SampleArgs) -> Result<Option<crate::psd::Gradation>> {
+    let basis = match a.psd_basis.as_str() {
+        "mass" => crate::psd::Basis::Mass,
+        "number" => crate::psd::Basis::Number,
+        s => return Err(Error::Param(format!("--psd-basis {s:?}: expected mass or number"))),
+    };
+    if let Some(p) = &a.psd {
+        return crate::io::psd::read_psd(p, basis).map(Some);
+    }
+    if let Some(spec) = &a.psd_lognormal {
+        let v: Vec<f64> = spec
+            .split(',')
+            .map(|t| t.trim().parse::<f64>())
+            .collect::<std::result::Result<_, _>>()
+            .map_err(|_| Error::Param(format!("--psd-lognormal {spec:?}: expected two numbers D50,SIGMA (e.g. 2.5,0.4)")))?;
+        if v.len() != 2 {
+            return Err(Error::Param(format!("--psd-lognormal {spec:?}: expected two numbers D50,SIGMA")));
+        }
+        return crate::psd::Gradation::lognormal(v[0], v[1], basis).map(Some);
+    }
+    Ok(None)
+}
+
+fn go(a: &SampleArgs) -> Result<(usize, usize, usize)> {
     let model = read_model(&a.model)?;
-    let rows = model.sample(a.n, a.seed)?;
+    let grad = gradation(a)?;
+    let drawn = model.sample_checked(0, a.n, a.seed, grad.as_ref())?;
+    let rejected = drawn.rejected;
+    let rows = drawn.rows;
     let names = crate::generate::virtual_names(a.n);
     let mut failures = 0;
     if let Some(dir) = &a.meshes {
@@ -55,19 +94,23 @@ fn go(a: &SampleArgs) -> Result<(usize, usize)> {
     }
     let t = CoeffTable { names, conventions: model.conventions.clone(), values: rows, sidecar_found: true };
     write_coeff_table(&a.output, &t)?;
-    Ok((a.n, failures))
+    Ok((a.n, failures, rejected))
 }
 
-/// Runs `shgrain sample`; returns the exit code (1 on error, 2 when some meshes failed).
+/// Runs `shgrain sample`; returns the exit code (1 on error or when a mesh could not be written).
 pub fn run(a: SampleArgs) -> i32 {
     match go(&a) {
-        Ok((n, 0)) => {
-            eprintln!("shgrain sample: {n} virtual grains -> {}", a.output.display());
+        Ok((n, f, rej)) => {
+            let rate = 100.0 * rej as f64 / (n + rej) as f64;
+            eprintln!(
+                "shgrain sample: {n} virtual grains -> {} ({rej} draw(s) with r ≤ 0 somewhere refused and redrawn: {rate:.3} % of draws)",
+                a.output.display()
+            );
+            if f > 0 {
+                eprintln!("shgrain sample: {f} mesh(es) could not be written");
+                return 1;
+            }
             0
-        }
-        Ok((n, f)) => {
-            eprintln!("shgrain sample: {n} virtual grains -> {}; {f} mesh(es) failed (r ≤ 0 somewhere)", a.output.display());
-            2
         }
         Err(e) => {
             eprintln!("shgrain sample: {e}");

@@ -20,6 +20,8 @@ pub const SHG_MODEL_NATAF: u32 = 1;
 pub const SHG_MODEL_KDE: u32 = 2;
 /// Model kind code: manifold KDE (eqs. 4.50–4.53).
 pub const SHG_MODEL_MKDE: u32 = 3;
+/// Model kind code: form–texture KDE of the log-radius (the default; docs/gen.md).
+pub const SHG_MODEL_FTKDE: u32 = 4;
 
 /// A fitted generative model (read-only once made: one model may be sampled from several
 /// threads at once).
@@ -27,8 +29,10 @@ pub struct shg_model {
     pub(crate) model: Model,
 }
 
-/// Options of a model fit. Defaults as `shgrain model fit`: KDE, components for 99% of the
-/// variance, no clusters, size independent of shape, 4 folds, seed 0.
+/// Options of a model fit. Defaults as `shgrain model fit`: the form–texture KDE
+/// (`SHG_MODEL_FTKDE`, which chooses its own components and models size jointly; for the
+/// other kinds: components for 99% of the variance, size independent of shape), no clusters,
+/// 4 folds, seed 0.
 pub struct shg_model_options {
     pub(crate) opts: FitOptions,
     pub(crate) clusters: Clusters,
@@ -63,7 +67,8 @@ pub extern "C" fn shg_model_options_set_kind(options: *mut shg_model_options, ki
             SHG_MODEL_NATAF => ModelKind::Nataf,
             SHG_MODEL_KDE => ModelKind::Kde,
             SHG_MODEL_MKDE => ModelKind::Mkde,
-            _ => return Err(Error::Param(format!("model kind code {kind} is not one of SHG_MODEL_* (0..=3)")).into()),
+            SHG_MODEL_FTKDE => ModelKind::Ftkde,
+            _ => return Err(Error::Param(format!("model kind code {kind} is not one of SHG_MODEL_* (0..=4)")).into()),
         };
         Ok(())
     })

@@ -203,11 +203,18 @@ impl Kde {
 
     /// One draw: a training point chosen uniformly, plus `h σ_i ξ_i`, `ξ ~ N(0, I)`.
     pub fn sample_into(&self, rng: &mut ChaCha8Rng, out: &mut [f64]) {
+        self.sample_with_parent(rng, out);
+    }
+
+    /// As [`Kde::sample_into`] (the same random stream), returning the index of the training
+    /// point whose kernel was drawn.
+    pub fn sample_with_parent(&self, rng: &mut ChaCha8Rng, out: &mut [f64]) -> usize {
         let j = rng.gen_range(0..self.points.len());
         normal_vec(rng, out);
         for ((o, p), s) in out.iter_mut().zip(&self.points[j]).zip(&self.sigma) {
             *o = p + self.h * s * *o;
         }
+        j
     }
 
     /// Kernel width of a one-dimensional KDE.

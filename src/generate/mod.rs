@@ -28,10 +28,12 @@ pub mod compare;
 pub mod gaussian;
 pub mod kde;
 pub mod labels;
+pub mod logradius;
 pub mod manifold;
 pub mod mkde;
 pub mod model;
 pub mod nataf;
+pub mod texture;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -8,15 +8,26 @@
 //! `lmax` included), `fit_seed`, `size_mode` (`independent|joint`), `n_grains`, `basis` (the
 //! PCA mean `μ` of the relative perturbations, the `m` axes as rows and their variances),
 //! `size_coord` (the affine map of `ln ĉ0` used as a coordinate in joint mode) and
-//! `clusters` (weight, grain count, size model, shape model, calibration report). A reader
-//! refuses a newer `format_version` with [`Error::Mismatch`].
+//! `clusters` (weight, grain count, size model, shape model, calibration report), `sizes`
+//! (the equivalent-sphere diameters the model was fitted on) and `n_excluded`. A reader
+//! refuses a newer `format_version` with [`Error::Mismatch`], and an older one (1: fitted
+//! before models were put in the principal frame and checked for validity) with a message to
+//! refit.
+//!
+//! # Validity
+//! Every grain [`Model::sample_range`] returns has `r > 1e-3·c_0/√(4π)` at every node of the
+//! grid `describe --repr sh` integrates on ([`super::logradius::LogRadius::check`]); a draw
+//! that fails is redrawn from the same random stream and counted ([`Sampled::rejected`]).
 
 use super::gaussian::Gaussian;
 use super::kde::{BandwidthReport, Kde};
+use super::logradius::LogRadius;
 use super::mkde::{Mkde, MkdeReport};
 use super::nataf::Nataf;
 use super::sample_rng;
+use super::texture::{self, FormTexture};
 use crate::error::{Error, Result};
+use crate::psd::Gradation;
 use crate::sh::Conventions;
 use crate::stats::normalize::{normalize, split_size};
 use crate::stats::pca::Pca;
@@ -26,7 +37,10 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// The model-file format this build writes and the newest it reads.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
+
+/// Draws tried for one grain before [`Model::sample_range`] gives up.
+pub const MAX_ATTEMPTS: usize = 1000;
 
 /// Which density of the PCA scores.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -40,6 +54,8 @@ pub enum ModelKind {
     Kde,
     /// Manifold KDE (eqs. 4.50–4.53).
     Mkde,
+    /// Form–texture KDE in the log-radius representation ([`super::texture`]; the default).
+    Ftkde,
 }
 
 impl ModelKind {
@@ -53,7 +69,8 @@ impl ModelKind {
             "nataf" => Ok(ModelKind::Nataf),
             "kde" => Ok(ModelKind::Kde),
             "mkde" => Ok(ModelKind::Mkde),
-            _ => Err(Error::Param(format!("model {s:?}: expected gaussian, nataf, kde or mkde"))),
+            "ftkde" => Ok(ModelKind::Ftkde),
+            _ => Err(Error::Param(format!("model {s:?}: expected ftkde, gaussian, nataf, kde or mkde"))),
         }
     }
 
@@ -64,6 +81,7 @@ impl ModelKind {
             ModelKind::Nataf => "nataf",
             ModelKind::Kde => "kde",
             ModelKind::Mkde => "mkde",
+            ModelKind::Ftkde => "ftkde",
         }
     }
 }
@@ -104,7 +122,7 @@ pub struct FitOptions {
 
 impl Default for FitOptions {
     fn default() -> Self {
-        FitOptions { kind: ModelKind::Kde, components: Components::Variance(0.99), size: SizeMode::Independent, folds: 4, seed: 0 }
+        FitOptions { kind: ModelKind::Ftkde, components: Components::Variance(0.99), size: SizeMode::Independent, folds: 4, seed: 0 }
     }
 }
 
@@ -144,6 +162,9 @@ pub enum ShapeModel {
     Kde(Kde),
     /// See [`Mkde`].
     Mkde(Mkde),
+    /// See [`FormTexture`] (log-radius coefficients; size is its coordinate 0).
+    #[serde(rename = "ftkde")]
+    FormTexture(FormTexture),
 }
 
 impl ShapeModel {
@@ -153,6 +174,7 @@ impl ShapeModel {
             ShapeModel::Nataf(n) => n.dim(),
             ShapeModel::Kde(k) => k.dim(),
             ShapeModel::Mkde(m) => m.dim(),
+            ShapeModel::FormTexture(f) => f.dim(),
         }
     }
 
@@ -169,6 +191,7 @@ impl ShapeModel {
             ShapeModel::Nataf(n) => n.sample_into(rng, out, scratch),
             ShapeModel::Kde(k) => k.sample_into(rng, out),
             ShapeModel::Mkde(m) => m.sample_into(rng, out, scratch),
+            ShapeModel::FormTexture(_) => unreachable!("the form-texture model draws whole series (Model::draw)"),
         }
     }
 }
@@ -225,6 +248,33 @@ pub struct Model {
     pub size_coord: SizeCoord,
     /// Per-cluster models.
     pub clusters: Vec<ClusterModel>,
+    /// The sizes of the grains fitted.
+    pub sizes: SizeRange,
+    /// Training grains left out because their series has `r ≤ 0` somewhere (form–texture
+    /// model only: they have no log-radius).
+    pub n_excluded: usize,
+}
+
+/// Equivalent-sphere diameters `d = (6V/π)^(1/3)` of the grains a model was fitted on (the
+/// size of [`crate::psd`]), in the coefficients' length unit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SizeRange {
+    /// Smallest `d`.
+    pub min: f64,
+    /// Largest `d`.
+    pub max: f64,
+    /// Median of `g_0 − √(4π) ln(d/2)` (log-radius size coordinate against the diameter;
+    /// form–texture model), 0 for the other kinds.
+    pub log_offset: f64,
+}
+
+/// Virtual grains and how many draws were refused on the way.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sampled {
+    /// Coefficient rows, grain `start + k` at index `k`.
+    pub rows: Vec<Vec<f64>>,
+    /// Draws refused because the series had `r ≤ 1e-3 c_0/√(4π)` somewhere (and redrawn).
+    pub rejected: usize,
 }
 
 /// Relative perturbations, scores and sizes of a coefficient matrix (rows = grains).
@@ -255,6 +305,41 @@ pub fn prepare(c: &DMatrix<f64>) -> Result<Prepared> {
     Ok(Prepared { pca, size: size.iter().copied().collect(), rel })
 }
 
+/// Labels and member indices of each distinct cluster label, ascending.
+fn cluster_members(labels: &[usize]) -> Vec<(usize, Vec<usize>)> {
+    let mut distinct: Vec<usize> = labels.to_vec();
+    distinct.sort_unstable();
+    distinct.dedup();
+    distinct.into_iter().map(|lab| (lab, (0..labels.len()).filter(|&j| labels[j] == lab).collect())).collect()
+}
+
+fn check_cluster_size(lab: usize, count: usize, need: usize, kind: ModelKind) -> Result<()> {
+    if count < need {
+        return Err(Error::Empty(format!(
+            "cluster {lab} has {count} grain(s); the {} model needs at least {need} per cluster (use fewer clusters)",
+            kind.name()
+        )));
+    }
+    Ok(())
+}
+
+/// Equivalent-sphere diameters `(6V/π)^(1/3)` of radius series (exact volumes on the check
+/// grid), parallel in input order.
+///
+/// # Errors
+/// [`Error::Numeric`] for a series of non-positive volume.
+pub fn diameters(rows: &[Vec<f64>], plan: &LogRadius) -> Result<Vec<f64>> {
+    rows.par_iter()
+        .map(|c| {
+            let (_, v) = plan.check(c)?;
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(Error::Numeric(format!("a grain's series has volume {v}")));
+            }
+            Ok((6.0 * v / std::f64::consts::PI).cbrt())
+        })
+        .collect()
+}
+
 impl Model {
     /// Fits a model to coefficients `c` (rows = grains, `(lmax+1)²` columns following
     /// `conventions`), with optional cluster `labels` (one per grain; `None` = one cluster).
@@ -270,8 +355,23 @@ impl Model {
         if c.ncols() != d {
             return Err(Error::Mismatch(format!("{} coefficients per grain, lmax {} needs {d}", c.ncols(), conventions.lmax)));
         }
-        let p = prepare(c)?;
         let n = c.nrows();
+        if n < 2 {
+            return Err(Error::Empty(format!("a population model needs at least 2 grains, got {n}")));
+        }
+        if let Some(k) = c.iter().position(|v| !v.is_finite()) {
+            let (j, i) = (k % n, k / n);
+            return Err(Error::Numeric(format!("grain {j}: coefficient c{i} is {}", c[(j, i)])));
+        }
+        let labels: Vec<usize> = match labels {
+            Some(l) if l.len() != n => return Err(Error::Mismatch(format!("{} cluster labels for {n} grains", l.len()))),
+            Some(l) => l.to_vec(),
+            None => vec![0; n],
+        };
+        if opts.kind == ModelKind::Ftkde {
+            return Model::fit_form_texture(c, conventions, opts, &labels);
+        }
+        let p = prepare(c)?;
         let m = match opts.components {
             Components::Variance(f) => p.pca.components_for_variance(f)?,
             Components::Count(m) => {
@@ -287,17 +387,8 @@ impl Model {
         let s1 = p.pca.variances[0].sqrt();
         let scale = if sd > 0.0 && s1 > 0.0 { s1 / sd } else { 1.0 };
         let size_coord = SizeCoord { offset, scale };
-        let labels: Vec<usize> = match labels {
-            Some(l) if l.len() != n => return Err(Error::Mismatch(format!("{} cluster labels for {n} grains", l.len()))),
-            Some(l) => l.to_vec(),
-            None => vec![0; n],
-        };
-        let mut distinct: Vec<usize> = labels.clone();
-        distinct.sort_unstable();
-        distinct.dedup();
         let mut clusters = Vec::new();
-        for (ci, &lab) in distinct.iter().enumerate() {
-            let idx: Vec<usize> = (0..n).filter(|&j| labels[j] == lab).collect();
+        for (ci, (lab, idx)) in cluster_members(&labels).into_iter().enumerate() {
             let pts: Vec<Vec<f64>> = idx
                 .iter()
                 .map(|&j| {
@@ -310,13 +401,7 @@ impl Model {
                 })
                 .collect();
             let need = if opts.kind == ModelKind::Mkde { 8 } else { 2 };
-            if pts.len() < need {
-                return Err(Error::Empty(format!(
-                    "cluster {lab} has {} grain(s); the {} model needs at least {need} per cluster (use fewer clusters)",
-                    pts.len(),
-                    opts.kind.name()
-                )));
-            }
+            check_cluster_size(lab, pts.len(), need, opts.kind)?;
             let seed = opts.seed.wrapping_add(ci as u64);
             let (shape, calibration) = match opts.kind {
                 ModelKind::Gaussian => (ShapeModel::Gaussian(Gaussian::fit(&pts)?), Calibration::None),
@@ -329,6 +414,7 @@ impl Model {
                     let (k, r) = Mkde::fit(pts, opts.folds, seed)?;
                     (ShapeModel::Mkde(k), Calibration::Mkde(r))
                 }
+                ModelKind::Ftkde => unreachable!("fitted by fit_form_texture"),
             };
             let size = match opts.size {
                 SizeMode::Independent => {
@@ -347,6 +433,14 @@ impl Model {
             variances: p.pca.variances.rows(0, m).iter().copied().collect(),
             cumulative_variance: cv,
         };
+        let plan = LogRadius::new(conventions.lmax)?;
+        let rows: Vec<Vec<f64>> = (0..n).map(|j| c.row(j).iter().copied().collect()).collect();
+        let diam = diameters(&rows, &plan)?;
+        let sizes = SizeRange {
+            min: diam.iter().copied().fold(f64::INFINITY, f64::min),
+            max: diam.iter().copied().fold(0.0, f64::max),
+            log_offset: 0.0,
+        };
         Ok(Model {
             format_version: FORMAT_VERSION,
             generator: format!("shgrain {}", env!("CARGO_PKG_VERSION")),
@@ -358,6 +452,75 @@ impl Model {
             basis,
             size_coord,
             clusters,
+            sizes,
+            n_excluded: 0,
+        })
+    }
+
+    /// [`Model::fit`] for [`ModelKind::Ftkde`]: log-radius coefficients, grains with `r ≤ 0`
+    /// somewhere left out (counted), one [`FormTexture`] per cluster; size is always joint.
+    fn fit_form_texture(c: &DMatrix<f64>, conventions: &Conventions, opts: &FitOptions, labels: &[usize]) -> Result<Model> {
+        if opts.components != FitOptions::default().components {
+            // the PCA of the relative coefficients does not apply: say so rather than ignore it
+            return Err(Error::Param(
+                "the ftkde model chooses its own components (form and texture blocks); drop --components/--variance".into(),
+            ));
+        }
+        let d = c.ncols();
+        let plan = LogRadius::new(conventions.lmax)?;
+        let rows: Vec<Vec<f64>> = (0..c.nrows()).map(|j| c.row(j).iter().copied().collect()).collect();
+        let logs = texture::log_coefficients(&rows, &plan);
+        let keep: Vec<usize> = (0..rows.len()).filter(|&j| logs[j].is_ok()).collect();
+        let n_excluded = rows.len() - keep.len();
+        if keep.len() < 2 {
+            return Err(Error::Empty(format!(
+                "{} of {} grains have r ≤ 0 somewhere (no log-radius); the ftkde model needs at least 2 valid grains",
+                n_excluded,
+                rows.len()
+            )));
+        }
+        let g: Vec<Vec<f64>> = logs.into_iter().filter_map(|r| r.ok()).collect();
+        let kept_rows: Vec<Vec<f64>> = keep.iter().map(|&j| rows[j].clone()).collect();
+        let kept_labels: Vec<usize> = keep.iter().map(|&j| labels[j]).collect();
+        let diam = diameters(&kept_rows, &plan)?;
+        let s4 = (4.0 * std::f64::consts::PI).sqrt();
+        let mut offs: Vec<f64> = g.iter().zip(&diam).map(|(gj, dj)| gj[0] - s4 * (dj / 2.0).ln()).collect();
+        offs.sort_by(f64::total_cmp);
+        let sizes = SizeRange {
+            min: diam.iter().copied().fold(f64::INFINITY, f64::min),
+            max: diam.iter().copied().fold(0.0, f64::max),
+            log_offset: offs[offs.len() / 2],
+        };
+        let n = g.len();
+        let mut clusters = Vec::new();
+        for (ci, (lab, idx)) in cluster_members(&kept_labels).into_iter().enumerate() {
+            check_cluster_size(lab, idx.len(), 8, opts.kind)?;
+            let pts: Vec<Vec<f64>> = idx.iter().map(|&j| g[j].clone()).collect();
+            let o = texture::FitOptions { folds: opts.folds, seed: opts.seed.wrapping_add(ci as u64), ..Default::default() };
+            let (f, r) = FormTexture::fit(&pts, &o)?;
+            clusters.push(ClusterModel {
+                label: lab,
+                weight: idx.len() as f64 / n as f64,
+                count: idx.len(),
+                size: None,
+                shape: ShapeModel::FormTexture(f),
+                calibration: Calibration::Kde(r),
+            });
+        }
+        let (offset, _) = super::mean_std(g.iter().map(|x| x[0]));
+        Ok(Model {
+            format_version: FORMAT_VERSION,
+            generator: format!("shgrain {}", env!("CARGO_PKG_VERSION")),
+            kind: ModelKind::Ftkde,
+            conventions: conventions.clone(),
+            fit_seed: opts.seed,
+            size_mode: SizeMode::Joint,
+            n_grains: n,
+            basis: Basis { mean: vec![0.0; d - 1], axes: vec![], variances: vec![], cumulative_variance: 1.0 },
+            size_coord: SizeCoord { offset, scale: 1.0 },
+            clusters,
+            sizes,
+            n_excluded,
         })
     }
 
@@ -382,14 +545,31 @@ impl Model {
         if self.basis.mean.len() + 1 != d {
             return bad(format!("basis mean has {} entries, lmax {} needs {}", self.basis.mean.len(), self.conventions.lmax, d - 1));
         }
-        if m == 0 || self.basis.axes.iter().any(|a| a.len() != d - 1) {
-            return bad("basis axes must be m ≥ 1 rows of length d − 1".into());
+        let ftkde = self.kind == ModelKind::Ftkde;
+        if (m == 0) != ftkde || self.basis.axes.iter().any(|a| a.len() != d - 1) {
+            return bad("basis axes must be m ≥ 1 rows of length d − 1 (none for ftkde)".into());
+        }
+        if !(self.sizes.min > 0.0 && self.sizes.max >= self.sizes.min && self.sizes.max.is_finite() && self.sizes.log_offset.is_finite()) {
+            return bad(format!("size range {} … {}", self.sizes.min, self.sizes.max));
         }
         if self.clusters.is_empty() {
             return bad("no clusters".into());
         }
         let want = m + usize::from(self.size_mode == SizeMode::Joint);
         for (i, c) in self.clusters.iter().enumerate() {
+            if ftkde {
+                let ShapeModel::FormTexture(f) = &c.shape else {
+                    return bad(format!("cluster {i}: an ftkde model needs a form-texture density"));
+                };
+                f.validate()?;
+                if f.lmax != self.conventions.lmax || c.size.is_some() || self.size_mode != SizeMode::Joint {
+                    return bad(format!("cluster {i}: form-texture density of lmax {} (size model {})", f.lmax, c.size.is_some()));
+                }
+                continue;
+            }
+            if matches!(c.shape, ShapeModel::FormTexture(_)) {
+                return bad(format!("cluster {i}: a form-texture density in a {} model", self.kind.name()));
+            }
             if c.shape.dim() != want {
                 return bad(format!("cluster {i}: density of dimension {}, expected {want}", c.shape.dim()));
             }
@@ -410,6 +590,7 @@ impl Model {
                 ShapeModel::Mkde(k) => k.points.is_empty(),
                 ShapeModel::Nataf(k) => k.marginals.iter().any(|m| m.points.is_empty()),
                 ShapeModel::Gaussian(_) => false,
+                ShapeModel::FormTexture(_) => unreachable!("form-texture clusters are checked above"),
             };
             if empty || c.size.as_ref().is_some_and(|s| s.points.is_empty()) {
                 return bad(format!("cluster {i}: no points"));
@@ -447,23 +628,80 @@ impl Model {
                 env!("CARGO_PKG_VERSION")
             )));
         }
+        if ver < FORMAT_VERSION as u64 {
+            return Err(Error::Mismatch(format!(
+                "{what}: model format_version {ver} was written by an older shgrain (this one reads {FORMAT_VERSION}): \
+                 version-1 models were fitted in the input frame and may emit grains with r ≤ 0; refit it with `shgrain model fit`"
+            )));
+        }
         let model: Model = serde_json::from_value(v).map_err(|e| Error::Parse(format!("{what}: {e}")))?;
-        model.validate()?;
+        model.validate().map_err(|e| match e {
+            Error::Parse(s) => Error::Parse(format!("{what}: {s}")),
+            e => e,
+        })?;
         Ok(model)
     }
 
+    /// Draws the radius series of one virtual grain from cluster `cl` (no validity check);
+    /// with `size = Some(d)` the grain is drawn at equivalent-sphere diameter `d` (the
+    /// form–texture density conditioned on its size coordinate; the other kinds draw a shape
+    /// and are scaled afterwards).
+    fn draw(&self, cl: &ClusterModel, rng: &mut rand_chacha::ChaCha8Rng, plan: &LogRadius, size: Option<f64>) -> Result<Vec<f64>> {
+        if let ShapeModel::FormTexture(f) = &cl.shape {
+            let g = match size {
+                None => f.sample(rng),
+                Some(d) => f.sample_given_size(rng, (4.0 * std::f64::consts::PI).sqrt() * (d / 2.0).ln() + self.sizes.log_offset)?,
+            };
+            return plan.from_log(&g);
+        }
+        let joint = self.size_mode == SizeMode::Joint;
+        let dim = cl.shape.dim();
+        let mut z = vec![0.0; dim];
+        let mut scratch = vec![0.0; cl.shape.scratch_len()];
+        cl.shape.sample_into(rng, &mut z, &mut scratch);
+        let ln_c0 = if joint {
+            z[0] / self.size_coord.scale + self.size_coord.offset
+        } else {
+            let mut s = [0.0];
+            cl.size.as_ref().expect("validated: independent mode has a size model").sample_into(rng, &mut s);
+            s[0]
+        };
+        let x = &z[usize::from(joint)..];
+        let c0 = ln_c0.exp();
+        let mut c = Vec::with_capacity(self.n_coeffs());
+        c.push(c0);
+        c.extend(self.basis.mean.iter().map(|mu| mu * c0));
+        for (xk, axis) in x.iter().zip(&self.basis.axes) {
+            let w = xk * c0;
+            for (ci, q) in c[1..].iter_mut().zip(axis) {
+                *ci += w * q;
+            }
+        }
+        Ok(c)
+    }
+
     /// Samples grains `start .. start + n` of the run seeded with `seed`: coefficient rows of
-    /// length `(lmax+1)²` in the model's conventions. Grain `i` depends only on `(seed, i)`.
+    /// length `(lmax+1)²` in the model's conventions, every one valid (module doc: a draw with
+    /// `r ≤ 1e-3 c_0/√(4π)` somewhere on the check grid is redrawn from the grain's own stream
+    /// and counted). With a `gradation`, grain `i`'s equivalent-sphere diameter is the
+    /// gradation's number quantile of a uniform draw, exactly (the series is scaled to it).
+    /// Grain `i` depends only on `(seed, i)`.
     ///
     /// # Errors
-    /// [`Error::Empty`] for `n = 0`.
+    /// [`Error::Empty`] for `n = 0`; [`Error::Param`] for a gradation outside the model's
+    /// sizes; [`Error::Numeric`] when a grain needs more than [`MAX_ATTEMPTS`] draws.
     ///
     /// # Performance
-    /// `O(n (m d + cost of one density draw))`, parallel over grains.
-    pub fn sample_range(&self, start: usize, n: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
+    /// `O(n (d + nlat·nlon log nlon + nlat·lmax²))` for the check (and the log-radius map of
+    /// ftkde), parallel over grains.
+    pub fn sample_checked(&self, start: usize, n: usize, seed: u64, gradation: Option<&Gradation>) -> Result<Sampled> {
         if n == 0 {
             return Err(Error::Empty("number of virtual grains N = 0: nothing to sample".into()));
         }
+        if let Some(g) = gradation {
+            g.check_within(self.sizes.min, self.sizes.max, "the sizes the model was fitted on")?;
+        }
+        let plan = LogRadius::new(self.conventions.lmax)?;
         let total: f64 = self.clusters.iter().map(|c| c.weight).sum();
         let mut cum = Vec::with_capacity(self.clusters.len());
         let mut acc = 0.0;
@@ -471,40 +709,45 @@ impl Model {
             acc += c.weight / total;
             cum.push(acc);
         }
-        let joint = self.size_mode == SizeMode::Joint;
-        let out = (start..start + n)
+        let out: Vec<Result<(Vec<f64>, usize)>> = (start..start + n)
             .into_par_iter()
             .map(|i| {
                 let mut rng = sample_rng(seed, i as u64);
-                let u: f64 = rng.gen();
-                let ci = cum.iter().position(|&c| u < c).unwrap_or(self.clusters.len() - 1);
-                let cl = &self.clusters[ci];
-                let dim = cl.shape.dim();
-                let mut z = vec![0.0; dim];
-                let mut scratch = vec![0.0; cl.shape.scratch_len()];
-                cl.shape.sample_into(&mut rng, &mut z, &mut scratch);
-                let ln_c0 = if joint {
-                    z[0] / self.size_coord.scale + self.size_coord.offset
-                } else {
-                    let mut s = [0.0];
-                    cl.size.as_ref().expect("validated: independent mode has a size model").sample_into(&mut rng, &mut s);
-                    s[0]
-                };
-                let x = &z[usize::from(joint)..];
-                let c0 = ln_c0.exp();
-                let mut c = Vec::with_capacity(self.n_coeffs());
-                c.push(c0);
-                c.extend(self.basis.mean.iter().map(|mu| mu * c0));
-                for (xk, axis) in x.iter().zip(&self.basis.axes) {
-                    let w = xk * c0;
-                    for (ci, q) in c[1..].iter_mut().zip(axis) {
-                        *ci += w * q;
+                let size = gradation.map(|g| g.number_quantile(rng.gen::<f64>()));
+                for attempt in 0..MAX_ATTEMPTS {
+                    let u: f64 = rng.gen();
+                    let ci = cum.iter().position(|&c| u < c).unwrap_or(self.clusters.len() - 1);
+                    let mut c = self.draw(&self.clusters[ci], &mut rng, &plan, size)?;
+                    let (ok, vol) = plan.check(&c)?;
+                    if ok && vol > 0.0 && c.iter().all(|v| v.is_finite()) {
+                        if let Some(d) = size {
+                            let k = d / (6.0 * vol / std::f64::consts::PI).cbrt();
+                            c.iter_mut().for_each(|v| *v *= k);
+                        }
+                        return Ok((c, attempt));
                     }
                 }
-                c
+                Err(Error::Numeric(format!(
+                    "virtual grain {i}: {MAX_ATTEMPTS} draws in a row had r ≤ 0 somewhere; the model does not describe star-shaped grains"
+                )))
             })
             .collect();
-        Ok(out)
+        let mut rows = Vec::with_capacity(n);
+        let mut rejected = 0;
+        for r in out {
+            let (c, k) = r?;
+            rows.push(c);
+            rejected += k;
+        }
+        Ok(Sampled { rows, rejected })
+    }
+
+    /// [`Model::sample_checked`] without a gradation, returning the rows only.
+    ///
+    /// # Errors
+    /// As [`Model::sample_checked`].
+    pub fn sample_range(&self, start: usize, n: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
+        Ok(self.sample_checked(start, n, seed, None)?.rows)
     }
 
     /// Samples `n` grains (indices `0..n`) with `seed`; see [`Model::sample_range`].
@@ -570,6 +813,82 @@ mod tests {
                 assert_eq!(&a[100..], &b[..], "chunked sampling differs for {kind:?}");
             }
         }
+    }
+
+    #[test]
+    fn ftkde_round_trips_and_draws_only_valid_grains() {
+        let c = population(120, 6);
+        let conv = Conventions::new(2, FrameKind::Principal);
+        let model = Model::fit(&c, &conv, &FitOptions::default(), None).unwrap();
+        assert_eq!(model.kind, ModelKind::Ftkde);
+        assert_eq!(model.size_mode, SizeMode::Joint);
+        let back = Model::from_json(&model.to_json().unwrap(), "test").unwrap();
+        assert_eq!(back, model);
+        let a = model.sample(200, 4).unwrap();
+        assert_eq!(&a[50..], &back.sample_range(50, 150, 4).unwrap()[..]);
+        let plan = LogRadius::new(2).unwrap();
+        assert!(a.iter().all(|g| plan.check(g).unwrap().0));
+        // explicit components do not apply to ftkde
+        let o = FitOptions { components: Components::Count(3), ..Default::default() };
+        assert!(matches!(Model::fit(&c, &conv, &o, None), Err(Error::Param(_))));
+    }
+
+    #[test]
+    fn invalid_draws_are_redrawn_and_counted() {
+        // a Gaussian far wider than its star-shaped data: many draws have r < 0 somewhere
+        let mut c = population(300, 8);
+        for j in 0..300 {
+            let c0 = c[(j, 0)];
+            c[(j, 6)] = c0 * if j % 2 == 0 { 0.55 } else { -0.55 };
+        }
+        let conv = Conventions::new(2, FrameKind::Principal);
+        let opts = FitOptions { kind: ModelKind::Gaussian, components: Components::Count(3), ..Default::default() };
+        let model = Model::fit(&c, &conv, &opts, None).unwrap();
+        let s = model.sample_checked(0, 2000, 1, None).unwrap();
+        let plan = LogRadius::new(2).unwrap();
+        assert!(s.rows.iter().all(|g| plan.check(g).unwrap().0), "an invalid grain left the sampler");
+        assert!(s.rejected > 100, "expected many refused draws, got {}", s.rejected);
+        // the same rows on any chunking
+        assert_eq!(model.sample_range(1500, 500, 1).unwrap(), s.rows[1500..].to_vec());
+    }
+
+    #[test]
+    fn gradations_set_each_grain_size_exactly() {
+        let c = population(200, 9);
+        let conv = Conventions::new(2, FrameKind::Principal);
+        for kind in [ModelKind::Ftkde, ModelKind::Kde] {
+            let opts = FitOptions { kind, ..Default::default() };
+            let model = Model::fit(&c, &conv, &opts, None).unwrap();
+            let (lo, hi) = (model.sizes.min, model.sizes.max);
+            let g =
+                Gradation::from_passing(&[lo * 1.01, (lo * hi).sqrt(), hi * 0.99], &[0.0, 0.5, 1.0], crate::psd::Basis::Number).unwrap();
+            let s = model.sample_checked(0, 3000, 2, Some(&g)).unwrap();
+            let plan = LogRadius::new(2).unwrap();
+            let d = diameters(&s.rows, &plan).unwrap();
+            for (i, di) in d.iter().enumerate().take(50) {
+                let u = {
+                    let mut r = sample_rng(2, i as u64);
+                    r.gen::<f64>()
+                };
+                assert!((di / g.number_quantile(u) - 1.0).abs() < 1e-12, "{kind:?} grain {i}: {di}");
+            }
+            let below = d.iter().filter(|&&x| x < (lo * hi).sqrt()).count() as f64 / 3000.0;
+            assert!((below - 0.5).abs() < 0.03, "{kind:?}: {below}");
+            let wide = Gradation::from_passing(&[lo * 0.5, hi], &[0.0, 1.0], crate::psd::Basis::Mass).unwrap();
+            let e = model.sample_checked(0, 10, 2, Some(&wide)).unwrap_err();
+            assert!(e.to_string().contains("outside the sizes the model was fitted on"), "{e}");
+        }
+    }
+
+    #[test]
+    fn older_model_files_are_refused_with_a_refit_message() {
+        let c = population(50, 3);
+        let conv = Conventions::new(2, FrameKind::Input);
+        let model = Model::fit(&c, &conv, &FitOptions { kind: ModelKind::Gaussian, ..Default::default() }, None).unwrap();
+        let mut v: serde_json::Value = serde_json::from_str(&model.to_json().unwrap()).unwrap();
+        v["format_version"] = serde_json::json!(1);
+        let e = Model::from_json(&v.to_string(), "old.json").unwrap_err();
+        assert!(matches!(&e, Error::Mismatch(s) if s.contains("old.json") && s.contains("older") && s.contains("refit")), "{e}");
     }
 
     #[test]

@@ -13,4 +13,5 @@ pub mod mesh;
 pub mod model;
 pub mod obj;
 pub mod ply;
+pub mod psd;
 pub mod stl;

@@ -1,0 +1,424 @@
+//! The form–texture KDE (`ftkde`, the default model): a density of grains in the log-radius
+//! representation ([`super::logradius`]) that keeps what real grains' roughness looks like.
+//!
+//! # Model
+//! A grain is `g`, the SH coefficients of `ln r` (so every draw has `r > 0`). It is split at
+//! the **form degree** `L1` (default [`DEFAULT_FORM_DEGREE`]):
+//! * size `g_0` (`= √(4π)·mean ln r`);
+//! * **form**: `g_lm` for `1 ≤ l ≤ L1` — elongation, flatness, the overall block shape —
+//!   reduced by a PCA to the components holding [`FitOptions::form_variance`] of its variance;
+//! * **texture**: for `L1 < l ≤ lmax`, the per-degree log energy `t_l = ln Σ_m g_lm²`
+//!   (rotation invariant: how rough, at which scale) reduced by a PCA to
+//!   [`FitOptions::texture_variance`], and the per-degree **direction** `g_l/‖g_l‖` of each
+//!   training grain (where its edges, corners and dents sit relative to its form).
+//!
+//! The joint vector `z = [g_0, form scores, texture scores]` gets a KDE with kernel
+//! covariance `h²Σ` (Σ the sample covariance, h by K-fold cross-validated likelihood on the
+//! whitened points, [`super::kde::Kde::fit`]) and Silverman's variance correction: a draw is
+//! `z = μ + (z_j − μ + h L ξ)/√(1 + h²)` (`LLᵀ = Σ`, `j` uniform, `ξ ~ N(0, I)`), which keeps
+//! the population's mean and covariance exactly while the kernels smooth its shape. The
+//! virtual grain takes its form and its per-degree energies from `z` and its texture
+//! directions from the parent `j`.
+//!
+//! # Why (measured, docs/gen.md)
+//! A KDE of all SH components adds kernel noise to every degree, which roughens every virtual
+//! surface (sphericity and convexity far below the real grains'); independent random phases
+//! with the right energies (the random-phase generators of the SHPSG kind) lose the coherence
+//! of real edges and corners (convexity too high, roundness off); rotating a parent's texture
+//! away from its form did the same on a smaller scale. Keeping the parent's directions with a
+//! new form and new energies passed every held-out test on the real sets.
+//!
+//! Size and shape are modelled jointly (`g_0` is a coordinate), so size–shape dependence is
+//! kept; [`FormTexture::sample_given_size`] draws the conditional density at a given `g_0`.
+
+use super::kde::{BandwidthReport, Kde};
+use super::logradius::LogRadius;
+use crate::error::{Error, Result};
+use crate::stats::pca::Pca;
+use nalgebra::{DMatrix, DVector};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Default form degree `L1`.
+pub const DEFAULT_FORM_DEGREE: usize = 4;
+
+/// Floor of a degree's energy before its logarithm, relative to the grain's `g_0²`.
+const ENERGY_FLOOR: f64 = 1e-24;
+
+/// Options of [`FormTexture::fit`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitOptions {
+    /// Form degree `L1` (capped at lmax).
+    pub form_degree: usize,
+    /// Fraction of the form block's variance its PCA keeps.
+    pub form_variance: f64,
+    /// Fraction of the texture log-energy block's variance its PCA keeps.
+    pub texture_variance: f64,
+    /// Folds of the bandwidth cross-validation.
+    pub folds: usize,
+    /// Seed of the fold shuffle.
+    pub seed: u64,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        FitOptions { form_degree: DEFAULT_FORM_DEGREE, form_variance: 0.999, texture_variance: 0.99, folds: 4, seed: 0 }
+    }
+}
+
+/// A fitted form–texture KDE (see the module documentation).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FormTexture {
+    /// Degree of the series.
+    pub lmax: usize,
+    /// Form degree `L1`.
+    pub form_degree: usize,
+    /// Mean of the form block `g_1 … g_{(L1+1)²−1}`.
+    pub form_mean: Vec<f64>,
+    /// Form principal axes (rows).
+    pub form_axes: Vec<Vec<f64>>,
+    /// Mean of the texture log energies `t_{L1+1} … t_lmax`.
+    pub texture_mean: Vec<f64>,
+    /// Texture principal axes (rows).
+    pub texture_axes: Vec<Vec<f64>>,
+    /// Mean `μ` of `z`.
+    pub mean: Vec<f64>,
+    /// Lower Cholesky factor `L` of the covariance of `z` (rows).
+    pub chol: Vec<Vec<f64>>,
+    /// KDE of the whitened points `L⁻¹(z_j − μ)`.
+    pub kde: Kde,
+    /// Per training grain, the texture directions: `g_l/‖g_l‖` for `L1 < l ≤ lmax`,
+    /// concatenated (length `(lmax+1)² − (L1+1)²`).
+    pub directions: Vec<Vec<f64>>,
+}
+
+/// Per-degree log energies `t_l`, `L1 < l ≤ lmax`, and unit directions of `g`.
+fn texture_of(g: &[f64], l1: usize, lmax: usize) -> (Vec<f64>, Vec<f64>) {
+    let floor = ENERGY_FLOOR * g[0] * g[0] + f64::MIN_POSITIVE;
+    let mut t = Vec::with_capacity(lmax - l1);
+    let mut dir = Vec::with_capacity((lmax + 1) * (lmax + 1) - (l1 + 1) * (l1 + 1));
+    for l in l1 + 1..=lmax {
+        let s = &g[l * l..(l + 1) * (l + 1)];
+        let e: f64 = s.iter().map(|v| v * v).sum();
+        t.push((e + floor).ln());
+        let n = e.sqrt();
+        dir.extend(s.iter().map(|v| if n > 0.0 { v / n } else { 0.0 }));
+    }
+    (t, dir)
+}
+
+/// PCA of the rows keeping `fraction` of the variance: (mean, axes as rows, scores).
+fn reduce(rows: &[Vec<f64>], fraction: f64) -> Result<(Vec<f64>, Vec<Vec<f64>>, DMatrix<f64>)> {
+    let n = rows.len();
+    let dim = rows.first().map_or(0, Vec::len);
+    if dim == 0 {
+        return Ok((vec![], vec![], DMatrix::zeros(n, 0)));
+    }
+    let x = DMatrix::from_fn(n, dim, |j, i| rows[j][i]);
+    let pca = Pca::fit(&x)?;
+    let m = if pca.total_variance() > 0.0 { pca.components_for_variance(fraction)? } else { 0 };
+    let scores = if m > 0 { pca.project(&x, m)? } else { DMatrix::zeros(n, 0) };
+    let axes = (0..m).map(|k| pca.components.column(k).iter().copied().collect()).collect();
+    Ok((pca.mean.iter().copied().collect(), axes, scores))
+}
+
+impl FormTexture {
+    /// Fits the model to log-radius coefficient sets `g` (one per grain, all of degree `lmax`).
+    ///
+    /// # Errors
+    /// [`Error::Empty`] for fewer than 2 grains; [`Error::Mismatch`] for ragged sets;
+    /// [`Error::Param`] for variance fractions outside `(0, 1]`; the errors of the PCA and of
+    /// [`Kde::fit`].
+    ///
+    /// # Performance
+    /// `O(N d + N² k)` (`d` coefficients, `k = dim z`) and the KDE's cross-validation.
+    pub fn fit(g: &[Vec<f64>], opts: &FitOptions) -> Result<(FormTexture, BandwidthReport)> {
+        let n = g.len();
+        if n < 2 {
+            return Err(Error::Empty(format!("the form-texture model needs at least 2 grains, got {n}")));
+        }
+        let d = g[0].len();
+        let lmax = crate::sh::lmax_of_len(d).ok_or_else(|| Error::Mismatch(format!("{d} coefficients is not (lmax+1)^2")))?;
+        if let Some(j) = g.iter().position(|r| r.len() != d) {
+            return Err(Error::Mismatch(format!("grain {j} has {} coefficients, grain 0 has {d}", g[j].len())));
+        }
+        for (what, f) in [("form", opts.form_variance), ("texture", opts.texture_variance)] {
+            if !(f > 0.0 && f <= 1.0) {
+                return Err(Error::Param(format!("{what} variance fraction {f} must be in (0, 1]")));
+            }
+        }
+        let l1 = opts.form_degree.min(lmax);
+        let nf = (l1 + 1) * (l1 + 1);
+        let form: Vec<Vec<f64>> = g.iter().map(|r| r[1..nf].to_vec()).collect();
+        let (tex, directions): (Vec<Vec<f64>>, Vec<Vec<f64>>) = g.par_iter().map(|r| texture_of(r, l1, lmax)).unzip();
+        let (form_mean, form_axes, fs) = reduce(&form, opts.form_variance)?;
+        let (texture_mean, texture_axes, ts) = reduce(&tex, opts.texture_variance)?;
+        let (k1, k2) = (form_axes.len(), texture_axes.len());
+        let dim = 1 + k1 + k2;
+        let z = DMatrix::from_fn(n, dim, |j, i| match i {
+            0 => g[j][0],
+            i if i <= k1 => fs[(j, i - 1)],
+            i => ts[(j, i - 1 - k1)],
+        });
+        let mu: DVector<f64> = DVector::from_fn(dim, |i, _| z.column(i).iter().sum::<f64>() / n as f64);
+        let centred = DMatrix::from_fn(n, dim, |j, i| z[(j, i)] - mu[i]);
+        let mut cov = centred.transpose() * &centred / n as f64;
+        let jitter = 1e-12 * cov.trace().max(f64::MIN_POSITIVE) / dim as f64;
+        for i in 0..dim {
+            cov[(i, i)] += jitter;
+        }
+        let chol = nalgebra::Cholesky::new(cov)
+            .ok_or_else(|| {
+                Error::Numeric("form-texture model: the covariance of the size, form and texture scores is not positive definite".into())
+            })?
+            .l();
+        let white: Vec<Vec<f64>> = (0..n)
+            .map(|j| {
+                let x = chol.solve_lower_triangular(&centred.row(j).transpose()).expect("a Cholesky factor has a non-zero diagonal");
+                x.iter().copied().collect()
+            })
+            .collect();
+        let (kde, report) = Kde::fit(white, opts.folds, opts.seed)?;
+        let model = FormTexture {
+            lmax,
+            form_degree: l1,
+            form_mean,
+            form_axes,
+            texture_mean,
+            texture_axes,
+            mean: mu.iter().copied().collect(),
+            chol: (0..dim).map(|i| (0..=i).map(|k| chol[(i, k)]).collect()).collect(),
+            kde,
+            directions,
+        };
+        Ok((model, report))
+    }
+
+    /// Dimension of `z` (size, form and texture scores).
+    pub fn dim(&self) -> usize {
+        self.mean.len()
+    }
+
+    /// Checks every inner size and value of a model read from a file.
+    ///
+    /// # Errors
+    /// [`Error::Parse`] naming the field.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |s: String| Err(Error::Parse(format!("form-texture model: {s}")));
+        let (l, l1) = (self.lmax, self.form_degree);
+        if l1 > l || l > 2000 {
+            return bad(format!("form degree {l1} and lmax {l}"));
+        }
+        let nf = (l1 + 1) * (l1 + 1);
+        let nt = (l + 1) * (l + 1) - nf;
+        let dim = self.dim();
+        if self.form_mean.len() != nf - 1 || self.form_axes.iter().any(|a| a.len() != nf - 1) {
+            return bad("form mean/axes lengths".into());
+        }
+        if self.texture_mean.len() != l - l1 || self.texture_axes.iter().any(|a| a.len() != l - l1) {
+            return bad("texture mean/axes lengths".into());
+        }
+        if dim != 1 + self.form_axes.len() + self.texture_axes.len() {
+            return bad(format!("mean of length {dim} for {} form and {} texture axes", self.form_axes.len(), self.texture_axes.len()));
+        }
+        if self.chol.len() != dim || self.chol.iter().enumerate().any(|(i, r)| r.len() != i + 1 || !(r[i] > 0.0)) {
+            return bad("Cholesky factor shape or diagonal".into());
+        }
+        if self.kde.points.is_empty() || self.kde.points.iter().any(|p| p.len() != dim) || self.kde.sigma.len() != dim {
+            return bad("KDE points".into());
+        }
+        if !(self.kde.h.is_finite() && self.kde.h > 0.0) {
+            return bad(format!("bandwidth {}", self.kde.h));
+        }
+        if self.directions.len() != self.kde.points.len() || self.directions.iter().any(|d| d.len() != nt) {
+            return bad("texture directions".into());
+        }
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if !(finite(&self.form_mean)
+            && finite(&self.texture_mean)
+            && finite(&self.mean)
+            && self
+                .form_axes
+                .iter()
+                .chain(&self.texture_axes)
+                .chain(&self.chol)
+                .chain(&self.kde.points)
+                .chain(&self.directions)
+                .all(|v| finite(v)))
+        {
+            return bad("a value is not finite".into());
+        }
+        Ok(())
+    }
+
+    /// The log-radius series of whitened draw `w` (before the variance correction) with the
+    /// texture directions of training grain `parent`.
+    fn assemble(&self, w: &[f64], parent: usize) -> Vec<f64> {
+        let s = (1.0 + self.kde.h * self.kde.h).sqrt();
+        let dim = self.dim();
+        let z: Vec<f64> = (0..dim).map(|i| self.mean[i] + (0..=i).map(|k| self.chol[i][k] * w[k]).sum::<f64>() / s).collect();
+        let (l, l1) = (self.lmax, self.form_degree);
+        let nf = (l1 + 1) * (l1 + 1);
+        let k1 = self.form_axes.len();
+        let mut g = vec![0.0; (l + 1) * (l + 1)];
+        g[0] = z[0];
+        g[1..nf].copy_from_slice(&self.form_mean);
+        for (zk, axis) in z[1..=k1].iter().zip(&self.form_axes) {
+            for (gi, q) in g[1..nf].iter_mut().zip(axis) {
+                *gi += zk * q;
+            }
+        }
+        let mut t = self.texture_mean.clone();
+        for (zk, axis) in z[1 + k1..].iter().zip(&self.texture_axes) {
+            for (ti, q) in t.iter_mut().zip(axis) {
+                *ti += zk * q;
+            }
+        }
+        let dir = &self.directions[parent];
+        for (li, ll) in (l1 + 1..=l).enumerate() {
+            let amp = (0.5 * t[li]).exp();
+            let (a, b) = (ll * ll, (ll + 1) * (ll + 1));
+            for (gi, u) in g[a..b].iter_mut().zip(&dir[a - nf..b - nf]) {
+                *gi = amp * u;
+            }
+        }
+        g
+    }
+
+    /// One draw: the log-radius series of a virtual grain.
+    pub fn sample(&self, rng: &mut ChaCha8Rng) -> Vec<f64> {
+        let mut w = vec![0.0; self.dim()];
+        let j = self.kde.sample_with_parent(rng, &mut w);
+        self.assemble(&w, j)
+    }
+
+    /// One draw from the density conditioned on `g_0 = g0` (the size coordinate): the parent
+    /// is chosen with its kernel's weight at `g0`, and the other coordinates come from that
+    /// kernel's conditional (the whitening is lower triangular, so coordinate 0 of the whitened
+    /// draw fixes `g_0` alone).
+    ///
+    /// # Errors
+    /// [`Error::Param`] when no kernel has weight at `g0` (a size far outside the data).
+    pub fn sample_given_size(&self, rng: &mut ChaCha8Rng, g0: f64) -> Result<Vec<f64>> {
+        let s = (1.0 + self.kde.h * self.kde.h).sqrt();
+        let w0 = (g0 - self.mean[0]) / self.chol[0][0] * s;
+        let width = self.kde.h * self.kde.sigma[0];
+        let logw: Vec<f64> = self.kde.points.iter().map(|p| -0.5 * ((w0 - p[0]) / width).powi(2)).collect();
+        let mx = logw.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        if !(mx > -700.0) {
+            return Err(Error::Param(format!(
+                "size coordinate g0 = {g0:.4} is more than 37 kernel widths from every training grain: outside the model's sizes"
+            )));
+        }
+        let wts: Vec<f64> = logw.iter().map(|v| (v - mx).exp()).collect();
+        let total: f64 = wts.iter().sum();
+        let u: f64 = rng.gen::<f64>() * total;
+        let mut acc = 0.0;
+        let mut j = wts.len() - 1;
+        for (i, wi) in wts.iter().enumerate() {
+            acc += wi;
+            if u < acc {
+                j = i;
+                break;
+            }
+        }
+        let mut w = vec![0.0; self.dim()];
+        super::normal_vec(rng, &mut w);
+        for (i, wi) in w.iter_mut().enumerate() {
+            *wi = self.kde.points[j][i] + self.kde.h * self.kde.sigma[i] * *wi;
+        }
+        w[0] = w0;
+        Ok(self.assemble(&w, j))
+    }
+}
+
+/// Log-radius coefficients of each grain (parallel, in input order); a grain whose series
+/// has `r ≤ 0` somewhere gets its error.
+pub fn log_coefficients(rows: &[Vec<f64>], plan: &LogRadius) -> Vec<Result<Vec<f64>>> {
+    rows.par_iter().map(|c| plan.to_log(c)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generate::sample_rng;
+    use rand::SeedableRng;
+    use rand_distr::StandardNormal;
+
+    /// Log-radius grains at lmax 8: size, one elongation mode, and a texture whose energy
+    /// varies from grain to grain (a rough and a smooth sub-population).
+    fn population(n: usize) -> Vec<Vec<f64>> {
+        let mut r = ChaCha8Rng::seed_from_u64(5);
+        (0..n)
+            .map(|j| {
+                let mut g = vec![0.0; 81];
+                g[0] = 3.5 + 0.2 * r.sample::<f64, _>(StandardNormal);
+                g[6] = 0.3 + 0.05 * r.sample::<f64, _>(StandardNormal);
+                let rough = if j % 2 == 0 { 0.05 } else { 0.01 };
+                for l in 5..=8 {
+                    for m in 0..2 * l + 1 {
+                        g[l * l + m] = rough * r.sample::<f64, _>(StandardNormal) / l as f64;
+                    }
+                }
+                g
+            })
+            .collect()
+    }
+
+    #[test]
+    fn draws_keep_the_mean_and_covariance_of_size_and_form() {
+        let g = population(400);
+        let (m, _) = FormTexture::fit(&g, &FitOptions::default()).unwrap();
+        assert!(m.kde.h > 0.0);
+        let draws: Vec<Vec<f64>> = (0..20_000).map(|i| m.sample(&mut sample_rng(3, i))).collect();
+        for idx in [0usize, 6] {
+            let (mu_d, sd_d) = crate::generate::mean_std(draws.iter().map(|x| x[idx]));
+            let (mu_r, sd_r) = crate::generate::mean_std(g.iter().map(|x| x[idx]));
+            assert!((mu_d - mu_r).abs() < 0.03 * sd_r, "coefficient {idx}: mean {mu_d} vs {mu_r}");
+            assert!((sd_d / sd_r - 1.0).abs() < 0.03, "coefficient {idx}: sd {sd_d} vs {sd_r}");
+        }
+    }
+
+    #[test]
+    fn texture_energy_keeps_its_two_populations() {
+        // the rough/smooth split of degree-5..8 energy survives (a KDE of the components or
+        // random phases with a mean spectrum would blur it into one)
+        let g = population(400);
+        let (m, _) = FormTexture::fit(&g, &FitOptions::default()).unwrap();
+        let e = |x: &Vec<f64>| (25..81).map(|i| x[i] * x[i]).sum::<f64>().ln();
+        let real: Vec<f64> = g.iter().map(e).collect();
+        let virt: Vec<f64> = (0..4000).map(|i| e(&m.sample(&mut sample_rng(9, i)))).collect();
+        let ks = crate::generate::compare::ks_statistic(&real, &virt).unwrap();
+        assert!(ks < 0.08, "KS of the texture log energy {ks}");
+        // and the directions are the parents': degree 8 of a draw is parallel to a training grain's
+        let v = m.sample(&mut sample_rng(1, 0));
+        let s8 = &v[64..81];
+        let n8 = s8.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let best = g
+            .iter()
+            .map(|x| {
+                let t = &x[64..81];
+                t.iter().zip(s8).map(|(a, b)| a * b).sum::<f64>() / (t.iter().map(|a| a * a).sum::<f64>().sqrt() * n8)
+            })
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!((best - 1.0).abs() < 1e-12, "{best}");
+    }
+
+    #[test]
+    fn conditional_draws_hit_the_size_and_json_round_trips() {
+        let g = population(200);
+        let (m, _) = FormTexture::fit(&g, &FitOptions::default()).unwrap();
+        let x = m.sample_given_size(&mut sample_rng(2, 5), 3.61).unwrap();
+        assert!((x[0] - 3.61).abs() < 1e-12, "{}", x[0]);
+        assert!(m.sample_given_size(&mut sample_rng(2, 5), 400.0).is_err());
+        let back: FormTexture = serde_json::from_str(&serde_json::to_string(&m).unwrap()).unwrap();
+        assert_eq!(back, m);
+        back.validate().unwrap();
+        let mut broken = m.clone();
+        broken.directions.pop();
+        assert!(broken.validate().is_err());
+        assert!(FormTexture::fit(&g[..1], &FitOptions::default()).is_err());
+    }
+}
