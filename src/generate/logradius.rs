@@ -8,18 +8,21 @@
 //! `√(4π) ln s` to `g_0` and changes nothing else, so the shape is scale-free by construction.
 //!
 //! # Grids and accuracy
-//! Both directions use one Gauss–Legendre grid of [`GRID_OVERSAMPLING`] × (lmax + 1) latitudes
-//! (the grid of `describe --repr sh`): analysis of `ln r` and of `exp(g·Y)` is a quadrature of
-//! a function that is not band-limited, so the coefficients carry the aliasing of the
-//! degrees above `2·nlat − 1 − lmax`; for real grains at lmax 20–30 that is below 1e-9 of
-//! `c_0` (unit test `round_trip_is_close_for_a_rough_grain`).
+//! Both directions and the check use one Gauss–Legendre grid of [`GRID_OVERSAMPLING`] ×
+//! (lmax + 1) latitudes and the smallest 2^a·3^b ≥ 2·nlat azimuths (a fast FFT length; this
+//! is what makes sampling cheap: the `2·nlat − 1` azimuths of `describe`'s grid have large prime
+//! factors). Analysis of `ln r` and of `exp(g·Y)` is a quadrature of a function that is not
+//! band-limited, so the coefficients carry the aliasing of degrees above
+//! `2·nlat − 1 − lmax = 3 lmax + 3`; the round trip `c → g → c` changes a rough grain by
+//! less than 2e-3 of `c_0` (unit test `round_trip_is_close_for_a_rough_grain`). The check
+//! keeps a margin ([`MIN_RELATIVE_RADIUS`]) because `describe --repr sh` samples a finer grid.
 
 use crate::error::{Error, Result};
+use crate::sh::grid::Grid;
 use crate::sh::transform::Transform;
 
-/// Oversampling of the grid both directions use (and the validity check): that of the
-/// descriptors of `describe --repr sh`.
-pub const GRID_OVERSAMPLING: f64 = 3.0;
+/// Latitudes per degree of the grid both directions and the validity check use.
+pub const GRID_OVERSAMPLING: usize = 2;
 
 /// The smallest radius a valid grain may have on the check grid, as a fraction of its mean
 /// radius `c_0/√(4π)`.
@@ -37,7 +40,20 @@ impl LogRadius {
     /// # Errors
     /// As [`Transform::for_lmax`].
     pub fn new(lmax: usize) -> Result<LogRadius> {
-        Ok(LogRadius { transform: Transform::for_lmax(lmax, GRID_OVERSAMPLING)? })
+        let nlat = GRID_OVERSAMPLING * (lmax + 1);
+        let mut nlon = 1;
+        for a in 0..40 {
+            for b in 0..26 {
+                let v = (1usize << a) * 3usize.pow(b);
+                if v >= 2 * nlat && (nlon == 1 || v < nlon) {
+                    nlon = v;
+                }
+                if v > 4 * nlat {
+                    break;
+                }
+            }
+        }
+        Ok(LogRadius { transform: Transform::new(lmax, Grid::new(nlat, nlon)?)? })
     }
 
     /// Degree of the plan.

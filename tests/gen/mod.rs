@@ -1,6 +1,8 @@
 //! Generative models: thesis 5.1.3 (KDE on boxes and diamonds), the M-KDE comparison table,
 //! the fdot57 pipeline, bad input and reproducibility.
 
+mod validity;
+
 use crate::common::{shared_data, shgrain_bin};
 use nalgebra::DMatrix;
 use shgrain::generate::compare::{coverage, descriptor_plan, descriptors, ks_statistic, relative, DESCRIPTOR_NAMES};
@@ -247,7 +249,7 @@ fn sampling_is_reproducible_across_thread_counts() {
     let (c, conv) = population(Family::Diamond, 120, 5, 8, 2.0);
     let csv = tmp.path().join("d.csv");
     write_csv(&csv, &c, &conv);
-    for m in ["gaussian", "nataf", "kde", "mkde"] {
+    for m in ["ftkde", "gaussian", "nataf", "kde", "mkde"] {
         let mut outs = Vec::new();
         for threads in ["1", "2"] {
             let mj = tmp.path().join(format!("{m}{threads}.json"));
