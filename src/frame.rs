@@ -90,7 +90,46 @@ pub fn principal_frame(mesh: &Mesh) -> Result<Frame> {
             mp.volume
         )));
     }
-    let m = Matrix3::from_fn(|i, j| mp.inertia[i][j]);
+    // third central moments along each axis: Σ over tetrahedra (c, a, b, c') of V·h3(s)/20
+    let c = mp.centroid;
+    let third = |axes: &[[f64; 3]; 3]| {
+        let mut s3 = [0.0; 3];
+        for f in 0..mesh.triangles.len() {
+            let [pa, pb, pc] = mesh.corners(f);
+            let (a, b, cc) = (sub(pa, c), sub(pb, c), sub(pc, c));
+            let v6 = dot(a, cross(b, cc));
+            for k in 0..3 {
+                let (x, y, z) = (dot(a, axes[k]), dot(b, axes[k]), dot(cc, axes[k]));
+                s3[k] += v6 * ((x * x + y * y + z * z) * (x + y + z) + x * y * z);
+            }
+        }
+        s3.map(|s| s / 120.0)
+    };
+    frame_from_moments(mp.volume, c, &mp.inertia, third)
+}
+
+/// The principal frame from a body's volume, centroid and inertia tensor about the centroid:
+/// the one axis, order and sign rule behind every caller (meshes in [`principal_frame`], SH
+/// series in [`crate::sh::principal`]). See the module conventions: eigenvectors of the inertia
+/// tensor, largest inertia on x and smallest on z, each axis turned so that its third central
+/// moment is `≥ 0`, and, if that leaves the frame left-handed, the axis of smallest normalised
+/// skewness reversed.
+///
+/// # Arguments
+/// * `inertia`: the inertia tensor about the centroid (thesis eq. 3.7), row-major.
+/// * `third_moments`: given the three unit axes (rows, unoriented), returns
+///   `S3(u) = ∫ ((x − x̄)·u)³ dV` along each.
+///
+/// # Errors
+/// [`Error::Mesh`] when the inertia tensor is not positive definite; [`Error::Numeric`] from
+/// [`equivalent_ellipsoid`].
+pub fn frame_from_moments(
+    volume: f64,
+    centroid: [f64; 3],
+    inertia: &[[f64; 3]; 3],
+    third_moments: impl FnOnce(&[[f64; 3]; 3]) -> [f64; 3],
+) -> Result<Frame> {
+    let m = Matrix3::from_fn(|i, j| inertia[i][j]);
     let eig = SymmetricEigen::new(m);
     let mut order = [0usize, 1, 2];
     order.sort_by(|&i, &j| eig.eigenvalues[j].total_cmp(&eig.eigenvalues[i])); // descending
@@ -104,21 +143,7 @@ pub fn principal_frame(mesh: &Mesh) -> Result<Frame> {
     if !(moments[2] > 0.0) {
         return Err(Error::Mesh(format!("inertia tensor is not positive definite (moments {moments:?})")));
     }
-    // third central moments along each axis: Σ over tetrahedra (c, a, b, c') of V·h3(s)/20
-    let c = mp.centroid;
-    let mut s3 = [0.0; 3];
-    for f in 0..mesh.triangles.len() {
-        let [pa, pb, pc] = mesh.corners(f);
-        let (a, b, cc) = (sub(pa, c), sub(pb, c), sub(pc, c));
-        let v6 = dot(a, cross(b, cc));
-        for k in 0..3 {
-            let (x, y, z) = (dot(a, axes[k]), dot(b, axes[k]), dot(cc, axes[k]));
-            s3[k] += v6 * ((x * x + y * y + z * z) * (x + y + z) + x * y * z);
-        }
-    }
-    for s in &mut s3 {
-        *s /= 120.0;
-    }
+    let mut s3 = third_moments(&axes);
     for k in 0..3 {
         if s3[k] < 0.0 {
             axes[k] = axes[k].map(|v| -v);
@@ -128,13 +153,13 @@ pub fn principal_frame(mesh: &Mesh) -> Result<Frame> {
     if dot(cross(axes[0], axes[1]), axes[2]) < 0.0 {
         // variance along axis k: σ² = (tr(I)/2 − I_k)/V
         let tr = moments.iter().sum::<f64>();
-        let skew = |k: usize| s3[k] / (mp.volume * ((tr / 2.0 - moments[k]) / mp.volume).max(1e-300).powf(1.5));
+        let skew = |k: usize| s3[k] / (volume * ((tr / 2.0 - moments[k]) / volume).max(1e-300).powf(1.5));
         let k = (0..3).min_by(|&i, &j| skew(i).abs().total_cmp(&skew(j).abs())).unwrap_or(0);
         axes[k] = axes[k].map(|v| -v);
         s3[k] = -s3[k];
     }
-    let semi_axes = equivalent_ellipsoid(mp.volume, moments)?;
-    Ok(Frame { centroid: c, rotation: axes, moments, volume: mp.volume, semi_axes, third_moments: s3 })
+    let semi_axes = equivalent_ellipsoid(volume, moments)?;
+    Ok(Frame { centroid, rotation: axes, moments, volume, semi_axes, third_moments: s3 })
 }
 
 /// Semi-axes `a ≤ b ≤ c` of the ellipsoid with volume `volume` whose principal inertias are

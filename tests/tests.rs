@@ -9,6 +9,7 @@ mod common;
 mod core;
 mod desc;
 mod ffi;
+mod frame;
 mod gen;
 mod io;
 mod meshlab;

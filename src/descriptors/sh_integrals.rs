@@ -136,6 +136,45 @@ impl ShSurface {
         MassProperties { volume: v, centroid, inertia: inertia_from_second_moment(&m), second_moment: m }
     }
 
+    /// Third central moments `T_abc = ∫ (x − x̄)_a (x − x̄)_b (x − x̄)_c dV` about `centroid`
+    /// (length⁶), in the coefficients' frame, from the raw moments `⅙∫r⁶ u⊗u⊗u dΩ`,
+    /// `⅕∫r⁵uuᵀdΩ`, `¼∫r⁴u dΩ` and the volume. The integrand `r⁶u⊗u⊗u` has degree `6L+3`, so
+    /// the values are **exact up to rounding when `nlat ≥ 3L+2`** ([`ShQuadrature::for_lmax`]
+    /// with oversampling ≥ 3); on a coarser grid they are a quadrature estimate. The third moment
+    /// along a unit axis `u` is `Σ T_abc u_a u_b u_c` (the sign rule of [`crate::frame`]).
+    pub fn third_moments(&self, centroid: [f64; 3]) -> [[[f64; 3]; 3]; 3] {
+        let (mut v, mut s1, mut s2, mut s3) = (0.0, [0.0; 3], [[0.0; 3]; 3], [[[0.0; 3]; 3]; 3]);
+        for (i, c) in self.curv.iter().enumerate() {
+            let r = self.r[i];
+            let w = self.solid_weight[i];
+            let u = [c.point[0] / r, c.point[1] / r, c.point[2] / r];
+            let r3 = r * r * r;
+            v += w * r3 / 3.0;
+            for a in 0..3 {
+                s1[a] += w * r3 * r / 4.0 * u[a];
+                for b in 0..3 {
+                    s2[a][b] += w * r3 * r * r / 5.0 * u[a] * u[b];
+                    for (cc, t) in s3[a][b].iter_mut().enumerate() {
+                        *t += w * r3 * r3 / 6.0 * u[a] * u[b] * u[cc];
+                    }
+                }
+            }
+        }
+        // ∫(x−c)⊗3 = S3 − Σ_sym c⊗S2 + Σ_sym c⊗c⊗S1 − V c⊗c⊗c
+        let x = centroid;
+        let mut t = [[[0.0; 3]; 3]; 3];
+        for a in 0..3 {
+            for b in 0..3 {
+                for c in 0..3 {
+                    t[a][b][c] = s3[a][b][c] - (x[a] * s2[b][c] + x[b] * s2[a][c] + x[c] * s2[a][b])
+                        + (x[a] * x[b] * s1[c] + x[a] * x[c] * s1[b] + x[b] * x[c] * s1[a])
+                        - v * x[a] * x[b] * x[c];
+                }
+            }
+        }
+        t
+    }
+
     /// Surface area `Σ area_weight` (eq. 3.3).
     pub fn area(&self) -> f64 {
         self.area_weight.iter().sum()

@@ -90,3 +90,34 @@ pub extern "C" fn shg_mesh_to_frame(mesh: *const shg_mesh, frame: *const shg_fra
         Ok(())
     })
 }
+
+/// The coefficient set moved into its principal frame with the axis and sign rule of
+/// `shg_fitter_fit` / `shgrain fit` (centroid at the origin, largest inertia on x, smallest on
+/// z, third moments ≥ 0, right-handed): re-expanded about its centroid when that is more than
+/// 1e-9·R_eq off the origin, then rotated exactly (Wigner-D). The result is labelled
+/// `SHG_FRAME_PRINCIPAL`. When `out_frame` is not NULL it receives the frame in the input's
+/// coordinates (its `rotation` rows are the principal axes; local = R·(p − centroid)) with the
+/// output's volume, inertias, semi-axes and third moments.
+///
+/// # Errors
+/// `SHG_ERR_NUMERIC` when r ≤ 0 somewhere or the grain is not star-shaped about its centroid,
+/// `SHG_ERR_MISMATCH` for unsupported conventions, `SHG_ERR_NULL_ARGUMENT`. Nothing is
+/// written on error.
+#[no_mangle]
+pub extern "C" fn shg_coeffs_to_principal_frame(
+    coeffs: *const super::coeffs::shg_coeffs,
+    out_coeffs: *mut *mut super::coeffs::shg_coeffs,
+    out_frame: *mut shg_frame,
+) -> shg_status {
+    guard(|| {
+        let c = super::coeffs::coeffs_ref(coeffs, "coeffs")?;
+        let o = out(out_coeffs, "out_coeffs")?;
+        let (p, pose) = crate::sh::principal::to_principal_frame(c)?;
+        // SAFETY: the caller promises `out_frame` is NULL or valid.
+        if let Some(f) = unsafe { out_frame.as_mut() } {
+            *f = shg_frame::from(&pose.frame);
+        }
+        put(o, super::coeffs::shg_coeffs { coeffs: p });
+        Ok(())
+    })
+}

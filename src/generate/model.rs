@@ -266,6 +266,9 @@ impl Model {
     /// [`prepare`] and of the densities.
     pub fn fit(c: &DMatrix<f64>, conventions: &Conventions, opts: &FitOptions, labels: Option<&[usize]>) -> Result<Model> {
         conventions.check_supported()?;
+        // grains given in another frame are rotated exactly into their principal frames first
+        let (c, conventions) = crate::sh::principal::population_in_principal_frame(c, conventions)?;
+        let (c, conventions) = (&*c, &*conventions);
         let d = crate::sh::n_coeffs(conventions.lmax);
         if c.ncols() != d {
             return Err(Error::Mismatch(format!("{} coefficients per grain, lmax {} needs {d}", c.ncols(), conventions.lmax)));

@@ -18,14 +18,17 @@
 //! [`grid`] (Gauss–Legendre × uniform grids), [`transform`] (analysis with an FFT in θ,
 //! synthesis on grids and at points, with derivatives), [`quadrature`] (the thesis's
 //! element meshes of eq. 2.23), [`filter`] (Lanczos σ, energy spectrum, L² error),
-//! [`analytic`] (radial functions of analytic shapes).
+//! [`analytic`] (radial functions of analytic shapes), [`rotate`] (exact rotation by Wigner-D
+//! matrices), [`principal`] (a series moved into its principal frame, the rule of `fit`).
 
 pub mod analytic;
 pub mod complex;
 pub mod filter;
 pub mod grid;
 pub mod legendre;
+pub mod principal;
 pub mod quadrature;
+pub mod rotate;
 pub mod transform;
 
 use crate::error::{Error, Result};
