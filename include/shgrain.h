@@ -1100,6 +1100,24 @@ shg_status shg_mesh_to_frame(const struct shg_mesh *mesh,
                              struct shg_mesh **out_mesh);
 
 /**
+ * The coefficient set moved into its principal frame with the axis and sign rule of
+ * `shg_fitter_fit` / `shgrain fit` (centroid at the origin, largest inertia on x, smallest on
+ * z, third moments ≥ 0, right-handed): re-expanded about its centroid when that is more than
+ * 1e-9·R_eq off the origin, then rotated exactly (Wigner-D). The result is labelled
+ * `SHG_FRAME_PRINCIPAL`. When `out_frame` is not NULL it receives the frame in the input's
+ * coordinates (its `rotation` rows are the principal axes; local = R·(p − centroid)) with the
+ * output's volume, inertias, semi-axes and third moments.
+ *
+ * # Errors
+ * `SHG_ERR_NUMERIC` when r ≤ 0 somewhere or the grain is not star-shaped about its centroid,
+ * `SHG_ERR_MISMATCH` for unsupported conventions, `SHG_ERR_NULL_ARGUMENT`. Nothing is
+ * written on error.
+ */
+shg_status shg_coeffs_to_principal_frame(const struct shg_coeffs *coeffs,
+                                         struct shg_coeffs **out_coeffs,
+                                         struct shg_frame *out_frame);
+
+/**
  * Makes a mesh from flat arrays (copied), checking that every coordinate is finite and
  * every index is below `n_vertices`.
  *
