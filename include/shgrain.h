@@ -1103,7 +1103,7 @@ shg_status shg_mesh_to_frame(const struct shg_mesh *mesh,
  * The coefficient set moved into its principal frame with the axis and sign rule of
  * `shg_fitter_fit` / `shgrain fit` (centroid at the origin, largest inertia on x, smallest on
  * z, third moments ≥ 0, right-handed): re-expanded about its centroid when that is more than
- * 1e-9·R_eq off the origin, then rotated exactly (Wigner-D). The result is labelled
+ * 1e-6·R_eq off the origin, then rotated exactly (Wigner-D). The result is labelled
  * `SHG_FRAME_PRINCIPAL`. When `out_frame` is not NULL it receives the frame in the input's
  * coordinates (its `rotation` rows are the principal axes; local = R·(p − centroid)) with the
  * output's volume, inertias, semi-axes and third moments.

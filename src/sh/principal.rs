@@ -8,10 +8,11 @@
 //! 2. **Centroid.** A translation is not a rotation of the series: when the centroid `x̄` is
 //!    farther than [`CENTROID_TOLERANCE`]`·R_eq` from the origin (`R_eq = (3V/4π)^{1/3}`), the
 //!    surface is re-expanded about `x̄` ([`recentre`]): rays from `x̄` along the directions of an
-//!    oversampled Gauss–Legendre grid are intersected with the surface ([`ray_radius`], a
-//!    bracketed root of the band-limited `r`), and the radii are analysed to the same `lmax`.
-//!    Truncation moves the new series' centroid by a little, so this is repeated (at most
-//!    [`MAX_RECENTRING_PASSES`] times) until the offset is below the tolerance. Below the
+//!    oversampled Gauss–Legendre grid are intersected with the surface ([`ray_radius`], a root
+//!    of the band-limited `r`), and the radii are analysed to the same `lmax`. Truncation leaves
+//!    the new series' centroid a little off, so the **input** is re-expanded again about the
+//!    centre corrected by that residual (at most [`MAX_RECENTRING_PASSES`] times, never
+//!    compounding truncations) until the residual is below the tolerance. Below the
 //!    tolerance nothing is re-expanded (the pose says so: `recentring_passes == 0`). Before each
 //!    pass the grain must be star-shaped about `x̄`: `(x − x̄)·n > 0` at every node of the
 //!    integration grid, else [`Error::Numeric`] (the ray from the centroid would cross the
@@ -41,13 +42,14 @@ use std::borrow::Cow;
 use std::f64::consts::PI;
 
 /// A centroid closer to the origin than this many `R_eq` is left in place (no re-expansion).
-/// At `1e-9` the skipped translation changes the coefficients by ≲ 1e-9 relative, far below
-/// any fit's discretisation error.
-pub const CENTROID_TOLERANCE: f64 = 1e-9;
+/// At `1e-6` the skipped translation changes the coefficients by ≲ 1e-6 relative, a thousand
+/// times below a fit's discretisation error (~1e-3); the re-expansions stop at the same bound.
+pub const CENTROID_TOLERANCE: f64 = 1e-6;
 
-/// The most re-expansion passes about the centroid (each shrinks the offset by about the
-/// relative truncation error of the series; one or two suffice on real grains).
-pub const MAX_RECENTRING_PASSES: usize = 4;
+/// The most re-expansion passes about the (corrected) centroid. Each pass re-expands the input
+/// about the centre corrected by the previous result's residual centroid; measured on THAMES
+/// sika-cement07 the residual falls by ≈ 50× per pass (docs/frame.md).
+pub const MAX_RECENTRING_PASSES: usize = 6;
 
 /// Default oversampling of the re-expansion grid: `nlat = ⌈2(L+1)⌉`, `nlon = 2·nlat − 1`.
 pub const DEFAULT_OVERSAMPLING: f64 = 2.0;
@@ -106,10 +108,12 @@ fn angles_of(p: [f64; 3]) -> (f64, f64, f64) {
 }
 
 /// Distance `t > 0` from `centre` to the surface `r = Σ c_i Y_i` along the unit direction `u`:
-/// the root of `F(t) = |p| − r(p/|p|)`, `p = centre + t·u`, bracketed around the first-order
-/// guess `r(u) − centre·u` and refined by the Illinois variant of regula falsi to `1e-14`
-/// relative. `F(0) < 0` (the centre is inside) and `F > 0` beyond the surface; for a grain
-/// star-shaped about `centre` the root is unique.
+/// the root of `F(t) = |p| − r(p/|p|)`, `p = centre + t·u`. Secant iterations start from the
+/// first-order guess `t₀ = r(u) − centre·u` and one fixed-point step (for a small offset they
+/// converge in 3–4 evaluations); if they leave `t > 0` or do not settle to 1e-14 relative in 12
+/// steps, the root is bracketed around `t₀` (`F(0) < 0` as the centre is inside, `F > 0` beyond
+/// the surface) and refined by the Illinois variant of regula falsi. For a grain star-shaped
+/// about `centre` the root is unique.
 ///
 /// # Errors
 /// [`Error::Numeric`] when the centre is not inside the surface or no crossing is found
@@ -125,10 +129,52 @@ pub fn ray_radius(pe: &mut PointEval, c: &[f64], centre: [f64; 3], u: [f64; 3]) 
     };
     let (th, ph, _) = angles_of(u);
     let r_u = pe.eval(c, th, ph);
+    let (cu, cc) = (dot(centre, u), dot(centre, centre));
+    let t0 = (r_u - cu).max(0.0);
+    let f0 = f(pe, t0);
+    // one fixed-point step: the surface radius ρ = |p0| − F(t0) seen at t0, reached along the ray
+    let p0 = [centre[0] + t0 * u[0], centre[1] + t0 * u[1], centre[2] + t0 * u[2]];
+    let rho = dot(p0, p0).sqrt() - f0;
+    let disc = cu * cu - cc + rho * rho;
+    if disc >= 0.0 && rho > 0.0 {
+        let (mut a, mut fa) = (t0, f0);
+        let mut b = -cu + disc.sqrt();
+        let mut fb = f(pe, b);
+        for _ in 0..12 {
+            if fb == 0.0 {
+                return Ok(b);
+            }
+            if fb == fa || !(b > 0.0) || !fb.is_finite() {
+                break;
+            }
+            let t = b - fb * (b - a) / (fb - fa);
+            if !(t > 0.0) || !t.is_finite() {
+                break;
+            }
+            if (t - b).abs() <= 1e-14 * t {
+                return Ok(t);
+            }
+            (a, fa) = (b, fb);
+            b = t;
+            fb = f(pe, b);
+        }
+    }
+    bracketed_root(pe, &f, centre, u, t0, f0, r_u)
+}
+
+/// The bracketed fallback of [`ray_radius`]: widen `[lo, hi]` around `t0` until `F` changes sign,
+/// then Illinois regula falsi.
+fn bracketed_root(
+    pe: &mut PointEval,
+    f: &impl Fn(&mut PointEval, f64) -> f64,
+    centre: [f64; 3],
+    u: [f64; 3],
+    t0: f64,
+    f0: f64,
+    r_u: f64,
+) -> Result<f64> {
     let off = dot(centre, centre).sqrt();
     let scale = r_u.abs().max(off).max(f64::MIN_POSITIVE);
-    let t0 = (r_u - dot(centre, u)).max(0.0);
-    let f0 = f(pe, t0);
     // bracket [lo, hi] with F(lo) < 0 < F(hi), starting at the guess and widening
     let (mut lo, mut flo, mut hi, mut fhi);
     let mut step = 2.0 * off + 1e-6 * scale;
@@ -243,8 +289,9 @@ pub fn rotation_angle(r: &[[f64; 3]; 3]) -> f64 {
 /// let c = Shape::Ellipsoid { a: 1.0, b: 1.5, c: 2.0 }.coefficients(8, 4.0).unwrap();
 /// let turned = rotate(&c, &[[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]).unwrap();
 /// let (back, pose) = to_principal_frame(&turned).unwrap();
-/// assert!((pose.angle - std::f64::consts::FRAC_PI_2).abs() < 1e-9);
-/// assert!((back.get(2, 0) - c.get(2, 0)).abs() < 1e-12);
+/// // the ellipsoid's axes are back on x, y, z (their signs are free: its third moments vanish)
+/// assert_eq!(pose.recentring_passes, 0);
+/// assert!((back.get(2, 0) - c.get(2, 0)).abs() < 1e-12 && (back.get(2, 2) - c.get(2, 2)).abs() < 1e-12);
 /// ```
 pub fn to_principal_frame(c: &Coeffs) -> Result<(Coeffs, PrincipalPose)> {
     to_principal_frame_with(c, DEFAULT_OVERSAMPLING)
@@ -257,23 +304,27 @@ pub fn to_principal_frame(c: &Coeffs) -> Result<(Coeffs, PrincipalPose)> {
 pub fn to_principal_frame_with(c: &Coeffs, oversampling: f64) -> Result<(Coeffs, PrincipalPose)> {
     c.conventions.check_supported()?;
     Grid::for_lmax(0, oversampling)?; // validates the oversampling before any work
-    let mut cur = c.clone();
-    let mut s = surface(&cur)?;
-    let mut mp = s.mass_properties();
+    let s0 = surface(c)?;
+    let mut mp = s0.mass_properties();
     let req = r_eq(&mp);
     let offset = dot(mp.centroid, mp.centroid).sqrt() / req;
-    let mut shift = [0.0; 3];
+    // re-expand the input about `centre`, corrected by the residual centroid of each result
+    let (mut cur, mut s_cur) = (c.clone(), None);
+    let mut centre = [0.0; 3];
     let mut passes = 0;
     while dot(mp.centroid, mp.centroid).sqrt() > CENTROID_TOLERANCE * req && passes < MAX_RECENTRING_PASSES {
-        check_star_shaped_about(&s, mp.centroid)?;
-        cur = recentre(&cur, mp.centroid, oversampling)?;
         for k in 0..3 {
-            shift[k] += mp.centroid[k];
+            centre[k] += mp.centroid[k];
         }
+        check_star_shaped_about(&s0, centre)?;
+        cur = recentre(c, centre, oversampling)?;
         passes += 1;
-        s = surface(&cur)?;
+        let s = surface(&cur)?;
         mp = s.mass_properties();
+        s_cur = Some(s);
     }
+    let s = s_cur.as_ref().unwrap_or(&s0);
+    let shift = centre;
     let residual_offset = dot(mp.centroid, mp.centroid).sqrt() / req;
     let t = s.third_moments(mp.centroid);
     let third = |axes: &[[f64; 3]; 3]| axes.map(|u| third_moment_along(&t, u));
@@ -506,14 +557,16 @@ mod tests {
 
     #[test]
     fn non_star_shaped_about_the_centroid_is_refused() {
-        // a thin tilted crescent-like set: star-shaped about the origin, not about its centroid
-        let mut c = Coeffs::zeros(6, FrameKind::Input);
+        // a peanut r = 1 + 1.26 P2(cos φ) + 0.49 cos φ (c0 = √4π, c_1^0 = 1, c_2^0 = 2): star-shaped
+        // about the origin (min (x·n)/|x| ≈ 0.2 by a 20,000-point profile), not about its centroid
+        // z ≈ 0.95, where the waist below it faces away (min ≈ −0.41)
+        let mut c = Coeffs::zeros(4, FrameKind::Input);
         c.values[0] = (4.0 * PI).sqrt();
-        c.values[crate::sh::index(1, 1)] = 1.6;
-        c.values[crate::sh::index(2, 2)] = 0.9;
-        c.values[crate::sh::index(3, 3)] = 0.5;
+        c.values[crate::sh::index(1, 0)] = 1.0;
+        c.values[crate::sh::index(2, 0)] = 2.0;
+        check_star_shaped_about(&surface(&c).unwrap(), [0.0; 3]).unwrap();
         match to_principal_frame(&c) {
-            Err(e) => assert!(e.to_string().contains("star-shaped"), "{e}"),
+            Err(e) => assert!(e.to_string().contains("not star-shaped about its centroid"), "{e}"),
             Ok((_, pose)) => panic!("accepted: {pose:?}"),
         }
         let bad = Coeffs::zeros(3, FrameKind::Input);
