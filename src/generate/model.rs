@@ -546,7 +546,7 @@ mod tests {
     #[test]
     fn gaussian_model_recovers_component_variances_and_size_range() {
         let c = population(2000, 1);
-        let conv = Conventions::new(2, FrameKind::Input);
+        let conv = Conventions::new(2, FrameKind::Principal); // abstract sets: no rotation
         let opts = FitOptions { kind: ModelKind::Gaussian, components: Components::Count(2), ..Default::default() };
         let model = Model::fit(&c, &conv, &opts, None).unwrap();
         let v = model.sample(20_000, 5).unwrap();
@@ -561,7 +561,7 @@ mod tests {
     #[test]
     fn json_round_trip_and_sampling_are_exact() {
         let c = population(200, 2);
-        let conv = Conventions::new(2, FrameKind::Input);
+        let conv = Conventions::new(2, FrameKind::Principal); // abstract sets: no rotation
         for kind in [ModelKind::Gaussian, ModelKind::Nataf, ModelKind::Kde, ModelKind::Mkde] {
             for size in [SizeMode::Independent, SizeMode::Joint] {
                 let opts = FitOptions { kind, components: Components::Count(3), size, folds: 4, seed: 3 };
@@ -578,7 +578,7 @@ mod tests {
     #[test]
     fn newer_format_and_bad_input_are_refused() {
         let c = population(50, 3);
-        let conv = Conventions::new(2, FrameKind::Input);
+        let conv = Conventions::new(2, FrameKind::Principal); // abstract sets: no rotation
         let model = Model::fit(&c, &conv, &FitOptions { kind: ModelKind::Gaussian, ..Default::default() }, None).unwrap();
         let mut v: serde_json::Value = serde_json::from_str(&model.to_json().unwrap()).unwrap();
         v["format_version"] = serde_json::json!(FORMAT_VERSION + 1);
@@ -605,7 +605,7 @@ mod tests {
                 c[(j, 6)] = -0.2 * c0 + 0.1 * c[(j, 6)];
             }
         }
-        let conv = Conventions::new(2, FrameKind::Input);
+        let conv = Conventions::new(2, FrameKind::Principal); // abstract sets: no rotation
         let opts = FitOptions { kind: ModelKind::Kde, components: Components::Count(2), ..Default::default() };
         let model = Model::fit(&c, &conv, &opts, Some(&labels)).unwrap();
         assert_eq!(model.clusters.len(), 2);
