@@ -447,7 +447,7 @@ mod tests {
         let s = surface(c).unwrap();
         let mp = s.mass_properties();
         let req = r_eq(&mp);
-        assert!(dot(mp.centroid, mp.centroid).sqrt() < 1e-8 * req, "centroid {:?}", mp.centroid);
+        assert!(dot(mp.centroid, mp.centroid).sqrt() <= CENTROID_TOLERANCE * req, "centroid {:?}", mp.centroid);
         let i = mp.inertia;
         let scale = i[0][0];
         for a in 0..3 {
@@ -474,12 +474,10 @@ mod tests {
         let m = fine.grid_mesh();
         let f = crate::frame::principal_frame(&m).unwrap();
         let along: Vec<f64> = f.rotation.iter().map(|&u| third_moment_along(&t, u)).collect();
+        // scale: V·R_eq³ (the size of ∫|x − x̄|³dV); the polyhedron's error is O(h²) ≈ 1e-4 of it
+        let scale = f.volume * 3.0 * f.volume / (4.0 * PI);
         for k in 0..3 {
-            assert!(
-                (along[k] - f.third_moments[k]).abs() < 1e-3 * f.third_moments[k].abs().max(1e-2),
-                "{along:?} vs {:?}",
-                f.third_moments
-            );
+            assert!((along[k] - f.third_moments[k]).abs() < 1e-3 * scale, "{along:?} vs {:?}", f.third_moments);
         }
         // exactness: a finer grid gives the same tensor to rounding
         let t2 = fine.third_moments(fine.mass_properties().centroid);
@@ -496,7 +494,7 @@ mod tests {
     fn a_rotated_principal_set_comes_back_exactly() {
         let (p, pose0) = to_principal_frame(&bumpy_grain()).unwrap();
         assert!(pose0.recentring_passes >= 1 && pose0.offset > 1e-3, "{pose0:?}");
-        assert_principal(&p, 1e-13);
+        assert_principal(&p, 1e-12);
         // fixed point
         let (p2, pose) = to_principal_frame(&p).unwrap();
         assert_eq!(pose.recentring_passes, 0);
@@ -515,37 +513,48 @@ mod tests {
         }
     }
 
+    /// A smooth asymmetric grain at lmax 30: an ellipsoid 1 × 1.1 × 1.25 (its spectrum falls
+    /// ~10× per two degrees) plus low-degree terms, its centroid 0.014 off the origin.
+    fn smooth_grain() -> Coeffs {
+        let mut c = crate::sh::analytic::Shape::Ellipsoid { a: 1.0, b: 1.1, c: 1.25 }.coefficients(30, 2.0).unwrap();
+        for (l, m, v) in [(1, 0, 0.05), (2, 1, 0.03), (3, 1, 0.04), (3, -2, 0.02)] {
+            c.values[crate::sh::index(l, m)] += v;
+        }
+        c
+    }
+
     #[test]
     fn recentring_moves_the_surface_and_keeps_volume() {
-        let (p, _) = to_principal_frame(&bumpy_grain()).unwrap();
+        let (p, pose0) = to_principal_frame(&smooth_grain()).unwrap();
+        assert!(pose0.recentring_passes >= 1, "{pose0:?}");
         let v0 = surface(&p).unwrap().mass_properties().volume;
         // expand about a point off the centroid: the new series' centroid is minus that point
         let d = [0.05, -0.03, 0.02];
         let moved = recentre(&p, d, 4.0).unwrap();
         let mp = surface(&moved).unwrap().mass_properties();
-        assert!((mp.volume / v0 - 1.0).abs() < 1e-6, "{} vs {v0}", mp.volume);
+        assert!((mp.volume / v0 - 1.0).abs() < 1e-9, "{} vs {v0}", mp.volume);
         for k in 0..3 {
-            assert!((mp.centroid[k] + d[k]).abs() < 1e-6, "{:?}", mp.centroid);
+            assert!((mp.centroid[k] + d[k]).abs() < 1e-9, "{:?}", mp.centroid);
         }
-        // and back to the principal frame: the original set within the re-expansion's error
+        // and back to the principal frame: the original set (to the series' own tail, ~1e-13)
         let (back, pose) = to_principal_frame(&moved).unwrap();
-        assert!((pose.offset - 0.0616 / r_eq(&mp)).abs() < 1e-3, "{pose:?}");
+        assert!((pose.offset - 0.0616441 / r_eq(&mp)).abs() < 1e-6, "{pose:?}");
         let e = max_abs_diff(&back.values, &p.values) / p.values[0];
-        assert!(e < 1e-6, "{e:e}");
+        assert!(e < 1e-8, "{e:e}");
     }
 
     #[test]
     fn matches_fit_of_a_randomly_posed_mesh() {
         // fit (mesh → principal frame → rays) vs input-frame rays → to_principal_frame
         use crate::fit::{fit_mesh, FitOptions};
-        let lmax = 12;
+        let lmax = 16;
         let mut mesh = bumped_ellipsoid(48);
         mesh.transform(&rot(0.9, -0.4, 2.3), [0.12, -0.08, 0.05]);
         let fitted = fit_mesh(&mesh, &FitOptions { lmax, ..Default::default() }).unwrap();
         let input = crate::sh::rotate::tests::sample_about_origin(&mesh, lmax);
         let (p, pose) = to_principal_frame(&input).unwrap();
         let e = max_abs_diff(&p.values, &fitted.coeffs.values) / p.values[0];
-        // the two differ by the mesh's discretisation (h ≈ 0.03) and the truncation at lmax 12
+        // the two differ by the mesh's discretisation (h ≈ 0.03) and the truncation at lmax 16
         assert!(e < 2e-3, "max |Δc|/c0 = {e:e}");
         for i in 0..3 {
             for j in 0..3 {

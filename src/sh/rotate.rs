@@ -214,13 +214,15 @@ pub(crate) mod tests {
     use rand::{Rng, SeedableRng};
     use std::f64::consts::PI;
 
-    /// An asymmetric grain mesh: an ellipsoid 1 × 1.5 × 2.5 with a one-sided bump (every third
-    /// moment non-zero), on a geodesic sphere of resolution `n`.
+    /// A smooth asymmetric grain mesh: the unit sphere scaled to 1 × 1.3 × 1.7 after the radial
+    /// factor `1 + 0.1 s + 0.05 s²`, `s = x + 0.5y + 0.3z` (every third moment non-zero; analytic,
+    /// so its SH spectrum decays fast), on a geodesic sphere of resolution `n`.
     pub(crate) fn bumped_ellipsoid(n: usize) -> crate::mesh::Mesh {
         let mut m = crate::mesh::sphere::geodesic_sphere(n);
         for p in &mut m.positions {
-            let bump = 1.0 + 0.15 * (p[0] + 0.5 * p[1] + 0.3 * p[2]).max(0.0);
-            *p = [p[0] * bump, 1.5 * p[1] * bump, 2.5 * p[2] * bump];
+            let s = p[0] + 0.5 * p[1] + 0.3 * p[2];
+            let f = 1.0 + 0.1 * s + 0.05 * s * s;
+            *p = [p[0] * f, 1.3 * p[1] * f, 1.7 * p[2] * f];
         }
         m
     }
