@@ -2,8 +2,8 @@
 //! copy check, coverage, manifold distance for manufactured families).
 
 use crate::generate::compare::{
-    copy_check, coverage, descriptor_plan, descriptors, ks_statistic, median_distance, mmd2, relative, wasserstein1, CopyCheck,
-    DESCRIPTOR_NAMES,
+    copy_check, coverage, describe_population, evenly_spaced, knn_accuracy, ks_statistic, median_distance, mmd2, precision_recall,
+    relative, wasserstein1, CopyCheck, Standardizer, SH_DESCRIPTOR_NAMES,
 };
 use crate::generate::manifold::fit_member;
 use crate::io::atomic::write_atomic;
@@ -40,7 +40,17 @@ pub struct CompareArgs {
     /// At most this many grains of each set enter the MMD (evenly spaced).
     #[arg(long, default_value_t = 2000)]
     pub mmd_max: usize,
+    /// Grid oversampling of the descriptors (`describe --oversampling`; `describe`'s default is
+    /// 3, compare's reduced default is measured against it in docs/gen.md). Applied to both sets.
+    #[arg(long, default_value_t = DESCRIBE_OVERSAMPLING)]
+    pub describe_oversampling: f64,
+    /// Seed of the classifier's folds.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
 }
+
+/// `compare`'s default descriptor grid oversampling (see `--describe-oversampling`).
+pub const DESCRIBE_OVERSAMPLING: f64 = 1.0;
 
 /// The manifold-distance part of the summary.
 #[derive(Debug, Serialize)]
@@ -64,8 +74,21 @@ pub struct Summary {
     pub n_real: usize,
     /// Virtual grains.
     pub n_virtual: usize,
-    /// Virtual grains whose descriptors could not be computed (r ≤ 0 somewhere).
+    /// Virtual grains that are not valid star-shaped solids (r ≤ 0 somewhere on the descriptor
+    /// grid); left out of the descriptor statistics.
     pub n_virtual_invalid: usize,
+    /// Grains whose descriptors failed otherwise (real, virtual); left out.
+    pub n_failed: [usize; 2],
+    /// Descriptor grid oversampling used.
+    pub describe_oversampling: f64,
+    /// Classifier two-sample test: 5-NN, 5-fold CV accuracy on the standardised descriptors,
+    /// balanced classes (0.5 = indistinguishable).
+    pub classifier_accuracy: f64,
+    /// Precision of the virtual grains (k = 3 manifold of the real ones, standardised
+    /// descriptors; Kynkäänniemi et al. 2019).
+    pub precision: f64,
+    /// Recall of the real grains by the virtual ones.
+    pub recall: f64,
     /// Unbiased MMD² between the relative perturbations.
     pub mmd2: f64,
     /// Gaussian kernel length of the MMD (median real pairwise distance).
@@ -103,13 +126,6 @@ fn family_of(real: &Path, t: &CoeffTable, arg: &Option<String>) -> Result<Option
     } else {
         Ok(None)
     }
-}
-
-fn evenly(v: &[Vec<f64>], max: usize) -> Vec<Vec<f64>> {
-    if v.len() <= max {
-        return v.to_vec();
-    }
-    (0..max).map(|k| v[k * v.len() / max].clone()).collect()
 }
 
 /// An SVG of two overlaid density histograms (30 bins over the joint range; real blue,
@@ -184,19 +200,29 @@ fn go(a: &CompareArgs) -> Result<Summary> {
         return Err(Error::Empty(format!("{}: at least 2 real grains are needed, got {}", a.real.display(), real.len())));
     }
     std::fs::create_dir_all(&a.output).map_err(|e| Error::io(&a.output, e))?;
-    let plan = descriptor_plan(real.conventions.lmax)?;
-    let desc = |v: &[Vec<f64>]| -> Vec<Option<[f64; 4]>> { v.par_iter().map(|c| descriptors(c, &plan).ok().map(|d| d.values())).collect() };
-    let (dr, dv) = (desc(&real.values), desc(&virt.values));
-    let n_invalid = dv.iter().filter(|d| d.is_none()).count();
-    let dr: Vec<[f64; 4]> = dr.into_iter().flatten().collect();
-    let dv: Vec<[f64; 4]> = dv.into_iter().flatten().collect();
+    let opt = crate::descriptors::ShOptions { oversampling: a.describe_oversampling };
+    let (dr, dv) = (describe_population(&real.values, &opt), describe_population(&virt.values, &opt));
+    if dr.values.len() < 6 || dv.values.len() < 6 {
+        return Err(Error::Empty(format!(
+            "descriptors of {} real and {} virtual grains only (at least 6 each needed){}",
+            dr.values.len(),
+            dv.values.len(),
+            dr.first_error.as_ref().or(dv.first_error.as_ref()).map(|e| format!("; first failure: {e}")).unwrap_or_default()
+        )));
+    }
+    let n_invalid = dv.invalid;
     let mut rows = Vec::new();
-    for (k, name) in DESCRIPTOR_NAMES.iter().enumerate() {
-        let r: Vec<f64> = dr.iter().map(|d| d[k]).collect();
-        let v: Vec<f64> = dv.iter().map(|d| d[k]).collect();
+    for (k, name) in SH_DESCRIPTOR_NAMES.iter().enumerate() {
+        let (r, v) = (dr.column(k), dv.column(k));
         rows.push((name.to_string(), ks_statistic(&r, &v)?, wasserstein1(&r, &v)?));
         histogram_svg(&a.output.join(format!("hist_{name}.svg")), name, &r, &v)?;
     }
+    let xr: Vec<Vec<f64>> = dr.values.iter().map(|d| d.to_vec()).collect();
+    let xv: Vec<Vec<f64>> = dv.values.iter().map(|d| d.to_vec()).collect();
+    let accuracy = knn_accuracy(&xr, &xv, 5, 5, a.seed)?;
+    let st = Standardizer::fit(&xr)?;
+    let n_pr = xr.len().min(xv.len());
+    let (precision, recall) = precision_recall(&st.apply(&evenly_spaced(&xr, n_pr)), &st.apply(&evenly_spaced(&xv, n_pr)), 3)?;
     let dpath = a.output.join("distances.csv");
     write_atomic(&dpath, |w| {
         writeln!(w, "descriptor,ks,wasserstein").map_err(|e| Error::io(&dpath, e))?;
@@ -207,7 +233,7 @@ fn go(a: &CompareArgs) -> Result<Summary> {
     })?;
     let rr = relative(&real.values)?;
     let rv = relative(&virt.values)?;
-    let (mr, mv) = (evenly(&rr, a.mmd_max), evenly(&rv, a.mmd_max));
+    let (mr, mv) = (evenly_spaced(&rr, a.mmd_max), evenly_spaced(&rv, a.mmd_max));
     let ell = median_distance(&mr).max(1e-300);
     let mmd = if mv.len() >= 2 { mmd2(&mr, &mv, ell)? } else { f64::NAN };
     let cc = copy_check(&rr, &rv)?;
@@ -245,6 +271,11 @@ fn go(a: &CompareArgs) -> Result<Summary> {
         n_real: real.len(),
         n_virtual: virt.len(),
         n_virtual_invalid: n_invalid,
+        n_failed: [dr.failed + dr.invalid, dv.failed],
+        describe_oversampling: a.describe_oversampling,
+        classifier_accuracy: accuracy,
+        precision,
+        recall,
         mmd2: mmd,
         mmd_bandwidth: ell,
         copy_check: cc,
@@ -271,6 +302,19 @@ fn go(a: &CompareArgs) -> Result<Summary> {
         for (n, k, ws) in &rows {
             writeln!(w, "| {n} | {k:.4} | {ws:.4e} | ![]({}) |", format_args!("hist_{n}.svg")).map_err(e)?;
         }
+        writeln!(
+            w,
+            "\ndescriptors: `describe --repr sh` with grid oversampling {} (both sets); descriptor failures left out: {} real, {} virtual\n",
+            s.describe_oversampling, s.n_failed[0], s.n_failed[1]
+        )
+        .map_err(e)?;
+        writeln!(
+            w,
+            "classifier two-sample test (5-NN, 5-fold CV, balanced, standardised descriptors): accuracy {:.3} (0.5 = indistinguishable)\n",
+            s.classifier_accuracy
+        )
+        .map_err(e)?;
+        writeln!(w, "precision {:.3}, recall {:.3} (k = 3 manifolds, Kynkäänniemi et al. 2019)\n", s.precision, s.recall).map_err(e)?;
         writeln!(w, "\nMMD² = {:.4e} (kernel length {:.4e})\n", s.mmd2, s.mmd_bandwidth).map_err(e)?;
         writeln!(w, "copy check: median virtual→real NN distance {:.4e}, real leave-one-out median {:.4e}; fraction of virtual grains nearer than the real 5% quantile: {:.3} (≈ 0.05 for fresh draws)\n", s.copy_check.virtual_median, s.copy_check.real_median, s.copy_check.copy_fraction).map_err(e)?;
         writeln!(w, "coverage: {:.3}\n", s.coverage).map_err(e)?;

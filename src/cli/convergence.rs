@@ -202,7 +202,7 @@ fn draw_chart<DB: plotters::prelude::DrawingBackend>(
 
 /// PNG bytes of an RGB buffer (plotters' bitmap encoder writes files itself; this keeps the
 /// write atomic).
-fn image_png(rgb: &[u8], w: u32, h: u32) -> std::result::Result<Vec<u8>, String> {
+pub(crate) fn image_png(rgb: &[u8], w: u32, h: u32) -> std::result::Result<Vec<u8>, String> {
     let mut out = Vec::new();
     {
         let mut enc = png::Encoder::new(&mut out, w, h);

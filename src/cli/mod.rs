@@ -22,6 +22,7 @@ pub mod reconstruct;
 pub mod sample;
 pub mod spectrum;
 pub mod triage;
+pub mod validate;
 
 /// Spherical-harmonics models of grains: mesh in, SH out, statistics, virtual grains, DEM.
 #[derive(Parser, Debug)]
@@ -58,6 +59,8 @@ enum Command {
     Sample(sample::SampleArgs),
     /// Compare virtual with real grains (descriptors, MMD, copy check, coverage, manifold).
     Compare(compare::CompareArgs),
+    /// Held-out validation of a model: split, fit, sample, descriptors against the real floor.
+    Validate(validate::ValidateArgs),
     /// Population statistics: PCA, clustering (Nc 1..8), normality and independence tests.
     Analyze(analyze::AnalyzeArgs),
     /// Shape descriptors (thesis ch. 3) of meshes or SH forms, one CSV row per grain.
@@ -102,6 +105,7 @@ fn dispatch(cli: Cli) -> i32 {
         Command::Model(a) => model::run(a),
         Command::Sample(a) => sample::run(a),
         Command::Compare(a) => compare::run(a),
+        Command::Validate(a) => validate::run(a),
         Command::Analyze(a) => analyze::run(a),
         Command::Describe(a) => describe::run(a),
         Command::Convergence(a) => convergence::run(a),

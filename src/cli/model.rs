@@ -1,6 +1,6 @@
 //! `shgrain model fit`: fit a generative model to a coefficient table and write it as JSON.
 
-use crate::generate::labels::{cluster_labels, Clusters};
+use crate::generate::labels::{fit_model, Clusters};
 use crate::generate::model::{Components, FitOptions, Model, ModelKind, SizeMode};
 use crate::io::coeffs::read_coeff_inputs;
 use crate::{Error, Result};
@@ -82,28 +82,45 @@ fn labels_from(spec: &str, names: &[String]) -> Result<Option<Vec<usize>>> {
         .map(Some)
 }
 
-fn go(a: &FitArgs) -> Result<Model> {
-    let kind = ModelKind::parse(&a.model)?;
-    let size = match a.size.as_str() {
+/// The library options of the `model fit` flags (shared with `shgrain validate`).
+///
+/// # Errors
+/// [`Error::Param`] for an unknown model or size mode.
+pub fn fit_options(model: &str, variance: Option<f64>, components: Option<usize>, size: &str, folds: usize, seed: u64) -> Result<FitOptions> {
+    let kind = ModelKind::parse(model)?;
+    let size = match size {
         "independent" => SizeMode::Independent,
         "joint" => SizeMode::Joint,
         s => return Err(Error::Param(format!("--size {s:?}: expected independent or joint"))),
     };
-    let components = match (a.variance, a.components) {
+    let components = match (variance, components) {
         (_, Some(m)) => Components::Count(m),
         (Some(f), None) => Components::Variance(f),
         (None, None) => Components::Variance(0.99),
     };
+    Ok(FitOptions { kind, components, size, folds, seed })
+}
+
+/// The `--clusters` flag: how to cluster, and labels per grain name for `FILE:COLUMN`
+/// (shared with `shgrain validate`).
+///
+/// # Errors
+/// As reading the labels file.
+pub fn cluster_spec(spec: &str, names: &[String]) -> Result<(Clusters, Option<Vec<usize>>)> {
+    match spec {
+        "auto" => Ok((Clusters::Auto, None)),
+        s if s.parse::<usize>().is_ok() => Ok((Clusters::Count(s.parse().unwrap_or(0)), None)),
+        s => Ok((Clusters::None, labels_from(s, names)?)),
+    }
+}
+
+fn go(a: &FitArgs) -> Result<Model> {
+    let opts = fit_options(&a.model, a.variance, a.components, &a.size, a.folds, a.seed)?;
     let t = read_coeff_inputs(&a.inputs)?;
+    let (clusters, given) = cluster_spec(&a.clusters, &t.names)?;
     let d = crate::sh::n_coeffs(t.conventions.lmax);
     let c = DMatrix::from_fn(t.values.len(), d, |j, i| t.values[j][i]);
-    let labels = match a.clusters.as_str() {
-        "auto" => cluster_labels(&c, components, Clusters::Auto, a.seed)?,
-        s if s.parse::<usize>().is_ok() => cluster_labels(&c, components, Clusters::Count(s.parse().unwrap_or(0)), a.seed)?,
-        s => labels_from(s, &t.names)?,
-    };
-    let opts = FitOptions { kind, components, size, folds: a.folds, seed: a.seed };
-    let model = Model::fit(&c, &t.conventions, &opts, labels.as_deref())?;
+    let model = fit_model(&c, &t.conventions, &opts, clusters, given.as_deref())?;
     crate::io::model::write_model(&a.output, &model)?;
     Ok(model)
 }

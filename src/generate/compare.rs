@@ -9,13 +9,25 @@
 //! * [`nearest_distances`], [`copy_check`], [`coverage`]: Euclidean nearest-neighbour
 //!   distances in the space of relative perturbations `ĉ1..ĉ{d−1}` (thesis eq. 4.29: this
 //!   distance is the L² distance of `r/⟨r⟩` over the sphere, up to √(4π)).
-//! * [`descriptors`]: volume, equivalent-ellipsoid EI and FI, sphericity of a coefficient set.
+//! * [`descriptors`]: volume, equivalent-ellipsoid EI and FI, sphericity of a coefficient set
+//!   (exact integrals only, cheap); [`sh_descriptors`] / [`describe_population`]: the eight
+//!   descriptors of [`SH_DESCRIPTOR_NAMES`] from [`crate::descriptors::describe_sh`] (the
+//!   function `describe --repr sh` calls).
+//! * [`Standardizer`], [`knn_accuracy`] / [`knn_cv_accuracy`] (classifier two-sample test),
+//!   [`precision_recall`] (k-NN manifold estimate, Kynkäänniemi et al. 2019),
+//!   [`spectrum_features`] and [`memorisation`] (rotation-invariant copy check): shared by
+//!   `shgrain compare` and `shgrain validate` ([`super::validate`]).
+//!
+//! Nearest neighbours are exact ([`super::nearest::NnIndex`]).
 
+use super::nearest::NnIndex;
 use crate::descriptors::ellipsoid::principal_moments;
+use crate::descriptors::{describe_sh, ShOptions};
 use crate::descriptors::sh_integrals::{ShQuadrature, ShSurface};
 use crate::descriptors::sphericity::sphericity;
 use crate::error::{Error, Result};
 use crate::sh::{Coeffs, Conventions, FrameKind};
+use rand::seq::SliceRandom;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -119,18 +131,12 @@ pub fn mmd2(x: &[Vec<f64>], y: &[Vec<f64>], ell: f64) -> Result<f64> {
 
 /// For each point of `from`, the Euclidean distance to its nearest point of `to`; with
 /// `leave_one_out`, `from` and `to` are the same set and a point is not its own neighbour.
+///
+/// # Performance
+/// Exact, through [`NnIndex`] (a projection bound prunes most distances): 10,000 × 10,000
+/// grains at lmax 20 take seconds instead of the brute force's minutes.
 pub fn nearest_distances(from: &[Vec<f64>], to: &[Vec<f64>], leave_one_out: bool) -> Vec<f64> {
-    from.par_iter()
-        .enumerate()
-        .map(|(i, a)| {
-            to.iter()
-                .enumerate()
-                .filter(|&(j, _)| !(leave_one_out && j == i))
-                .map(|(_, b)| super::sq_dist(a, b))
-                .fold(f64::INFINITY, f64::min)
-                .sqrt()
-        })
-        .collect()
+    NnIndex::new(to).kth_distances(from, 1, leave_one_out)
 }
 
 /// Quantile `q ∈ [0, 1]` of `v` (linear interpolation between order statistics, numpy's
@@ -264,6 +270,282 @@ pub fn descriptors(c: &[f64], plan: &ShQuadrature) -> Result<Descriptors> {
     let (moments, _) = principal_moments(&mp.inertia)?;
     let [a, b, cc] = crate::frame::equivalent_ellipsoid(mp.volume, moments)?;
     Ok(Descriptors { volume: mp.volume, ei: b / cc, fi: a / b, sphericity: sphericity(mp.volume, surf.area()) })
+}
+
+/// Names of the descriptors of [`sh_descriptors`] (the `describe` CSV's column names), in
+/// order: volume, EI, FI, sphericity, convexity, roundness, mean curvature `⟨H⟩` (1/length),
+/// corner fraction.
+pub const SH_DESCRIPTOR_NAMES: [&str; 8] = ["volume", "EI", "FI", "sphericity", "convexity", "roundness", "mean_H", "corner_fraction"];
+
+/// The eight descriptors of [`SH_DESCRIPTOR_NAMES`] of one coefficient row, from
+/// [`describe_sh`] with `opt` (the function and defaults of `describe --repr sh`).
+///
+/// # Errors
+/// [`Error::Mismatch`] for a row that is not `(lmax+1)²` long; the errors of [`describe_sh`]
+/// ([`Error::Numeric`] for `r ≤ 0` somewhere on its grid).
+pub fn sh_descriptors(c: &[f64], opt: &ShOptions) -> Result<[f64; 8]> {
+    let lmax = crate::sh::lmax_of_len(c.len()).ok_or_else(|| Error::Mismatch(format!("{} coefficients is not (lmax+1)^2", c.len())))?;
+    let d = describe_sh(&Coeffs::new(c.to_vec(), Conventions::new(lmax, FrameKind::Input))?, opt)?;
+    Ok([d.volume, d.ei, d.fi, d.sphericity, d.convexity, d.roundness, d.mean_h, d.corner_fraction])
+}
+
+/// Descriptors of a population ([`sh_descriptors`], in parallel, input order).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PopulationDescriptors {
+    /// Descriptors of the grains that have them, in input order.
+    pub values: Vec<[f64; 8]>,
+    /// Index of each row of `values` in the input.
+    pub index: Vec<usize>,
+    /// Grains that are not valid star-shaped solids (`r ≤ 0` somewhere on the descriptor grid,
+    /// or no positive volume): [`Error::Numeric`] from [`describe_sh`], the check `compare`
+    /// has always counted.
+    pub invalid: usize,
+    /// Grains whose descriptors failed otherwise (hull, inscribed sphere), with the first
+    /// message.
+    pub failed: usize,
+    /// The first failure message (invalid or failed), for the report.
+    pub first_error: Option<String>,
+}
+
+impl PopulationDescriptors {
+    /// Column `k` (descriptor `SH_DESCRIPTOR_NAMES[k]`) over the described grains.
+    pub fn column(&self, k: usize) -> Vec<f64> {
+        self.values.iter().map(|d| d[k]).collect()
+    }
+}
+
+/// [`sh_descriptors`] of every row, in parallel.
+pub fn describe_population(rows: &[Vec<f64>], opt: &ShOptions) -> PopulationDescriptors {
+    let all: Vec<Result<[f64; 8]>> = rows.par_iter().map(|c| sh_descriptors(c, opt)).collect();
+    let mut out = PopulationDescriptors::default();
+    for (i, r) in all.into_iter().enumerate() {
+        match r {
+            Ok(d) if d.iter().all(|v| v.is_finite()) => {
+                out.values.push(d);
+                out.index.push(i);
+            }
+            Ok(_) => {
+                out.failed += 1;
+                out.first_error.get_or_insert_with(|| format!("grain {i}: a descriptor is not finite"));
+            }
+            Err(e) => {
+                if matches!(e, Error::Numeric(_)) {
+                    out.invalid += 1;
+                } else {
+                    out.failed += 1;
+                }
+                out.first_error.get_or_insert_with(|| format!("grain {i}: {e}"));
+            }
+        }
+    }
+    out
+}
+
+/// Per-feature standardisation `z = (x − mean)/sd` (sd with divisor N − 1; a feature with
+/// sd = 0 is only centred).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Standardizer {
+    /// Feature means.
+    pub mean: Vec<f64>,
+    /// Feature standard deviations (1 where the sample's is 0).
+    pub sd: Vec<f64>,
+}
+
+impl Standardizer {
+    /// Mean and sd of the rows of `x` (at least one row, all of one length).
+    ///
+    /// # Errors
+    /// [`Error::Empty`] for no rows.
+    pub fn fit(x: &[Vec<f64>]) -> Result<Self> {
+        let d = x.first().ok_or_else(|| Error::Empty("standardisation of an empty sample".into()))?.len();
+        let (mut mean, mut sd) = (Vec::with_capacity(d), Vec::with_capacity(d));
+        for k in 0..d {
+            let (m, s) = super::mean_std(x.iter().map(|r| r[k]));
+            mean.push(m);
+            sd.push(if s > 0.0 && s.is_finite() { s } else { 1.0 });
+        }
+        Ok(Standardizer { mean, sd })
+    }
+
+    /// The standardised rows.
+    pub fn apply(&self, x: &[Vec<f64>]) -> Vec<Vec<f64>> {
+        x.iter().map(|r| r.iter().zip(&self.mean).zip(&self.sd).map(|((v, m), s)| (v - m) / s).collect()).collect()
+    }
+}
+
+/// Cross-validated accuracy of a k-nearest-neighbour classifier (Euclidean, majority vote; a
+/// tied vote, possible only for even `k`, goes to class `false`) with given folds: each point
+/// `i` is predicted from the points of the other folds. Neighbours with equal distance are
+/// taken in index order.
+///
+/// # Errors
+/// [`Error::Mismatch`] for lengths that differ; [`Error::Param`] for `k = 0` or a fold with no
+/// training points.
+pub fn knn_cv_accuracy(x: &[Vec<f64>], y: &[bool], folds: &[usize], k: usize) -> Result<f64> {
+    if x.len() != y.len() || x.len() != folds.len() {
+        return Err(Error::Mismatch(format!("classifier: {} points, {} labels, {} fold numbers", x.len(), y.len(), folds.len())));
+    }
+    if k == 0 || x.is_empty() {
+        return Err(Error::Param(format!("classifier: k = {k} with {} points", x.len())));
+    }
+    let nf = folds.iter().max().map_or(0, |m| m + 1);
+    let mut correct = 0usize;
+    for f in 0..nf {
+        let train: Vec<usize> = (0..x.len()).filter(|&i| folds[i] != f).collect();
+        let test: Vec<usize> = (0..x.len()).filter(|&i| folds[i] == f).collect();
+        if test.is_empty() {
+            continue;
+        }
+        if train.len() < k {
+            return Err(Error::Param(format!("classifier: fold {f} leaves {} training points for k = {k}", train.len())));
+        }
+        let pts: Vec<Vec<f64>> = train.iter().map(|&i| x[i].clone()).collect();
+        let idx = NnIndex::new(&pts);
+        correct += test
+            .par_iter()
+            .map(|&i| {
+                let nb = idx.knn(&x[i], k, None);
+                let ones = nb.iter().filter(|(_, j)| y[train[*j]]).count();
+                usize::from((2 * ones > nb.len()) == y[i])
+            })
+            .collect::<Vec<_>>()
+            .iter()
+            .sum::<usize>();
+    }
+    Ok(correct as f64 / x.len() as f64)
+}
+
+/// Classifier two-sample test: seeded, stratified `folds`-fold cross-validated accuracy of a
+/// `k`-NN classifier telling `a` (class 0) from `b` (class 1) on features standardised over
+/// both samples together. Classes are balanced first: the larger sample is cut to the size of
+/// the smaller by taking evenly spaced rows. 0.5 means indistinguishable, 1 fully separated.
+/// Fold of point `j` of a class: its position in a `ChaCha8`-shuffled order (seed `seed`,
+/// stream = class) modulo `folds`.
+///
+/// # Errors
+/// [`Error::Empty`] when a sample has fewer than `folds` points; as [`knn_cv_accuracy`].
+pub fn knn_accuracy(a: &[Vec<f64>], b: &[Vec<f64>], k: usize, folds: usize, seed: u64) -> Result<f64> {
+    let n = a.len().min(b.len());
+    if folds < 2 || n < folds {
+        return Err(Error::Empty(format!("classifier test: {} and {} points for {folds} folds", a.len(), b.len())));
+    }
+    let mut x: Vec<Vec<f64>> = evenly_spaced(a, n);
+    x.extend(evenly_spaced(b, n));
+    let y: Vec<bool> = (0..2 * n).map(|i| i >= n).collect();
+    let mut fold = vec![0usize; 2 * n];
+    for class in 0..2 {
+        let mut order: Vec<usize> = (0..n).collect();
+        order.shuffle(&mut super::sample_rng(seed, class as u64));
+        for (pos, &j) in order.iter().enumerate() {
+            fold[class * n + j] = pos % folds;
+        }
+    }
+    let z = Standardizer::fit(&x)?.apply(&x);
+    knn_cv_accuracy(&z, &y, &fold, k)
+}
+
+/// `n ≤ v.len()` evenly spaced rows of `v` (rows `⌊k·len/n⌋`).
+pub fn evenly_spaced(v: &[Vec<f64>], n: usize) -> Vec<Vec<f64>> {
+    if n >= v.len() {
+        return v.to_vec();
+    }
+    (0..n).map(|k| v[k * v.len() / n].clone()).collect()
+}
+
+/// Improved precision and recall (Kynkäänniemi et al. 2019, eqs. 1–3): the manifold of a set
+/// is the union of balls around its points with radius the distance to their `k`-th nearest
+/// neighbour in the set (itself excluded). Precision = fraction of `fake` points inside the
+/// manifold of `real`; recall = fraction of `real` points inside the manifold of `fake`. A point
+/// on a ball's boundary is inside.
+///
+/// # Errors
+/// [`Error::Empty`] when a set has `k` points or fewer.
+pub fn precision_recall(real: &[Vec<f64>], fake: &[Vec<f64>], k: usize) -> Result<(f64, f64)> {
+    if k == 0 || real.len() <= k || fake.len() <= k {
+        return Err(Error::Empty(format!("precision/recall with k = {k}: {} real and {} virtual points", real.len(), fake.len())));
+    }
+    let inside = |set: &[Vec<f64>], pts: &[Vec<f64>]| -> f64 {
+        let radii = NnIndex::new(set).kth_distances(set, k, true);
+        let r2: Vec<f64> = radii.iter().map(|r| r * r).collect();
+        let hits: usize = pts
+            .par_iter()
+            .map(|p| usize::from(set.iter().zip(&r2).any(|(s, r2)| super::sq_dist(p, s) <= *r2)))
+            .collect::<Vec<_>>()
+            .iter()
+            .sum();
+        hits as f64 / pts.len() as f64
+    };
+    Ok((inside(real, fake), inside(fake, real)))
+}
+
+/// The rotation-invariant shape features of a coefficient row: `E(l)/c0` for `l = 1..=lmax`,
+/// with `E(l) = √(Σ_m c_lm²)` the energy per degree (thesis eq. 2.18,
+/// [`crate::sh::filter::energy_spectrum`]). A rotation mixes coefficients only within a degree
+/// and keeps each `E(l)`, so these features do not depend on the frame the grains are given in.
+///
+/// # Errors
+/// [`Error::Param`] for `c0 ≤ 0`, [`Error::Numeric`] for non-finite coefficients.
+pub fn spectrum_features(c: &[f64]) -> Result<Vec<f64>> {
+    if let Some(i) = c.iter().position(|v| !v.is_finite()) {
+        return Err(Error::Numeric(format!("coefficient c{i} = {}", c[i])));
+    }
+    if !(c.first().copied().unwrap_or(0.0) > 0.0) {
+        return Err(Error::Param(format!("c0 = {:?} must be positive", c.first())));
+    }
+    let e = crate::sh::filter::energy_spectrum(c);
+    Ok(e[1..].iter().map(|v| v / c[0]).collect())
+}
+
+/// Memorisation check: distances of virtual and held-out grains to their nearest training
+/// grain, in some feature space.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Memorisation {
+    /// Median held-out → train nearest-neighbour distance (what a fresh real grain gives).
+    pub held_median: f64,
+    /// Median virtual → train nearest-neighbour distance.
+    pub virtual_median: f64,
+    /// `virtual_median / held_median` (≈ 1 for a model that draws fresh grains; ≪ 1 for copies).
+    pub ratio: f64,
+    /// 5 % quantile of the held-out → train distances.
+    pub held_q05: f64,
+    /// Fraction of virtual grains nearer to a training grain than `held_q05` (≈ 0.05 or less for
+    /// fresh draws, → 1 for copies).
+    pub copy_fraction: f64,
+    /// Smallest virtual → train distance.
+    pub virtual_min: f64,
+    /// Smallest held-out → train distance.
+    pub held_min: f64,
+}
+
+/// [`Memorisation`] of `virt` and `held` against `train` (feature rows).
+///
+/// # Errors
+/// [`Error::Empty`] for an empty set.
+pub fn memorisation(train: &[Vec<f64>], held: &[Vec<f64>], virt: &[Vec<f64>]) -> Result<Memorisation> {
+    if train.is_empty() || held.is_empty() || virt.is_empty() {
+        return Err(Error::Empty(format!("memorisation check: {} train, {} held-out, {} virtual", train.len(), held.len(), virt.len())));
+    }
+    let idx = NnIndex::new(train);
+    let dh = idx.kth_distances(held, 1, false);
+    let dv = idx.kth_distances(virt, 1, false);
+    let (hm, vm, q05) = (quantile(&dh, 0.5), quantile(&dv, 0.5), quantile(&dh, 0.05));
+    Ok(Memorisation {
+        held_median: hm,
+        virtual_median: vm,
+        ratio: vm / hm,
+        held_q05: q05,
+        copy_fraction: dv.iter().filter(|&&d| d < q05).count() as f64 / dv.len() as f64,
+        virtual_min: dv.iter().cloned().fold(f64::INFINITY, f64::min),
+        held_min: dh.iter().cloned().fold(f64::INFINITY, f64::min),
+    })
+}
+
+/// Asymptotic mean of the two-sample KS statistic of samples of sizes `n1`, `n2` from one
+/// distribution: `√(π/2)·ln 2·√((n1 + n2)/(n1 n2))` (the mean of the Kolmogorov distribution
+/// is `√(π/2) ln 2 ≈ 0.8687`). For reading KS values against sampling noise.
+pub fn ks_null_mean(n1: usize, n2: usize) -> f64 {
+    let (a, b) = (n1.max(1) as f64, n2.max(1) as f64);
+    (std::f64::consts::FRAC_PI_2).sqrt() * std::f64::consts::LN_2 * ((a + b) / (a * b)).sqrt()
 }
 
 #[cfg(test)]

@@ -2,7 +2,8 @@
 //! `shg_model_options_set_clusters`): a Gaussian mixture on the model's own first `m` PCA
 //! scores, so that the clusters and the model see the same coordinates.
 
-use super::model::{prepare, Components};
+use super::model::{prepare, Components, FitOptions, Model};
+use crate::sh::Conventions;
 use crate::error::{Error, Result};
 use nalgebra::DMatrix;
 
@@ -47,4 +48,23 @@ pub fn cluster_labels(c: &DMatrix<f64>, components: Components, clusters: Cluste
         }
     };
     Ok(Some(labels))
+}
+
+/// Fits a model as `shgrain model fit` does: cluster labels from `given` (one per row of `c`,
+/// e.g. read from `analyze`'s clusters.csv) or else from [`cluster_labels`] with `clusters`
+/// (seeded with `opts.seed`), then [`Model::fit`]. `shgrain validate` fits its training part
+/// through this same function.
+///
+/// # Errors
+/// [`Error::Mismatch`] when `given` does not have one label per row; as [`cluster_labels`] and
+/// [`Model::fit`].
+pub fn fit_model(c: &DMatrix<f64>, conventions: &Conventions, opts: &FitOptions, clusters: Clusters, given: Option<&[usize]>) -> Result<Model> {
+    let labels = match given {
+        Some(g) if g.len() != c.nrows() => {
+            return Err(Error::Mismatch(format!("{} cluster labels for {} grains", g.len(), c.nrows())));
+        }
+        Some(g) => Some(g.to_vec()),
+        None => cluster_labels(c, opts.components, clusters, opts.seed)?,
+    };
+    Model::fit(c, conventions, opts, labels.as_deref())
 }

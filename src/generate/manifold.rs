@@ -12,8 +12,13 @@
 //! on an unbounded reparametrisation `p = lo + (hi − lo)/(1 + e^{−t})` of the family's support
 //! (thesis Tables 4.1, 4.2), from the centre of the support, then restarted once from the best
 //! point.
+//!
+//! Cost: each objective evaluation samples the member on the plan's grid through one
+//! [`NodeTable`] per grain (a quarter of the nodes, tabulated logarithms instead of `powf`) and
+//! analyses it; about 100–300 evaluations per grain.
 
 use crate::error::{Error, Result};
+use crate::sh::analytic::NodeTable;
 use crate::sh::transform::Transform;
 use crate::stats::manufacture::{Family, GrainParams};
 
@@ -133,13 +138,14 @@ pub fn fit_member(c: &[f64], family: Family, plan: &Transform) -> Result<MemberF
         return Err(Error::Numeric(format!("coefficient norm {cn}: cannot fit a family member")));
     }
     let (_, bounds) = support(family);
+    let nodes = NodeTable::new(plan.grid());
     let map = |t: &[f64]| -> Vec<f64> { t.iter().zip(bounds).map(|(t, (lo, hi))| lo + (hi - lo) / (1.0 + (-t).exp())).collect() };
     // unit-size member → (best scale L, relative residual)
     let eval = |t: &[f64]| -> Option<(f64, f64)> {
         let p = map(t);
         let (re, rf, e1, e2) = full_params(family, &p);
         let g = GrainParams::new(family, 1.0, re, rf, e1, e2).ok()?;
-        let u = g.shape().coefficients_with(plan).ok()?.values;
+        let u = g.shape().coefficients_on(plan, &nodes).ok()?.values;
         let uu: f64 = u.iter().map(|v| v * v).sum();
         let cu: f64 = u.iter().zip(c).map(|(a, b)| a * b).sum();
         let l = (cu / uu).max(0.0);

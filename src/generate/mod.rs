@@ -15,7 +15,9 @@
 //!
 //! [`model`] holds the fitted [`model::Model`] (serialised as versioned JSON) and its
 //! sampler; [`compare`] the two-sample statistics (KS, Wasserstein-1, MMD, copy check,
-//! coverage) and [`manifold`] the distance of a grain to a manufactured family.
+//! coverage, classifier test, precision/recall, memorisation), [`nearest`] the exact
+//! nearest-neighbour search they use, [`manifold`] the distance of a grain to a manufactured
+//! family and [`validate`] the held-out validation protocol of `shgrain validate`.
 //!
 //! # Reproducibility
 //! Sample `i` of a run with seed `S` draws from its own `ChaCha8Rng` seeded with `S` on stream
@@ -32,6 +34,8 @@ pub mod manifold;
 pub mod mkde;
 pub mod model;
 pub mod nataf;
+pub mod nearest;
+pub mod validate;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -1,9 +1,11 @@
 //! Generative models: thesis 5.1.3 (KDE on boxes and diamonds), the M-KDE comparison table,
 //! the fdot57 pipeline, bad input and reproducibility.
 
+mod validate;
+
 use crate::common::{shared_data, shgrain_bin};
 use nalgebra::DMatrix;
-use shgrain::generate::compare::{coverage, descriptor_plan, descriptors, ks_statistic, relative, DESCRIPTOR_NAMES};
+use shgrain::generate::compare::{coverage, descriptor_plan, descriptors, ks_statistic, relative, DESCRIPTOR_NAMES, SH_DESCRIPTOR_NAMES};
 use shgrain::generate::manifold::fit_member;
 use shgrain::generate::model::{Components, FitOptions, Model, ModelKind, SizeMode};
 use shgrain::io::coeffs::{write_coeff_table, CoeffTable};
@@ -154,7 +156,7 @@ fn fdot57_pipeline_produces_reports() {
         let lines: Vec<&str> = d.lines().collect();
         assert_eq!(lines[0], "descriptor,ks,wasserstein");
         let names: Vec<&str> = lines[1..].iter().map(|l| l.split(',').next().unwrap()).collect();
-        assert_eq!(names, DESCRIPTOR_NAMES, "{d}");
+        assert_eq!(names, SH_DESCRIPTOR_NAMES, "{d}");
         for l in &lines[1..] {
             let f: Vec<f64> = l.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
             assert!(f.len() == 2 && (0.0..=1.0).contains(&f[0]) && f[1].is_finite() && f[1] >= 0.0, "{m}: {l}");
@@ -169,7 +171,7 @@ fn fdot57_pipeline_produces_reports() {
         assert!((0.0..=1.0).contains(&coverage), "{m}: coverage {coverage}");
         let invalid = s["n_virtual_invalid"].as_u64().unwrap();
         assert!(invalid < 10000, "{m}: every virtual grain invalid");
-        for n in DESCRIPTOR_NAMES {
+        for n in SH_DESCRIPTOR_NAMES {
             assert!(out.join(format!("hist_{n}.svg")).exists());
         }
         let report = std::fs::read_to_string(out.join("report.md")).unwrap();
