@@ -86,7 +86,14 @@ fn labels_from(spec: &str, names: &[String]) -> Result<Option<Vec<usize>>> {
 ///
 /// # Errors
 /// [`Error::Param`] for an unknown model or size mode.
-pub fn fit_options(model: &str, variance: Option<f64>, components: Option<usize>, size: &str, folds: usize, seed: u64) -> Result<FitOptions> {
+pub fn fit_options(
+    model: &str,
+    variance: Option<f64>,
+    components: Option<usize>,
+    size: &str,
+    folds: usize,
+    seed: u64,
+) -> Result<FitOptions> {
     let kind = ModelKind::parse(model)?;
     let size = match size {
         "independent" => SizeMode::Independent,

@@ -271,12 +271,17 @@ fn draw_qq<DB: plotters::prelude::DrawingBackend>(
     root.present().map_err(|x| e(&x))
 }
 
-fn write_png(path: &Path, draw: impl FnOnce(plotters::prelude::DrawingArea<plotters::prelude::BitMapBackend, plotters::coord::Shift>) -> PlotResult) -> Result<()> {
+fn write_png(
+    path: &Path,
+    draw: impl FnOnce(plotters::prelude::DrawingArea<plotters::prelude::BitMapBackend, plotters::coord::Shift>) -> PlotResult,
+) -> Result<()> {
     use plotters::prelude::*;
     let (w, h) = (720u32, 480u32);
     let mut buf = vec![0u8; (w * h * 3) as usize];
-    draw(BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area()).map_err(|e| Error::Io(format!("{}: plot failed: {e}", path.display())))?;
-    let bytes = super::convergence::image_png(&buf, w, h).map_err(|e| Error::Io(format!("{}: PNG encoding failed: {e}", path.display())))?;
+    draw(BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area())
+        .map_err(|e| Error::Io(format!("{}: plot failed: {e}", path.display())))?;
+    let bytes =
+        super::convergence::image_png(&buf, w, h).map_err(|e| Error::Io(format!("{}: PNG encoding failed: {e}", path.display())))?;
     write_atomic(path, |wr| wr.write_all(&bytes).map_err(|e| Error::io(path, e)))
 }
 
@@ -316,8 +321,11 @@ pub fn run(a: ValidateArgs) -> i32 {
     let clock = std::time::Instant::now();
     match go(&a) {
         Ok(r) => {
-            let ks: Vec<String> =
-                r.descriptors.iter().map(|d| format!("{} {:.3} ({:.3}{})", d.descriptor, d.ks, d.ks_floor, if d.pass == Some(false) { "!" } else { "" })).collect();
+            let ks: Vec<String> = r
+                .descriptors
+                .iter()
+                .map(|d| format!("{} {:.3} ({:.3}{})", d.descriptor, d.ks, d.ks_floor, if d.pass == Some(false) { "!" } else { "" }))
+                .collect();
             eprintln!(
                 "shgrain validate: {} model, {} train / {} held / {} virtual; KS (floor): {}; classifier {:.3} (floor {:.3}); precision {:.3} recall {:.3}; copy fraction {:.3} ratio {:.3}; invalid {} ({:.2} %); verdict {}; {:.1} s -> {}",
                 r.model,

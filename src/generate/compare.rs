@@ -22,9 +22,9 @@
 
 use super::nearest::NnIndex;
 use crate::descriptors::ellipsoid::principal_moments;
-use crate::descriptors::{describe_sh, ShOptions};
 use crate::descriptors::sh_integrals::{ShQuadrature, ShSurface};
 use crate::descriptors::sphericity::sphericity;
+use crate::descriptors::{describe_sh, ShOptions};
 use crate::error::{Error, Result};
 use crate::sh::{Coeffs, Conventions, FrameKind};
 use rand::seq::SliceRandom;

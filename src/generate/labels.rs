@@ -3,8 +3,8 @@
 //! scores, so that the clusters and the model see the same coordinates.
 
 use super::model::{prepare, Components, FitOptions, Model};
-use crate::sh::Conventions;
 use crate::error::{Error, Result};
+use crate::sh::Conventions;
 use nalgebra::DMatrix;
 
 /// How a population is split into clusters before the fit.
@@ -58,7 +58,13 @@ pub fn cluster_labels(c: &DMatrix<f64>, components: Components, clusters: Cluste
 /// # Errors
 /// [`Error::Mismatch`] when `given` does not have one label per row; as [`cluster_labels`] and
 /// [`Model::fit`].
-pub fn fit_model(c: &DMatrix<f64>, conventions: &Conventions, opts: &FitOptions, clusters: Clusters, given: Option<&[usize]>) -> Result<Model> {
+pub fn fit_model(
+    c: &DMatrix<f64>,
+    conventions: &Conventions,
+    opts: &FitOptions,
+    clusters: Clusters,
+    given: Option<&[usize]>,
+) -> Result<Model> {
     let labels = match given {
         Some(g) if g.len() != c.nrows() => {
             return Err(Error::Mismatch(format!("{} cluster labels for {} grains", g.len(), c.nrows())));

@@ -213,8 +213,7 @@ mod tests {
         // duplicated point (a tie), low-dimensional points (no projection)
         let mut r = ChaCha8Rng::seed_from_u64(3);
         for dim in [60usize, 5] {
-            let mut pts: Vec<Vec<f64>> =
-                (0..700).map(|_| (0..dim).map(|i| r.gen_range(-1.0..1.0) / (1.0 + i as f64)).collect()).collect();
+            let mut pts: Vec<Vec<f64>> = (0..700).map(|_| (0..dim).map(|i| r.gen_range(-1.0..1.0) / (1.0 + i as f64)).collect()).collect();
             pts[17] = pts[3].clone();
             let idx = NnIndex::new(&pts);
             assert_eq!(idx.basis.is_empty(), dim <= PROJ);

@@ -1,6 +1,6 @@
 //! Held-out validation of a generative model on a real population (`shgrain validate`,
 //! issue 14): seeded split into a training and a held-out part, [`fit_model`] on the training
-//! part (the code path of `shgrain model fit`), [`Model::sample`] `ratio × |held-out|` virtual
+//! part (the code path of `shgrain model fit`), [`super::model::Model::sample`] `ratio × |held-out|` virtual
 //! grains, and the two-sample statistics of [`super::compare`] between the virtual and the
 //! held-out grains, each beside the same statistic between the training and the held-out
 //! grains (two real samples: the floor).
@@ -9,7 +9,7 @@
 //! 1. Split: the grains are shuffled by `ChaCha8` (seed `S`, stream `u64::MAX`); the first
 //!    `round(split·N)` are the training part, the rest held out. Both need ≥ 2 grains.
 //! 2. Fit on the training part with `opts.fit` (its seed is the fit's seed) and the clusters.
-//! 3. Sample `round(ratio·|held|)` grains with seed `S` ([`Model::sample`]).
+//! 3. Sample `round(ratio·|held|)` grains with seed `S` ([`super::model::Model::sample`]).
 //! 4. Descriptors of the three sets by [`describe_population`] (the eight of
 //!    [`SH_DESCRIPTOR_NAMES`], [`crate::descriptors::describe_sh`] with `opts.describe`, by
 //!    default `describe --repr sh`'s grid). A virtual grain whose `describe_sh` reports
@@ -36,7 +36,7 @@ use super::compare::{
     Memorisation, PopulationDescriptors, Standardizer, SH_DESCRIPTOR_NAMES,
 };
 use super::labels::{fit_model, Clusters};
-use super::model::{FitOptions, Model};
+use super::model::FitOptions;
 use crate::descriptors::ShOptions;
 use crate::error::{Error, Result};
 use crate::sh::Conventions;
@@ -297,7 +297,7 @@ fn as_rows(d: &PopulationDescriptors) -> Vec<Vec<f64>> {
 /// `(lmax+1)²` columns in `conventions`).
 ///
 /// # Errors
-/// As [`split_indices`], [`fit_model`], [`Model::sample`]; [`Error::Param`] for a ratio that
+/// As [`split_indices`], [`fit_model`], [`super::model::Model::sample`]; [`Error::Param`] for a ratio that
 /// gives no virtual grain; [`Error::Empty`] when too few grains of a part have descriptors
 /// for the statistics.
 pub fn run(c: &DMatrix<f64>, conventions: &Conventions, opts: &ValidateOptions) -> Result<ValidationReport> {

@@ -142,7 +142,11 @@ fn validate_fdot57_end_to_end() {
         let s = check_outputs(&out);
         assert_eq!((s["n_train"].as_u64(), s["n_held"].as_u64(), s["n_virtual"].as_u64()), (Some(48), Some(47), Some(94)));
         if ASSERT_TARGET && model.is_none() {
-            assert!(s["verdict"]["descriptors"].as_bool().unwrap(), "KS bounds: {}", std::fs::read_to_string(out.join("validation.csv")).unwrap());
+            assert!(
+                s["verdict"]["descriptors"].as_bool().unwrap(),
+                "KS bounds: {}",
+                std::fs::read_to_string(out.join("validation.csv")).unwrap()
+            );
             assert!(s["verdict"]["classifier"].as_bool().unwrap(), "classifier {}", s["classifier"]);
         }
     }
