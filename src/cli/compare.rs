@@ -2,8 +2,8 @@
 //! copy check, coverage, manifold distance for manufactured families).
 
 use crate::generate::compare::{
-    copy_check, coverage, describe_population, evenly_spaced, knn_accuracy, ks_statistic, median_distance, mmd2, precision_recall,
-    relative, wasserstein1, CopyCheck, Standardizer, SH_DESCRIPTOR_NAMES,
+    copy_check, coverage, describe_population, descriptor_plan, descriptors, evenly_spaced, knn_accuracy, ks_statistic, median_distance,
+    mmd2, precision_recall, relative, wasserstein1, CopyCheck, Standardizer, SH_DESCRIPTOR_NAMES,
 };
 use crate::generate::manifold::fit_member;
 use crate::io::atomic::write_atomic;
@@ -40,10 +40,16 @@ pub struct CompareArgs {
     /// At most this many grains of each set enter the MMD (evenly spaced).
     #[arg(long, default_value_t = 2000)]
     pub mmd_max: usize,
-    /// Grid oversampling of the descriptors (`describe --oversampling`; `describe`'s default is
-    /// 3, compare's reduced default is measured against it in docs/gen.md). Applied to both sets.
+    /// Grid oversampling of convexity, roundness, mean_H and corner_fraction (`describe
+    /// --oversampling`; `describe`'s default is 3; compare's reduced default is measured against
+    /// it in docs/gen.md). Applied to both sets.
     #[arg(long, default_value_t = DESCRIBE_OVERSAMPLING)]
     pub describe_oversampling: f64,
+    /// At most this many grains of each set (evenly spaced) get convexity, roundness, mean_H and
+    /// corner_fraction, the classifier test and precision/recall (0: all). Volume, EI, FI and
+    /// sphericity are computed for every grain.
+    #[arg(long, default_value_t = 1000)]
+    pub describe_max: usize,
     /// Seed of the classifier's folds.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -79,8 +85,10 @@ pub struct Summary {
     pub n_virtual_invalid: usize,
     /// Grains whose descriptors failed otherwise (real, virtual); left out.
     pub n_failed: [usize; 2],
-    /// Descriptor grid oversampling used.
+    /// Grid oversampling of the grid descriptors.
     pub describe_oversampling: f64,
+    /// Grains per set (real, virtual) that got the grid descriptors.
+    pub n_described: [usize; 2],
     /// Classifier two-sample test: 5-NN, 5-fold CV accuracy on the standardised descriptors,
     /// balanced classes (0.5 = indistinguishable).
     pub classifier_accuracy: f64,
@@ -200,20 +208,31 @@ fn go(a: &CompareArgs) -> Result<Summary> {
         return Err(Error::Empty(format!("{}: at least 2 real grains are needed, got {}", a.real.display(), real.len())));
     }
     std::fs::create_dir_all(&a.output).map_err(|e| Error::io(&a.output, e))?;
+    // the four exact integrals on every grain (their failure is the invalid-draw check) ...
+    let plan = descriptor_plan(real.conventions.lmax)?;
+    let exact =
+        |v: &[Vec<f64>]| -> Vec<Option<[f64; 4]>> { v.par_iter().map(|c| descriptors(c, &plan).ok().map(|d| d.values())).collect() };
+    let (er, ev) = (exact(&real.values), exact(&virt.values));
+    let n_invalid = ev.iter().filter(|d| d.is_none()).count();
+    let er: Vec<[f64; 4]> = er.into_iter().flatten().collect();
+    let ev: Vec<[f64; 4]> = ev.into_iter().flatten().collect();
+    // ... and all eight of `describe --repr sh` on at most `describe_max` grains of each set
     let opt = crate::descriptors::ShOptions { oversampling: a.describe_oversampling };
-    let (dr, dv) = (describe_population(&real.values, &opt), describe_population(&virt.values, &opt));
-    if dr.values.len() < 6 || dv.values.len() < 6 {
+    let cap = |n: usize| if a.describe_max == 0 { n } else { a.describe_max.min(n) };
+    let (sr, sv) = (evenly_spaced(&real.values, cap(real.len())), evenly_spaced(&virt.values, cap(virt.len())));
+    let (dr, dv) = (describe_population(&sr, &opt), describe_population(&sv, &opt));
+    if er.len() < 6 || ev.len() < 6 || dr.values.len() < 6 || dv.values.len() < 6 {
         return Err(Error::Empty(format!(
             "descriptors of {} real and {} virtual grains only (at least 6 each needed){}",
-            dr.values.len(),
-            dv.values.len(),
+            dr.values.len().min(er.len()),
+            dv.values.len().min(ev.len()),
             dr.first_error.as_ref().or(dv.first_error.as_ref()).map(|e| format!("; first failure: {e}")).unwrap_or_default()
         )));
     }
-    let n_invalid = dv.invalid;
     let mut rows = Vec::new();
     for (k, name) in SH_DESCRIPTOR_NAMES.iter().enumerate() {
-        let (r, v) = (dr.column(k), dv.column(k));
+        let (r, v) =
+            if k < 4 { (er.iter().map(|d| d[k]).collect(), ev.iter().map(|d| d[k]).collect()) } else { (dr.column(k), dv.column(k)) };
         rows.push((name.to_string(), ks_statistic(&r, &v)?, wasserstein1(&r, &v)?));
         histogram_svg(&a.output.join(format!("hist_{name}.svg")), name, &r, &v)?;
     }
@@ -273,6 +292,7 @@ fn go(a: &CompareArgs) -> Result<Summary> {
         n_virtual_invalid: n_invalid,
         n_failed: [dr.failed + dr.invalid, dv.failed],
         describe_oversampling: a.describe_oversampling,
+        n_described: [dr.values.len(), dv.values.len()],
         classifier_accuracy: accuracy,
         precision,
         recall,
@@ -304,8 +324,8 @@ fn go(a: &CompareArgs) -> Result<Summary> {
         }
         writeln!(
             w,
-            "\ndescriptors: `describe --repr sh` with grid oversampling {} (both sets); descriptor failures left out: {} real, {} virtual\n",
-            s.describe_oversampling, s.n_failed[0], s.n_failed[1]
+            "\nvolume, EI, FI, sphericity: every grain (exact integrals); convexity, roundness, mean_H, corner_fraction, classifier and precision/recall: {} real and {} virtual grains (evenly spaced), `describe --repr sh` with grid oversampling {}; descriptor failures left out: {} real, {} virtual\n",
+            s.n_described[0], s.n_described[1], s.describe_oversampling, s.n_failed[0], s.n_failed[1]
         )
         .map_err(e)?;
         writeln!(

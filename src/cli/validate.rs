@@ -172,8 +172,8 @@ fn report_md(a: &ValidateArgs, r: &ValidationReport) -> String {
     ));
     let m = &r.memorisation;
     s.push_str(&format!(
-        "Memorisation (features E(l)/c0, l = 1..lmax: rotation invariant): median NN distance to the training grains, virtual {:.4e} vs held-out {:.4e} (ratio {:.3}); fraction of virtual grains nearer than the held-out 5 % quantile {:.3} (≈ 0.05 for fresh draws); smallest virtual distance {:.3e} (held-out {:.3e}). No copies: {}.\n\n",
-        m.virtual_median, m.held_median, m.ratio, m.copy_fraction, m.virtual_min, m.held_min, yes(r.no_copies)
+        "Memorisation (features E(l)/c0, l = 1..lmax: rotation invariant): median NN distance to the training grains, virtual {:.4e} vs held-out {:.4e} (ratio {:.3}); fraction of virtual grains nearer than the held-out 5 % quantile {:.3} (≈ 0.05 for fresh draws; bound {:.3}); smallest virtual distance {:.3e} (held-out {:.3e}). No copies (fraction ≤ bound and ratio ≥ 0.9): {}.\n\n",
+        m.virtual_median, m.held_median, m.ratio, m.copy_fraction, r.copy_fraction_bound, m.virtual_min, m.held_min, yes(r.no_copies)
     ));
     let i = &r.invalid;
     s.push_str(&format!(

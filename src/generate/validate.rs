@@ -25,8 +25,8 @@
 //! 7. Precision and recall ([`precision_recall`], k = 3) of the virtual grains against the
 //!    held-out ones, on descriptors standardised by the held-out set (floor: train vs held-out).
 //! 8. Memorisation ([`memorisation`]) on [`spectrum_features`] (rotation invariant): virtual →
-//!    train against held-out → train. "No copies": `copy_fraction ≤ 0.10` (fresh draws give
-//!    ≈ 0.05) and `ratio ≥ 0.9`.
+//!    train against held-out → train. "No copies": `copy_fraction ≤` [`copy_fraction_bound`]
+//!    (fresh draws give ≈ 0.05) and `ratio ≥ 0.9`.
 //! 9. Invalid draws ≤ 0.1 %.
 //!
 //! Nothing here reads or writes files; timings are wall-clock seconds of the steps.
@@ -51,8 +51,13 @@ pub const TARGET_DESCRIPTORS: [usize; 6] = [0, 1, 2, 3, 4, 5];
 pub const CLASSIFIER_TARGET: f64 = 0.60;
 /// Invalid-draw rate target.
 pub const INVALID_TARGET: f64 = 0.001;
-/// Largest copy fraction that counts as "no copies".
-pub const COPY_FRACTION_MAX: f64 = 0.10;
+/// Largest copy fraction that counts as "no copies" for `n_held` held-out and `n_virtual`
+/// virtual grains: `0.05 + 2·√(0.05·0.95·(1/n_held + 1/n_virtual))`, the expected 0.05 of fresh
+/// draws plus two binomial standard errors (of the held-out 5 % quantile and of the virtual
+/// fraction): 0.128 for 47/94 grains, 0.078 for 375/750.
+pub fn copy_fraction_bound(n_held: usize, n_virtual: usize) -> f64 {
+    0.05 + 2.0 * (0.05 * 0.95 * (1.0 / n_held.max(1) as f64 + 1.0 / n_virtual.max(1) as f64)).sqrt()
+}
 /// Smallest virtual/held-out median distance ratio that counts as "no copies".
 pub const COPY_RATIO_MIN: f64 = 0.9;
 
@@ -242,6 +247,8 @@ pub struct ValidationReport {
     pub precision_recall: PrecisionRecall,
     /// Memorisation on the spectrum features.
     pub memorisation: Memorisation,
+    /// The copy-fraction bound of the check ([`copy_fraction_bound`]).
+    pub copy_fraction_bound: f64,
     /// Whether the memorisation check passes.
     pub no_copies: bool,
     /// Invalid draws.
@@ -379,7 +386,8 @@ pub fn run(c: &DMatrix<f64>, conventions: &Conventions, opts: &ValidateOptions) 
     let feats = |rows: &[Vec<f64>]| -> Result<Vec<Vec<f64>>> { rows.iter().map(|r| spectrum_features(r)).collect() };
     let virt_ok: Vec<Vec<f64>> = dv.index.iter().map(|&i| virt[i].clone()).collect();
     let mem = memorisation(&feats(&train_rows)?, &feats(&held_rows)?, &feats(&virt_ok)?)?;
-    let no_copies = mem.copy_fraction <= COPY_FRACTION_MAX && mem.ratio >= COPY_RATIO_MIN;
+    let cf_bound = copy_fraction_bound(held_rows.len(), virt_ok.len());
+    let no_copies = mem.copy_fraction <= cf_bound && mem.ratio >= COPY_RATIO_MIN;
     let rate = dv.invalid as f64 / n_virtual as f64;
     let invalid = InvalidDraws {
         sampled: n_virtual,
@@ -418,6 +426,7 @@ pub fn run(c: &DMatrix<f64>, conventions: &Conventions, opts: &ValidateOptions) 
         classifier,
         precision_recall: pr,
         memorisation: mem,
+        copy_fraction_bound: cf_bound,
         no_copies,
         invalid,
         verdict,
@@ -443,6 +452,12 @@ mod tests {
         assert!(split_indices(1, 0.5, 0).is_err());
         assert!(split_indices(10, 1.0, 0).is_err());
         assert!(split_indices(10, f64::NAN, 0).is_err());
+    }
+
+    #[test]
+    fn copy_bound_is_two_standard_errors() {
+        assert!((copy_fraction_bound(47, 94) - (0.05 + 2.0 * (0.0475f64 * (1.0 / 47.0 + 1.0 / 94.0)).sqrt())).abs() < 1e-15);
+        assert!((copy_fraction_bound(375, 750) - 0.0776).abs() < 1e-3);
     }
 
     #[test]
