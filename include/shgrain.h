@@ -985,6 +985,11 @@ void shg_fit_options_free(struct shg_fit_options *options);
 shg_status shg_fit_options_set_lmax(struct shg_fit_options *options, size_t lmax);
 
 /**
+ * The highest degree `lmax` a fit accepts (200); hosts size their lmax fields from it.
+ */
+size_t shg_fit_lmax_max(void);
+
+/**
  * Lanczos σ filter from degree `l0` (`--lanczos L0`; must be ≤ lmax when fitting).
  */
 shg_status shg_fit_options_set_lanczos(struct shg_fit_options *options, size_t l0);

@@ -48,6 +48,9 @@ pub struct FitOptions {
     pub lanczos: Option<usize>,
 }
 
+/// The highest SH degree a fit accepts (`--lmax`, [`FitOptions::validate`], `shg_fit_lmax_max`).
+pub const LMAX_MAX: usize = 200;
+
 impl Default for FitOptions {
     fn default() -> Self {
         FitOptions { lmax: 20, quadrature: Quadrature::GaussLegendre { oversampling: 2.0 }, lanczos: None }
@@ -55,13 +58,13 @@ impl Default for FitOptions {
 }
 
 impl FitOptions {
-    /// Checks the ranges (lmax ≤ 200, oversampling in [1, 64], Lanczos l0 ≤ lmax).
+    /// Checks the ranges (lmax ≤ [`LMAX_MAX`], oversampling in [1, 64], Lanczos l0 ≤ lmax).
     ///
     /// # Errors
     /// [`Error::Param`] naming the bad option.
     pub fn validate(&self) -> Result<()> {
-        if self.lmax > 200 {
-            return Err(Error::Param(format!("lmax {} is out of range (0..=200)", self.lmax)));
+        if self.lmax > LMAX_MAX {
+            return Err(Error::Param(format!("lmax {} is out of range (0..={LMAX_MAX})", self.lmax)));
         }
         if let Some(l0) = self.lanczos {
             if l0 > self.lmax {

@@ -24,6 +24,10 @@ if "bpy" in locals():
     import importlib
 
     importlib.reload(_native)  # noqa: F821
+    importlib.reload(units)  # noqa: F821
+    importlib.reload(progress)  # noqa: F821
+    importlib.reload(settings)  # noqa: F821
+    importlib.reload(assembly)  # noqa: F821
     importlib.reload(meshdata)  # noqa: F821
     importlib.reload(placement)  # noqa: F821
     importlib.reload(operators)  # noqa: F821
@@ -33,11 +37,11 @@ else:
     import bpy
     from bpy.props import PointerProperty
 
-    from . import _native, meshdata, operators, placement, preferences, ui
+    from . import _native, assembly, meshdata, operators, placement, preferences, progress, settings, ui, units
 
 classes = (
     preferences.ShgrainPreferences,
-    operators.ShgrainSceneProperties,
+    settings.ShgrainSceneProperties,
     operators.MESH_OT_shgrain_fit,
     operators.MESH_OT_shgrain_fit_population,
     operators.MESH_OT_shgrain_generate_assembly,
@@ -46,6 +50,8 @@ classes = (
     ui.VIEW3D_PT_shgrain_population,
     ui.VIEW3D_PT_shgrain_assembly,
     ui.VIEW3D_PT_shgrain_export,
+    ui.SHGRAIN_MT_assembly_presets,
+    ui.SHGRAIN_OT_assembly_preset_add,
 )
 
 
@@ -53,9 +59,11 @@ def register():
     # Check the library first: a missing or mismatched libshgrain.so stops registration with a
     # clear message instead of failing later inside an operator.
     _native.load(preferences.library_path_hint())
+    # The operators' and the scene's properties, with lmax up to the library's limit.
+    settings.install(operators.OPERATORS, _native.lmax_max())
     for cls in classes:
         bpy.utils.register_class(cls)
-    bpy.types.Scene.shgrain = PointerProperty(type=operators.ShgrainSceneProperties)
+    bpy.types.Scene.shgrain = PointerProperty(type=settings.ShgrainSceneProperties)
 
 
 def unregister():

@@ -143,6 +143,7 @@ _S = c_uint32  # shg_status
 SIGNATURES = {
     "shg_version": (c_char_p, [], True),
     "shg_abi_version": (c_uint32, [], True),
+    "shg_fit_lmax_max": (c_size_t, [], False),
     "shg_status_name": (c_char_p, [_S], True),
     "shg_last_error": (c_size_t, [c_char_p, c_size_t], True),
     "shg_debug_panic": (_S, [], False),
@@ -290,6 +291,14 @@ def load(hint=""):
         _lib = lib
         return lib
     raise ImportError("libshgrain.so not found; tried " + "; ".join(errors))
+
+
+def lmax_max():
+    """The highest SH degree the library fits (``shg_fit_lmax_max``; a library older than that
+    function had the same limit, 200)."""
+    if _lib is None or "shg_fit_lmax_max" in _lib.missing:
+        return 200
+    return int(_lib.cdll.shg_fit_lmax_max())
 
 
 def _c():

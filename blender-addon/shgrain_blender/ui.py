@@ -1,14 +1,25 @@
 # SPDX-License-Identifier: MIT OR Apache-2.0
-"""Sidebar panels of the 3D view (``N`` panel, tab "shgrain")."""
+"""Sidebar panels of the 3D view (``N`` panel, tab "shgrain") and the assembly presets menu.
 
-from bpy.types import Panel
+The panels show in every mode; outside Object Mode they are greyed (the operators need Object
+Mode), so the tab does not vanish while a grain is edited.
+"""
+
+import os
+
+import bpy
+from bpy.types import Menu, Operator, Panel
 
 from . import _native
 from .operators import descriptor_key
 
+#: The presets shipped with the add-on (``presets/assembly/*.py``).
+BUNDLED_PRESETS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "presets", "assembly")
+PRESET_SUBDIR = os.path.join("shgrain", "assembly")
+
 
 class View3DShgrainPanel:
-    """Mixin shared by the panels: where they live and when they show."""
+    """Mixin shared by the panels: where they live; greyed outside Object Mode."""
 
     bl_category = "shgrain"
     bl_space_type = "VIEW_3D"
@@ -16,15 +27,23 @@ class View3DShgrainPanel:
 
     @classmethod
     def poll(cls, context):
-        return context.mode == "OBJECT"
+        return True
+
+    def draw(self, context):
+        layout = self.layout
+        if context.mode != "OBJECT":
+            layout.label(text="Object Mode only (Tab to leave {})".format(context.mode.replace("_", " ").lower()),
+                         icon="INFO")
+            layout = layout.column()
+            layout.enabled = False
+        self.body(context, layout)
 
 
 class VIEW3D_PT_shgrain_fit(View3DShgrainPanel, Panel):
     bl_label = "Fit SH"
     bl_idname = "VIEW3D_PT_shgrain_fit"
 
-    def draw(self, context):
-        layout = self.layout
+    def body(self, context, layout):
         props = context.scene.shgrain
         if _native.loaded() is None:
             layout.label(text="libshgrain is not loaded", icon="ERROR")
@@ -71,8 +90,7 @@ class VIEW3D_PT_shgrain_population(View3DShgrainPanel, Panel):
     bl_idname = "VIEW3D_PT_shgrain_population"
     bl_options = {"DEFAULT_CLOSED"}
 
-    def draw(self, context):
-        layout = self.layout
+    def body(self, context, layout):
         props = context.scene.shgrain
         col = layout.column(align=True)
         col.prop(props, "population_source")
@@ -97,9 +115,12 @@ class VIEW3D_PT_shgrain_assembly(View3DShgrainPanel, Panel):
     bl_idname = "VIEW3D_PT_shgrain_assembly"
     bl_options = {"DEFAULT_CLOSED"}
 
-    def draw(self, context):
-        layout = self.layout
+    def body(self, context, layout):
         props = context.scene.shgrain
+        row = layout.row(align=True)
+        row.menu("SHGRAIN_MT_assembly_presets", text=SHGRAIN_MT_assembly_presets.bl_label)
+        row.operator("shgrain.assembly_preset_add", text="", icon="ADD")
+        row.operator("shgrain.assembly_preset_add", text="", icon="REMOVE").remove_active = True
         col = layout.column(align=True)
         col.prop(props, "assembly_source")
         if props.assembly_source == "MODEL":
@@ -109,6 +130,7 @@ class VIEW3D_PT_shgrain_assembly(View3DShgrainPanel, Panel):
         col.prop(props, "grain_count")
         col.prop(props, "assembly_seed")
         col.prop(props, "box_size")
+        col.prop(props, "box_fit")
         col.prop(props, "grain_resolution")
         col.prop(props, "instancing")
         if props.instancing == "LINKED":
@@ -119,6 +141,18 @@ class VIEW3D_PT_shgrain_assembly(View3DShgrainPanel, Panel):
         sub = row.row()
         sub.enabled = props.settle
         sub.prop(props, "settle_frames", text="Frames")
+        sub = col.column(align=True)
+        sub.enabled = props.settle
+        sub.prop(props, "settle_margin")
+        sub.prop(props, "keep_rigid_body")
+        coll = bpy.data.collections.get(props.collection_name)
+        if coll is not None and "shgrain_settle_overlaps" in coll:
+            box = layout.box()
+            ok = coll["shgrain_settle_overlaps"] == 0 and coll["shgrain_settle_lowest"] >= -coll["shgrain_settle_tolerance"]
+            box.label(text="Last settling: {} overlapping pair(s)".format(coll["shgrain_settle_overlaps"]),
+                      icon="CHECKMARK" if ok else "ERROR")
+            box.label(text="lowest vertex {:.3g} (tolerance −{:.3g})".format(
+                coll["shgrain_settle_lowest"], coll["shgrain_settle_tolerance"]))
         layout.operator("mesh.shgrain_generate_assembly", icon="PHYSICS")
 
 
@@ -127,8 +161,7 @@ class VIEW3D_PT_shgrain_export(View3DShgrainPanel, Panel):
     bl_idname = "VIEW3D_PT_shgrain_export"
     bl_options = {"DEFAULT_CLOSED"}
 
-    def draw(self, context):
-        layout = self.layout
+    def body(self, context, layout):
         props = context.scene.shgrain
         col = layout.column(align=True)
         col.prop(props, "collection_name")
@@ -139,3 +172,41 @@ class VIEW3D_PT_shgrain_export(View3DShgrainPanel, Panel):
         col.prop(props, "dem_steps")
         col.prop(props, "dem_output_dir")
         layout.operator("mesh.shgrain_export_dem", icon="EXPORT")
+
+
+class SHGRAIN_MT_assembly_presets(Menu):
+    """Assembly presets: the add-on's (``presets/assembly``) and the user's own."""
+
+    bl_label = "Assembly presets"
+    preset_subdir = PRESET_SUBDIR
+    preset_operator = "script.execute_preset"
+
+    def draw(self, context):
+        dirs = [BUNDLED_PRESETS] + bpy.utils.preset_paths(self.preset_subdir)
+        self.path_menu(dirs, self.preset_operator, props_default={"menu_idname": self.bl_idname},
+                       filter_ext=lambda ext: ext.lower() == ".py")
+
+
+#: The settings an assembly preset stores.
+PRESET_VALUES = ["shgrain." + k for k in (
+    "grain_count", "box_size", "box_fit", "grain_resolution", "instancing", "prototype_count", "settle",
+    "settle_frames", "settle_margin", "keep_rigid_body")]
+
+
+def _preset_add_class():
+    from bl_operators.presets import AddPresetBase
+
+    class SHGRAIN_OT_assembly_preset_add(AddPresetBase, Operator):
+        """Save the assembly settings as a preset, or remove the active one"""
+
+        bl_idname = "shgrain.assembly_preset_add"
+        bl_label = "Add Assembly Preset"
+        preset_menu = "SHGRAIN_MT_assembly_presets"
+        preset_defines = ["shgrain = bpy.context.scene.shgrain"]
+        preset_values = PRESET_VALUES
+        preset_subdir = PRESET_SUBDIR
+
+    return SHGRAIN_OT_assembly_preset_add
+
+
+SHGRAIN_OT_assembly_preset_add = _preset_add_class()

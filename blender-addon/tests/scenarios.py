@@ -44,13 +44,15 @@ class _Recorder:
         return sub
 
 
-def _panel_text(mod, panel):
-    """The labels the panel ``panel`` draws for the active object."""
+def _panel_text(mod, panel, with_layout=False):
+    """The labels the panel ``panel`` draws for the active object (and the recorder, whose
+    ``enabled`` says whether the panel's body is greyed)."""
     texts = []
     cls = getattr(sys.modules[mod.__name__ + ".ui"], panel)
-    fake = type("P", (), {"layout": _Recorder(texts)})()
+    rec = _Recorder(texts)
+    fake = type("P", (), {"layout": rec, "body": cls.body})()
     cls.draw(fake, bpy.context)
-    return texts
+    return (texts, rec) if with_layout else texts
 
 
 def _import_stl(path):
@@ -140,7 +142,9 @@ def assembly(mod, opts):
     assert res == {"FINISHED"}, err
     before = np.array([o.matrix_world.translation[:] for o in _collection_meshes("S")])
     ops_mod = sys.modules[mod.__name__ + ".operators"]
-    ops_mod.settle(bpy.context, _collection_meshes("S"), (6.0, 6.0, 10.0), 48)
+    out["settle_check"] = ops_mod.settle(bpy.context, _collection_meshes("S"), (6.0, 6.0, 10.0), 48)
+    out["settle_rigid_bodies_left"] = sum(o.rigid_body is not None for o in _collection_meshes("S"))
+    out["settle_walls_left"] = sum(o.name.startswith("shgrain wall") for o in bpy.data.objects)
     after = np.array([o.matrix_world.translation[:] for o in _collection_meshes("S")])
     out["settle_mean_height"] = [float(before[:, 2].mean()), float(after[:, 2].mean())]
     out["settle_inside"] = bool(np.all((after[:, :2] >= 0) & (after[:, :2] <= 6.0)) and np.all(after[:, 2] >= 0))
@@ -149,7 +153,8 @@ def assembly(mod, opts):
     assert bpy.context.scene.rigidbody_world is None or \
         len(bpy.context.scene.rigidbody_world.collection.objects) == 0
     # A box too small is an error report, not a crash.
-    _set_props(grain_count=500, box_size=(3.0, 3.0, 3.0), collection_name="T", instancing="SEPARATE")
+    _set_props(grain_count=500, box_size=(3.0, 3.0, 3.0), box_fit="FIXED", collection_name="T",
+               instancing="SEPARATE")
     res, err = _run_op(bpy.ops.mesh.shgrain_generate_assembly)
     out["too_small_box"] = {"result": sorted(res), "error": err}
     return out
@@ -290,4 +295,177 @@ def model_assembly(mod, opts):
     _set_props(collection_name="no such collection")
     res, err = _run_op(bpy.ops.mesh.shgrain_export_dem)
     out["dem_missing"] = {"result": sorted(res), "error": err}
+    return out
+
+
+def real_scale(mod, opts):
+    """Generate Assembly of 200 stones in metres from a model of the shared stones, settled
+    with the default 120 frames; the library's overlap test and the floor check afterwards."""
+    import time
+
+    import numpy as np
+
+    native = sys.modules[mod.__name__ + "._native"]
+    assembly = sys.modules[mod.__name__ + ".assembly"]
+    n = int(opts.get("n", 200))
+    side = float(opts.get("box", 1.6))
+    t0 = time.time()
+    res, err = _run_op(lambda: bpy.ops.mesh.shgrain_generate_assembly(
+        assembly_source="MODEL", model_path=opts["model"], grain_count=n, assembly_seed=int(opts.get("seed", 1)),
+        box_size=(side, side, side), box_fit="GROW", grain_resolution=int(opts.get("resolution", 6)),
+        instancing="SEPARATE", collection_name="R", settle=True, settle_frames=int(opts.get("frames", 120))))
+    seconds = time.time() - t0
+    assert res == {"FINISHED"}, err
+    coll = bpy.data.collections["R"]
+    objs = _collection_meshes("R")
+    arrays = _world_arrays(mod, objs)
+    count, first = native.count_overlaps(arrays)
+    volumes = np.array([native.mesh_measures(p, t)["volume"] for p, t in arrays])
+    d = np.cbrt(6 * volumes / np.pi)
+    radii = np.array([o["shgrain_bounding_radius"] for o in objs])
+    centres = np.array([o.matrix_world.translation[:] for o in objs])
+    box = list(coll["shgrain_box"])
+    before = float(box[2]) / 2
+    return {
+        "n_objects": len(objs),
+        "seconds": seconds,
+        "overlaps": count,
+        "first_pair": list(first) if first else None,
+        "lowest": float(min(p[:, 2].min() for p, _ in arrays)),
+        "highest": float(max(p[:, 2].max() for p, _ in arrays)),
+        "mean_size": float(d.mean()),
+        "mean_bounding_radius": float(radii.mean()),
+        "mean_centre_height": float(centres[:, 2].mean()),
+        "placement_mean_height_bound": before,
+        "outside": int(np.sum(np.any((centres[:, :2] < 0) | (centres[:, :2] > np.array(box[:2])), axis=1))),
+        "box": box,
+        "collection": {k: coll[k] for k in coll.keys() if k.startswith("shgrain_settle_")},
+        "invalid_draws": coll["shgrain_invalid_draws"],
+        "rigid_bodies_left": sum(o.rigid_body is not None for o in objs),
+        "rigid_world": bpy.context.scene.rigidbody_world is not None,
+        "walls_left": sum(o.name.startswith("shgrain wall") for o in bpy.data.objects),
+        "floor_tolerance": assembly.FLOOR_TOLERANCE,
+    }
+
+
+def invalid_draw(mod, opts):
+    """A coefficient table with invalid grains (r < 0 somewhere): the assembly skips them,
+    replaces them by the next draws and says how many it skipped."""
+    import numpy as np
+
+    import fixtures
+
+    native = sys.modules[mod.__name__ + "._native"]
+    table = os.path.join(opts["work"], "with-invalid.csv")
+    values = fixtures.grain_table(table, 20, seed=4)
+    # Rows 3 and 11: c(1,0) = 3·radius puts r(θ=π) = R − 3R·√(3/4π) < 0 on the -z side.
+    bad = [3, 11]
+    for k in bad:
+        values[k, 2] = 3.0 * values[k, 0] / np.sqrt(4 * np.pi)
+    with open(table, "w") as f:
+        f.write("name," + ",".join("c{}".format(i) for i in range(values.shape[1])) + "\n")
+        for k, row in enumerate(values):
+            f.write("grain-{:04d},".format(k) + ",".join(repr(float(v)) for v in row) + "\n")
+    refused = []
+    for k in bad:
+        try:
+            native.reconstruct(values[k], 4)
+            refused.append(False)
+        except (native.ShgrainError, ValueError):
+            refused.append(True)
+    res, err = _run_op(lambda: bpy.ops.mesh.shgrain_generate_assembly(
+        assembly_source="TABLE", assembly_table_path=table, grain_count=20, assembly_seed=3, box_size=(9.0, 9.0, 9.0),
+        box_fit="FIXED", grain_resolution=4, instancing="SEPARATE", collection_name="I", settle=False))
+    objs = _collection_meshes("I") if "I" in bpy.data.collections else []
+    bad_rows = [list(values[k]) for k in bad]
+    return {
+        "library_refuses_bad_rows": refused,
+        "result": sorted(res), "error": err,
+        "n_objects": len(objs),
+        "invalid_draws": bpy.data.collections["I"]["shgrain_invalid_draws"] if objs else None,
+        "bad_rows_used": sum(list(o["shgrain_coeffs"]) in bad_rows for o in objs),
+        "overlaps": native.count_overlaps(_world_arrays(mod, objs))[0] if objs else None,
+    }
+
+
+def operator_properties(mod, opts):
+    """The operators run with explicit properties (Python calls), the scene's settings fill the
+    rest; lmax range from the library; presets; progress; units; panels in Edit Mode; paths of
+    an unsaved .blend."""
+    import json
+
+    import fixtures
+
+    native = sys.modules[mod.__name__ + "._native"]
+    progress = sys.modules[mod.__name__ + ".progress"]
+    ui = sys.modules[mod.__name__ + ".ui"]
+    work = opts["work"]
+    table = os.path.join(work, "grains.csv")
+    fixtures.grain_table(table, 30, seed=8)
+    out = {}
+    scene = bpy.context.scene
+    # The scene's settings differ from the explicit ones: the explicit ones must win.
+    _set_props(grain_count=7, collection_name="scene default", assembly_source="MODEL",
+               model_path="/nonexistent/model.json", lmax=20)
+    del progress.LOG[:]
+    res, err = _run_op(lambda: bpy.ops.mesh.shgrain_generate_assembly(
+        assembly_source="TABLE", assembly_table_path=table, grain_count=30, assembly_seed=2, box_size=(8.0, 8.0, 8.0),
+        grain_resolution=3, collection_name="P", settle=True, settle_frames=12))
+    out["generate"] = {"result": sorted(res), "error": err}
+    out["generated"] = len(_collection_meshes("P")) if "P" in bpy.data.collections else 0
+    out["scene_grain_count_after"] = scene.shgrain.grain_count
+    out["progress_labels"] = sorted({label for label, _, _ in progress.LOG})
+    out["settle_progress"] = [list(x) for x in progress.LOG if x[0] == "Settle"]
+    # Fit SH with an explicit lmax on one generated grain; the library's lmax range.
+    obj = _collection_meshes("P")[0]
+    bpy.ops.object.select_all(action="DESELECT")
+    obj.select_set(True)
+    bpy.context.view_layer.objects.active = obj
+    res, err = _run_op(lambda: bpy.ops.mesh.shgrain_fit(lmax=6, describe_repr="NONE", use_outer_shell=False))
+    out["fit"] = {"result": sorted(res), "error": err, "lmax": obj.get("shgrain_lmax"),
+                  "n_coeffs": len(obj["shgrain_coeffs"]) if "shgrain_coeffs" in obj else 0}
+    out["library_lmax_max"] = native.lmax_max()
+    out["scene_lmax_hard_max"] = scene.shgrain.bl_rna.properties["lmax"].hard_max
+    out["operator_lmax_hard_max"] = bpy.ops.mesh.shgrain_fit.get_rna_type().properties["lmax"].hard_max
+    res, err = _run_op(lambda: bpy.ops.mesh.shgrain_fit(lmax=native.lmax_max() + 1))
+    out["lmax_above_max"] = {"result": sorted(res), "error": err}
+    # Units: a scene in millimetres; Fit Population from the selection and Export for DEM record it.
+    scene.unit_settings.system = "METRIC"
+    scene.unit_settings.scale_length = 0.001
+    scene.unit_settings.length_unit = "MILLIMETERS"
+    for o in _collection_meshes("P"):
+        o.select_set(True)
+    res, err = _run_op(lambda: bpy.ops.mesh.shgrain_fit(lmax=4, describe_repr="NONE", use_outer_shell=False))
+    assert res == {"FINISHED"}, err
+    model = os.path.join(work, "mm-model.json")
+    res, err = _run_op(lambda: bpy.ops.mesh.shgrain_fit_population(
+        population_source="SELECTED", model_kind="gaussian", model_reduction="COUNT", model_components=2,
+        model_output_path=model))
+    out["population"] = {"result": sorted(res), "error": err, "path": model}
+    with open(model) as f:
+        out["model_unit"] = json.load(f).get("blender_length_unit")
+    out["object_unit"] = [obj.get("shgrain_metres_per_unit"), obj.get("shgrain_length_unit")]
+    dem = os.path.join(work, "dem-mm")
+    res, err = _run_op(lambda: bpy.ops.mesh.shgrain_export_dem(
+        collection_name="P", dem_format="yade", dem_spheres=4, dem_voxels=16, dem_steps=10, dem_output_dir=dem))
+    out["export"] = {"result": sorted(res), "error": err, "dir": dem}
+    with open(os.path.join(dem, "shgrain-units.json")) as f:
+        out["dem_unit"] = json.load(f)
+    out["box_blender_units"] = list(bpy.data.collections["P"]["shgrain_box"])
+    scene.unit_settings.scale_length = 1.0
+    # Paths relative to an unsaved .blend are refused, not written to the working directory.
+    res, err = _run_op(lambda: bpy.ops.mesh.shgrain_export_dem(collection_name="P", dem_output_dir="//dem"))
+    out["unsaved_relative"] = {"result": sorted(res), "error": err, "written": os.path.exists(os.path.join(os.getcwd(), "dem"))}
+    # A bundled preset sets the scene's assembly settings.
+    preset = os.path.join(ui.BUNDLED_PRESETS, "Stones_in_metres.py")
+    res = bpy.ops.script.execute_preset(filepath=preset, menu_idname="SHGRAIN_MT_assembly_presets")
+    p = scene.shgrain
+    out["preset"] = {"result": sorted(res), "grain_count": p.grain_count, "box": list(p.box_size), "settle": p.settle,
+                     "files": sorted(os.listdir(ui.BUNDLED_PRESETS))}
+    # Panels in Edit Mode: shown, greyed.
+    bpy.ops.object.mode_set(mode="EDIT")
+    texts, rec = _panel_text(mod, "VIEW3D_PT_shgrain_assembly", with_layout=True)
+    out["edit_mode"] = {"poll": ui.VIEW3D_PT_shgrain_assembly.poll(bpy.context), "enabled": rec.enabled,
+                        "texts": texts[:2], "operator_poll": bpy.ops.mesh.shgrain_generate_assembly.poll()}
+    bpy.ops.object.mode_set(mode="OBJECT")
     return out

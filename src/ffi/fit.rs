@@ -57,12 +57,18 @@ fn opts_mut<'a>(o: *mut shg_fit_options) -> FfiResult<&'a mut FitOptions> {
 pub extern "C" fn shg_fit_options_set_lmax(options: *mut shg_fit_options, lmax: usize) -> shg_status {
     guard(|| {
         let o = opts_mut(options)?;
-        if lmax > 200 {
-            return Err(Error::Param(format!("lmax {lmax} is out of range (0..=200)")).into());
+        if lmax > crate::fit::LMAX_MAX {
+            return Err(Error::Param(format!("lmax {lmax} is out of range (0..={})", crate::fit::LMAX_MAX)).into());
         }
         o.lmax = lmax;
         Ok(())
     })
+}
+
+/// The highest degree `lmax` a fit accepts (200); hosts size their lmax fields from it.
+#[no_mangle]
+pub extern "C" fn shg_fit_lmax_max() -> usize {
+    crate::fit::LMAX_MAX
 }
 
 /// Lanczos σ filter from degree `l0` (`--lanczos L0`; must be ≤ lmax when fitting).

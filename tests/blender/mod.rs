@@ -218,7 +218,12 @@ fn generate_assembly_places_200_grains_without_overlap_in_the_box_in_both_hosts(
             (50.into(), 5.into(), 0.into()),
             "{host:?}: {r}"
         );
-        // 500 grains in a 3³ box: an error report naming the problem, not a crash.
+        // Settling (30 grains, 48 frames) leaves plain meshes, no walls, and passes its check.
+        assert_eq!(r["settle_rigid_bodies_left"], 0, "{host:?}: {r}");
+        assert_eq!(r["settle_walls_left"], 0, "{host:?}: {r}");
+        assert_eq!(r["settle_check"]["overlaps"], 0, "{host:?}: {r}");
+        assert!(f(&r["settle_check"]["lowest"]) >= -f(&r["settle_check"]["tolerance"]), "{host:?}: {r}");
+        // 500 grains in a fixed 3³ box: an error report naming the problem, not a crash.
         assert_eq!(r["too_small_box"]["result"], serde_json::json!(["CANCELLED"]), "{host:?}: {r}");
         let err = r["too_small_box"]["error"].as_str().unwrap_or_default();
         assert!(err.contains("larger box"), "{host:?}: {err}");
@@ -420,9 +425,16 @@ fn fit_population_on_20_manufactured_grains_writes_models_shgrain_sample_accepts
             assert_eq!(rows.len(), 50, "{host:?} {which}");
             assert!(rows.iter().all(|v| v.len() == 81 && v[0] > 0.0), "{host:?} {which}: lmax 8, positive sizes");
         }
-        // From the file, the add-on's model is the command's, byte for byte.
-        let ours = std::fs::read(r["file"]["path"].as_str().unwrap()).unwrap();
-        assert!(ours == std::fs::read(&cli).unwrap(), "{host:?}: the add-on's model differs from `shgrain model fit`'s");
+        // From the file, the add-on's model is the command's, byte for byte, after the unit
+        // record the add-on puts first (one line).
+        let ours = std::fs::read_to_string(r["file"]["path"].as_str().unwrap()).unwrap();
+        let (first, rest) = ours.split_once('\n').unwrap();
+        let (second, rest) = rest.split_once('\n').unwrap();
+        assert!(second.starts_with("  \"blender_length_unit\": {") && second.contains("\"metres_per_unit\": 1.0"), "{host:?}: {second}");
+        assert!(
+            format!("{first}\n{rest}") == std::fs::read_to_string(&cli).unwrap(),
+            "{host:?}: the add-on's model differs from `shgrain model fit`'s"
+        );
         assert_eq!(r["inside_addon"]["result"], serde_json::json!(["CANCELLED"]), "{host:?}: {r}");
         assert_eq!(r["inside_addon"]["written"], false, "{host:?}: {r}");
         assert!(r["inside_addon"]["error"].as_str().unwrap().contains("inside the add-on folder"), "{host:?}: {r}");
@@ -552,4 +564,131 @@ fn yade_world_spheres(script: &str) -> Vec<Vec<[f64; 4]>> {
                 .collect()
         })
         .collect()
+}
+
+/// A KDE model of the five shared stones (in metres) fitted by the command line at lmax 12.
+fn stone_model(stones: &Path, dir: &Path) -> PathBuf {
+    let csv = dir.join("stones.csv");
+    let model = dir.join("stones-model.json");
+    let mut args: Vec<String> = vec!["fit".into()];
+    for k in 1..=5 {
+        args.push(stones.join(format!("stone-{k}.stl")).display().to_string());
+    }
+    args.extend(["--lmax".into(), "12".into(), "-o".into(), csv.display().to_string()]);
+    shgrain_ok(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    shgrain_ok(&["model", "fit", &csv.display().to_string(), "--model", "kde", "--seed", "1", "-o", &model.display().to_string()]);
+    model
+}
+
+#[test]
+fn settle_200_real_scale_stones_without_interpenetration_in_both_hosts() {
+    let Some(stones) = crate::common::shared_data("stones") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let model = stone_model(&stones, dir.path());
+    for host in HOSTS {
+        if !available(host) {
+            continue;
+        }
+        // The case: 200 stones in metres, a 1.6 m box, the default 120 frames.
+        let (r, _w) = run(host, "real_scale", &[("model", model.display().to_string()), ("n", "200".into()), ("box", "1.6".into())]);
+        eprintln!(
+            "{host:?}: settled 200 stones in {:.1} s: {} overlapping pairs, lowest vertex {:.2e} m, mean size {:.4} m, {} invalid draws, {:?}",
+            f(&r["seconds"]),
+            r["overlaps"],
+            f(&r["lowest"]),
+            f(&r["mean_size"]),
+            r["invalid_draws"],
+            r["collection"]
+        );
+        assert_eq!(r["n_objects"], 200, "{host:?}: {r}");
+        // Real scale: stones of about 0.1 m (mean bounding radius 0.04..0.12 m).
+        let rb = f(&r["mean_bounding_radius"]);
+        assert!((0.04..0.12).contains(&rb), "{host:?}: mean bounding radius {rb} m");
+        // The library's overlap test on the settled world meshes: no interpenetrating pair.
+        assert_eq!(r["overlaps"], 0, "{host:?}: first pair {}", r["first_pair"]);
+        // No vertex more than 1 % of the mean grain size (equivalent diameter) below the floor.
+        let (lowest, size) = (f(&r["lowest"]), f(&r["mean_size"]));
+        assert!(lowest >= -0.01 * size, "{host:?}: lowest vertex {lowest} m < -1 % of {size} m");
+        assert_eq!(r["outside"], 0, "{host:?}: grains left the box footprint");
+        // The grains came down: the heap's top is below the (raised) box and its mean centre
+        // height below half of it.
+        let bz = f(&r["box"][2]);
+        assert!(f(&r["highest"]) < bz && f(&r["mean_centre_height"]) < 0.5 * bz, "{host:?}: {r}");
+        // The operator's own check says the same and is stored on the collection.
+        assert_eq!(r["collection"]["shgrain_settle_overlaps"], 0, "{host:?}: {r}");
+        assert!(f(&r["collection"]["shgrain_settle_lowest"]) >= -f(&r["collection"]["shgrain_settle_tolerance"]));
+        // Plain meshes afterwards: no rigid bodies, no world, no walls.
+        assert_eq!(r["rigid_bodies_left"], 0, "{host:?}");
+        assert_eq!(r["rigid_world"], false, "{host:?}");
+        assert_eq!(r["walls_left"], 0, "{host:?}");
+    }
+}
+
+#[test]
+fn an_invalid_draw_does_not_abort_an_assembly_in_both_hosts() {
+    for host in HOSTS {
+        if !available(host) {
+            continue;
+        }
+        let (r, _w) = run(host, "invalid_draw", &[]);
+        // The two bad rows are invalid for the library (not a vacuous test) ...
+        assert_eq!(r["library_refuses_bad_rows"], serde_json::json!([true, true]), "{host:?}: {r}");
+        // ... and the assembly of all 20 rows still has 20 valid grains: both bad draws were
+        // skipped, counted and replaced by the next draws.
+        assert_eq!(r["result"], serde_json::json!(["FINISHED"]), "{host:?}: {r}");
+        assert_eq!(r["n_objects"], 20, "{host:?}: {r}");
+        assert_eq!(r["invalid_draws"], 2, "{host:?}: {r}");
+        assert_eq!(r["bad_rows_used"], 0, "{host:?}: {r}");
+        assert_eq!(r["overlaps"], 0, "{host:?}: {r}");
+    }
+}
+
+#[test]
+fn operators_run_with_explicit_properties_in_both_hosts() {
+    for host in HOSTS {
+        if !available(host) {
+            continue;
+        }
+        let (r, _w) = run(host, "operator_properties", &[]);
+        let ok = serde_json::json!(["FINISHED"]);
+        // Explicit properties win over the scene's settings, which stay as they were.
+        assert_eq!(r["generate"]["result"], ok, "{host:?}: {r}");
+        assert_eq!(r["generated"], 30, "{host:?}: {r}");
+        assert_eq!(r["scene_grain_count_after"], 7, "{host:?}: {r}");
+        // Progress through the window manager for every long step, the settling frame by frame.
+        for label in ["Build objects", "Reconstruct grains", "Settle"] {
+            assert!(r["progress_labels"].as_array().unwrap().iter().any(|l| l == label), "{host:?}: {label}: {r}");
+        }
+        assert_eq!(r["settle_progress"], serde_json::json!([["Settle", 12, 12]]), "{host:?}: {r}");
+        assert_eq!((r["fit"]["result"].clone(), r["fit"]["lmax"].clone(), r["fit"]["n_coeffs"].clone()), (ok.clone(), 6.into(), 49.into()));
+        // The lmax range is the library's (200), in the scene's and the operator's property.
+        assert_eq!(r["library_lmax_max"], shgrain::fit::LMAX_MAX, "{host:?}");
+        assert_eq!(r["scene_lmax_hard_max"], shgrain::fit::LMAX_MAX, "{host:?}");
+        assert_eq!(r["operator_lmax_hard_max"], shgrain::fit::LMAX_MAX, "{host:?}");
+        assert_eq!(r["lmax_above_max"]["result"], serde_json::json!(["CANCELLED"]), "{host:?}: {r}");
+        // Units: the model and the DEM folder record the scene's (millimetres); the DEM files are
+        // in metres.
+        assert_eq!(r["population"]["result"], ok, "{host:?}: {r}");
+        assert_eq!(r["model_unit"]["metres_per_unit"], 0.001, "{host:?}: {r}");
+        assert_eq!(r["model_unit"]["length_unit"], "MILLIMETERS", "{host:?}: {r}");
+        assert_eq!(r["object_unit"], serde_json::json!([0.001, "MILLIMETERS"]), "{host:?}: {r}");
+        assert_eq!(r["export"]["result"], ok, "{host:?}: {r}");
+        assert_eq!(r["dem_unit"]["metres_per_unit"], 0.001, "{host:?}: {r}");
+        let script = std::fs::read_to_string(PathBuf::from(r["export"]["dir"].as_str().unwrap()).join("yade_run.py")).unwrap();
+        let bx = f(&r["box_blender_units"][0]) * 0.001;
+        assert!(script.contains(&format!("{bx}")), "{host:?}: the YADE box is not in metres ({bx}):\n{script}");
+        // `//` paths of an unsaved .blend are refused and nothing lands in the working directory.
+        assert_eq!(r["unsaved_relative"]["result"], serde_json::json!(["CANCELLED"]), "{host:?}: {r}");
+        assert!(r["unsaved_relative"]["error"].as_str().unwrap().contains("not saved"), "{host:?}: {r}");
+        assert_eq!(r["unsaved_relative"]["written"], false, "{host:?}");
+        // A bundled preset.
+        assert_eq!(r["preset"]["result"], ok, "{host:?}: {r}");
+        assert_eq!((r["preset"]["grain_count"].clone(), r["preset"]["settle"].clone()), (200.into(), true.into()), "{host:?}: {r}");
+        // Edit Mode: the panel still shows, greyed; the operator does not run there.
+        assert_eq!(r["edit_mode"]["poll"], true, "{host:?}: {r}");
+        assert_eq!(r["edit_mode"]["enabled"], false, "{host:?}: {r}");
+        assert_eq!(r["edit_mode"]["operator_poll"], false, "{host:?}: {r}");
+    }
 }
