@@ -196,14 +196,14 @@ void fitDescribe(const RichParameterList& par, MeshDocument& md, const Put& put)
 		for (const auto& kv : describeColumns(d))
 			put(std::string("sh_") + kv.first, kv.second);
 	}
-	const QString out = par.getString("coeffs_out");
+	const QString out = par.getSaveFileName("coeffs_out");
 	if (!out.isEmpty())
 		c.write_anm(utf8(out));
 }
 
 void reconstruct(const RichParameterList& par, MeshDocument& md, const Put& put)
 {
-	const QString in = par.getString("coeffs_in");
+	const QString in = par.getOpenFileName("coeffs_in");
 	const int res = nonNegative(par, "resolution"), l0 = nonNegative(par, "lanczos_l0");
 	shg::Fit f{nullptr};
 	if (in.isEmpty())
@@ -238,7 +238,7 @@ void virtualGrains(const RichParameterList& par, MeshDocument& md, const Put& pu
 {
 	const int n = nonNegative(par, "n"), seed = nonNegative(par, "seed"), res = nonNegative(par, "resolution");
 	const int layout = choice(par, "layout", LAYOUT_NAMES);
-	const shg::Model model = shg::Model::read(utf8(par.getString("model_file")));
+	const shg::Model model = shg::Model::read(utf8(par.getOpenFileName("model_file")));
 	const shg::Population pop = model.sample(size_t(n), uint64_t(seed));
 	std::vector<shg::Mesh> grains;
 	double reach = 0, volume = 0;
@@ -295,7 +295,7 @@ void sphereClump(const RichParameterList& par, MeshDocument& md, const Put& put)
 	const int res = nonNegative(par, "sphere_resolution");
 	const shg::Mesh unit = shg::Mesh::geodesic_sphere(size_t(res));
 	const shg::Clump clump(grainOf(md), o);
-	const QString out = par.getString("clump_out");
+	const QString out = par.getSaveFileName("clump_out");
 	if (!out.isEmpty())
 		clump.write(utf8(out), par.getBool("clump_in_input_frame"));
 	MeshModel* mm = newLayer(md, QString("sphere clump (%1 spheres)").arg(clump.sphere_count()));
@@ -356,7 +356,10 @@ QString ShgrainFilters::filterInfoOf(int id) const
 		return "Creates a new layer with the SH surface reconstructed on a geodesic sphere of "
 		       "20&middot;resolution&sup2; triangles, from a fit of the current mesh or from a "
 		       "NIST .anm coefficient file, optionally "
-		       "Lanczos-filtered from degree l0. The layer is in the coefficients' frame.";
+		       "Lanczos-filtered from degree l0. A fit of the current mesh is placed back on the mesh "
+		       "(its world coordinates) while <i>Place on the mesh</i> is on (the default); without it, "
+		       "and for a coefficient file, the layer is in the coefficients' frame (for a fit the "
+		       "principal frame: centroid at the origin, a &le; b &le; c along x, y, z).";
 	case VIRTUAL_GRAINS:
 		return "Draws N virtual grains from a model file written by <i>shgrain model fit</i> with a "
 		       "seed (exactly <i>shgrain sample -n N --seed S</i>) and reconstructs each on a geodesic "
@@ -394,11 +397,11 @@ void ShgrainFilters::parametersFor(int id, const MeshModel*, RichParameterList& 
 			"Descriptors of the mesh itself (its outer shell), of the fitted SH form, or both (shgrain describe --repr)."));
 		par.addParam(RichFloat("sh_oversampling", 3, "SH grid oversampling",
 			"Grid oversampling (>= 1) of the SH form's area and curvature integrals (shgrain describe --oversampling)."));
-		par.addParam(RichString("coeffs_out", "", "Coefficient file (optional)",
+		par.addParam(ShgSaveFile("coeffs_out", "", "*.anm", "Coefficient file (optional)",
 			"When not empty, the fitted coefficients (principal frame) are written there as a NIST .anm file."));
 		break;
 	case SH_RECONSTRUCT:
-		par.addParam(RichString("coeffs_in", "", "Coefficient file (empty: fit the current mesh)",
+		par.addParam(ShgOpenFile("coeffs_in", "", QStringList{"*.anm"}, "Coefficient file (empty: fit the current mesh)",
 			"A NIST .anm coefficient file; when empty, the current mesh is fitted with lmax."));
 		par.addParam(RichInt("lmax", 20, "Max SH degree of the fit", "Used only when fitting the current mesh."));
 		par.addParam(RichInt("resolution", 20, "Resolution", "The geodesic sphere has 20*resolution^2 triangles."));
@@ -407,7 +410,7 @@ void ShgrainFilters::parametersFor(int id, const MeshModel*, RichParameterList& 
 			"When fitting the current mesh: move the reconstruction from the principal frame back onto the mesh (world coordinates); otherwise it stays in the principal frame (centroid at the origin, a <= b <= c along x, y, z)."));
 		break;
 	case VIRTUAL_GRAINS:
-		par.addParam(RichString("model_file", "", "Model file", "A model file written by shgrain model fit (JSON)."));
+		par.addParam(ShgOpenFile("model_file", "", QStringList{"*.json"}, "Model file", "A model file written by shgrain model fit (JSON)."));
 		par.addParam(RichInt("n", 4, "Number of grains", "How many virtual grains to draw (shgrain sample -n)."));
 		par.addParam(RichInt("seed", 0, "Seed", "Grain i draws from ChaCha8(seed, stream i): the same seed gives the same grains (shgrain sample --seed)."));
 		par.addParam(RichInt("resolution", 20, "Resolution", "Each grain's geodesic sphere has 20*resolution^2 triangles."));
@@ -426,7 +429,7 @@ void ShgrainFilters::parametersFor(int id, const MeshModel*, RichParameterList& 
 		par.addParam(RichInt("voxels", 48, "Voxels", "Voxels along the grain's longest side (8..1024)."));
 		par.addParam(RichInt("max_spheres", 1000, "Most spheres", "Most spheres an error target may use."));
 		par.addParam(RichInt("sphere_resolution", 4, "Sphere mesh resolution", "Each sphere of the layer is a geodesic sphere of 20*resolution^2 triangles."));
-		par.addParam(RichString("clump_out", "", "Clump file (optional)",
+		par.addParam(ShgSaveFile("clump_out", "", "*.txt", "Clump file (optional)",
 			"When not empty, the clump file (x y z r per sphere, as shgrain clump writes it) is written there."));
 		par.addParam(RichBool("clump_in_input_frame", false, "File in the mesh's coordinates",
 			"Write the clump file in the mesh's coordinates (shgrain clump --input-frame) instead of the principal frame with the clump's centre of mass at the origin."));

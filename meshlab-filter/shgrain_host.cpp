@@ -44,7 +44,7 @@ bool ShgrainFilterPlugin::applyFilter(
 		QJsonObject obj;
 		for (auto& kv : values)
 			obj.insert(QString::fromStdString(kv.first), toJson(kv.second));
-		const QString path = par.getString("json_out");
+		const QString path = par.getSaveFileName("json_out");
 		if (!path.isEmpty()) {
 			QSaveFile f(path);
 			if (!f.open(QIODevice::WriteOnly)) {

@@ -41,6 +41,18 @@
 #error "define SHG_HOST as 2025 (pymeshlab 2025.07) or 2020 (desktop MeshLab 2020.09)"
 #endif
 
+/// File parameters (a file picker in MeshLab's filter dialog; a path string in pymeshlab and
+/// in .mlx scripts): RichFileOpen / RichFileSave in 2025.07, RichOpenFile / RichSaveFile in
+/// 2020.09, with the same constructor (name, default, extensions, label, help). Read with
+/// getOpenFileName / getSaveFileName in both.
+#if SHG_HOST == 2025
+typedef RichFileOpen ShgOpenFile;
+typedef RichFileSave ShgSaveFile;
+#else
+typedef RichOpenFile ShgOpenFile;
+typedef RichSaveFile ShgSaveFile;
+#endif
+
 /// Output values of one filter run, in the order they were produced (name, value).
 typedef std::vector<std::pair<std::string, QVariant>> ShgValues;
 
@@ -154,7 +166,7 @@ public:
 	void initParameterSet(QAction* a, MeshDocument& md, RichParameterList& par) override
 	{
 		parametersFor(ID(a), md.mm(), par);
-		par.addParam(RichString("json_out", "", "JSON output file",
+		par.addParam(ShgSaveFile("json_out", "", "*.json", "JSON output file",
 			"MeshLab 2020.09 filters return no values: when not empty, the filter's output "
 			"values are written to this file as one JSON object (they are also logged)."));
 	}

@@ -1,7 +1,9 @@
 """Drives pymeshlab for tests/meshlab: loads the shgrain plugin, runs a list of filters.
 
 usage: python drive_pymeshlab.py <plugin.so> <job.json>
-job = {"mesh": path or null, "steps": [{"filter": name, "params": {...}}, ...]}
+job = {"mesh": path or null, "steps": [{"filter": name, "params": {...}}, ...],
+       "script_out": optional path: the filter script pymeshlab records (save_filter_script),
+       whose <Param type=...> says how each parameter is declared}
 Prints one JSON object: {"filters": [names of the plugin's filters],
   "steps": [{"values": {...}} or {"error": message}, with "layers": [...] for new layers]}.
 A layer is described by its vertex and face counts, its volume (divergence theorem in numpy,
@@ -61,6 +63,8 @@ def main():
         out["steps"].append(r)
         if current is not None:
             ms.set_current_mesh(current)
+    if job.get("script_out"):
+        ms.save_filter_script(job["script_out"])
     json.dump(out, sys.stdout)
 
 

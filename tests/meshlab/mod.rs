@@ -111,6 +111,16 @@ fn param_enum(name: &str, index: usize, values: &[&str]) -> String {
     format!("  <Param type=\"RichEnum\" name=\"{name}\" value=\"{index}\" enum_cardinality=\"{}\"{vals}/>\n", values.len())
 }
 
+/// A file parameter as MeshLab 2020.09 writes it into a script: `RichOpenFile` (with its
+/// extensions) or `RichSaveFile` (with its extension); the plugin declares them so.
+fn param_open(name: &str, value: &str, ext: &str) -> String {
+    format!("  <Param type=\"RichOpenFile\" name=\"{name}\" value=\"{value}\" exts_cardinality=\"1\" exts_val0=\"{ext}\"/>\n")
+}
+
+fn param_save(name: &str, value: &str, ext: &str) -> String {
+    format!("  <Param type=\"RichSaveFile\" name=\"{name}\" value=\"{value}\" ext=\"{ext}\"/>\n")
+}
+
 fn mlx(filters: &[String]) -> String {
     format!("<!DOCTYPE FilterScript>\n<FilterScript>\n{}</FilterScript>\n", filters.concat())
 }
@@ -551,32 +561,32 @@ fn fit_params(lmax: i64, repr: usize, coeffs_out: &str, json_out: &str) -> Vec<S
         param("RichInt", "lanczos_l0", 0),
         param_enum("representation", repr, &["mesh", "sh", "both"]),
         param("RichFloat", "sh_oversampling", 3),
-        param("RichString", "coeffs_out", coeffs_out),
-        param("RichString", "json_out", json_out),
+        param_save("coeffs_out", coeffs_out, "*.anm"),
+        param_save("json_out", json_out, "*.json"),
     ]
 }
 
 /// Every parameter of the reconstruction filter.
 fn recon_params(coeffs_in: &str, resolution: usize, json_out: &str) -> Vec<String> {
     vec![
-        param("RichString", "coeffs_in", coeffs_in),
+        param_open("coeffs_in", coeffs_in, "*.anm"),
         param("RichInt", "lmax", 20),
         param("RichInt", "resolution", resolution),
         param("RichInt", "lanczos_l0", 0),
         param("RichBool", "on_the_mesh", "false"),
-        param("RichString", "json_out", json_out),
+        param_save("json_out", json_out, "*.json"),
     ]
 }
 
 /// Every parameter of the virtual grains filter (layout: one layer per grain).
 fn virtual_params(model: &str, n: usize, seed: u64, resolution: usize, json_out: &str) -> Vec<String> {
     vec![
-        param("RichString", "model_file", model),
+        param_open("model_file", model, "*.json"),
         param("RichInt", "n", n),
         param("RichInt", "seed", seed),
         param("RichInt", "resolution", resolution),
         param_enum("layout", 0, &["layers", "grid"]),
-        param("RichString", "json_out", json_out),
+        param_save("json_out", json_out, "*.json"),
     ]
 }
 
@@ -592,9 +602,9 @@ fn clump_params(n: usize, voxels: usize, clump_out: &str, json_out: &str) -> Vec
         param("RichInt", "voxels", voxels),
         param("RichInt", "max_spheres", 1000),
         param("RichInt", "sphere_resolution", 3),
-        param("RichString", "clump_out", clump_out),
+        param_save("clump_out", clump_out, "*.txt"),
         param("RichBool", "clump_in_input_frame", "false"),
-        param("RichString", "json_out", json_out),
+        param_save("json_out", json_out, "*.json"),
     ]
 }
 
@@ -828,4 +838,101 @@ fn pymeshlab_reconstruction_with_lanczos_equals_shgrain_reconstruct() {
     assert!(rel(v, cli_volume) < 1e-12, "layer volume {v} vs shgrain reconstruct {cli_volume}");
     let v0 = plain["layers"][0]["volume"].as_f64().unwrap();
     assert!(rel(v0, v) > 1e-6, "Lanczos l0 5 must change the surface: {v0} vs {v}");
+}
+
+/// The `type` attribute of the `<Param>` named `name` inside the `<filter>` named `filter` of a
+/// MeshLab filter script (`None` when absent).
+fn script_param_type(script: &str, filter: &str, name: &str) -> Option<String> {
+    let start = script.find(&format!("<filter name=\"{filter}\""))?;
+    let body = &script[start..start + script[start..].find("</filter>")?];
+    body.split("<Param").skip(1).find(|p| p.contains(&format!("name=\"{name}\""))).and_then(|p| {
+        let t = p.find("type=\"")? + 6;
+        Some(p[t..t + p[t..].find('"')?].to_string())
+    })
+}
+
+/// The file parameters are file pickers in pymeshlab's MeshLab 2025.07: the filter script it
+/// records for a run of all four filters declares `coeffs_in` and `model_file` as
+/// `RichFileOpen` and `coeffs_out` and `clump_out` as `RichFileSave` (the types MeshLab's dialog
+/// shows as file choosers), the other parameters keep their types, and the files named work.
+#[test]
+fn pymeshlab_file_parameters_are_file_pickers() {
+    let plugin = need!(host::plugin(Host::Py2025));
+    let dir = tempfile::tempdir().unwrap();
+    let m = manufactured(dir.path());
+    let anm = dir.path().join("grain.anm");
+    let clump = dir.path().join("clump.txt");
+    let script = dir.path().join("recorded.mlx");
+    let out = pymeshlab_job(
+        &plugin,
+        &json!({"mesh": m.mesh, "script_out": script, "steps": [
+            {"filter": "shgrain_sh_fit_and_descriptors", "params": {"lmax": 8, "coeffs_out": anm}},
+            {"filter": "shgrain_sphere_clump", "params": {"spheres": 4, "voxels": 16, "clump_out": clump}},
+            {"filter": "shgrain_sh_reconstruction", "params": {"coeffs_in": anm, "resolution": 4}},
+            {"filter": "shgrain_virtual_grains", "params": {"model_file": m.model, "n": 2, "resolution": 3}},
+        ]}),
+    );
+    for (k, step) in out["steps"].as_array().unwrap().iter().enumerate() {
+        assert!(step.get("error").is_none(), "step {k}: {step}");
+    }
+    assert!(anm.is_file() && clump.is_file(), "the files named by the pickers are written");
+    assert_eq!(out["steps"][2]["layers"][0]["fn"], 20 * 16, "reconstruction from the picked .anm");
+    assert_eq!(out["steps"][3]["layers"].as_array().unwrap().len(), 2, "virtual grains from the picked model");
+    let text = std::fs::read_to_string(&script).unwrap();
+    for (filter, name, ty) in [
+        ("shgrain: SH Fit and Shape Descriptors", "coeffs_out", "RichFileSave"),
+        ("shgrain: Sphere Clump", "clump_out", "RichFileSave"),
+        ("shgrain: SH Reconstruction", "coeffs_in", "RichFileOpen"),
+        ("shgrain: Virtual Grains", "model_file", "RichFileOpen"),
+        ("shgrain: SH Fit and Shape Descriptors", "lmax", "RichInt"),
+    ] {
+        assert_eq!(script_param_type(&text, filter, name).as_deref(), Some(ty), "{filter} / {name} in:\n{text}");
+    }
+}
+
+/// The file parameters are file pickers in desktop MeshLab 2020.09 too: `meshlabserver -d`
+/// (the filter documentation MeshLab generates from the plugin's declarations) lists every file
+/// parameter, `json_out` included, with MeshLab's file value type (`FileName`), and the
+/// reconstruction's help says where the layer goes (on the mesh by default).
+#[test]
+fn meshlabserver_2020_file_parameters_are_file_pickers_and_the_help_is_right() {
+    let plugin = need!(host::plugin(Host::Desktop2020));
+    let server = need!(host::meshlabserver(&plugin));
+    let dir = tempfile::tempdir().unwrap();
+    let dump = dir.path().join("filters.txt");
+    let o = Command::new("xvfb-run")
+        .arg("-a")
+        .arg(&server)
+        .arg("-d")
+        .arg(&dump)
+        .env("XDG_RUNTIME_DIR", dir.path())
+        .env_remove("LD_LIBRARY_PATH")
+        .output()
+        .expect("start xvfb-run");
+    let log = format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&dump).unwrap_or_else(|e| panic!("meshlabserver -d wrote no file ({e}):\n{log}"));
+    let section = |title: &str| -> String {
+        let start = text.find(&format!(" {title} \n")).unwrap_or_else(|| panic!("no section {title} in the dump"));
+        let rest = &text[start + 1..];
+        rest[..rest.find("\\section").unwrap_or(rest.len())].to_string()
+    };
+    // One row per parameter: `<TD> \c <type>  </TD> <TD> <label> </TD> ...`.
+    let row_type = |sec: &str, label: &str| -> Option<String> {
+        sec.lines().find(|l| l.contains(&format!("<TD> {label} </TD>"))).and_then(|l| {
+            let t = l.find("\\c ")? + 3;
+            Some(l[t..].split_whitespace().next()?.to_string())
+        })
+    };
+    for (title, label) in [
+        (FIT_2020, "Coefficient file (optional)"),
+        (FIT_2020, "JSON output file"),
+        (RECON_2020, "Coefficient file (empty: fit the current mesh)"),
+        (VIRTUAL_2020, "Model file"),
+        (CLUMP_2020, "Clump file (optional)"),
+    ] {
+        assert_eq!(row_type(&section(title), label).as_deref(), Some("FileName"), "{title} / {label}:\n{}", section(title));
+    }
+    assert_eq!(row_type(&section(FIT_2020), "Max SH degree (lmax)").as_deref(), Some("Int"), "{}", section(FIT_2020));
+    let recon = section(RECON_2020);
+    assert!(recon.contains("placed back on the mesh") && !recon.contains("The layer is in the coefficients' frame."), "{recon}");
 }
