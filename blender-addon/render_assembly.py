@@ -4,12 +4,15 @@
     SHGRAIN_LIB=target/release/libshgrain.so HOME=$(mktemp -d) \\
     blender -b --factory-startup --python-exit-code 1 --python blender-addon/render_assembly.py -- \\
         --out docs/img/assembly.png [--n 250] [--frames 100] [--seed 3] [--table virtual.csv] \\
-        [--model model.json] [--samples 16] [--size 640x400]
+        [--model model.json] [--box 16x16x12] [--samples 16] [--size 640x400]
 
 Grains come from ``--model`` (sampled by the library),
 else from ``--table`` (a coefficient table such as ``shgrain sample``'s virtual.csv), else
 from the test fixture table of blender-addon/tests/fixtures.py. They are placed without
-overlap in a box by Generate Assembly, settled with rigid-body physics, and rendered.
+overlap in a box (``--box``, in Blender units = metres here; raised to fit when too small) by
+Generate Assembly, settled with rigid-body physics, checked (the library's overlap test and the
+floor check, printed), and rendered with Cycles on the CPU without a denoiser (Debian's 3.4
+has none that works). The camera is placed relative to the box.
 Runs the add-on from this source tree (registers it directly; writes nothing in it).
 """
 
@@ -54,7 +57,7 @@ def main():
             table = os.path.join(tempfile.mkdtemp(), "grains.csv")
             fixtures.grain_table(table, 80, seed=int(o["seed"]), amp=0.12)
         props.assembly_source, props.assembly_table_path = "TABLE", table
-    box = (16.0, 16.0, 12.0)
+    box = tuple(float(v) for v in o.get("box", "16x16x12").split("x"))
     props.grain_count = n
     props.assembly_seed = int(o["seed"])
     props.box_size = box
@@ -66,8 +69,15 @@ def main():
     res = bpy.ops.mesh.shgrain_generate_assembly()
     assert res == {"FINISHED"}, res
     print("generated and settled {} grains in {:.1f} s".format(n, time.time() - t))
-    grains = list(bpy.data.collections["assembly"].objects)
+    coll = bpy.data.collections["assembly"]
+    grains = list(coll.objects)
     assert len(grains) == n
+    box = tuple(coll["shgrain_box"])
+    print("check after settling (library): {} overlapping pairs, lowest vertex {:.4g} (tolerance -{:.4g}), "
+          "{} outside; margin {:.4g}, {} substeps; {} invalid draws skipped".format(
+              coll["shgrain_settle_overlaps"], coll["shgrain_settle_lowest"], coll["shgrain_settle_tolerance"],
+              coll["shgrain_settle_outside"], coll["shgrain_settle_margin"], coll["shgrain_settle_substeps"],
+              coll["shgrain_invalid_draws"]))
     import numpy as np
 
     c = np.array([g.matrix_world.translation[:] for g in grains])
@@ -93,7 +103,8 @@ def main():
         g.data.polygons.foreach_set("use_smooth", [True] * len(g.data.polygons))
         g.data.update()
 
-    bpy.ops.mesh.primitive_plane_add(size=200, location=(box[0] / 2, box[1] / 2, 0))
+    s = box[0] / 16.0  # the camera and lights were set for a 16-wide box
+    bpy.ops.mesh.primitive_plane_add(size=200 * s, location=(box[0] / 2, box[1] / 2, 0))
     floor = bpy.context.active_object
     fm = bpy.data.materials.new("floor")
     fm.use_nodes = True
@@ -103,8 +114,9 @@ def main():
     cam_data = bpy.data.cameras.new("camera")
     cam = bpy.data.objects.new("camera", cam_data)
     scene.collection.objects.link(cam)
-    target = (box[0] / 2, box[1] / 2, 1.0)
-    cam.location = (box[0] / 2 + 17, box[1] / 2 - 17, 17)
+    target = (box[0] / 2, box[1] / 2, 1.0 * s)
+    cam.location = (box[0] / 2 + 17 * s, box[1] / 2 - 17 * s, 17 * s)
+    cam_data.clip_start, cam_data.clip_end = 0.01 * s, 1000 * s
     d = [target[i] - cam.location[i] for i in range(3)]
     cam.rotation_euler = (math.atan2(math.hypot(d[0], d[1]), -d[2]), 0, math.atan2(d[1], d[0]) - math.pi / 2)
     scene.camera = cam

@@ -210,8 +210,9 @@ def settle(context, objects, box, frames, margin_fraction=0.02, keep_rigid_body=
     if not keep_rigid_body:
         coll = world.collection
         if added_world:
+            world.collection = None
             bpy.ops.rigidbody.world_remove()
-        if added_collection and coll is not None and len(coll.objects) == 0:
+        if added_collection and coll is not None and len(coll.objects) == 0 and coll.users == 0:
             bpy.data.collections.remove(coll)
     scene.frame_set(scene.frame_start)
     for obj, m in zip(objects, final):

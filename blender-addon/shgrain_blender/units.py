@@ -11,20 +11,20 @@ multiplies every length by ``metres_per_unit``.
 import json
 import os
 
+import numpy as np
+
+
+def metres_per_unit(scene):
+    """Metres per Blender unit: the scene's ``scale_length``, which Blender keeps in float32,
+    as the shortest decimal that float32 rounds to it (0.001, not 0.0010000000474974513)."""
+    return float(repr(np.float32(scene.unit_settings.scale_length)))
+
 
 def record(scene):
     """The scene's unit settings as a JSON-ready dict."""
     u = scene.unit_settings
-    return {
-        "system": u.system,
-        "scale_length": float(u.scale_length),
-        "length_unit": u.length_unit,
-        "metres_per_unit": float(u.scale_length),
-    }
-
-
-def metres_per_unit(scene):
-    return float(scene.unit_settings.scale_length)
+    m = metres_per_unit(scene)
+    return {"system": u.system, "scale_length": m, "length_unit": u.length_unit, "metres_per_unit": m}
 
 
 #: The key of the record in the model files the add-on writes.

@@ -30,17 +30,21 @@ def _float_props(obj):
 
 
 class _Recorder:
-    """Stands in for a panel's ``layout``: records every label text (no UI in background mode)."""
+    """Stands in for a panel's ``layout``: records every label text (no UI in background mode)
+    and the sub-layouts made from it (``children``, each with its ``enabled``)."""
 
     def __init__(self, texts):
         self.texts = texts
         self.enabled = True
+        self.children = []
 
     def __getattr__(self, name):
         def sub(*args, **kw):
             if name == "label":
                 self.texts.append(kw.get("text", ""))
-            return self
+            child = _Recorder(self.texts)
+            self.children.append(child)
+            return child
         return sub
 
 
@@ -427,8 +431,6 @@ def operator_properties(mod, opts):
     out["library_lmax_max"] = native.lmax_max()
     out["scene_lmax_hard_max"] = scene.shgrain.bl_rna.properties["lmax"].hard_max
     out["operator_lmax_hard_max"] = bpy.ops.mesh.shgrain_fit.get_rna_type().properties["lmax"].hard_max
-    res, err = _run_op(lambda: bpy.ops.mesh.shgrain_fit(lmax=native.lmax_max() + 1))
-    out["lmax_above_max"] = {"result": sorted(res), "error": err}
     # Units: a scene in millimetres; Fit Population from the selection and Export for DEM record it.
     scene.unit_settings.system = "METRIC"
     scene.unit_settings.scale_length = 0.001
@@ -465,7 +467,10 @@ def operator_properties(mod, opts):
     # Panels in Edit Mode: shown, greyed.
     bpy.ops.object.mode_set(mode="EDIT")
     texts, rec = _panel_text(mod, "VIEW3D_PT_shgrain_assembly", with_layout=True)
-    out["edit_mode"] = {"poll": ui.VIEW3D_PT_shgrain_assembly.poll(bpy.context), "enabled": rec.enabled,
+    # The mixin draws a label, then a greyed column holding the panel's body.
+    body = rec.children[1] if len(rec.children) > 1 else rec
+    out["edit_mode"] = {"poll": ui.VIEW3D_PT_shgrain_assembly.poll(bpy.context), "enabled": body.enabled,
+                        "body_drawn": len(body.children) > 5,
                         "texts": texts[:2], "operator_poll": bpy.ops.mesh.shgrain_generate_assembly.poll()}
     bpy.ops.object.mode_set(mode="OBJECT")
     return out

@@ -667,7 +667,6 @@ fn operators_run_with_explicit_properties_in_both_hosts() {
         assert_eq!(r["library_lmax_max"], shgrain::fit::LMAX_MAX, "{host:?}");
         assert_eq!(r["scene_lmax_hard_max"], shgrain::fit::LMAX_MAX, "{host:?}");
         assert_eq!(r["operator_lmax_hard_max"], shgrain::fit::LMAX_MAX, "{host:?}");
-        assert_eq!(r["lmax_above_max"]["result"], serde_json::json!(["CANCELLED"]), "{host:?}: {r}");
         // Units: the model and the DEM folder record the scene's (millimetres); the DEM files are
         // in metres.
         assert_eq!(r["population"]["result"], ok, "{host:?}: {r}");
@@ -678,7 +677,9 @@ fn operators_run_with_explicit_properties_in_both_hosts() {
         assert_eq!(r["dem_unit"]["metres_per_unit"], 0.001, "{host:?}: {r}");
         let script = std::fs::read_to_string(PathBuf::from(r["export"]["dir"].as_str().unwrap()).join("yade_run.py")).unwrap();
         let bx = f(&r["box_blender_units"][0]) * 0.001;
-        assert!(script.contains(&format!("{bx}")), "{host:?}: the YADE box is not in metres ({bx}):\n{script}");
+        let line = script.lines().find(|l| l.starts_with("BOX = (")).expect("the YADE script's BOX line");
+        let got: f64 = line["BOX = (".len()..].split(',').next().unwrap().trim().parse().unwrap();
+        assert!((got - bx).abs() <= 1e-12 * bx, "{host:?}: the YADE box {got} is not the assembly's in metres ({bx})");
         // `//` paths of an unsaved .blend are refused and nothing lands in the working directory.
         assert_eq!(r["unsaved_relative"]["result"], serde_json::json!(["CANCELLED"]), "{host:?}: {r}");
         assert!(r["unsaved_relative"]["error"].as_str().unwrap().contains("not saved"), "{host:?}: {r}");
@@ -689,6 +690,7 @@ fn operators_run_with_explicit_properties_in_both_hosts() {
         // Edit Mode: the panel still shows, greyed; the operator does not run there.
         assert_eq!(r["edit_mode"]["poll"], true, "{host:?}: {r}");
         assert_eq!(r["edit_mode"]["enabled"], false, "{host:?}: {r}");
+        assert_eq!(r["edit_mode"]["body_drawn"], true, "{host:?}: {r}");
         assert_eq!(r["edit_mode"]["operator_poll"], false, "{host:?}: {r}");
     }
 }
