@@ -11,12 +11,15 @@ of ``lmax`` comes from the loaded library (``shg_fit_lmax_max``).
 Lengths are in Blender units; ``units.record`` says what one is.
 """
 
+import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty, StringProperty
 from bpy.types import PropertyGroup
 
 # Operator properties are not remembered between calls (SKIP_SAVE): a property that is not
 # passed falls back to the scene's setting, never to the last call's.
 _OP = {"SKIP_SAVE"}
+#: Path properties accept `//` (beside the .blend); Blender 5.0 wants that declared.
+_REL = {"PATH_SUPPORTS_BLEND_RELATIVE"} if bpy.app.version >= (5, 0, 0) else set()
 
 
 def fit(lmax_max, options=frozenset()):
@@ -60,7 +63,7 @@ def population(options=frozenset()):
             items=(("SELECTED", "Selected grains", "Coefficients of the selected fitted grains"),
                    ("FILE", "File", "A coefficient table (.csv with its .json sidecar) or an .anm file")),
             default="SELECTED", options=o),
-        "coefficients_path": StringProperty(name="Coefficients", subtype="FILE_PATH", options=o),
+        "coefficients_path": StringProperty(name="Coefficients", subtype="FILE_PATH", options=o | _REL),
         "model_kind": EnumProperty(
             name="Model",
             items=(("gaussian", "Gaussian", "Independent normal principal components"),
@@ -95,7 +98,7 @@ def population(options=frozenset()):
         "model_seed": IntProperty(name="Seed", default=0, min=0, options=o),
         "model_output_path": StringProperty(
             name="Save model", description="Model file to write (`//` = beside the saved .blend)",
-            subtype="FILE_PATH", default="//grains-model.json", options=o),
+            subtype="FILE_PATH", default="//grains-model.json", options=o | _REL),
     }
 
 
@@ -108,9 +111,9 @@ def assembly(options=frozenset()):
                    ("TABLE", "Coefficient table", "Draw grains from a coefficient table (e.g. the virtual.csv "
                     "of `shgrain sample`)")),
             default="MODEL", options=o),
-        "assembly_table_path": StringProperty(name="Table", subtype="FILE_PATH", options=o),
+        "assembly_table_path": StringProperty(name="Table", subtype="FILE_PATH", options=o | _REL),
         "model_path": StringProperty(name="Model", description="Model file (`//` = beside the saved .blend)",
-                                     subtype="FILE_PATH", default="//grains-model.json", options=o),
+                                     subtype="FILE_PATH", default="//grains-model.json", options=o | _REL),
         "grain_count": IntProperty(name="Grains", default=200, min=1, max=100000, options=o),
         "assembly_seed": IntProperty(name="Seed", default=0, min=0, options=o),
         "box_size": FloatVectorProperty(name="Box", size=3, default=(1.0, 1.0, 1.0), min=0.0, subtype="XYZ",
@@ -163,7 +166,7 @@ def export(options=frozenset()):
                                  options=o),
         "dem_output_dir": StringProperty(
             name="Output folder", description="Folder of the DEM files (`//` = beside the saved .blend)",
-            subtype="DIR_PATH", default="//dem", options=o),
+            subtype="DIR_PATH", default="//dem", options=o | _REL),
     }
 
 

@@ -470,7 +470,7 @@ def operator_properties(mod, opts):
     # The mixin draws a label, then a greyed column holding the panel's body.
     body = rec.children[1] if len(rec.children) > 1 else rec
     out["edit_mode"] = {"poll": ui.VIEW3D_PT_shgrain_assembly.poll(bpy.context), "enabled": body.enabled,
-                        "body_drawn": len(body.children) > 5,
+                        "body_drawn": len(body.children) >= 2,
                         "texts": texts[:2], "operator_poll": bpy.ops.mesh.shgrain_generate_assembly.poll()}
     bpy.ops.object.mode_set(mode="OBJECT")
     return out

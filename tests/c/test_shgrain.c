@@ -413,8 +413,12 @@ static void test_fit(void) {
     shg_fit_free(fit);
     EXPECT(shg_fit_options_set_gauss_legendre(o, 3.0), SHG_OK);
 
-    /* option errors */
+    /* option errors; the lmax range is the one shg_fit_lmax_max reports */
+    CHECK(shg_fit_lmax_max() == 200, "shg_fit_lmax_max() = %zu", shg_fit_lmax_max());
+    EXPECT(shg_fit_options_set_lmax(o, shg_fit_lmax_max()), SHG_OK);
+    EXPECT(shg_fit_options_set_lmax(o, shg_fit_lmax_max() + 1), SHG_ERR_PARAM);
     EXPECT(shg_fit_options_set_lmax(o, 201), SHG_ERR_PARAM);
+    EXPECT(shg_fit_options_set_lmax(o, 6), SHG_OK);
     EXPECT(shg_fit_options_set_gauss_legendre(o, 0.5), SHG_ERR_PARAM);
     EXPECT(shg_fit_options_set_gauss_legendre(o, NAN), SHG_ERR_PARAM);
     EXPECT(shg_fit_options_set_elements(o, 9, 100, 2), SHG_ERR_PARAM);
