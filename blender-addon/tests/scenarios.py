@@ -329,7 +329,6 @@ def real_scale(mod, opts):
     radii = np.array([o["shgrain_bounding_radius"] for o in objs])
     centres = np.array([o.matrix_world.translation[:] for o in objs])
     box = list(coll["shgrain_box"])
-    before = float(box[2]) / 2
     return {
         "n_objects": len(objs),
         "seconds": seconds,
@@ -340,7 +339,6 @@ def real_scale(mod, opts):
         "mean_size": float(d.mean()),
         "mean_bounding_radius": float(radii.mean()),
         "mean_centre_height": float(centres[:, 2].mean()),
-        "placement_mean_height_bound": before,
         "outside": int(np.sum(np.any((centres[:, :2] < 0) | (centres[:, :2] > np.array(box[:2])), axis=1))),
         "box": box,
         "collection": {k: coll[k] for k in coll.keys() if k.startswith("shgrain_settle_")},
