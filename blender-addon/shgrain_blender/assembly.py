@@ -21,11 +21,12 @@ from .progress import Progress
 
 PREFIX = "shgrain_"
 
-#: Fraction of the box that the grains' bounding balls may fill when the box is raised to fit
-#: (random sequential addition of polydisperse balls jams near 0.3; 0.2 places quickly).
+#: Fraction of the box the grains' bounding balls fill once the box is raised to fit (random
+#: sequential addition of polydisperse balls jams near 0.4; 0.2 places quickly).
 GROW_FILL = 0.2
-#: Largest fill of a fixed box before the placement is refused without trying.
-FIXED_FILL = 0.3
+#: Largest fill of the user's box that placement is tried in; above it a fixed box is refused
+#: (and a growing one raised) before any object is made.
+MAX_FILL = 0.4
 #: The floor check's tolerance: a fraction of the mean equivalent-sphere diameter.
 FLOOR_TOLERANCE = 0.01
 
@@ -72,11 +73,13 @@ def valid_shapes(draw, n, resolution, limit=None):
     return shapes, skipped, reasons
 
 
-def fit_box(box, radii, mode):
-    """The box to place balls of ``radii`` in: ``box`` itself when the balls fill at most
-    :data:`FIXED_FILL` of it (``mode`` FIXED) or :data:`GROW_FILL` (GROW); else, for GROW, the
-    box raised so that they fill :data:`GROW_FILL`. Returns ``(box, raised)``; raises
-    ``ValueError`` (before any object is made) when the box cannot hold them."""
+def fit_box(box, radii, mode, force_grow=False):
+    """The box to place balls of ``radii`` in and whether it was raised: ``box`` itself while
+    the balls fill at most :data:`MAX_FILL` of it (and it is at least one grain high) unless
+    ``force_grow`` (placement in it failed); else, for ``mode`` GROW, the box raised so that
+    they fill :data:`GROW_FILL` (footprint kept); for FIXED a ``ValueError`` naming the volume
+    needed. A footprint narrower than the largest grain is a ``ValueError`` in both modes.
+    Called before any object is made."""
     box = np.array(box, dtype=np.float64)
     balls = float(np.sum(4.0 / 3.0 * math.pi * np.asarray(radii) ** 3))
     d_max = 2.0 * float(np.max(radii))
@@ -84,18 +87,16 @@ def fit_box(box, radii, mode):
         raise ValueError("the box footprint {:.4g} × {:.4g} is narrower than the largest grain (bounding "
                          "diameter {:.4g}): use a larger box".format(box[0], box[1], d_max))
     volume = float(np.prod(box))
+    fits = box[2] >= d_max and balls <= MAX_FILL * volume
+    if fits and not force_grow:
+        return box, False
     if mode == "GROW":
-        if volume > 0 and balls <= GROW_FILL * volume and box[2] >= d_max:
-            return box, False
         grown = box.copy()
         grown[2] = max(box[2], d_max, balls / (GROW_FILL * box[0] * box[1]))
         return grown, True
-    if box[2] < d_max or balls > FIXED_FILL * volume:
-        need = balls / FIXED_FILL
-        raise ValueError("the grains' bounding balls ({:.4g} of volume) need a box of at least {:.4g} (fill {:.0%}); "
-                         "the box {:.4g} × {:.4g} × {:.4g} holds {:.4g}: use a larger box or Box fit = Raise to "
-                         "fit".format(balls, need, FIXED_FILL, box[0], box[1], box[2], volume))
-    return box, False
+    raise ValueError("the grains' bounding balls ({:.4g} of volume) need a box of at least {:.4g} (fill {:.0%}); "
+                     "the box {:.4g} × {:.4g} × {:.4g} holds {:.4g}: use a larger box or Box fit = Raise to "
+                     "fit".format(balls, balls / MAX_FILL, MAX_FILL, box[0], box[1], box[2], volume))
 
 
 def settle_parameters(radii, box, fps, gravity):

@@ -283,7 +283,14 @@ def generate_assembly(context, props):
     which = np.arange(n) % n_shapes if linked else np.arange(n)
     radii = np.array([np.sqrt((p * p).sum(axis=1).max()) for p, _ in shapes])[which]
     box, raised = assembly.fit_box(props.box_size, radii, props.box_fit)
-    matrices = assembly.placement_matrices(rng, radii, box)
+    try:
+        matrices = assembly.placement_matrices(rng, radii, box)
+    except placement.PlacementError:
+        if props.box_fit != "GROW" or raised:
+            raise
+        # The user's box was too full for random sequential addition: raise it and place again.
+        box, raised = assembly.fit_box(props.box_size, radii, props.box_fit, force_grow=True)
+        matrices = assembly.placement_matrices(rng, radii, box)
     # The library checks the placed grains for overlap (independently of the ball criterion).
     placed = [(shapes[k][0] @ matrices[i, :3, :3].T + matrices[i, :3, 3], shapes[k][1]) for i, k in enumerate(which)]
     count, first = _native.count_overlaps(placed)
