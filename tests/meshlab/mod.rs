@@ -853,8 +853,9 @@ fn script_param_type(script: &str, filter: &str, name: &str) -> Option<String> {
 
 /// The file parameters are file pickers in pymeshlab's MeshLab 2025.07: the filter script it
 /// records for a run of all four filters declares `coeffs_in` and `model_file` as
-/// `RichFileOpen` and `coeffs_out` and `clump_out` as `RichFileSave` (the types MeshLab's dialog
-/// shows as file choosers), the other parameters keep their types, and the files named work.
+/// `RichOpenFile` and `coeffs_out` and `clump_out` as `RichSaveFile` (the script names of the
+/// 2025.07 classes `RichFileOpen` / `RichFileSave`, which MeshLab's dialog shows as file
+/// choosers), the other parameters keep their types, and the files named work.
 #[test]
 fn pymeshlab_file_parameters_are_file_pickers() {
     let plugin = need!(host::plugin(Host::Py2025));
@@ -880,10 +881,10 @@ fn pymeshlab_file_parameters_are_file_pickers() {
     assert_eq!(out["steps"][3]["layers"].as_array().unwrap().len(), 2, "virtual grains from the picked model");
     let text = std::fs::read_to_string(&script).unwrap();
     for (filter, name, ty) in [
-        ("shgrain: SH Fit and Shape Descriptors", "coeffs_out", "RichFileSave"),
-        ("shgrain: Sphere Clump", "clump_out", "RichFileSave"),
-        ("shgrain: SH Reconstruction", "coeffs_in", "RichFileOpen"),
-        ("shgrain: Virtual Grains", "model_file", "RichFileOpen"),
+        ("shgrain: SH Fit and Shape Descriptors", "coeffs_out", "RichSaveFile"),
+        ("shgrain: Sphere Clump", "clump_out", "RichSaveFile"),
+        ("shgrain: SH Reconstruction", "coeffs_in", "RichOpenFile"),
+        ("shgrain: Virtual Grains", "model_file", "RichOpenFile"),
         ("shgrain: SH Fit and Shape Descriptors", "lmax", "RichInt"),
     ] {
         assert_eq!(script_param_type(&text, filter, name).as_deref(), Some(ty), "{filter} / {name} in:\n{text}");
