@@ -38,11 +38,14 @@ SOURCES=(
   "2025.07|sid|meshlab_2025.07~dfsg.orig.tar.xz|d22c98d362f2a284e481af8dbfc272b2222f5b9c67b3cf8bec57d1c3161886f4"
   "2020.09|bookworm|meshlab_2020.09+dfsg1.orig.tar.xz|d6715352ff65caffdec0292858d4263eb0c3cbbf3b1e5c2e2bab218e3f234630"
 )
+#    The deb-src lines name the Debian archive(s) this machine's own apt configuration uses (any
+#    mirror or proxy; .ci/debian-sources.sh derives them), written only when something must be
+#    downloaded.
 mkdir -p "$CACHE/apt/lists/partial" "$CACHE/apt/archives/partial" "$CACHE/dl"
-cat > "$CACHE/apt/sources.list" <<SL
-deb-src http://deb.debian.org/debian sid main
-deb-src http://deb.debian.org/debian bookworm main
-SL
+private_sources() {
+  "$(dirname "$0")/debian-sources.sh" sid bookworm > "$CACHE/apt/sources.list"
+  echo "install-meshlab: MeshLab sources from:"; cat "$CACHE/apt/sources.list"
+}
 PRIV=(-o Dir::Etc::SourceList="$CACHE/apt/sources.list" -o Dir::Etc::SourceParts=/dev/null
       -o Dir::State::Lists="$CACHE/apt/lists" -o Dir::Cache="$CACHE/apt"
       -o Dir::Cache::archives="$CACHE/apt/archives" -o APT::Get::List-Cleanup=0)
@@ -52,7 +55,7 @@ for entry in "${SOURCES[@]}"; do
   dest="$CACHE/src-$name"
   if [ -f "$dest/.ok" ]; then continue; fi
   if [ ! -f "$CACHE/dl/$tarball" ] || ! echo "$sha  $CACHE/dl/$tarball" | sha256sum -c --quiet 2>/dev/null; then
-    if [ "$updated" = 0 ]; then apt-get "${PRIV[@]}" update; updated=1; fi
+    if [ "$updated" = 0 ]; then private_sources; apt-get "${PRIV[@]}" update; updated=1; fi
     # (the Debian part may 404 while a mirror syncs; only the upstream tarball matters)
     ( cd "$CACHE/dl" && apt-get "${PRIV[@]}" source --download-only "meshlab/$suite" ) || true
     [ -f "$CACHE/dl/$tarball" ] || {

@@ -12,4 +12,5 @@ mod ffi;
 mod gen;
 mod io;
 mod meshlab;
+mod ship;
 mod stats;

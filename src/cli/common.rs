@@ -36,22 +36,90 @@ pub fn fail(cmd: &str, e: impl std::fmt::Display) -> i32 {
     1
 }
 
-/// Registers the font plotters draws labels with (DejaVu Sans, Debian's `fonts-dejavu-core`),
-/// once per process. Every plotting command calls this first.
+/// CPU seconds (user + system, all threads) this process has used so far, from
+/// `/proc/self/stat` (Linux); `None` elsewhere.
+pub fn process_cpu_seconds() -> Option<f64> {
+    cpu_seconds("/proc/self/stat")
+}
+
+/// utime + stime of a Linux `/proc/.../stat` file, in seconds (clock ticks of 1/100 s, Linux's
+/// fixed `USER_HZ`).
+fn cpu_seconds(stat_file: &str) -> Option<f64> {
+    let stat = std::fs::read_to_string(stat_file).ok()?;
+    // fields after the parenthesised command name: state is field 3, utime 14, stime 15
+    let rest = stat.get(stat.rfind(')')? + 2..)?;
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = f.get(11)?.parse::<u64>().ok()? + f.get(12)?.parse::<u64>().ok()?;
+    Some(ticks as f64 / 100.0)
+}
+
+/// DejaVu Sans 2.37 (Debian's `fonts-dejavu-core` 2.37-6, unmodified), embedded so that plots
+/// render on a machine without fonts. Licence (Bitstream Vera; DejaVu changes public domain):
+/// `assets/fonts/LICENSE-DejaVu.txt`.
+pub static PLOT_FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+
+/// Registers the font plotters draws labels with (the embedded [`PLOT_FONT`], as `sans-serif`),
+/// once per process. Every plotting command calls this first; it reads no file.
 ///
 /// # Errors
-/// [`crate::Error::Io`] naming the package when no DejaVu Sans file is found.
+/// [`crate::Error::Io`] if the embedded font could not be parsed (never expected).
 pub fn register_plot_font() -> crate::Result<()> {
     static DONE: std::sync::OnceLock<std::result::Result<(), String>> = std::sync::OnceLock::new();
     DONE.get_or_init(|| {
-        let font = ["/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf", "/usr/share/fonts/TTF/DejaVuSans.ttf"]
-            .iter()
-            .find_map(|p| std::fs::read(p).ok())
-            .ok_or_else(|| "no DejaVuSans.ttf font found for the plot labels (apt install fonts-dejavu-core)".to_string())?;
-        let font: &'static [u8] = Box::leak(font.into_boxed_slice());
-        plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, font)
-            .map_err(|_| "the DejaVu Sans font could not be loaded".to_string())
+        plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, PLOT_FONT)
+            .map_err(|_| "the embedded DejaVu Sans font could not be loaded".to_string())
     })
     .clone()
     .map_err(crate::Error::Io)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use plotters::prelude::*;
+
+    /// The CPU clock is in seconds: spinning this thread until its own clock (same parser, the
+    /// thread's stat file) advances 0.2 s takes at least 0.2 s of wall time, and it does advance;
+    /// the process clock is at least the thread's.
+    #[test]
+    fn cpu_seconds_are_seconds() {
+        let me = "/proc/thread-self/stat";
+        let Some(c0) = cpu_seconds(me) else {
+            eprintln!("SKIPPED: no {me}");
+            return;
+        };
+        let t0 = std::time::Instant::now();
+        let mut x = 0u64;
+        while cpu_seconds(me).unwrap() < c0 + 0.2 {
+            for i in 0..100_000u64 {
+                x = x.wrapping_mul(6364136223846793005).wrapping_add(i);
+            }
+            assert!(t0.elapsed().as_secs() < 60, "the CPU clock did not advance 0.2 s in 60 s");
+        }
+        std::hint::black_box(x);
+        assert!(t0.elapsed().as_secs_f64() >= 0.19, "0.2 CPU s in {:?} wall", t0.elapsed());
+        assert!(process_cpu_seconds().unwrap() >= cpu_seconds(me).unwrap());
+    }
+
+    /// The embedded font draws glyphs: "lmax 20" rendered at 24 px darkens pixels inside its
+    /// estimated box and none outside it; the box has a sane size for 7 glyphs of DejaVu Sans.
+    #[test]
+    fn embedded_font_draws_text() {
+        register_plot_font().unwrap();
+        let (w, h) = (200u32, 60u32);
+        let mut buf = vec![255u8; (w * h * 3) as usize];
+        let style = ("sans-serif", 24).into_font().color(&BLACK);
+        {
+            let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+            let (tw, th) = root.estimate_text_size("lmax 20", &style).unwrap();
+            // DejaVu Sans at 24 px: "lmax 20" is about 90 px wide, and a line about 24-30 px tall
+            assert!((70..=110).contains(&tw) && (15..=32).contains(&th), "text box {tw} x {th}");
+            root.draw_text("lmax 20", &style, (10, 10)).unwrap();
+            root.present().unwrap();
+        }
+        let dark = |x: u32, y: u32| buf[((y * w + x) * 3) as usize] < 128;
+        let inside = (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).filter(|&(x, y)| dark(x, y)).collect::<Vec<_>>();
+        assert!(inside.len() > 150, "only {} dark pixels", inside.len());
+        assert!(inside.iter().all(|&(x, y)| (8..125).contains(&x) && (5..45).contains(&y)), "ink outside the text box");
+    }
 }

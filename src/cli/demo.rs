@@ -9,7 +9,7 @@
 //! `clump` and `export-dem` for LIGGGHTS, YADE and LAMMPS on 20 virtual grains. Every output
 //! lands in the demo folder; `report.md` there lists them.
 
-use super::common::{ensure_dir, fail};
+use super::common::{ensure_dir, fail, process_cpu_seconds};
 use crate::fit::{FitOptions, Fitter};
 use crate::io::coeffs::{write_coeff_table, CoeffTable};
 use crate::io::mesh::{read_mesh, write_mesh};
@@ -19,7 +19,8 @@ use crate::reconstruct::reconstruct;
 use crate::sh::analytic::Shape;
 use crate::sh::filter::energy_spectrum;
 use clap::Args;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 /// Arguments of `shgrain demo`.
 #[derive(Args, Debug)]
@@ -68,7 +69,9 @@ fn demo(a: &DemoArgs) -> crate::Result<()> {
         "{:<12} {:>9} {:>12} {:>12} {:>12} {:>11} {:>10} {:>9}",
         "grain", "triangles", "V exact", "dV mesh", "dV recon", "E(20)/E(0)", "max dE(l)", "non-star"
     );
+    let mut log = StepLog::default();
     for (name, shape) in demo_shapes() {
+        let clock = log.start();
         // a mesh file, as a scanner would give it, posed away from the origin
         let mut m = shape.mesh(a.resolution)?;
         m.transform(&[[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]], [3.0, -2.0, 1.0]);
@@ -96,20 +99,83 @@ fn demo(a: &DemoArgs) -> crate::Result<()> {
         );
         let t = table.get_or_insert_with(|| CoeffTable::new(fit.coeffs.conventions.clone()));
         t.push(name.to_string(), &fit.coeffs)?;
+        log.done(
+            clock,
+            format!("grain {name}"),
+            format!("(built in) mesh {} triangles -> STL -> read -> triage -> fit lmax 20 -> reconstruct", shell.n_triangles()),
+            true,
+        );
     }
     if let Some(t) = &table {
         write_coeff_table(&dir.join("coeffs.csv"), t)?;
     }
     println!("dV: relative volume error against the exact shape; max dE(l): largest error of the energy spectrum (rotation-invariant) relative to E(0)");
     println!("wrote {}/meshes/*.stl, {}/reconstructed/*.stl, {}/coeffs.csv (+ .json sidecar)", dir.display(), dir.display(), dir.display());
-    if a.core_only {
-        return Ok(());
+    let res = if a.core_only { Ok(()) } else { population_pipeline(&dir, a.population, &mut log) };
+    let rp = dir.join("report.md");
+    crate::io::atomic::write_atomic(&rp, |w| w.write_all(log.report(a.core_only).as_bytes()).map_err(|e| crate::Error::io(&rp, e)))?;
+    println!("{}", log.totals());
+    if res.is_ok() {
+        println!("demo: all steps done; summary in {}", rp.display());
     }
-    population_pipeline(&dir, a.population)
+    res
+}
+
+/// The demo's steps with their wall and CPU times, for `report.md`.
+#[derive(Default)]
+struct StepLog {
+    /// (step, command, ok, wall s, CPU s)
+    rows: Vec<(String, String, bool, f64, Option<f64>)>,
+    started: Option<(Instant, Option<f64>)>,
+}
+
+impl StepLog {
+    /// Starts a step's clocks (and the whole demo's, on the first call).
+    fn start(&mut self) -> (Instant, Option<f64>) {
+        let now = (Instant::now(), process_cpu_seconds());
+        self.started.get_or_insert(now);
+        now
+    }
+
+    /// Records a finished step and prints its times.
+    fn done(&mut self, (t0, c0): (Instant, Option<f64>), step: String, command: String, ok: bool) {
+        let wall = t0.elapsed().as_secs_f64();
+        let cpu = c0.zip(process_cpu_seconds()).map(|(a, b)| b - a);
+        println!("demo: {step}: {wall:.2} s wall, {} CPU", cpu.map_or("n/a".into(), |c| format!("{c:.2} s")));
+        self.rows.push((step, command, ok, wall, cpu));
+    }
+
+    /// The whole demo's wall and CPU time so far.
+    fn totals(&self) -> String {
+        let Some((t0, c0)) = self.started else { return String::new() };
+        let cpu = c0.zip(process_cpu_seconds()).map_or("n/a".into(), |(a, b)| format!("{:.1} s", b - a));
+        format!("demo: total {:.1} s wall, {cpu} CPU", t0.elapsed().as_secs_f64())
+    }
+
+    /// `report.md`: every step with its command, status and times, then the outputs.
+    fn report(&self, core_only: bool) -> String {
+        let mut r = String::from(
+            "# shgrain demo report\n\nTimes: wall clock and CPU (user + system, all threads) of each step in this process.\n\n| step | command | status | wall s | CPU s |\n| --- | --- | --- | --- | --- |\n",
+        );
+        for (step, cmd, ok, wall, cpu) in &self.rows {
+            let cpu = cpu.map_or("n/a".into(), |c| format!("{c:.2}"));
+            let cmd = if cmd.starts_with("(built in)") { cmd.clone() } else { format!("`shgrain {cmd}`") };
+            r.push_str(&format!("| {step} | {cmd} | {} | {wall:.2} | {cpu} |\n", if *ok { "ok" } else { "failed" }));
+        }
+        let wall: f64 = self.rows.iter().map(|r| r.3).sum();
+        let cpu: Option<f64> = self.rows.iter().map(|r| r.4).sum();
+        r.push_str(&format!("| **total** | | | **{wall:.1}** | **{}** |\n", cpu.map_or("n/a".into(), |c| format!("{c:.1}"))));
+        r.push_str("\nOutputs: `meshes/` (the analytic grains as STL), `reconstructed/` (their lmax-20 reconstructions), `coeffs.csv` (fitted analytic grains)");
+        if !core_only {
+            r.push_str(", `population/` (manufactured boxes with their true parameters), `analysis/` (PCA, clustering, tests, plots), `models/`, `virtual/`, `compare/<model>/` (distances, histograms, manifold distance), `clumps/` (sphere clumps + quality.csv), `dem/<code>/` (templates and ready-to-run inputs)");
+        }
+        r.push_str(".\n");
+        r
+    }
 }
 
 /// The statistics → models → virtual grains → clumps → DEM part, as a chain of commands.
-fn population_pipeline(dir: &std::path::Path, n: usize) -> crate::Result<()> {
+fn population_pipeline(dir: &Path, n: usize, log: &mut StepLog) -> crate::Result<()> {
     let d = |s: &str| dir.join(s).display().to_string();
     let real = d("population/boxes.csv");
     let n_s = n.to_string();
@@ -165,23 +231,17 @@ fn population_pipeline(dir: &std::path::Path, n: usize) -> crate::Result<()> {
             ],
         ));
     }
-    let mut report = String::from("# shgrain demo report\n\n| step | command | status |\n| --- | --- | --- |\n");
     for d in ["population", "models", "virtual"] {
         ensure_dir(&dir.join(d))?;
     }
     for (name, words) in &steps {
         println!("demo: shgrain {}", words.join(" "));
+        let clock = log.start();
         let rc = super::run_words(words);
-        report.push_str(&format!("| {name} | `shgrain {}` | {} |\n", words.join(" "), if rc == 0 { "ok" } else { "failed" }));
+        log.done(clock, name.clone(), words.join(" "), rc == 0);
         if rc != 0 {
-            let rp = dir.join("report.md");
-            crate::io::atomic::write_atomic(&rp, |w| w.write_all(report.as_bytes()).map_err(|e| crate::Error::io(&rp, e)))?;
             return Err(crate::Error::Numeric(format!("demo step `{name}` failed (exit {rc}); see the messages above")));
         }
     }
-    report.push_str("\nOutputs: `coeffs.csv` (fitted analytic grains), `population/` (manufactured boxes with their true parameters), `analysis/` (PCA, clustering, tests, plots), `models/`, `virtual/`, `compare/<model>/` (distances, histograms, manifold distance), `clumps/` (sphere clumps + quality.csv), `dem/<code>/` (templates and ready-to-run inputs).\n");
-    let rp = dir.join("report.md");
-    crate::io::atomic::write_atomic(&rp, |w| w.write_all(report.as_bytes()).map_err(|e| crate::Error::io(&rp, e)))?;
-    println!("demo: all steps done; summary in {}", rp.display());
     Ok(())
 }

@@ -89,6 +89,16 @@ fn demo_runs_from_nothing() {
     // the whole way from grains to DEM inputs
     let report = std::fs::read_to_string(out.path().join("report.md")).unwrap();
     assert!(!report.contains("failed"), "{report}");
+    // every step is timed: 5 grains + 19 commands, each with a wall and a CPU time, and the total
+    assert!(report.contains("| step | command | status | wall s | CPU s |"), "{report}");
+    let rows: Vec<Vec<&str>> = report.lines().filter(|l| l.contains(" | ok | ")).map(|l| l.split(" | ").collect()).collect();
+    assert_eq!(rows.len(), 5 + 19, "{report}");
+    for r in &rows {
+        let wall: f64 = r[3].parse().unwrap();
+        let cpu: f64 = r[4].trim_end_matches(" |").parse().unwrap_or(0.0); // "n/a" off Linux
+        assert!(wall >= 0.0 && cpu >= 0.0 && wall < 600.0, "{r:?}");
+    }
+    assert!(report.contains("| **total** |"), "{report}");
     for f in ["analysis/pca.csv", "models/mkde.json", "virtual/mkde.csv", "compare/mkde/distances.csv", "clumps/quality.csv"] {
         assert!(out.path().join(f).exists(), "demo did not write {f}");
     }

@@ -592,11 +592,8 @@ fn convergence_command_tables_and_plots() {
         .arg(&svg)
         .output()
         .unwrap();
-    let font = Path::new("/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf").exists();
-    if !font {
-        eprintln!("SKIPPED (plot part): DejaVuSans.ttf is absent");
-    }
-    assert!(st.status.success() || !font, "{}", String::from_utf8_lossy(&st.stderr));
+    // the plot font is embedded: no system font is needed (tests/ship checks that with fonts hidden)
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
     let text = std::fs::read_to_string(&csv).unwrap();
     let rows: Vec<Vec<f64>> = text.lines().skip(2).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
     assert_eq!(rows.len(), 3);
@@ -604,9 +601,7 @@ fn convergence_command_tables_and_plots() {
     assert!(rows[0][1] > rows[1][1] && rows[1][1] > rows[2][1], "{rows:?}");
     let d = describe_sh(&Shape::Ellipsoid { a: 1.0, b: 1.0, c: 2.0 }.coefficients(12, 4.0).unwrap(), &ShOptions::default()).unwrap();
     assert!(rel(rows[2][1], rel(d.volume, 8.0 * PI / 3.0)) < 1e-2);
-    if font {
-        assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
-    }
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
     // a bad spec is an error, not a panic
     let st = std::process::Command::new(shgrain_bin()).args(["convergence", "cube:1"]).output().unwrap();
     assert_eq!(st.status.code(), Some(1));
