@@ -5,9 +5,10 @@
 //! fitted at lmax 20 and reconstructed; a summary compares volumes and energy spectra with the
 //! analytic truth. Then the population pipeline runs on a built-in manufactured population
 //! (200 superquadric boxes, thesis Table 4.2), through the same command functions a user
-//! calls: `analyze`, `model fit` for the four models, `sample`, `compare`, and finally
+//! calls: `analyze`, `model fit` for the four models, `sample`, `compare` (manifold distance on
+//! the first 10 grains of each set), and finally
 //! `clump` and `export-dem` for LIGGGHTS, YADE and LAMMPS on 20 virtual grains. Every output
-//! lands in the demo folder; `report.md` there lists them.
+//! lands in the demo folder; `report.md` there lists them with each step's wall and CPU time.
 
 use super::common::{ensure_dir, fail, process_cpu_seconds};
 use crate::fit::{FitOptions, Fitter};
@@ -174,6 +175,11 @@ impl StepLog {
     }
 }
 
+/// Grains of each set whose manifold distance `compare` computes in the demo (its default is
+/// 200): about 0.7 s CPU per grain on the project's machine, so 10 real + 10 virtual grains per
+/// model keep the four comparisons near 55 s CPU of the demo's one minute.
+const MANIFOLD_GRAINS: usize = 10;
+
 /// The statistics → models → virtual grains → clumps → DEM part, as a chain of commands.
 fn population_pipeline(dir: &Path, n: usize, log: &mut StepLog) -> crate::Result<()> {
     let d = |s: &str| dir.join(s).display().to_string();
@@ -197,7 +203,18 @@ fn population_pipeline(dir: &Path, n: usize, log: &mut StepLog) -> crate::Result
             format!("sample {m}"),
             vec!["sample", &model, "-n", &n_s, "--seed", "2", "-o", &virt].into_iter().map(String::from).collect(),
         ));
-        steps.push((format!("compare {m}"), vec!["compare".to_string(), real.clone(), virt, "-o".into(), d(&format!("compare/{m}"))]));
+        steps.push((
+            format!("compare {m}"),
+            vec![
+                "compare".to_string(),
+                real.clone(),
+                virt,
+                "-o".into(),
+                d(&format!("compare/{m}")),
+                "--manifold-max".into(),
+                MANIFOLD_GRAINS.to_string(),
+            ],
+        ));
     }
     let dem_grains = d("virtual/for-dem.csv");
     steps.push((
