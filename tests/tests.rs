@@ -13,4 +13,5 @@ mod frame;
 mod gen;
 mod io;
 mod meshlab;
+mod ship;
 mod stats;
