@@ -1,15 +1,10 @@
 #!/bin/sh
-# Build dependency of the `desc` area: the qhull crate compiles Qhull from source and runs
-# bindgen, which needs libclang; `shgrain convergence --plot` draws its labels with DejaVu Sans.
-# Idempotent.
+# Test dependency of the `desc` area: `shgrain convergence --plot` draws its labels with DejaVu
+# Sans. (The convex hull no longer needs libclang: it is our own exact Quickhull.) Idempotent.
 set -e
 export DEBIAN_FRONTEND=noninteractive
-if ! ls /usr/lib/llvm-*/lib/libclang.so* >/dev/null 2>&1 && ! ls /usr/lib/x86_64-linux-gnu/libclang-[0-9]*.so* >/dev/null 2>&1; then
-  SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO=sudo
-  $SUDO apt-get -o DPkg::Lock::Timeout=900 update
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get -o DPkg::Lock::Timeout=900 install -y --no-install-recommends libclang-dev
-fi
 if [ ! -f /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf ]; then
   SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO=sudo
+  $SUDO apt-get -o DPkg::Lock::Timeout=900 update
   $SUDO apt-get -o DPkg::Lock::Timeout=900 install -y --no-install-recommends fonts-dejavu-core
 fi

@@ -496,6 +496,26 @@ fn fdot57_volume_area_and_gauss_bonnet_match_nist() {
 }
 
 #[test]
+fn stone_hulls_are_qhulls() {
+    // Qhull 2020.2 (the qhull crate 0.4.1, option Qt: the hull shgrain used until 2026-12-17)
+    // on the outer shells' vertices, printed with 17 digits: volume (m³), area (m²), triangles
+    let qhull = [
+        (3.57197689743425260e-4, 2.88374944451657879e-2, 1046),
+        (7.73930900057759157e-4, 4.75222655583451559e-2, 1540),
+        (5.68879187730105115e-4, 3.57974561160154456e-2, 1834),
+        (4.08906908252584149e-4, 2.89968188684600787e-2, 1556),
+        (7.14892985043780551e-4, 4.55022434264387640e-2, 1854),
+    ];
+    let stones = stone_shells();
+    for ((name, m), (v, s, nt)) in stones.iter().zip(qhull) {
+        let h = shgrain::descriptors::hull::convex_hull(&m.positions).unwrap();
+        assert!(rel(h.volume, v) < 1e-13, "{name}: hull volume {} vs Qhull {v}", h.volume);
+        assert!(rel(h.area, s) < 1e-13, "{name}: hull area {} vs Qhull {s}", h.area);
+        assert_eq!(h.triangles.len(), nt, "{name}");
+    }
+}
+
+#[test]
 fn self_intersection_check_has_no_false_positives_on_stones_and_a_100k_face_sphere() {
     use shgrain::mesh::selfintersect::self_intersections;
     let big = geodesic_sphere(71);
