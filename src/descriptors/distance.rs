@@ -17,7 +17,6 @@
 use crate::error::{Error, Result};
 use crate::mesh::Mesh;
 use std::cell::RefCell;
-use std::collections::HashMap;
 
 #[derive(Debug, Clone, Copy)]
 struct Node {
@@ -37,7 +36,10 @@ pub struct SignedDistance<'m> {
     order: Vec<u32>,
     face_n: Vec<[f64; 3]>,
     vert_n: Vec<[f64; 3]>,
-    edge_n: HashMap<(u32, u32), [f64; 3]>,
+    /// Per edge of [`EdgeTable`]: the sum of its faces' normals.
+    edge_n: Vec<[f64; 3]>,
+    /// Per face and side `k` (`v[k] → v[k+1]`): its edge's index in `edge_n`.
+    face_edge: Vec<[u32; 3]>,
 }
 
 const LEAF: usize = 8;
@@ -65,7 +67,6 @@ impl<'m> SignedDistance<'m> {
         }
         let mut face_n = Vec::with_capacity(nf);
         let mut vert_n = vec![[0.0; 3]; mesh.positions.len()];
-        let mut edge_n: HashMap<(u32, u32), [f64; 3]> = HashMap::with_capacity(3 * nf / 2);
         for (f, t) in mesh.triangles.iter().enumerate() {
             let p = mesh.corners(f);
             let n = cross(sub(p[1], p[0]), sub(p[2], p[0]));
@@ -76,8 +77,20 @@ impl<'m> SignedDistance<'m> {
                 let (a, b) = (sub(p[(c + 1) % 3], p[c]), sub(p[(c + 2) % 3], p[c]));
                 let ang = norm(cross(a, b)).atan2(dot(a, b));
                 add(&mut vert_n[t[c] as usize], n, ang);
-                let (i, j) = (t[c].min(t[(c + 1) % 3]), t[c].max(t[(c + 1) % 3]));
-                add(edge_n.entry((i, j)).or_insert([0.0; 3]), n, 1.0);
+            }
+        }
+        // edges by a counting sort (EdgeTable), not a hash map: linear and cache-friendly
+        let table = EdgeTable::new(mesh, |_| true);
+        let mut edge_n = vec![[0.0; 3]; table.edges.len()];
+        let mut face_edge = vec![[u32::MAX; 3]; nf];
+        for (e, edge) in table.edges.iter().enumerate() {
+            for side in table.sides_of(edge) {
+                let f = side.face as usize;
+                add(&mut edge_n[e], face_n[f], 1.0);
+                let t = mesh.triangles[f];
+                if let Some(k) = (0..3).find(|&k| t[k].min(t[(k + 1) % 3]) == edge.v[0] && t[k].max(t[(k + 1) % 3]) == edge.v[1]) {
+                    face_edge[f][k] = e as u32;
+                }
             }
         }
         let cent: Vec<[f64; 3]> = (0..nf)
@@ -89,7 +102,7 @@ impl<'m> SignedDistance<'m> {
         let mut order: Vec<u32> = (0..nf as u32).collect();
         let mut nodes = Vec::with_capacity(2 * nf / LEAF + 1);
         build(mesh, &cent, &mut order, 0, nf, &mut nodes);
-        Ok(SignedDistance { mesh, nodes, order, face_n, vert_n, edge_n })
+        Ok(SignedDistance { mesh, nodes, order, face_n, vert_n, edge_n, face_edge })
     }
 
     /// The mesh.
@@ -168,8 +181,12 @@ impl<'m> SignedDistance<'m> {
                 Feature::Face => self.face_n[f as usize],
                 Feature::Vertex(v) => self.vert_n[t[v] as usize],
                 Feature::Edge(u, v) => {
-                    let (i, j) = (t[u].min(t[v]), t[u].max(t[v]));
-                    self.edge_n.get(&(i, j)).copied().unwrap_or(self.face_n[f as usize])
+                    let k = match (u.min(v), u.max(v)) {
+                        (0, 1) => 0,
+                        (1, 2) => 1,
+                        _ => 2,
+                    };
+                    self.edge_n.get(self.face_edge[f as usize][k] as usize).copied().unwrap_or(self.face_n[f as usize])
                 }
             };
             *best = Best { d2, q, sign: if dot(sub(p, q), pn) > 0.0 { -1.0 } else { 1.0 } };
@@ -272,6 +289,7 @@ fn add(a: &mut [f64; 3], b: [f64; 3], s: f64) {
 }
 use crate::mesh::closest::{closest_point_on_triangle, Feature};
 use crate::mesh::mass::{cross, dist2, dot, norm, sub};
+use crate::mesh::topology::EdgeTable;
 
 #[cfg(test)]
 mod tests {

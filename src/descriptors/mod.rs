@@ -7,7 +7,7 @@
 //! | area (eqs. 3.2, 3.3) | sum of triangle areas | oversampled Gauss–Legendre quadrature |
 //! | principal inertias, a ≤ b ≤ c, EI, FI (eq. 3.16) | [`ellipsoid`] | [`ellipsoid`] |
 //! | sphericity (eq. 3.18) | [`sphericity`] | [`sphericity`] |
-//! | convexity (eq. 3.21) | Qhull hull of the vertices / V | hull of the grid nodes / volume of the grid mesh ([`hull`]) |
+//! | convexity (eq. 3.21) | exact hull of the vertices / V ([`hull`]) | hull of the grid nodes / volume of the grid mesh ([`hull`]) |
 //! | κ1, κ2, H, K, ⟨H⟩, ⟨K⟩, ∫K dA/4π | Meyer et al. 2003 ([`curvature_mesh`]) | analytic (appendix B, [`curvature_sh`]) |
 //! | largest inscribed sphere | [`inscribed`] (Nelder–Mead on the exact distance) | [`inscribed_sh`] (bundle ascent on the series) |
 //! | roundness (eqs. 3.19–3.20) | [`roundness`] on vertex values | [`roundness`] on grid-node values |
@@ -30,7 +30,6 @@ use crate::error::{Error, Result};
 use crate::mesh::mass::{mass_properties, surface_area};
 use crate::mesh::Mesh;
 use crate::sh::Coeffs;
-use std::collections::HashMap;
 use std::f64::consts::PI;
 
 /// Which representation a row of descriptors was computed from.
@@ -231,28 +230,14 @@ pub fn check_no_self_intersection(mesh: &Mesh) -> Result<()> {
 }
 
 /// Checks that every edge is shared by exactly two triangles traversing it in opposite
-/// directions (closed, manifold, consistently oriented).
+/// directions (closed, manifold, consistently oriented): [`crate::clump::solid::check_closed`],
+/// the one definition of a closed mesh that clumps and descriptors share.
 ///
 /// # Errors
-/// [`Error::Mesh`] naming the first bad edge.
+/// [`Error::Mesh`] saying how many edges are bad and naming one.
+///
+/// # Performance
+/// O(#V + #F) ([`crate::mesh::topology::EdgeTable`], a counting sort of the edges).
 pub fn check_closed(mesh: &Mesh) -> Result<()> {
-    let mut e: HashMap<(u32, u32), i32> = HashMap::with_capacity(mesh.triangles.len() * 2);
-    for t in &mesh.triangles {
-        for c in 0..3 {
-            let (a, b) = (t[c], t[(c + 1) % 3]);
-            *e.entry((a, b)).or_insert(0) += 1;
-        }
-    }
-    if mesh.triangles.is_empty() {
-        return Err(Error::Mesh("mesh has no triangles".into()));
-    }
-    for (&(a, b), &n) in &e {
-        let back = e.get(&(b, a)).copied().unwrap_or(0);
-        if n != 1 || back != 1 {
-            return Err(Error::Mesh(format!(
-                "edge ({a}, {b}) is used {n} time(s) in this direction and {back} in the other: the mesh is not a closed, consistently oriented manifold (open, non-manifold or mis-oriented)"
-            )));
-        }
-    }
-    Ok(())
+    crate::clump::solid::check_closed(mesh)
 }
