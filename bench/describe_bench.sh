@@ -19,7 +19,7 @@ export RAYON_NUM_THREADS="${THREADS:-${RAYON_NUM_THREADS:-}}"
 run() { # label, inputs...
   local label="$1"; shift
   /usr/bin/time -f "describe --repr sh: $label at L = $L, %e s wall, %U s user, %S s sys, %M KiB" \
-    "$BIN" describe "$@" --repr sh --lmax "$L" -o "$T/d.csv"
+    "$BIN" describe "$@" --repr sh --lmax "$L" -o "$T/d.csv" || echo "($label: some inputs failed, listed above)"
 }
 case "$KIND" in
   rough | smooth)
