@@ -58,6 +58,10 @@ pub struct ClumpArgs {
     /// Geodesic resolution n (20·n² triangles) of meshes reconstructed from SH coefficients.
     #[arg(long, default_value_t = 20)]
     pub resolution: usize,
+    /// Length unit of the inputs (m, mm, um), recorded in each clump's `<grain>.json` for
+    /// `export-dem`; default: the unit in a coefficient sidecar, else unknown.
+    #[arg(long, value_parser = crate::cli::export_dem::units_parser())]
+    pub units: Option<crate::sh::LengthUnit>,
 }
 
 /// One grain to clump.
@@ -65,6 +69,7 @@ struct Grain {
     name: String,
     mesh: Mesh,
     coeffs: Option<Coeffs>,
+    units: Option<crate::sh::LengthUnit>,
 }
 
 /// Runs `shgrain clump`; exit code 0, 1 (some grains failed) or 2 (bad arguments).
@@ -112,7 +117,11 @@ pub fn run(a: ClumpArgs) -> i32 {
     let results: Vec<Result<()>> = out
         .ok
         .par_iter()
-        .map(|(name, c)| write_clump(&a.output, name, c, by_name.get(name.as_str()).and_then(|g| g.coeffs.as_ref()), a.input_frame))
+        .map(|(name, c)| {
+            let g = by_name.get(name.as_str());
+            let units = a.units.or(g.and_then(|g| g.units));
+            write_clump(&a.output, name, c, g.and_then(|g| g.coeffs.as_ref()), a.input_frame, units)
+        })
         .collect();
     for ((name, c), r) in out.ok.iter().zip(results) {
         match r {
@@ -134,9 +143,11 @@ pub fn run(a: ClumpArgs) -> i32 {
     report_failures("shgrain clump", &o)
 }
 
-fn write_clump(dir: &Path, name: &str, c: &Clump, coeffs: Option<&Coeffs>, input_frame: bool) -> Result<()> {
+fn write_clump(dir: &Path, name: &str, c: &Clump, coeffs: Option<&Coeffs>, input_frame: bool, units: Option<crate::sh::LengthUnit>) -> Result<()> {
     let spheres = if input_frame { c.spheres_in_input_frame() } else { c.spheres.clone() };
     crate::io::clump::write_clump_file(&dir.join(format!("{name}.txt")), &spheres)?;
+    let rec = crate::io::clump::MassRecord::new(name, &spheres, units, if input_frame { "input" } else { "principal" })?;
+    crate::io::clump::write_mass_record(&dir.join(format!("{name}.json")), &rec)?;
     if let Some(k) = coeffs {
         crate::io::anm::write_anm(&dir.join(format!("{name}.anm")), k)?;
     }
@@ -164,7 +175,7 @@ fn load_inputs(inputs: &[PathBuf], resolution: usize) -> (Vec<Grain>, Vec<(Strin
                 for (i, m) in meshes.into_iter().enumerate() {
                     let name = grain_name(&t.names[i]);
                     match m {
-                        Ok(mesh) => grains.push(Grain { name, mesh, coeffs: Some(t.coeffs(i)) }),
+                        Ok(mesh) => grains.push(Grain { name, mesh, coeffs: Some(t.coeffs(i)), units: t.conventions.units }),
                         Err(e) => failed.push((name, e.to_string())),
                     }
                 }
@@ -174,7 +185,7 @@ fn load_inputs(inputs: &[PathBuf], resolution: usize) -> (Vec<Grain>, Vec<(Strin
     }
     for p in meshes {
         match read_mesh_input(&p) {
-            Ok(mesh) => grains.push(Grain { name: grain_name(&p.to_string_lossy()), mesh, coeffs: None }),
+            Ok(mesh) => grains.push(Grain { name: grain_name(&p.to_string_lossy()), mesh, coeffs: None, units: None }),
             Err(e) => failed.push((p.display().to_string(), e.to_string())),
         }
     }

@@ -12,37 +12,67 @@ fn format_parser() -> impl clap::builder::TypedValueParser<Value = dem::Format> 
         .map(|s| dem::Format::ALL.into_iter().find(|f| f.name() == s).unwrap_or(dem::Format::Liggghts))
 }
 
+/// `--units`: m, mm, um.
+pub(crate) fn units_parser() -> impl clap::builder::TypedValueParser<Value = dem::LengthUnit> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(dem::LengthUnit::ALL.map(dem::LengthUnit::name))
+        .map(|s| dem::LengthUnit::parse(&s).unwrap_or(dem::LengthUnit::M))
+}
+
 /// Arguments of `shgrain export-dem`.
 #[derive(Args, Debug)]
 pub struct ExportDemArgs {
     /// Target DEM code: liggghts (`in.liggghts` + `templates/*.txt`), yade (`yade_run.py`),
     /// lammps (`in.lammps` + `templates/*.mol`), pfc (`pfc_run.p3dat`, not verified by a run),
-    /// mercurydpm (`templates/*.clump` + `mercury_assembly.txt`, not verified by a run).
+    /// mercurydpm (`templates/<name>/…` in MClump's layout + `ShgrainSettle.cpp`, not verified by a run).
     #[arg(long, value_parser = format_parser())]
     pub format: dem::Format,
-    /// Folder written by `shgrain clump` (`*.txt` clumps, optional `*.anm`).
+    /// Folder written by `shgrain clump` (`*.txt` clumps, `*.json` mass files, optional `*.anm`).
     pub clumps: PathBuf,
     /// Output folder.
     #[arg(short, long)]
     pub output: PathBuf,
+    /// Length unit of the clump files (and of --box); default: the unit recorded by
+    /// `shgrain clump` in the folder, else metres with a warning. Scripts are in SI units.
+    #[arg(long, value_parser = units_parser())]
+    pub units: Option<dem::LengthUnit>,
     /// Grain density (kg/m³).
     #[arg(long, default_value_t = 2650.0)]
     pub density: f64,
     /// Number of grains in the assembly (default: one per clump).
     #[arg(long)]
     pub assembly: Option<usize>,
-    /// Box size X Y Z (m); default: a box that holds the insertion lattice.
-    #[arg(long, num_args = 3, value_names = ["X", "Y", "Z"])]
+    /// Box size X Y Z, in the clumps' unit; default: sized for the grains by --solid-fraction.
+    #[arg(long, num_args = 3, value_names = ["X", "Y", "Z"], conflicts_with = "solid_fraction")]
     pub r#box: Option<Vec<f64>>,
+    /// Size the container for the N grains at this solid fraction: a square base as wide as
+    /// the bed is high, and room for a multi-layer insertion lattice above.
+    #[arg(long)]
+    pub solid_fraction: Option<f64>,
     /// Seed of the assembly draw.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Time steps of the run.
-    #[arg(long, default_value_t = 20000)]
+    /// Step cap of the settling run (it stops earlier once settled; an error if not settled).
+    #[arg(long, default_value_t = 2_000_000)]
     pub steps: usize,
+    /// Settled when the kinetic energy is below this fraction of its peak.
+    #[arg(long, default_value_t = 1e-3)]
+    pub settle_ke: f64,
     /// Young's modulus of the contacts (Pa).
     #[arg(long, default_value_t = 5e7)]
     pub young: f64,
+    /// Poisson's ratio.
+    #[arg(long, default_value_t = 0.3)]
+    pub poisson: f64,
+    /// Coulomb friction coefficient (grain–grain and grain–wall).
+    #[arg(long, default_value_t = 0.5)]
+    pub friction: f64,
+    /// Normal coefficient of restitution.
+    #[arg(long, default_value_t = 0.5)]
+    pub restitution: f64,
+    /// Rolling resistance coefficient (LIGGGHTS, PFC, MercuryDPM; 0 = none).
+    #[arg(long, default_value_t = 0.0)]
+    pub rolling_friction: f64,
     /// Let the DEM code compute mass and inertia itself (for verification; default: ours,
     /// given explicitly wherever the format allows).
     #[arg(long)]
@@ -52,8 +82,17 @@ pub struct ExportDemArgs {
 /// Runs `shgrain export-dem`; exit code 0, 1 (failure) or 2 (bad arguments).
 pub fn run(a: ExportDemArgs) -> i32 {
     match export(&a) {
-        Ok(n) => {
-            eprintln!("shgrain export-dem: {n} files in {}", a.output.display());
+        Ok((s, n)) => {
+            for w in &s.warnings {
+                eprintln!("shgrain export-dem: warning: {w}");
+            }
+            let [x, y, z] = s.box_size;
+            eprintln!(
+                "shgrain export-dem: {n} files in {} ({} grains, box {x:.4} × {y:.4} × {z:.4} m, time step {:.3e} s)",
+                a.output.display(),
+                s.grains.len(),
+                s.dt
+            );
             0
         }
         Err(e) => {
@@ -67,17 +106,27 @@ pub fn run(a: ExportDemArgs) -> i32 {
     }
 }
 
-fn export(a: &ExportDemArgs) -> Result<usize> {
+fn export(a: &ExportDemArgs) -> Result<(dem::Setup, usize)> {
     let box_size = a.r#box.as_ref().map(|b| [b[0], b[1], b[2]]);
     let o = SetupOptions {
         density: a.density,
         n: a.assembly,
         box_size,
+        solid_fraction: a.solid_fraction,
         seed: a.seed,
         steps: a.steps,
-        young: a.young,
+        ke_fraction: a.settle_ke,
+        contact: dem::Contact {
+            young: a.young,
+            poisson: a.poisson,
+            friction: a.friction,
+            restitution: a.restitution,
+            rolling_friction: a.rolling_friction,
+        },
         explicit_mass: !a.dem_computes_mass,
         placements: None,
+        units: a.units,
+        fractions: None,
     };
     crate::io::dem::export_folder(&a.clumps, a.format, &o, &a.output)
 }

@@ -1,16 +1,27 @@
-//! LAMMPS (29 Sep 2021) input: one molecule file per template and `in.lammps`.
+//! LAMMPS (7 Jan 2022, Debian's `lammps`) input: one molecule file per template and `in.lammps`.
 //!
-//! Molecule headers carry `mass`, `com` (0 0 0) and `inertia` in the principal frame
-//! (zero off-diagonals, which sidesteps the header's undocumented `xx yy zz yz xz xy` order);
-//! the per-atom masses sum to the header mass. `fix rigid/small … mol grains reinit no`
-//! keeps the header values, and `fix deposit … mol grains molfrac … rigid` inserts the
-//! grains one at a time in the upper half of the box with random orientations (only bodies
-//! added by deposit take the header values; `create_atoms` bodies are summed from atoms).
+//! Molecule headers carry `mass`, `com` (0 0 0) and `inertia` in the principal frame (zero
+//! off-diagonals, which sidesteps the header's `xx yy zz xy xz yz` order); the per-atom
+//! masses ([`Template::atom_masses`]) sum to the header mass and have their mass centre
+//! exactly at the body's centre of mass. Each template's atoms have their own type (template
+//! `j` of the mix: type `j + 1`), so grains are counted per template. `fix rigid/small …
+//! mol grains reinit no gravity grav` keeps the header values and applies gravity to each
+//! body's centre of mass (the `fix gravity` itself acts on an empty group, so gravity is not
+//! applied twice and LAMMPS has no reason to warn about overlapping particles). The ghost
+//! cutoff (`comm_modify cutoff`) is the largest clump extent plus the neighbour skin. Every
+//! grain is inserted at its lattice site of [`Setup::grains`] by its own `fix deposit` (one
+//! molecule, random orientation, template drawn by `molfrac` with the intended number
+//! fractions, one probability per template), so all N go in at the first step; the run
+//! settles by [`super::settle`]. Contacts: Hookean `gran/hooke/history` with `kn = E·r̄`
+//! ([`Setup::mean_sphere_radius`]), damping `γn = 2β√(kn/m̄/2)` for the restitution's damping
+//! ratio β ([`super::Contact::damping_ratio`]) at the mean grain mass m̄, friction μ; the time
+//! step is `π√(m_s/kn)/30` for the smallest sphere's own mass `m_s = ρ·4/3·π·r_min³`.
 //! Written at the end: `rigid_final.local` (`compute rigid/local`: id mol mass inertiax
-//! inertiay inertiaz x y z) and `final_atoms.dump`.
+//! inertiay inertiaz x y z) and `final_atoms.dump` (id mol type x y z radius).
 
-use super::{werr, Setup, Template};
-use crate::error::Result;
+use super::settle::{self, Family};
+use super::{werr, Setup, Template, GRAVITY};
+use crate::error::{Error, Result};
 use std::io::Write;
 
 /// File name of template `i`'s molecule file.
@@ -18,15 +29,15 @@ pub fn template_file(i: usize, t: &Template) -> String {
     format!("templates/{i:04}_{}.mol", super::liggghts::sanitize(&t.name))
 }
 
-/// A molecule file of template `t` at `density`.
+/// A molecule file of template `t` at `density`, its atoms of type `atom_type`.
 ///
 /// # Errors
-/// [`crate::Error::Io`] when the writer fails.
-pub fn write_template(w: &mut dyn Write, t: &Template, density: f64) -> Result<()> {
+/// [`crate::Error::Io`] when the writer fails; as [`Template::atom_masses`].
+pub fn write_template(w: &mut dyn Write, t: &Template, density: f64, atom_type: usize) -> Result<()> {
     let e = werr("LAMMPS molecule file");
     let m = density * t.volume;
     let i = t.moments.map(|v| v * density);
-    let masses = t.sphere_masses(density);
+    let masses = t.atom_masses(density)?;
     let mut o = format!("# shgrain clump {} ({} spheres), principal frame, SI units\n\n", t.name, t.spheres.len());
     o += &format!(
         "{} atoms\n{m:.12e} mass\n0 0 0 com\n{:.12e} {:.12e} {:.12e} 0 0 0 inertia\n\nCoords\n\n",
@@ -40,7 +51,7 @@ pub fn write_template(w: &mut dyn Write, t: &Template, density: f64) -> Result<(
     }
     o += "\nTypes\n\n";
     for k in 0..t.spheres.len() {
-        o += &format!("{} 1\n", k + 1);
+        o += &format!("{} {atom_type}\n", k + 1);
     }
     o += "\nDiameters\n\n";
     for (k, s) in t.spheres.iter().enumerate() {
@@ -48,71 +59,98 @@ pub fn write_template(w: &mut dyn Write, t: &Template, density: f64) -> Result<(
     }
     o += "\nMasses\n\n";
     for (k, mk) in masses.iter().enumerate() {
-        o += &format!("{} {mk:.12e}\n", k + 1);
+        o += &format!("{} {mk:.17e}\n", k + 1);
     }
     w.write_all(o.as_bytes()).map_err(&e)
 }
 
-/// `in.lammps`: box with six granular walls, Hookean contacts, gravity −z, deposit of the
-/// assembly during the first half of the run, settling in the second.
+/// The atom type of every template in `in.lammps` (`j + 1` for the `j`-th template of the mix;
+/// 1 for templates outside it, whose files are written but not loaded).
+pub fn atom_types(s: &Setup) -> Vec<usize> {
+    let mut t = vec![1; s.templates.len()];
+    for (j, &k) in s.used().iter().enumerate() {
+        t[k] = j + 1;
+    }
+    t
+}
+
+/// `in.lammps`: box with six granular walls, Hookean contacts, gravity −z on the bodies'
+/// centres of mass, one deposit per grain, the settling run.
 ///
 /// # Errors
-/// [`crate::Error::Io`] when the writer fails.
+/// [`crate::Error::Io`] when the writer fails; [`Error::Param`] for a rolling resistance
+/// (not in `gran/hooke/history`).
 pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
     let e = werr("in.lammps");
+    if s.contact.rolling_friction > 0.0 {
+        return Err(Error::Param("--rolling-friction: the LAMMPS export (gran/hooke/history) has no rolling resistance; use 0".into()));
+    }
     let [bx, by, bz] = s.box_size;
-    let counts = s.counts();
-    let used: Vec<usize> = (0..s.templates.len()).filter(|&k| counts[k] > 0).collect();
+    let used = s.used();
+    let k = used.len();
     let n = s.grains.len();
-    let bmax = used.iter().map(|&k| s.templates[k].bound).fold(0.0, f64::max);
-    let rmax = used.iter().flat_map(|&k| s.templates[k].spheres.iter().map(|q| q.r)).fold(0.0, f64::max);
-    let rmin = used.iter().map(|&k| s.templates[k].r_min()).fold(f64::INFINITY, f64::min);
-    // linear contact: kn from E·r_mean, time step from the lightest sphere's oscillation
-    let rmean = 0.5 * (rmin + rmax);
-    let kn = s.young * rmean;
-    let mmin = used.iter().flat_map(|&k| s.templates[k].sphere_masses(s.density)).fold(f64::INFINITY, f64::min);
-    let mmed = used.iter().map(|&k| s.density * s.templates[k].volume).fold(0.0, f64::max);
-    let dt = std::f64::consts::PI * (mmin / kn).sqrt() / 30.0;
-    let gamma = 0.5 * (kn / mmed).sqrt();
-    let every = (s.steps / (2 * n)).max(1);
+    let bmax = s.bound_max();
+    let rmax = s.r_max();
+    let rmin = s.r_min();
+    let kn = s.contact.young * s.mean_sphere_radius();
+    let m_small = s.density * 4.0 / 3.0 * std::f64::consts::PI * rmin.powi(3);
+    let dt = std::f64::consts::PI * (m_small / kn).sqrt() / 30.0;
+    let gamma = 2.0 * s.contact.damping_ratio() * (kn / (0.5 * s.mean_grain_mass())).sqrt();
+    let skin = 0.5 * rmin;
+    let every = super::check_interval(bz, dt);
     let mut o = String::new();
-    o += &format!("# shgrain export-dem: {n} grains from {} clump templates, settling under gravity\n", used.len());
+    o += &format!("# shgrain export-dem: {n} grains from {k} clump templates, settling under gravity (SI units)\n");
     o += "# run: lmp -in in.lammps\n";
-    o += "units si\natom_style hybrid sphere bond\natom_modify map array\nboundary f f f\nnewton off\ncomm_modify vel yes\n";
-    o += &format!("region domain block 0 {bx} 0 {by} 0 {bz} units box\ncreate_box 1 domain\n");
+    o += "units si\natom_style hybrid sphere bond\natom_modify map array\nboundary f f f\nnewton off\n";
+    o += &format!("comm_modify vel yes cutoff {:e}\n", 2.0 * bmax + 2.0 * rmax + 2.0 * skin);
+    o += &format!("region domain block 0 {bx:e} 0 {by:e} 0 {bz:e} units box\ncreate_box {k} domain\n");
     o += "molecule grains";
-    for &k in &used {
-        o += &format!(" {}", template_file(k, &s.templates[k]));
+    for &t in &used {
+        o += &format!(" {}", template_file(t, &s.templates[t]));
     }
     o += "\n";
-    o += &format!("neighbor {} bin\nneigh_modify exclude molecule/intra all\n", 0.5 * rmin);
-    let pair = format!("{kn:.6e} NULL {gamma:.6e} NULL 0.5 1");
+    o += &format!("neighbor {skin:e} bin\nneigh_modify exclude molecule/intra all\n");
+    let pair = format!("{kn:.6e} NULL {gamma:.6e} NULL {} 1", s.contact.friction);
     o += &format!("pair_style gran/hooke/history {pair}\npair_coeff * *\n");
-    o += "fix rig all rigid/small molecule mol grains reinit no\n";
-    let m = 1.02 * bmax;
-    o += &format!("region ins block {m} {} {m} {} {} {} units box\n", bx - m, by - m, (0.5 * bz).max(m), bz - m);
-    let mut cum = 0.0;
+    o += &format!("group shg_none empty\nfix grav shg_none gravity {GRAVITY} vector 0 0 -1\n");
+    o += "fix rig all rigid/small molecule mol grains reinit no gravity grav\n";
     let mut fr = String::new();
-    for (j, &k) in used.iter().enumerate() {
-        cum += counts[k] as f64 / n as f64;
-        let v = if j + 1 == used.len() { 1.0 } else { cum };
-        fr += &format!(" {v:.12}");
+    for &t in &used {
+        fr += &format!(" {:.15}", s.fractions[t]);
     }
-    o += &format!(
-        "fix dep all deposit {n} 0 {every} {} region ins mol grains molfrac{fr} rigid rig near {} attempt 1000 units box\n",
-        s.seed % 900_000_000 + 12345,
-        2.0 * rmax
-    );
-    o += "fix grav all gravity 9.81 vector 0 0 -1\n";
+    let a = 0.02 * bmax;
+    for (i, g) in s.grains.iter().enumerate() {
+        let p = g.position;
+        o += &format!(
+            "region shg_s{i} block {:e} {:e} {:e} {:e} {:e} {:e} units box\n",
+            p[0] - a,
+            p[0] + a,
+            p[1] - a,
+            p[1] + a,
+            p[2] - a,
+            p[2] + a
+        );
+        o += &format!(
+            "fix shg_d{i} all deposit 1 0 1 {} region shg_s{i} mol grains molfrac{fr} rigid rig attempt 100 units box\n",
+            (s.seed % 100_000_000) * 1000 + 12345 + i as u64
+        );
+    }
     for (id, plane, lo, hi) in [("wz", "zplane", 0.0, bz), ("wx", "xplane", 0.0, bx), ("wy", "yplane", 0.0, by)] {
-        o += &format!("fix {id} all wall/gran hooke/history {pair} {plane} {lo} {hi}\n");
+        o += &format!("fix {id} all wall/gran hooke/history {pair} {plane} {lo:e} {hi:e}\n");
     }
     o += "compute rl all rigid/local rig id mol mass inertiax inertiay inertiaz x y z\n";
-    o += "thermo_style custom step atoms\nthermo 1000\nthermo_modify lost error\n";
-    o += &format!("timestep {dt:e}\nrun {}\n", s.steps);
-    o += "dump dr all local 1 rigid_final.local c_rl[1] c_rl[2] c_rl[3] c_rl[4] c_rl[5] c_rl[6] c_rl[7] c_rl[8] c_rl[9]\n";
-    o += "dump_modify dr format float %.12g\nrun 0\nundump dr\n";
-    o += "write_dump all custom final_atoms.dump id mol x y z radius\n";
-    o += "print \"SHGRAIN-RUN-COMPLETE\"\n";
+    let fam = Family {
+        ke_computes: "compute shg_ket all ke/rigid rig\ncompute shg_ker all erotate/rigid rig\n",
+        ke_names: &["shg_ket", "shg_ker"],
+        stop: "quit 2",
+    };
+    let spheres: Vec<usize> = used.iter().map(|&t| s.templates[t].spheres.len()).collect();
+    let volumes: Vec<f64> = used.iter().map(|&t| s.templates[t].volume).collect();
+    o += &settle::prelude(&fam, &spheres, &volumes);
+    o += &format!("timestep {dt:e}\n");
+    let dumps = "dump dr all local 1 rigid_final.local c_rl[1] c_rl[2] c_rl[3] c_rl[4] c_rl[5] c_rl[6] c_rl[7] c_rl[8] c_rl[9]\n\
+                 dump_modify dr format float %.12g\nrun 0 post no\nundump dr\n\
+                 write_dump all custom final_atoms.dump id mol type x y z radius\n";
+    o += &settle::run_and_report(&fam, s, n, dt, every, dumps);
     w.write_all(o.as_bytes()).map_err(&e)
 }

@@ -1,31 +1,39 @@
 //! DEM input files for clumps of spheres: templates, and a ready-to-run script that drops an
-//! assembly of grains into a box under gravity.
+//! assembly of grains into a box under gravity and runs it until it has settled.
 //!
-//! The computations (principal axes of each template, the assembly, time steps) are pure;
-//! the writers in the submodules only format them into an `impl Write`. Formats:
-//! [`liggghts`] (`in.liggghts` + sphere files, verified by running LIGGGHTS 3.8.0),
-//! [`lammps`] (`in.lammps` + molecule files, LAMMPS 29 Sep 2021), [`yade`] (`yade_run.py`,
-//! YADE 2023.02a), and the unverified [`pfc`] and [`mercurydpm`] writers.
+//! The computations (principal axes of each template, unit conversion, the assembly, the
+//! container, time steps, contact parameters) are pure; the writers in the submodules only
+//! format them into an `impl Write`. Formats: [`liggghts`] (`in.liggghts` + sphere files,
+//! verified by running LIGGGHTS 3.8.0), [`lammps`] (`in.lammps` + molecule files, LAMMPS
+//! 7 Jan 2022), [`yade`] (`yade_run.py`, YADE 2023.02a), and the unverified [`pfc`] and
+//! [`mercurydpm`] writers. [`settle`] is the settling loop the LIGGGHTS and LAMMPS scripts share.
 //!
-//! Conventions: SI units are assumed in the scripts (lengths in metres, `density` in kg/m³,
-//! gravity 9.81 m/s² along −z). The box is `[0, X] × [0, Y] × [0, Z]` with walls on all six
-//! faces. Every template is written in its own principal frame (centre of mass at the origin,
-//! inertia diagonal, moments `I1 ≥ I2 ≥ I3` about x, y, z), so no format meets an
-//! off-diagonal inertia term.
+//! Conventions: the scripts are in SI units (lengths in metres, `density` in kg/m³, gravity
+//! 9.81 m/s² along −z). Clump coordinates come in their own length unit
+//! ([`SetupOptions::units`]; unknown = metres, with a warning) and every length the caller
+//! gives (box, placements) is in that same unit; [`setup`] converts them all to metres. The box
+//! is `[0, X] × [0, Y] × [0, Z]` with walls on all six faces. Every template is written in its
+//! own principal frame (centre of mass at the origin, inertia diagonal, moments
+//! `I1 ≥ I2 ≥ I3` about x, y, z), so no format meets an off-diagonal inertia term.
 
 pub mod lammps;
 pub mod liggghts;
 pub mod mercurydpm;
 pub mod pfc;
+pub mod settle;
 pub mod yade;
 
 use crate::clump::union::{union_properties, UnionOptions};
 use crate::clump::Sphere;
 use crate::error::{Error, Result};
 use crate::mesh::mass::norm;
-use nalgebra::{Matrix3, SymmetricEigen};
+pub use crate::sh::LengthUnit;
+use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+
+/// Standard gravity (m/s²) of every script, along −z.
+pub const GRAVITY: f64 = 9.81;
 
 /// A DEM code to write for (see [`crate::io::dem::write_dem`] for the files of each).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -130,11 +138,85 @@ impl Template {
         self.spheres.iter().map(|s| s.r).fold(f64::INFINITY, f64::min)
     }
 
-    /// Per-sphere masses that sum to the template mass `ρ V` (shares ∝ r³); for formats that
-    /// need atom masses (LAMMPS).
-    pub fn sphere_masses(&self, density: f64) -> Vec<f64> {
-        let s3: f64 = self.spheres.iter().map(|s| s.r.powi(3)).sum();
-        self.spheres.iter().map(|s| density * self.volume * s.r.powi(3) / s3).collect()
+    /// The template with every length multiplied by `f` (volume by f³, moments by f⁵).
+    pub fn scaled(&self, f: f64) -> Template {
+        Template {
+            name: self.name.clone(),
+            spheres: self.spheres.iter().map(|s| Sphere { c: s.c.map(|v| v * f), r: s.r * f }).collect(),
+            volume: self.volume * f.powi(3),
+            moments: self.moments.map(|v| v * f.powi(5)),
+            bound: self.bound * f,
+        }
+    }
+
+    /// Per-sphere masses for formats that need atom masses (LAMMPS): positive, summing to the
+    /// template mass `ρ V`, and with their mass centre exactly at the template's centre of mass
+    /// (the origin), so that gravity applied atom by atom gives the body's weight at its centre
+    /// of mass and no torque. They are the r³ shares `wᵢ` tilted as little as possible in the
+    /// sense of relative entropy: `mᵢ ∝ wᵢ exp(λ·cᵢ)`, with λ found by Newton's method on the
+    /// convex function `log Σ wᵢ exp(λ·cᵢ)` (its gradient is the mass centre).
+    ///
+    /// # Errors
+    /// [`Error::Numeric`] when the centre of mass does not lie inside the convex hull of the
+    /// sphere centres (no positive masses can put it there).
+    pub fn atom_masses(&self, density: f64) -> Result<Vec<f64>> {
+        let scale = self.bound.max(f64::MIN_POSITIVE);
+        let c: Vec<Vector3<f64>> = self.spheres.iter().map(|s| Vector3::from(s.c) / scale).collect();
+        let w: Vec<f64> = self.spheres.iter().map(|s| (s.r / scale).powi(3)).collect();
+        let shares = |lam: &Vector3<f64>| -> Vec<f64> {
+            let e: Vec<f64> = c.iter().map(|ci| lam.dot(ci)).collect();
+            let emax = e.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+            let p: Vec<f64> = w.iter().zip(&e).map(|(wi, ei)| wi * (ei - emax).exp()).collect();
+            let t: f64 = p.iter().sum();
+            p.into_iter().map(|v| v / t).collect()
+        };
+        let centre = |p: &[f64]| -> Vector3<f64> { p.iter().zip(&c).map(|(pi, ci)| ci * *pi).sum() };
+        let mut lam = Vector3::zeros();
+        let mut p = shares(&lam);
+        for _ in 0..200 {
+            let g = centre(&p);
+            if g.norm() <= 1e-14 {
+                break;
+            }
+            let mut h = Matrix3::zeros();
+            for (pi, ci) in p.iter().zip(&c) {
+                h += ci * ci.transpose() * *pi;
+            }
+            h -= g * g.transpose();
+            // pseudo-inverse: directions without spread (collinear or coplanar centres) have no
+            // gradient either, up to rounding
+            let e = SymmetricEigen::new(h);
+            let top = e.eigenvalues.iter().cloned().fold(0.0, f64::max);
+            let mut step = Vector3::zeros();
+            for k in 0..3 {
+                if e.eigenvalues[k] > 1e-12 * top {
+                    let v = e.eigenvectors.column(k);
+                    step -= v * (v.dot(&g) / e.eigenvalues[k]);
+                }
+            }
+            // backtracking on |gradient| keeps far starts stable
+            let mut t = 1.0;
+            loop {
+                let cand = lam + step * t;
+                let pc = shares(&cand);
+                if centre(&pc).norm() < g.norm() || t < 1e-6 {
+                    lam = cand;
+                    p = pc;
+                    break;
+                }
+                t *= 0.5;
+            }
+        }
+        let off = centre(&p).norm();
+        if !(off <= 1e-12) {
+            return Err(Error::Numeric(format!(
+                "template {}: no positive sphere masses put the mass centre at the clump's centre of mass \
+                 ({off:.2e} of its bounding radius away): it lies outside the hull of the sphere centres",
+                self.name
+            )));
+        }
+        let m = density * self.volume;
+        Ok(p.into_iter().map(|v| v * m).collect())
     }
 }
 
@@ -149,34 +231,100 @@ pub struct Placed {
     pub quaternion: [f64; 4],
 }
 
-/// The parameters and grains of a settling run.
+/// The contact law's material parameters, the same for every format (each writer states how
+/// it maps them onto its own contact model).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Contact {
+    /// Young's modulus (Pa), default 5e7.
+    pub young: f64,
+    /// Poisson's ratio, default 0.3.
+    pub poisson: f64,
+    /// Coulomb friction coefficient μ (grain–grain and grain–wall), default 0.5.
+    pub friction: f64,
+    /// Normal coefficient of restitution, default 0.5.
+    pub restitution: f64,
+    /// Rolling resistance coefficient μ_r (dimensionless, torque ≤ μ_r·R·F_n), default 0 (none).
+    pub rolling_friction: f64,
+}
+
+impl Default for Contact {
+    fn default() -> Self {
+        Contact { young: 5e7, poisson: 0.3, friction: 0.5, restitution: 0.5, rolling_friction: 0.0 }
+    }
+}
+
+impl Contact {
+    /// Checks the ranges: `E > 0`, `0 ≤ ν < 0.5`, `μ ≥ 0`, `0 < e ≤ 1`, `μ_r ≥ 0`.
+    ///
+    /// # Errors
+    /// [`Error::Param`] naming the option.
+    pub fn check(&self) -> Result<()> {
+        let bad = |what: &str, v: f64, range: &str| Err(Error::Param(format!("{what} {v} must be {range}")));
+        if !(self.young.is_finite() && self.young > 0.0) {
+            return bad("--young", self.young, "positive");
+        }
+        if !(self.poisson >= 0.0 && self.poisson < 0.5) {
+            return bad("--poisson", self.poisson, "in [0, 0.5)");
+        }
+        if !(self.friction.is_finite() && self.friction >= 0.0) {
+            return bad("--friction", self.friction, "≥ 0");
+        }
+        if !(self.restitution > 0.0 && self.restitution <= 1.0) {
+            return bad("--restitution", self.restitution, "in (0, 1]");
+        }
+        if !(self.rolling_friction.is_finite() && self.rolling_friction >= 0.0) {
+            return bad("--rolling-friction", self.rolling_friction, "≥ 0");
+        }
+        Ok(())
+    }
+
+    /// The damping ratio β of a linear spring–dashpot that gives restitution `e`:
+    /// `β = −ln e / √(π² + ln² e)` (0 for e = 1).
+    pub fn damping_ratio(&self) -> f64 {
+        let l = self.restitution.ln();
+        -l / (std::f64::consts::PI * std::f64::consts::PI + l * l).sqrt()
+    }
+}
+
+/// The parameters and grains of a settling run, in SI units.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Setup {
-    /// Templates (principal frames).
+    /// Templates (principal frames), lengths in metres.
     pub templates: Vec<Template>,
+    /// The intended number fraction of each template (sums to 1): the mix that codes which
+    /// insert grains themselves (LIGGGHTS, LAMMPS) draw from, and that [`Setup::grains`] hold
+    /// by apportionment.
+    pub fractions: Vec<f64>,
     /// Density (kg/m³).
     pub density: f64,
     /// Box size `[X, Y, Z]` (m).
     pub box_size: [f64; 3],
-    /// The grains: templates drawn uniformly from the population (so the population's
-    /// sizes), random orientations, positions on a loose lattice in the box.
+    /// The grains: `round(N·fraction)` of each template (largest remainders), in a seeded
+    /// random order, random orientations, positions on a loose lattice filled from the bottom.
     pub grains: Vec<Placed>,
     /// Seed of the draw (also passed to the DEM codes' own random insertion).
     pub seed: u64,
-    /// Number of time steps to run.
-    pub steps: usize,
-    /// Young's modulus of the contact law (Pa).
-    pub young: f64,
-    /// Time step (s): 0.15 × the Rayleigh time of the smallest sphere.
+    /// Step cap of the settling run.
+    pub max_steps: usize,
+    /// Settled when the kinetic energy falls below this fraction of its peak.
+    pub ke_fraction: f64,
+    /// Steps between two kinetic-energy checks (`SHGRAIN-KE` lines).
+    pub check_every: usize,
+    /// Contact parameters.
+    pub contact: Contact,
+    /// Time step (s) for the Hertz codes: 0.15 × the Rayleigh time of the smallest sphere.
     pub dt: f64,
     /// Give mass and inertia explicitly (true, the default) or let the DEM code compute them
     /// (for verification).
     pub explicit_mass: bool,
+    /// The length unit the clumps came in (None: unknown, taken as metres).
+    pub units: Option<LengthUnit>,
+    /// Things the user should know (unknown unit, implausible sizes); the CLI prints them.
+    pub warnings: Vec<String>,
 }
 
-/// How many grains of each template the assembly holds.
 impl Setup {
-    /// Counts per template.
+    /// Counts of grains per template in [`Setup::grains`].
     pub fn counts(&self) -> Vec<usize> {
         let mut c = vec![0; self.templates.len()];
         for g in &self.grains {
@@ -184,7 +332,54 @@ impl Setup {
         }
         c
     }
+
+    /// Indices of the templates in the mix (fraction > 0), in order.
+    pub fn used(&self) -> Vec<usize> {
+        (0..self.templates.len()).filter(|&k| self.fractions[k] > 0.0).collect()
+    }
+
+    /// Largest bounding radius among the templates in the mix.
+    pub fn bound_max(&self) -> f64 {
+        self.used().iter().map(|&k| self.templates[k].bound).fold(0.0, f64::max)
+    }
+
+    /// Smallest sphere radius among the templates in the mix.
+    pub fn r_min(&self) -> f64 {
+        self.used().iter().map(|&k| self.templates[k].r_min()).fold(f64::INFINITY, f64::min)
+    }
+
+    /// Largest sphere radius among the templates in the mix.
+    pub fn r_max(&self) -> f64 {
+        self.used().iter().flat_map(|&k| self.templates[k].spheres.iter().map(|s| s.r)).fold(0.0, f64::max)
+    }
+
+    /// The number-mean sphere radius of the mix (over every sphere of every template,
+    /// templates weighted by their fractions): the length behind the linear contact
+    /// stiffness `kn = E·r̄` of the Hookean codes (LAMMPS, PFC).
+    pub fn mean_sphere_radius(&self) -> f64 {
+        let (mut sr, mut sn) = (0.0, 0.0);
+        for &k in &self.used() {
+            let t = &self.templates[k];
+            sr += self.fractions[k] * t.spheres.iter().map(|q| q.r).sum::<f64>();
+            sn += self.fractions[k] * t.spheres.len() as f64;
+        }
+        sr / sn
+    }
+
+    /// The number-mean grain mass of the mix (kg).
+    pub fn mean_grain_mass(&self) -> f64 {
+        self.used().iter().map(|&k| self.fractions[k] * self.density * self.templates[k].volume).sum()
+    }
+
+    /// Number of check intervals that make the step cap.
+    pub fn chunks(&self) -> usize {
+        self.max_steps.div_ceil(self.check_every).max(1)
+    }
 }
+
+/// Solid fraction used to size the default container when none is asked (a loose random
+/// packing of irregular grains against walls).
+pub const DEFAULT_SOLID_FRACTION: f64 = 0.5;
 
 /// Options of [`setup`].
 #[derive(Debug, Clone, PartialEq)]
@@ -193,36 +388,84 @@ pub struct SetupOptions {
     pub density: f64,
     /// Number of grains (default: one per template).
     pub n: Option<usize>,
-    /// Box size (default: a box that holds the lattice of grains).
+    /// Box size, in the clumps' length unit (default: sized from the solid fraction).
     pub box_size: Option<[f64; 3]>,
+    /// Sizes the container for the N grains: a square base, as wide as the bed it would hold
+    /// at this solid fraction is high (but at least two lattice pitches), and twice the
+    /// height of the insertion lattice (default [`DEFAULT_SOLID_FRACTION`]; not with `box_size`).
+    pub solid_fraction: Option<f64>,
     /// Seed (default 0).
     pub seed: u64,
-    /// Time steps (default 20000).
+    /// Step cap of the settling run (default 2,000,000).
     pub steps: usize,
-    /// Young's modulus (default 5e7 Pa).
-    pub young: f64,
+    /// Settling criterion: kinetic energy below this fraction of its peak (default 1e-3).
+    pub ke_fraction: f64,
+    /// Contact parameters.
+    pub contact: Contact,
     /// Explicit mass and inertia (default true).
     pub explicit_mass: bool,
     /// The grains as already placed (an assembly built elsewhere, e.g. in Blender) instead of
     /// the lattice draw; `n` must then be `None` or their number, and `box_size` is needed.
     /// Codes that insert grains themselves (LIGGGHTS, LAMMPS) take only the number of grains
-    /// of each template from them.
+    /// of each template from them. Positions in the clumps' length unit.
     pub placements: Option<Vec<Placed>>,
+    /// Length unit of the clump coordinates (and of `box_size`, `placements`); None: unknown,
+    /// taken as metres with a warning.
+    pub units: Option<LengthUnit>,
+    /// Intended number fraction of each template (normalised here); None: equal fractions.
+    pub fractions: Option<Vec<f64>>,
 }
 
 impl Default for SetupOptions {
     fn default() -> Self {
-        SetupOptions { density: 2650.0, n: None, box_size: None, seed: 0, steps: 20000, young: 5e7, explicit_mass: true, placements: None }
+        SetupOptions {
+            density: 2650.0,
+            n: None,
+            box_size: None,
+            solid_fraction: None,
+            seed: 0,
+            steps: 2_000_000,
+            ke_fraction: 1e-3,
+            contact: Contact::default(),
+            explicit_mass: true,
+            placements: None,
+            units: None,
+            fractions: None,
+        }
     }
 }
 
-/// Draws the assembly: `n` grains, template `k` of grain `i` uniform from a ChaCha8 stream
-/// seeded by `(seed, i)`, uniform random orientation (Shoemake's quaternion), centres on a
-/// cubic lattice of pitch `1.05 ×` the largest bounding diameter, filled from the bottom.
+/// Splits `n` into integer counts proportional to `p` (summing to 1) by largest remainders
+/// (ties to the lower index).
+pub fn apportion(n: usize, p: &[f64]) -> Vec<usize> {
+    let exact: Vec<f64> = p.iter().map(|v| v * n as f64).collect();
+    let mut c: Vec<usize> = exact.iter().map(|v| v.floor() as usize).collect();
+    let mut left = n.saturating_sub(c.iter().sum());
+    let mut order: Vec<usize> = (0..p.len()).collect();
+    order.sort_by(|&a, &b| (exact[b] - exact[b].floor()).total_cmp(&(exact[a] - exact[a].floor())).then(a.cmp(&b)));
+    for &k in order.iter().cycle() {
+        if left == 0 {
+            break;
+        }
+        if p[k] > 0.0 {
+            c[k] += 1;
+            left -= 1;
+        }
+    }
+    c
+}
+
+/// Draws the assembly in SI units: converts the templates (and the box or placements given)
+/// from [`SetupOptions::units`] to metres, warns about grains outside 1 µm – 1 m, gives
+/// template k `round(N·p_k)` grains (largest remainders) in an order shuffled by a ChaCha8
+/// stream seeded by `seed` (stream 0), a uniform random orientation per grain (Shoemake's
+/// quaternion, stream `(seed, i + 1)`), and centres on a cubic lattice of pitch `1.05 ×` the
+/// largest bounding diameter, filled from the bottom.
 ///
 /// # Errors
-/// [`Error::Empty`] for no templates or `n = 0`; [`Error::Param`] for a bad density or box,
-/// or a box too small for the lattice (says how many fit).
+/// [`Error::Empty`] for no templates or `n = 0`; [`Error::Param`] for a bad density, box,
+/// fraction, contact parameter, step cap or settling fraction, both a box and a solid
+/// fraction, or a box too small for the lattice (says how many fit).
 pub fn setup(templates: Vec<Template>, o: &SetupOptions) -> Result<Setup> {
     if templates.is_empty() {
         return Err(Error::Empty("no clump templates".into()));
@@ -234,37 +477,97 @@ pub fn setup(templates: Vec<Template>, o: &SetupOptions) -> Result<Setup> {
     if !(o.density.is_finite() && o.density > 0.0) {
         return Err(Error::Param(format!("--density {} must be positive", o.density)));
     }
-    if let Some(p) = &o.placements {
-        let grains = check_placements(&templates, p, n, o.box_size)?;
-        return Ok(finish(templates, o, o.box_size.unwrap_or_default(), grains));
+    o.contact.check()?;
+    if o.steps == 0 {
+        return Err(Error::Param("--steps 0: the run needs at least one time step".into()));
     }
-    let pitch = 1.05 * 2.0 * templates.iter().map(|t| t.bound).fold(0.0, f64::max);
-    let box_size = match o.box_size {
-        Some(b) => {
-            if !b.iter().all(|v| v.is_finite() && *v > 0.0) {
-                return Err(Error::Param(format!("--box {b:?} must be three positive lengths")));
-            }
-            b
-        }
+    if !(o.ke_fraction > 0.0 && o.ke_fraction < 1.0) {
+        return Err(Error::Param(format!("--settle-ke {} must be in (0, 1)", o.ke_fraction)));
+    }
+    let mut warnings = Vec::new();
+    let f = match o.units {
+        Some(u) => u.metres(),
         None => {
-            let side = (n as f64).sqrt().ceil().max(1.0);
-            let layers = (n as f64 / (side * side)).ceil();
-            [side * pitch, side * pitch, (layers * pitch * 2.0).max(pitch * 2.0)]
+            warnings.push("the clumps' length unit is unknown: taken as metres (give --units m|mm|um, or clump with --units)".to_string());
+            1.0
+        }
+    };
+    let templates: Vec<Template> = if f == 1.0 { templates } else { templates.iter().map(|t| t.scaled(f)).collect() };
+    for t in &templates {
+        let size = 2.0 * t.bound;
+        if !(1e-6..=1.0).contains(&size) {
+            warnings.push(format!(
+                "template {}: {size:.3e} m across in SI units, outside 1 µm – 1 m: check the length unit (--units)",
+                t.name
+            ));
+        }
+    }
+    let fractions = match &o.fractions {
+        None => vec![1.0 / templates.len() as f64; templates.len()],
+        Some(p) => {
+            if p.len() != templates.len() {
+                return Err(Error::Mismatch(format!("{} template fractions for {} templates", p.len(), templates.len())));
+            }
+            let s: f64 = p.iter().sum();
+            if !(p.iter().all(|v| v.is_finite() && *v >= 0.0) && s > 0.0) {
+                return Err(Error::Param("template fractions must be ≥ 0 with a positive sum".into()));
+            }
+            p.iter().map(|v| v / s).collect()
+        }
+    };
+    let scale_box = |b: [f64; 3]| -> Result<[f64; 3]> {
+        if !b.iter().all(|v| v.is_finite() && *v > 0.0) {
+            return Err(Error::Param(format!("--box {b:?} must be three positive lengths")));
+        }
+        Ok(b.map(|v| v * f))
+    };
+    if o.box_size.is_some() && o.solid_fraction.is_some() {
+        return Err(Error::Param("give the box (--box) or a target solid fraction (--solid-fraction), not both".into()));
+    }
+    if let Some(p) = &o.placements {
+        let b = scale_box(o.box_size.ok_or_else(|| Error::Param("placed grains need the box size".into()))?)?;
+        let scaled: Vec<Placed> = p.iter().map(|g| Placed { position: g.position.map(|v| v * f), ..*g }).collect();
+        let grains = check_placements(&templates, &scaled, n, b)?;
+        return Ok(finish(templates, fractions, o, b, grains, warnings));
+    }
+    let counts = apportion(n, &fractions);
+    let mut order: Vec<usize> = counts.iter().enumerate().flat_map(|(k, &c)| std::iter::repeat(k).take(c)).collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(o.seed);
+    rng.set_stream(0);
+    for i in (1..order.len()).rev() {
+        let j = rng.gen_range(0..=i);
+        order.swap(i, j);
+    }
+    let bmax = (0..templates.len()).filter(|&k| fractions[k] > 0.0).map(|k| templates[k].bound).fold(0.0, f64::max);
+    let pitch = 1.05 * 2.0 * bmax;
+    let box_size = match o.box_size {
+        Some(b) => scale_box(b)?,
+        None => {
+            let phi = o.solid_fraction.unwrap_or(DEFAULT_SOLID_FRACTION);
+            if !(phi > 0.0 && phi < 1.0) {
+                return Err(Error::Param(format!("--solid-fraction {phi} must be in (0, 1)")));
+            }
+            let vt: f64 = counts.iter().zip(&templates).map(|(&c, t)| c as f64 * t.volume).sum();
+            let nx = ((vt / phi).cbrt() / pitch).ceil().max(2.0);
+            let side = nx * pitch;
+            let layers = (n as f64 / (nx * nx)).ceil();
+            let bed = vt / (phi * side * side);
+            [side, side, (2.0 * layers * pitch).max(bed + 2.0 * pitch)]
         }
     };
     let per = [0, 1, 2].map(|k| (box_size[k] / pitch).floor() as usize);
     let fit = per[0] * per[1] * per[2];
     if fit < n {
         return Err(Error::Param(format!(
-            "box {box_size:?} holds only {fit} grains on the insertion lattice (pitch {pitch:.4} = 1.05 × the largest grain diameter); {n} asked"
+            "box {:?} m holds only {fit} grains on the insertion lattice (pitch {pitch:.4} m = 1.05 × the largest grain diameter); {n} asked",
+            box_size
         )));
     }
-    let off = [0, 1, 2].map(|k| 0.5 * (box_size[k] - per[k] as f64 * pitch) + 0.5 * pitch);
+    let off = [0.5 * (box_size[0] - per[0] as f64 * pitch) + 0.5 * pitch, 0.5 * (box_size[1] - per[1] as f64 * pitch) + 0.5 * pitch, 0.5 * pitch];
     let mut grains = Vec::with_capacity(n);
-    for i in 0..n {
+    for (i, &template) in order.iter().enumerate() {
         let mut rng = ChaCha8Rng::seed_from_u64(o.seed);
         rng.set_stream(i as u64 + 1);
-        let template = rng.gen_range(0..templates.len());
         let (u1, u2, u3): (f64, f64, f64) = (rng.gen(), rng.gen(), rng.gen());
         let tau = 2.0 * std::f64::consts::PI;
         let q = [
@@ -277,16 +580,12 @@ pub fn setup(templates: Vec<Template>, o: &SetupOptions) -> Result<Setup> {
         let position = [off[0] + ix as f64 * pitch, off[1] + iy as f64 * pitch, off[2] + iz as f64 * pitch];
         grains.push(Placed { template, position, quaternion: [q[3], q[0], q[1], q[2]] });
     }
-    Ok(finish(templates, o, box_size, grains))
+    Ok(finish(templates, fractions, o, box_size, grains, warnings))
 }
 
 /// Checks given placements: as many as asked, known templates, finite positions inside the
 /// box, unit quaternions (normalised here).
-fn check_placements(templates: &[Template], p: &[Placed], n: usize, box_size: Option<[f64; 3]>) -> Result<Vec<Placed>> {
-    let b = box_size.ok_or_else(|| Error::Param("placed grains need the box size".into()))?;
-    if !b.iter().all(|v| v.is_finite() && *v > 0.0) {
-        return Err(Error::Param(format!("box {b:?} must be three positive lengths")));
-    }
+fn check_placements(templates: &[Template], p: &[Placed], n: usize, b: [f64; 3]) -> Result<Vec<Placed>> {
     if p.len() != n {
         return Err(Error::Mismatch(format!("{} placed grains but N = {n} asked", p.len())));
     }
@@ -308,23 +607,36 @@ fn check_placements(templates: &[Template], p: &[Placed], n: usize, box_size: Op
         .collect()
 }
 
-/// The time step and the rest of a [`Setup`] once the grains stand.
-fn finish(templates: Vec<Template>, o: &SetupOptions, box_size: [f64; 3], grains: Vec<Placed>) -> Setup {
-    let r_min = templates.iter().map(|t| t.r_min()).fold(f64::INFINITY, f64::min);
-    let nu: f64 = 0.3;
-    let g_mod = o.young / (2.0 * (1.0 + nu));
-    let rayleigh = std::f64::consts::PI * r_min * (o.density / g_mod).sqrt() / (0.1631 * nu + 0.8766);
-    Setup {
+/// The time step, check interval and the rest of a [`Setup`] once the grains stand.
+fn finish(templates: Vec<Template>, fractions: Vec<f64>, o: &SetupOptions, box_size: [f64; 3], grains: Vec<Placed>, warnings: Vec<String>) -> Setup {
+    let mut s = Setup {
         templates,
+        fractions,
         density: o.density,
         box_size,
         grains,
         seed: o.seed,
-        steps: o.steps,
-        young: o.young,
-        dt: 0.15 * rayleigh,
+        max_steps: o.steps,
+        ke_fraction: o.ke_fraction,
+        check_every: 1,
+        contact: o.contact,
+        dt: 0.0,
         explicit_mass: o.explicit_mass,
-    }
+        units: o.units,
+        warnings,
+    };
+    let nu = o.contact.poisson;
+    let g_mod = o.contact.young / (2.0 * (1.0 + nu));
+    let rayleigh = std::f64::consts::PI * s.r_min() * (o.density / g_mod).sqrt() / (0.1631 * nu + 0.8766);
+    s.dt = 0.15 * rayleigh;
+    s.check_every = check_interval(box_size[2], s.dt);
+    s
+}
+
+/// Steps between kinetic-energy checks for a time step `dt`: a 40th of the free-fall time
+/// from the box top `√(2Z/g)`, at least 10 steps.
+pub fn check_interval(height: f64, dt: f64) -> usize {
+    ((2.0 * height / GRAVITY).sqrt() / 40.0 / dt).ceil().max(10.0) as usize
 }
 
 /// Rotation matrix (body → world) of a unit quaternion `(w, x, y, z)`.
@@ -382,8 +694,145 @@ mod tests {
             }
         }
         assert!(t.moments[0] >= t.moments[1] && t.moments[1] >= t.moments[2]);
-        let m: f64 = t.sphere_masses(2.0).iter().sum();
+        let m: f64 = t.atom_masses(2.0).unwrap().iter().sum();
         assert!((m - 2.0 * t.volume).abs() < 1e-12);
+    }
+
+    /// A bumpy clump: 20 overlapping balls of mixed sizes around a skew centre.
+    fn bumpy() -> Vec<Sphere> {
+        (0..20)
+            .map(|i| {
+                let t = i as f64;
+                Sphere { c: [0.3 + (1.7 * t).sin(), -0.2 + 0.6 * (2.3 * t).cos(), 0.1 + 0.4 * (0.7 * t).sin()], r: 0.35 + 0.25 * (1.1 * t).cos().abs() }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn atom_masses_put_the_mass_centre_exactly_at_the_centre_of_mass() {
+        for (name, s) in [("chain", three()), ("bumpy", bumpy()), ("pair", vec![Sphere { c: [0.0; 3], r: 1.0 }, Sphere { c: [1.2, 0.0, 0.0], r: 0.6 }])] {
+            let t = Template::new(name, &s).unwrap();
+            let m = t.atom_masses(2650.0).unwrap();
+            let total: f64 = m.iter().sum();
+            assert!((total / (2650.0 * t.volume) - 1.0).abs() < 1e-13, "{name}: total {total}");
+            assert!(m.iter().all(|&v| v > 0.0), "{name}: {m:?}");
+            let c: [f64; 3] = [0, 1, 2].map(|a| m.iter().zip(&t.spheres).map(|(mi, q)| mi * q.c[a]).sum::<f64>() / total);
+            // the plain r³ shares are off by several percent of R on such clumps; these are exact
+            assert!(norm(c) < 1e-12 * t.bound, "{name}: mass centre {c:?}");
+            let s3: f64 = t.spheres.iter().map(|q| q.r.powi(3)).sum();
+            let naive: [f64; 3] = [0, 1, 2].map(|a| t.spheres.iter().map(|q| q.r.powi(3) * q.c[a]).sum::<f64>() / s3);
+            if name == "bumpy" {
+                assert!(norm(naive) > 1e-3 * t.bound, "the test clump should need the correction: {naive:?}");
+            }
+        }
+        // a body whose centre of mass is outside its sphere centres' hull has no such masses
+        let off = Template { name: "off".into(), spheres: vec![Sphere { c: [1.0, 0.0, 0.0], r: 0.5 }], volume: 1.0, moments: [1.0; 3], bound: 1.5 };
+        assert!(off.atom_masses(1.0).unwrap_err().to_string().contains("outside the hull"));
+    }
+
+    #[test]
+    fn apportionment_gives_the_intended_counts() {
+        assert_eq!(apportion(48, &[1.0 / 6.0; 6]), vec![8; 6]);
+        assert_eq!(apportion(10, &[0.5, 0.3, 0.2]), vec![5, 3, 2]);
+        assert_eq!(apportion(7, &[1.0 / 3.0; 3]), vec![3, 2, 2]);
+        assert_eq!(apportion(5, &[0.0, 1.0]), vec![0, 5]);
+        let t = Template::new("t", &three()).unwrap();
+        let o = SetupOptions { n: Some(30), fractions: Some(vec![2.0, 1.0]), units: Some(LengthUnit::M), ..Default::default() };
+        let s = setup(vec![t.clone(), t.clone()], &o).unwrap();
+        assert_eq!(s.counts(), vec![20, 10]);
+        assert!((s.fractions[0] - 2.0 / 3.0).abs() < 1e-15);
+        assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+        // shuffled, not in template order
+        assert!(s.grains.windows(2).any(|w| w[0].template > w[1].template));
+    }
+
+    #[test]
+    fn units_convert_to_si_and_implausible_sizes_warn() {
+        let t = Template::new("t", &three()).unwrap();
+        let base = SetupOptions { n: Some(4), seed: 3, ..Default::default() };
+        let m = setup(vec![t.clone()], &SetupOptions { units: Some(LengthUnit::M), ..base.clone() }).unwrap();
+        let mm = setup(vec![t.clone()], &SetupOptions { units: Some(LengthUnit::Mm), ..base.clone() }).unwrap();
+        let unknown = setup(vec![t.clone()], &base).unwrap();
+        let a = &m.templates[0];
+        let b = &mm.templates[0];
+        assert!((b.volume / a.volume - 1e-9).abs() < 1e-21);
+        assert!((b.moments[0] / a.moments[0] - 1e-15).abs() < 1e-27);
+        assert!((b.spheres[1].c[2] / a.spheres[1].c[2] - 1e-3).abs() < 1e-15);
+        assert!((mm.box_size[0] / m.box_size[0] - 1e-3).abs() < 1e-12);
+        assert!((mm.dt / m.dt - 1e-3).abs() < 1e-12, "the time step scales with the smallest sphere");
+        assert!(m.warnings.is_empty() && mm.warnings.is_empty());
+        assert!(unknown.warnings[0].contains("unknown"), "{:?}", unknown.warnings);
+        // 1.4 length units across: in µm it is below 1 µm, and 2000 of them in m is 2.8 km
+        let um = setup(vec![t.clone()], &SetupOptions { units: Some(LengthUnit::Um), ..base.clone() }).unwrap();
+        assert!(um.warnings.iter().any(|w| w.contains("outside 1 µm – 1 m")), "{:?}", um.warnings);
+        let big = setup(vec![t.scaled(2000.0)], &SetupOptions { units: Some(LengthUnit::M), ..base }).unwrap();
+        assert!(big.warnings.iter().any(|w| w.contains("outside 1 µm – 1 m")), "{:?}", big.warnings);
+    }
+
+    #[test]
+    fn the_default_container_holds_a_multi_layer_bed() {
+        let t = Template::new("t", &three()).unwrap();
+        let pitch = 1.05 * 2.0 * t.bound;
+        for (n, phi) in [(40usize, None), (200, None), (200, Some(0.3))] {
+            let s = setup(vec![t.clone()], &SetupOptions { n: Some(n), solid_fraction: phi, units: Some(LengthUnit::M), ..Default::default() }).unwrap();
+            let [x, y, z] = s.box_size;
+            let per = (x / pitch).round();
+            assert!(per >= 2.0 && (x / pitch - per).abs() < 1e-9 && x == y, "base {x} for pitch {pitch}");
+            let layers = (n as f64 / (per * per)).ceil();
+            assert!(z >= 2.0 * layers * pitch - 1e-12, "{n}: height {z} for {layers} layers");
+            let v = n as f64 * t.volume;
+            let bed = v / (phi.unwrap_or(DEFAULT_SOLID_FRACTION) * x * y);
+            assert!(z >= bed + 2.0 * pitch - 1e-12);
+            // the base is as wide as the bed at that solid fraction is high, to a pitch
+            assert!(x >= (v / phi.unwrap_or(DEFAULT_SOLID_FRACTION)).cbrt() - 1e-12 && x < (v / phi.unwrap_or(DEFAULT_SOLID_FRACTION)).cbrt() + pitch || per == 2.0);
+            for g in &s.grains {
+                for k in 0..3 {
+                    assert!(g.position[k] - t.bound > 0.0 && g.position[k] + t.bound < s.box_size[k]);
+                }
+            }
+            assert!(s.check_every >= 10 && s.chunks() * s.check_every >= s.max_steps);
+        }
+        let both = SetupOptions { box_size: Some([1.0; 3]), solid_fraction: Some(0.5), ..Default::default() };
+        assert!(setup(vec![t], &both).unwrap_err().to_string().contains("not both"));
+    }
+
+    #[test]
+    fn damping_ratio_gives_the_restitution() {
+        for e in [0.1, 0.5, 0.9, 1.0] {
+            let c = Contact { restitution: e, ..Default::default() };
+            let b = c.damping_ratio();
+            // restitution of a linear spring-dashpot with damping ratio β (closed form)
+            let back = (-std::f64::consts::PI * b / (1.0 - b * b).sqrt()).exp();
+            assert!((back - e).abs() < 1e-14, "e {e}: β {b} gives {back}");
+        }
+        assert!(Contact { restitution: 0.0, ..Default::default() }.check().is_err());
+        assert!(Contact { poisson: 0.5, ..Default::default() }.check().is_err());
+    }
+
+    #[test]
+    fn lammps_script_has_per_molecule_fractions_ghost_cutoff_and_body_gravity() {
+        let ta = Template::new("a", &three()).unwrap();
+        let tb = Template::new("b", &bumpy()).unwrap();
+        let o = SetupOptions { n: Some(12), fractions: Some(vec![0.25, 0.75]), units: Some(LengthUnit::M), ..Default::default() };
+        let s = setup(vec![ta, tb.clone()], &o).unwrap();
+        let mut out = Vec::new();
+        lammps::write_script(&mut out, &s).unwrap();
+        let text = String::from_utf8(out).unwrap();
+        let dep: Vec<&str> = text.lines().filter(|l| l.contains(" deposit ")).collect();
+        assert_eq!(dep.len(), 12, "one deposit per grain");
+        for l in &dep {
+            let w: Vec<&str> = l.split_whitespace().collect();
+            let i = w.iter().position(|x| *x == "molfrac").unwrap();
+            let f: Vec<f64> = w[i + 1..i + 3].iter().map(|x| x.parse().unwrap()).collect();
+            assert_eq!(f, vec![0.25, 0.75], "{l}");
+        }
+        let cut: f64 = text.lines().find(|l| l.starts_with("comm_modify")).unwrap().split_whitespace().last().unwrap().parse().unwrap();
+        assert!(cut > 2.0 * tb.bound, "ghost cutoff {cut} vs extent {}", 2.0 * tb.bound);
+        assert!(text.contains("group shg_none empty\nfix grav shg_none gravity"));
+        assert!(text.contains("rigid/small molecule mol grains reinit no gravity grav"));
+        let roll = Setup { contact: Contact { rolling_friction: 0.1, ..s.contact }, ..s.clone() };
+        assert!(lammps::write_script(&mut Vec::new(), &roll).is_err());
+        assert!(yade::write_script(&mut Vec::new(), &roll).is_err());
     }
 
     #[test]

@@ -7,38 +7,67 @@
 //! [`Setup::explicit_mass`](super::Setup::explicit_mass) is set the script overwrites
 //! `state.mass` with ours and `state.inertia` with our principal moments expressed in YADE's
 //! local frame (`Rᵀ Q diag(I) Qᵀ R`, R from `state.ori`, Q our orientation; the largest
-//! off-diagonal left over is printed). Written: `yade_computed.txt` (YADE's own mass and
-//! inertia per grain, before any override) and `yade_result.txt` (per grain after the run:
-//! template, mass, inertia, position). The script ends with `os._exit(0)` because YADE keeps
-//! its localhost ports (TCP prompt, XML-RPC) open even with `-n`.
+//! off-diagonal left over is printed). Contacts: Hertz–Mindlin
+//! (`Ip2_FrictMat_FrictMat_MindlinPhys` with the restitution as `en` and `es`,
+//! `Law2_ScGeom_MindlinPhys_Mindlin`), `FrictMat` with Young's modulus, Poisson's ratio and
+//! the friction angle `atan μ`; no numerical damping. The time step is
+//! [`Setup::dt`](super::Setup::dt). The run goes in chunks of
+//! [`Setup::check_every`](super::Setup::check_every) steps until the clumps' kinetic energy
+//! (translational + rotational, from their own mass and inertia) falls below
+//! [`Setup::ke_fraction`](super::Setup::ke_fraction) of its peak, printing the same
+//! `SHGRAIN-KE`, `SHGRAIN-SETTLED`, `SHGRAIN-BED`, `SHGRAIN-COUNT` and `SHGRAIN-ERROR` lines as
+//! [`super::settle`]; a sphere outside the box ends the run with an error. Written:
+//! `yade_computed.txt` (YADE's own mass and inertia per grain, before any override) and
+//! `yade_result.txt` (per grain after the run: template, mass, inertia, position). The script
+//! ends with `os._exit` because YADE keeps its localhost ports (TCP prompt, XML-RPC) open even
+//! with `-n`.
 
-use super::{quat_matrix, werr, Setup};
-use crate::error::Result;
+use super::{quat_matrix, werr, Setup, GRAVITY};
+use crate::error::{Error, Result};
 use std::io::Write;
 
 /// `yade_run.py`; run with `yade -n -x yade_run.py`.
 ///
 /// # Errors
-/// [`crate::Error::Io`] when the writer fails.
+/// [`crate::Error::Io`] when the writer fails; [`Error::Param`] for a rolling resistance
+/// (not written for YADE).
 pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
     let e = werr("yade_run.py");
+    if s.contact.rolling_friction > 0.0 {
+        return Err(Error::Param("--rolling-friction: the YADE export (Hertz-Mindlin without moments) has no rolling resistance; use 0".into()));
+    }
     let [bx, by, bz] = s.box_size;
+    let c = &s.contact;
     let mut o = String::new();
-    o += &format!("# shgrain export-dem: {} grains from {} clump templates, settling under gravity\n", s.grains.len(), s.templates.len());
+    o += &format!(
+        "# shgrain export-dem: {} grains from {} clump templates, settling under gravity (SI units)\n",
+        s.grains.len(),
+        s.used().len()
+    );
     o += "# run: yade -n -x yade_run.py   (headless; exits by itself)\n";
-    o += "import os, sys\nfrom yade import utils\n";
-    o += &format!("EXPLICIT = {}\nSTEPS = {}\nBOX = ({bx:e}, {by:e}, {bz:e})\n", if s.explicit_mass { "True" } else { "False" }, s.steps);
-    o += &format!("O.materials.append(FrictMat(young={:e}, poisson=0.3, frictionAngle=0.5, density={:e}))\n", s.young, s.density);
+    o += "import math, os, sys\nfrom yade import utils\n";
+    o += &format!(
+        "EXPLICIT = {}\nMAX_STEPS = {}\nEVERY = {}\nKE_FRACTION = {:e}\nDT = {:e}\nBOX = ({bx:e}, {by:e}, {bz:e})\n",
+        if s.explicit_mass { "True" } else { "False" },
+        s.chunks() * s.check_every,
+        s.check_every,
+        s.ke_fraction,
+        s.dt
+    );
+    o += &format!(
+        "O.materials.append(FrictMat(young={:e}, poisson={}, frictionAngle=math.atan({}), density={:e}))\n",
+        c.young, c.poisson, c.friction, s.density
+    );
     o += "for ax, lo, hi in ((0, 0.0, BOX[0]), (1, 0.0, BOX[1]), (2, 0.0, BOX[2])):\n";
     o += "    O.bodies.append(utils.wall(lo, axis=ax, sense=1))\n    O.bodies.append(utils.wall(hi, axis=ax, sense=-1))\n";
-    o += "# templates: name, mass, principal moments (kg, kg m^2), spheres (x y z r) in the principal frame\nTEMPLATES = [\n";
+    o += "# templates: name, mass, principal moments (kg, kg m^2), spheres (x y z r) in the principal frame, volume (m^3)\nTEMPLATES = [\n";
     for t in &s.templates {
         let i = t.moments.map(|v| v * s.density);
         o += &format!("  ({:?}, {:.12e}, ({:.12e}, {:.12e}, {:.12e}), [", t.name, s.density * t.volume, i[0], i[1], i[2]);
         for q in &t.spheres {
             o += &format!("({:.12e}, {:.12e}, {:.12e}, {:.12e}), ", q.c[0], q.c[1], q.c[2], q.r);
         }
-        o += "]),\n";
+        o += &format!("], {:.12e}),\n", t.volume);
     }
     o += "]\n# grains: template, position, rotation matrix body->world (rows)\nGRAINS = [\n";
     for g in &s.grains {
@@ -61,12 +90,17 @@ pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
         );
     }
     o += "]\n";
+    o += &format!(
+        "REST = {}\nGRAVITY = {GRAVITY}\nUSED = {:?}\n",
+        c.restitution,
+        s.used()
+    );
     o += r#"clumps = []
 comp = open('yade_computed.txt', 'w')
 comp.write('# grain template mass Ix Iy Iz (YADE discretization=40, local principal frame)\n')
 worst = 0.0
 for gi, (k, pos, Q) in enumerate(GRAINS):
-    name, mass, mom, sph = TEMPLATES[k]
+    name, mass, mom, sph, vol = TEMPLATES[k]
     balls = []
     for (x, y, z, r) in sph:
         w = [pos[a] + Q[a][0] * x + Q[a][1] * y + Q[a][2] * z for a in range(3)]
@@ -83,24 +117,73 @@ for gi, (k, pos, Q) in enumerate(GRAINS):
         worst = max(worst, max(abs(Il[a][bb]) for a in range(3) for bb in range(3) if a != bb) / tr)
         b.state.mass = mass
         b.state.inertia = Vector3(Il[0][0], Il[1][1], Il[2][2])
-    clumps.append((gi, k, cid))
+    clumps.append((gi, k, cid, ids))
 comp.close()
 print('shgrain: largest off-diagonal inertia left in YADE local frames: %.3e of the trace' % worst)
+en = MatchMaker(algo='val', val=REST)
+es = MatchMaker(algo='val', val=REST)
 O.engines = [
     ForceResetter(),
     InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb()]),
     InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()],
-                    [Ip2_FrictMat_FrictMat_FrictPhys()],
-                    [Law2_ScGeom_FrictPhys_CundallStrack()]),
-    NewtonIntegrator(gravity=(0, 0, -9.81), damping=0.3),
+                    [Ip2_FrictMat_FrictMat_MindlinPhys(en=en, es=es)],
+                    [Law2_ScGeom_MindlinPhys_Mindlin()]),
+    NewtonIntegrator(gravity=(0, 0, -GRAVITY), damping=0.0),
 ]
-O.dt = 0.5 * PWaveTimeStep()
-O.run(STEPS, True)
-with open('yade_result.txt', 'w') as f:
-    f.write('# grain template mass Ix Iy Iz x y z\n')
-    for gi, k, cid in clumps:
+O.dt = DT
+
+def kinetic():
+    ke = 0.0
+    for gi, k, cid, ids in clumps:
         st = O.bodies[cid].state
-        f.write('%d %d %.12e %.12e %.12e %.12e %.12e %.12e %.12e\n' % (gi, k, st.mass, st.inertia[0], st.inertia[1], st.inertia[2], st.pos[0], st.pos[1], st.pos[2]))
+        w = st.ori.conjugate() * st.angVel
+        ke += 0.5 * st.mass * st.vel.squaredNorm() + 0.5 * (st.inertia[0] * w[0] ** 2 + st.inertia[1] * w[1] ** 2 + st.inertia[2] * w[2] ** 2)
+    return ke
+
+def outside():
+    out = []
+    for gi, k, cid, ids in clumps:
+        for i in ids:
+            p, r = O.bodies[i].state.pos, O.bodies[i].shape.radius
+            if any(p[a] < -r or p[a] > BOX[a] + r for a in range(3)):
+                out.append(gi)
+                break
+    return out
+
+def write_result():
+    with open('yade_result.txt', 'w') as f:
+        f.write('# grain template mass Ix Iy Iz x y z\n')
+        for gi, k, cid, ids in clumps:
+            st = O.bodies[cid].state
+            f.write('%d %d %.12e %.12e %.12e %.12e %.12e %.12e %.12e\n' % (gi, k, st.mass, st.inertia[0], st.inertia[1], st.inertia[2], st.pos[0], st.pos[1], st.pos[2]))
+
+def fail(msg):
+    write_result()
+    print('SHGRAIN-ERROR: ' + msg)
+    sys.stdout.flush()
+    os._exit(2)
+
+peak, ke, settled = 0.0, 0.0, False
+while O.iter < MAX_STEPS:
+    O.run(EVERY, True)
+    ke = kinetic()
+    print('SHGRAIN-KE step=%d ke=%.9e' % (O.iter, ke))
+    lost = outside()
+    if lost:
+        fail('%d of %d grains in the box (grain %d left it)' % (len(clumps) - len(lost), len(clumps), lost[0]))
+    peak = max(peak, ke)
+    if ke < KE_FRACTION * peak:
+        settled = True
+        break
+write_result()
+top = max(O.bodies[i].state.pos[2] + O.bodies[i].shape.radius for gi, k, cid, ids in clumps for i in ids)
+vol = sum(TEMPLATES[k][4] for gi, k, cid, ids in clumps)
+print('SHGRAIN-SETTLED settled=%d step=%d time=%.9e ke=%.9e peak=%.9e' % (int(settled), O.iter, O.time, ke, peak))
+print('SHGRAIN-BED height=%.9e solid_fraction=%.9e grains=%d' % (top, vol / (BOX[0] * BOX[1] * top), len(clumps)))
+for k in USED:
+    print('SHGRAIN-COUNT template=%d grains=%d' % (k, sum(1 for c in clumps if c[1] == k)))
+if not settled:
+    fail('not settled within %d steps: kinetic energy %.6e J, peak %.6e J' % (MAX_STEPS, ke, peak))
 print('SHGRAIN-RUN-COMPLETE')
 sys.stdout.flush()
 os._exit(0)

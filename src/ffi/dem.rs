@@ -20,8 +20,10 @@ pub const SHG_DEM_PFC: u32 = 3;
 pub const SHG_DEM_MERCURYDPM: u32 = 4;
 
 /// Options of a DEM export. Defaults as `shgrain export-dem`: LIGGGHTS, density 2650 kg/m³,
-/// one grain per template, a box that holds the insertion lattice, seed 0, 20000 steps,
-/// Young's modulus 5e7 Pa, mass and inertia given explicitly, grains placed by the draw.
+/// one grain per template, a box sized at solid fraction 0.5, seed 0, a cap of 2,000,000
+/// steps, settled at 1e-3 of the peak kinetic energy, Young's modulus 5e7 Pa, Poisson's ratio
+/// 0.3, friction 0.5, restitution 0.5, no rolling resistance, unknown length unit (metres),
+/// mass and inertia given explicitly, grains placed by the draw.
 pub struct shg_dem_options {
     pub(crate) format: Format,
     pub(crate) setup: SetupOptions,
@@ -104,7 +106,7 @@ pub extern "C" fn shg_dem_options_set_seed(options: *mut shg_dem_options, seed: 
     })
 }
 
-/// Time steps of the run, ≥ 1 (`--steps`).
+/// Step cap of the settling run, ≥ 1 (`--steps`, default 2,000,000).
 #[no_mangle]
 pub extern "C" fn shg_dem_options_set_steps(options: *mut shg_dem_options, steps: usize) -> shg_status {
     guard(|| {
@@ -122,7 +124,102 @@ pub extern "C" fn shg_dem_options_set_steps(options: *mut shg_dem_options, steps
 pub extern "C" fn shg_dem_options_set_young(options: *mut shg_dem_options, young: f64) -> shg_status {
     guard(|| {
         let o = opts_mut(options)?;
-        o.setup.young = positive(young, "Young's modulus")?;
+        o.setup.contact.young = positive(young, "Young's modulus")?;
+        Ok(())
+    })
+}
+
+/// Checks a contact parameter by [`crate::dem::Contact::check`] after `f` set it.
+fn set_contact(options: *mut shg_dem_options, f: impl FnOnce(&mut crate::dem::Contact)) -> FfiResult<()> {
+    let o = opts_mut(options)?;
+    let mut c = o.setup.contact;
+    f(&mut c);
+    c.check()?;
+    o.setup.contact = c;
+    Ok(())
+}
+
+/// Poisson's ratio in [0, 0.5) (`--poisson`, default 0.3).
+#[no_mangle]
+pub extern "C" fn shg_dem_options_set_poisson(options: *mut shg_dem_options, poisson: f64) -> shg_status {
+    guard(|| set_contact(options, |c| c.poisson = poisson))
+}
+
+/// Coulomb friction coefficient ≥ 0 (`--friction`, default 0.5).
+#[no_mangle]
+pub extern "C" fn shg_dem_options_set_friction(options: *mut shg_dem_options, friction: f64) -> shg_status {
+    guard(|| set_contact(options, |c| c.friction = friction))
+}
+
+/// Normal coefficient of restitution in (0, 1] (`--restitution`, default 0.5).
+#[no_mangle]
+pub extern "C" fn shg_dem_options_set_restitution(options: *mut shg_dem_options, restitution: f64) -> shg_status {
+    guard(|| set_contact(options, |c| c.restitution = restitution))
+}
+
+/// Rolling resistance coefficient ≥ 0 (`--rolling-friction`, default 0; LIGGGHTS, PFC and
+/// MercuryDPM only: the YADE and LAMMPS exports fail with `SHG_ERR_PARAM` when it is positive).
+#[no_mangle]
+pub extern "C" fn shg_dem_options_set_rolling_friction(options: *mut shg_dem_options, rolling: f64) -> shg_status {
+    guard(|| set_contact(options, |c| c.rolling_friction = rolling))
+}
+
+/// Settling criterion: the kinetic energy below `fraction` (in (0, 1)) of its peak
+/// (`--settle-ke`, default 1e-3).
+#[no_mangle]
+pub extern "C" fn shg_dem_options_set_settle_ke(options: *mut shg_dem_options, fraction: f64) -> shg_status {
+    guard(|| {
+        let o = opts_mut(options)?;
+        if !(fraction > 0.0 && fraction < 1.0) {
+            return Err(Error::Param(format!("settling fraction {fraction} must be in (0, 1)")).into());
+        }
+        o.setup.ke_fraction = fraction;
+        Ok(())
+    })
+}
+
+/// Size the container at this target solid fraction in (0, 1) (`--solid-fraction`; 0 clears
+/// it, back to the default sizing). An export with both a box and a solid fraction fails.
+#[no_mangle]
+pub extern "C" fn shg_dem_options_set_solid_fraction(options: *mut shg_dem_options, fraction: f64) -> shg_status {
+    guard(|| {
+        let o = opts_mut(options)?;
+        if fraction == 0.0 {
+            o.setup.solid_fraction = None;
+            return Ok(());
+        }
+        if !(fraction > 0.0 && fraction < 1.0) {
+            return Err(Error::Param(format!("solid fraction {fraction} must be in (0, 1)")).into());
+        }
+        o.setup.solid_fraction = Some(fraction);
+        Ok(())
+    })
+}
+
+/// Length unit code: unknown (taken as metres, with a warning; the default).
+pub const SHG_UNITS_UNKNOWN: u32 = 0;
+/// Length unit code: metres.
+pub const SHG_UNITS_M: u32 = 1;
+/// Length unit code: millimetres.
+pub const SHG_UNITS_MM: u32 = 2;
+/// Length unit code: micrometres.
+pub const SHG_UNITS_UM: u32 = 3;
+
+/// Length unit of the clumps, the box and the placements (`SHG_UNITS_*`; `--units`): the
+/// export converts them to metres. For `shg_dem_export_folder`, `SHG_UNITS_UNKNOWN` takes the
+/// unit recorded in the folder.
+#[no_mangle]
+pub extern "C" fn shg_dem_options_set_units(options: *mut shg_dem_options, units: u32) -> shg_status {
+    guard(|| {
+        let o = opts_mut(options)?;
+        o.setup.units = match units {
+            SHG_UNITS_UNKNOWN => None,
+            u => Some(
+                *crate::sh::LengthUnit::ALL
+                    .get(u as usize - 1)
+                    .ok_or_else(|| Error::Param(format!("length unit code {u} is not one of SHG_UNITS_* (0..=3)")))?,
+            ),
+        };
         Ok(())
     })
 }
@@ -243,7 +340,7 @@ pub extern "C" fn shg_dem_export_folder(
         let o = arg(options, "options")?;
         let d = path_arg(dir, "dir")?;
         let of = out(out_files, "out_files")?;
-        *of = crate::io::dem::export_folder(&c, o.format, &o.setup, &d)?;
+        *of = crate::io::dem::export_folder(&c, o.format, &o.setup, &d)?.1;
         Ok(())
     })
 }

@@ -4,13 +4,123 @@
 //! A clump file holds one sphere per line as four whitespace- (or comma-) separated numbers
 //! `x y z r` in the length unit of the grain; `#` starts a comment line. `shgrain clump`
 //! writes them in the grain's principal frame with the clump's centre of mass at the origin
-//! (or, when asked, in the input mesh's coordinates).
+//! (or, when asked, in the input mesh's coordinates). Beside each, `<grain>.json`
+//! ([`MassRecord`]) gives the clump's mass properties and length unit.
 
 use crate::clump::{Quality, Sphere};
 use crate::dem::Template;
 use crate::error::{Error, Result};
 use crate::io::atomic::write_atomic;
+use crate::sh::LengthUnit;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+
+/// The `format` tag of a clump's mass-properties file.
+pub const MASS_FORMAT: &str = "shgrain-clump-mass";
+
+/// Mass properties of one clump (`<grain>.json` beside `<grain>.txt`), for users who bring
+/// their own DEM code. Every length is in `units` and in the frame of the clump file
+/// (`frame`: `principal`, the default of `shgrain clump`, or `input` with `--input-frame`).
+/// Moments are per unit density (multiply by the density for kg·m²-type units).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MassRecord {
+    /// Always [`MASS_FORMAT`].
+    pub format: String,
+    /// Version of this layout (1).
+    pub version: u32,
+    /// Grain name (the clump file's stem).
+    pub name: String,
+    /// Length unit of the coordinates (None: unknown).
+    pub units: Option<LengthUnit>,
+    /// Frame of the clump file: `principal` or `input`.
+    pub frame: String,
+    /// Number of spheres.
+    pub n_spheres: usize,
+    /// Union volume (units³).
+    pub volume: f64,
+    /// Centre of mass of the union (uniform density), in the file's frame.
+    pub centre_of_mass: [f64; 3],
+    /// Principal moments of inertia per unit density (units⁵), descending.
+    pub principal_moments: [f64; 3],
+    /// Principal axes as rows (unit vectors in the file's frame, right-handed), in the order
+    /// of `principal_moments`.
+    pub principal_axes: [[f64; 3]; 3],
+    /// The inertia tensor about the centre of mass per unit density, in the file's frame.
+    pub inertia_tensor: [[f64; 3]; 3],
+}
+
+impl MassRecord {
+    /// The mass properties of the spheres of clump `name` (as written to its file, in
+    /// `frame`), by [`Template::with_pose`].
+    ///
+    /// # Errors
+    /// As [`Template::with_pose`].
+    pub fn new(name: &str, spheres: &[Sphere], units: Option<LengthUnit>, frame: &str) -> Result<MassRecord> {
+        let (t, com, axes) = Template::with_pose(name, spheres)?;
+        let inertia = [0, 1, 2].map(|a| [0, 1, 2].map(|b| (0..3).map(|k| axes[k][a] * t.moments[k] * axes[k][b]).sum::<f64>()));
+        Ok(MassRecord {
+            format: MASS_FORMAT.into(),
+            version: 1,
+            name: name.into(),
+            units,
+            frame: frame.into(),
+            n_spheres: spheres.len(),
+            volume: t.volume,
+            centre_of_mass: com,
+            principal_moments: t.moments,
+            principal_axes: axes,
+            inertia_tensor: inertia,
+        })
+    }
+}
+
+/// Writes a [`MassRecord`] as pretty JSON, atomically.
+///
+/// # Errors
+/// [`Error::Io`] naming the file.
+pub fn write_mass_record(p: &Path, r: &MassRecord) -> Result<()> {
+    write_atomic(p, |w| {
+        serde_json::to_writer_pretty(&mut *w, r).map_err(|e| Error::Io(format!("{}: {e}", p.display())))?;
+        writeln!(w).map_err(|e| Error::io(p, e))
+    })
+}
+
+/// The length unit recorded in a clump folder's mass files (`*.json` with the
+/// [`MASS_FORMAT`] tag): None when there are none or none records a unit.
+///
+/// # Errors
+/// [`Error::Parse`] for a mass file that does not parse; [`Error::Mismatch`] when two files
+/// record different units (both named).
+pub fn read_units(dir: &Path) -> Result<Option<LengthUnit>> {
+    let rd = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
+    let mut files: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|e| e == "json")).collect();
+    files.sort();
+    let mut found: Option<(LengthUnit, PathBuf)> = None;
+    for p in files {
+        let text = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
+        let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::Parse(format!("{}: {e}", p.display())))?;
+        if v.get("format").and_then(|f| f.as_str()) != Some(MASS_FORMAT) {
+            continue;
+        }
+        let r: MassRecord = serde_json::from_value(v).map_err(|e| Error::Parse(format!("{}: {e}", p.display())))?;
+        if let Some(u) = r.units {
+            match &found {
+                Some((v, q)) if *v != u => {
+                    return Err(Error::Mismatch(format!(
+                        "{} records units {:?} but {} records {:?}: one clump folder, one unit",
+                        q.display(),
+                        v.name(),
+                        p.display(),
+                        u.name()
+                    )))
+                }
+                Some(_) => {}
+                None => found = Some((u, p)),
+            }
+        }
+    }
+    Ok(found.map(|(u, _)| u))
+}
 
 /// The header of `quality.csv` (the columns of [`Quality`], in order, after `name`).
 pub const QUALITY_HEADER: &str = "name,n_spheres,r_min,r_max,volume,volume_error,com_offset,inertia_error,surface_mean,surface_max";
@@ -129,5 +239,29 @@ mod tests {
         assert!(e.contains("g.txt:2"), "{e}");
         std::fs::write(&p, "# nothing\n").unwrap();
         assert!(matches!(read_clump(&p), Err(Error::Empty(_))));
+    }
+
+    #[test]
+    fn mass_records_give_the_union_and_the_folder_unit() {
+        let d = tempfile::tempdir().unwrap();
+        // two equal balls on the x axis, off the origin: centre halfway, axis x has the
+        // smallest moment (listed last), volumes and moments from the union
+        let s = vec![Sphere { c: [1.0, 2.0, 3.0], r: 0.5 }, Sphere { c: [1.6, 2.0, 3.0], r: 0.5 }];
+        let r = MassRecord::new("g", &s, Some(LengthUnit::Mm), "input").unwrap();
+        let u = crate::clump::union::union_properties(&s, &Default::default()).unwrap();
+        assert!((r.volume / u.volume - 1.0).abs() < 1e-12);
+        for a in 0..3 {
+            assert!((r.centre_of_mass[a] - [1.3, 2.0, 3.0][a]).abs() < 1e-12);
+            for b in 0..3 {
+                assert!((r.inertia_tensor[a][b] - u.inertia[a][b]).abs() < 1e-12 * u.inertia[0][0].abs().max(u.inertia[1][1]));
+            }
+        }
+        assert!((r.principal_axes[2][0].abs() - 1.0).abs() < 1e-12, "{:?}", r.principal_axes);
+        write_mass_record(&d.path().join("g.json"), &r).unwrap();
+        assert_eq!(read_units(d.path()).unwrap(), Some(LengthUnit::Mm));
+        let other = MassRecord { units: Some(LengthUnit::M), name: "h".into(), ..r };
+        write_mass_record(&d.path().join("h.json"), &other).unwrap();
+        let e = read_units(d.path()).unwrap_err().to_string();
+        assert!(e.contains("g.json") && e.contains("h.json"), "{e}");
     }
 }

@@ -3,7 +3,8 @@
 //!
 //! Layout of the output folder by format: LIGGGHTS `in.liggghts` + `templates/*.txt`; LAMMPS
 //! `in.lammps` + `templates/*.mol`; YADE `yade_run.py`; PFC `pfc_run.p3dat`; MercuryDPM
-//! `templates/*.clump` + `mercury_assembly.txt`. `.anm` files given are copied (checked by
+//! `templates/<name>/{clump,inertia}/…` (MClump layout, both spellings) +
+//! `mercury_assembly.txt` + `ShgrainSettle.cpp`. `.anm` files given are copied (checked by
 //! reading them) into `templates/` for SH-capable codes.
 
 use crate::dem::{self, Format, Setup};
@@ -23,7 +24,11 @@ pub fn write_dem(dir: &Path, format: Format, s: &Setup, anm: &[PathBuf]) -> Resu
     std::fs::create_dir_all(dir.join("templates")).map_err(|e| Error::io(dir, e))?;
     let mut n = 0;
     let mut put = |rel: &str, f: &dyn Fn(&mut dyn Write) -> Result<()>| -> Result<()> {
-        write_atomic(&dir.join(rel), |w| f(w))?;
+        let p = dir.join(rel);
+        if let Some(parent) = p.parent() {
+            std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
+        }
+        write_atomic(&p, |w| f(w))?;
         n += 1;
         Ok(())
     };
@@ -46,31 +51,50 @@ fn write_format(f: Format, s: &Setup, put: &mut Put) -> Result<()> {
             put("in.liggghts", &|w| dem::liggghts::write_script(w, s))
         }
         Format::Lammps => {
+            let types = dem::lammps::atom_types(s);
             for (i, t) in s.templates.iter().enumerate() {
-                put(&dem::lammps::template_file(i, t), &|w| dem::lammps::write_template(w, t, s.density))?;
+                put(&dem::lammps::template_file(i, t), &|w| dem::lammps::write_template(w, t, s.density, types[i]))?;
             }
             put("in.lammps", &|w| dem::lammps::write_script(w, s))
         }
         Format::Yade => put("yade_run.py", &|w| dem::yade::write_script(w, s)),
         Format::Pfc => put("pfc_run.p3dat", &|w| dem::pfc::write_script(w, s)),
         Format::Mercurydpm => {
-            for (i, t) in s.templates.iter().enumerate() {
-                let rel = format!("templates/{i:04}_{}.clump", t.name);
-                put(&rel, &|w| dem::mercurydpm::write_template(w, t, s.density))?;
+            for t in &s.templates {
+                for (rel, text) in dem::mercurydpm::template_files(t) {
+                    put(&format!("templates/{rel}"), &|w| w.write_all(text.as_bytes()).map_err(|e| Error::Io(format!("writing {rel}: {e}"))))?;
+                }
             }
-            put("mercury_assembly.txt", &|w| dem::mercurydpm::write_assembly(w, s))
+            put("templates/mercury_assembly.txt", &|w| dem::mercurydpm::write_assembly(w, s))?;
+            put("ShgrainSettle.cpp", &|w| dem::mercurydpm::write_driver(w, s))
         }
     }
 }
 
 /// `shgrain export-dem`: reads the clump folder written by `shgrain clump` (every `*.txt`
-/// a template, every `*.anm` copied), draws the setup and writes `format`'s files into
-/// `out_dir`; returns the number of files written.
+/// a template, every `*.anm` copied, the length unit from its mass files unless `o.units`
+/// names one), draws the setup and writes `format`'s files into `out_dir`; returns the
+/// setup (with its warnings) and the number of files written.
 ///
 /// # Errors
-/// As [`crate::io::clump::read_templates`], [`crate::dem::setup`] and [`write_dem`].
-pub fn export_folder(clumps: &Path, format: Format, o: &crate::dem::SetupOptions, out_dir: &Path) -> Result<usize> {
+/// As [`crate::io::clump::read_templates`], [`crate::io::clump::read_units`],
+/// [`crate::dem::setup`] and [`write_dem`].
+pub fn export_folder(clumps: &Path, format: Format, o: &crate::dem::SetupOptions, out_dir: &Path) -> Result<(Setup, usize)> {
     let (templates, anm) = crate::io::clump::read_templates(clumps)?;
-    let s = crate::dem::setup(templates, o)?;
-    write_dem(out_dir, format, &s, &anm)
+    let recorded = crate::io::clump::read_units(clumps)?;
+    let mut o = o.clone();
+    let mut note = None;
+    match (o.units, recorded) {
+        (None, r) => o.units = r,
+        (Some(u), Some(r)) if u != r => {
+            note = Some(format!("--units {} overrides the unit {} recorded in {}", u.name(), r.name(), clumps.display()))
+        }
+        _ => {}
+    }
+    let mut s = crate::dem::setup(templates, &o)?;
+    if let Some(n) = note {
+        s.warnings.insert(0, n);
+    }
+    let n = write_dem(out_dir, format, &s, &anm)?;
+    Ok((s, n))
 }

@@ -85,6 +85,58 @@ pub enum FrameKind {
     Input,
 }
 
+/// The length unit of a grain's coordinates (`"m"`, `"mm"`, `"um"` in files). Optional in
+/// [`Conventions`]: absent means unknown (files written before the field existed, `.anm`
+/// files, which carry no unit).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum LengthUnit {
+    /// Metres.
+    #[serde(rename = "m")]
+    M,
+    /// Millimetres.
+    #[serde(rename = "mm")]
+    Mm,
+    /// Micrometres.
+    #[serde(rename = "um")]
+    Um,
+}
+
+impl LengthUnit {
+    /// Every unit, in the order of their C ABI codes (1, 2, 3; 0 = unknown).
+    pub const ALL: [LengthUnit; 3] = [LengthUnit::M, LengthUnit::Mm, LengthUnit::Um];
+
+    /// Metres per unit (1, 1e-3, 1e-6).
+    pub fn metres(self) -> f64 {
+        match self {
+            LengthUnit::M => 1.0,
+            LengthUnit::Mm => 1e-3,
+            LengthUnit::Um => 1e-6,
+        }
+    }
+
+    /// The file and command-line name (`m`, `mm`, `um`).
+    pub fn name(self) -> &'static str {
+        match self {
+            LengthUnit::M => "m",
+            LengthUnit::Mm => "mm",
+            LengthUnit::Um => "um",
+        }
+    }
+
+    /// The unit named `s` (`m`, `mm`, `um`; `µm` too).
+    ///
+    /// # Errors
+    /// [`Error::Param`] naming the accepted names.
+    pub fn parse(s: &str) -> Result<LengthUnit> {
+        match s {
+            "m" => Ok(LengthUnit::M),
+            "mm" => Ok(LengthUnit::Mm),
+            "um" | "µm" => Ok(LengthUnit::Um),
+            _ => Err(Error::Param(format!("length unit {s:?}: use m, mm or um"))),
+        }
+    }
+}
+
 /// Everything needed to interpret a coefficient vector; written beside every coefficient file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Conventions {
@@ -102,6 +154,10 @@ pub struct Conventions {
     pub frame: FrameKind,
     /// Angle names: `"theta = azimuth from +x in [0, 2pi), phi = polar angle from +z"`.
     pub angles: String,
+    /// Length unit of the radii (`"m"`, `"mm"`, `"um"`); absent (the default) = unknown, and
+    /// then not written, so sidecars without it read and write as before.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub units: Option<LengthUnit>,
 }
 
 impl Conventions {
@@ -115,6 +171,7 @@ impl Conventions {
             filter: FilterKind::None,
             frame,
             angles: "theta = azimuth from +x in [0, 2pi), phi = polar angle from +z".into(),
+            units: None,
         }
     }
 

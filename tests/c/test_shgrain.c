@@ -764,6 +764,23 @@ static void test_dem(const shg_clump *sphere, const shg_clump *ellipsoid) {
     EXPECT(shg_dem_options_set_steps(o, 1000), SHG_OK);
     EXPECT(shg_dem_options_set_young(o, NAN), SHG_ERR_PARAM);
     EXPECT(shg_dem_options_set_young(o, 5e7), SHG_OK);
+    EXPECT(shg_dem_options_set_poisson(o, 0.5), SHG_ERR_PARAM);
+    EXPECT(shg_dem_options_set_poisson(o, 0.3), SHG_OK);
+    EXPECT(shg_dem_options_set_friction(o, -0.1), SHG_ERR_PARAM);
+    EXPECT(shg_dem_options_set_friction(o, 0.5), SHG_OK);
+    EXPECT(shg_dem_options_set_restitution(o, 0.0), SHG_ERR_PARAM);
+    EXPECT(shg_dem_options_set_restitution(o, 0.5), SHG_OK);
+    EXPECT(shg_dem_options_set_rolling_friction(o, NAN), SHG_ERR_PARAM);
+    EXPECT(shg_dem_options_set_rolling_friction(NULL, 0.0), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_dem_options_set_rolling_friction(o, 0.0), SHG_OK);
+    EXPECT(shg_dem_options_set_settle_ke(o, 1.0), SHG_ERR_PARAM);
+    EXPECT(shg_dem_options_set_settle_ke(o, 1e-3), SHG_OK);
+    EXPECT(shg_dem_options_set_solid_fraction(o, 1.5), SHG_ERR_PARAM);
+    EXPECT(shg_dem_options_set_solid_fraction(o, 0.55), SHG_OK);
+    EXPECT(shg_dem_options_set_solid_fraction(o, 0.0), SHG_OK); /* cleared */
+    EXPECT(shg_dem_options_set_units(o, 4), SHG_ERR_PARAM);
+    EXPECT(shg_dem_options_set_units(o, SHG_UNITS_MM), SHG_OK);
+    EXPECT(shg_dem_options_set_units(o, SHG_UNITS_M), SHG_OK);
     EXPECT(shg_dem_options_set_seed(o, 5), SHG_OK);
     EXPECT(shg_dem_options_set_seed(NULL, 5), SHG_ERR_NULL_ARGUMENT);
     EXPECT(shg_dem_options_set_dem_computes_mass(o, 0), SHG_OK);
@@ -805,7 +822,9 @@ static void test_dem(const shg_clump *sphere, const shg_clump *ellipsoid) {
     CHECK(files == 1 && file_exists(dir, "pfc_run.p3dat"), "pfc: %lu files", (unsigned long)files);
     EXPECT(shg_dem_options_set_format(o, SHG_DEM_MERCURYDPM), SHG_OK);
     EXPECT(shg_dem_export(both, names, 2, o, dir, &files), SHG_OK);
-    CHECK(files == 3 && file_exists(dir, "mercury_assembly.txt"), "mercurydpm: %lu files", (unsigned long)files);
+    /* per template 4 files in each of MercuryDPM's two spellings, the assembly, the driver */
+    CHECK(files == 18 && file_exists(dir, "templates/mercury_assembly.txt") && file_exists(dir, "templates/ellipsoid/clump/clump.txt"),
+          "mercurydpm: %lu files", (unsigned long)files);
     EXPECT(shg_dem_options_set_assembly(o, 2), SHG_OK);
     EXPECT(shg_dem_export(both, names, 2, o, dir, &files), SHG_ERR_MISMATCH);
     EXPECT(shg_dem_options_set_assembly(o, 0), SHG_OK);

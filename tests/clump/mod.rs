@@ -253,7 +253,7 @@ fn dem_case(format: &str, extra: &[&str]) -> (tempfile::TempDir, PathBuf, Vec<sh
     let cl = d.path().join("clumps");
     let mut args: Vec<&str> = vec!["clump"];
     args.extend(anm.iter().map(|s| s.as_str()));
-    args.extend(["-o", cl.to_str().unwrap(), "--spheres", "6", "--voxels", "32"]);
+    args.extend(["-o", cl.to_str().unwrap(), "--spheres", "6", "--voxels", "32", "--units", "m"]);
     let (code, err) = shgrain(&args);
     assert_eq!(code, 0, "{err}");
     let ex = d.path().join(format!("dem-{format}"));
@@ -268,8 +268,6 @@ fn dem_case(format: &str, extra: &[&str]) -> (tempfile::TempDir, PathBuf, Vec<sh
         "20",
         "--seed",
         "5",
-        "--steps",
-        "3000",
     ];
     args.extend(extra);
     let (code, err) = shgrain(&args);
@@ -351,8 +349,8 @@ fn liggghts_runs_and_reads_our_mass_and_inertia() {
 /// Runs LIGGGHTS on the export in `ex` (templates `t`, `n` grains) and checks that it computed
 /// our mass and principal inertias of every template it inserted (to 0.5 %) and kept every
 /// sphere inside the box.
-pub(crate) fn check_liggghts_run(prog: &str, ex: &Path, t: &[shgrain::dem::Template], n: usize, explicit: bool) {
-    run_in(ex, prog, &["-in", "in.liggghts", "-log", "log.liggghts"]);
+pub(crate) fn check_liggghts_run(prog: &str, ex: &Path, t: &[shgrain::dem::Template], n: usize, explicit: bool) -> String {
+    let text = run_in(ex, prog, &["-in", "in.liggghts", "-log", "log.liggghts"]);
     let log = std::fs::read_to_string(ex.join("log.liggghts")).unwrap();
     let script = std::fs::read_to_string(ex.join("in.liggghts")).unwrap();
     let used: Vec<usize> =
@@ -369,34 +367,53 @@ pub(crate) fn check_liggghts_run(prog: &str, ex: &Path, t: &[shgrain::dem::Templ
         }
     }
     check_liggghts_box(ex, box_of(&script, "region domain block"), n);
+    check_settled("LIGGGHTS", &text, n, box_of(&script, "region domain block"));
+    text
 }
 
 #[test]
 fn lammps_runs_and_reads_our_mass_and_inertia() {
     let Some(prog) = program(&["lmp", "lmp_serial", "lammps"]) else { return };
     let (_d, ex, t) = dem_case("lammps", &[]);
-    run_in(&ex, &prog, &["-in", "in.lammps", "-log", "log.lammps"]);
+    check_lammps_run(&prog, &ex, &t, 20);
+}
+
+/// Runs LAMMPS on the export in `ex` (templates `t`, in SI units, `n` grains): no warning about
+/// gravity on overlapping particles, no ghost-cutoff error, every grain deposited, settled,
+/// and every body's mass and principal inertias those of its template (known by its atom
+/// type, not guessed from the mass) to 1e-9 and 1e-6; returns LAMMPS's output.
+pub(crate) fn check_lammps_run(prog: &str, ex: &Path, t: &[shgrain::dem::Template], n: usize) -> String {
+    let text = run_in(ex, prog, &["-in", "in.lammps", "-log", "log.lammps"]);
+    for bad in ["Gravity may not be correctly applied", "deposition was unsuccessful", "ghost cutoff"] {
+        assert!(!text.contains(bad), "LAMMPS says {bad:?}");
+    }
     let script = std::fs::read_to_string(ex.join("in.lammps")).unwrap();
     let bx = box_of(&script, "region domain block");
+    let files: Vec<&str> = script.lines().find(|l| l.starts_with("molecule grains")).unwrap().split_whitespace().skip(2).collect();
+    // atom type j + 1 = the j-th molecule file = template index in its name
+    let template_of_type: Vec<usize> = files.iter().map(|f| f["templates/".len().."templates/".len() + 4].parse().unwrap()).collect();
+    let atoms = std::fs::read_to_string(ex.join("final_atoms.dump")).unwrap();
+    let mut type_of_mol = std::collections::HashMap::new();
+    for l in atoms.lines().skip(9) {
+        let v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+        type_of_mol.insert(v[1] as i64, v[2] as usize);
+    }
     let local = std::fs::read_to_string(ex.join("rigid_final.local")).unwrap();
-    let names: Vec<&str> = script.lines().find(|l| l.starts_with("molecule grains")).unwrap().split_whitespace().skip(2).collect();
     let rows: Vec<Vec<f64>> = local.lines().skip(9).map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect()).collect();
-    assert_eq!(rows.len(), 20, "LAMMPS holds {} bodies, not 20", rows.len());
+    assert_eq!(rows.len(), n, "LAMMPS holds {} bodies, not {n}", rows.len());
     for r in &rows {
-        // mol (template index within the set, 1-based), mass, inertia x y z, x y z
-        let file = names[0];
-        let _ = file;
-        let m = r[2];
-        let mom = sorted3([r[3], r[4], r[5]]);
-        let k = t.iter().position(|tk| rel(2650.0 * tk.volume, m) < 5e-3).unwrap_or_else(|| panic!("body mass {m} matches no template"));
+        // id, mol, mass, inertia x y z, x y z
+        let k = template_of_type[type_of_mol[&(r[1] as i64)] - 1];
+        let (m, mom) = (r[2], sorted3([r[3], r[4], r[5]]));
+        assert!(rel(m, 2650.0 * t[k].volume) < 1e-9, "body {}: LAMMPS mass {m} vs template {k}'s {}", r[0], 2650.0 * t[k].volume);
         let ours = sorted3(t[k].moments.map(|v| v * 2650.0));
         for a in 0..3 {
-            assert!(rel(mom[a], ours[a]) < 5e-3, "LAMMPS inertia {mom:?} vs ours {ours:?}");
-        }
-        for a in 0..3 {
+            assert!(rel(mom[a], ours[a]) < 1e-6, "LAMMPS inertia {mom:?} vs ours {ours:?}");
             assert!(r[6 + a] > 0.0 && r[6 + a] < bx[a], "body at {:?} outside the box {bx:?}", &r[6..9]);
         }
     }
+    check_settled("LAMMPS", &text, n, bx);
+    text
 }
 
 #[test]
@@ -409,8 +426,8 @@ fn yade_runs_and_reads_our_mass_and_inertia() {
 /// Runs YADE on `yade_run.py` in `ex` (templates `t`, `n` grains) and checks YADE's own mass
 /// and inertia of every grain against ours (0.5 %), that our explicit values held through the
 /// run and that every grain ended inside the box; returns the rows of `yade_result.txt`.
-pub(crate) fn check_yade_run(prog: &str, ex: &Path, t: &[shgrain::dem::Template], n: usize) -> Vec<Vec<f64>> {
-    run_in(ex, prog, &["-n", "-x", "yade_run.py"]);
+pub(crate) fn check_yade_run(prog: &str, ex: &Path, t: &[shgrain::dem::Template], n: usize) -> (Vec<Vec<f64>>, String) {
+    let text = run_in(ex, prog, &["-n", "-x", "yade_run.py"]);
     let script = std::fs::read_to_string(ex.join("yade_run.py")).unwrap();
     let bl = script.lines().find(|l| l.starts_with("BOX = (")).unwrap();
     let bx: Vec<f64> = bl.trim_start_matches("BOX = (").trim_end_matches(')').split(',').map(|x| x.trim().parse().unwrap()).collect();
@@ -444,5 +461,299 @@ pub(crate) fn check_yade_run(prog: &str, ex: &Path, t: &[shgrain::dem::Template]
             assert!(r[6 + a] > 0.0 && r[6 + a] < bx[a], "grain at {:?} outside the box {bx:?}", &r[6..9]);
         }
     }
-    result
+    check_settled("YADE", &text, n, [bx[0], bx[1], bx[2]]);
+    (result, text)
+}
+
+/// The `SHGRAIN-` lines of a settling run.
+#[derive(Debug, Default)]
+pub(crate) struct Report {
+    /// `(step, kinetic energy)` after every check interval.
+    pub ke: Vec<(u64, f64)>,
+    /// `SHGRAIN-SETTLED`: settled flag, step, simulated time (s).
+    pub settled: bool,
+    pub step: u64,
+    pub time: f64,
+    /// `SHGRAIN-BED`: height (m), solid fraction, grains.
+    pub height: f64,
+    pub solid_fraction: f64,
+    pub grains: usize,
+    /// `SHGRAIN-COUNT`: grains per template index.
+    pub counts: std::collections::BTreeMap<usize, usize>,
+}
+
+/// `key=value` of a line.
+fn field(l: &str, key: &str) -> f64 {
+    l.split_whitespace().find_map(|w| w.strip_prefix(&format!("{key}="))).unwrap_or_else(|| panic!("no {key}= in {l:?}")).parse().unwrap()
+}
+
+pub(crate) fn parse_report(text: &str) -> Report {
+    let mut r = Report::default();
+    for l in text.lines() {
+        // LIGGGHTS and LAMMPS echo the print commands into their logs: only printed lines
+        if l.starts_with("SHGRAIN-KE ") {
+            r.ke.push((field(l, "step") as u64, field(l, "ke")));
+        } else if l.starts_with("SHGRAIN-SETTLED ") {
+            r.settled = field(l, "settled") == 1.0;
+            r.step = field(l, "step") as u64;
+            r.time = field(l, "time");
+        } else if l.starts_with("SHGRAIN-BED ") {
+            r.height = field(l, "height");
+            r.solid_fraction = field(l, "solid_fraction");
+            r.grains = field(l, "grains").round() as usize;
+        } else if l.starts_with("SHGRAIN-COUNT ") {
+            r.counts.insert(field(l, "template") as usize, field(l, "grains").round() as usize);
+        }
+    }
+    r
+}
+
+/// The run settled (its last kinetic energy below 1e-3 of the peak of its `SHGRAIN-KE`
+/// lines), holds `n` grains (the counts add up), and its bed lies inside the box with a
+/// plausible solid fraction; returns the report.
+pub(crate) fn check_settled(code: &str, text: &str, n: usize, box_size: [f64; 3]) -> Report {
+    let r = parse_report(text);
+    assert!(r.ke.len() >= 3, "{code}: {} SHGRAIN-KE lines", r.ke.len());
+    let peak = r.ke.iter().map(|k| k.1).fold(0.0, f64::max);
+    let last = r.ke.last().unwrap().1;
+    assert!(r.settled && peak > 0.0 && last < 1e-3 * peak, "{code}: kinetic energy {last} J at the end, peak {peak} J");
+    assert!(r.ke.windows(2).all(|w| w[1].0 > w[0].0), "{code}: steps go forward");
+    assert_eq!(r.grains, n, "{code}: grains in the box");
+    assert_eq!(r.counts.values().sum::<usize>(), n, "{code}: counts {:?}", r.counts);
+    assert!(r.height > 0.0 && r.height < box_size[2], "{code}: bed height {} in a box {box_size:?}", r.height);
+    assert!(r.solid_fraction > 0.15 && r.solid_fraction < 0.74, "{code}: solid fraction {}", r.solid_fraction);
+    eprintln!(
+        "{code}: settled at step {} ({:.3} s simulated), bed {:.4} m, solid fraction {:.3}, counts {:?}",
+        r.step, r.time, r.height, r.solid_fraction, r.counts
+    );
+    r
+}
+
+/// The counts of a code that draws templates itself against the intended equal fractions:
+/// Pearson's χ² below its 0.999 quantile (K − 1 degrees of freedom), and every template
+/// inserted. (The cumulative `molfrac` of old gave zero grains of all but the last templates.)
+fn check_mix(code: &str, counts: &std::collections::BTreeMap<usize, usize>, k: usize, n: usize) {
+    use statrs::distribution::{ChiSquared, ContinuousCDF};
+    let e = n as f64 / k as f64;
+    let chi2: f64 = (0..k).map(|j| (*counts.get(&j).unwrap_or(&0) as f64 - e).powi(2) / e).sum();
+    let limit = ChiSquared::new((k - 1) as f64).unwrap().inverse_cdf(0.999);
+    assert!(chi2 < limit, "{code}: counts {counts:?} for {k} templates in equal parts: χ² {chi2:.1} ≥ {limit:.1}");
+    assert!((0..k).all(|j| counts.get(&j).copied().unwrap_or(0) > 0), "{code}: a template was never inserted: {counts:?}");
+}
+
+/// The five shared stones (metres) and an elongated one (stone 2 stretched 2.2× along its
+/// longest bounding-box side), clumped with 10 spheres; returns (temp dir, clump dir).
+fn stone_clumps() -> Option<(tempfile::TempDir, PathBuf)> {
+    let dir = shared_data("stones")?;
+    let d = tempfile::tempdir().unwrap();
+    let m = shgrain::cli::clump::read_mesh_input(&dir.join("stone-2.stl")).unwrap();
+    let (lo, hi) = m.positions.iter().fold(([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]), |(lo, hi), p| {
+        ([0, 1, 2].map(|k| lo[k].min(p[k])), [0, 1, 2].map(|k| hi[k].max(p[k])))
+    });
+    let ax = (0..3).max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b]))).unwrap();
+    let mut long = m.clone();
+    for p in &mut long.positions {
+        p[ax] = 0.5 * (lo[ax] + hi[ax]) + 2.2 * (p[ax] - 0.5 * (lo[ax] + hi[ax]));
+    }
+    let lp = d.path().join("stone-2-long.stl");
+    shgrain::io::mesh::write_mesh(&lp, &long).unwrap();
+    let cl = d.path().join("clumps");
+    let mut args: Vec<String> = vec!["clump".into()];
+    args.extend((1..=5).map(|i| dir.join(format!("stone-{i}.stl")).display().to_string()));
+    args.push(lp.display().to_string());
+    args.extend(["-o", cl.to_str().unwrap(), "--spheres", "10", "--voxels", "32", "--units", "m"].map(String::from));
+    let (code, err) = shgrain(&args.iter().map(|s| s.as_str()).collect::<Vec<_>>());
+    assert_eq!(code, 0, "{err}");
+    Some((d, cl))
+}
+
+/// The acceptance run: the default export (only N and the seed given) of 48 clumps of
+/// real scans — the five shared stones and an elongated one, 8 of each intended — in
+/// LIGGGHTS, YADE and LAMMPS, each run as written to kinetic energy < 1e-3 of its peak, every
+/// grain in the box, each template in its intended proportion, mass and inertia read back.
+#[test]
+fn stones_settle_in_every_code_with_the_intended_mix() {
+    let Some((d, cl)) = stone_clumps() else { return };
+    let (t, _) = shgrain::io::clump::read_templates(&cl).unwrap();
+    assert_eq!(t.len(), 6);
+    let long = t.iter().find(|x| x.name == "stone-2-long").unwrap();
+    let extent = |a: usize| long.spheres.iter().map(|s| s.c[a] + s.r).fold(f64::NEG_INFINITY, f64::max) - long.spheres.iter().map(|s| s.c[a] - s.r).fold(f64::INFINITY, f64::min);
+    assert!(extent(2) > 2.0 * extent(0), "the elongated stone is {} long and {} thick", extent(2), extent(0));
+    let n = 48;
+    let export = |format: &str| -> PathBuf {
+        let ex = d.path().join(format);
+        let (code, err) = shgrain(&["export-dem", "--format", format, cl.to_str().unwrap(), "-o", ex.to_str().unwrap(), "--assembly", "48", "--seed", "1"]);
+        assert_eq!(code, 0, "{err}");
+        assert!(!err.contains("warning"), "{err}");
+        ex
+    };
+    if let Some(prog) = program(&["liggghts"]) {
+        let text = check_liggghts_run(&prog, &export("liggghts"), &t, n, true);
+        check_mix("LIGGGHTS", &parse_report(&text).counts, 6, n);
+    }
+    if let Some(prog) = program(&["lmp", "lmp_serial", "lammps"]) {
+        let text = check_lammps_run(&prog, &export("lammps"), &t, n);
+        check_mix("LAMMPS", &parse_report(&text).counts, 6, n);
+    }
+    if let Some(prog) = program(&["yade"]) {
+        let (_, text) = check_yade_run(&prog, &export("yade"), &t, n);
+        // YADE takes our placements: exactly the apportioned 8 of each
+        assert!(parse_report(&text).counts.values().all(|&c| c == 8), "{text}");
+    }
+}
+
+/// FDOT-57 grains are in millimetres: clumped with `--units mm`, the export is in metres
+/// (templates 1e-3 of the clump files, no warning), LIGGGHTS settles them with none lost;
+/// without a unit the export warns that it is unknown, and metres claimed for them warn that
+/// the grains are tens of metres across.
+#[test]
+fn millimetre_grains_are_exported_in_metres() {
+    let Some(dir) = shared_data("fdot57") else { return };
+    let d = tempfile::tempdir().unwrap();
+    let mut names: Vec<PathBuf> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).filter(|p| p.to_string_lossy().ends_with(".anm")).collect();
+    names.sort();
+    let inputs: Vec<String> = names.iter().take(3).map(|p| p.display().to_string()).collect();
+    let clump = |out: &str, units: Option<&str>| -> PathBuf {
+        let cl = d.path().join(out);
+        let mut a: Vec<&str> = vec!["clump"];
+        a.extend(inputs.iter().map(|s| s.as_str()));
+        a.extend(["-o", cl.to_str().unwrap(), "--spheres", "6", "--voxels", "24", "--resolution", "10"]);
+        if let Some(u) = units {
+            a.extend(["--units", u]);
+        }
+        let (code, err) = shgrain(&a);
+        assert_eq!(code, 0, "{err}");
+        cl
+    };
+    let mm = clump("mm", Some("mm"));
+    let rec: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(std::fs::read_dir(&mm).unwrap().map(|e| e.unwrap().path()).find(|p| p.extension().is_some_and(|e| e == "json")).unwrap()).unwrap()).unwrap();
+    assert_eq!(rec["units"], "mm");
+    let ex = d.path().join("dem-mm");
+    let (code, err) = shgrain(&["export-dem", "--format", "liggghts", mm.to_str().unwrap(), "-o", ex.to_str().unwrap(), "--assembly", "12", "--seed", "2"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!err.contains("warning"), "{err}");
+    let (t_mm, _) = shgrain::io::clump::read_templates(&mm).unwrap();
+    let first: Vec<f64> = std::fs::read_to_string(ex.join(shgrain::dem::liggghts::template_file(0, &t_mm[0]))).unwrap().lines().next().unwrap().split_whitespace().map(|x| x.parse().unwrap()).collect();
+    assert!((first[3] / t_mm[0].spheres[0].r - 1e-3).abs() < 1e-12, "radius {} m for {} mm", first[3], t_mm[0].spheres[0].r);
+    if let Some(prog) = program(&["liggghts"]) {
+        let si: Vec<shgrain::dem::Template> = t_mm.iter().map(|t| t.scaled(1e-3)).collect();
+        check_liggghts_run(&prog, &ex, &si, 12, true);
+    }
+    let unknown = clump("unknown", None);
+    let (code, err) = shgrain(&["export-dem", "--format", "yade", unknown.to_str().unwrap(), "-o", d.path().join("u").to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("warning") && err.contains("unknown"), "{err}");
+    assert!(err.contains("outside 1 µm – 1 m"), "mm numbers read as metres: {err}");
+    let (code, err) = shgrain(&["export-dem", "--format", "yade", mm.to_str().unwrap(), "-o", d.path().join("o").to_str().unwrap(), "--units", "m"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("overrides") && err.contains("outside 1 µm – 1 m"), "{err}");
+}
+
+/// Mass properties beside every clump: the union's volume (as in quality.csv), its centre of
+/// mass (the origin in the principal frame), descending principal moments, orthonormal axes.
+#[test]
+fn clump_folders_carry_mass_properties_and_units() {
+    let d = tempfile::tempdir().unwrap();
+    let c = Shape::Ellipsoid { a: 0.004, b: 0.006, c: 0.009 }.coefficients(10, 4.0).unwrap();
+    let p = d.path().join("ell.anm");
+    shgrain::io::anm::write_anm(&p, &c).unwrap();
+    for (frame, extra) in [("principal", None), ("input", Some("--input-frame"))] {
+        let out = d.path().join(frame);
+        let mut a = vec!["clump", p.to_str().unwrap(), "-o", out.to_str().unwrap(), "--spheres", "8", "--voxels", "24", "--units", "m"];
+        a.extend(extra);
+        let (code, err) = shgrain(&a);
+        assert_eq!(code, 0, "{err}");
+        let r: shgrain::io::clump::MassRecord = serde_json::from_str(&std::fs::read_to_string(out.join("ell.json")).unwrap()).unwrap();
+        assert_eq!((r.frame.as_str(), r.units, r.n_spheres), (frame, Some(shgrain::sh::LengthUnit::M), 8));
+        let spheres = shgrain::io::clump::read_clump(&out.join("ell.txt")).unwrap();
+        let u = union_properties(&spheres, &UnionOptions::default()).unwrap();
+        assert!(rel(r.volume, u.volume) < 1e-12);
+        let q: f64 = read_quality(&out.join("quality.csv"))[0].1[3].parse().unwrap();
+        assert!(rel(r.volume, q) < 1e-8, "json {} vs quality.csv {q}", r.volume);
+        let req = (3.0 * u.volume / (4.0 * std::f64::consts::PI)).cbrt();
+        for a in 0..3 {
+            assert!((r.centre_of_mass[a] - u.centroid[a]).abs() < 1e-12 * req);
+            for b in 0..3 {
+                let dot: f64 = (0..3).map(|k| r.principal_axes[a][k] * r.principal_axes[b][k]).sum();
+                assert!((dot - if a == b { 1.0 } else { 0.0 }).abs() < 1e-12);
+                assert!((r.inertia_tensor[a][b] - u.inertia[a][b]).abs() < 1e-9 * u.inertia[0][0]);
+            }
+        }
+        if frame == "principal" {
+            assert!(shgrain::mesh::mass::norm(r.centre_of_mass) < 1e-9 * req, "{:?}", r.centre_of_mass);
+        }
+        assert!(r.principal_moments[0] >= r.principal_moments[1] && r.principal_moments[1] >= r.principal_moments[2]);
+    }
+}
+
+/// MercuryDPM's MClump layout and PFC's contact line, checked against the templates: every
+/// sphere `x,y,z,r`, the volume as the unit-density mass, the diagonal tensor, identity
+/// principal directions (both spellings identical); PFC's `kn = E·r̄` over the whole mix and
+/// `ks = kn·2(1−ν)/(2−ν)` (not 0), the friction and the restitution's damping ratio.
+#[test]
+fn mercurydpm_layout_and_pfc_contacts() {
+    let (_d, ex, t) = dem_case("mercurydpm", &[]);
+    let parse = |p: &Path| -> Vec<Vec<f64>> {
+        std::fs::read_to_string(p).unwrap().lines().map(|l| l.split(',').map(|x| x.trim().parse().unwrap()).collect()).collect()
+    };
+    for tk in &t {
+        let base = ex.join("templates").join(&tk.name);
+        let cl = parse(&base.join("clump/clump.txt"));
+        assert_eq!(cl.len(), tk.spheres.len());
+        for (row, s) in cl.iter().zip(&tk.spheres) {
+            assert_eq!(row.len(), 4);
+            for k in 0..3 {
+                assert!((row[k] - s.c[k]).abs() <= 1e-11 * tk.bound);
+            }
+            assert!(rel(row[3], s.r) < 1e-11);
+        }
+        assert!(rel(parse(&base.join("inertia/mass.txt"))[0][0], tk.volume) < 1e-11);
+        let toi = parse(&base.join("inertia/toi.txt"));
+        let pd = parse(&base.join("inertia/pd.txt"));
+        for a in 0..3 {
+            assert!(rel(toi[a][a], tk.moments[a]) < 1e-11);
+            for b in 0..3 {
+                assert_eq!(pd[a][b], if a == b { 1.0 } else { 0.0 });
+                if a != b {
+                    assert_eq!(toi[a][b], 0.0);
+                }
+            }
+        }
+        for (lo, up) in [("clump/clump.txt", "Clump/Clump.txt"), ("inertia/mass.txt", "Inertia/Mass.txt"), ("inertia/toi.txt", "Inertia/TOI.txt"), ("inertia/pd.txt", "Inertia/PD.txt")] {
+            assert_eq!(std::fs::read(base.join(lo)).unwrap(), std::fs::read(base.join(up)).unwrap());
+        }
+    }
+    let asm = std::fs::read_to_string(ex.join("templates/mercury_assembly.txt")).unwrap();
+    assert_eq!(asm.lines().filter(|l| !l.starts_with('#')).count(), 20);
+    assert!(ex.join("ShgrainSettle.cpp").is_file());
+
+    let (_d2, pfc, t) = dem_case("pfc", &["--friction", "0.4", "--restitution", "0.6", "--poisson", "0.25"]);
+    let script = std::fs::read_to_string(pfc.join("pfc_run.p3dat")).unwrap();
+    let l = script.lines().find(|l| l.starts_with("contact cmat default model linear")).unwrap();
+    let w: Vec<&str> = l.split_whitespace().collect();
+    let get = |k: &str| -> f64 { w[w.iter().position(|x| *x == k).unwrap() + 1].parse().unwrap() };
+    let rbar = t.iter().map(|tk| tk.spheres.iter().map(|s| s.r).sum::<f64>()).sum::<f64>() / t.iter().map(|tk| tk.spheres.len() as f64).sum::<f64>();
+    assert!(rel(get("kn"), 5e7 * rbar) < 1e-6, "{l}");
+    assert!(rel(get("ks"), get("kn") * 2.0 * 0.75 / 1.75) < 1e-6, "{l}");
+    assert_eq!(get("fric"), 0.4);
+    let beta = get("dp_nratio");
+    assert!(((-std::f64::consts::PI * beta / (1.0 - beta * beta).sqrt()).exp() - 0.6).abs() < 1e-5, "{l}");
+}
+
+/// Contact options reach the scripts; a rolling resistance is refused where it is not written.
+#[test]
+fn contact_options_reach_the_scripts() {
+    let extra = ["--friction", "0.3", "--restitution", "0.7", "--poisson", "0.25", "--rolling-friction", "0.05"];
+    let (d, ex, _) = dem_case("liggghts", &extra);
+    let s = std::fs::read_to_string(ex.join("in.liggghts")).unwrap();
+    for (key, v) in [("coefficientFriction", "3e-1"), ("coefficientRestitution", "7e-1"), ("poissonsRatio", "2.5e-1"), ("coefficientRollingFriction", "5e-2")] {
+        let l = s.lines().find(|l| l.contains(key)).unwrap_or_else(|| panic!("no {key}"));
+        assert!(l.split_whitespace().skip(5).all(|x| x == v || x.parse::<usize>().is_ok()), "{l}");
+    }
+    assert!(s.contains("rolling_friction cdt"));
+    for f in ["yade", "lammps"] {
+        let (code, err) = shgrain(&["export-dem", "--format", f, d.path().join("clumps").to_str().unwrap(), "-o", d.path().join(f).to_str().unwrap(), "--rolling-friction", "0.1"]);
+        assert_eq!(code, 2, "{f}: {err}");
+        assert!(err.contains("rolling"), "{err}");
+    }
 }
