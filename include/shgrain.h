@@ -13,6 +13,22 @@ extern "C" {
 #endif
 
 /**
+ * Standard gravity (m/s²) of every script, along −z.
+ */
+#define GRAVITY 9.81
+
+/**
+ * Solid fraction used to size the default container when none is asked (a loose random
+ * packing of irregular grains against walls).
+ */
+#define DEFAULT_SOLID_FRACTION 0.5
+
+/**
+ * The model-file format this build writes and the newest it reads.
+ */
+#define FORMAT_VERSION 1
+
+/**
  * Major version of the library the header belongs to (Cargo.toml `version`).
  */
 #define SHG_VERSION_MAJOR 0
@@ -80,6 +96,26 @@ extern "C" {
 #define SHG_DEM_MERCURYDPM 4
 
 /**
+ * Length unit code: unknown (taken as metres, with a warning; the default).
+ */
+#define SHG_UNITS_UNKNOWN 0
+
+/**
+ * Length unit code: metres.
+ */
+#define SHG_UNITS_M 1
+
+/**
+ * Length unit code: millimetres.
+ */
+#define SHG_UNITS_MM 2
+
+/**
+ * Length unit code: micrometres.
+ */
+#define SHG_UNITS_UM 3
+
+/**
  * Representation code: computed from the triangle mesh.
  */
 #define SHG_REPR_MESH 0
@@ -125,6 +161,11 @@ extern "C" {
 #define SHG_MODEL_MKDE 3
 
 /**
+ * Version of the sidecar format; files with a larger number are refused.
+ */
+#define SIDECAR_VERSION 1
+
+/**
  * A clump and its quality, owned by the library.
  */
 typedef struct shg_clump shg_clump;
@@ -143,8 +184,10 @@ typedef struct shg_coeffs shg_coeffs;
 
 /**
  * Options of a DEM export. Defaults as `shgrain export-dem`: LIGGGHTS, density 2650 kg/m³,
- * one grain per template, a box that holds the insertion lattice, seed 0, 20000 steps,
- * Young's modulus 5e7 Pa, mass and inertia given explicitly, grains placed by the draw.
+ * one grain per template, a box sized at solid fraction 0.5, seed 0, a cap of 2,000,000
+ * steps, settled at 1e-3 of the peak kinetic energy, Young's modulus 5e7 Pa, Poisson's ratio
+ * 0.3, friction 0.5, restitution 0.5, no rolling resistance, unknown length unit (metres),
+ * mass and inertia given explicitly, grains placed by the draw.
  */
 typedef struct shg_dem_options shg_dem_options;
 
@@ -882,7 +925,7 @@ shg_status shg_dem_options_set_box(struct shg_dem_options *options, double x, do
 shg_status shg_dem_options_set_seed(struct shg_dem_options *options, uint64_t seed);
 
 /**
- * Time steps of the run, ≥ 1 (`--steps`).
+ * Step cap of the settling run, ≥ 1 (`--steps`, default 2,000,000).
  */
 shg_status shg_dem_options_set_steps(struct shg_dem_options *options, size_t steps);
 
@@ -890,6 +933,46 @@ shg_status shg_dem_options_set_steps(struct shg_dem_options *options, size_t ste
  * Young's modulus of the contacts (Pa; `--young`).
  */
 shg_status shg_dem_options_set_young(struct shg_dem_options *options, double young);
+
+/**
+ * Poisson's ratio in [0, 0.5) (`--poisson`, default 0.3).
+ */
+shg_status shg_dem_options_set_poisson(struct shg_dem_options *options, double poisson);
+
+/**
+ * Coulomb friction coefficient ≥ 0 (`--friction`, default 0.5).
+ */
+shg_status shg_dem_options_set_friction(struct shg_dem_options *options, double friction);
+
+/**
+ * Normal coefficient of restitution in (0, 1] (`--restitution`, default 0.5).
+ */
+shg_status shg_dem_options_set_restitution(struct shg_dem_options *options, double restitution);
+
+/**
+ * Rolling resistance coefficient ≥ 0 (`--rolling-friction`, default 0; LIGGGHTS, PFC and
+ * MercuryDPM only: the YADE and LAMMPS exports fail with `SHG_ERR_PARAM` when it is positive).
+ */
+shg_status shg_dem_options_set_rolling_friction(struct shg_dem_options *options, double rolling);
+
+/**
+ * Settling criterion: the kinetic energy below `fraction` (in (0, 1)) of its peak
+ * (`--settle-ke`, default 1e-3).
+ */
+shg_status shg_dem_options_set_settle_ke(struct shg_dem_options *options, double fraction);
+
+/**
+ * Size the container at this target solid fraction in (0, 1) (`--solid-fraction`; 0 clears
+ * it, back to the default sizing). An export with both a box and a solid fraction fails.
+ */
+shg_status shg_dem_options_set_solid_fraction(struct shg_dem_options *options, double fraction);
+
+/**
+ * Length unit of the clumps, the box and the placements (`SHG_UNITS_*`; `--units`): the
+ * export converts them to metres. For `shg_dem_export_folder`, `SHG_UNITS_UNKNOWN` takes the
+ * unit recorded in the folder.
+ */
+shg_status shg_dem_options_set_units(struct shg_dem_options *options, uint32_t units);
 
 /**
  * Let the DEM code compute mass and inertia itself (`computes` ≠ 0; `--dem-computes-mass`,

@@ -2,8 +2,9 @@
 //!
 //! Molecule headers carry `mass`, `com` (0 0 0) and `inertia` in the principal frame (zero
 //! off-diagonals, which sidesteps the header's `xx yy zz xy xz yz` order); the per-atom
-//! masses ([`Template::atom_masses`]) sum to the header mass and have their mass centre
-//! exactly at the body's centre of mass. Each template's atoms have their own type (template
+//! masses ([`Template::atom_masses`]) sum to the header mass and have their mass centre at the
+//! body's centre of mass (exactly wherever positive masses can reach it; the residual is in
+//! the file's first line — gravity acts on the header's centre of mass anyway). Each template's atoms have their own type (template
 //! `j` of the mix: type `j + 1`), so grains are counted per template. `fix rigid/small …
 //! mol grains reinit no gravity grav` keeps the header values and applies gravity to each
 //! body's centre of mass (the `fix gravity` itself acts on an empty group, so gravity is not
@@ -32,13 +33,17 @@ pub fn template_file(i: usize, t: &Template) -> String {
 /// A molecule file of template `t` at `density`, its atoms of type `atom_type`.
 ///
 /// # Errors
-/// [`crate::Error::Io`] when the writer fails; as [`Template::atom_masses`].
+/// [`crate::Error::Io`] when the writer fails.
 pub fn write_template(w: &mut dyn Write, t: &Template, density: f64, atom_type: usize) -> Result<()> {
     let e = werr("LAMMPS molecule file");
     let m = density * t.volume;
     let i = t.moments.map(|v| v * density);
-    let masses = t.atom_masses(density)?;
-    let mut o = format!("# shgrain clump {} ({} spheres), principal frame, SI units\n\n", t.name, t.spheres.len());
+    let (masses, off) = t.atom_masses(density);
+    let mut o = format!(
+        "# shgrain clump {} ({} spheres), principal frame, SI units; atom mass centre {off:.1e} x the bounding radius from the body's\n\n",
+        t.name,
+        t.spheres.len()
+    );
     o += &format!(
         "{} atoms\n{m:.12e} mass\n0 0 0 com\n{:.12e} {:.12e} {:.12e} 0 0 0 inertia\n\nCoords\n\n",
         t.spheres.len(),

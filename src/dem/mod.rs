@@ -150,16 +150,16 @@ impl Template {
     }
 
     /// Per-sphere masses for formats that need atom masses (LAMMPS): positive, summing to the
-    /// template mass `ρ V`, and with their mass centre exactly at the template's centre of mass
-    /// (the origin), so that gravity applied atom by atom gives the body's weight at its centre
-    /// of mass and no torque. They are the r³ shares `wᵢ` tilted as little as possible in the
-    /// sense of relative entropy: `mᵢ ∝ wᵢ exp(λ·cᵢ)`, with λ found by Newton's method on the
-    /// convex function `log Σ wᵢ exp(λ·cᵢ)` (its gradient is the mass centre).
-    ///
-    /// # Errors
-    /// [`Error::Numeric`] when the centre of mass does not lie inside the convex hull of the
-    /// sphere centres (no positive masses can put it there).
-    pub fn atom_masses(&self, density: f64) -> Result<Vec<f64>> {
+    /// template mass `ρ V`, with their mass centre at the template's centre of mass (the
+    /// origin) wherever positive masses can put it there, so that gravity applied atom by atom
+    /// gives the body's weight at its centre of mass and no torque. They are the r³ shares `wᵢ`
+    /// tilted as little as possible in the sense of relative entropy: `mᵢ ∝ wᵢ exp(λ·cᵢ)`, with
+    /// λ found by Newton's method on the convex function `log Σ wᵢ exp(λ·cᵢ)` (its gradient is
+    /// the mass centre). Returns the masses and the distance left between their mass centre
+    /// and the origin, relative to the bounding radius: ≤ 1e-12 when the centre of mass lies
+    /// inside the convex hull of the sphere centres; otherwise (a bent chain whose largest ball
+    /// sticks out, say) no positive masses reach it and the masses are the closest found.
+    pub fn atom_masses(&self, density: f64) -> (Vec<f64>, f64) {
         let scale = self.bound.max(f64::MIN_POSITIVE);
         let c: Vec<Vector3<f64>> = self.spheres.iter().map(|s| Vector3::from(s.c) / scale).collect();
         let w: Vec<f64> = self.spheres.iter().map(|s| (s.r / scale).powi(3)).collect();
@@ -196,27 +196,25 @@ impl Template {
             }
             // backtracking on |gradient| keeps far starts stable
             let mut t = 1.0;
-            loop {
+            let mut improved = false;
+            while t >= 1e-6 {
                 let cand = lam + step * t;
                 let pc = shares(&cand);
-                if centre(&pc).norm() < g.norm() || t < 1e-6 {
+                if centre(&pc).norm() < g.norm() {
                     lam = cand;
                     p = pc;
+                    improved = true;
                     break;
                 }
                 t *= 0.5;
             }
+            if !improved {
+                break;
+            }
         }
         let off = centre(&p).norm();
-        if !(off <= 1e-12) {
-            return Err(Error::Numeric(format!(
-                "template {}: no positive sphere masses put the mass centre at the clump's centre of mass \
-                 ({off:.2e} of its bounding radius away): it lies outside the hull of the sphere centres",
-                self.name
-            )));
-        }
         let m = density * self.volume;
-        Ok(p.into_iter().map(|v| v * m).collect())
+        (p.into_iter().map(|v| v * m).collect(), off)
     }
 }
 
@@ -694,7 +692,7 @@ mod tests {
             }
         }
         assert!(t.moments[0] >= t.moments[1] && t.moments[1] >= t.moments[2]);
-        let m: f64 = t.atom_masses(2.0).unwrap().iter().sum();
+        let m: f64 = t.atom_masses(2.0).0.iter().sum();
         assert!((m - 2.0 * t.volume).abs() < 1e-12);
     }
 
@@ -712,22 +710,24 @@ mod tests {
     fn atom_masses_put_the_mass_centre_exactly_at_the_centre_of_mass() {
         for (name, s) in [("chain", three()), ("bumpy", bumpy()), ("pair", vec![Sphere { c: [0.0; 3], r: 1.0 }, Sphere { c: [1.2, 0.0, 0.0], r: 0.6 }])] {
             let t = Template::new(name, &s).unwrap();
-            let m = t.atom_masses(2650.0).unwrap();
+            let (m, off) = t.atom_masses(2650.0);
             let total: f64 = m.iter().sum();
             assert!((total / (2650.0 * t.volume) - 1.0).abs() < 1e-13, "{name}: total {total}");
             assert!(m.iter().all(|&v| v > 0.0), "{name}: {m:?}");
             let c: [f64; 3] = [0, 1, 2].map(|a| m.iter().zip(&t.spheres).map(|(mi, q)| mi * q.c[a]).sum::<f64>() / total);
-            // the plain r³ shares are off by several percent of R on such clumps; these are exact
-            assert!(norm(c) < 1e-12 * t.bound, "{name}: mass centre {c:?}");
+            assert!((norm(c) / t.bound - off).abs() < 1e-12, "{name}: the reported offset");
             let s3: f64 = t.spheres.iter().map(|q| q.r.powi(3)).sum();
             let naive: [f64; 3] = [0, 1, 2].map(|a| t.spheres.iter().map(|q| q.r.powi(3) * q.c[a]).sum::<f64>() / s3);
-            if name == "bumpy" {
-                assert!(norm(naive) > 1e-3 * t.bound, "the test clump should need the correction: {naive:?}");
+            if name == "chain" {
+                // this bent chain's centre of mass lies outside the triangle of its centres:
+                // the masses get as close as positive ones can, closer than the r³ shares
+                assert!(off > 1e-6 && norm(c) < norm(naive), "{name}: {off} vs r³ shares {}", norm(naive) / t.bound);
+            } else {
+                // the plain r³ shares are off by a few percent of R on such clumps; these are exact
+                assert!(norm(c) < 1e-12 * t.bound, "{name}: mass centre {c:?}");
+                assert!(name != "bumpy" || norm(naive) > 1e-3 * t.bound, "the test clump should need the correction: {naive:?}");
             }
         }
-        // a body whose centre of mass is outside its sphere centres' hull has no such masses
-        let off = Template { name: "off".into(), spheres: vec![Sphere { c: [1.0, 0.0, 0.0], r: 0.5 }], volume: 1.0, moments: [1.0; 3], bound: 1.5 };
-        assert!(off.atom_masses(1.0).unwrap_err().to_string().contains("outside the hull"));
     }
 
     #[test]
@@ -737,7 +737,7 @@ mod tests {
         assert_eq!(apportion(7, &[1.0 / 3.0; 3]), vec![3, 2, 2]);
         assert_eq!(apportion(5, &[0.0, 1.0]), vec![0, 5]);
         let t = Template::new("t", &three()).unwrap();
-        let o = SetupOptions { n: Some(30), fractions: Some(vec![2.0, 1.0]), units: Some(LengthUnit::M), ..Default::default() };
+        let o = SetupOptions { n: Some(30), fractions: Some(vec![2.0, 1.0]), units: Some(LengthUnit::Mm), ..Default::default() };
         let s = setup(vec![t.clone(), t.clone()], &o).unwrap();
         assert_eq!(s.counts(), vec![20, 10]);
         assert!((s.fractions[0] - 2.0 / 3.0).abs() < 1e-15);
@@ -748,7 +748,7 @@ mod tests {
 
     #[test]
     fn units_convert_to_si_and_implausible_sizes_warn() {
-        let t = Template::new("t", &three()).unwrap();
+        let t = Template::new("t", &three()).unwrap().scaled(0.1);
         let base = SetupOptions { n: Some(4), seed: 3, ..Default::default() };
         let m = setup(vec![t.clone()], &SetupOptions { units: Some(LengthUnit::M), ..base.clone() }).unwrap();
         let mm = setup(vec![t.clone()], &SetupOptions { units: Some(LengthUnit::Mm), ..base.clone() }).unwrap();
@@ -762,7 +762,7 @@ mod tests {
         assert!((mm.dt / m.dt - 1e-3).abs() < 1e-12, "the time step scales with the smallest sphere");
         assert!(m.warnings.is_empty() && mm.warnings.is_empty());
         assert!(unknown.warnings[0].contains("unknown"), "{:?}", unknown.warnings);
-        // 1.4 length units across: in µm it is below 1 µm, and 2000 of them in m is 2.8 km
+        // 0.16 length units across: in µm it is below 1 µm, and 2000 times that in m is 314 m
         let um = setup(vec![t.clone()], &SetupOptions { units: Some(LengthUnit::Um), ..base.clone() }).unwrap();
         assert!(um.warnings.iter().any(|w| w.contains("outside 1 µm – 1 m")), "{:?}", um.warnings);
         let big = setup(vec![t.scaled(2000.0)], &SetupOptions { units: Some(LengthUnit::M), ..base }).unwrap();

@@ -610,9 +610,14 @@ fn stones_settle_in_every_code_with_the_intended_mix() {
 fn millimetre_grains_are_exported_in_metres() {
     let Some(dir) = shared_data("fdot57") else { return };
     let d = tempfile::tempdir().unwrap();
-    let mut names: Vec<PathBuf> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).filter(|p| p.to_string_lossy().ends_with(".anm")).collect();
-    names.sort();
-    let inputs: Vec<String> = names.iter().take(3).map(|p| p.display().to_string()).collect();
+    // the files are `X-anm-NNNNN.dat`: copied as `.anm` (how clump tells SH inputs)
+    let inputs: Vec<String> = (1..=3)
+        .map(|i| {
+            let p = d.path().join(format!("g{i}.anm"));
+            std::fs::copy(dir.join(format!("A-anm-{i:05}.dat")), &p).unwrap();
+            p.display().to_string()
+        })
+        .collect();
     let clump = |out: &str, units: Option<&str>| -> PathBuf {
         let cl = d.path().join(out);
         let mut a: Vec<&str> = vec!["clump"];
@@ -680,7 +685,7 @@ fn clump_folders_carry_mass_properties_and_units() {
             }
         }
         if frame == "principal" {
-            assert!(shgrain::mesh::mass::norm(r.centre_of_mass) < 1e-9 * req, "{:?}", r.centre_of_mass);
+            assert!(r.centre_of_mass.iter().map(|v| v * v).sum::<f64>().sqrt() < 1e-9 * req, "{:?}", r.centre_of_mass);
         }
         assert!(r.principal_moments[0] >= r.principal_moments[1] && r.principal_moments[1] >= r.principal_moments[2]);
     }
