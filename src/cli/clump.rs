@@ -143,7 +143,14 @@ pub fn run(a: ClumpArgs) -> i32 {
     report_failures("shgrain clump", &o)
 }
 
-fn write_clump(dir: &Path, name: &str, c: &Clump, coeffs: Option<&Coeffs>, input_frame: bool, units: Option<crate::sh::LengthUnit>) -> Result<()> {
+fn write_clump(
+    dir: &Path,
+    name: &str,
+    c: &Clump,
+    coeffs: Option<&Coeffs>,
+    input_frame: bool,
+    units: Option<crate::sh::LengthUnit>,
+) -> Result<()> {
     let spheres = if input_frame { c.spheres_in_input_frame() } else { c.spheres.clone() };
     crate::io::clump::write_clump_file(&dir.join(format!("{name}.txt")), &spheres)?;
     let rec = crate::io::clump::MassRecord::new(name, &spheres, units, if input_frame { "input" } else { "principal" })?;

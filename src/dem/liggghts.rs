@@ -122,12 +122,13 @@ pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
     }
     o += "\n";
     // one insertion per lattice site of the draw: every grain goes in at the first step, its
-    // template drawn by LIGGGHTS from the intended fractions, its orientation random
+    // template drawn by LIGGGHTS from the intended fractions, its orientation random (the
+    // regions are small: LIGGGHTS' default volume_limit 1e-8 m³ refuses them for mm grains)
     let a = 0.02 * bmax;
     for (i, g) in s.grains.iter().enumerate() {
         let p = g.position;
         o += &format!(
-            "region shg_s{i} block {:e} {:e} {:e} {:e} {:e} {:e} units box\n",
+            "region shg_s{i} block {:e} {:e} {:e} {:e} {:e} {:e} units box volume_limit 1e-30\n",
             p[0] - a,
             p[0] + a,
             p[1] - a,

@@ -26,9 +26,10 @@ pub fn template_files(t: &Template) -> Vec<(String, String)> {
     let toi = format!("{:.12e},0,0\n0,{:.12e},0\n0,0,{:.12e}\n", i[0], i[1], i[2]);
     let pd = "1,0,0\n0,1,0\n0,0,1\n".to_string();
     let mut out = Vec::new();
-    for (c, cl, inr, m, to, p) in
-        [("clump", "clump.txt", "inertia", "mass.txt", "toi.txt", "pd.txt"), ("Clump", "Clump.txt", "Inertia", "Mass.txt", "TOI.txt", "PD.txt")]
-    {
+    for (c, cl, inr, m, to, p) in [
+        ("clump", "clump.txt", "inertia", "mass.txt", "toi.txt", "pd.txt"),
+        ("Clump", "Clump.txt", "Inertia", "Mass.txt", "TOI.txt", "PD.txt"),
+    ] {
         out.push((format!("{dir}/{c}/{cl}"), clump.clone()));
         out.push((format!("{dir}/{inr}/{m}"), mass.clone()));
         out.push((format!("{dir}/{inr}/{to}"), toi.clone()));
@@ -43,7 +44,10 @@ pub fn template_files(t: &Template) -> Vec<(String, String)> {
 /// [`crate::Error::Io`] when the writer fails.
 pub fn write_assembly(w: &mut dyn Write, s: &Setup) -> Result<()> {
     let e = werr("mercury_assembly.txt");
-    let mut o = format!("# box {:e} {:e} {:e}\n# density {}\n# template x y z qw qx qy qz\n", s.box_size[0], s.box_size[1], s.box_size[2], s.density);
+    let mut o = format!(
+        "# box {:e} {:e} {:e}\n# density {}\n# template x y z qw qx qy qz\n",
+        s.box_size[0], s.box_size[1], s.box_size[2], s.density
+    );
     o += "# templates:";
     for t in &s.templates {
         o += &format!(" {}", super::liggghts::sanitize(&t.name));

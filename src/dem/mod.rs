@@ -494,10 +494,8 @@ pub fn setup(templates: Vec<Template>, o: &SetupOptions) -> Result<Setup> {
     for t in &templates {
         let size = 2.0 * t.bound;
         if !(1e-6..=1.0).contains(&size) {
-            warnings.push(format!(
-                "template {}: {size:.3e} m across in SI units, outside 1 µm – 1 m: check the length unit (--units)",
-                t.name
-            ));
+            warnings
+                .push(format!("template {}: {size:.3e} m across in SI units, outside 1 µm – 1 m: check the length unit (--units)", t.name));
         }
     }
     let fractions = match &o.fractions {
@@ -561,7 +559,8 @@ pub fn setup(templates: Vec<Template>, o: &SetupOptions) -> Result<Setup> {
             box_size
         )));
     }
-    let off = [0.5 * (box_size[0] - per[0] as f64 * pitch) + 0.5 * pitch, 0.5 * (box_size[1] - per[1] as f64 * pitch) + 0.5 * pitch, 0.5 * pitch];
+    let off =
+        [0.5 * (box_size[0] - per[0] as f64 * pitch) + 0.5 * pitch, 0.5 * (box_size[1] - per[1] as f64 * pitch) + 0.5 * pitch, 0.5 * pitch];
     let mut grains = Vec::with_capacity(n);
     for (i, &template) in order.iter().enumerate() {
         let mut rng = ChaCha8Rng::seed_from_u64(o.seed);
@@ -606,7 +605,14 @@ fn check_placements(templates: &[Template], p: &[Placed], n: usize, b: [f64; 3])
 }
 
 /// The time step, check interval and the rest of a [`Setup`] once the grains stand.
-fn finish(templates: Vec<Template>, fractions: Vec<f64>, o: &SetupOptions, box_size: [f64; 3], grains: Vec<Placed>, warnings: Vec<String>) -> Setup {
+fn finish(
+    templates: Vec<Template>,
+    fractions: Vec<f64>,
+    o: &SetupOptions,
+    box_size: [f64; 3],
+    grains: Vec<Placed>,
+    warnings: Vec<String>,
+) -> Setup {
     let mut s = Setup {
         templates,
         fractions,
@@ -701,14 +707,19 @@ mod tests {
         (0..20)
             .map(|i| {
                 let t = i as f64;
-                Sphere { c: [0.3 + (1.7 * t).sin(), -0.2 + 0.6 * (2.3 * t).cos(), 0.1 + 0.4 * (0.7 * t).sin()], r: 0.35 + 0.25 * (1.1 * t).cos().abs() }
+                Sphere {
+                    c: [0.3 + (1.7 * t).sin(), -0.2 + 0.6 * (2.3 * t).cos(), 0.1 + 0.4 * (0.7 * t).sin()],
+                    r: 0.35 + 0.25 * (1.1 * t).cos().abs(),
+                }
             })
             .collect()
     }
 
     #[test]
     fn atom_masses_put_the_mass_centre_exactly_at_the_centre_of_mass() {
-        for (name, s) in [("chain", three()), ("bumpy", bumpy()), ("pair", vec![Sphere { c: [0.0; 3], r: 1.0 }, Sphere { c: [1.2, 0.0, 0.0], r: 0.6 }])] {
+        for (name, s) in
+            [("chain", three()), ("bumpy", bumpy()), ("pair", vec![Sphere { c: [0.0; 3], r: 1.0 }, Sphere { c: [1.2, 0.0, 0.0], r: 0.6 }])]
+        {
             let t = Template::new(name, &s).unwrap();
             let (m, off) = t.atom_masses(2650.0);
             let total: f64 = m.iter().sum();
@@ -774,7 +785,9 @@ mod tests {
         let t = Template::new("t", &three()).unwrap();
         let pitch = 1.05 * 2.0 * t.bound;
         for (n, phi) in [(40usize, None), (200, None), (200, Some(0.3))] {
-            let s = setup(vec![t.clone()], &SetupOptions { n: Some(n), solid_fraction: phi, units: Some(LengthUnit::M), ..Default::default() }).unwrap();
+            let s =
+                setup(vec![t.clone()], &SetupOptions { n: Some(n), solid_fraction: phi, units: Some(LengthUnit::M), ..Default::default() })
+                    .unwrap();
             let [x, y, z] = s.box_size;
             let per = (x / pitch).round();
             assert!(per >= 2.0 && (x / pitch - per).abs() < 1e-9 && x == y, "base {x} for pitch {pitch}");
@@ -784,7 +797,11 @@ mod tests {
             let bed = v / (phi.unwrap_or(DEFAULT_SOLID_FRACTION) * x * y);
             assert!(z >= bed + 2.0 * pitch - 1e-12);
             // the base is as wide as the bed at that solid fraction is high, to a pitch
-            assert!(x >= (v / phi.unwrap_or(DEFAULT_SOLID_FRACTION)).cbrt() - 1e-12 && x < (v / phi.unwrap_or(DEFAULT_SOLID_FRACTION)).cbrt() + pitch || per == 2.0);
+            assert!(
+                x >= (v / phi.unwrap_or(DEFAULT_SOLID_FRACTION)).cbrt() - 1e-12
+                    && x < (v / phi.unwrap_or(DEFAULT_SOLID_FRACTION)).cbrt() + pitch
+                    || per == 2.0
+            );
             for g in &s.grains {
                 for k in 0..3 {
                     assert!(g.position[k] - t.bound > 0.0 && g.position[k] + t.bound < s.box_size[k]);

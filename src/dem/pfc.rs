@@ -66,7 +66,11 @@ pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
             c.rolling_friction
         );
     } else {
-        o += &format!("contact cmat default model linear property kn {kn:e} ks {ks:e} dp_nratio {:.6} fric {}\n", c.damping_ratio(), c.friction);
+        o += &format!(
+            "contact cmat default model linear property kn {kn:e} ks {ks:e} dp_nratio {:.6} fric {}\n",
+            c.damping_ratio(),
+            c.friction
+        );
     }
     o += &format!("model gravity 0 0 -{GRAVITY}\nmodel mechanical timestep auto\n");
     o += &format!("model solve ratio-average 1e-5 cycles {}\nmodel save 'settled'\n", s.max_steps);

@@ -34,7 +34,9 @@ use std::io::Write;
 pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
     let e = werr("yade_run.py");
     if s.contact.rolling_friction > 0.0 {
-        return Err(Error::Param("--rolling-friction: the YADE export (Hertz-Mindlin without moments) has no rolling resistance; use 0".into()));
+        return Err(Error::Param(
+            "--rolling-friction: the YADE export (Hertz-Mindlin without moments) has no rolling resistance; use 0".into(),
+        ));
     }
     let [bx, by, bz] = s.box_size;
     let c = &s.contact;
@@ -90,11 +92,7 @@ pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
         );
     }
     o += "]\n";
-    o += &format!(
-        "REST = {}\nGRAVITY = {GRAVITY}\nUSED = {:?}\n",
-        c.restitution,
-        s.used()
-    );
+    o += &format!("REST = {}\nGRAVITY = {GRAVITY}\nUSED = {:?}\n", c.restitution, s.used());
     o += r#"clumps = []
 comp = open('yade_computed.txt', 'w')
 comp.write('# grain template mass Ix Iy Iz (YADE discretization=40, local principal frame)\n')

@@ -93,7 +93,8 @@ pub fn write_mass_record(p: &Path, r: &MassRecord) -> Result<()> {
 /// record different units (both named).
 pub fn read_units(dir: &Path) -> Result<Option<LengthUnit>> {
     let rd = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
-    let mut files: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|e| e == "json")).collect();
+    let mut files: Vec<PathBuf> =
+        rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|e| e == "json")).collect();
     files.sort();
     let mut found: Option<(LengthUnit, PathBuf)> = None;
     for p in files {

@@ -62,7 +62,9 @@ fn write_format(f: Format, s: &Setup, put: &mut Put) -> Result<()> {
         Format::Mercurydpm => {
             for t in &s.templates {
                 for (rel, text) in dem::mercurydpm::template_files(t) {
-                    put(&format!("templates/{rel}"), &|w| w.write_all(text.as_bytes()).map_err(|e| Error::Io(format!("writing {rel}: {e}"))))?;
+                    put(&format!("templates/{rel}"), &|w| {
+                        w.write_all(text.as_bytes()).map_err(|e| Error::Io(format!("writing {rel}: {e}")))
+                    })?;
                 }
             }
             put("templates/mercury_assembly.txt", &|w| dem::mercurydpm::write_assembly(w, s))?;

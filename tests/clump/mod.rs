@@ -257,18 +257,8 @@ fn dem_case(format: &str, extra: &[&str]) -> (tempfile::TempDir, PathBuf, Vec<sh
     let (code, err) = shgrain(&args);
     assert_eq!(code, 0, "{err}");
     let ex = d.path().join(format!("dem-{format}"));
-    let mut args = vec![
-        "export-dem",
-        "--format",
-        format,
-        cl.to_str().unwrap(),
-        "-o",
-        ex.to_str().unwrap(),
-        "--assembly",
-        "20",
-        "--seed",
-        "5",
-    ];
+    let mut args =
+        vec!["export-dem", "--format", format, cl.to_str().unwrap(), "-o", ex.to_str().unwrap(), "--assembly", "20", "--seed", "5"];
     args.extend(extra);
     let (code, err) = shgrain(&args);
     assert_eq!(code, 0, "{err}");
@@ -577,12 +567,26 @@ fn stones_settle_in_every_code_with_the_intended_mix() {
     let (t, _) = shgrain::io::clump::read_templates(&cl).unwrap();
     assert_eq!(t.len(), 6);
     let long = t.iter().find(|x| x.name == "stone-2-long").unwrap();
-    let extent = |a: usize| long.spheres.iter().map(|s| s.c[a] + s.r).fold(f64::NEG_INFINITY, f64::max) - long.spheres.iter().map(|s| s.c[a] - s.r).fold(f64::INFINITY, f64::min);
+    let extent = |a: usize| {
+        long.spheres.iter().map(|s| s.c[a] + s.r).fold(f64::NEG_INFINITY, f64::max)
+            - long.spheres.iter().map(|s| s.c[a] - s.r).fold(f64::INFINITY, f64::min)
+    };
     assert!(extent(2) > 2.0 * extent(0), "the elongated stone is {} long and {} thick", extent(2), extent(0));
     let n = 48;
     let export = |format: &str| -> PathBuf {
         let ex = d.path().join(format);
-        let (code, err) = shgrain(&["export-dem", "--format", format, cl.to_str().unwrap(), "-o", ex.to_str().unwrap(), "--assembly", "48", "--seed", "1"]);
+        let (code, err) = shgrain(&[
+            "export-dem",
+            "--format",
+            format,
+            cl.to_str().unwrap(),
+            "-o",
+            ex.to_str().unwrap(),
+            "--assembly",
+            "48",
+            "--seed",
+            "1",
+        ]);
         assert_eq!(code, 0, "{err}");
         assert!(!err.contains("warning"), "{err}");
         ex
@@ -631,14 +635,38 @@ fn millimetre_grains_are_exported_in_metres() {
         cl
     };
     let mm = clump("mm", Some("mm"));
-    let rec: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(std::fs::read_dir(&mm).unwrap().map(|e| e.unwrap().path()).find(|p| p.extension().is_some_and(|e| e == "json")).unwrap()).unwrap()).unwrap();
+    let rec: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(
+            std::fs::read_dir(&mm).unwrap().map(|e| e.unwrap().path()).find(|p| p.extension().is_some_and(|e| e == "json")).unwrap(),
+        )
+        .unwrap(),
+    )
+    .unwrap();
     assert_eq!(rec["units"], "mm");
     let ex = d.path().join("dem-mm");
-    let (code, err) = shgrain(&["export-dem", "--format", "liggghts", mm.to_str().unwrap(), "-o", ex.to_str().unwrap(), "--assembly", "12", "--seed", "2"]);
+    let (code, err) = shgrain(&[
+        "export-dem",
+        "--format",
+        "liggghts",
+        mm.to_str().unwrap(),
+        "-o",
+        ex.to_str().unwrap(),
+        "--assembly",
+        "12",
+        "--seed",
+        "2",
+    ]);
     assert_eq!(code, 0, "{err}");
     assert!(!err.contains("warning"), "{err}");
     let (t_mm, _) = shgrain::io::clump::read_templates(&mm).unwrap();
-    let first: Vec<f64> = std::fs::read_to_string(ex.join(shgrain::dem::liggghts::template_file(0, &t_mm[0]))).unwrap().lines().next().unwrap().split_whitespace().map(|x| x.parse().unwrap()).collect();
+    let first: Vec<f64> = std::fs::read_to_string(ex.join(shgrain::dem::liggghts::template_file(0, &t_mm[0])))
+        .unwrap()
+        .lines()
+        .next()
+        .unwrap()
+        .split_whitespace()
+        .map(|x| x.parse().unwrap())
+        .collect();
     assert!((first[3] / t_mm[0].spheres[0].r - 1e-3).abs() < 1e-12, "radius {} m for {} mm", first[3], t_mm[0].spheres[0].r);
     if let Some(prog) = program(&["liggghts"]) {
         let si: Vec<shgrain::dem::Template> = t_mm.iter().map(|t| t.scaled(1e-3)).collect();
@@ -649,7 +677,8 @@ fn millimetre_grains_are_exported_in_metres() {
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("warning") && err.contains("unknown"), "{err}");
     assert!(err.contains("outside 1 µm – 1 m"), "mm numbers read as metres: {err}");
-    let (code, err) = shgrain(&["export-dem", "--format", "yade", mm.to_str().unwrap(), "-o", d.path().join("o").to_str().unwrap(), "--units", "m"]);
+    let (code, err) =
+        shgrain(&["export-dem", "--format", "yade", mm.to_str().unwrap(), "-o", d.path().join("o").to_str().unwrap(), "--units", "m"]);
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("overrides") && err.contains("outside 1 µm – 1 m"), "{err}");
 }
@@ -724,7 +753,12 @@ fn mercurydpm_layout_and_pfc_contacts() {
                 }
             }
         }
-        for (lo, up) in [("clump/clump.txt", "Clump/Clump.txt"), ("inertia/mass.txt", "Inertia/Mass.txt"), ("inertia/toi.txt", "Inertia/TOI.txt"), ("inertia/pd.txt", "Inertia/PD.txt")] {
+        for (lo, up) in [
+            ("clump/clump.txt", "Clump/Clump.txt"),
+            ("inertia/mass.txt", "Inertia/Mass.txt"),
+            ("inertia/toi.txt", "Inertia/TOI.txt"),
+            ("inertia/pd.txt", "Inertia/PD.txt"),
+        ] {
             assert_eq!(std::fs::read(base.join(lo)).unwrap(), std::fs::read(base.join(up)).unwrap());
         }
     }
@@ -737,7 +771,8 @@ fn mercurydpm_layout_and_pfc_contacts() {
     let l = script.lines().find(|l| l.starts_with("contact cmat default model linear")).unwrap();
     let w: Vec<&str> = l.split_whitespace().collect();
     let get = |k: &str| -> f64 { w[w.iter().position(|x| *x == k).unwrap() + 1].parse().unwrap() };
-    let rbar = t.iter().map(|tk| tk.spheres.iter().map(|s| s.r).sum::<f64>()).sum::<f64>() / t.iter().map(|tk| tk.spheres.len() as f64).sum::<f64>();
+    let rbar = t.iter().map(|tk| tk.spheres.iter().map(|s| s.r).sum::<f64>()).sum::<f64>()
+        / t.iter().map(|tk| tk.spheres.len() as f64).sum::<f64>();
     assert!(rel(get("kn"), 5e7 * rbar) < 1e-6, "{l}");
     assert!(rel(get("ks"), get("kn") * 2.0 * 0.75 / 1.75) < 1e-6, "{l}");
     assert_eq!(get("fric"), 0.4);
@@ -751,13 +786,27 @@ fn contact_options_reach_the_scripts() {
     let extra = ["--friction", "0.3", "--restitution", "0.7", "--poisson", "0.25", "--rolling-friction", "0.05"];
     let (d, ex, _) = dem_case("liggghts", &extra);
     let s = std::fs::read_to_string(ex.join("in.liggghts")).unwrap();
-    for (key, v) in [("coefficientFriction", "3e-1"), ("coefficientRestitution", "7e-1"), ("poissonsRatio", "2.5e-1"), ("coefficientRollingFriction", "5e-2")] {
+    for (key, v) in [
+        ("coefficientFriction", "3e-1"),
+        ("coefficientRestitution", "7e-1"),
+        ("poissonsRatio", "2.5e-1"),
+        ("coefficientRollingFriction", "5e-2"),
+    ] {
         let l = s.lines().find(|l| l.contains(key)).unwrap_or_else(|| panic!("no {key}"));
-        assert!(l.split_whitespace().skip(5).all(|x| x == v || x.parse::<usize>().is_ok()), "{l}");
+        assert!(l.split_whitespace().skip(6).all(|x| x == v || x.parse::<usize>().is_ok()), "{l}");
     }
     assert!(s.contains("rolling_friction cdt"));
     for f in ["yade", "lammps"] {
-        let (code, err) = shgrain(&["export-dem", "--format", f, d.path().join("clumps").to_str().unwrap(), "-o", d.path().join(f).to_str().unwrap(), "--rolling-friction", "0.1"]);
+        let (code, err) = shgrain(&[
+            "export-dem",
+            "--format",
+            f,
+            d.path().join("clumps").to_str().unwrap(),
+            "-o",
+            d.path().join(f).to_str().unwrap(),
+            "--rolling-friction",
+            "0.1",
+        ]);
         assert_eq!(code, 2, "{f}: {err}");
         assert!(err.contains("rolling"), "{err}");
     }
