@@ -13,22 +13,6 @@ extern "C" {
 #endif
 
 /**
- * Standard gravity (m/s²) of every script, along −z.
- */
-#define GRAVITY 9.81
-
-/**
- * Solid fraction used to size the default container when none is asked (a loose random
- * packing of irregular grains against walls).
- */
-#define DEFAULT_SOLID_FRACTION 0.5
-
-/**
- * The model-file format this build writes and the newest it reads.
- */
-#define FORMAT_VERSION 1
-
-/**
  * Major version of the library the header belongs to (Cargo.toml `version`).
  */
 #define SHG_VERSION_MAJOR 0
@@ -159,11 +143,6 @@ extern "C" {
  * Model kind code: manifold KDE (eqs. 4.50–4.53).
  */
 #define SHG_MODEL_MKDE 3
-
-/**
- * Version of the sidecar format; files with a larger number are refused.
- */
-#define SIDECAR_VERSION 1
 
 /**
  * A clump and its quality, owned by the library.

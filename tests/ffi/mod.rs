@@ -350,8 +350,8 @@ fn abi_model_sample_clump_and_dem_give_the_commands_bytes() {
         // file's 13 digits): the same script, numbers equal to 1e-9 relative (1e-12 absolute near zero)
         let close = |a: &str, b: &str| {
             let (x, y) = (std::fs::read_to_string(p(a)).unwrap(), std::fs::read_to_string(p(b)).unwrap());
-            let tx: Vec<&str> = x.split(|ch: char| ch.is_whitespace() || "[](),=".contains(ch)).collect();
-            let ty: Vec<&str> = y.split(|ch: char| ch.is_whitespace() || "[](),=".contains(ch)).collect();
+            let tx: Vec<&str> = x.split(|ch: char| ch.is_whitespace() || "[](),=*".contains(ch)).collect();
+            let ty: Vec<&str> = y.split(|ch: char| ch.is_whitespace() || "[](),=*".contains(ch)).collect();
             assert_eq!(tx.len(), ty.len(), "{a} and {b} have different token counts");
             for (u, v) in tx.iter().zip(&ty) {
                 match (u.parse::<f64>(), v.parse::<f64>()) {
