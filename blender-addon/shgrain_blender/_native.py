@@ -804,7 +804,7 @@ DEM_FORMATS = {"liggghts": 0, "yade": 1, "lammps": 2, "pfc": 3, "mercurydpm": 4}
 
 
 def export_dem(out_dir, fmt, clumps, names, templates, positions, quaternions, box, density=2650.0,
-               steps=20000, seed=0):
+               steps=2000000, seed=0):
     """``shgrain export-dem`` of ``clumps`` (:class:`Clump`, named ``names``) with grains placed
     by the host: grain i is template ``templates[i]`` with its centre of mass at
     ``positions[i]`` and orientation ``quaternions[i]`` (``w x y z``, body → world) in the box

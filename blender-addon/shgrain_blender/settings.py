@@ -162,7 +162,7 @@ def export(options=frozenset()):
                                   min=8, max=1024, options=o),
         "dem_density": FloatProperty(name="Density", description="Grain density (kg/m³)", default=2650.0, min=1e-6,
                                      options=o),
-        "dem_steps": IntProperty(name="Steps", description="Time steps of the DEM run", default=20000, min=1,
+        "dem_steps": IntProperty(name="Step cap", description="Most time steps of the DEM run (it stops once settled)", default=2000000, min=1,
                                  options=o),
         "dem_output_dir": StringProperty(
             name="Output folder", description="Folder of the DEM files (`//` = beside the saved .blend)",

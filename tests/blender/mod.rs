@@ -485,7 +485,7 @@ fn generate_assembly_from_a_model_and_export_for_dem_in_both_hosts() {
                 ("dem_n", dem_n.to_string()),
                 ("dem_templates", dem_templates.to_string()),
                 ("formats", "yade,liggghts".into()),
-                ("steps", "2000".into()),
+                ("steps", "2000000".into()), // a cap: the exports run until settled
             ],
         );
         assert_eq!(r["n_objects"], n, "{host:?}");
