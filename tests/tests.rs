@@ -5,6 +5,7 @@
 
 mod blender;
 mod clump;
+mod cluster;
 mod common;
 mod core;
 mod desc;

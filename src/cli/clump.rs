@@ -1,12 +1,11 @@
 //! `shgrain clump`: sphere clumps of grains (meshes or SH coefficients) with a quality table.
 
-use crate::cli::batch::{report_failures, run_batch};
+use crate::cli::batch::{check_unique, csv_output, folder_output, report_failures, BatchFlags, Run};
 use crate::clump::{clump_mesh, Clump, ClumpOptions, Method, Target};
 use crate::error::Result;
 use crate::sh::Coeffs;
 use crate::Mesh;
 use clap::{Args, ValueEnum};
-use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
 /// Centre selection rule (see `shgrain::clump`).
@@ -19,7 +18,7 @@ pub enum MethodArg {
 }
 
 /// Arguments of `shgrain clump`.
-#[derive(Args, Debug)]
+#[derive(Args, Debug, Clone)]
 pub struct ClumpArgs {
     /// Closed meshes (.stl), or SH coefficients (one .csv with its .json sidecar, or .anm files).
     #[arg(required = true)]
@@ -58,13 +57,33 @@ pub struct ClumpArgs {
     /// Geodesic resolution n (20·n² triangles) of meshes reconstructed from SH coefficients.
     #[arg(long, default_value_t = 20)]
     pub resolution: usize,
+    /// Sharding and resuming.
+    #[command(flatten)]
+    pub batch: BatchFlags,
 }
 
 /// One grain to clump.
 struct Grain {
     name: String,
-    mesh: Mesh,
-    coeffs: Option<Coeffs>,
+    source: Source,
+}
+
+/// Where a grain comes from.
+enum Source {
+    /// Row `i` of a coefficient table.
+    Row(std::sync::Arc<crate::io::coeffs::CoeffTable>, usize),
+    /// A mesh file.
+    MeshFile(PathBuf),
+}
+
+impl Grain {
+    /// The input, for messages.
+    fn input(&self) -> String {
+        match &self.source {
+            Source::Row(t, i) => format!("row {:?}", t.names[*i]),
+            Source::MeshFile(p) => p.display().to_string(),
+        }
+    }
 }
 
 /// Runs `shgrain clump`; exit code 0, 1 (some grains failed) or 2 (bad arguments).
@@ -94,53 +113,81 @@ pub fn run(a: ClumpArgs) -> i32 {
         eprintln!("shgrain clump: {e}");
         return 2;
     }
-    let (grains, mut failed) = load_inputs(&a.inputs, a.resolution);
-    let out = run_batch(&grains, |g| g.name.clone(), |g| clump_mesh(&g.mesh, &opts));
-    failed.extend(out.failed.iter().cloned());
-    let mut written = Vec::new();
-    if !out.ok.is_empty() {
-        if let Err(e) = std::fs::create_dir_all(&a.output) {
-            eprintln!("shgrain clump: {}: {e}", a.output.display());
-            return 1;
-        }
+    let (grains, mut failed) = load_inputs(&a.inputs);
+    if let Err(e) = check_unique(grains.iter().map(|g| (g.name.clone(), g.input()))) {
+        eprintln!("shgrain clump: {e}");
+        return 2;
     }
-    // files written in parallel (each atomically: the fsyncs overlap), outcomes in input order
-    let mut by_name: std::collections::HashMap<&str, &Grain> = std::collections::HashMap::new();
-    for g in &grains {
-        by_name.entry(g.name.as_str()).or_insert(g);
+    if let Err(e) = std::fs::create_dir_all(&a.output) {
+        eprintln!("shgrain clump: {}: {e}", a.output.display());
+        return 1;
     }
-    let results: Vec<Result<()>> = out
-        .ok
-        .par_iter()
-        .map(|(name, c)| write_clump(&a.output, name, c, by_name.get(name.as_str()).and_then(|g| g.coeffs.as_ref()), a.input_frame))
-        .collect();
-    for ((name, c), r) in out.ok.iter().zip(results) {
-        match r {
-            Ok(()) => written.push((name.clone(), c.quality)),
-            Err(e) => failed.push((name.clone(), e.to_string())),
-        }
-    }
-    if !written.is_empty() {
-        if let Err(e) = crate::io::clump::write_quality_csv(&a.output.join("quality.csv"), &written) {
+    let mut v = a.clone();
+    v.output = PathBuf::new();
+    v.batch = BatchFlags::default();
+    let run = match Run::start("clump", &format!("{v:?}"), &a.output, &a.batch, grains.len(), &[&a.output]) {
+        Ok(r) => r,
+        Err(e) => {
             eprintln!("shgrain clump: {e}");
             return 1;
         }
+    };
+    // per grain: its mesh, the clump, its files (each written atomically), its quality line
+    let out = run.batch(
+        &grains,
+        |g| g.name.clone(),
+        |g| {
+            let (mesh, coeffs) = match &g.source {
+                Source::Row(t, i) => (crate::reconstruct::reconstruct(&t.coeffs(*i), a.resolution)?, Some(t.coeffs(*i))),
+                Source::MeshFile(p) => (read_mesh_input(p)?, None),
+            };
+            let c = clump_mesh(&mesh, &opts)?;
+            let files = write_clump(&a.output, &g.name, &c, coeffs.as_ref(), a.input_frame)?;
+            let mut parts = vec![crate::io::clump::quality_row(&g.name, &c.quality)];
+            parts.extend(files);
+            Ok(parts)
+        },
+    );
+    failed.extend(out.failed.iter().cloned());
+    let mut files = Vec::new();
+    let qp = a.output.join("quality.csv");
+    let mut outputs = Vec::new();
+    let wrote = run.for_each_done(|_, p| {
+        files.extend(p[1..].iter().cloned());
+        Ok(())
+    });
+    let wrote = wrote.and_then(|_| {
+        if !out.ok.is_empty() {
+            let d = crate::cli::batch::write_csv(&qp, &format!("{}\n", crate::io::clump::QUALITY_HEADER), |w| {
+                run.for_each_done(|_, p| w.write_all(p[0].as_bytes()).map_err(|e| crate::Error::io(&qp, e)))
+            })?;
+            outputs.push(csv_output("quality", "csv", &qp, d));
+        }
+        outputs.push(folder_output("output", &a.output, files));
+        run.finish(outputs)
+    });
+    if let Err(e) = wrote {
+        eprintln!("shgrain clump: {e}");
+        return 1;
     }
-    let total = grains.len() + failed.len() - out.failed.len();
-    let o = crate::cli::batch::BatchOutcome { ok: written, failed };
+    let total = out.ok.len() + failed.len();
+    let o = crate::cli::batch::BatchOutcome { ok: out.ok, failed };
     if o.failed.is_empty() {
         eprintln!("shgrain clump: {total} clumps in {}", a.output.display());
     }
     report_failures("shgrain clump", &o)
 }
 
-fn write_clump(dir: &Path, name: &str, c: &Clump, coeffs: Option<&Coeffs>, input_frame: bool) -> Result<()> {
+/// Writes a grain's clump file (and its coefficients as `.anm`); returns the file names.
+fn write_clump(dir: &Path, name: &str, c: &Clump, coeffs: Option<&Coeffs>, input_frame: bool) -> Result<Vec<String>> {
     let spheres = if input_frame { c.spheres_in_input_frame() } else { c.spheres.clone() };
-    crate::io::clump::write_clump_file(&dir.join(format!("{name}.txt")), &spheres)?;
+    let mut files = vec![format!("{name}.txt")];
+    crate::io::clump::write_clump_file(&dir.join(&files[0]), &spheres)?;
     if let Some(k) = coeffs {
-        crate::io::anm::write_anm(&dir.join(format!("{name}.anm")), k)?;
+        files.push(format!("{name}.anm"));
+        crate::io::anm::write_anm(&dir.join(&files[1]), k)?;
     }
-    Ok(())
+    Ok(files)
 }
 
 /// Grain name from a file or table name: the stem, with characters other than letters,
@@ -150,7 +197,10 @@ fn grain_name(s: &str) -> String {
     stem.chars().map(|c| if c.is_ascii_alphanumeric() || "-_.".contains(c) { c } else { '_' }).collect()
 }
 
-fn load_inputs(inputs: &[PathBuf], resolution: usize) -> (Vec<Grain>, Vec<(String, String)>) {
+/// The grains of the inputs, in order: the rows of the coefficient input, then the mesh files
+/// (meshes are read, and coefficient rows reconstructed, inside the batch); a coefficient input
+/// that cannot be read is one failure.
+fn load_inputs(inputs: &[PathBuf]) -> (Vec<Grain>, Vec<(String, String)>) {
     let mut grains = Vec::new();
     let mut failed = Vec::new();
     let is_coeff = |p: &PathBuf| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv") || e.eq_ignore_ascii_case("anm"));
@@ -158,25 +208,16 @@ fn load_inputs(inputs: &[PathBuf], resolution: usize) -> (Vec<Grain>, Vec<(Strin
     if !coeff.is_empty() {
         match crate::io::coeffs::read_coeff_inputs(&coeff) {
             Ok(t) => {
-                // reconstructed in parallel, kept in table order
-                let meshes: Vec<_> =
-                    (0..t.len()).into_par_iter().map(|i| crate::reconstruct::reconstruct(&t.coeffs(i), resolution)).collect();
-                for (i, m) in meshes.into_iter().enumerate() {
-                    let name = grain_name(&t.names[i]);
-                    match m {
-                        Ok(mesh) => grains.push(Grain { name, mesh, coeffs: Some(t.coeffs(i)) }),
-                        Err(e) => failed.push((name, e.to_string())),
-                    }
+                let t = std::sync::Arc::new(t);
+                for i in 0..t.len() {
+                    grains.push(Grain { name: grain_name(&t.names[i]), source: Source::Row(t.clone(), i) });
                 }
             }
             Err(e) => failed.push((coeff.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(" "), e.to_string())),
         }
     }
     for p in meshes {
-        match read_mesh_input(&p) {
-            Ok(mesh) => grains.push(Grain { name: grain_name(&p.to_string_lossy()), mesh, coeffs: None }),
-            Err(e) => failed.push((p.display().to_string(), e.to_string())),
-        }
+        grains.push(Grain { name: grain_name(&p.to_string_lossy()), source: Source::MeshFile(p) });
     }
     (grains, failed)
 }

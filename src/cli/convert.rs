@@ -1,13 +1,16 @@
 //! `shgrain convert`: `.anm` files → one coefficient CSV, or a CSV → one `.anm` per grain.
 
-use super::common::{ensure_dir, fail, file_stem};
-use crate::io::anm::write_anm;
-use crate::io::coeffs::{read_coeff_inputs, write_coeff_table};
+use super::batch::{check_unique, csv_output, folder_output, report_failures, BatchFlags, Run};
+use super::common::{ensure_dir, fail, file_stem, grain_name};
+use crate::io::anm::{read_anm, write_anm};
+use crate::io::coeffs::{coeff_row, read_coeff_table, write_coeff_csv};
+use crate::sh::Conventions;
+use crate::Error;
 use clap::Args;
 use std::path::PathBuf;
 
 /// Arguments of `shgrain convert`.
-#[derive(Args, Debug)]
+#[derive(Args, Debug, Clone)]
 pub struct ConvertArgs {
     /// `.anm` files (→ CSV) or one coefficient CSV (→ `.anm` files).
     #[arg(required = true)]
@@ -15,32 +18,121 @@ pub struct ConvertArgs {
     /// Output: a `.csv` file for `.anm` inputs, a folder for a CSV input.
     #[arg(short, long)]
     pub output: PathBuf,
+    /// Sharding and resuming.
+    #[command(flatten)]
+    pub batch: BatchFlags,
 }
 
 /// Runs `shgrain convert`.
 pub fn run(a: ConvertArgs) -> i32 {
-    let t = match read_coeff_inputs(&a.inputs) {
+    let is_csv = |p: &PathBuf| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+    let mut v = a.clone();
+    v.output = PathBuf::new();
+    v.batch = BatchFlags::default();
+    let view = format!("{v:?}");
+    if !a.inputs.iter().any(is_csv) {
+        return anm_to_csv(&a, &view);
+    }
+    if a.inputs.len() != 1 {
+        return fail("convert", "give one coefficient CSV, or any number of .anm files (not both)");
+    }
+    let t = match read_coeff_table(&a.inputs[0]) {
         Ok(t) => t,
         Err(e) => return fail("convert", e),
     };
-    let to_csv = a.inputs.iter().all(|p| !p.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")));
-    if to_csv {
-        if let Err(e) = write_coeff_table(&a.output, &t) {
-            return fail("convert", e);
-        }
-        eprintln!("convert: {} grains written to {}", t.len(), a.output.display());
-        return 0;
+    let stems: Vec<String> = t.names.iter().map(|n| format!("{}.anm", file_stem(n))).collect();
+    if let Err(e) = check_unique(stems.iter().cloned().zip(t.names.iter().map(|n| format!("row {n:?}")))) {
+        return fail("convert", e);
     }
     let dir = match ensure_dir(&a.output) {
         Ok(d) => d,
         Err(e) => return fail("convert", e),
     };
-    for i in 0..t.len() {
-        let p = dir.join(format!("{}.anm", file_stem(&t.names[i])));
-        if let Err(e) = write_anm(&p, &t.coeffs(i)) {
-            return fail("convert", e);
-        }
+    let run = match Run::start("convert", &view, &a.output, &a.batch, t.len(), &[&dir]) {
+        Ok(r) => r,
+        Err(e) => return fail("convert", e),
+    };
+    let idx: Vec<usize> = (0..t.len()).collect();
+    let out = run.batch(
+        &idx,
+        |&i| t.names[i].clone(),
+        |&i| {
+            write_anm(&dir.join(&stems[i]), &t.coeffs(i))?;
+            Ok(vec![stems[i].clone()])
+        },
+    );
+    if !out.failed.is_empty() {
+        return report_failures("convert", &out);
     }
-    eprintln!("convert: {} .anm files written to {}", t.len(), dir.display());
+    let mut files = Vec::new();
+    let listed = run.for_each_done(|_, p| {
+        files.push(p[0].clone());
+        Ok(())
+    });
+    let n = files.len();
+    if let Err(e) = listed.and_then(|_| run.finish(vec![folder_output("output", &dir, files)])) {
+        return fail("convert", e);
+    }
+    eprintln!("convert: {n} .anm files written to {}", dir.display());
+    0
+}
+
+/// `.anm` files → one coefficient CSV (all of one lmax and conventions).
+fn anm_to_csv(a: &ConvertArgs, view: &str) -> i32 {
+    if let Err(e) = check_unique(a.inputs.iter().map(|p| (grain_name(p), p.display().to_string()))) {
+        return fail("convert", e);
+    }
+    let run = match Run::start("convert", view, &a.output, &a.batch, a.inputs.len(), &[]) {
+        Ok(r) => r,
+        Err(e) => return fail("convert", e),
+    };
+    let out = run.batch(
+        &a.inputs,
+        |p| p.display().to_string(),
+        |p| {
+            let c = read_anm(p)?;
+            let conv = serde_json::to_string(&c.conventions).map_err(|e| Error::Parse(e.to_string()))?;
+            Ok(vec![coeff_row(&grain_name(p), &c.values), conv, p.display().to_string()])
+        },
+    );
+    if !out.failed.is_empty() {
+        return report_failures("convert", &out);
+    }
+    // the conventions of the first file; every other must agree
+    let mut first: Option<(Conventions, String)> = None;
+    let checked = run.for_each_done(|_, p| {
+        let c: Conventions = serde_json::from_str(&p[1]).map_err(|e| Error::Parse(e.to_string()))?;
+        match &first {
+            None => first = Some((c, p[2].clone())),
+            Some((c0, f0)) if *c0 != c => {
+                return Err(Error::Mismatch(format!(
+                    "{} has lmax {}, filter {:?}, frame {:?} but {f0} has lmax {}, filter {:?}, frame {:?}: .anm inputs must share their conventions",
+                    p[2], c.lmax, c.filter, c.frame, c0.lmax, c0.filter, c0.frame
+                )))
+            }
+            Some(_) => {}
+        }
+        Ok(())
+    });
+    if let Err(e) = checked {
+        return fail("convert", e);
+    }
+    let Some((conventions, _)) = first else {
+        return fail("convert", "no coefficient input given");
+    };
+    let fp = run.fingerprint().to_string();
+    let written = write_coeff_csv(&a.output, &conventions, Some(&fp), |w| {
+        let mut n = 0;
+        run.for_each_done(|_, p| {
+            n += 1;
+            w.write_all(p[0].as_bytes()).map_err(|e| Error::io(&a.output, e))
+        })?;
+        Ok(n)
+    });
+    let n = run.range().len();
+    if let Err(e) = written.and_then(|d| run.finish(vec![csv_output("output", "coeff-csv", &a.output, d)])) {
+        return fail("convert", e);
+    }
+    eprintln!("convert: {n} grains written to {}", a.output.display());
     0
 }

@@ -1,7 +1,7 @@
 //! `shgrain describe`: shape descriptors (thesis chapter 3) of meshes and SH forms, one CSV
 //! row per grain and representation.
 
-use super::batch::{report_failures, run_batch};
+use super::batch::{check_unique, csv_output, report_failures, BatchFlags, Run};
 use crate::descriptors::{describe_mesh, describe_sh, Descriptors, ShOptions};
 use crate::error::{Error, Result};
 use crate::fit::{fit_mesh, FitOptions};
@@ -22,7 +22,7 @@ pub enum ReprChoice {
 }
 
 /// Arguments of `shgrain describe`.
-#[derive(Args, Debug)]
+#[derive(Args, Debug, Clone)]
 pub struct DescribeArgs {
     /// Meshes (STL/OBJ/PLY/GLB), one coefficient CSV, or `.anm` files.
     #[arg(required = true)]
@@ -44,6 +44,9 @@ pub struct DescribeArgs {
     /// (20·res² triangles).
     #[arg(long, default_value_t = 40)]
     pub resolution: usize,
+    /// Sharding and resuming.
+    #[command(flatten)]
+    pub batch: BatchFlags,
 }
 
 /// The CSV header: the columns, then extra ones.
@@ -160,22 +163,38 @@ pub fn run(a: DescribeArgs) -> i32 {
         Item::MeshFile(p) | Item::AnmFile(p) => p.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
         Item::Row(n, _) => n.clone(),
     };
-    let outcome = run_batch(&items, name, |i| match i {
-        Item::MeshFile(p) => describe_mesh_file(p, &a, a.repr.unwrap_or(ReprChoice::Mesh)),
-        Item::AnmFile(p) => describe_coeffs(&crate::io::anm::read_anm(p)?, &a, a.repr.unwrap_or(ReprChoice::Sh)),
-        Item::Row(_, c) => describe_coeffs(c, &a, a.repr.unwrap_or(ReprChoice::Sh)),
+    let inputs = items.iter().map(|i| match i {
+        Item::MeshFile(p) | Item::AnmFile(p) => p.display().to_string(),
+        Item::Row(n, _) => format!("row {n:?}"),
     });
-    let mut text = String::with_capacity(256 * (outcome.ok.len() + 1));
-    text.push_str(HEADER);
-    text.push('\n');
-    for (n, ds) in &outcome.ok {
-        for d in ds {
-            text.push_str(&csv_row(n, d));
-            text.push('\n');
-        }
+    if let Err(e) = check_unique(items.iter().map(name).zip(inputs)) {
+        eprintln!("shgrain describe: {e}");
+        return 2;
     }
+    let mut v = a.clone();
+    v.output = PathBuf::new();
+    v.batch = BatchFlags::default();
+    let run = match Run::start("describe", &format!("{v:?}"), &a.output, &a.batch, items.len(), &[]) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("shgrain describe: {e}");
+            return 1;
+        }
+    };
+    let outcome = run.batch(&items, name, |i| {
+        let ds = match i {
+            Item::MeshFile(p) => describe_mesh_file(p, &a, a.repr.unwrap_or(ReprChoice::Mesh)),
+            Item::AnmFile(p) => describe_coeffs(&crate::io::anm::read_anm(p)?, &a, a.repr.unwrap_or(ReprChoice::Sh)),
+            Item::Row(_, c) => describe_coeffs(c, &a, a.repr.unwrap_or(ReprChoice::Sh)),
+        }?;
+        let n = name(i);
+        Ok(vec![ds.iter().map(|d| csv_row(&n, d) + "\n").collect()])
+    });
     let p = &a.output;
-    if let Err(e) = crate::io::atomic::write_atomic(p, |w| w.write_all(text.as_bytes()).map_err(|e| Error::io(p, e))) {
+    let wrote = super::batch::write_csv(p, &format!("{HEADER}\n"), |w| {
+        run.for_each_done(|_, parts| w.write_all(parts[0].as_bytes()).map_err(|e| Error::io(p, e)))
+    });
+    if let Err(e) = wrote.and_then(|d| run.finish(vec![csv_output("output", "csv", p, d)])) {
         eprintln!("shgrain describe: {e}");
         return 1;
     }

@@ -1,17 +1,18 @@
 //! `shgrain fit`: meshes → coefficient CSV (+ sidecar) and an optional frames table.
 
-use super::batch::{report_failures, run_batch};
+use super::batch::{check_unique, csv_output, report_failures, BatchFlags, Run, ShardOutput};
 use super::common::{fail, grain_name};
 use crate::fit::{Fit, FitOptions, Fitter, Quadrature};
-use crate::io::coeffs::{write_coeff_table, CoeffTable};
+use crate::io::coeffs::{coeff_row, write_coeff_csv};
 use crate::io::mesh::read_mesh;
 use crate::mesh::triage::{outer_shell, TriageReport, TriageRules};
 use crate::sh::quadrature::ElementLayout;
+use crate::sh::Conventions;
 use clap::Args;
 use std::path::PathBuf;
 
 /// Arguments of `shgrain fit`.
-#[derive(Args, Debug)]
+#[derive(Args, Debug, Clone)]
 pub struct FitArgs {
     /// Mesh files (STL, OBJ, PLY, glTF/GLB).
     #[arg(required = true)]
@@ -41,6 +42,9 @@ pub struct FitArgs {
     /// Gauss points per element and direction for the element quadratures.
     #[arg(long, default_value_t = 3)]
     pub ng: usize,
+    /// Sharding and resuming.
+    #[command(flatten)]
+    pub batch: BatchFlags,
 }
 
 impl FitArgs {
@@ -70,6 +74,63 @@ pub fn fit_file(fitter: &Fitter, path: &std::path::Path) -> crate::Result<(Fit, 
     Ok((fitter.fit(&shell)?, rep))
 }
 
+/// The header of the `--frames` table.
+const FRAMES_HEADER: &str = "name,cx,cy,cz,r00,r01,r02,r10,r11,r12,r20,r21,r22,I1,I2,I3,volume,a,b,c,multi_crossing_fraction,miss_fraction,n_rays,shell_faces,set_aside,triage\n";
+
+/// The journaled lines of one fitted grain: coefficient row, frames row, report line and the
+/// conventions (JSON).
+fn fit_parts(name: &str, fit: &Fit, rep: &TriageReport) -> Result<Vec<String>, crate::Error> {
+    let f = &fit.frame;
+    let r = &f.rotation;
+    let frames = format!(
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\",\"{}\"\n",
+        name,
+        f.centroid[0],
+        f.centroid[1],
+        f.centroid[2],
+        r[0][0],
+        r[0][1],
+        r[0][2],
+        r[1][0],
+        r[1][1],
+        r[1][2],
+        r[2][0],
+        r[2][1],
+        r[2][2],
+        f.moments[0],
+        f.moments[1],
+        f.moments[2],
+        f.volume,
+        f.semi_axes[0],
+        f.semi_axes[1],
+        f.semi_axes[2],
+        fit.multi_fraction,
+        fit.miss_fraction,
+        fit.n_rays,
+        rep.shell.len(),
+        rep.set_aside_summary().replace('"', "'"),
+        rep.reason.replace('"', "'")
+    );
+    let note = if rep.set_aside.is_empty() { String::new() } else { format!("; set aside {}", rep.set_aside_summary()) };
+    let report = format!(
+        "{name}: fitted (lmax {}, {} rays, {:.2}% not star-shaped){note}",
+        fit.coeffs.lmax(),
+        fit.n_rays,
+        100.0 * fit.multi_fraction
+    );
+    let conv = serde_json::to_string(&fit.coeffs.conventions).map_err(|e| crate::Error::Parse(e.to_string()))?;
+    Ok(vec![coeff_row(name, &fit.coeffs.values), frames, report, conv])
+}
+
+/// What `fingerprint` sees of the arguments: everything but the output paths and the batch flags.
+fn view(a: &FitArgs) -> String {
+    let mut v = a.clone();
+    v.output = PathBuf::new();
+    v.frames = v.frames.map(|_| PathBuf::new());
+    v.batch = BatchFlags::default();
+    format!("{v:?}")
+}
+
 /// Runs `shgrain fit`.
 pub fn run(a: FitArgs) -> i32 {
     let opts = match a.options() {
@@ -80,73 +141,74 @@ pub fn run(a: FitArgs) -> i32 {
         Ok(f) => f,
         Err(e) => return fail("fit", e),
     };
-    let out = run_batch(&a.meshes, |p| p.display().to_string(), |p| fit_file(&fitter, p));
-    if out.ok.is_empty() {
-        report_failures("fit", &out);
-        return fail("fit", "no mesh could be fitted; nothing written");
-    }
-    let conventions = out.ok[0].1 .0.coeffs.conventions.clone();
-    let mut table = CoeffTable::new(conventions);
-    for (p, (fit, _)) in &out.ok {
-        if let Err(e) = table.push(grain_name(std::path::Path::new(p)), &fit.coeffs) {
-            return fail("fit", e);
-        }
-    }
-    if let Err(e) = write_coeff_table(&a.output, &table) {
+    if let Err(e) = check_unique(a.meshes.iter().map(|p| (grain_name(p), p.display().to_string()))) {
         return fail("fit", e);
     }
-    if let Some(fp) = &a.frames {
-        let mut s = String::from(
-            "name,cx,cy,cz,r00,r01,r02,r10,r11,r12,r20,r21,r22,I1,I2,I3,volume,a,b,c,multi_crossing_fraction,miss_fraction,n_rays,shell_faces,set_aside,triage\n",
-        );
-        for (p, (fit, rep)) in &out.ok {
-            let f = &fit.frame;
-            let r = &f.rotation;
-            s.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\",\"{}\"\n",
-                grain_name(std::path::Path::new(p)),
-                f.centroid[0],
-                f.centroid[1],
-                f.centroid[2],
-                r[0][0],
-                r[0][1],
-                r[0][2],
-                r[1][0],
-                r[1][1],
-                r[1][2],
-                r[2][0],
-                r[2][1],
-                r[2][2],
-                f.moments[0],
-                f.moments[1],
-                f.moments[2],
-                f.volume,
-                f.semi_axes[0],
-                f.semi_axes[1],
-                f.semi_axes[2],
-                fit.multi_fraction,
-                fit.miss_fraction,
-                fit.n_rays,
-                rep.shell.len(),
-                rep.set_aside_summary().replace('"', "'"),
-                rep.reason.replace('"', "'")
-            ));
+    let run = match Run::start("fit", &view(&a), &a.output, &a.batch, a.meshes.len(), &[]) {
+        Ok(r) => r,
+        Err(e) => return fail("fit", e),
+    };
+    let out = run.batch(
+        &a.meshes,
+        |p| p.display().to_string(),
+        |p| {
+            let (fit, rep) = fit_file(&fitter, p)?;
+            fit_parts(&grain_name(p), &fit, &rep)
+        },
+    );
+    let outputs = match write_outputs(&a, &run) {
+        Ok(Some(o)) => o,
+        Ok(None) => {
+            report_failures("fit", &out);
+            return fail("fit", "no mesh could be fitted; nothing written");
         }
-        if let Err(e) = crate::io::atomic::write_atomic(fp, |w| w.write_all(s.as_bytes()).map_err(|e| crate::Error::io(fp, e))) {
-            return fail("fit", e);
-        }
+        Err(e) => return fail("fit", e),
+    };
+    eprintln!("fit: {} of {} meshes written to {}", out.ok.len(), run.range().len(), a.output.display());
+    if let Err(e) = run.finish(outputs) {
+        return fail("fit", e);
     }
-    for (p, (fit, rep)) in &out.ok {
-        let note = if rep.set_aside.is_empty() { String::new() } else { format!("; set aside {}", rep.set_aside_summary()) };
-        eprintln!(
-            "{}: fitted (lmax {}, {} rays, {:.2}% not star-shaped){}",
-            grain_name(std::path::Path::new(p)),
-            fit.coeffs.lmax(),
-            fit.n_rays,
-            100.0 * fit.multi_fraction,
-            note
-        );
-    }
-    eprintln!("fit: {} of {} meshes written to {}", out.ok.len(), a.meshes.len(), a.output.display());
     report_failures("fit", &out)
+}
+
+/// Writes the coefficient CSV (+ sidecar) and the frames table from the journal; `None` when
+/// an unsharded run has nothing to write.
+fn write_outputs(a: &FitArgs, run: &Run) -> crate::Result<Option<Vec<ShardOutput>>> {
+    let mut conventions: Option<Conventions> = None;
+    run.for_each_done(|_, p| {
+        eprintln!("{}", p[2]);
+        if conventions.is_none() {
+            conventions = Some(serde_json::from_str(&p[3]).map_err(|e| crate::Error::Parse(e.to_string()))?);
+        }
+        Ok(())
+    })?;
+    let conventions = match conventions {
+        Some(c) => c,
+        // a shard with no fitted mesh still writes its (empty) part for `shgrain merge`
+        None if run.is_sharded() => {
+            let mut c = crate::sh::Coeffs::zeros(a.lmax, crate::sh::FrameKind::Principal);
+            if let Some(l0) = a.lanczos {
+                c = crate::sh::filter::lanczos(&c, l0)?;
+            }
+            c.conventions
+        }
+        None => return Ok(None),
+    };
+    let run_fp = run.fingerprint().to_string();
+    let digest = write_coeff_csv(&a.output, &conventions, Some(&run_fp), |w| {
+        let mut n = 0;
+        run.for_each_done(|_, p| {
+            n += 1;
+            w.write_all(p[0].as_bytes()).map_err(|e| crate::Error::io(&a.output, e))
+        })?;
+        Ok(n)
+    })?;
+    let mut outputs = vec![csv_output("output", "coeff-csv", &a.output, digest)];
+    if let Some(fp) = &a.frames {
+        let d = super::batch::write_csv(fp, FRAMES_HEADER, |w| {
+            run.for_each_done(|_, p| w.write_all(p[1].as_bytes()).map_err(|e| crate::Error::io(fp, e)))
+        })?;
+        outputs.push(csv_output("frames", "csv", fp, d));
+    }
+    Ok(Some(outputs))
 }

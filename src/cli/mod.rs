@@ -16,6 +16,7 @@ pub mod describe;
 pub mod export_dem;
 pub mod fit;
 pub mod manufacture;
+pub mod merge;
 pub mod model;
 pub mod quadrature;
 pub mod reconstruct;
@@ -66,6 +67,8 @@ enum Command {
     Convergence(convergence::ConvergenceArgs),
     /// Sphere clumps of grains (meshes or SH coefficients), with a quality table.
     Clump(clump::ClumpArgs),
+    /// Join the outputs of the shards of one `--shard I/N` run into the unsharded run's bytes.
+    Merge(merge::MergeArgs),
     /// DEM templates and a ready-to-run settling script (LIGGGHTS, YADE, LAMMPS, PFC, MercuryDPM).
     ExportDem(export_dem::ExportDemArgs),
 }
@@ -107,5 +110,6 @@ fn dispatch(cli: Cli) -> i32 {
         Command::Convergence(a) => convergence::run(a),
         Command::Clump(a) => clump::run(a),
         Command::ExportDem(a) => export_dem::run(a),
+        Command::Merge(a) => merge::run(a),
     }
 }

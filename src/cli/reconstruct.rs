@@ -1,6 +1,6 @@
 //! `shgrain reconstruct`: coefficients → one mesh file per grain.
 
-use super::batch::{report_failures, run_batch};
+use super::batch::{check_unique, folder_output, report_failures, BatchFlags, Run};
 use super::common::{ensure_dir, fail, file_stem};
 use crate::io::coeffs::read_coeff_inputs;
 use crate::io::mesh::write_mesh;
@@ -10,7 +10,7 @@ use clap::Args;
 use std::path::PathBuf;
 
 /// Arguments of `shgrain reconstruct`.
-#[derive(Args, Debug)]
+#[derive(Args, Debug, Clone)]
 pub struct ReconstructArgs {
     /// A coefficient CSV or any number of `.anm` files.
     #[arg(required = true)]
@@ -27,6 +27,9 @@ pub struct ReconstructArgs {
     /// Apply the Lanczos sigma filter from this degree before meshing.
     #[arg(long)]
     pub lanczos: Option<usize>,
+    /// Sharding and resuming.
+    #[command(flatten)]
+    pub batch: BatchFlags,
 }
 
 /// Runs `shgrain reconstruct`.
@@ -42,8 +45,19 @@ pub fn run(a: ReconstructArgs) -> i32 {
         Ok(d) => d,
         Err(e) => return fail("reconstruct", e),
     };
+    let files: Vec<String> = table.names.iter().map(|n| format!("{}.{}", file_stem(n), a.format)).collect();
+    if let Err(e) = check_unique(files.iter().cloned().zip(table.names.iter().map(|n| format!("grain {n:?}")))) {
+        return fail("reconstruct", e);
+    }
+    let mut v = a.clone();
+    v.output = PathBuf::new();
+    v.batch = BatchFlags::default();
+    let run = match Run::start("reconstruct", &format!("{v:?}"), &a.output, &a.batch, table.len(), &[&dir]) {
+        Ok(r) => r,
+        Err(e) => return fail("reconstruct", e),
+    };
     let idx: Vec<usize> = (0..table.len()).collect();
-    let out = run_batch(
+    let out = run.batch(
         &idx,
         |&i| table.names[i].clone(),
         |&i| {
@@ -52,11 +66,18 @@ pub fn run(a: ReconstructArgs) -> i32 {
                 c = lanczos(&c, l0)?;
             }
             let m = reconstruct(&c, a.resolution)?;
-            let p = dir.join(format!("{}.{}", file_stem(&table.names[i]), a.format));
-            write_mesh(&p, &m)?;
-            Ok(p)
+            write_mesh(&dir.join(&files[i]), &m)?;
+            Ok(vec![files[i].clone()])
         },
     );
-    eprintln!("reconstruct: {} of {} grains written to {}", out.ok.len(), table.len(), dir.display());
+    let mut written = Vec::new();
+    let listed = run.for_each_done(|_, p| {
+        written.push(p[0].clone());
+        Ok(())
+    });
+    if let Err(e) = listed.and_then(|_| run.finish(vec![folder_output("output", &dir, written)])) {
+        return fail("reconstruct", e);
+    }
+    eprintln!("reconstruct: {} of {} grains written to {}", out.ok.len(), out.ok.len() + out.failed.len(), dir.display());
     report_failures("reconstruct", &out)
 }

@@ -1,6 +1,7 @@
 //! `shgrain sample`: draw virtual grains from a model file.
 
-use crate::io::coeffs::{write_coeff_table, CoeffTable};
+use super::batch::{csv_output, folder_output, BatchFlags, Run};
+use crate::io::coeffs::{coeff_row, write_coeff_csv};
 use crate::io::model::read_model;
 use crate::sh::Coeffs;
 use crate::{Error, Result};
@@ -9,7 +10,7 @@ use rayon::prelude::*;
 use std::path::PathBuf;
 
 /// Arguments of `shgrain sample`.
-#[derive(Args, Debug)]
+#[derive(Args, Debug, Clone)]
 pub struct SampleArgs {
     /// Model file written by `shgrain model fit`.
     pub model: PathBuf,
@@ -28,34 +29,85 @@ pub struct SampleArgs {
     /// Geodesic-sphere subdivision of the meshes (20·res² faces).
     #[arg(long, default_value_t = 12)]
     pub resolution: usize,
+    /// Sharding (of the grain indices) and resuming.
+    #[command(flatten)]
+    pub batch: BatchFlags,
 }
+
+/// Grains sampled (and journaled) as one unit of work.
+const GRAINS_PER_BLOCK: usize = 256;
 
 fn go(a: &SampleArgs) -> Result<(usize, usize)> {
     let model = read_model(&a.model)?;
-    let rows = model.sample(a.n, a.seed)?;
+    if a.n == 0 {
+        return Err(Error::Empty("number of virtual grains N = 0: nothing to sample".into()));
+    }
     let names = crate::generate::virtual_names(a.n);
-    let mut failures = 0;
     if let Some(dir) = &a.meshes {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-        let res: Vec<Result<()>> = rows
-            .par_iter()
-            .zip(&names)
-            .map(|(v, n)| {
-                let c = Coeffs::new(v.clone(), model.conventions.clone())?;
-                let mesh = crate::reconstruct::reconstruct(&c, a.resolution)?;
-                crate::io::mesh::write_mesh(&dir.join(format!("{n}.stl")), &mesh)
-            })
-            .collect();
-        for (r, n) in res.iter().zip(&names) {
-            if let Err(e) = r {
-                eprintln!("shgrain sample: {n}: no mesh: {e}");
-                failures += 1;
-            }
-        }
     }
-    let t = CoeffTable { names, conventions: model.conventions.clone(), values: rows, sidecar_found: true };
-    write_coeff_table(&a.output, &t)?;
-    Ok((a.n, failures))
+    let mut v = a.clone();
+    v.output = PathBuf::new();
+    v.meshes = v.meshes.map(|_| PathBuf::new());
+    v.batch = BatchFlags::default();
+    let dirs: Vec<&std::path::Path> = a.meshes.iter().map(|d| d.as_path()).collect();
+    let mut run = Run::start("sample", &format!("{v:?}"), &a.output, &a.batch, a.n, &dirs)?;
+    // this shard's grain indices, in blocks (each one journal entry)
+    let grains = run.range();
+    let blocks: Vec<std::ops::Range<usize>> =
+        grains.clone().step_by(GRAINS_PER_BLOCK).map(|s| s..(s + GRAINS_PER_BLOCK).min(grains.end)).collect();
+    run.regroup(blocks.len());
+    let out = run.batch(
+        &blocks,
+        |b| format!("grains {}..{}", b.start, b.end),
+        |b| {
+            let rows = model.sample_range(b.start, b.len(), a.seed)?;
+            let text: String = rows.iter().zip(&names[b.clone()]).map(|(v, n)| coeff_row(n, v)).collect();
+            let (mut failures, mut files) = (String::new(), String::new());
+            if let Some(dir) = &a.meshes {
+                let res: Vec<Result<()>> = rows
+                    .par_iter()
+                    .zip(&names[b.clone()])
+                    .map(|(v, n)| {
+                        let c = Coeffs::new(v.clone(), model.conventions.clone())?;
+                        let mesh = crate::reconstruct::reconstruct(&c, a.resolution)?;
+                        crate::io::mesh::write_mesh(&dir.join(format!("{n}.stl")), &mesh)
+                    })
+                    .collect();
+                for (r, n) in res.iter().zip(&names[b.clone()]) {
+                    match r {
+                        Ok(()) => files.push_str(&format!("{n}.stl\n")),
+                        Err(e) => failures.push_str(&format!("{n}: no mesh: {e}\n")),
+                    }
+                }
+            }
+            Ok(vec![text, failures, files])
+        },
+    );
+    if let Some((n, e)) = out.failed.first() {
+        return Err(Error::Numeric(format!("{n}: {e}")));
+    }
+    let mut failures = 0;
+    let mut files = Vec::new();
+    run.for_each_done(|_, p| {
+        for l in p[1].lines() {
+            eprintln!("shgrain sample: {l}");
+            failures += 1;
+        }
+        files.extend(p[2].lines().map(str::to_string));
+        Ok(())
+    })?;
+    let fp = run.fingerprint().to_string();
+    let digest = write_coeff_csv(&a.output, &model.conventions, Some(&fp), |w| {
+        run.for_each_done(|_, p| w.write_all(p[0].as_bytes()).map_err(|e| Error::io(&a.output, e)))?;
+        Ok(grains.len())
+    })?;
+    let mut outputs = vec![csv_output("output", "coeff-csv", &a.output, digest)];
+    if let Some(dir) = &a.meshes {
+        outputs.push(folder_output("meshes", dir, files));
+    }
+    run.finish(outputs)?;
+    Ok((grains.len(), failures))
 }
 
 /// Runs `shgrain sample`; returns the exit code (1 on error, 2 when some meshes failed).

@@ -1,13 +1,15 @@
 //! `shgrain triage`: per mesh, its topology counts, orientation, set-aside parts and the
 //! usable/defective verdict, as one CSV row; then the thesis Table 2.1 summary.
 
+use super::batch::{check_unique, csv_output, report_failures, BatchFlags, Run};
+use super::common::fail;
 use crate::io::mesh::{read_mesh_with, ReadOptions};
 use crate::mesh::triage::{triage, PartKind, TriageReport, TriageRules, Verdict};
 use clap::Args;
 use std::path::PathBuf;
 
 /// Arguments of `shgrain triage`.
-#[derive(Args, Debug)]
+#[derive(Args, Debug, Clone)]
 pub struct TriageArgs {
     /// Mesh files (.stl, .obj, .ply, .gltf, .glb).
     #[arg(required = true)]
@@ -31,6 +33,9 @@ pub struct TriageArgs {
     /// Fan-triangulate polygons of OBJ/PLY files instead of refusing the file.
     #[arg(long)]
     pub triangulate_polygons: bool,
+    /// Sharding and resuming.
+    #[command(flatten)]
+    pub batch: BatchFlags,
 }
 
 /// The CSV header of `shgrain triage`.
@@ -97,47 +102,71 @@ pub fn run(a: TriageArgs) -> i32 {
         ..TriageRules::default()
     };
     let opts = ReadOptions { triangulate_polygons: a.triangulate_polygons };
-    let out = crate::cli::batch::run_batch(
+    if let Err(e) = check_unique(a.meshes.iter().map(|p| (p.display().to_string(), p.display().to_string()))) {
+        return fail("triage", e);
+    }
+    let mut v = a.clone();
+    v.output = PathBuf::new();
+    v.batch = BatchFlags::default();
+    let run = match Run::start("triage", &format!("{v:?}"), &a.output, &a.batch, a.meshes.len(), &[]) {
+        Ok(r) => r,
+        Err(e) => return fail("triage", e),
+    };
+    // per mesh: the CSV line, the verdict and its reason
+    let out = run.batch(
         &a.meshes,
         |p| p.display().to_string(),
         |p| {
             let r = read_mesh_with(p, &opts)?;
-            Ok((triage(&r.mesh, &rules), r.fan_triangulated))
+            let rep = triage(&r.mesh, &rules);
+            let line = csv_line(&row(&p.display().to_string(), &rep, r.fan_triangulated))?;
+            Ok(vec![line, if rep.verdict == Verdict::Usable { "usable".into() } else { "defective".into() }, rep.reason.clone()])
         },
     );
-    let mut csv_bytes = Vec::new();
-    {
-        let mut w = csv::Writer::from_writer(&mut csv_bytes);
-        let mut res = w.write_record(HEADER);
-        for (n, (r, fans)) in &out.ok {
-            res = res.and_then(|_| w.write_record(row(n, r, *fans)));
-        }
-        if let Err(e) = res.and_then(|_| w.flush().map_err(csv::Error::from)) {
-            eprintln!("shgrain triage: {e}");
-            return 1;
-        }
-    }
+    let header = match csv_line(&HEADER.map(String::from)) {
+        Ok(h) => h,
+        Err(e) => return fail("triage", e),
+    };
     let p = &a.output;
-    let wrote = crate::io::atomic::write_atomic(p, |w| w.write_all(&csv_bytes).map_err(|e| crate::Error::io(p, e)));
-    let usable = out.ok.iter().filter(|(_, (r, _))| r.verdict == Verdict::Usable).count();
-    let defective = out.ok.len() - usable;
+    let wrote = super::batch::write_csv(p, &header, |w| {
+        run.for_each_done(|_, parts| w.write_all(parts[0].as_bytes()).map_err(|e| crate::Error::io(p, e)))
+    });
+    let mut usable = 0;
+    let mut defective = Vec::new();
+    let counted = run.for_each_done(|k, parts| {
+        if parts[1] == "usable" {
+            usable += 1;
+        } else {
+            defective.push(format!("defective: {}: {}", a.meshes[k].display(), parts[2]));
+        }
+        Ok(())
+    });
     println!("|           | meshes |");
     println!("| :-------- | -----: |");
     println!("| usable    | {usable:>6} |");
-    println!("| defective | {defective:>6} |");
+    println!("| defective | {:>6} |", defective.len());
     if !out.failed.is_empty() {
         println!("| unreadable| {:>6} |", out.failed.len());
     }
-    println!("| total     | {:>6} |", a.meshes.len());
-    for (n, (r, _)) in &out.ok {
-        if r.verdict == Verdict::Defective {
-            println!("defective: {n}: {}", r.reason);
+    println!("| total     | {:>6} |", run.range().len());
+    for d in &defective {
+        println!("{d}");
+    }
+    let mut code = report_failures("shgrain triage", &out);
+    match wrote.and_then(|d| counted.map(|_| d)).and_then(|d| run.finish(vec![csv_output("output", "csv", p, d)])) {
+        Ok(()) => {}
+        Err(e) => {
+            eprintln!("shgrain triage: {e}");
+            code = 1;
         }
     }
-    let mut code = crate::cli::batch::report_failures("shgrain triage", &out);
-    if let Err(e) = wrote {
-        eprintln!("shgrain triage: {e}");
-        code = 1;
-    }
     code
+}
+
+/// One CSV record as the `csv` crate writes it (quoting as needed, `\n`-terminated).
+fn csv_line(fields: &[String]) -> crate::Result<String> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(fields).map_err(|e| crate::Error::Parse(e.to_string()))?;
+    let bytes = w.into_inner().map_err(|e| crate::Error::Parse(e.to_string()))?;
+    Ok(String::from_utf8(bytes).expect("the fields are UTF-8"))
 }

@@ -28,6 +28,14 @@ pub fn write_clump_file(p: &Path, spheres: &[Sphere]) -> Result<()> {
     })
 }
 
+/// One line of `quality.csv` (with its `\n`), as [`write_quality_csv`] writes it.
+pub fn quality_row(n: &str, q: &Quality) -> String {
+    format!(
+        "{n},{},{:.9e},{:.9e},{:.9e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}\n",
+        q.n_spheres, q.r_min, q.r_max, q.volume, q.volume_error, q.com_offset, q.inertia_error, q.surface_mean, q.surface_max
+    )
+}
+
 /// Writes the quality rows of named clumps as `quality.csv` ([`QUALITY_HEADER`]), atomically.
 ///
 /// # Errors
@@ -37,12 +45,7 @@ pub fn write_quality_csv(p: &Path, rows: &[(String, Quality)]) -> Result<()> {
         let e = |e: std::io::Error| Error::io(p, e);
         writeln!(w, "{QUALITY_HEADER}").map_err(e)?;
         for (n, q) in rows {
-            writeln!(
-                w,
-                "{n},{},{:.9e},{:.9e},{:.9e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
-                q.n_spheres, q.r_min, q.r_max, q.volume, q.volume_error, q.com_offset, q.inertia_error, q.surface_mean, q.surface_max
-            )
-            .map_err(e)?;
+            w.write_all(quality_row(n, q).as_bytes()).map_err(e)?;
         }
         Ok(())
     })

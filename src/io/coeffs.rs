@@ -39,6 +39,14 @@ struct Sidecar {
     version: u32,
     n_grains: usize,
     conventions: Conventions,
+    /// Digest (`sha256:<hex>`) of the CSV written with this sidecar: a reader that finds
+    /// another CSV beside it (a pair torn by a kill or a concurrent writer) refuses the pair.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    csv_sha256: Option<String>,
+    /// Fingerprint of the batch run that wrote the table (command, inputs, options, version;
+    /// not the output paths or the shard): shards of one run share it (`shgrain merge`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    run: Option<String>,
 }
 
 impl CoeffTable {
@@ -97,7 +105,7 @@ const ROWS_PER_TASK: usize = 32;
 /// (≈ 2048 · d · 22 bytes, 20 MB at lmax 20).
 const ROWS_PER_BATCH: usize = 2048;
 
-/// Writes the CSV and its sidecar (each atomically).
+/// Writes the CSV and its sidecar as one unit ([`write_coeff_csv`], without a run fingerprint).
 ///
 /// Rows are formatted in parallel, [`ROWS_PER_TASK`] rows into one byte buffer per task, and
 /// the buffers are written in row order, so the bytes do not depend on the thread count.
@@ -112,14 +120,8 @@ pub fn write_coeff_table(path: &Path, t: &CoeffTable) -> Result<()> {
     if let Some(i) = t.values.iter().position(|v| v.len() != d) {
         return Err(Error::Mismatch(format!("row {i} ({}) has {} values, not {d}", t.names[i], t.values[i].len())));
     }
-    super::atomic::write_atomic(path, |w| {
+    write_coeff_csv(path, &t.conventions, None, |w| {
         let io = |e| Error::io(path, e);
-        let mut header = String::from("name");
-        for i in 0..d {
-            header.push_str(&format!(",c{i}"));
-        }
-        header.push('\n');
-        w.write_all(header.as_bytes()).map_err(io)?;
         let format_batch = |b: usize| -> Vec<Vec<u8>> {
             let rows = b * ROWS_PER_BATCH..((b + 1) * ROWS_PER_BATCH).min(t.len());
             t.names[rows.clone()]
@@ -142,12 +144,82 @@ pub fn write_coeff_table(path: &Path, t: &CoeffTable) -> Result<()> {
             written?;
             ready = next;
         }
-        Ok(())
-    })?;
-    let side = Sidecar { format: SIDECAR_FORMAT.into(), version: SIDECAR_VERSION, n_grains: t.len(), conventions: t.conventions.clone() };
-    let json = serde_json::to_string_pretty(&side).map_err(|e| Error::Parse(e.to_string()))?;
+        Ok(t.len())
+    })
+    .map(|_| ())
+}
+
+/// The header line (with its `\n`) of a coefficient CSV of degree `lmax`.
+pub fn coeff_header(lmax: usize) -> String {
+    let mut header = String::from("name");
+    for i in 0..n_coeffs(lmax) {
+        header.push_str(&format!(",c{i}"));
+    }
+    header.push('\n');
+    header
+}
+
+/// One data line (with its `\n`) of a coefficient CSV, exactly as [`write_coeff_table`] writes it.
+pub fn coeff_row(name: &str, values: &[f64]) -> String {
+    String::from_utf8(format_rows(&[name.to_string()], &[values.to_vec()])).expect("CSV rows are UTF-8")
+}
+
+/// Writes a coefficient CSV of `conventions` and its sidecar as one unit
+/// ([`super::atomic::write_pair`]: the sidecar records the CSV's digest and is renamed first).
+/// `body` writes the data lines (as [`coeff_row`]) after the header and returns their number;
+/// `run` is the batch run's fingerprint, recorded in the sidecar. Returns the CSV's digest.
+///
+/// # Errors
+/// [`Error::Io`] for file-system failures; errors of `body` are passed on.
+pub fn write_coeff_csv<F>(path: &Path, conventions: &Conventions, run: Option<&str>, body: F) -> Result<String>
+where
+    F: FnOnce(&mut dyn std::io::Write) -> Result<usize>,
+{
+    let n_grains = std::cell::Cell::new(0);
     let sp = sidecar_path(path);
-    super::atomic::write_atomic(&sp, |w| w.write_all(json.as_bytes()).map_err(|e| Error::io(&sp, e)))
+    super::atomic::write_pair(
+        path,
+        &sp,
+        |w| {
+            w.write_all(coeff_header(conventions.lmax).as_bytes()).map_err(|e| Error::io(path, e))?;
+            n_grains.set(body(w)?);
+            Ok(())
+        },
+        |digest, w| {
+            let side = Sidecar {
+                format: SIDECAR_FORMAT.into(),
+                version: SIDECAR_VERSION,
+                n_grains: n_grains.get(),
+                conventions: conventions.clone(),
+                csv_sha256: Some(digest.to_string()),
+                run: run.map(str::to_string),
+            };
+            let json = serde_json::to_string_pretty(&side).map_err(|e| Error::Parse(e.to_string()))?;
+            w.write_all(json.as_bytes()).map_err(|e| Error::io(&sp, e))
+        },
+    )
+}
+
+/// What a coefficient sidecar says about the run and the CSV: `(conventions, n_grains, csv
+/// digest, run fingerprint)`.
+///
+/// # Errors
+/// [`Error::Io`] / [`Error::Parse`] naming the sidecar.
+pub fn read_sidecar_run(csv: &Path) -> Result<(Conventions, usize, Option<String>, Option<String>)> {
+    let sp = sidecar_path(csv);
+    let text = std::fs::read_to_string(&sp).map_err(|e| Error::io(&sp, e))?;
+    let side: Sidecar = serde_json::from_str(&text).map_err(|e| Error::Parse(format!("{}: {e}", sp.display())))?;
+    Ok((side.conventions, side.n_grains, side.csv_sha256, side.run))
+}
+
+/// The error of a CSV that is not the one its sidecar was written with.
+fn torn_pair(csv: &Path, want: &str, got: &str) -> Error {
+    Error::Mismatch(format!(
+        "{}: this CSV is not the one its sidecar {} was written with (sidecar records {want}, the CSV is {got}): \
+         a pair torn by an interrupted or concurrent write; rerun the command that wrote it (or --resume it)",
+        csv.display(),
+        sidecar_path(csv).display()
+    ))
 }
 
 /// CSV lines `name,v0,…` of the given rows, each ending in `\n`. Numbers are the shortest
@@ -185,11 +257,11 @@ fn csv_field(s: &str) -> String {
 /// when the sidecar disagrees with the columns or is of a newer version; [`Error::Empty`]
 /// when there are no rows.
 pub fn read_coeff_table(path: &Path) -> Result<CoeffTable> {
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
         .trim(csv::Trim::Headers) // fields are trimmed in `parse_row`, in parallel
-        .from_path(path)
-        .map_err(|e| Error::Io(format!("{}: {e}", path.display())))?;
+        .from_reader(super::atomic::HashingReader::new(std::io::BufReader::with_capacity(1 << 16, file)));
     let headers = rdr.headers().map_err(|e| Error::Parse(format!("{}: {e}", path.display())))?.clone();
     let name_col = headers.iter().position(|h| h == "name").ok_or_else(|| Error::Parse(format!("{}: no `name` column", path.display())))?;
     let mut ccols: Vec<(usize, usize)> =
@@ -201,6 +273,7 @@ pub fn read_coeff_table(path: &Path) -> Result<CoeffTable> {
     let lmax = lmax_of_len(ccols.len())
         .ok_or_else(|| Error::Parse(format!("{}: {} coefficient columns is not (lmax+1)^2", path.display(), ccols.len())))?;
     let sp = sidecar_path(path);
+    let mut csv_digest = None;
     let (conventions, sidecar_found) = if sp.exists() {
         let text = std::fs::read_to_string(&sp).map_err(|e| Error::io(&sp, e))?;
         let side: Sidecar = serde_json::from_str(&text).map_err(|e| Error::Parse(format!("{}: {e}", sp.display())))?;
@@ -215,7 +288,11 @@ pub fn read_coeff_table(path: &Path) -> Result<CoeffTable> {
             )));
         }
         side.conventions.check_supported()?;
+        csv_digest = side.csv_sha256.clone();
         if side.conventions.lmax != lmax {
+            if let Some(want) = &csv_digest {
+                return Err(torn_pair(path, want, &format!("of lmax {lmax}, the sidecar's {}", side.conventions.lmax)));
+            }
             return Err(Error::Mismatch(format!(
                 "{}: sidecar says lmax {} but the CSV has lmax {lmax}",
                 sp.display(),
@@ -260,6 +337,12 @@ pub fn read_coeff_table(path: &Path) -> Result<CoeffTable> {
         first_line += n;
         std::mem::swap(&mut cur, &mut next);
         (n, split_error) = (n_next, next_error);
+    }
+    if let Some(want) = csv_digest {
+        let got = rdr.into_inner().digest();
+        if got != want {
+            return Err(torn_pair(path, &want, &got));
+        }
     }
     if t.is_empty() {
         return Err(Error::Empty(format!("{}: no grains in the table", path.display())));
