@@ -246,9 +246,15 @@ impl Journal {
     fn record(&self, i: usize, parts: Vec<String>) -> Result<()> {
         let mut line = serde_json::to_vec(&JournalRecord { i, parts }).map_err(|e| Error::Parse(e.to_string()))?;
         line.push(b'\n');
-        let mut f = self.file.lock().unwrap();
-        let at = f.stream_position().map_err(|e| Error::io(&self.path, e))?;
-        f.write_all(&line).and_then(|_| f.sync_data()).map_err(|e| Error::io(&self.path, e))?;
+        // appended under the lock; fsync'd outside it, so that concurrent inputs share the
+        // file system's commits (one fsync covers every line written before it)
+        let (at, sync) = {
+            let mut f = self.file.lock().unwrap();
+            let at = f.stream_position().map_err(|e| Error::io(&self.path, e))?;
+            f.write_all(&line).map_err(|e| Error::io(&self.path, e))?;
+            (at, f.try_clone().map_err(|e| Error::io(&self.path, e))?)
+        };
+        sync.sync_data().map_err(|e| Error::io(&self.path, e))?;
         self.index.lock().unwrap().insert(i, (at, line.len()));
         Ok(())
     }
