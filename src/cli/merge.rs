@@ -5,11 +5,11 @@
 //! version), the shard and what it wrote; shards of different runs are refused and missing
 //! shards reported. CSVs are streamed (header once, then each shard's rows in shard order,
 //! each shard's bytes checked against its recorded digest while they are copied), so memory
-//! does not grow with the number of rows; folder outputs are copied file by file.
+//! does not grow with the number of rows; folder outputs are gathered file by file (hard links where possible).
 
 use super::batch::{manifest_path, ShardManifest, ShardOutput};
 use crate::error::{Error, Result};
-use crate::io::atomic::{write_atomic, HashingReader, OutputLock};
+use crate::io::atomic::{link_or_copy_atomic, write_atomic, HashingReader, OutputLock};
 use crate::io::coeffs::{coeff_header, read_sidecar_run, write_coeff_csv};
 use clap::Args;
 use rayon::prelude::*;
@@ -181,7 +181,8 @@ fn merge_coeff_csv(parts: &[&ShardOutput], dest: &Path) -> Result<usize> {
     Ok(rows)
 }
 
-/// Copies the listed files of every shard's folder into `dest` (each atomically).
+/// Gathers the listed files of every shard's folder into `dest` (each atomically; hard links
+/// where the file system allows: the merged folder then shares the shards' files).
 fn merge_folder(parts: &[&ShardOutput], dest: &Path) -> Result<usize> {
     std::fs::create_dir_all(dest).map_err(|e| Error::io(dest, e))?;
     let mut seen = std::collections::HashMap::new();
@@ -194,10 +195,7 @@ fn merge_folder(parts: &[&ShardOutput], dest: &Path) -> Result<usize> {
             jobs.push((o.path.join(f), dest.join(f)));
         }
     }
-    jobs.par_iter().try_for_each(|(src, dst)| {
-        let mut r = std::fs::File::open(src).map_err(|e| Error::io(src, e))?;
-        write_atomic(dst, |w| std::io::copy(&mut r, w).map(|_| ()).map_err(|e| Error::io(src, e)))
-    })?;
+    jobs.par_iter().try_for_each(|(src, dst)| link_or_copy_atomic(src, dst))?;
     Ok(jobs.len())
 }
 

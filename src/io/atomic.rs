@@ -212,6 +212,26 @@ where
     })
 }
 
+/// Puts a copy of `src` at `dst` atomically: a hard link under a temporary name renamed over
+/// `dst` (no bytes copied: the way `shgrain merge` gathers a million small clump files), or,
+/// where `src` and `dst` are on different file systems, a byte copy through [`write_atomic`].
+///
+/// # Errors
+/// [`Error::Io`] naming the file.
+pub fn link_or_copy_atomic(src: &Path, dst: &Path) -> Result<()> {
+    let (tmp, f) = create_temp(dst)?;
+    drop(f);
+    let _ = std::fs::remove_file(&tmp);
+    if std::fs::hard_link(src, &tmp).is_ok() {
+        return std::fs::rename(&tmp, dst).map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            Error::io(dst, e)
+        });
+    }
+    let mut r = File::open(src).map_err(|e| Error::io(src, e))?;
+    write_atomic(dst, |w| std::io::copy(&mut r, w).map(|_| ()).map_err(|e| Error::io(src, e)))
+}
+
 /// Writes a data file and its sidecar as one unit: the data through `data`, then the sidecar
 /// through `sidecar`, which is given the data's digest (`sha256:<hex>`) to record. Both go to
 /// temporary files first (fsync'd); then the sidecar is renamed into place, and the data last.
