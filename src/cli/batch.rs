@@ -519,8 +519,13 @@ mod tests {
         let items: Vec<usize> = (0..5).collect();
         {
             let run = Run::start("t", "v", &out, &flags, 5, &[]).unwrap();
-            let o = run.batch(&items[..2], |i| i.to_string(), |i| Ok(vec![format!("row {i}\n")]));
-            assert!(o.failed.is_empty());
+            // inputs 2.. fail (failures are not journaled), as if killed after two
+            let o = run.batch(
+                &items,
+                |i| i.to_string(),
+                |&i| if i < 2 { Ok(vec![format!("row {i}\n")]) } else { Err(Error::Numeric("later".into())) },
+            );
+            assert_eq!(o.failed.len(), 3);
             // simulate a kill: the run is dropped without finish
         }
         let jp = with_suffix(&out, ".journal");
