@@ -48,5 +48,14 @@ impl Error {
     }
 }
 
+/// The message a panic carried (its `&str` or `String` payload), for the panic boundaries of
+/// the C ABI and the batch runner.
+pub fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
+    p.downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| p.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic payload".into())
+}
+
 /// `Result` with [`Error`].
 pub type Result<T> = std::result::Result<T, Error>;

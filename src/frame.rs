@@ -144,20 +144,33 @@ pub fn principal_frame(mesh: &Mesh) -> Result<Frame> {
 /// `c² ∝ I1 + I2 − I3`; the factor follows from `V = 4π abc/3`. For a true ellipsoid this
 /// returns its semi-axes exactly.
 ///
+/// Scale-invariant: the combinations are divided by the largest before their product is
+/// taken, and `∛V` is taken before it is multiplied, so any finite volume and inertias give
+/// finite semi-axes (grains of 10²¹ length units included, whose three inertias multiplied
+/// overflow `f64`): `s_i = ∛(3/4π) · ∛V · √q̂_i / (√q̂_1 √q̂_2 √q̂_3)^{1/3}`, `q̂ = q / max q`.
+///
 /// # Errors
-/// [`Error::Numeric`] when a combination is not positive (a flat body) or inputs are not
-/// finite and positive.
+/// [`Error::Numeric`] when a combination is not positive (a flat body), a body so flat that
+/// the normalised combinations underflow, or inputs that are not finite and positive.
 pub fn equivalent_ellipsoid(volume: f64, moments: [f64; 3]) -> Result<[f64; 3]> {
     let [i1, i2, i3] = moments;
     let q = [i2 + i3 - i1, i1 + i3 - i2, i1 + i2 - i3];
+    let bad = || Error::Numeric(format!("no equivalent ellipsoid for volume {volume:e} and inertias {moments:?} (flat or invalid body)"));
     if !(volume > 0.0 && volume.is_finite()) || q.iter().any(|&v| !(v > 0.0 && v.is_finite())) {
-        return Err(Error::Numeric(format!(
-            "no equivalent ellipsoid for volume {volume:e} and inertias {moments:?} (flat or invalid body)"
-        )));
+        return Err(bad());
     }
-    let k = (3.0 * volume / (4.0 * std::f64::consts::PI) / (q[0] * q[1] * q[2]).sqrt()).cbrt();
-    let mut s = [k * q[0].sqrt(), k * q[1].sqrt(), k * q[2].sqrt()];
+    let qmax = q[0].max(q[1]).max(q[2]);
+    let r = q.map(|v| (v / qmax).sqrt());
+    let g = (r[0] * r[1] * r[2]).cbrt();
+    if !(g > 0.0) {
+        return Err(bad());
+    }
+    let k = (3.0 / (4.0 * std::f64::consts::PI)).cbrt() * volume.cbrt() / g;
+    let mut s = r.map(|v| k * v);
     s.sort_by(f64::total_cmp);
+    if s.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+        return Err(bad());
+    }
     Ok(s)
 }
 
@@ -250,5 +263,26 @@ mod tests {
         m.flip();
         let e = principal_frame(&m).unwrap_err();
         assert!(e.to_string().contains("inside-out"), "{e}");
+    }
+
+    /// Issue #18 case 5: a grain of 10²¹ length units (three inertias multiplied overflow)
+    /// gives the semi-axes scaled by exactly that factor, to 1e-14 relative.
+    #[test]
+    fn equivalent_ellipsoid_is_scale_invariant() {
+        let (a, b, c) = (1.0f64, 2.0f64, 3.0f64);
+        let v = 4.0 / 3.0 * std::f64::consts::PI * a * b * c;
+        let m = [v * (b * b + c * c) / 5.0, v * (a * a + c * c) / 5.0, v * (a * a + b * b) / 5.0];
+        let s1 = equivalent_ellipsoid(v, m).unwrap();
+        for (k, want) in s1.iter().zip([a, b, c]) {
+            assert!((k - want).abs() <= 1e-14 * want, "{s1:?}");
+        }
+        for scale in [1e21f64, 1e-30, 1e60] {
+            let s = equivalent_ellipsoid(v * scale.powi(3), m.map(|x| x * scale.powi(5))).unwrap();
+            for (k, want) in s.iter().zip(s1) {
+                assert!((k / (want * scale) - 1.0).abs() <= 1e-14, "scale {scale}: {s:?}");
+            }
+        }
+        assert!(equivalent_ellipsoid(f64::INFINITY, m).is_err());
+        assert!(equivalent_ellipsoid(v, [1.0, 0.5, 0.5]).is_err(), "flat: I2 + I3 = I1");
     }
 }

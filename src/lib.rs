@@ -47,5 +47,6 @@ pub mod ffi;
 pub mod fit;
 pub mod frame;
 pub mod io;
+pub mod limits;
 pub mod raycast;
 pub mod reconstruct;

@@ -25,6 +25,7 @@ pub fn reconstruct(coeffs: &Coeffs, resolution: usize) -> Result<Mesh> {
     if !(1..=1000).contains(&resolution) {
         return Err(Error::Param(format!("resolution {resolution} is out of range (1..=1000)")));
     }
+    crate::limits::check(&crate::limits::Request::GeodesicSphere { n: resolution, lmax: coeffs.lmax() })?;
     let mut m = geodesic_sphere(resolution);
     let mut pe = PointEval::new(coeffs.lmax());
     for p in &mut m.positions {

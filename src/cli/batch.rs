@@ -1,5 +1,6 @@
 //! Batch runs over many inputs: every core (rayon), a progress bar on a terminal, keep going
-//! past a bad input, and a list of every failure with its reason at the end.
+//! past a bad input (also one that makes shgrain panic: each input runs inside its own panic
+//! boundary), and a list of every failure with its reason at the end.
 
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
@@ -31,7 +32,7 @@ where
     let results: Vec<(String, crate::Result<T>)> = inputs
         .par_iter()
         .map(|i| {
-            let r = f(i);
+            let r = run_one(&f, i);
             bar.inc(1);
             (name(i), r)
         })
@@ -45,6 +46,25 @@ where
         }
     }
     out
+}
+
+/// Runs `f` on one input inside a panic boundary: a panic (a bug in shgrain or in a crate it
+/// uses) becomes an error of that input alone, reported like any failed input, and the other
+/// inputs complete.
+fn run_one<I, T, F>(f: &F, i: &I) -> crate::Result<T>
+where
+    F: Fn(&I) -> crate::Result<T>,
+{
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(i))) {
+        Ok(r) => r,
+        Err(p) => {
+            let what = crate::error::panic_message(p.as_ref());
+            Err(crate::Error::Numeric(format!(
+                "internal error (panic) in shgrain {} on this input: {what}; please report it with the file",
+                env!("CARGO_PKG_VERSION")
+            )))
+        }
+    }
 }
 
 /// Prints the failures of a batch to stderr; returns the exit code (0 when none failed, 1 else).

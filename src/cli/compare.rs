@@ -178,7 +178,14 @@ fn go(a: &CompareArgs) -> Result<Summary> {
     let real = read_coeff_inputs(std::slice::from_ref(&a.real))?;
     let virt = read_coeff_inputs(std::slice::from_ref(&a.virtual_))?;
     if real.conventions.lmax != virt.conventions.lmax {
-        return Err(Error::Mismatch(format!("real lmax {} vs virtual lmax {}", real.conventions.lmax, virt.conventions.lmax)));
+        return Err(Error::Mismatch(format!(
+            "the real grains {} have lmax {} but the virtual grains {} have lmax {}: compare populations of one degree \
+             (truncate the higher one, or sample a model fitted at the same lmax)",
+            a.real.display(),
+            real.conventions.lmax,
+            a.virtual_.display(),
+            virt.conventions.lmax
+        )));
     }
     if real.len() < 2 {
         return Err(Error::Empty(format!("{}: at least 2 real grains are needed, got {}", a.real.display(), real.len())));

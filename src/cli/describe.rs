@@ -49,9 +49,9 @@ pub struct DescribeArgs {
 /// The CSV header: the issue's columns, then extra ones.
 pub const HEADER: &str = "name,repr,volume,area,cx,cy,cz,I1,I2,I3,a,b,c,EI,FI,sphericity,convexity,inscribed_radius,roundness,mean_H,mean_K,gauss_bonnet,hull_volume,inscribed_cx,inscribed_cy,inscribed_cz,corner_fraction";
 
-/// One CSV row (numbers with 17 significant digits: round-trip exact).
-pub fn csv_row(name: &str, d: &Descriptors) -> String {
-    let v = [
+/// The numbers of a row, in [`HEADER`] order after `name,repr`.
+fn row_values(d: &Descriptors) -> [f64; 25] {
+    [
         d.volume,
         d.area,
         d.centroid[0],
@@ -77,7 +77,28 @@ pub fn csv_row(name: &str, d: &Descriptors) -> String {
         d.inscribed_center[1],
         d.inscribed_center[2],
         d.corner_fraction,
-    ];
+    ]
+}
+
+/// Refuses descriptors holding a NaN or an infinity (never written as numbers).
+fn check_finite(d: &Descriptors) -> Result<()> {
+    let names: Vec<&str> = HEADER.split(',').skip(2).collect();
+    match row_values(d).iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(k) => Err(Error::Numeric(format!(
+            "{} descriptor `{}` is {} (volume {:e}, area {:e}): the grain's numbers leave the double range or it is degenerate",
+            d.repr.as_str(),
+            names[k],
+            row_values(d)[k],
+            d.volume,
+            d.area
+        ))),
+    }
+}
+
+/// One CSV row (numbers with 17 significant digits: round-trip exact).
+pub fn csv_row(name: &str, d: &Descriptors) -> String {
+    let v = row_values(d);
     let nums: Vec<String> = v.iter().map(|x| format!("{x:.16e}")).collect();
     let quoted = if name.contains([',', '"', '\n']) { format!("\"{}\"", name.replace('"', "\"\"")) } else { name.to_string() };
     format!("{quoted},{},{}", d.repr.as_str(), nums.join(","))
@@ -152,18 +173,30 @@ pub fn run(a: DescribeArgs) -> i32 {
                     return 2;
                 }
             }
-        } else {
+        } else if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("anm")) {
             items.push(Item::AnmFile(p.clone()));
+        } else {
+            eprintln!(
+                "shgrain describe: {}: unknown input extension {}; expected a mesh (.stl, .obj, .ply, .gltf, .glb), \
+                 a coefficient CSV (.csv) or .anm files",
+                p.display(),
+                p.extension().map_or_else(|| "(none)".to_string(), |e| format!("`.{}`", e.to_string_lossy()))
+            );
+            return 2;
         }
     }
     let name = |i: &Item| match i {
         Item::MeshFile(p) | Item::AnmFile(p) => p.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
         Item::Row(n, _) => n.clone(),
     };
-    let outcome = run_batch(&items, name, |i| match i {
-        Item::MeshFile(p) => describe_mesh_file(p, &a, a.repr.unwrap_or(ReprChoice::Mesh)),
-        Item::AnmFile(p) => describe_coeffs(&crate::io::anm::read_anm(p)?, &a, a.repr.unwrap_or(ReprChoice::Sh)),
-        Item::Row(_, c) => describe_coeffs(c, &a, a.repr.unwrap_or(ReprChoice::Sh)),
+    let outcome = run_batch(&items, name, |i| {
+        let ds = match i {
+            Item::MeshFile(p) => describe_mesh_file(p, &a, a.repr.unwrap_or(ReprChoice::Mesh)),
+            Item::AnmFile(p) => describe_coeffs(&crate::io::anm::read_anm(p)?, &a, a.repr.unwrap_or(ReprChoice::Sh)),
+            Item::Row(_, c) => describe_coeffs(c, &a, a.repr.unwrap_or(ReprChoice::Sh)),
+        }?;
+        ds.iter().try_for_each(check_finite)?;
+        Ok(ds)
     });
     let mut text = String::with_capacity(256 * (outcome.ok.len() + 1));
     text.push_str(HEADER);

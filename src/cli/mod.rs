@@ -29,6 +29,15 @@ pub mod triage;
 pub struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Memory limit of one request, in GB (10⁹ bytes): larger degrees, grids, grain counts,
+    /// voxel grids or assemblies are refused before anything is allocated (default 8.59 = 8 GiB;
+    /// see docs/reliability.md).
+    #[arg(long, global = true, value_name = "GB")]
+    max_memory: Option<f64>,
+    /// Work limit of one request, in elementary operations (about 10⁹ per second and core;
+    /// default 1e13).
+    #[arg(long, global = true, value_name = "OPS")]
+    max_work: Option<f64>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -88,7 +97,26 @@ pub fn run_words(words: &[String]) -> i32 {
     }
 }
 
+/// Applies `--max-memory` / `--max-work` (process-wide, [`crate::limits::set_limits`]).
+fn apply_limits(cli: &Cli) -> crate::Result<()> {
+    let mut l = crate::limits::limits();
+    if let Some(gb) = cli.max_memory {
+        if !(gb.is_finite() && gb > 0.0) {
+            return Err(crate::Error::Param(format!("--max-memory {gb} must be a positive number of GB")));
+        }
+        l.max_bytes = (gb * 1e9).min(u64::MAX as f64) as u64;
+    }
+    if let Some(w) = cli.max_work {
+        l.max_work = w;
+    }
+    crate::limits::set_limits(l).map_err(|e| crate::Error::Param(format!("--max-work / --max-memory: {e}")))
+}
+
 fn dispatch(cli: Cli) -> i32 {
+    if let Err(e) = apply_limits(&cli) {
+        eprintln!("shgrain: {e}");
+        return 2;
+    }
     match cli.command {
         Command::Demo(a) => demo::run(a),
         Command::Fit(a) => fit::run(a),

@@ -32,6 +32,7 @@ pub struct SampleArgs {
 
 fn go(a: &SampleArgs) -> Result<(usize, usize)> {
     let model = read_model(&a.model)?;
+    crate::limits::check(&crate::limits::Request::Sample { n: a.n, coeffs: model.n_coeffs() })?;
     let rows = model.sample(a.n, a.seed)?;
     let names = crate::generate::virtual_names(a.n);
     let mut failures = 0;

@@ -111,6 +111,7 @@ pub fn check_options(opts: &ClumpOptions) -> Result<()> {
     if opts.voxels < 8 || opts.voxels > 1024 {
         return Err(Error::Param(format!("--voxels {} must be in 8..=1024", opts.voxels)));
     }
+    crate::limits::check(&crate::limits::Request::Voxels { per_axis: opts.voxels })?;
     Ok(())
 }
 

@@ -231,6 +231,7 @@ pub fn setup(templates: Vec<Template>, o: &SetupOptions) -> Result<Setup> {
     if n == 0 {
         return Err(Error::Empty("--assembly N: N = 0 grains".into()));
     }
+    crate::limits::check(&crate::limits::Request::Assembly { grains: n })?;
     if !(o.density.is_finite() && o.density > 0.0) {
         return Err(Error::Param(format!("--density {} must be positive", o.density)));
     }

@@ -125,8 +125,15 @@ impl Default for ShOptions {
 pub fn describe_mesh(mesh: &Mesh) -> Result<Descriptors> {
     mesh.validate()?;
     check_closed(mesh)?;
-    check_no_self_intersection(mesh)?;
     let mp = mass_properties(mesh);
+    if !mp.volume.is_finite() {
+        let span = mesh.positions.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+        return Err(Error::Mesh(format!(
+            "the volume is {} (not a finite number): coordinates up to {span:e} overflow double-precision arithmetic; \
+             rescale the mesh (e.g. to mm or m)",
+            mp.volume
+        )));
+    }
     if !(mp.volume > 0.0) {
         return Err(Error::Mesh(if mp.volume < 0.0 {
             format!("signed volume {:.6e} < 0: the mesh is inside-out (flip its triangles)", mp.volume)
@@ -134,6 +141,7 @@ pub fn describe_mesh(mesh: &Mesh) -> Result<Descriptors> {
             format!("signed volume {:e}: the mesh encloses no volume", mp.volume)
         }));
     }
+    check_no_self_intersection(mesh)?;
     let area = surface_area(mesh);
     let hull = hull::convex_hull(&mesh.positions)?;
     let vc = curvature_mesh::vertex_curvature(mesh);

@@ -74,6 +74,7 @@ pub extern "C" fn shg_mesh_new_geodesic_sphere(n: usize, out_mesh: *mut *mut shg
         if n == 0 || n > 4096 {
             return Err(crate::Error::Param(format!("geodesic sphere subdivision n = {n} is outside 1..=4096")).into());
         }
+        crate::limits::check(&crate::limits::Request::GeodesicSphere { n, lmax: 0 })?;
         put(o, shg_mesh { mesh: geodesic_sphere(n) });
         Ok(())
     })
@@ -126,6 +127,10 @@ pub extern "C" fn shg_mesh_copy_triangles(mesh: *const shg_mesh, triangles: *mut
 /// up to rounding). Meaningful for a closed mesh; this function does not check closure
 /// (`shg_mesh_triage` does).
 ///
+/// # Errors
+/// `SHG_ERR_NULL_ARGUMENT`; `SHG_ERR_NUMERIC` when a measure is not finite (coordinates so
+/// large that the volume or inertia overflow `double`): nothing is written.
+///
 /// # Performance
 /// One pass over the triangles, O(#F).
 #[no_mangle]
@@ -141,13 +146,24 @@ pub extern "C" fn shg_mesh_measures(mesh: *const shg_mesh, out_measures: *mut sh
             }
             f
         };
-        *o = shg_measures {
+        let r = shg_measures {
             area: surface_area(m),
             volume: mp.volume,
             centroid: mp.centroid,
             inertia: flat(mp.inertia),
             second_moment: flat(mp.second_moment),
         };
+        let mut all = [r.area, r.volume].into_iter().chain(r.centroid).chain(r.inertia).chain(r.second_moment);
+        if all.any(|x| !x.is_finite()) {
+            let span = m.positions.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
+            return Err(crate::Error::Numeric(format!(
+                "the measures are not finite numbers (area {:e}, volume {:e}): coordinates up to {span:e} overflow \
+                 double-precision arithmetic; rescale the mesh",
+                r.area, r.volume
+            ))
+            .into());
+        }
+        *o = r;
         Ok(())
     })
 }

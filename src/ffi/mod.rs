@@ -32,6 +32,7 @@ pub mod dem;
 pub mod descriptors;
 pub mod fit;
 pub mod frame;
+pub mod limits;
 pub mod mesh;
 pub mod model;
 pub mod overlap;
@@ -185,11 +186,7 @@ pub(crate) fn guard<F: FnOnce() -> FfiResult<()>>(f: F) -> shg_status {
             SHG_ERR_BAD_SIZE
         }
         Err(p) => {
-            let what = p
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| p.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "unknown panic payload".into());
+            let what = crate::error::panic_message(p.as_ref());
             set_last_error(format!("internal error (panic) in shgrain {}: {what}", env!("CARGO_PKG_VERSION")));
             SHG_ERR_PANIC
         }
@@ -319,7 +316,8 @@ pub extern "C" fn shg_status_name(status: shg_status) -> *const c_char {
 }
 
 /// Copies the message of the last failed call on this thread (empty after a success) into
-/// `buf`, NUL-terminated and cut to `len − 1` bytes when longer.
+/// `buf`, NUL-terminated and, when longer, cut to at most `len − 1` bytes at a UTF-8
+/// character boundary (the copy is always valid UTF-8).
 ///
 /// Returns the buffer size the whole message needs (its byte length + 1). `buf` may be NULL
 /// when `len` is 0, to ask for the size first.
@@ -330,7 +328,11 @@ pub extern "C" fn shg_last_error(buf: *mut c_char, len: usize) -> usize {
             let e = e.borrow();
             let bytes = e.as_bytes();
             if !buf.is_null() && len > 0 {
-                let n = bytes.len().min(len - 1);
+                // cut at a character boundary, so that the copy is valid UTF-8
+                let mut n = bytes.len().min(len - 1);
+                while !e.is_char_boundary(n) {
+                    n -= 1;
+                }
                 // SAFETY: `buf` holds `len` bytes (caller's promise), and n + 1 <= len.
                 unsafe {
                     std::ptr::copy_nonoverlapping(bytes.as_ptr(), buf.cast::<u8>(), n);

@@ -252,14 +252,18 @@ pub extern "C" fn shg_model_component_count(model: *const shg_model) -> usize {
 /// i), so the result does not depend on the thread count).
 ///
 /// # Errors
-/// `SHG_ERR_EMPTY` for `n = 0`, `SHG_ERR_NULL_ARGUMENT`.
+/// `SHG_ERR_EMPTY` for `n = 0`, `SHG_ERR_NULL_ARGUMENT`, `SHG_ERR_PARAM` when `n` grains need more
+/// memory than the resource limit (`shg_set_resource_limits`), `SHG_ERR_NUMERIC` when a sampled
+/// coefficient is not finite (a model with values near the `double` range).
 #[no_mangle]
 pub extern "C" fn shg_model_sample(model: *const shg_model, n: usize, seed: u64, out_population: *mut *mut shg_population) -> shg_status {
     guard(|| {
         let m = &arg(model, "model")?.model;
         let o = out(out_population, "out_population")?;
+        crate::limits::check(&crate::limits::Request::Sample { n, coeffs: m.n_coeffs() })?;
         let values = m.sample(n, seed)?;
         let t = CoeffTable { names: crate::generate::virtual_names(n), conventions: m.conventions.clone(), values, sidecar_found: true };
+        t.check_finite()?;
         put(o, shg_population { table: Some(t) });
         Ok(())
     })

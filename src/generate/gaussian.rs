@@ -7,9 +7,9 @@
 //! `x = μ + V Λ^½ ξ`, which is the same distribution. The factor `A = V Λ^½` (eigenvalues
 //! clipped at 0) is stored, so a singular covariance (fewer points than dimensions) is fine.
 
-use super::kde::check_points;
+use super::kde::{check_points, check_rows};
 use super::normal_vec;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use nalgebra::{DMatrix, SymmetricEigen};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -61,6 +61,23 @@ impl Gaussian {
     /// Dimension.
     pub fn dim(&self) -> usize {
         self.mean.len()
+    }
+
+    /// Checks a Gaussian read from a file: `mean` of length `dim` and a `dim × dim` factor,
+    /// all finite.
+    ///
+    /// # Errors
+    /// [`Error::Parse`] saying which field of `what` is wrong.
+    pub fn validate(&self, dim: usize, what: &str) -> Result<()> {
+        if self.mean.len() != dim || self.factor.len() != dim {
+            return Err(Error::Parse(format!(
+                "{what}: mean of {} and factor of {} rows, the density has dimension {dim}",
+                self.mean.len(),
+                self.factor.len()
+            )));
+        }
+        check_rows(std::slice::from_ref(&self.mean), dim, "mean", what)?;
+        check_rows(&self.factor, dim, "factor row", what)
     }
 
     /// The covariance `A Aᵀ`.

@@ -45,6 +45,19 @@ pub struct BandwidthReport {
 }
 
 /// Checks a point set: at least `min` points, equal lengths ≥ 1, all finite.
+/// Checks that every row has `dim` finite values (`what`: the model part, `row`: what a row is).
+pub(crate) fn check_rows(rows: &[Vec<f64>], dim: usize, row: &str, what: &str) -> Result<()> {
+    for (j, p) in rows.iter().enumerate() {
+        if p.len() != dim {
+            return Err(Error::Parse(format!("{what}: {row} {j} has {} values, the density has dimension {dim}", p.len())));
+        }
+        if let Some(x) = p.iter().find(|x| !x.is_finite()) {
+            return Err(Error::Parse(format!("{what}: {row} {j} holds {x}")));
+        }
+    }
+    Ok(())
+}
+
 pub(crate) fn check_points(points: &[Vec<f64>], min: usize, what: &str) -> Result<usize> {
     if points.len() < min {
         return Err(Error::Empty(format!("{what} needs at least {min} points, got {}", points.len())));
@@ -191,6 +204,41 @@ impl Kde {
     /// Dimension of the points.
     pub fn dim(&self) -> usize {
         self.sigma.len()
+    }
+
+    /// Checks a KDE read from a file: at least one point, every point and `sigma` of length
+    /// `dim`, finite values, `σ_i > 0` and `h > 0` (so every kernel is a proper Gaussian).
+    ///
+    /// # Errors
+    /// [`Error::Parse`] saying which field of `what` is wrong.
+    pub fn validate(&self, dim: usize, what: &str) -> Result<()> {
+        let bad = |m: String| Err(Error::Parse(format!("{what}: {m}")));
+        if self.points.is_empty() {
+            return bad("no points".into());
+        }
+        if self.sigma.len() != dim {
+            return bad(format!("sigma has {} entries, the density has dimension {dim}", self.sigma.len()));
+        }
+        if let Some(s) = self.sigma.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
+            return bad(format!("sigma {s} must be positive and finite"));
+        }
+        if !(self.h.is_finite() && self.h > 0.0) {
+            return bad(format!("bandwidth h = {} must be positive and finite", self.h));
+        }
+        check_rows(&self.points, dim, "point", what)
+    }
+
+    /// [`Kde::validate`] for a one-dimensional KDE (a Nataf marginal, the size model), whose
+    /// points must also be sorted ascending ([`Kde::quantile_1d`] needs it).
+    ///
+    /// # Errors
+    /// As [`Kde::validate`].
+    pub fn validate_1d(&self, what: &str) -> Result<()> {
+        self.validate(1, what)?;
+        if let Some(j) = self.points.windows(2).position(|w| w[1][0] < w[0][0]) {
+            return Err(Error::Parse(format!("{what}: points {j} and {} are not in ascending order", j + 1)));
+        }
+        Ok(())
     }
 
     /// `ln φ(x)` (eq. 4.46), exact (every kernel, log-sum-exp).

@@ -19,7 +19,7 @@
 //! Pick `j` uniformly and draw `x = x^(j) + Y_j η/√k + √h ξ`, `η ~ N(0, I_k)`,
 //! `ξ ~ N(0, I_m)`: exactly `N(x^(j), Σ^(j))`, with no factorisation stored.
 
-use super::kde::{check_points, fold_of, golden_max};
+use super::kde::{check_points, check_rows, fold_of, golden_max};
 use super::{log_sum_exp, normal_vec, sq_dist, LN_2PI};
 use crate::error::{Error, Result};
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
@@ -276,6 +276,39 @@ impl Mkde {
     /// Dimension of the points.
     pub fn dim(&self) -> usize {
         self.points[0].len()
+    }
+
+    /// Checks an M-KDE read from a file: at least one point, all of length `dim` and finite,
+    /// `1 ≤ k ≤ N − 1` (or `k = 1` for one point), one neighbour list per point of 1 to `k`
+    /// entries naming other points, and `h > 0` finite.
+    ///
+    /// # Errors
+    /// [`Error::Parse`] saying which field of `what` is wrong.
+    pub fn validate(&self, dim: usize, what: &str) -> Result<()> {
+        let bad = |m: String| Err(Error::Parse(format!("{what}: {m}")));
+        let n = self.points.len();
+        if n == 0 {
+            return bad("no points".into());
+        }
+        check_rows(&self.points, dim, "point", what)?;
+        if self.k == 0 || self.k > n.saturating_sub(1).max(1) {
+            return bad(format!("k = {} neighbours with {n} points", self.k));
+        }
+        if !(self.h.is_finite() && self.h > 0.0) {
+            return bad(format!("h = {} must be positive and finite", self.h));
+        }
+        if self.neighbours.len() != n {
+            return bad(format!("{} neighbour lists for {n} points", self.neighbours.len()));
+        }
+        for (j, nb) in self.neighbours.iter().enumerate() {
+            if nb.is_empty() || nb.len() > self.k {
+                return bad(format!("neighbour list {j} has {} entries; 1 to k = {} are needed", nb.len(), self.k));
+            }
+            if let Some(&i) = nb.iter().find(|&&i| i as usize >= n) {
+                return bad(format!("neighbour list {j} names point {i}, but there are {n}"));
+            }
+        }
+        Ok(())
     }
 
     /// `ln φ(x)` of eq. 4.50 (every kernel; eigen-decomposes each local covariance).

@@ -371,7 +371,11 @@ impl Model {
         self.basis.mean.len() + 1
     }
 
-    /// Checks the internal consistency of a model read from a file.
+    /// Checks the internal consistency of a model read from a file: every inner size (basis
+    /// mean, axes and variances against lmax; every density against the component count
+    /// through its own `validate`; the size model against the size mode), finite numbers
+    /// everywhere and positive weights, so that [`Model::sample`] cannot index out of range or
+    /// draw from a degenerate density.
     ///
     /// # Errors
     /// [`Error::Parse`] naming the inconsistent field.
@@ -379,44 +383,51 @@ impl Model {
         let d = crate::sh::n_coeffs(self.conventions.lmax);
         let m = self.components();
         let bad = |what: String| Err(Error::Parse(format!("model file: {what}")));
+        if self.conventions.lmax == 0 || self.conventions.lmax > 2000 {
+            return bad(format!("lmax {} is outside 1..=2000", self.conventions.lmax));
+        }
         if self.basis.mean.len() + 1 != d {
             return bad(format!("basis mean has {} entries, lmax {} needs {}", self.basis.mean.len(), self.conventions.lmax, d - 1));
         }
-        if m == 0 || self.basis.axes.iter().any(|a| a.len() != d - 1) {
-            return bad("basis axes must be m ≥ 1 rows of length d − 1".into());
+        if m == 0 || m >= d || self.basis.axes.iter().any(|a| a.len() != d - 1) {
+            return bad(format!("basis axes must be 1 to {} rows of length {}", d - 1, d - 1));
+        }
+        if self.basis.variances.len() != m {
+            return bad(format!("{} basis variances for {m} axes", self.basis.variances.len()));
+        }
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if !finite(&self.basis.mean) || !self.basis.axes.iter().all(|a| finite(a)) || !finite(&self.basis.variances) {
+            return bad("the basis holds a NaN or an infinity".into());
+        }
+        let joint = self.size_mode == SizeMode::Joint;
+        let sc = self.size_coord;
+        if !(sc.offset.is_finite() && sc.scale.is_finite() && (!joint || sc.scale > 0.0)) {
+            return bad(format!("size_coord offset {} scale {} (the scale must be positive and finite)", sc.offset, sc.scale));
         }
         if self.clusters.is_empty() {
             return bad("no clusters".into());
         }
-        let want = m + usize::from(self.size_mode == SizeMode::Joint);
+        let want = m + usize::from(joint);
         for (i, c) in self.clusters.iter().enumerate() {
-            if c.shape.dim() != want {
-                return bad(format!("cluster {i}: density of dimension {}, expected {want}", c.shape.dim()));
+            let what = format!("model file: cluster {i} {} density", self.kind.name());
+            match &c.shape {
+                ShapeModel::Gaussian(g) => g.validate(want, &what)?,
+                ShapeModel::Nataf(n) => n.validate(want, &what)?,
+                ShapeModel::Kde(k) => k.validate(want, &what)?,
+                ShapeModel::Mkde(k) => k.validate(want, &what)?,
             }
             if !(c.weight.is_finite() && c.weight >= 0.0) {
                 return bad(format!("cluster {i}: weight {}", c.weight));
             }
-            if (self.size_mode == SizeMode::Independent) != c.size.is_some() {
-                return bad(format!("cluster {i}: size model does not match size_mode"));
-            }
-            if let ShapeModel::Mkde(mk) = &c.shape {
-                let np = mk.points.len() as u32;
-                if mk.neighbours.len() != mk.points.len() || mk.neighbours.iter().any(|nb| nb.is_empty() || nb.iter().any(|&j| j >= np)) {
-                    return bad(format!("cluster {i}: M-KDE neighbour lists"));
-                }
-            }
-            let empty = match &c.shape {
-                ShapeModel::Kde(k) => k.points.is_empty(),
-                ShapeModel::Mkde(k) => k.points.is_empty(),
-                ShapeModel::Nataf(k) => k.marginals.iter().any(|m| m.points.is_empty()),
-                ShapeModel::Gaussian(_) => false,
-            };
-            if empty || c.size.as_ref().is_some_and(|s| s.points.is_empty()) {
-                return bad(format!("cluster {i}: no points"));
+            match (&c.size, joint) {
+                (Some(s), false) => s.validate_1d(&format!("model file: cluster {i} size model"))?,
+                (None, true) => {}
+                _ => return bad(format!("cluster {i}: size model does not match size_mode")),
             }
         }
-        if self.clusters.iter().map(|c| c.weight).sum::<f64>() <= 0.0 {
-            return bad("cluster weights sum to 0".into());
+        let total = self.clusters.iter().map(|c| c.weight).sum::<f64>();
+        if !(total > 0.0 && total.is_finite()) {
+            return bad(format!("cluster weights sum to {total}"));
         }
         Ok(())
     }

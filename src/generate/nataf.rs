@@ -11,7 +11,7 @@
 
 use super::gaussian::Gaussian;
 use super::kde::{check_points, Kde};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use statrs::function::erf::{erfc, erfc_inv};
@@ -60,6 +60,21 @@ impl Nataf {
     /// Dimension.
     pub fn dim(&self) -> usize {
         self.marginals.len()
+    }
+
+    /// Checks a Nataf model read from a file: `dim` sorted one-dimensional marginals and a
+    /// `dim`-dimensional Gaussian.
+    ///
+    /// # Errors
+    /// [`Error::Parse`] saying which part of `what` is wrong.
+    pub fn validate(&self, dim: usize, what: &str) -> Result<()> {
+        if self.marginals.len() != dim {
+            return Err(Error::Parse(format!("{what}: {} marginals, the density has dimension {dim}", self.marginals.len())));
+        }
+        for (i, k) in self.marginals.iter().enumerate() {
+            k.validate_1d(&format!("{what} marginal {i}"))?;
+        }
+        self.gaussian.validate(dim, &format!("{what} Gaussian"))
     }
 
     /// One draw; `scratch` has length `dim`.

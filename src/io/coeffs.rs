@@ -82,6 +82,24 @@ impl CoeffTable {
         self.values.push(c.values.clone());
         Ok(())
     }
+
+    /// Refuses a table holding a NaN or an infinity (nothing is written with such a number).
+    ///
+    /// # Errors
+    /// [`Error::Numeric`] naming the first grain and coefficient.
+    pub fn check_finite(&self) -> Result<()> {
+        for (i, row) in self.values.iter().enumerate() {
+            if let Some(k) = row.iter().position(|x| !x.is_finite()) {
+                let name = self.names.get(i).map_or("?", |s| s.as_str());
+                return Err(Error::Numeric(format!(
+                    "grain {name} (row {}): coefficient c{k} is {}; the model or input gives numbers out of the f64 range",
+                    i + 1,
+                    row[k]
+                )));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// The sidecar path of a CSV: `<csv>.json`.
@@ -103,7 +121,8 @@ const ROWS_PER_BATCH: usize = 2048;
 /// the buffers are written in row order, so the bytes do not depend on the thread count.
 ///
 /// # Errors
-/// [`Error::Io`] for file-system failures; [`Error::Mismatch`] for a row of the wrong length.
+/// [`Error::Io`] for file-system failures; [`Error::Mismatch`] for a row of the wrong length;
+/// [`Error::Numeric`] for a NaN or infinite value (nothing is written).
 pub fn write_coeff_table(path: &Path, t: &CoeffTable) -> Result<()> {
     let d = n_coeffs(t.conventions.lmax);
     if t.names.len() != t.values.len() {
@@ -112,6 +131,10 @@ pub fn write_coeff_table(path: &Path, t: &CoeffTable) -> Result<()> {
     if let Some(i) = t.values.iter().position(|v| v.len() != d) {
         return Err(Error::Mismatch(format!("row {i} ({}) has {} values, not {d}", t.names[i], t.values[i].len())));
     }
+    t.check_finite().map_err(|e| match e {
+        Error::Numeric(m) => Error::Numeric(format!("{}: not written: {m}", path.display())),
+        e => e,
+    })?;
     super::atomic::write_atomic(path, |w| {
         let io = |e| Error::io(path, e);
         let mut header = String::from("name");
@@ -202,8 +225,12 @@ pub fn read_coeff_table(path: &Path) -> Result<CoeffTable> {
         .ok_or_else(|| Error::Parse(format!("{}: {} coefficient columns is not (lmax+1)^2", path.display(), ccols.len())))?;
     let sp = sidecar_path(path);
     let (conventions, sidecar_found) = if sp.exists() {
-        let text = std::fs::read_to_string(&sp).map_err(|e| Error::io(&sp, e))?;
-        let side: Sidecar = serde_json::from_str(&text).map_err(|e| Error::Parse(format!("{}: {e}", sp.display())))?;
+        let bytes = std::fs::read(&sp).map_err(|e| Error::io(&sp, e))?;
+        let text = std::str::from_utf8(&bytes).map_err(|e| {
+            Error::Parse(format!("{}: not a sidecar: byte {} is not UTF-8 text (sidecars are JSON)", sp.display(), e.valid_up_to()))
+        })?;
+        let side: Sidecar =
+            serde_json::from_str(text).map_err(|e| Error::Parse(format!("{}: not a coefficient sidecar: {e}", sp.display())))?;
         if side.format != SIDECAR_FORMAT {
             return Err(Error::Mismatch(format!("{}: format {:?} is not {SIDECAR_FORMAT:?}", sp.display(), side.format)));
         }
@@ -214,7 +241,12 @@ pub fn read_coeff_table(path: &Path) -> Result<CoeffTable> {
                 side.version
             )));
         }
-        side.conventions.check_supported()?;
+        side.conventions.check_supported().map_err(|e| match e {
+            Error::Mismatch(m) => Error::Mismatch(format!("{}: {m}", sp.display())),
+            Error::Parse(m) => Error::Parse(format!("{}: {m}", sp.display())),
+            Error::Param(m) => Error::Param(format!("{}: {m}", sp.display())),
+            e => e,
+        })?;
         if side.conventions.lmax != lmax {
             return Err(Error::Mismatch(format!(
                 "{}: sidecar says lmax {} but the CSV has lmax {lmax}",

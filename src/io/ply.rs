@@ -125,6 +125,12 @@ impl<'a> Reader<'a> {
             let bad = || Error::Parse(format!("PLY: line {}: `{t}` is not a number", self.line));
             // a `float` value is the f32 nearest to the decimal, as a binary file would hold it
             let v: f64 = if s == Scalar::F32 { t.parse::<f32>().map_err(|_| bad())? as f64 } else { t.parse().map_err(|_| bad())? };
+            if v.is_infinite() && t.parse::<f64>().is_ok_and(f64::is_finite) {
+                return Err(Error::Parse(format!(
+                    "PLY: line {}: `{t}` is beyond the range of a `float` property (±3.4e38): declare it `double` or rescale",
+                    self.line
+                )));
+            }
             return Ok(v);
         }
         let n = s.size();
@@ -230,7 +236,17 @@ pub fn read_ply(bytes: &[u8], opts: &PlyOptions) -> Result<PlyMesh> {
     }
     let format = format.ok_or_else(|| Error::Parse("PLY: the header has no `format` line".into()))?;
     let vi = elements.iter().position(|e| e.name == "vertex").ok_or_else(|| Error::Parse("PLY: no `vertex` element".into()))?;
-    let fi = elements.iter().position(|e| e.name == "face").ok_or_else(|| Error::Parse("PLY: no `face` element".into()))?;
+    let point_cloud = |nv: usize| {
+        Error::Parse(format!(
+            "PLY: a point cloud ({nv} vertices and no faces), not a surface mesh: reconstruct a closed surface from the \
+             points first (e.g. screened Poisson reconstruction in MeshLab or CloudCompare), then read that mesh"
+        ))
+    };
+    let fi = elements.iter().position(|e| e.name == "face").ok_or_else(|| point_cloud(elements[vi].count))?;
+    if elements[fi].count == 0 {
+        return Err(point_cloud(elements[vi].count));
+    }
+    check_counts(&elements, format, bytes.len() - pos)?;
     let xyz: Vec<usize> = ["x", "y", "z"]
         .iter()
         .map(|n| {
@@ -254,6 +270,9 @@ pub fn read_ply(bytes: &[u8], opts: &PlyOptions) -> Result<PlyMesh> {
     let mut fans = 0;
     let mut corners: Vec<f64> = Vec::new();
     for (ei, el) in elements.iter().enumerate() {
+        if el.props.is_empty() {
+            continue; // items without properties hold no bytes: nothing to read
+        }
         for item in 0..el.count {
             let mut p = [0.0; 3];
             let at = r.where_();
@@ -323,6 +342,37 @@ pub fn read_ply(bytes: &[u8], opts: &PlyOptions) -> Result<PlyMesh> {
         return Err(Error::Parse("PLY: the file has no faces".into()));
     }
     Ok(PlyMesh { mesh: Mesh { positions, triangles }, fan_triangulated: fans })
+}
+
+/// Refuses a header whose declared element counts need more bytes than follow it, before
+/// anything is allocated or read: every item takes at least the sizes of its scalar
+/// properties and list counts (binary), or two bytes per value (ASCII: a digit and a
+/// separator). Items without properties take no bytes and are skipped by the reader.
+fn check_counts(elements: &[Element], format: Format, body: usize) -> Result<()> {
+    let mut need: u128 = 0;
+    for el in elements {
+        let per: u128 = el
+            .props
+            .iter()
+            .map(|p| match (p, format) {
+                (_, Format::Ascii) => 2,
+                (Prop::Scalar(_, s), _) => s.size() as u128,
+                (Prop::List(_, c, _), _) => c.size() as u128,
+            })
+            .sum();
+        let el_need = per * el.count as u128;
+        need += el_need;
+        // the last value of an ASCII file needs no separator after it
+        let have = body as u128 + u128::from(format == Format::Ascii);
+        if need > have {
+            return Err(Error::Parse(format!(
+                "PLY: the header declares {} `{}` elements, which need at least {el_need} bytes, but only {body} bytes \
+                 follow the header: the file is truncated or its counts are wrong",
+                el.count, el.name
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Writes binary little-endian PLY with `double` coordinates and `uchar uint` face lists.

@@ -225,8 +225,15 @@ pub fn read_stl_ascii_soup(bytes: &[u8]) -> Result<Soup> {
                 let (l, t) = next!("a vertex coordinate")?;
                 let x = number(l, t)?;
                 if !x.is_finite() {
+                    // a finite decimal beyond ±3.4e38 rounds to an f32 infinity: say so
+                    let why = match t.parse::<f64>() {
+                        Ok(d) if d.is_finite() => {
+                            format!("`{}` is beyond the range of STL's 32-bit floats (±3.4e38): rescale the mesh", shorten(t))
+                        }
+                        _ => format!("a non-finite coordinate `{}`", shorten(t)),
+                    };
                     return Err(Error::Parse(format!(
-                        "ASCII STL: line {l}: vertex {} (facet {}, corner {k}) has a non-finite coordinate `{t}`",
+                        "ASCII STL: line {l}: vertex {} (facet {}, corner {k}) has {why}",
                         3 * soup.len() + k,
                         soup.len()
                     )));

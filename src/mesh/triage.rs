@@ -305,17 +305,35 @@ pub fn triage(mesh: &Mesh, rules: &TriageRules) -> TriageReport {
     if shell_vol == 0.0 {
         why.push("outer shell encloses no volume".into());
     }
-    let big: Vec<&SetAside> =
-        rep.set_aside.iter().filter(|p| p.closed && p.volume.abs() > rules.max_extra_body_fraction * shell_vol.abs()).collect();
-    if !big.is_empty() {
-        let largest = big.iter().map(|p| p.volume.abs()).fold(0.0, f64::max);
+    if !shell_vol.is_finite() {
+        let span = mesh.positions.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
         why.push(format!(
-            "several large bodies: {} set-aside bod{} above {:.3} of the shell volume (largest {:.3}), glued or mixed grains",
-            big.len(),
-            if big.len() == 1 { "y" } else { "ies" },
-            rules.max_extra_body_fraction,
-            largest / shell_vol.abs()
+            "outer shell volume is {shell_vol} (not a finite number): coordinates up to {span:e} overflow double-precision \
+             arithmetic; rescale the mesh (e.g. to mm or m)"
         ));
+    }
+    for cavity in [true, false] {
+        let big: Vec<&SetAside> = rep
+            .set_aside
+            .iter()
+            .filter(|p| {
+                p.closed && (p.kind == PartKind::Cavity) == cavity && p.volume.abs() > rules.max_extra_body_fraction * shell_vol.abs()
+            })
+            .collect();
+        if big.is_empty() {
+            continue;
+        }
+        let largest = big.iter().map(|p| p.volume.abs()).fold(0.0, f64::max);
+        let (n, s) = (big.len(), if big.len() == 1 { "y" } else { "ies" });
+        let (f, l) = (rules.max_extra_body_fraction, largest / shell_vol.abs());
+        why.push(if cavity {
+            format!(
+                "large internal cavity: {n} closed bod{s} inside the outer shell above {f:.3} of its volume (largest {l:.3}): \
+                 a void or inclusion that the outer shell's volume, inertia and SH form do not subtract"
+            )
+        } else {
+            format!("several large bodies: {n} set-aside bod{s} outside the outer shell above {f:.3} of its volume (largest {l:.3}), glued or mixed grains")
+        });
     }
     if why.is_empty() {
         rep.verdict = Verdict::Usable;

@@ -77,6 +77,7 @@ impl Grid {
         if nlat == 0 || nlon == 0 || nlat > 100_000 || nlon > 200_000 {
             return Err(Error::Param(format!("grid size {nlat} x {nlon} is out of range (1..=100000 x 1..=200000)")));
         }
+        crate::limits::check(&crate::limits::Request::Grid { nlat, nlon })?;
         let (cos_phi, lat_weights) = gauss_legendre(nlat);
         let sin_phi = cos_phi.iter().map(|&x: &f64| (1.0 - x * x).max(0.0).sqrt()).collect();
         Ok(Grid { nlat, nlon, cos_phi, sin_phi, lat_weights })

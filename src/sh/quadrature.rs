@@ -68,6 +68,7 @@ pub fn element_rule(layout: ElementLayout, n_elements: usize, ng: usize) -> Resu
     if !(2..=10_000_000).contains(&n_elements) || !(1..=64).contains(&ng) {
         return Err(Error::Param(format!("element mesh of {n_elements} elements x {ng}^2 points is out of range")));
     }
+    crate::limits::check(&crate::limits::Request::Points { points: n_elements.saturating_mul(ng * ng), lmax: 0 })?;
     let nphi = ((n_elements as f64 / 2.0).sqrt().round() as usize).max(1);
     let ntheta = (n_elements / nphi).max(1);
     // bands: (phi_lo, phi_hi, elements in the band)

@@ -64,6 +64,7 @@ impl Transform {
         if grid.nlon <= lmax {
             return Err(Error::Param(format!("grid of {} azimuths cannot carry degree {lmax}", grid.nlon)));
         }
+        crate::limits::check(&crate::limits::Request::LegendreTable { lmax, nlat: grid.nlat })?;
         let nt = n_tri(lmax);
         let lg = Legendre::new(lmax);
         let mut plm = vec![0.0; grid.nlat * nt];

@@ -1,6 +1,9 @@
 //! Mesh input/output and triage: round trips of every format, bad input, the shared stones,
 //! and the `triage` command on a batch with bad files.
 
+mod hardening;
+mod regressions;
+
 use crate::common::{shared_data, shgrain_bin};
 use shgrain::io::mesh::{decode_mesh, MeshFormat};
 use shgrain::io::mesh::{read_mesh, read_mesh_with, write_mesh, ReadOptions};
