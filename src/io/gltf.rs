@@ -47,6 +47,8 @@ pub fn read_gltf(bytes: &[u8], base: Option<&Path>) -> Result<Mesh> {
 pub const MAX_DEPTH: usize = 256;
 
 fn read_gltf_inner(bytes: &[u8], base: Option<&Path>) -> Result<Mesh> {
+    let raw = gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| Error::Parse(format!("glTF: {e}")))?;
+    check_accessor_indices(raw.document.as_json())?;
     let g = gltf::Gltf::from_slice(bytes).map_err(|e| Error::Parse(format!("glTF: {e}")))?;
     let buffers = load_buffers(&g.document, base, g.blob.as_deref())?;
     let mut out = Mesh::default();
@@ -71,6 +73,28 @@ fn read_gltf_inner(bytes: &[u8], base: Option<&Path>) -> Result<Mesh> {
         return Err(Error::Parse("glTF: no triangles".into()));
     }
     Ok(out)
+}
+
+/// The accessor numbers of every primitive's attributes and indices must exist (the `gltf`
+/// crate's own validation indexes the accessor list with them).
+fn check_accessor_indices(root: &gltf::json::Root) -> Result<()> {
+    let n = root.accessors.len();
+    for (mi, m) in root.meshes.iter().enumerate() {
+        for (pi, p) in m.primitives.iter().enumerate() {
+            let named = p
+                .attributes
+                .iter()
+                .map(|(k, v)| (format!("{k:?}"), v.value()))
+                .chain(p.indices.iter().map(|v| ("indices".to_string(), v.value())));
+            for (what, a) in named {
+                if a >= n {
+                    let what = what.replace("Valid(Positions)", "POSITION");
+                    return Err(Error::Parse(format!("glTF: mesh {mi} primitive {pi} {what} names accessor {a}, but there are {n}")));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Where a buffer's bytes come from: the GLB's own BIN chunk, or a URI.

@@ -231,12 +231,12 @@ fn case2_oversized_requests_are_refused() {
     use shgrain::ffi::clump::*;
     let mut co = std::ptr::null_mut();
     assert_eq!(shg_clump_options_new(&mut co), SHG_OK);
-    assert_eq!(shg_clump_options_set_voxels(co, 1024), SHG_OK);
-    let sphere = ffi_mesh(&geodesic_sphere(6));
-    let mut cl = std::ptr::null_mut();
-    assert_eq!(shg_mesh_clump(sphere, co, &mut cl), SHG_ERR_PARAM);
-    shgrain::ffi::mesh::shg_mesh_free(sphere);
-    assert!(last_error().contains("1024³ voxels"), "{}", last_error());
+    // refused when set (the setter checks the options), and by the clump itself
+    assert_eq!(shg_clump_options_set_voxels(co, 1024), SHG_ERR_PARAM);
+    assert!(last_error().contains("1024³ voxels") && last_error().contains("limit"), "{}", last_error());
+    let opts = shgrain::clump::generate::ClumpOptions { voxels: 1024, ..Default::default() };
+    let e = shgrain::clump::generate::clump_mesh(&geodesic_sphere(6), &opts).unwrap_err().to_string();
+    assert!(e.contains("1024³ voxels") && e.contains("limit"), "{e}");
     shg_clump_options_free(co);
 
     let tpl = shgrain::dem::Template::new("a", &[shgrain::clump::Sphere { c: [0.0; 3], r: 1.0 }]).unwrap();

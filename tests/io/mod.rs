@@ -456,5 +456,5 @@ fn gltf_with_external_buffer_and_node_transform() {
     // a missing buffer file is an error naming the file
     std::fs::remove_file(d.path().join("tet.bin")).unwrap();
     let e = read_mesh(&p).unwrap_err().to_string();
-    assert!(e.contains("tet.gltf") && e.contains("glTF buffers"), "{e}");
+    assert!(e.contains("tet.gltf") && e.contains("buffer 0 uri `tet.bin`") && e.contains("No such file"), "{e}");
 }
