@@ -591,7 +591,8 @@ const char *shg_status_name(shg_status status);
 
 /**
  * Copies the message of the last failed call on this thread (empty after a success) into
- * `buf`, NUL-terminated and cut to `len − 1` bytes when longer.
+ * `buf`, NUL-terminated and, when longer, cut to at most `len − 1` bytes at a UTF-8
+ * character boundary (the copy is always valid UTF-8).
  *
  * Returns the buffer size the whole message needs (its byte length + 1). `buf` may be NULL
  * when `len` is 0, to ask for the size first.
@@ -1100,6 +1101,24 @@ shg_status shg_mesh_to_frame(const struct shg_mesh *mesh,
                              struct shg_mesh **out_mesh);
 
 /**
+ * Sets the process-wide resource limits of every later call (all threads): `max_bytes` of
+ * memory and `max_work` elementary operations (about 10⁹ per second) per request. Defaults:
+ * 8 GiB and 1e13. `INFINITY` as `max_work` removes the work limit.
+ *
+ * # Errors
+ * `SHG_ERR_PARAM` for `max_bytes = 0` or a `max_work` that is not positive (nothing changes).
+ */
+shg_status shg_set_resource_limits(uint64_t max_bytes, double max_work);
+
+/**
+ * The current resource limits (see `shg_set_resource_limits`).
+ *
+ * # Errors
+ * `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_resource_limits(uint64_t *out_max_bytes, double *out_max_work);
+
+/**
  * Makes a mesh from flat arrays (copied), checking that every coordinate is finite and
  * every index is below `n_vertices`.
  *
@@ -1159,6 +1178,10 @@ shg_status shg_mesh_copy_triangles(const struct shg_mesh *mesh, uint32_t *triang
  * Exact area, volume, centroid and inertia (divergence theorem; exact for triangle meshes
  * up to rounding). Meaningful for a closed mesh; this function does not check closure
  * (`shg_mesh_triage` does).
+ *
+ * # Errors
+ * `SHG_ERR_NULL_ARGUMENT`; `SHG_ERR_NUMERIC` when a measure is not finite (coordinates so
+ * large that the volume or inertia overflow `double`): nothing is written.
  *
  * # Performance
  * One pass over the triangles, O(#F).
@@ -1310,7 +1333,9 @@ size_t shg_model_component_count(const struct shg_model *model);
  * i), so the result does not depend on the thread count).
  *
  * # Errors
- * `SHG_ERR_EMPTY` for `n = 0`, `SHG_ERR_NULL_ARGUMENT`.
+ * `SHG_ERR_EMPTY` for `n = 0`, `SHG_ERR_NULL_ARGUMENT`, `SHG_ERR_PARAM` when `n` grains need more
+ * memory than the resource limit (`shg_set_resource_limits`), `SHG_ERR_NUMERIC` when a sampled
+ * coefficient is not finite (a model with values near the `double` range).
  */
 shg_status shg_model_sample(const struct shg_model *model,
                             size_t n,

@@ -159,8 +159,9 @@ pub fn cost(r: &Request) -> Cost {
         }
         Request::Sample { n, coeffs } => {
             let (n, d) = (n as f64, coeffs as f64);
-            // rows in memory (8 per number + a Vec header) and the CSV text (≤ 26 bytes a number)
-            Cost { bytes: n * (8.0 * d + 48.0) + n * 26.0 * (d + 1.0), work: n * d * (d + 50.0) }
+            // rows in memory (8 per number + a Vec header) and one batch of 2048 CSV rows being
+            // formatted (≤ 26 bytes a number; `io::coeffs` writes in such batches)
+            Cost { bytes: n * (8.0 * d + 48.0) + 2048.0 * 26.0 * (d + 1.0), work: n * d * (d + 50.0) }
         }
         Request::Voxels { per_axis } => {
             let v = (per_axis as f64).powi(3);
