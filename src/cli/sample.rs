@@ -83,6 +83,7 @@ fn go(a: &SampleArgs) -> Result<(usize, usize, usize)> {
     if a.n == 0 {
         return Err(Error::Empty("number of virtual grains N = 0: nothing to sample".into()));
     }
+    crate::limits::check(&crate::limits::Request::Sample { n: a.n, coeffs: model.n_coeffs() })?;
     let names = crate::generate::virtual_names(a.n);
     if let Some(dir) = &a.meshes {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;

@@ -27,23 +27,36 @@ pub fn with_suffix(path: &Path, suffix: &str) -> PathBuf {
 }
 
 /// Creates a new temporary file for `path`: `.<name>.tmp-<pid>-<n>` in the same folder, opened
-/// with `O_EXCL` (`create_new`), so that it is never a file another process is writing.
+/// exclusively (`O_CREAT | O_EXCL`: an existing file or a planted symbolic link of that name is
+/// never opened or followed). `<n>` is unpredictable: a hash of a counter, the clock and the
+/// standard library's per-process random keys (the pid stays readable so that stale files of
+/// dead processes can be found); a name that already exists is skipped.
 ///
 /// # Errors
 /// [`Error::Io`] naming the file.
 pub fn create_temp(path: &Path) -> Result<(PathBuf, File)> {
-    static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    use std::hash::{BuildHasher, Hasher};
+    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let name = path.file_name().ok_or_else(|| Error::Io(format!("{}: not a file name", path.display())))?;
     let dir = parent_dir(path);
-    loop {
-        let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let tmp = dir.join(format!(".{}.tmp-{}-{n}", name.to_string_lossy(), std::process::id()));
+    let mut last = None;
+    for _ in 0..64 {
+        let mut h = std::collections::hash_map::RandomState::new().build_hasher();
+        h.write_u64(COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed));
+        let t = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
+        h.write_u128(t);
+        let tmp = dir.join(format!(".{}.tmp-{}-{}", name.to_string_lossy(), std::process::id(), h.finish()));
         match std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp) {
             Ok(f) => return Ok((tmp, f)),
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => last = Some(e),
             Err(e) => return Err(Error::io(&tmp, e)),
         }
     }
+    Err(Error::Io(format!(
+        "{}: no free temporary file name in 64 tries: {}",
+        path.display(),
+        last.map_or_else(String::new, |e| e.to_string())
+    )))
 }
 
 /// The process id in a temporary file name made by [`create_temp`], or `None` for other names.
@@ -401,4 +414,24 @@ mod tests {
         assert_eq!(temp_pid(".a.b.tmp-12-3"), Some(12));
         assert_eq!(temp_pid(".a.tmp-x-3"), None);
     }
+    #[test]
+    fn planted_symlink_is_not_followed() {
+        let d = tempfile::tempdir().unwrap();
+        let victim = d.path().join("victim.txt");
+        std::fs::write(&victim, b"precious").unwrap();
+        let p = d.path().join("out.csv");
+        // every name a counter-based scheme would have used for this process
+        for n in 0..64 {
+            std::os::unix::fs::symlink(&victim, d.path().join(format!(".out.csv.tmp-{}-{n}", std::process::id()))).unwrap();
+        }
+        write_atomic(&p, |w| w.write_all(b"new").map_err(|e| Error::io(&p, e))).unwrap();
+        assert_eq!(std::fs::read(&victim).unwrap(), b"precious");
+        assert_eq!(std::fs::read(&p).unwrap(), b"new");
+        let (a, fa) = create_temp(&p).unwrap();
+        let (b, fb) = create_temp(&p).unwrap();
+        drop((fa, fb));
+        assert_ne!(a, b);
+        assert_eq!(temp_pid(a.file_name().unwrap().to_str().unwrap()), Some(std::process::id()));
+    }
+
 }
