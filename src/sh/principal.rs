@@ -585,7 +585,8 @@ mod tests {
 
     #[test]
     fn batches_keep_order_and_name_the_bad_grain() {
-        let g = bumpy_grain();
+        // a principal set and a rotation of it (no re-expansion: both come back exactly)
+        let (g, _) = to_principal_frame(&bumpy_grain()).unwrap();
         let sets = vec![g.values.clone(), rotate(&g, &rot(0.2, 0.3, 0.4)).unwrap().values];
         let (out, poses) = sets_to_principal_frame(&sets, &g.conventions, None).unwrap();
         assert_eq!(poses.len(), 2);
@@ -598,7 +599,9 @@ mod tests {
         let e = sets_to_principal_frame(&bad, &g.conventions, Some(&names)).unwrap_err();
         assert!(e.to_string().contains("grain b.anm: ") && e.to_string().contains("star-shaped"), "{e}");
         let m = DMatrix::from_fn(2, sets[0].len(), |i, j| sets[i][j]);
-        let (pm, cv) = population_in_principal_frame(&m, &g.conventions).unwrap();
+        let mut input = g.conventions.clone();
+        input.frame = FrameKind::Input;
+        let (pm, cv) = population_in_principal_frame(&m, &input).unwrap();
         assert_eq!(cv.frame, FrameKind::Principal);
         assert_eq!(pm.row(1).iter().copied().collect::<Vec<f64>>(), out[1]);
         let (same, _) = population_in_principal_frame(&pm, &cv).unwrap();
