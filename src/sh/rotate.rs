@@ -20,7 +20,7 @@
 //! degree, so the result is exact up to rounding **at the degrees of real grains**: measured
 //! against point synthesis (tests below) the rotated series agrees with the original at rotated
 //! points to < 1e-13 of its RMS value up to lmax 30, but the recurrence's rounding grows with
-//! the degree: 1.0e-11 at lmax 60, and `D^l` is orthogonal only to 1.2e-8 for l < 100 (known
+//! the degree: 1.0e-11 at lmax 60, 3.3e-8 at lmax 100, `D^l` orthogonal to 1.2e-8 for l < 100 (known
 //! gap: a stabler construction, e.g. Pinchon–Hoggan's, is needed for lmax ≥ 100).
 //!
 //! # Performance
