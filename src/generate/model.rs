@@ -312,7 +312,11 @@ pub fn prepare(c: &DMatrix<f64>) -> Result<Prepared> {
 /// # Errors
 /// [`Error::Empty`] when fewer than 2 grains remain; errors of the transform other than a
 /// grain that is not star-shaped.
-fn in_principal_frame(c: &DMatrix<f64>, conventions: &Conventions, labels: Vec<usize>) -> Result<(DMatrix<f64>, Conventions, Vec<usize>, usize)> {
+fn in_principal_frame(
+    c: &DMatrix<f64>,
+    conventions: &Conventions,
+    labels: Vec<usize>,
+) -> Result<(DMatrix<f64>, Conventions, Vec<usize>, usize)> {
     if conventions.frame == crate::sh::FrameKind::Principal {
         return Ok((c.clone(), conventions.clone(), labels, 0));
     }

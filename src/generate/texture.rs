@@ -12,11 +12,14 @@
 //!   [`FitOptions::texture_variance`], and the per-degree **direction** `g_l/‖g_l‖` of each
 //!   training grain (where its edges, corners and dents sit relative to its form).
 //!
-//! The joint vector `z = [g_0, form scores, texture scores]` gets a KDE with kernel
-//! covariance `h²Σ` (Σ the sample covariance, h by K-fold cross-validated likelihood on the
-//! whitened points, [`super::kde::Kde::fit`]) and Silverman's variance correction: a draw is
-//! `z = μ + (z_j − μ + h L ξ)/√(1 + h²)` (`LLᵀ = Σ`, `j` uniform, `ξ ~ N(0, I)`), which keeps
-//! the population's mean and covariance exactly while the kernels smooth its shape. The
+//! The joint vector `z = [g_0, form scores, texture scores]` gets a KDE whose kernel, in each
+//! block (size, form, texture) whitened by that block's covariance `Σ_b = L_b L_bᵀ`, is
+//! isotropic with the block's own bandwidth `h_b` (K-fold cross-validated likelihood of the
+//! block's whitened points, [`super::kde::Kde::fit`]; one bandwidth for all would be set by
+//! the ~40-dimensional texture block and over-smooth size and form), with Silverman's variance
+//! correction per block: `z_b = μ_b + (z_jb − μ_b + h_b L_b ξ_b)/√(1 + h_b²)` (`j` uniform and
+//! shared by the blocks, which keeps size, form and texture tied; `ξ ~ N(0, I)`). Each block's
+//! mean and covariance are those of the population. The
 //! virtual grain takes its form and its per-degree energies from `z` and its texture
 //! directions from the parent `j`.
 //!
@@ -87,8 +90,11 @@ pub struct FormTexture {
     pub mean: Vec<f64>,
     /// Lower Cholesky factor `L` of the covariance of `z` (rows).
     pub chol: Vec<Vec<f64>>,
-    /// KDE of the whitened points `L⁻¹(z_j − μ)`.
+    /// KDE of the whitened points `L⁻¹(z_j − μ)` (its `h` is the texture block's).
     pub kde: Kde,
+    /// Bandwidth of each coordinate of `z`: one per block (size, form, texture), each chosen by
+    /// the cross-validated likelihood of that block's whitened points.
+    pub bandwidths: Vec<f64>,
     /// Per training grain, the texture directions: `g_l/‖g_l‖` for `L1 < l ≤ lmax`,
     /// concatenated (length `(lmax+1)² − (L1+1)²`).
     pub directions: Vec<Vec<f64>>,
@@ -164,7 +170,18 @@ impl FormTexture {
         });
         let mu: DVector<f64> = DVector::from_fn(dim, |i, _| z.column(i).iter().sum::<f64>() / n as f64);
         let centred = DMatrix::from_fn(n, dim, |j, i| z[(j, i)] - mu[i]);
-        let mut cov = centred.transpose() * &centred / n as f64;
+        let full = centred.transpose() * &centred / n as f64;
+        // block-diagonal whitening (size, form, texture) so that each block gets its own
+        // cross-validated bandwidth; the blocks stay tied through the shared parent
+        let blocks = [0..1, 1..1 + k1, 1 + k1..dim];
+        let mut cov = DMatrix::zeros(dim, dim);
+        for b in &blocks {
+            for i in b.clone() {
+                for k in b.clone() {
+                    cov[(i, k)] = full[(i, k)];
+                }
+            }
+        }
         let jitter = 1e-12 * cov.trace().max(f64::MIN_POSITIVE) / dim as f64;
         for i in 0..dim {
             cov[(i, i)] += jitter;
@@ -180,7 +197,21 @@ impl FormTexture {
                 x.iter().copied().collect()
             })
             .collect();
-        let (kde, report) = Kde::fit(white, opts.folds, opts.seed)?;
+        let mut bandwidths = vec![0.0; dim];
+        let mut report = None;
+        for (bi, b) in blocks.iter().enumerate() {
+            if b.is_empty() {
+                continue;
+            }
+            let pts: Vec<Vec<f64>> = white.iter().map(|w| w[b.clone()].to_vec()).collect();
+            let (_, r) = Kde::fit(pts, opts.folds, opts.seed.wrapping_add(bi as u64))?;
+            bandwidths[b.clone()].iter_mut().for_each(|h| *h = r.chosen);
+            if bi == 2 || report.is_none() {
+                report = Some(r);
+            }
+        }
+        let report = report.expect("the size block is never empty");
+        let kde = Kde::with_bandwidth(white, report.chosen)?;
         let model = FormTexture {
             lmax,
             form_degree: l1,
@@ -191,6 +222,7 @@ impl FormTexture {
             mean: mu.iter().copied().collect(),
             chol: (0..dim).map(|i| (0..=i).map(|k| chol[(i, k)]).collect()).collect(),
             kde,
+            bandwidths,
             directions,
         };
         Ok((model, report))
@@ -232,6 +264,9 @@ impl FormTexture {
         if !(self.kde.h.is_finite() && self.kde.h > 0.0) {
             return bad(format!("bandwidth {}", self.kde.h));
         }
+        if self.bandwidths.len() != dim || self.bandwidths.iter().any(|h| !(h.is_finite() && *h > 0.0)) {
+            return bad("per-coordinate bandwidths".into());
+        }
         if self.directions.len() != self.kde.points.len() || self.directions.iter().any(|d| d.len() != nt) {
             return bad("texture directions".into());
         }
@@ -256,9 +291,9 @@ impl FormTexture {
     /// The log-radius series of whitened draw `w` (before the variance correction) with the
     /// texture directions of training grain `parent`.
     fn assemble(&self, w: &[f64], parent: usize) -> Vec<f64> {
-        let s = (1.0 + self.kde.h * self.kde.h).sqrt();
         let dim = self.dim();
-        let z: Vec<f64> = (0..dim).map(|i| self.mean[i] + (0..=i).map(|k| self.chol[i][k] * w[k]).sum::<f64>() / s).collect();
+        let ws: Vec<f64> = (0..dim).map(|k| w[k] / (1.0 + self.bandwidths[k] * self.bandwidths[k]).sqrt()).collect();
+        let z: Vec<f64> = (0..dim).map(|i| self.mean[i] + (0..=i).map(|k| self.chol[i][k] * ws[k]).sum::<f64>()).collect();
         let (l, l1) = (self.lmax, self.form_degree);
         let nf = (l1 + 1) * (l1 + 1);
         let k1 = self.form_axes.len();
@@ -289,8 +324,12 @@ impl FormTexture {
 
     /// One draw: the log-radius series of a virtual grain.
     pub fn sample(&self, rng: &mut ChaCha8Rng) -> Vec<f64> {
+        let j = rng.gen_range(0..self.kde.points.len());
         let mut w = vec![0.0; self.dim()];
-        let j = self.kde.sample_with_parent(rng, &mut w);
+        super::normal_vec(rng, &mut w);
+        for (i, wi) in w.iter_mut().enumerate() {
+            *wi = self.kde.points[j][i] + self.bandwidths[i] * self.kde.sigma[i] * *wi;
+        }
         self.assemble(&w, j)
     }
 
@@ -302,9 +341,9 @@ impl FormTexture {
     /// # Errors
     /// [`Error::Param`] when no kernel has weight at `g0` (a size far outside the data).
     pub fn sample_given_size(&self, rng: &mut ChaCha8Rng, g0: f64) -> Result<Vec<f64>> {
-        let s = (1.0 + self.kde.h * self.kde.h).sqrt();
+        let s = (1.0 + self.bandwidths[0] * self.bandwidths[0]).sqrt();
         let w0 = (g0 - self.mean[0]) / self.chol[0][0] * s;
-        let width = self.kde.h * self.kde.sigma[0];
+        let width = self.bandwidths[0] * self.kde.sigma[0];
         let logw: Vec<f64> = self.kde.points.iter().map(|p| -0.5 * ((w0 - p[0]) / width).powi(2)).collect();
         let mx = logw.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         if !(mx > -700.0) {
@@ -327,7 +366,7 @@ impl FormTexture {
         let mut w = vec![0.0; self.dim()];
         super::normal_vec(rng, &mut w);
         for (i, wi) in w.iter_mut().enumerate() {
-            *wi = self.kde.points[j][i] + self.kde.h * self.kde.sigma[i] * *wi;
+            *wi = self.kde.points[j][i] + self.bandwidths[i] * self.kde.sigma[i] * *wi;
         }
         w[0] = w0;
         Ok(self.assemble(&w, j))

@@ -433,5 +433,4 @@ mod tests {
         assert_ne!(a, b);
         assert_eq!(temp_pid(a.file_name().unwrap().to_str().unwrap()), Some(std::process::id()));
     }
-
 }
