@@ -945,7 +945,6 @@ mod tests {
     #[test]
     fn older_model_files_are_refused_with_a_refit_message() {
         let c = population(50, 3);
-        let conv = Conventions::new(2, FrameKind::Input);
         let conv = Conventions::new(2, FrameKind::Principal);
         let model = Model::fit(&c, &conv, &FitOptions { kind: ModelKind::Gaussian, ..Default::default() }, None).unwrap();
         let mut v: serde_json::Value = serde_json::from_str(&model.to_json().unwrap()).unwrap();
