@@ -40,12 +40,40 @@ pub enum FrameArg {
     Principal,
 }
 
-/// `c` in the frame asked for (unchanged when it is already principal).
-fn in_frame(c: crate::sh::Coeffs, frame: FrameArg) -> crate::Result<crate::sh::Coeffs> {
+/// `c` in the frame asked for (unchanged when it is already principal), and the move as
+/// `"<rotation angle in degrees> <centroid offset / R_eq>"` (empty when not moved).
+fn in_frame(c: crate::sh::Coeffs, frame: FrameArg) -> crate::Result<(crate::sh::Coeffs, String)> {
     if frame == FrameArg::Input || c.conventions.frame == crate::sh::FrameKind::Principal {
-        return Ok(c);
+        return Ok((c, String::new()));
     }
-    Ok(crate::sh::principal::to_principal_frame(&c)?.0)
+    let (p, pose) = crate::sh::principal::to_principal_frame(&c)?;
+    Ok((p, format!("{} {}", pose.angle.to_degrees(), pose.offset)))
+}
+
+/// Prints how far the grains were from their principal frames (`moves` from [`in_frame`]).
+fn report_moves(moves: &[String]) {
+    let mut a: Vec<f64> = Vec::new();
+    let mut o: Vec<f64> = Vec::new();
+    for m in moves {
+        let mut it = m.split_whitespace().filter_map(|x| x.parse::<f64>().ok());
+        if let (Some(x), Some(y)) = (it.next(), it.next()) {
+            a.push(x);
+            o.push(y);
+        }
+    }
+    if a.is_empty() {
+        return;
+    }
+    a.sort_by(f64::total_cmp);
+    o.sort_by(f64::total_cmp);
+    eprintln!(
+        "convert: {} grains moved into their principal frames; rotation angle median {:.1}°, max {:.1}°; centroid offset / R_eq median {:.2e}, max {:.2e}",
+        a.len(),
+        a[a.len() / 2],
+        a[a.len() - 1],
+        o[o.len() / 2],
+        o[o.len() - 1]
+    );
 }
 
 /// Runs `shgrain convert`.
@@ -82,18 +110,22 @@ pub fn run(a: ConvertArgs) -> i32 {
         &idx,
         |&i| t.names[i].clone(),
         |&i| {
-            write_anm(&dir.join(&stems[i]), &in_frame(t.coeffs(i), a.frame)?)?;
-            Ok(vec![stems[i].clone()])
+            let (g, moved) = in_frame(t.coeffs(i), a.frame)?;
+            write_anm(&dir.join(&stems[i]), &g)?;
+            Ok(vec![stems[i].clone(), moved])
         },
     );
     if !out.failed.is_empty() {
         return report_failures("convert", &out);
     }
     let mut files = Vec::new();
+    let mut moves = Vec::new();
     let listed = run.for_each_done(|_, p| {
         files.push(p[0].clone());
+        moves.extend(p.get(1).cloned());
         Ok(())
     });
+    report_moves(&moves);
     let n = files.len();
     if let Err(e) = listed.and_then(|_| run.finish(vec![folder_output("output", &dir, files)])) {
         return fail("convert", e);
@@ -115,9 +147,9 @@ fn anm_to_csv(a: &ConvertArgs, view: &str) -> i32 {
         &a.inputs,
         |p| p.display().to_string(),
         |p| {
-            let c = in_frame(read_anm(p)?, a.frame)?;
+            let (c, moved) = in_frame(read_anm(p)?, a.frame)?;
             let conv = serde_json::to_string(&c.conventions).map_err(|e| Error::Parse(e.to_string()))?;
-            Ok(vec![coeff_row(&grain_name(p), &c.values), conv, p.display().to_string()])
+            Ok(vec![coeff_row(&grain_name(p), &c.values), conv, p.display().to_string(), moved])
         },
     );
     if !out.failed.is_empty() {
@@ -125,7 +157,9 @@ fn anm_to_csv(a: &ConvertArgs, view: &str) -> i32 {
     }
     // the conventions of the first file; every other must agree
     let mut first: Option<(Conventions, String)> = None;
+    let mut moves = Vec::new();
     let checked = run.for_each_done(|_, p| {
+        moves.extend(p.get(3).cloned());
         let c: Conventions = serde_json::from_str(&p[1]).map_err(|e| Error::Parse(e.to_string()))?;
         match &first {
             None => first = Some((c, p[2].clone())),
@@ -142,6 +176,7 @@ fn anm_to_csv(a: &ConvertArgs, view: &str) -> i32 {
     if let Err(e) = checked {
         return fail("convert", e);
     }
+    report_moves(&moves);
     let Some((conventions, _)) = first else {
         return fail("convert", "no coefficient input given");
     };

@@ -209,6 +209,26 @@ static void test_coeffs(void) {
     EXPECT(shg_coeffs_energy_spectrum(NULL, e, 3), SHG_ERR_NULL_ARGUMENT);
     EXPECT(shg_coeffs_energy_spectrum(c, NULL, 3), SHG_ERR_NULL_ARGUMENT);
 
+    /* principal frame: the off-centre near-sphere comes back centred (its l = 1 terms shrink) */
+    {
+        shg_coeffs *pf = NULL;
+        double pv[9];
+        uint64_t mb = 0;
+        double mw = 0;
+        EXPECT(shg_coeffs_to_principal_frame(c, &pf, NULL), SHG_OK);
+        EXPECT(shg_coeffs_copy_into(pf, pv, 9), SHG_OK);
+        CHECK(fabs(pv[1]) < 0.05 && fabs(pv[2]) < 0.05 && fabs(pv[3]) < 0.05, "recentred: %g %g %g", pv[1], pv[2], pv[3]);
+        CHECK(shg_coeffs_frame(pf) == SHG_FRAME_PRINCIPAL, "principal frame");
+        shg_coeffs_free(pf);
+        EXPECT(shg_coeffs_to_principal_frame(NULL, &pf, NULL), SHG_ERR_NULL_ARGUMENT);
+        EXPECT(shg_coeffs_to_principal_frame(c, NULL, NULL), SHG_ERR_NULL_ARGUMENT);
+        /* resource limits: read, set back, NULL refused */
+        EXPECT(shg_resource_limits(&mb, &mw), SHG_OK);
+        CHECK(mb > 0 && mw > 0, "limits %llu %g", (unsigned long long)mb, mw);
+        EXPECT(shg_set_resource_limits(mb, mw), SHG_OK);
+        EXPECT(shg_resource_limits(NULL, &mw), SHG_ERR_NULL_ARGUMENT);
+    }
+
     /* Lanczos: factor 1 below l0, sinc((l - l0) pi / (lmax - l0)), 0 at lmax */
     EXPECT(shg_coeffs_lanczos(c, 1, &f), SHG_OK);
     EXPECT(shg_coeffs_copy_into(f, out, 9), SHG_OK);

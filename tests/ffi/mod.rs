@@ -312,6 +312,15 @@ fn abi_model_sample_clump_and_dem_give_the_commands_bytes() {
     shg_model_options_free(opts);
     shg_population_free(pop);
     let same = |a: &str, b: &str| {
+        if a.ends_with(".csv.json") {
+            // the command's sidecar also records its batch run (fingerprint, CSV digest) that a
+            // library call has no counterpart of: the conventions must agree
+            let j = |f: &str| {
+                serde_json::from_str::<serde_json::Value>(&std::fs::read_to_string(p(f)).unwrap()).unwrap()["conventions"].clone()
+            };
+            assert_eq!(j(a), j(b), "{a} and {b} record different conventions");
+            return;
+        }
         let (x, y) = (std::fs::read(p(a)).unwrap(), std::fs::read(p(b)).unwrap());
         assert!(x == y, "{a} and {b} differ ({} vs {} bytes)", x.len(), y.len());
     };
