@@ -780,6 +780,10 @@ impl Model {
                     let u: f64 = rng.gen();
                     let ci = cum.iter().position(|&c| u < c).unwrap_or(self.clusters.len() - 1);
                     let mut c = self.draw(&self.clusters[ci], &mut rng, &plan, size)?;
+                    if let Some(k) = c.iter().position(|v| !v.is_finite()) {
+                        // a model of absurd values, not an unlucky draw: no redrawing helps
+                        return Err(Error::Numeric(format!("virtual grain {i}: the model gives coefficient c{k} = {}: not written", c[k])));
+                    }
                     let (ok, vol) = plan.check(&c)?;
                     if ok && vol > 0.0 && c.iter().all(|v| v.is_finite()) {
                         if let Some(d) = size {
