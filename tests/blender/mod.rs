@@ -546,7 +546,8 @@ fn yade_world_spheres(script: &str) -> Vec<Vec<[f64; 4]>> {
     let templates: Vec<Vec<[f64; 4]>> = block("TEMPLATES = [")
         .iter()
         .map(|l| {
-            let sph = &l[l.find('[').unwrap()..];
+            // the sphere list only (the line goes on with the template's volume)
+            let sph = &l[l.find('[').unwrap()..l.rfind(']').unwrap()];
             nums(sph).chunks(4).map(|c| [c[0], c[1], c[2], c[3]]).collect()
         })
         .collect();
