@@ -526,12 +526,16 @@ fn generate_assembly_from_a_model_and_export_for_dem_in_both_hosts() {
         // frame would be off by a fraction of a grain.
         assert!(worst < 1e-7 * side, "{host:?}: YADE's spheres are up to {worst:e} from Blender's grains");
         eprintln!("{host:?}: YADE's world spheres within {worst:.2e} of Blender's (box side {side:.3})");
+        // the grains settle on the floor of the host's box (sized for the assembly): a few
+        // grains on a wide floor, so the bed's solid fraction is not checked as a packing
+        crate::clump::HOST_BOX.with(|h| h.set(true));
         if let Some(prog) = &yade {
             crate::clump::check_yade_run(prog, &ydir, &t, dem_n);
         }
         if let Some(prog) = &liggghts {
             crate::clump::check_liggghts_run(prog, &ldir, &t, dem_n, true);
         }
+        crate::clump::HOST_BOX.with(|h| h.set(false));
         assert_eq!(r["dem_missing"]["result"], serde_json::json!(["CANCELLED"]), "{host:?}");
     }
 }

@@ -501,6 +501,12 @@ pub(crate) fn parse_report(text: &str) -> Report {
 /// The run settled (its last kinetic energy below 1e-3 of the peak of its `SHGRAIN-KE`
 /// lines), holds `n` grains (the counts add up), and its bed lies inside the box with a
 /// plausible solid fraction; returns the report.
+thread_local! {
+    /// Set while checking a run in a box the host chose (e.g. Blender's assembly box, far wider
+    /// than the bed of a few grains): the solid fraction of the bed is then not a packing figure.
+    pub(crate) static HOST_BOX: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
 pub(crate) fn check_settled(code: &str, text: &str, n: usize, box_size: [f64; 3]) -> Report {
     let r = parse_report(text);
     assert!(r.ke.len() >= 3, "{code}: {} SHGRAIN-KE lines", r.ke.len());
@@ -511,7 +517,8 @@ pub(crate) fn check_settled(code: &str, text: &str, n: usize, box_size: [f64; 3]
     assert_eq!(r.grains, n, "{code}: grains in the box");
     assert_eq!(r.counts.values().sum::<usize>(), n, "{code}: counts {:?}", r.counts);
     assert!(r.height > 0.0 && r.height < box_size[2], "{code}: bed height {} in a box {box_size:?}", r.height);
-    assert!(r.solid_fraction > 0.15 && r.solid_fraction < 0.74, "{code}: solid fraction {}", r.solid_fraction);
+    let lowest = if HOST_BOX.with(|h| h.get()) { 0.0 } else { 0.15 };
+    assert!(r.solid_fraction > lowest && r.solid_fraction < 0.74, "{code}: solid fraction {}", r.solid_fraction);
     eprintln!(
         "{code}: settled at step {} ({:.3} s simulated), bed {:.4} m, solid fraction {:.3}, counts {:?}",
         r.step, r.time, r.height, r.solid_fraction, r.counts
