@@ -15,7 +15,9 @@
 //! band-limited, so the coefficients carry the aliasing of degrees above
 //! `2·nlat − 1 − lmax = 3 lmax + 3`; the round trip `c → g → c` changes a rough grain by
 //! less than 2e-3 of `c_0` (unit test `round_trip_is_close_for_a_rough_grain`). The check
-//! keeps a margin ([`MIN_RELATIVE_RADIUS`]) because `describe --repr sh` samples a finer grid.
+//! runs on the grid of `describe --repr sh` itself (oversampling 3), with a margin
+//! ([`MIN_RELATIVE_RADIUS`]): on the fast grid alone, 6 of 100,000 Nataf draws of FDOT-57
+//! passed and still had r ≤ 0 at one of describe's nodes (test `gen::validity`).
 
 use crate::error::{Error, Result};
 use crate::sh::grid::Grid;
@@ -32,6 +34,9 @@ pub const MIN_RELATIVE_RADIUS: f64 = 1e-3;
 #[derive(Debug)]
 pub struct LogRadius {
     transform: Transform,
+    /// The grid `describe --repr sh` integrates on (oversampling 3, `2·nlat − 1` azimuths):
+    /// a grain that passes [`LogRadius::check`] has `r > 0` at every node `describe` samples.
+    check: Transform,
 }
 
 impl LogRadius {
@@ -53,7 +58,7 @@ impl LogRadius {
                 }
             }
         }
-        Ok(LogRadius { transform: Transform::new(lmax, Grid::new(nlat, nlon)?)? })
+        Ok(LogRadius { transform: Transform::new(lmax, Grid::new(nlat, nlon)?)?, check: Transform::for_lmax(lmax, 3.0)? })
     }
 
     /// Degree of the plan.
@@ -95,16 +100,17 @@ impl LogRadius {
     }
 
     /// Whether radius coefficients `c` give `r > MIN_RELATIVE_RADIUS · c_0/√(4π)` at every
-    /// node of the grid, and the volume `(1/3)∫r³dΩ` of the series (exact on this grid).
+    /// node of `describe --repr sh`'s grid, and the volume `(1/3)∫r³dΩ` of the series (exact
+    /// on that grid).
     ///
     /// # Errors
     /// As [`Transform::synthesize`].
     pub fn check(&self, c: &[f64]) -> Result<(bool, f64)> {
-        let r = self.transform.synthesize(c)?;
+        let r = self.check.synthesize(c)?;
         let floor = MIN_RELATIVE_RADIUS * c[0] / (4.0 * std::f64::consts::PI).sqrt();
         let ok = c[0] > 0.0 && r.iter().all(|&v| v > floor);
         let cubes: Vec<f64> = r.iter().map(|v| v * v * v / 3.0).collect();
-        Ok((ok, self.transform.grid().integrate(&cubes)))
+        Ok((ok, self.check.grid().integrate(&cubes)))
     }
 }
 
