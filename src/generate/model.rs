@@ -305,53 +305,6 @@ pub fn prepare(c: &DMatrix<f64>) -> Result<Prepared> {
     Ok(Prepared { pca, size: size.iter().copied().collect(), rel })
 }
 
-/// The population in the principal frame ([`crate::sh::principal::to_principal_frame`] per
-/// grain) when `conventions.frame` is `input`, with the labels of the grains kept and the count
-/// of grains left out because they are not star-shaped about their centroid.
-///
-/// # Errors
-/// [`Error::Empty`] when fewer than 2 grains remain; errors of the transform other than a
-/// grain that is not star-shaped.
-fn in_principal_frame(
-    c: &DMatrix<f64>,
-    conventions: &Conventions,
-    labels: Vec<usize>,
-) -> Result<(DMatrix<f64>, Conventions, Vec<usize>, usize)> {
-    if conventions.frame == crate::sh::FrameKind::Principal {
-        return Ok((c.clone(), conventions.clone(), labels, 0));
-    }
-    let res: Vec<Result<Vec<f64>>> = (0..c.nrows())
-        .into_par_iter()
-        .map(|j| {
-            let g = crate::sh::Coeffs::new(c.row(j).iter().copied().collect(), conventions.clone())?;
-            Ok(crate::sh::principal::to_principal_frame(&g)?.0.values)
-        })
-        .collect();
-    let mut rows = Vec::new();
-    let mut kept = Vec::new();
-    for (j, r) in res.into_iter().enumerate() {
-        match r {
-            Ok(v) => {
-                rows.push(v);
-                kept.push(labels[j]);
-            }
-            Err(Error::Numeric(_)) => {}
-            Err(e) => return Err(e),
-        }
-    }
-    let excluded = c.nrows() - rows.len();
-    if rows.len() < 2 {
-        return Err(Error::Empty(format!(
-            "{excluded} of {} grains are not star-shaped about their centroid (r ≤ 0 somewhere); a population model needs at least 2 valid grains",
-            c.nrows()
-        )));
-    }
-    let m = DMatrix::from_fn(rows.len(), c.ncols(), |j, i| rows[j][i]);
-    let mut cv = conventions.clone();
-    cv.frame = crate::sh::FrameKind::Principal;
-    Ok((m, cv, kept, excluded))
-}
-
 /// Labels and member indices of each distinct cluster label, ascending.
 fn cluster_members(labels: &[usize]) -> Vec<(usize, Vec<usize>)> {
     let mut distinct: Vec<usize> = labels.to_vec();
@@ -417,8 +370,15 @@ impl Model {
         };
         // grains given in another frame are rotated exactly into their principal frames first;
         // those that are not star-shaped about their centroid are left out and counted
-        let (c, conventions, labels, excluded) = in_principal_frame(c, conventions, labels)?;
-        let (c, conventions) = (&c, &conventions);
+        let (c, conventions, kept) = crate::sh::principal::population_in_principal_frame(c, conventions)?;
+        let (c, conventions) = (&*c, &*conventions);
+        let excluded = n - kept.len();
+        if kept.len() < 2 {
+            return Err(Error::Empty(format!(
+                "{excluded} of {n} grains are not star-shaped about their centroid (r ≤ 0 somewhere); a population model needs at least 2 valid grains"
+            )));
+        }
+        let labels: Vec<usize> = kept.iter().map(|&j| labels[j]).collect();
         let n = c.nrows();
         if opts.kind == ModelKind::Ftkde {
             let mut m = Model::fit_form_texture(c, conventions, opts, &labels)?;

@@ -411,22 +411,40 @@ fn for_grain(e: Error, name: &str) -> Error {
 }
 
 /// A population in the principal frame: borrowed unchanged when `conventions.frame` is already
-/// [`FrameKind::Principal`], else every row rotated by [`rows_to_principal_frame`] and the
-/// conventions relabelled. `Model::fit` starts with this.
+/// [`FrameKind::Principal`], else every row moved by [`to_principal_frame`] (in parallel, input
+/// order) and the conventions relabelled. Rows that are not star-shaped about their centroid
+/// ([`Error::Numeric`]) are left out; the third value lists the rows kept. `Model::fit` starts
+/// with this.
 ///
 /// # Errors
-/// As [`rows_to_principal_frame`].
+/// Errors of [`to_principal_frame`] other than a grain that is not star-shaped, naming the row.
 pub fn population_in_principal_frame<'a>(
     c: &'a DMatrix<f64>,
     conventions: &'a Conventions,
-) -> Result<(Cow<'a, DMatrix<f64>>, Cow<'a, Conventions>)> {
+) -> Result<(Cow<'a, DMatrix<f64>>, Cow<'a, Conventions>, Vec<usize>)> {
     if conventions.frame == FrameKind::Principal {
-        return Ok((Cow::Borrowed(c), Cow::Borrowed(conventions)));
+        return Ok((Cow::Borrowed(c), Cow::Borrowed(conventions), (0..c.nrows()).collect()));
     }
-    let (m, _) = rows_to_principal_frame(c, conventions)?;
+    let res: Vec<Result<Vec<f64>>> = (0..c.nrows())
+        .into_par_iter()
+        .map(|i| Ok(to_principal_frame(&Coeffs::new(c.row(i).iter().copied().collect(), conventions.clone())?)?.0.values))
+        .collect();
+    let mut rows = Vec::new();
+    let mut kept = Vec::new();
+    for (i, r) in res.into_iter().enumerate() {
+        match r {
+            Ok(v) => {
+                rows.push(v);
+                kept.push(i);
+            }
+            Err(Error::Numeric(_)) => {}
+            Err(e) => return Err(for_grain(e, &format!("grain {}", i + 1))),
+        }
+    }
+    let m = DMatrix::from_fn(rows.len(), c.ncols(), |i, j| rows[i][j]);
     let mut cv = conventions.clone();
     cv.frame = FrameKind::Principal;
-    Ok((Cow::Owned(m), Cow::Owned(cv)))
+    Ok((Cow::Owned(m), Cow::Owned(cv), kept))
 }
 
 #[cfg(test)]
@@ -601,10 +619,12 @@ mod tests {
         let m = DMatrix::from_fn(2, sets[0].len(), |i, j| sets[i][j]);
         let mut input = g.conventions.clone();
         input.frame = FrameKind::Input;
-        let (pm, cv) = population_in_principal_frame(&m, &input).unwrap();
+        let (pm, cv, kept) = population_in_principal_frame(&m, &input).unwrap();
         assert_eq!(cv.frame, FrameKind::Principal);
+        assert_eq!(kept, vec![0, 1]);
         assert_eq!(pm.row(1).iter().copied().collect::<Vec<f64>>(), out[1]);
-        let (same, _) = population_in_principal_frame(&pm, &cv).unwrap();
+        let (same, _, all) = population_in_principal_frame(&pm, &cv).unwrap();
         assert!(matches!(same, Cow::Borrowed(_)));
+        assert_eq!(all, vec![0, 1]);
     }
 }
