@@ -2,7 +2,7 @@
 //! copy check, coverage, manifold distance for manufactured families).
 
 use crate::generate::compare::{
-    copy_check, coverage, describe_population, descriptor_plan, descriptors, evenly_spaced, knn_accuracy, ks_statistic, median_distance,
+    copy_check_and_coverage, describe_population, descriptor_plan, descriptors, evenly_spaced, knn_accuracy, ks_statistic, median_distance,
     mmd2, precision_recall, relative, wasserstein1, CopyCheck, Standardizer, SH_DESCRIPTOR_NAMES,
 };
 use crate::generate::manifold::fit_member;
@@ -262,8 +262,7 @@ fn go(a: &CompareArgs) -> Result<Summary> {
     let (mr, mv) = (evenly_spaced(&rr, a.mmd_max), evenly_spaced(&rv, a.mmd_max));
     let ell = median_distance(&mr).max(1e-300);
     let mmd = if mv.len() >= 2 { mmd2(&mr, &mv, ell)? } else { f64::NAN };
-    let cc = copy_check(&rr, &rv)?;
-    let cov = coverage(&rr, &rv)?;
+    let (cc, cov) = copy_check_and_coverage(&rr, &rv)?;
     let manifold = match family_of(&a.real, &real, &a.family)? {
         None => None,
         Some(f) => {

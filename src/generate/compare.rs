@@ -173,19 +173,9 @@ pub struct CopyCheck {
 /// # Errors
 /// [`Error::Empty`] for fewer than 2 real or no virtual grains.
 pub fn copy_check(real: &[Vec<f64>], virt: &[Vec<f64>]) -> Result<CopyCheck> {
-    if real.len() < 2 || virt.is_empty() {
-        return Err(Error::Empty(format!("copy check needs ≥ 2 real and ≥ 1 virtual grains ({} and {})", real.len(), virt.len())));
-    }
-    let dv = nearest_distances(virt, real, false);
-    let dr = nearest_distances(real, real, true);
-    let q05 = quantile(&dr, 0.05);
-    Ok(CopyCheck {
-        virtual_median: quantile(&dv, 0.5),
-        real_median: quantile(&dr, 0.5),
-        real_q05: q05,
-        copy_fraction: dv.iter().filter(|&&d| d < q05).count() as f64 / dv.len() as f64,
-        min_distance: dv.iter().cloned().fold(f64::INFINITY, f64::min),
-    })
+    enough_for("copy check", real, virt)?;
+    let idx = NnIndex::new(real);
+    Ok(copy_check_of(&idx.kth_distances(virt, 1, false), &idx.kth_distances(real, 1, true)))
 }
 
 /// Coverage: the fraction of real grains whose nearest virtual grain is closer than their
@@ -194,12 +184,48 @@ pub fn copy_check(real: &[Vec<f64>], virt: &[Vec<f64>]) -> Result<CopyCheck> {
 /// # Errors
 /// [`Error::Empty`] for fewer than 2 real or no virtual grains.
 pub fn coverage(real: &[Vec<f64>], virt: &[Vec<f64>]) -> Result<f64> {
-    if real.len() < 2 || virt.is_empty() {
-        return Err(Error::Empty(format!("coverage needs ≥ 2 real and ≥ 1 virtual grains ({} and {})", real.len(), virt.len())));
-    }
+    enough_for("coverage", real, virt)?;
+    Ok(coverage_of(&nearest_distances(real, virt, false), &nearest_distances(real, real, true)))
+}
+
+/// [`copy_check`] and [`coverage`] together, the same values: the real set's index and its
+/// leave-one-out distances (which both need) are made once.
+///
+/// # Errors
+/// As [`copy_check`].
+///
+/// # Performance
+/// Two index builds and three exact nearest-neighbour passes instead of four and four.
+pub fn copy_check_and_coverage(real: &[Vec<f64>], virt: &[Vec<f64>]) -> Result<(CopyCheck, f64)> {
+    enough_for("copy check", real, virt)?;
+    let idx = NnIndex::new(real);
+    let (dv, dr) = (idx.kth_distances(virt, 1, false), idx.kth_distances(real, 1, true));
     let to_v = nearest_distances(real, virt, false);
-    let to_r = nearest_distances(real, real, true);
-    Ok(to_v.iter().zip(&to_r).filter(|(a, b)| a < b).count() as f64 / real.len() as f64)
+    Ok((copy_check_of(&dv, &dr), coverage_of(&to_v, &dr)))
+}
+
+fn enough_for(what: &str, real: &[Vec<f64>], virt: &[Vec<f64>]) -> Result<()> {
+    if real.len() < 2 || virt.is_empty() {
+        return Err(Error::Empty(format!("{what} needs ≥ 2 real and ≥ 1 virtual grains ({} and {})", real.len(), virt.len())));
+    }
+    Ok(())
+}
+
+/// The copy check from virtual→real (`dv`) and real leave-one-out (`dr`) distances.
+fn copy_check_of(dv: &[f64], dr: &[f64]) -> CopyCheck {
+    let q05 = quantile(dr, 0.05);
+    CopyCheck {
+        virtual_median: quantile(dv, 0.5),
+        real_median: quantile(dr, 0.5),
+        real_q05: q05,
+        copy_fraction: dv.iter().filter(|&&d| d < q05).count() as f64 / dv.len() as f64,
+        min_distance: dv.iter().cloned().fold(f64::INFINITY, f64::min),
+    }
+}
+
+/// Coverage from real→virtual (`to_v`) and real leave-one-out (`to_r`) distances.
+fn coverage_of(to_v: &[f64], to_r: &[f64]) -> f64 {
+    to_v.iter().zip(to_r).filter(|(a, b)| a < b).count() as f64 / to_v.len() as f64
 }
 
 /// Relative perturbations `ĉ1..ĉ{d−1}` of coefficient rows (eq. 4.9).
@@ -601,6 +627,11 @@ mod tests {
         assert_eq!(coverage(&real, &copies).unwrap(), 1.0);
         let cv = coverage(&real, &fresh).unwrap();
         assert!(cv > 0.2 && cv < 0.8, "{cv}");
+        // the shared computation gives the same values
+        for v in [&copies, &fresh] {
+            assert_eq!(copy_check_and_coverage(&real, v).unwrap(), (copy_check(&real, v).unwrap(), coverage(&real, v).unwrap()));
+        }
+        assert!(copy_check_and_coverage(&real[..1], &fresh).is_err());
     }
 
     #[test]

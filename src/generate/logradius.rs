@@ -18,10 +18,34 @@
 //! runs on the grid of `describe --repr sh` itself (oversampling 3), with a margin
 //! ([`MIN_RELATIVE_RADIUS`]): on the fast grid alone, 6 of 100,000 Nataf draws of FDOT-57
 //! passed and still had r ≤ 0 at one of describe's nodes (test `gen::validity`).
+//!
+//! # The sampler's test
+//! [`LogRadius::is_valid`] decides the same question as [`LogRadius::check`] (is `r` above
+//! the margin at every node of describe's grid?) without the volume and without synthesising
+//! the whole grid where a bound already answers it:
+//! 1. **Whole sphere**: by the addition theorem `Σ_m Y_lm² = (2l+1)/4π`, so Cauchy–Schwarz
+//!    per degree gives `r ≥ c_0/√(4π) − Σ_{l≥1} ‖c_l‖ √((2l+1)/4π)` everywhere. Above the
+//!    margin, the grain is valid (`O(d)`).
+//! 2. **Per latitude pair**: the Legendre sums of the row Fourier coefficients `a_m, b_m` are
+//!    split by the parity of `l − m`, which gives the northern row and its mirror image
+//!    (Gauss–Legendre nodes are symmetric, `N_l^m(−x) = (−1)^{l+m} N_l^m(x)`) for the price
+//!    of one; a row with `a_0 − Σ_{m≥1} √(a_m² + b_m²)` above the margin is valid there.
+//! 3. Rows the bound does not settle are synthesised exactly: the two mirror rows as the real
+//!    and imaginary parts of one complex inverse FFT (the `2·nlat − 1` azimuths of describe's
+//!    grid), every node compared with the margin.
+//!
+//! The bounds carry a rounding allowance of `1e-12` of the sum of the terms' magnitudes, so
+//! a grain accepted by a bound has every node's `r` above the margin by more than any
+//! synthesis's rounding; the unit tests compare the decision with [`LogRadius::check`] on
+//! grains on both sides of the margin.
 
 use crate::error::{Error, Result};
 use crate::sh::grid::Grid;
+use crate::sh::legendre::{n_tri, tri, Legendre};
 use crate::sh::transform::Transform;
+use rustfft::num_complex::Complex;
+use rustfft::{Fft, FftPlanner};
+use std::sync::Arc;
 
 /// Latitudes per degree of the grid both directions and the validity check use.
 pub const GRID_OVERSAMPLING: usize = 2;
@@ -37,6 +61,145 @@ pub struct LogRadius {
     /// The grid `describe --repr sh` integrates on (oversampling 3, `2·nlat − 1` azimuths):
     /// a grain that passes [`LogRadius::check`] has `r > 0` at every node `describe` samples.
     check: Transform,
+    /// The same grid prepared for [`LogRadius::is_valid`].
+    valid: ValidityPlan,
+}
+
+/// Tables of [`LogRadius::is_valid`] on the check grid (module doc, "The sampler's test").
+struct ValidityPlan {
+    lmax: usize,
+    nlat: usize,
+    nlon: usize,
+    /// `N_l^m` at the northern latitudes `j < ⌈nlat/2⌉`, per latitude in m-major order
+    /// (`m = 0..=lmax`, then `l = m..=lmax`), `n_tri(lmax)` per latitude.
+    plm: Vec<f64>,
+    /// `√((2l+1)/4π)`, the largest `‖Y_l‖` over the sphere.
+    ymax: Vec<f64>,
+    inv: Arc<dyn Fft<f64>>,
+}
+
+impl std::fmt::Debug for ValidityPlan {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "ValidityPlan(lmax={}, grid {}x{})", self.lmax, self.nlat, self.nlon)
+    }
+}
+
+/// Reusable buffers of [`LogRadius::is_valid`] (one per thread; their content never affects
+/// a result).
+#[derive(Debug, Default, Clone)]
+pub struct ValidityScratch {
+    /// `√2^[m>0] c_{l,m}` and `√2 c_{l,−m}` in the m-major order of the table.
+    ca: Vec<f64>,
+    cb: Vec<f64>,
+    /// Row Fourier coefficients `(a_m, b_m)` of the northern and southern row.
+    north: Vec<(f64, f64)>,
+    south: Vec<(f64, f64)>,
+    buf: Vec<Complex<f64>>,
+    fft: Vec<Complex<f64>>,
+}
+
+impl ValidityPlan {
+    fn new(lmax: usize, grid: &Grid) -> ValidityPlan {
+        let nt = n_tri(lmax);
+        let nh = grid.nlat.div_ceil(2);
+        let lg = Legendre::new(lmax);
+        let mut packed = vec![0.0; nt];
+        let mut plm = Vec::with_capacity(nh * nt);
+        for j in 0..nh {
+            lg.eval(grid.cos_phi[j], grid.sin_phi[j], &mut packed);
+            for m in 0..=lmax {
+                plm.extend((m..=lmax).map(|l| packed[tri(l, m)]));
+            }
+        }
+        let ymax = (0..=lmax).map(|l| ((2 * l + 1) as f64 / (4.0 * std::f64::consts::PI)).sqrt()).collect();
+        let inv = FftPlanner::new().plan_fft_inverse(grid.nlon);
+        ValidityPlan { lmax, nlat: grid.nlat, nlon: grid.nlon, plm, ymax, inv }
+    }
+
+    /// Whether `r > floor` at every node (module doc); `c` has `(lmax+1)²` finite values.
+    fn is_valid(&self, c: &[f64], floor: f64, s: &mut ValidityScratch) -> bool {
+        let lmax = self.lmax;
+        let mean = c[0] * self.ymax[0];
+        // 1. the whole-sphere bound
+        let mut bound = 0.0;
+        for l in 1..=lmax {
+            let e: f64 = c[l * l..(l + 1) * (l + 1)].iter().map(|v| v * v).sum();
+            bound += e.sqrt() * self.ymax[l];
+        }
+        if mean - bound > floor + 1e-12 * (mean.abs() + bound) {
+            return true;
+        }
+        // 2. and 3. latitude pairs
+        let nt = n_tri(lmax);
+        s.ca.clear();
+        s.cb.clear();
+        for m in 0..=lmax {
+            let f = if m == 0 { 1.0 } else { std::f64::consts::SQRT_2 };
+            for l in m..=lmax {
+                s.ca.push(c[l * l + l + m] * f);
+                s.cb.push(if m == 0 { 0.0 } else { c[l * l + l - m] * f });
+            }
+        }
+        s.north.resize(lmax + 1, (0.0, 0.0));
+        s.south.resize(lmax + 1, (0.0, 0.0));
+        let n = self.nlon;
+        let nh = self.nlat.div_ceil(2);
+        for j in 0..nh {
+            let p = &self.plm[j * nt..(j + 1) * nt];
+            let mirror = self.nlat - 1 - j != j;
+            let mut off = 0;
+            for m in 0..=lmax {
+                let len = lmax - m + 1;
+                let (pp, ca, cb) = (&p[off..off + len], &s.ca[off..off + len], &s.cb[off..off + len]);
+                // parity of l − m: even terms keep their sign in the mirror row, odd flip
+                let (mut ea, mut eb, mut oa, mut ob) = (0.0, 0.0, 0.0, 0.0);
+                let mut i = 0;
+                while i + 1 < len {
+                    ea += ca[i] * pp[i];
+                    eb += cb[i] * pp[i];
+                    oa += ca[i + 1] * pp[i + 1];
+                    ob += cb[i + 1] * pp[i + 1];
+                    i += 2;
+                }
+                if i < len {
+                    ea += ca[i] * pp[i];
+                    eb += cb[i] * pp[i];
+                }
+                s.north[m] = (ea + oa, eb + ob);
+                s.south[m] = (ea - oa, eb - ob);
+                off += len;
+            }
+            let row_ok = |row: &[(f64, f64)]| {
+                let (mut sum, mut mag) = (0.0, row[0].0.abs());
+                for &(a, b) in &row[1..] {
+                    let h = (a * a + b * b).sqrt();
+                    sum += h;
+                    mag += h;
+                }
+                row[0].0 - sum > floor + 1e-12 * mag
+            };
+            if row_ok(&s.north) && (!mirror || row_ok(&s.south)) {
+                continue;
+            }
+            // exact: z = r_north + i r_south from one inverse FFT of the packed spectrum
+            s.buf.clear();
+            s.buf.resize(n, Complex::new(0.0, 0.0));
+            // (b_0 = 0: no sin 0θ term)
+            s.buf[0] = Complex::new(s.north[0].0, if mirror { s.south[0].0 } else { 0.0 });
+            for m in 1..=lmax {
+                let (an, bn) = s.north[m];
+                let (a_s, bs) = if mirror { s.south[m] } else { (0.0, 0.0) };
+                s.buf[m] = Complex::new(0.5 * (an + bs), 0.5 * (a_s - bn));
+                s.buf[n - m] = Complex::new(0.5 * (an - bs), 0.5 * (bn + a_s));
+            }
+            s.fft.resize(self.inv.get_inplace_scratch_len(), Complex::new(0.0, 0.0));
+            self.inv.process_with_scratch(&mut s.buf, &mut s.fft);
+            if !s.buf.iter().all(|z| z.re > floor && (!mirror || z.im > floor)) {
+                return false;
+            }
+        }
+        true
+    }
 }
 
 impl LogRadius {
@@ -58,7 +221,9 @@ impl LogRadius {
                 }
             }
         }
-        Ok(LogRadius { transform: Transform::new(lmax, Grid::new(nlat, nlon)?)?, check: Transform::for_lmax(lmax, 3.0)? })
+        let check = Transform::for_lmax(lmax, 3.0)?;
+        let valid = ValidityPlan::new(lmax, check.grid());
+        Ok(LogRadius { transform: Transform::new(lmax, Grid::new(nlat, nlon)?)?, check, valid })
     }
 
     /// Degree of the plan.
@@ -111,6 +276,33 @@ impl LogRadius {
         let ok = c[0] > 0.0 && r.iter().all(|&v| v > floor);
         let cubes: Vec<f64> = r.iter().map(|v| v * v * v / 3.0).collect();
         Ok((ok, self.check.grid().integrate(&cubes)))
+    }
+
+    /// Whether radius coefficients `c` give `r > MIN_RELATIVE_RADIUS · c_0/√(4π)` at every
+    /// node of `describe --repr sh`'s grid: the decision of [`LogRadius::check`], without the
+    /// volume, by bounds first and exact synthesis only where they do not decide (module doc,
+    /// "The sampler's test"). `scratch` holds work buffers (one per thread).
+    ///
+    /// # Errors
+    /// [`Error::Mismatch`] unless `c` has `(lmax+1)²` values; [`Error::Numeric`] for a
+    /// non-finite value.
+    ///
+    /// # Performance
+    /// `O(d)` for a grain the whole-sphere bound accepts, at most `O(nlat·lmax²/2 + nlat/2 ·
+    /// nlon log nlon)` (half the Legendre sums and half the FFTs of [`LogRadius::check`]).
+    pub fn is_valid(&self, c: &[f64], scratch: &mut ValidityScratch) -> Result<bool> {
+        let d = (self.valid.lmax + 1) * (self.valid.lmax + 1);
+        if c.len() != d {
+            return Err(Error::Mismatch(format!("{} coefficients on a degree-{} plan ({d} expected)", c.len(), self.valid.lmax)));
+        }
+        if let Some(i) = c.iter().position(|v| !v.is_finite()) {
+            return Err(Error::Numeric(format!("coefficient c{i} = {}", c[i])));
+        }
+        if !(c[0] > 0.0) {
+            return Ok(false);
+        }
+        let floor = MIN_RELATIVE_RADIUS * c[0] / (4.0 * std::f64::consts::PI).sqrt();
+        Ok(self.valid.is_valid(c, floor, scratch))
     }
 }
 
@@ -167,6 +359,51 @@ mod tests {
     }
 
     #[test]
+    fn the_fast_test_decides_as_the_check_grid_does() {
+        // rough grains scaled from clearly valid to clearly invalid, at degrees with an odd
+        // (4, 20: 15 and 63 latitudes) and an even (7: 24) number of check latitudes; every
+        // decision of `is_valid` must be `check`'s, and all three paths must be taken
+        let mut scratch = ValidityScratch::default();
+        for lmax in [4, 7, 20] {
+            let p = LogRadius::new(lmax).unwrap();
+            let (mut yes, mut no) = (0, 0);
+            for seed in 0..40u64 {
+                let base = rough(lmax, 100 + seed);
+                for amp in [0.2, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0] {
+                    let mut c = base.clone();
+                    c[1..].iter_mut().for_each(|v| *v *= amp);
+                    let want = p.check(&c).unwrap().0;
+                    assert_eq!(p.is_valid(&c, &mut scratch).unwrap(), want, "lmax {lmax} seed {seed} amplitude {amp}");
+                    if want {
+                        yes += 1;
+                    } else {
+                        no += 1;
+                    }
+                }
+            }
+            assert!(yes > 20 && no > 20, "lmax {lmax}: {yes} valid, {no} invalid: both sides must be exercised");
+        }
+        // a grain whose minimum sits exactly between the margin's two sides at one node: the
+        // sphere r = 1 with a dent; its c0 is moved across the margin by one part in 1e9
+        let p = LogRadius::new(6).unwrap();
+        let mut c = rough(6, 3);
+        let r = p.check.synthesize(&c).unwrap();
+        let s4 = (4.0 * std::f64::consts::PI).sqrt();
+        let min = r.iter().cloned().fold(f64::INFINITY, f64::min);
+        // choose c0 so that min r = margin exactly: r_min(c0) = min + (c0' − c0)/√4π and
+        // margin = 1e-3 c0'/√4π
+        let c0 = (min * s4 - c[0]) / (1e-3 - 1.0);
+        for (f, want) in [(1.0 + 1e-9, true), (1.0 - 1e-9, false)] {
+            c[0] = c0 * f;
+            assert_eq!(p.check(&c).unwrap().0, want);
+            assert_eq!(p.is_valid(&c, &mut scratch).unwrap(), want, "c0 factor {f}");
+        }
+        assert!(p.is_valid(&c[..25], &mut scratch).is_err());
+        c[3] = f64::NAN;
+        assert!(p.is_valid(&c, &mut scratch).is_err());
+    }
+
+    #[test]
     fn non_star_shaped_series_are_refused_and_flagged() {
         let p = LogRadius::new(4).unwrap();
         let mut c = vec![0.0; 25];
@@ -175,5 +412,6 @@ mod tests {
         let e = p.to_log(&c).unwrap_err();
         assert!(matches!(&e, Error::Numeric(s) if s.contains("not a star-shaped")), "{e}");
         assert!(!p.check(&c).unwrap().0);
+        assert!(!p.is_valid(&c, &mut ValidityScratch::default()).unwrap());
     }
 }

@@ -21,7 +21,7 @@
 
 use super::gaussian::Gaussian;
 use super::kde::{BandwidthReport, Kde};
-use super::logradius::LogRadius;
+use super::logradius::{LogRadius, ValidityScratch};
 use super::mkde::{Mkde, MkdeReport};
 use super::nataf::Nataf;
 use super::sample_rng;
@@ -714,8 +714,10 @@ impl Model {
     /// sizes; [`Error::Numeric`] when a grain needs more than [`MAX_ATTEMPTS`] draws.
     ///
     /// # Performance
-    /// `O(n (d + nlat·nlon log nlon + nlat·lmax²))` for the check (and the log-radius map of
-    /// ftkde), parallel over grains.
+    /// Per grain the log-radius map of ftkde (`O(nlat·nlon log nlon + nlat·lmax²)` on its fast
+    /// grid) and the validity test [`LogRadius::is_valid`] (`O(d)` when its whole-sphere bound
+    /// decides, at most half a synthesis of describe's grid); with a gradation also
+    /// [`LogRadius::check`] for the volume. Parallel over grains, one work buffer per thread.
     pub fn sample_checked(&self, start: usize, n: usize, seed: u64, gradation: Option<&Gradation>) -> Result<Sampled> {
         if n == 0 {
             return Err(Error::Empty("number of virtual grains N = 0: nothing to sample".into()));
@@ -733,7 +735,7 @@ impl Model {
         }
         let out: Vec<Result<(Vec<f64>, usize)>> = (start..start + n)
             .into_par_iter()
-            .map(|i| {
+            .map_init(ValidityScratch::default, |scratch, i| {
                 let mut rng = sample_rng(seed, i as u64);
                 let size = gradation.map(|g| g.number_quantile(rng.gen::<f64>()));
                 for attempt in 0..MAX_ATTEMPTS {
@@ -744,12 +746,15 @@ impl Model {
                         // a model of absurd values, not an unlucky draw: no redrawing helps
                         return Err(Error::Numeric(format!("virtual grain {i}: the model gives coefficient c{k} = {}: not written", c[k])));
                     }
+                    // the cheap exact test first; the volume (check grid) only for a gradation
+                    if !plan.is_valid(&c, scratch)? {
+                        continue;
+                    }
+                    let Some(d) = size else { return Ok((c, attempt)) };
                     let (ok, vol) = plan.check(&c)?;
-                    if ok && vol > 0.0 && c.iter().all(|v| v.is_finite()) {
-                        if let Some(d) = size {
-                            let k = d / (6.0 * vol / std::f64::consts::PI).cbrt();
-                            c.iter_mut().for_each(|v| *v *= k);
-                        }
+                    if ok && vol > 0.0 {
+                        let k = d / (6.0 * vol / std::f64::consts::PI).cbrt();
+                        c.iter_mut().for_each(|v| *v *= k);
                         return Ok((c, attempt));
                     }
                 }

@@ -168,8 +168,9 @@ impl Transform {
         }
         let g = &self.grid;
         let (n, nt) = (g.nlon, n_tri(self.lmax));
-        let lg = Legendre::new(self.lmax);
-        let (mut dp, mut d2p, mut p) = (vec![0.0; nt], vec![0.0; nt], vec![0.0; nt]);
+        // the recurrence factors only for the derivatives (values come from the plan's table)
+        let lg = derivs.then(|| Legendre::new(self.lmax));
+        let (mut dp, mut d2p, mut p) = if derivs { (vec![0.0; nt], vec![0.0; nt], vec![0.0; nt]) } else { (vec![], vec![], vec![]) };
         let mut out = GridDerivs { r: vec![0.0; g.len()], ..Default::default() };
         if derivs {
             for v in [&mut out.r_t, &mut out.r_p, &mut out.r_tt, &mut out.r_tp, &mut out.r_pp] {
@@ -180,7 +181,7 @@ impl Transform {
         let nb = if derivs { 6 } else { 1 };
         let mut bufs = vec![vec![Complex::new(0.0, 0.0); n]; nb];
         for j in 0..g.nlat {
-            let pj: &[f64] = if derivs {
+            let pj: &[f64] = if let Some(lg) = &lg {
                 lg.eval_d2(g.cos_phi[j], g.sin_phi[j], &mut p, &mut dp, &mut d2p);
                 &p
             } else {
