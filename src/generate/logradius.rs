@@ -362,7 +362,8 @@ mod tests {
     fn the_fast_test_decides_as_the_check_grid_does() {
         // rough grains scaled from clearly valid to clearly invalid, at degrees with an odd
         // (4, 20: 15 and 63 latitudes) and an even (7: 24) number of check latitudes; every
-        // decision of `is_valid` must be `check`'s, and all three paths must be taken
+        // decision of `is_valid` must be `check`'s, and both decisions must occur (an invalid
+        // grain always reaches the exact FFT rows: the bounds only ever accept)
         let mut scratch = ValidityScratch::default();
         for lmax in [4, 7, 20] {
             let p = LogRadius::new(lmax).unwrap();
