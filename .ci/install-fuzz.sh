@@ -1,12 +1,20 @@
 #!/usr/bin/env bash
-# Tools for the fuzz targets (fuzz/, run by .ci/fuzz.sh): a nightly toolchain and cargo-fuzz.
-# Idempotent. Advisory like the fuzz step itself (see .ci/run): a failure here is printed and
-# the fuzz step then reports that it could not run.
-set -uo pipefail
-if ! rustup toolchain list | grep -q '^nightly'; then
-    rustup toolchain install nightly --profile minimal || echo "install-fuzz: no nightly toolchain (fuzzing will not run)"
+# Tools for the fuzz targets (fuzz/, run by .ci/fuzz.sh): cargo-fuzz 0.13.2, from crates.io.
+# Idempotent. No nightly toolchain is needed: .ci/fuzz.sh builds without a sanitizer
+# (`-s none`), for which cargo-fuzz passes rustc no unstable flag, so the machine's own
+# toolchain (the only one a fresh machine has) is enough. Fails, saying why, when cargo-fuzz
+# cannot be had: the fuzz step of .ci/run is fatal.
+set -euo pipefail
+if ! command -v cargo >/dev/null 2>&1; then
+    echo "install-fuzz: no cargo on PATH: the fuzz targets cannot be built" >&2
+    exit 1
 fi
-if ! cargo +nightly fuzz --version >/dev/null 2>&1; then
-    cargo install cargo-fuzz --version 0.13.2 --locked || echo "install-fuzz: cargo-fuzz could not be installed (fuzzing will not run)"
+if cargo fuzz --version >/dev/null 2>&1; then
+    echo "install-fuzz: $(cargo fuzz --version) present"
+    exit 0
 fi
-exit 0
+if ! cargo install cargo-fuzz --version 0.13.2 --locked; then
+    echo "install-fuzz: \`cargo install cargo-fuzz --version 0.13.2 --locked\` failed: the fuzz step cannot run" >&2
+    exit 1
+fi
+cargo fuzz --version
