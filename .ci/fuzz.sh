@@ -9,9 +9,10 @@
 # memory fails the run: the input is kept in $FUZZ_ARTIFACTS/<target>/ and printed in hex.
 # Called by .ci/run after the tests (fatal); needs cargo-fuzz (.ci/install-fuzz.sh).
 #
-# Toolchain: without a sanitizer (`-s none`) cargo-fuzz passes rustc no unstable flag, so the
-# machine's default toolchain builds the targets (a fresh machine has only that one). Set
-# FUZZ_TOOLCHAIN=nightly (or any installed toolchain) to build with another.
+# Toolchain: FUZZ_TOOLCHAIN if set, else nightly where rustup has one (the campaign of
+# docs/reliability.md was built with it), else the machine's default toolchain: without a
+# sanitizer (`-s none`) cargo-fuzz passes rustc no unstable flag, so stable builds the targets
+# too (a fresh machine has only its one toolchain).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 secs="${FUZZ_SECONDS:-45}"
@@ -25,7 +26,11 @@ if ! cargo fuzz --version >/dev/null 2>&1; then
     exit 1
 fi
 tc=()
-[ -n "${FUZZ_TOOLCHAIN:-}" ] && tc=("+$FUZZ_TOOLCHAIN")
+if [ -n "${FUZZ_TOOLCHAIN:-}" ]; then
+    tc=("+$FUZZ_TOOLCHAIN")
+elif rustup toolchain list 2>/dev/null | grep -q '^nightly'; then
+    tc=(+nightly)
+fi
 echo "== fuzz build ($(cargo "${tc[@]}" --version), cargo-fuzz $(cargo fuzz --version | awk '{print $2}'))"
 t0=$(date +%s)
 (cd fuzz && cargo "${tc[@]}" fuzz build -O -s none)

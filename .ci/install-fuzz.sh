@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Tools for the fuzz targets (fuzz/, run by .ci/fuzz.sh): cargo-fuzz 0.13.2, from crates.io.
-# Idempotent. No nightly toolchain is needed: .ci/fuzz.sh builds without a sanitizer
-# (`-s none`), for which cargo-fuzz passes rustc no unstable flag, so the machine's own
-# toolchain (the only one a fresh machine has) is enough. Fails, saying why, when cargo-fuzz
-# cannot be had: the fuzz step of .ci/run is fatal.
+# Idempotent. No nightly toolchain is needed (.ci/fuzz.sh uses one where rustup has it):
+# without a sanitizer (`-s none`) cargo-fuzz passes rustc no unstable flag, so the machine's
+# own toolchain (the only one a fresh machine has) is enough. Fails, saying why, when
+# cargo-fuzz cannot be had: the fuzz step of .ci/run is fatal.
 set -euo pipefail
 if ! command -v cargo >/dev/null 2>&1; then
     echo "install-fuzz: no cargo on PATH: the fuzz targets cannot be built" >&2

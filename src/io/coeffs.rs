@@ -122,6 +122,8 @@ const ROWS_PER_TASK: usize = 32;
 /// Rows formatted (written) or parsed (read) at once: bounds the memory held
 /// (≈ 2048 · d · 22 bytes, 20 MB at lmax 20).
 const ROWS_PER_BATCH: usize = 2048;
+/// A last batch shorter than this is parsed on the calling thread.
+const SEQUENTIAL_ROWS: usize = 64;
 
 /// Writes the CSV and its sidecar as one unit ([`write_coeff_csv`], without a run fingerprint).
 ///
@@ -345,16 +347,24 @@ pub fn read_coeff_table(path: &Path) -> Result<CoeffTable> {
     let (mut n, mut split_error) = split_batch(&mut rdr, &mut cur, path, first_line);
     loop {
         let mut rows = Vec::new();
-        let (n_next, next_error) = rayon::in_place_scope(|s| {
-            s.spawn(|_| {
-                rows = cur[..n].par_iter().enumerate().map(|(k, rec)| parse_row(rec, name_col, &ccols, path, first_line + k)).collect();
-            });
-            if n == ROWS_PER_BATCH && split_error.is_none() {
-                split_batch(&mut rdr, &mut next, path, first_line + n)
-            } else {
-                (0, None)
-            }
-        });
+        // A short last batch (a small table, most often) is parsed on this thread: handing it
+        // to the pool costs more than parsing it (a wake-up per call: milliseconds on a busy
+        // machine).
+        let (n_next, next_error) = if n < SEQUENTIAL_ROWS {
+            rows = cur[..n].iter().enumerate().map(|(k, rec)| parse_row(rec, name_col, &ccols, path, first_line + k)).collect();
+            (0, None)
+        } else {
+            rayon::in_place_scope(|s| {
+                s.spawn(|_| {
+                    rows = cur[..n].par_iter().enumerate().map(|(k, rec)| parse_row(rec, name_col, &ccols, path, first_line + k)).collect();
+                });
+                if n == ROWS_PER_BATCH && split_error.is_none() {
+                    split_batch(&mut rdr, &mut next, path, first_line + n)
+                } else {
+                    (0, None)
+                }
+            })
+        };
         for r in rows {
             let (name, v): (String, Vec<f64>) = r?;
             t.names.push(name);

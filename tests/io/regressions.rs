@@ -21,7 +21,12 @@ fn run_target(name: &str, data: &[u8], scratch: &Path) {
         }
         "mesh_gltf" => {
             let f = if data.starts_with(b"glTF") { MeshFormat::Glb } else { MeshFormat::Gltf };
-            let _ = decode_mesh(data, f, None, &ReadOptions::default());
+            // The reader's own panic boundary around the gltf crate turns a panic into this
+            // error; under libFuzzer that panic is a crash, so here it is a failure too: the
+            // reader must refuse such input before the crate sees it.
+            if let Err(e) = decode_mesh(data, f, None, &ReadOptions::default()) {
+                assert!(!e.to_string().contains("the gltf crate does not check"), "the gltf crate panicked: {e}");
+            }
         }
         "anm" => {
             if let Ok(t) = std::str::from_utf8(data) {
