@@ -601,6 +601,36 @@ mod tests {
         assert_eq!(read_coeff_table(&p).unwrap().values[0], vec![1.0, 2.0, 3.0, 4.0]);
     }
 
+    /// Tables just under and at [`SEQUENTIAL_ROWS`] (parsed on this thread / on the pool) read
+    /// the same rows and report the first bad row by its line alike.
+    #[test]
+    fn small_tables_parse_like_batched_ones() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("c.csv");
+        for rows in [1, SEQUENTIAL_ROWS - 1, SEQUENTIAL_ROWS, SEQUENTIAL_ROWS + 1] {
+            let mut s = String::from("name,c0,c1,c2,c3\n");
+            for r in 0..rows {
+                s.push_str(&format!("g{r},{r},0.5,-1e-3,{}\n", r * 2));
+            }
+            std::fs::write(&p, &s).unwrap();
+            let t = read_coeff_table(&p).unwrap();
+            assert_eq!(t.len(), rows);
+            for r in 0..rows {
+                assert_eq!(t.names[r], format!("g{r}"));
+                assert_eq!(t.values[r], vec![r as f64, 0.5, -1e-3, (r * 2) as f64]);
+            }
+            // two bad rows: the first (line 2 + its row) is the one named
+            let bad = rows / 2;
+            let mut s = String::from("name,c0,c1,c2,c3\n");
+            for r in 0..rows {
+                s.push_str(&if r == bad || r == rows - 1 { format!("g{r},1,y,3,4\n") } else { format!("g{r},1,2,3,4\n") });
+            }
+            std::fs::write(&p, &s).unwrap();
+            let e = read_coeff_table(&p).unwrap_err().to_string();
+            assert!(e.contains(&format!(":{}: c1", bad + 2)), "{rows} rows: {e}");
+        }
+    }
+
     #[test]
     fn bad_tables_are_refused_with_the_line() {
         let d = tempfile::tempdir().unwrap();
