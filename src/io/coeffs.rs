@@ -122,6 +122,8 @@ const ROWS_PER_TASK: usize = 32;
 /// Rows formatted (written) or parsed (read) at once: bounds the memory held
 /// (≈ 2048 · d · 22 bytes, 20 MB at lmax 20).
 const ROWS_PER_BATCH: usize = 2048;
+/// A last batch shorter than this is parsed on the calling thread.
+const SEQUENTIAL_ROWS: usize = 64;
 
 /// Writes the CSV and its sidecar as one unit ([`write_coeff_csv`], without a run fingerprint).
 ///
@@ -345,16 +347,24 @@ pub fn read_coeff_table(path: &Path) -> Result<CoeffTable> {
     let (mut n, mut split_error) = split_batch(&mut rdr, &mut cur, path, first_line);
     loop {
         let mut rows = Vec::new();
-        let (n_next, next_error) = rayon::in_place_scope(|s| {
-            s.spawn(|_| {
-                rows = cur[..n].par_iter().enumerate().map(|(k, rec)| parse_row(rec, name_col, &ccols, path, first_line + k)).collect();
-            });
-            if n == ROWS_PER_BATCH && split_error.is_none() {
-                split_batch(&mut rdr, &mut next, path, first_line + n)
-            } else {
-                (0, None)
-            }
-        });
+        // A short last batch (a small table, most often) is parsed on this thread: handing it
+        // to the pool costs more than parsing it (a wake-up per call: milliseconds on a busy
+        // machine).
+        let (n_next, next_error) = if n < SEQUENTIAL_ROWS {
+            rows = cur[..n].iter().enumerate().map(|(k, rec)| parse_row(rec, name_col, &ccols, path, first_line + k)).collect();
+            (0, None)
+        } else {
+            rayon::in_place_scope(|s| {
+                s.spawn(|_| {
+                    rows = cur[..n].par_iter().enumerate().map(|(k, rec)| parse_row(rec, name_col, &ccols, path, first_line + k)).collect();
+                });
+                if n == ROWS_PER_BATCH && split_error.is_none() {
+                    split_batch(&mut rdr, &mut next, path, first_line + n)
+                } else {
+                    (0, None)
+                }
+            })
+        };
         for r in rows {
             let (name, v): (String, Vec<f64>) = r?;
             t.names.push(name);
@@ -589,6 +599,36 @@ mod tests {
         // trimmed fields still parse
         std::fs::write(&p, table(usize::MAX, "")).unwrap();
         assert_eq!(read_coeff_table(&p).unwrap().values[0], vec![1.0, 2.0, 3.0, 4.0]);
+    }
+
+    /// Tables just under and at [`SEQUENTIAL_ROWS`] (parsed on this thread / on the pool) read
+    /// the same rows and report the first bad row by its line alike.
+    #[test]
+    fn small_tables_parse_like_batched_ones() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("c.csv");
+        for rows in [1, SEQUENTIAL_ROWS - 1, SEQUENTIAL_ROWS, SEQUENTIAL_ROWS + 1] {
+            let mut s = String::from("name,c0,c1,c2,c3\n");
+            for r in 0..rows {
+                s.push_str(&format!("g{r},{r},0.5,-1e-3,{}\n", r * 2));
+            }
+            std::fs::write(&p, &s).unwrap();
+            let t = read_coeff_table(&p).unwrap();
+            assert_eq!(t.len(), rows);
+            for r in 0..rows {
+                assert_eq!(t.names[r], format!("g{r}"));
+                assert_eq!(t.values[r], vec![r as f64, 0.5, -1e-3, (r * 2) as f64]);
+            }
+            // two bad rows: the first (line 2 + its row) is the one named
+            let bad = rows / 2;
+            let mut s = String::from("name,c0,c1,c2,c3\n");
+            for r in 0..rows {
+                s.push_str(&if r == bad || r == rows - 1 { format!("g{r},1,y,3,4\n") } else { format!("g{r},1,2,3,4\n") });
+            }
+            std::fs::write(&p, &s).unwrap();
+            let e = read_coeff_table(&p).unwrap_err().to_string();
+            assert!(e.contains(&format!(":{}: c1", bad + 2)), "{rows} rows: {e}");
+        }
     }
 
     #[test]
