@@ -70,9 +70,19 @@ pub struct ExportDemArgs {
     /// Normal coefficient of restitution.
     #[arg(long, default_value_t = 0.5)]
     pub restitution: f64,
-    /// Rolling resistance coefficient (LIGGGHTS, PFC, MercuryDPM; 0 = none).
+    /// Rolling resistance coefficient μ_r in each code's own definition (rolling torque ≤
+    /// μ_r·R·F_n; LIGGGHTS `cdt`, LAMMPS `rolling sds`, YADE Mindlin moments, PFC, MercuryDPM;
+    /// docs/clump.md says each code's R; 0 = none).
     #[arg(long, default_value_t = 0.0)]
     pub rolling_friction: f64,
+    /// A gradation for the inserted grains (sizes in the clumps' length unit, converted with
+    /// --units like the clumps): every template is scaled into --psd-classes size classes of
+    /// equal number, shape and size drawn independently (docs/clump.md).
+    #[command(flatten)]
+    pub psd: super::psd_args::PsdArgs,
+    /// Number of size classes of the gradation (equal number fractions; 1–64).
+    #[arg(long, default_value_t = crate::dem::grading::DEFAULT_CLASSES)]
+    pub psd_classes: usize,
     /// Let the DEM code compute mass and inertia itself (for verification; default: ours,
     /// given explicitly wherever the format allows).
     #[arg(long)]
@@ -87,6 +97,14 @@ pub fn run(a: ExportDemArgs) -> i32 {
                 eprintln!("shgrain export-dem: warning: {w}");
             }
             let [x, y, z] = s.box_size;
+            if !s.classes.is_empty() {
+                let d: Vec<String> = s.classes.iter().map(|c| format!("{:.4e}", c.d)).collect();
+                eprintln!(
+                    "shgrain export-dem: {} size classes of equal number, sizes {} m (size_classes.csv)",
+                    s.classes.len(),
+                    d.join(" ")
+                );
+            }
             eprintln!(
                 "shgrain export-dem: {n} files in {} ({} grains, box {x:.4} × {y:.4} × {z:.4} m, time step {:.3e} s)",
                 a.output.display(),
@@ -127,6 +145,8 @@ fn export(a: &ExportDemArgs) -> Result<(dem::Setup, usize)> {
         placements: None,
         units: a.units,
         fractions: None,
+        gradation: a.psd.gradation()?,
+        size_classes: a.psd_classes,
     };
     crate::io::dem::export_folder(&a.clumps, a.format, &o, &a.output)
 }

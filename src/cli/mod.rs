@@ -18,6 +18,7 @@ pub mod fit;
 pub mod manufacture;
 pub mod merge;
 pub mod model;
+pub mod psd_args;
 pub mod quadrature;
 pub mod reconstruct;
 pub mod sample;

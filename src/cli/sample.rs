@@ -29,45 +29,12 @@ pub struct SampleArgs {
     /// Geodesic-sphere subdivision of the meshes (20·res² faces).
     #[arg(long, default_value_t = 12)]
     pub resolution: usize,
-    /// Particle-size distribution to draw the sizes from: a CSV of `size,passing` (sieve
-    /// size → fraction or percent passing, sizes in the data's length unit; docs/gen.md).
-    /// Size = equivalent-sphere diameter.
-    #[arg(long, conflicts_with = "psd_lognormal")]
-    pub psd: Option<PathBuf>,
-    /// A log-normal gradation instead: `D50,SIGMA` (median size and the standard deviation of
-    /// ln d).
-    #[arg(long, value_name = "D50,SIGMA")]
-    pub psd_lognormal: Option<String>,
-    /// What the gradation's fractions count: `mass` (sieve analyses) or `number`.
-    #[arg(long, default_value = "mass")]
-    pub psd_basis: String,
+    /// The gradation the sizes are drawn from (none: the model's own sizes).
+    #[command(flatten)]
+    pub psd: super::psd_args::PsdArgs,
     /// Sharding (of the grain indices) and resuming.
     #[command(flatten)]
     pub batch: BatchFlags,
-}
-
-/// The gradation asked for, if any.
-fn gradation(a: &SampleArgs) -> Result<Option<crate::psd::Gradation>> {
-    let basis = match a.psd_basis.as_str() {
-        "mass" => crate::psd::Basis::Mass,
-        "number" => crate::psd::Basis::Number,
-        s => return Err(Error::Param(format!("--psd-basis {s:?}: expected mass or number"))),
-    };
-    if let Some(p) = &a.psd {
-        return crate::io::psd::read_psd(p, basis).map(Some);
-    }
-    if let Some(spec) = &a.psd_lognormal {
-        let v: Vec<f64> = spec
-            .split(',')
-            .map(|t| t.trim().parse::<f64>())
-            .collect::<std::result::Result<_, _>>()
-            .map_err(|_| Error::Param(format!("--psd-lognormal {spec:?}: expected two numbers D50,SIGMA (e.g. 2.5,0.4)")))?;
-        if v.len() != 2 {
-            return Err(Error::Param(format!("--psd-lognormal {spec:?}: expected two numbers D50,SIGMA")));
-        }
-        return crate::psd::Gradation::lognormal(v[0], v[1], basis).map(Some);
-    }
-    Ok(None)
 }
 
 /// Grains sampled (and journaled) as one unit of work.
@@ -75,7 +42,7 @@ const GRAINS_PER_BLOCK: usize = 256;
 
 fn go(a: &SampleArgs) -> Result<(usize, usize, usize)> {
     let model = read_model(&a.model)?;
-    let grad = gradation(a)?;
+    let grad = a.psd.gradation()?;
     if let Some(g) = &grad {
         // refuse before any work (the sampler checks again)
         g.check_within(model.sizes.min, model.sizes.max, "the sizes the model was fitted on")?;

@@ -16,13 +16,15 @@
 //! settles by [`super::settle`]. Contacts: Hookean `gran/hooke/history` with `kn = E·r̄`
 //! ([`Setup::mean_sphere_radius`]), damping `γn = 2β√(kn/m̄/2)` for the restitution's damping
 //! ratio β ([`super::Contact::damping_ratio`]) at the mean grain mass m̄, friction μ; the time
-//! step is `π√(m_s/kn)/30` for the smallest sphere's own mass `m_s = ρ·4/3·π·r_min³`.
+//! step is `π√(m_s/kn)/30` for the smallest sphere's own mass `m_s = ρ·4/3·π·r_min³`. A
+//! rolling resistance switches to `pair_style granular` with the same contact and `rolling
+//! sds` (torque ≤ μ_r·R_eff·F_n).
 //! Written at the end: `rigid_final.local` (`compute rigid/local`: id mol mass inertiax
 //! inertiay inertiaz x y z) and `final_atoms.dump` (id mol type x y z radius).
 
 use super::settle::{self, Family};
 use super::{werr, Setup, Template, GRAVITY};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use std::io::Write;
 
 /// File name of template `i`'s molecule file.
@@ -79,17 +81,35 @@ pub fn atom_types(s: &Setup) -> Vec<usize> {
     t
 }
 
+/// The pair commands and the matching `fix wall/gran` model for normal stiffness `kn` and
+/// damping `gamma` (1/s, times the effective mass): `gran/hooke/history kn NULL γn NULL μ 1`
+/// (kt = 2/7 kn, γt = γn/2); with a rolling resistance μ_r the same contact in `pair_style
+/// granular` (`hooke kn γn tangential linear_history kt 0.5 μ damping mass_velocity`) plus
+/// `rolling sds k_roll γ_roll μ_r` with `k_roll = kt` (rolling stiffness kt·R², Iwashita and
+/// Oda's rule) and `γ_roll = γn/2 · m̄/2` (the tangential damping at the mean effective mass).
+fn contact_model(s: &Setup, kn: f64, gamma: f64) -> (String, String) {
+    let mu = s.contact.friction;
+    if s.contact.rolling_friction > 0.0 {
+        let kt = 2.0 / 7.0 * kn;
+        let g_roll = 0.5 * gamma * 0.5 * s.mean_grain_mass();
+        let model = format!(
+            "hooke {kn:.6e} {gamma:.6e} tangential linear_history {kt:.6e} 0.5 {mu} damping mass_velocity rolling sds {kt:.6e} {g_roll:.6e} {}",
+            s.contact.rolling_friction
+        );
+        (format!("pair_style granular\npair_coeff * * {model}\n"), format!("granular {model}"))
+    } else {
+        let pair = format!("{kn:.6e} NULL {gamma:.6e} NULL {mu} 1");
+        (format!("pair_style gran/hooke/history {pair}\npair_coeff * *\n"), format!("hooke/history {pair}"))
+    }
+}
+
 /// `in.lammps`: box with six granular walls, Hookean contacts, gravity −z on the bodies'
 /// centres of mass, one deposit per grain, the settling run.
 ///
 /// # Errors
-/// [`crate::Error::Io`] when the writer fails; [`Error::Param`] for a rolling resistance
-/// (not in `gran/hooke/history`).
+/// [`crate::Error::Io`] when the writer fails.
 pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
     let e = werr("in.lammps");
-    if s.contact.rolling_friction > 0.0 {
-        return Err(Error::Param("--rolling-friction: the LAMMPS export (gran/hooke/history) has no rolling resistance; use 0".into()));
-    }
     let [bx, by, bz] = s.box_size;
     let used = s.used();
     let k = used.len();
@@ -115,8 +135,8 @@ pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
     }
     o += "\n";
     o += &format!("neighbor {skin:e} bin\nneigh_modify exclude molecule/intra all\n");
-    let pair = format!("{kn:.6e} NULL {gamma:.6e} NULL {} 1", s.contact.friction);
-    o += &format!("pair_style gran/hooke/history {pair}\npair_coeff * *\n");
+    let (pair, wall) = contact_model(s, kn, gamma);
+    o += &pair;
     o += &format!("group shg_none empty\nfix grav shg_none gravity {GRAVITY} vector 0 0 -1\n");
     o += "fix rig all rigid/small molecule mol grains reinit no gravity grav\n";
     let mut fr = String::new();
@@ -141,7 +161,7 @@ pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
         );
     }
     for (id, plane, lo, hi) in [("wz", "zplane", 0.0, bz), ("wx", "xplane", 0.0, bx), ("wy", "yplane", 0.0, by)] {
-        o += &format!("fix {id} all wall/gran hooke/history {pair} {plane} {lo:e} {hi:e}\n");
+        o += &format!("fix {id} all wall/gran {wall} {plane} {lo:e} {hi:e}\n");
     }
     o += "compute rl all rigid/local rig id mol mass inertiax inertiay inertiaz x y z\n";
     let fam = Family {

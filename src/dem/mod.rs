@@ -16,6 +16,7 @@
 //! own principal frame (centre of mass at the origin, inertia diagonal, moments
 //! `I1 ≥ I2 ≥ I3` about x, y, z), so no format meets an off-diagonal inertia term.
 
+pub mod grading;
 pub mod lammps;
 pub mod liggghts;
 pub mod mercurydpm;
@@ -241,7 +242,9 @@ pub struct Contact {
     pub friction: f64,
     /// Normal coefficient of restitution, default 0.5.
     pub restitution: f64,
-    /// Rolling resistance coefficient μ_r (dimensionless, torque ≤ μ_r·R·F_n), default 0 (none).
+    /// Rolling resistance coefficient μ_r (dimensionless, rolling torque ≤ μ_r·R·F_n with each
+    /// code's own lever arm R: LIGGGHTS `cdt` and LAMMPS `rolling sds` the effective radius,
+    /// YADE the two spheres' mean radius), default 0 (none).
     pub rolling_friction: f64,
 }
 
@@ -317,6 +320,9 @@ pub struct Setup {
     pub explicit_mass: bool,
     /// The length unit the clumps came in (None: unknown, taken as metres).
     pub units: Option<LengthUnit>,
+    /// The size classes of a graded assembly ([`SetupOptions::gradation`]), sizes in metres;
+    /// empty when the templates keep their own sizes. Template `c·T + t` is clump `t` in class `c`.
+    pub classes: Vec<grading::SizeClass>,
     /// Things the user should know (unknown unit, implausible sizes); the CLI prints them.
     pub warnings: Vec<String>,
 }
@@ -412,6 +418,12 @@ pub struct SetupOptions {
     pub units: Option<LengthUnit>,
     /// Intended number fraction of each template (normalised here); None: equal fractions.
     pub fractions: Option<Vec<f64>>,
+    /// A gradation (sizes in the clumps' length unit) the inserted grains follow: every
+    /// template is scaled into `size_classes` equal-number size classes ([`grading`]).
+    /// None: the templates keep their own sizes.
+    pub gradation: Option<crate::psd::Gradation>,
+    /// Number of size classes of `gradation` (default [`grading::DEFAULT_CLASSES`]).
+    pub size_classes: usize,
 }
 
 impl Default for SetupOptions {
@@ -429,6 +441,8 @@ impl Default for SetupOptions {
             placements: None,
             units: None,
             fractions: None,
+            gradation: None,
+            size_classes: grading::DEFAULT_CLASSES,
         }
     }
 }
@@ -453,8 +467,9 @@ pub fn apportion(n: usize, p: &[f64]) -> Vec<usize> {
     c
 }
 
-/// Draws the assembly in SI units: converts the templates (and the box or placements given)
-/// from [`SetupOptions::units`] to metres, warns about grains outside 1 µm – 1 m, gives
+/// Draws the assembly in SI units: scales the templates into the size classes of
+/// [`SetupOptions::gradation`] if one is given ([`grading`], in the data's unit), converts the
+/// templates (and the box or placements given) from [`SetupOptions::units`] to metres, warns about grains outside 1 µm – 1 m, gives
 /// template k `round(N·p_k)` grains (largest remainders) in an order shuffled by a ChaCha8
 /// stream seeded by `seed` (stream 0), a uniform random orientation per grain (Shoemake's
 /// quaternion, stream `(seed, i + 1)`), and centres on a cubic lattice of pitch `1.05 ×` the
@@ -463,7 +478,8 @@ pub fn apportion(n: usize, p: &[f64]) -> Vec<usize> {
 /// # Errors
 /// [`Error::Empty`] for no templates or `n = 0`; [`Error::Param`] for a bad density, box,
 /// fraction, contact parameter, step cap or settling fraction, both a box and a solid
-/// fraction, or a box too small for the lattice (says how many fit).
+/// fraction, a box too small for the lattice (says how many fit), a bad number of size
+/// classes, or a gradation with placed grains.
 pub fn setup(templates: Vec<Template>, o: &SetupOptions) -> Result<Setup> {
     if templates.is_empty() {
         return Err(Error::Empty("no clump templates".into()));
@@ -491,14 +507,6 @@ pub fn setup(templates: Vec<Template>, o: &SetupOptions) -> Result<Setup> {
             1.0
         }
     };
-    let templates: Vec<Template> = if f == 1.0 { templates } else { templates.iter().map(|t| t.scaled(f)).collect() };
-    for t in &templates {
-        let size = 2.0 * t.bound;
-        if !(1e-6..=1.0).contains(&size) {
-            warnings
-                .push(format!("template {}: {size:.3e} m across in SI units, outside 1 µm – 1 m: check the length unit (--units)", t.name));
-        }
-    }
     let fractions = match &o.fractions {
         None => vec![1.0 / templates.len() as f64; templates.len()],
         Some(p) => {
@@ -512,6 +520,28 @@ pub fn setup(templates: Vec<Template>, o: &SetupOptions) -> Result<Setup> {
             p.iter().map(|v| v / s).collect()
         }
     };
+    // a gradation scales the templates in the data's unit, before the conversion to metres
+    let (templates, fractions, classes) = match &o.gradation {
+        None => (templates, fractions, Vec::new()),
+        Some(_) if o.placements.is_some() => {
+            return Err(Error::Param("placed grains keep their templates' sizes: a gradation (--psd) needs the lattice draw".into()))
+        }
+        Some(g) => {
+            let cl = grading::size_classes(g, o.size_classes)?;
+            let (t, p) = grading::graded(&templates, &fractions, &cl);
+            (t, p, cl)
+        }
+    };
+    let classes: Vec<grading::SizeClass> =
+        classes.iter().map(|c| grading::SizeClass { lo: c.lo * f, hi: c.hi * f, d: c.d * f, ..*c }).collect();
+    let templates: Vec<Template> = if f == 1.0 { templates } else { templates.iter().map(|t| t.scaled(f)).collect() };
+    for t in &templates {
+        let size = 2.0 * t.bound;
+        if !(1e-6..=1.0).contains(&size) {
+            warnings
+                .push(format!("template {}: {size:.3e} m across in SI units, outside 1 µm – 1 m: check the length unit (--units)", t.name));
+        }
+    }
     let scale_box = |b: [f64; 3]| -> Result<[f64; 3]> {
         if !b.iter().all(|v| v.is_finite() && *v > 0.0) {
             return Err(Error::Param(format!("--box {b:?} must be three positive lengths")));
@@ -525,7 +555,7 @@ pub fn setup(templates: Vec<Template>, o: &SetupOptions) -> Result<Setup> {
         let b = scale_box(o.box_size.ok_or_else(|| Error::Param("placed grains need the box size".into()))?)?;
         let scaled: Vec<Placed> = p.iter().map(|g| Placed { position: g.position.map(|v| v * f), ..*g }).collect();
         let grains = check_placements(&templates, &scaled, n, b)?;
-        return Ok(finish(templates, fractions, o, b, grains, warnings));
+        return Ok(finish(templates, fractions, o, b, grains, (classes, warnings)));
     }
     let counts = apportion(n, &fractions);
     let mut order: Vec<usize> = counts.iter().enumerate().flat_map(|(k, &c)| std::iter::repeat(k).take(c)).collect();
@@ -578,7 +608,7 @@ pub fn setup(templates: Vec<Template>, o: &SetupOptions) -> Result<Setup> {
         let position = [off[0] + ix as f64 * pitch, off[1] + iy as f64 * pitch, off[2] + iz as f64 * pitch];
         grains.push(Placed { template, position, quaternion: [q[3], q[0], q[1], q[2]] });
     }
-    Ok(finish(templates, fractions, o, box_size, grains, warnings))
+    Ok(finish(templates, fractions, o, box_size, grains, (classes, warnings)))
 }
 
 /// Checks given placements: as many as asked, known templates, finite positions inside the
@@ -612,7 +642,7 @@ fn finish(
     o: &SetupOptions,
     box_size: [f64; 3],
     grains: Vec<Placed>,
-    warnings: Vec<String>,
+    (classes, warnings): (Vec<grading::SizeClass>, Vec<String>),
 ) -> Setup {
     let mut s = Setup {
         templates,
@@ -628,6 +658,7 @@ fn finish(
         dt: 0.0,
         explicit_mass: o.explicit_mass,
         units: o.units,
+        classes,
         warnings,
     };
     let nu = o.contact.poisson;
@@ -815,6 +846,36 @@ mod tests {
     }
 
     #[test]
+    fn a_gradation_scales_the_templates_in_the_data_unit() {
+        use crate::psd::{Basis, Gradation};
+        let t = Template::new("t", &three()).unwrap();
+        // sizes in mm, as the clumps
+        let g = Gradation::lognormal(0.5, 0.3, Basis::Number).unwrap();
+        let o =
+            SetupOptions { n: Some(32), gradation: Some(g.clone()), size_classes: 4, units: Some(LengthUnit::Mm), ..Default::default() };
+        let s = setup(vec![t.clone(), t.scaled(2.0)], &o).unwrap();
+        assert_eq!((s.templates.len(), s.classes.len()), (8, 4));
+        let mm = grading::size_classes(&g, 4).unwrap();
+        for (c, k) in s.classes.iter().enumerate() {
+            assert!((k.d / (mm[c].d * 1e-3) - 1.0).abs() < 1e-12 && (k.lo / (mm[c].lo * 1e-3) - 1.0).abs() < 1e-12);
+            for j in 0..2 {
+                let d = grading::equivalent_diameter(&s.templates[2 * c + j]);
+                assert!((d / k.d - 1.0).abs() < 1e-12, "class {c} template {j}: {d} m vs {} m", k.d);
+            }
+        }
+        assert_eq!(s.counts(), vec![4; 8]);
+        assert!(s.fractions.iter().all(|f| (f - 0.125).abs() < 1e-15));
+        let placed = SetupOptions {
+            n: None,
+            box_size: Some([4.0; 3]),
+            placements: Some(vec![Placed { template: 0, position: [2.0; 3], quaternion: [1.0, 0.0, 0.0, 0.0] }]),
+            ..o.clone()
+        };
+        assert!(setup(vec![t.clone()], &placed).unwrap_err().to_string().contains("gradation"));
+        assert!(setup(vec![t], &SetupOptions { size_classes: 0, ..o }).unwrap_err().to_string().contains("--psd-classes"));
+    }
+
+    #[test]
     fn damping_ratio_gives_the_restitution() {
         for e in [0.1, 0.5, 0.9, 1.0] {
             let c = Contact { restitution: e, ..Default::default() };
@@ -848,9 +909,24 @@ mod tests {
         assert!(cut > 2.0 * tb.bound, "ghost cutoff {cut} vs extent {}", 2.0 * tb.bound);
         assert!(text.contains("group shg_none empty\nfix grav shg_none gravity"));
         assert!(text.contains("rigid/small molecule mol grains reinit no gravity grav"));
+        assert!(text.contains("pair_style gran/hooke/history") && !text.contains("rolling"));
+        // a rolling resistance: the same Hookean contact in pair granular, plus rolling sds
         let roll = Setup { contact: Contact { rolling_friction: 0.1, ..s.contact }, ..s.clone() };
-        assert!(lammps::write_script(&mut Vec::new(), &roll).is_err());
-        assert!(yade::write_script(&mut Vec::new(), &roll).is_err());
+        let mut out = Vec::new();
+        lammps::write_script(&mut out, &roll).unwrap();
+        let text = String::from_utf8(out).unwrap();
+        let coeff = text.lines().find(|l| l.starts_with("pair_coeff * * hooke")).unwrap();
+        let w: Vec<&str> = coeff.split_whitespace().collect();
+        let num = |i: usize| -> f64 { w[i].parse().unwrap() };
+        let kn = s.contact.young * s.mean_sphere_radius();
+        assert!((num(4) / kn - 1.0).abs() < 1e-6 && (num(8) / (2.0 / 7.0 * kn) - 1.0).abs() < 1e-6, "{coeff}");
+        assert_eq!((w[9], w[10], w[12], w[13], w[17]), ("0.5", "0.5", "mass_velocity", "rolling", "0.1"), "{coeff}");
+        let model = &coeff["pair_coeff * * ".len()..];
+        assert_eq!(text.lines().filter(|l| l.contains(&format!("wall/gran granular {model} "))).count(), 3, "{text}");
+        let mut out = Vec::new();
+        yade::write_script(&mut out, &roll).unwrap();
+        let text = String::from_utf8(out).unwrap();
+        assert!(text.contains("ROLLING = 1e-1\n") && text.contains("includeMoment=ROLLING > 0"), "{text}");
     }
 
     #[test]

@@ -10,7 +10,11 @@
 //! off-diagonal left over is printed). Contacts: Hertz–Mindlin
 //! (`Ip2_FrictMat_FrictMat_MindlinPhys` with the restitution as `en` and `es`,
 //! `Law2_ScGeom_MindlinPhys_Mindlin`), `FrictMat` with Young's modulus, Poisson's ratio and
-//! the friction angle `atan μ`; no numerical damping. The time step is
+//! the friction angle `atan μ`; no numerical damping. A rolling resistance μ_r turns on the
+//! law's moments (`includeMoment`): bending stiffness `krot = kt·r̄²` with `kt = 2/7·E·r̄`
+//! (r̄ [`Setup::mean_sphere_radius`](super::Setup::mean_sphere_radius); Iwashita and Oda's
+//! rule, as the LAMMPS export), plastic limit `eta·R_mean·F_n` with `eta = μ_r` and R_mean
+//! the mean radius of the two spheres (YADE's definition), no twisting stiffness. The time step is
 //! [`Setup::dt`](super::Setup::dt). The run goes in chunks of
 //! [`Setup::check_every`](super::Setup::check_every) steps until the clumps' kinetic energy
 //! (translational + rotational, from their own mass and inertia) falls below
@@ -23,21 +27,15 @@
 //! with `-n`.
 
 use super::{quat_matrix, werr, Setup, GRAVITY};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use std::io::Write;
 
 /// `yade_run.py`; run with `yade -n -x yade_run.py`.
 ///
 /// # Errors
-/// [`crate::Error::Io`] when the writer fails; [`Error::Param`] for a rolling resistance
-/// (not written for YADE).
+/// [`crate::Error::Io`] when the writer fails.
 pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
     let e = werr("yade_run.py");
-    if s.contact.rolling_friction > 0.0 {
-        return Err(Error::Param(
-            "--rolling-friction: the YADE export (Hertz-Mindlin without moments) has no rolling resistance; use 0".into(),
-        ));
-    }
     let [bx, by, bz] = s.box_size;
     let c = &s.contact;
     let mut o = String::new();
@@ -93,6 +91,11 @@ pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
     }
     o += "]\n";
     o += &format!("REST = {}\nGRAVITY = {GRAVITY}\nUSED = {:?}\n", c.restitution, s.used());
+    // rolling resistance: Mindlin's moment law, stiffness kt·r̄² (kt = 2/7·E·r̄), plastic
+    // limit eta·R_mean·F_n
+    let r = s.mean_sphere_radius();
+    let krot = if c.rolling_friction > 0.0 { 2.0 / 7.0 * c.young * r * r * r } else { 0.0 };
+    o += &format!("ROLLING = {:e}\nKROT = {krot:e}\n", c.rolling_friction);
     o += r#"clumps = []
 comp = open('yade_computed.txt', 'w')
 comp.write('# grain template mass Ix Iy Iz (YADE discretization=40, local principal frame)\n')
@@ -124,8 +127,8 @@ O.engines = [
     ForceResetter(),
     InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb()]),
     InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()],
-                    [Ip2_FrictMat_FrictMat_MindlinPhys(en=en, es=es)],
-                    [Law2_ScGeom_MindlinPhys_Mindlin()]),
+                    [Ip2_FrictMat_FrictMat_MindlinPhys(en=en, es=es, krot=KROT, eta=ROLLING)],
+                    [Law2_ScGeom_MindlinPhys_Mindlin(includeMoment=ROLLING > 0)]),
     NewtonIntegrator(gravity=(0, 0, -GRAVITY), damping=0.0),
 ]
 O.dt = DT

@@ -5,7 +5,8 @@
 //! `in.lammps` + `templates/*.mol`; YADE `yade_run.py`; PFC `pfc_run.p3dat`; MercuryDPM
 //! `templates/<name>/{clump,inertia}/…` (MClump layout, both spellings) +
 //! `mercury_assembly.txt` + `ShgrainSettle.cpp`. `.anm` files given are copied (checked by
-//! reading them) into `templates/` for SH-capable codes.
+//! reading them) into `templates/` for SH-capable codes. A graded setup also gets
+//! `size_classes.csv`.
 
 use crate::dem::{self, Format, Setup};
 use crate::error::{Error, Result};
@@ -33,6 +34,9 @@ pub fn write_dem(dir: &Path, format: Format, s: &Setup, anm: &[PathBuf]) -> Resu
         Ok(())
     };
     write_format(format, s, &mut put)?;
+    if !s.classes.is_empty() {
+        put("size_classes.csv", &|w| write_size_classes(w, s))?;
+    }
     for p in anm {
         let c = crate::io::anm::read_anm(p)?;
         let name = p.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
@@ -40,6 +44,19 @@ pub fn write_dem(dir: &Path, format: Format, s: &Setup, anm: &[PathBuf]) -> Resu
         n += 1;
     }
     Ok(n)
+}
+
+/// `size_classes.csv` of a graded setup: one row per size class (metres), the templates of
+/// class `c` being `c·T … c·T + T − 1`.
+fn write_size_classes(w: &mut dyn Write, s: &Setup) -> Result<()> {
+    let per = s.templates.len() / s.classes.len().max(1);
+    let mut o =
+        String::from("# equal-number size classes of the gradation (equivalent-sphere diameters, m); d = (mean d^3 of the class)^(1/3)\n");
+    o += "class,lo,hi,d,number_fraction,first_template,last_template\n";
+    for (c, k) in s.classes.iter().enumerate() {
+        o += &format!("{c},{:.9e},{:.9e},{:.9e},{:.9},{},{}\n", k.lo, k.hi, k.d, k.fraction, c * per, (c + 1) * per - 1);
+    }
+    w.write_all(o.as_bytes()).map_err(|e| Error::Io(format!("writing size_classes.csv: {e}")))
 }
 
 fn write_format(f: Format, s: &Setup, put: &mut Put) -> Result<()> {

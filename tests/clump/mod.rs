@@ -787,11 +787,11 @@ fn mercurydpm_layout_and_pfc_contacts() {
     assert!(((-std::f64::consts::PI * beta / (1.0 - beta * beta).sqrt()).exp() - 0.6).abs() < 1e-5, "{l}");
 }
 
-/// Contact options reach the scripts; a rolling resistance is refused where it is not written.
+/// Contact options reach the scripts.
 #[test]
 fn contact_options_reach_the_scripts() {
     let extra = ["--friction", "0.3", "--restitution", "0.7", "--poisson", "0.25", "--rolling-friction", "0.05"];
-    let (d, ex, _) = dem_case("liggghts", &extra);
+    let (_d, ex, _) = dem_case("liggghts", &extra);
     let s = std::fs::read_to_string(ex.join("in.liggghts")).unwrap();
     for (key, v) in [
         ("coefficientFriction", "3e-1"),
@@ -803,18 +803,140 @@ fn contact_options_reach_the_scripts() {
         assert!(l.split_whitespace().skip(6).all(|x| x == v || x.parse::<usize>().is_ok()), "{l}");
     }
     assert!(s.contains("rolling_friction cdt"));
-    for f in ["yade", "lammps"] {
+}
+
+/// A rolling resistance runs in each code as written: LIGGGHTS `rolling_friction cdt`, LAMMPS
+/// `pair_style granular … rolling sds` (walls too), YADE Mindlin with moments; every run
+/// settles with every grain in the box and the mass/inertia readback of the default export.
+#[test]
+fn rolling_resistance_runs_in_every_code() {
+    let roll = ["--rolling-friction", "0.1"];
+    if let Some(prog) = program(&["liggghts"]) {
+        let (_d, ex, t) = dem_case("liggghts", &roll);
+        let s = std::fs::read_to_string(ex.join("in.liggghts")).unwrap();
+        assert!(s.contains("pair_style gran model hertz tangential history rolling_friction cdt"), "{s}");
+        check_liggghts_run(&prog, &ex, &t, 20, true);
+    }
+    if let Some(prog) = program(&["lmp", "lmp_serial", "lammps"]) {
+        let (_d, ex, t) = dem_case("lammps", &roll);
+        let s = std::fs::read_to_string(ex.join("in.lammps")).unwrap();
+        assert!(s.contains("pair_style granular\n") && s.lines().filter(|l| l.contains("rolling sds")).count() == 4, "{s}");
+        check_lammps_run(&prog, &ex, &t, 20);
+    }
+    if let Some(prog) = program(&["yade"]) {
+        let (_d, ex, t) = dem_case("yade", &roll);
+        let s = std::fs::read_to_string(ex.join("yade_run.py")).unwrap();
+        assert!(s.contains("ROLLING = 1e-1\n") && s.contains("includeMoment=ROLLING > 0"), "{s}");
+        check_yade_run(&prog, &ex, &t, 20);
+    }
+}
+
+/// Sizes of grains (equivalent-sphere diameters) against a gradation: Pearson's χ² over the
+/// gradation's own `k` equal-number classes (class of a size = ⌊k·F(d)⌋, F the number CDF)
+/// below its 0.999 quantile, and the Kolmogorov–Smirnov distance to F below its 0.999 bound
+/// at n (1.949/√n) plus 1/k, the most that k representative sizes can differ from F.
+fn check_gradation(code: &str, sizes: &[f64], g: &shgrain::psd::Gradation, k: usize) {
+    use statrs::distribution::{ChiSquared, ContinuousCDF};
+    let n = sizes.len();
+    let mut counts = vec![0usize; k];
+    for &d in sizes {
+        counts[((g.number_cdf(d) * k as f64).floor() as usize).min(k - 1)] += 1;
+    }
+    let e = n as f64 / k as f64;
+    let chi2: f64 = counts.iter().map(|&c| (c as f64 - e).powi(2) / e).sum();
+    let limit = ChiSquared::new((k - 1) as f64).unwrap().inverse_cdf(0.999);
+    assert!(chi2 < limit, "{code}: grains per size class {counts:?}: χ² {chi2:.1} ≥ {limit:.1}");
+    let mut u: Vec<f64> = sizes.iter().map(|&d| g.number_cdf(d)).collect();
+    u.sort_by(f64::total_cmp);
+    let ks = u.iter().enumerate().map(|(i, &f)| (f - i as f64 / n as f64).max((i + 1) as f64 / n as f64 - f)).fold(0.0, f64::max);
+    let bound = 1.949 / (n as f64).sqrt() + 1.0 / k as f64;
+    assert!(ks < bound, "{code}: KS distance {ks:.3} to the gradation ≥ {bound:.3}");
+    eprintln!("{code}: grains per size class {counts:?} (χ² {chi2:.2} < {limit:.1}), KS {ks:.3} < {bound:.3}");
+}
+
+/// `export-dem --psd-lognormal`: the 48 grains of the stones (the elongated one included) are
+/// their templates scaled into 8 equal-number classes of a log-normal mass gradation
+/// (d50 = 7 cm, σ = 0.25); each code settles them, and the settled bed's grain sizes — from
+/// each body's mass as LAMMPS and YADE hold it, from LIGGGHTS' per-type grain counts —
+/// follow the gradation's number distribution ([`check_gradation`]).
+#[test]
+fn graded_stones_follow_the_gradation_in_every_code() {
+    use shgrain::dem::grading;
+    let Some((d, cl)) = stone_clumps() else { return };
+    let (t0, _) = shgrain::io::clump::read_templates(&cl).unwrap();
+    let g = shgrain::psd::Gradation::lognormal(0.07, 0.25, shgrain::psd::Basis::Mass).unwrap();
+    let k = 8;
+    let (t, _) = grading::graded(&t0, &[1.0 / 6.0; 6], &grading::size_classes(&g, k).unwrap());
+    let n = 48;
+    let export = |format: &str| -> PathBuf {
+        let ex = d.path().join(format!("graded-{format}"));
         let (code, err) = shgrain(&[
             "export-dem",
             "--format",
-            f,
-            d.path().join("clumps").to_str().unwrap(),
+            format,
+            cl.to_str().unwrap(),
             "-o",
-            d.path().join(f).to_str().unwrap(),
-            "--rolling-friction",
-            "0.1",
+            ex.to_str().unwrap(),
+            "--assembly",
+            "48",
+            "--seed",
+            "3",
+            "--psd-lognormal",
+            "0.07,0.25",
         ]);
-        assert_eq!(code, 2, "{f}: {err}");
-        assert!(err.contains("rolling"), "{err}");
+        assert_eq!(code, 0, "{err}");
+        assert!(!err.contains("warning") && err.contains("8 size classes"), "{err}");
+        let csv = std::fs::read_to_string(ex.join("size_classes.csv")).unwrap();
+        assert_eq!(csv.lines().filter(|l| l.starts_with(|c: char| c.is_ascii_digit())).count(), k, "{csv}");
+        ex
+    };
+    let d_of_mass = |m: f64| (6.0 * m / (2650.0 * std::f64::consts::PI)).cbrt();
+    if let Some(prog) = program(&["liggghts"]) {
+        let text = check_liggghts_run(&prog, &export("liggghts"), &t, n, true);
+        let sizes: Vec<f64> =
+            parse_report(&text).counts.iter().flat_map(|(&j, &c)| std::iter::repeat(grading::equivalent_diameter(&t[j])).take(c)).collect();
+        check_gradation("LIGGGHTS", &sizes, &g, k);
+    }
+    if let Some(prog) = program(&["lmp", "lmp_serial", "lammps"]) {
+        let ex = export("lammps");
+        check_lammps_run(&prog, &ex, &t, n);
+        let local = std::fs::read_to_string(ex.join("rigid_final.local")).unwrap();
+        let sizes: Vec<f64> = local.lines().skip(9).map(|l| d_of_mass(l.split_whitespace().nth(2).unwrap().parse().unwrap())).collect();
+        assert_eq!(sizes.len(), n);
+        check_gradation("LAMMPS", &sizes, &g, k);
+    }
+    if let Some(prog) = program(&["yade"]) {
+        let (rows, _) = check_yade_run(&prog, &export("yade"), &t, n);
+        let sizes: Vec<f64> = rows.iter().map(|r| d_of_mass(r[2])).collect();
+        check_gradation("YADE", &sizes, &g, k);
+    }
+}
+
+/// The gradation options of export-dem are those of sample: bad values are refused with the
+/// option named (exit 2), an unreadable table names its file (exit 1), nothing is written.
+#[test]
+fn export_dem_refuses_bad_gradations() {
+    let d = tempfile::tempdir().unwrap();
+    let c = Shape::Ellipsoid { a: 0.004, b: 0.006, c: 0.009 }.coefficients(8, 4.0).unwrap();
+    let p = d.path().join("e.anm");
+    shgrain::io::anm::write_anm(&p, &c).unwrap();
+    let cl = d.path().join("cl");
+    let (code, err) =
+        shgrain(&["clump", p.to_str().unwrap(), "-o", cl.to_str().unwrap(), "--spheres", "4", "--voxels", "24", "--units", "m"]);
+    assert_eq!(code, 0, "{err}");
+    let missing = d.path().join("none.csv");
+    for (extra, want, exit) in [
+        (vec!["--psd-lognormal", "0.01,x"], "--psd-lognormal", 2),
+        (vec!["--psd-lognormal", "0.01,0.3", "--psd-basis", "volume"], "--psd-basis", 2),
+        (vec!["--psd-lognormal", "0.01,0.3", "--psd-classes", "0"], "--psd-classes", 2),
+        (vec!["--psd", missing.to_str().unwrap()], "none.csv", 1),
+    ] {
+        let out = d.path().join("out");
+        let mut a = vec!["export-dem", "--format", "yade", cl.to_str().unwrap(), "-o", out.to_str().unwrap()];
+        a.extend(&extra);
+        let (code, err) = shgrain(&a);
+        assert_eq!(code, exit, "{extra:?}: {err}");
+        assert!(err.contains(want), "{extra:?}: {err}");
+        assert!(!out.join("yade_run.py").exists());
     }
 }
