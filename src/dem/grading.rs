@@ -108,7 +108,9 @@ mod tests {
             let tol = if c + 1 == k { 2e-3 } else { 1e-5 };
             assert!((x.d.powi(3) / exact - 1.0).abs() < tol, "class {c}: d³ {} vs exact {exact}", x.d.powi(3));
             assert!(x.lo < x.d && x.d < x.hi, "class {c}: {x:?}");
-            assert!(c == 0 || (g.number_cdf(x.lo) - c as f64 / k as f64).abs() < 1e-12);
+            // (statrs' inverse normal CDF and CDF agree to ~1e-9, not to rounding)
+            let edge = g.number_cdf(x.lo) - c as f64 / k as f64;
+            assert!(c == 0 || edge.abs() < 1e-6, "class {c}: lower edge at F = c/K {edge:+e}");
             total += x.d.powi(3) / k as f64;
         }
         // the whole law: E[d³] = e^{3μ + 9σ²/2}
