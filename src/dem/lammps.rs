@@ -10,7 +10,9 @@
 //! body's centre of mass (the `fix gravity` itself acts on an empty group, so gravity is not
 //! applied twice and LAMMPS has no reason to warn about overlapping particles). The ghost
 //! cutoff (`comm_modify cutoff`) is the largest clump extent plus the neighbour skin. Every
-//! grain is inserted at its lattice site of [`Setup::grains`] by its own `fix deposit` (one
+//! grain is inserted at its lattice site of [`Setup::grains`] by its own `fix deposit` (seed
+//! [`super::spread_seed`]: successive seeds of LAMMPS' Park–Miller generator drew the
+//! templates in step; one
 //! molecule, random orientation, template drawn by `molfrac` with the intended number
 //! fractions, one probability per template), so all N go in at the first step; the run
 //! settles by [`super::settle`]. Contacts: Hookean `gran/hooke/history` with `kn = E·r̄`
@@ -157,7 +159,7 @@ pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
         );
         o += &format!(
             "fix shg_d{i} all deposit 1 0 1 {} region shg_s{i} mol grains molfrac{fr} rigid rig attempt 100 units box\n",
-            (s.seed % 100_000_000) * 1000 + 12345 + i as u64
+            super::spread_seed(s.seed, i as u64)
         );
     }
     for (id, plane, lo, hi) in [("wz", "zplane", 0.0, bz), ("wx", "xplane", 0.0, bx), ("wy", "yplane", 0.0, by)] {

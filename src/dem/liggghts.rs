@@ -12,7 +12,7 @@
 //! all in the default container). Contacts: Hertz–Mindlin (`model hertz tangential history`) with Young's modulus,
 //! Poisson's ratio, restitution and friction from [`super::Contact`], and the `cdt` rolling
 //! model when the rolling resistance is positive. The run settles by [`super::settle`].
-//! LIGGGHTS needs prime seeds > 10000: [`prime_seed`].
+//! LIGGGHTS needs prime seeds > 10000: [`prime_seed`] (hash-spread, one per random stream).
 
 use super::settle::{self, Family};
 use super::{werr, Setup, Template, GRAVITY};
@@ -31,15 +31,60 @@ pub fn write_template(w: &mut dyn Write, t: &Template) -> Result<()> {
     Ok(())
 }
 
-/// The smallest prime ≥ 10007 + `k`·1009 + `seed` mod 1e6 (distinct per `k`).
+/// A prime seed > 10000 for LIGGGHTS' random streams: the smallest prime at or above
+/// [`super::spread_seed`]`(seed, k)` (at least 10007). Nearby seeds of its Park–Miller
+/// generator give nearly equal first draws (seeds `k`·1009 apart, as before 2026-12-18, drew
+/// the templates of successive insertions in step), so every stream starts from a
+/// hash-spread seed; two `k` meet the same prime with probability ~1e-8.
 pub fn prime_seed(seed: u64, k: u64) -> u64 {
-    let mut n = 10007 + k * 1009 + seed % 1_000_000;
-    loop {
-        if (2..).take_while(|d| d * d <= n).all(|d| n % d != 0) {
-            return n;
-        }
+    let mut n = super::spread_seed(seed, k).max(10007);
+    while !is_prime(n) {
         n += 1;
     }
+    n
+}
+
+/// Deterministic Miller–Rabin, exact below 3.4e14 (bases 2, 3, 5, 7, 11, 13, 17).
+fn is_prime(n: u64) -> bool {
+    if n < 2 {
+        return false;
+    }
+    for p in [2u64, 3, 5, 7, 11, 13, 17] {
+        if n % p == 0 {
+            return n == p;
+        }
+    }
+    let (mut d, mut r) = (n - 1, 0);
+    while d % 2 == 0 {
+        d /= 2;
+        r += 1;
+    }
+    let mul = |a: u64, b: u64| ((a as u128 * b as u128) % n as u128) as u64;
+    let pow = |mut b: u64, mut e: u64| {
+        let mut acc = 1u64;
+        while e > 0 {
+            if e & 1 == 1 {
+                acc = mul(acc, b);
+            }
+            b = mul(b, b);
+            e >>= 1;
+        }
+        acc
+    };
+    'bases: for a in [2u64, 3, 5, 7, 11, 13, 17] {
+        let mut x = pow(a, d);
+        if x == 1 || x == n - 1 {
+            continue;
+        }
+        for _ in 1..r {
+            x = mul(x, x);
+            if x == n - 1 {
+                continue 'bases;
+            }
+        }
+        return false;
+    }
+    true
 }
 
 /// File name of template `i`'s sphere file (relative to the script).
@@ -153,4 +198,29 @@ pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
     let dumps = "dump dfin all custom 1 final.dump id type x y z radius\nrun 0 post no\nundump dfin\n";
     o += &settle::run_and_report(&fam, s, n, s.dt, s.check_every, dumps);
     w.write_all(o.as_bytes()).map_err(&e)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn prime_seeds_are_prime_spread_and_reproducible() {
+        // trial division as the reference
+        let slow = |n: u64| n >= 2 && (2..).take_while(|d| d * d <= n).all(|d| n % d != 0);
+        for n in (0..20_000u64).chain([2_147_483_647, 2_147_483_646, 999_999_937, 561, 1_105, 41_041, 3_215_031_751]) {
+            assert_eq!(is_prime(n), slow(n), "{n}");
+        }
+        let seeds: Vec<u64> = (0..200).map(|k| prime_seed(5, k)).collect();
+        assert!(seeds.iter().all(|&p| p > 10_000 && p < 1 << 31 && slow(p)));
+        assert_eq!(seeds, (0..200).map(|k| prime_seed(5, k)).collect::<Vec<_>>());
+        let mut u = seeds.clone();
+        u.sort();
+        u.dedup();
+        assert_eq!(u.len(), 200, "distinct");
+        // successive streams are not in step: the mean gap between successive seeds is of the
+        // order of the range, not of a fixed stride
+        let gaps: f64 = seeds.windows(2).map(|w| (w[1] as f64 - w[0] as f64).abs()).sum::<f64>() / 199.0;
+        assert!(gaps > 1e8, "mean gap {gaps}");
+    }
 }

@@ -669,6 +669,15 @@ fn finish(
     s
 }
 
+/// A seed in `[1, 2³¹ − 1)` for the DEM codes' own random stream `k` (LAMMPS' and LIGGGHTS'
+/// Park–Miller generators, whose first draws from nearby seeds are nearly equal): the first
+/// draw of a ChaCha8 stream `k` keyed by `seed` (a key apart from [`setup`]'s streams).
+pub fn spread_seed(seed: u64, k: u64) -> u64 {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_de40_0000_0000);
+    rng.set_stream(k);
+    rng.gen_range(1..(1u64 << 31) - 1)
+}
+
 /// Steps between kinetic-energy checks for a time step `dt`: a 40th of the free-fall time
 /// from the box top `√(2Z/g)`, at least 10 steps.
 pub fn check_interval(height: f64, dt: f64) -> usize {
