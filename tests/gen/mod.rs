@@ -204,6 +204,18 @@ fn bad_input_gives_clear_errors() {
     assert_eq!(code, 1);
     assert!(err.contains("N = 0"), "{err}");
     assert!(!out.exists(), "no output on error");
+    // the gradation options (cli::psd_args, shared with export-dem): a bad basis, a bad law
+    for (extra, want) in [
+        (["--psd-lognormal", "1,0.3", "--psd-basis", "volume"], "--psd-basis"),
+        (["--psd-lognormal", "1,x", "--psd-basis", "mass"], "--psd-lognormal"),
+    ] {
+        let mut a = vec!["sample", mj.to_str().unwrap(), "-n", "5", "-o", out.to_str().unwrap()];
+        a.extend(extra);
+        let (code, err) = run(&a, &[]);
+        assert_eq!(code, 1, "{extra:?}: {err}");
+        assert!(err.contains(want), "{extra:?}: {err}");
+        assert!(!out.exists(), "no output on error");
+    }
     // NaN coefficients
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines: Vec<String> = text.lines().map(String::from).collect();
