@@ -937,8 +937,8 @@ shg_status shg_dem_options_set_friction(struct shg_dem_options *options, double 
 shg_status shg_dem_options_set_restitution(struct shg_dem_options *options, double restitution);
 
 /**
- * Rolling resistance coefficient ≥ 0 (`--rolling-friction`, default 0; LIGGGHTS, PFC and
- * MercuryDPM only: the YADE and LAMMPS exports fail with `SHG_ERR_PARAM` when it is positive).
+ * Rolling resistance coefficient ≥ 0 (`--rolling-friction`, default 0), written for every
+ * format in that code's own rolling model (docs/clump.md).
  */
 shg_status shg_dem_options_set_rolling_friction(struct shg_dem_options *options, double rolling);
 

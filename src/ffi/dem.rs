@@ -157,8 +157,8 @@ pub extern "C" fn shg_dem_options_set_restitution(options: *mut shg_dem_options,
     guard(|| set_contact(options, |c| c.restitution = restitution))
 }
 
-/// Rolling resistance coefficient ≥ 0 (`--rolling-friction`, default 0; LIGGGHTS, PFC and
-/// MercuryDPM only: the YADE and LAMMPS exports fail with `SHG_ERR_PARAM` when it is positive).
+/// Rolling resistance coefficient ≥ 0 (`--rolling-friction`, default 0), written for every
+/// format in that code's own rolling model (docs/clump.md).
 #[no_mangle]
 pub extern "C" fn shg_dem_options_set_rolling_friction(options: *mut shg_dem_options, rolling: f64) -> shg_status {
     guard(|| set_contact(options, |c| c.rolling_friction = rolling))
