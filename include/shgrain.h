@@ -1028,8 +1028,8 @@ shg_status shg_mesh_descriptors(const struct shg_mesh *mesh,
                                 struct shg_descriptors *out_descriptors);
 
 /**
- * Descriptors of the SH surface of `coeffs` in its frame; `oversampling` (≥ 1; 3 is the
- * default of `shgrain describe`) sets the grid of the area and curvature integrals and the hull.
+ * Descriptors of the SH surface of `coeffs` in its frame; `oversampling` (≥ 1;
+ * `shg_describe_oversampling_default()` is the default of `shgrain describe`) sets the grid of the area and curvature integrals and the hull.
  *
  * # Errors
  * `SHG_ERR_NUMERIC` where r ≤ 0 (not star-shaped), `SHG_ERR_PARAM` for a bad oversampling,
@@ -1532,6 +1532,85 @@ shg_status shg_string_copy_into(const struct shg_string *s, char *buf, size_t le
  * Releases a text result; NULL does nothing.
  */
 void shg_string_free(struct shg_string *s);
+
+/**
+ * The number of descriptor columns (`shgrain describe`'s CSV columns after `name,repr`).
+ */
+size_t shg_descriptor_count(void);
+
+/**
+ * The name of descriptor column `i` (`"volume"`, `"EI"`, ...; `shgrain describe`'s CSV header),
+ * NULL when `i ≥ shg_descriptor_count()`.
+ */
+const char *shg_descriptor_name(size_t i);
+
+/**
+ * The unit of descriptor column `i` in the input's length unit (`"1"`, `"length"`,
+ * `"length^2"`, `"length^3"`, `"length^5"`, `"1/length"`, `"1/length^2"`), NULL when
+ * `i ≥ shg_descriptor_count()`.
+ */
+const char *shg_descriptor_unit(size_t i);
+
+/**
+ * The values of `descriptors` in column order (`shg_descriptor_name(i)` names `out_values[i]`),
+ * as `shgrain describe` writes its row; `len` ≥ `shg_descriptor_count()`.
+ *
+ * # Errors
+ * `SHG_ERR_BAD_SIZE` for a short buffer, `SHG_ERR_PARAM` for an unknown `repr` code,
+ * `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_descriptors_values(const struct shg_descriptors *descriptors,
+                                  double *out_values,
+                                  size_t len);
+
+/**
+ * Moves the points of SH descriptors computed in `frame` (a fit's principal frame) to world
+ * coordinates, as `shgrain describe` reports a mesh's SH row: the centroid and the
+ * inscribed-sphere centre by `shg_frame_to_world`; every other value is frame-independent.
+ *
+ * # Errors
+ * `SHG_ERR_PARAM` for an unknown `repr` code, `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_descriptors_to_world(struct shg_descriptors *descriptors,
+                                    const struct shg_frame *frame);
+
+/**
+ * A point of `frame` (3 doubles) in world coordinates, `Rᵀ·q + centroid` (`Frame::to_world`;
+ * `out_point` may be `point`).
+ *
+ * # Errors
+ * `SHG_ERR_NULL_ARGUMENT`.
+ */
+shg_status shg_frame_to_world(const struct shg_frame *frame,
+                              const double *point,
+                              double *out_point);
+
+/**
+ * The number of DEM formats; their codes are `0..count` (`SHG_DEM_*`).
+ */
+size_t shg_dem_format_count(void);
+
+/**
+ * The name of DEM format `code` (`"liggghts"`, ...: `shgrain export-dem --format`), NULL for
+ * an unknown code.
+ */
+const char *shg_dem_format_name(uint32_t code);
+
+/**
+ * The default grid oversampling of SH descriptors (`shgrain describe --oversampling`; 3).
+ */
+double shg_describe_oversampling_default(void);
+
+/**
+ * The default SH degree of a fit (`shgrain fit --lmax`; 20). The range is
+ * `0..=shg_fit_lmax_max()`.
+ */
+size_t shg_fit_lmax_default(void);
+
+/**
+ * The default Gauss–Legendre oversampling of a fit (`shgrain fit --oversampling`; 2).
+ */
+double shg_fit_oversampling_default(void);
 
 /**
  * Fills `rules` with the documented defaults.

@@ -144,28 +144,16 @@ shg::Fit fitMesh(const shg::Mesh& shell, int lmax, int l0)
 	return shg::fit(shell, o);
 }
 
-/// A point of the principal frame in world coordinates, p = Rᵀq + centroid (the library's
-/// Frame::to_world, in its order of operations).
-void toWorld(const shg_frame& f, double q[3])
+/// Descriptors under the column names of `shgrain describe`, in its CSV header order (both
+/// from the library's table: shg::descriptor_names(), shg::descriptor_values()).
+std::vector<std::pair<std::string, double>> describeColumns(const shg_descriptors& d)
 {
-	const double* r = f.rotation;
-	double p[3];
-	for (int i = 0; i < 3; ++i)
-		p[i] = f.centroid[i] + (r[i] * q[0] + r[3 + i] * q[1] + r[6 + i] * q[2]);
-	std::copy(p, p + 3, q);
-}
-
-/// Descriptors under the column names of `shgrain describe` (its CSV header order).
-std::vector<std::pair<const char*, double>> describeColumns(const shg_descriptors& d)
-{
-	return {{"volume", d.volume}, {"area", d.area}, {"cx", d.centroid[0]}, {"cy", d.centroid[1]},
-		{"cz", d.centroid[2]}, {"I1", d.moments[0]}, {"I2", d.moments[1]}, {"I3", d.moments[2]},
-		{"a", d.semi_axes[0]}, {"b", d.semi_axes[1]}, {"c", d.semi_axes[2]}, {"EI", d.ei}, {"FI", d.fi},
-		{"sphericity", d.sphericity}, {"convexity", d.convexity}, {"inscribed_radius", d.inscribed_radius},
-		{"roundness", d.roundness}, {"mean_H", d.mean_h}, {"mean_K", d.mean_k},
-		{"gauss_bonnet", d.gauss_bonnet}, {"hull_volume", d.hull_volume},
-		{"inscribed_cx", d.inscribed_center[0]}, {"inscribed_cy", d.inscribed_center[1]},
-		{"inscribed_cz", d.inscribed_center[2]}, {"corner_fraction", d.corner_fraction}};
+	const std::vector<std::string> names = shg::descriptor_names();
+	const std::vector<double> values = shg::descriptor_values(d);
+	std::vector<std::pair<std::string, double>> out;
+	for (size_t i = 0; i < names.size(); ++i)
+		out.emplace_back(names[i], values[i]);
+	return out;
 }
 
 /* ---- the filters, one function each -------------------------------------------------------- */
@@ -189,10 +177,7 @@ void fitDescribe(const RichParameterList& par, MeshDocument& md, const Put& put)
 	if (repr != REPR_MESH) {
 		// As `shgrain describe --repr sh`: the SH form in its principal frame, the centroid and
 		// the inscribed sphere's centre reported in the mesh's world coordinates.
-		shg_descriptors d = c.descriptors(oversampling);
-		const shg_frame frame = f.frame();
-		toWorld(frame, d.centroid);
-		toWorld(frame, d.inscribed_center);
+		const shg_descriptors d = shg::to_world(f.frame(), c.descriptors(oversampling));
 		for (const auto& kv : describeColumns(d))
 			put(std::string("sh_") + kv.first, kv.second);
 	}
@@ -391,11 +376,11 @@ void ShgrainFilters::parametersFor(int id, const MeshModel*, RichParameterList& 
 {
 	switch (id) {
 	case SH_FIT_DESCRIBE:
-		par.addParam(RichInt("lmax", 20, "Max SH degree (lmax)", "Fit real SH of degrees 0..lmax ((lmax+1)^2 coefficients)."));
+		par.addParam(RichInt("lmax", int(shg_fit_lmax_default()), "Max SH degree (lmax)", "Fit real SH of degrees 0..lmax ((lmax+1)^2 coefficients)."));
 		par.addParam(RichInt("lanczos_l0", 0, "Lanczos l0 (0: none)", "When > 0, the fitted coefficients are Lanczos-filtered from degree l0 (thesis eq. 2.30)."));
 		par.addParam(RichEnum("representation", REPR_MESH, REPR_NAMES, "Representation",
 			"Descriptors of the mesh itself (its outer shell), of the fitted SH form, or both (shgrain describe --repr)."));
-		par.addParam(RichFloat("sh_oversampling", 3, "SH grid oversampling",
+		par.addParam(RichFloat("sh_oversampling", shg_describe_oversampling_default(), "SH grid oversampling",
 			"Grid oversampling (>= 1) of the SH form's area and curvature integrals (shgrain describe --oversampling)."));
 		par.addParam(ShgSaveFile("coeffs_out", "", "*.anm", "Coefficient file (optional)",
 			"When not empty, the fitted coefficients (principal frame) are written there as a NIST .anm file."));
@@ -403,7 +388,7 @@ void ShgrainFilters::parametersFor(int id, const MeshModel*, RichParameterList& 
 	case SH_RECONSTRUCT:
 		par.addParam(ShgOpenFile("coeffs_in", "", QStringList{"*.anm"}, "Coefficient file (empty: fit the current mesh)",
 			"A NIST .anm coefficient file; when empty, the current mesh is fitted with lmax."));
-		par.addParam(RichInt("lmax", 20, "Max SH degree of the fit", "Used only when fitting the current mesh."));
+		par.addParam(RichInt("lmax", int(shg_fit_lmax_default()), "Max SH degree of the fit", "Used only when fitting the current mesh."));
 		par.addParam(RichInt("resolution", 20, "Resolution", "The geodesic sphere has 20*resolution^2 triangles."));
 		par.addParam(RichInt("lanczos_l0", 0, "Lanczos l0 (0: none)", "When > 0, Lanczos-filter the coefficients from degree l0 before reconstruction."));
 		par.addParam(RichBool("on_the_mesh", true, "Place on the mesh",

@@ -144,6 +144,15 @@ SIGNATURES = {
     "shg_version": (c_char_p, [], True),
     "shg_abi_version": (c_uint32, [], True),
     "shg_fit_lmax_max": (c_size_t, [], False),
+    "shg_fit_lmax_default": (c_size_t, [], False),
+    "shg_describe_oversampling_default": (c_double, [], False),
+    "shg_descriptor_count": (c_size_t, [], False),
+    "shg_descriptor_name": (c_char_p, [c_size_t], False),
+    "shg_descriptor_unit": (c_char_p, [c_size_t], False),
+    "shg_descriptors_values": (_S, [POINTER(Descriptors), _D, c_size_t], False),
+    "shg_descriptors_to_world": (_S, [POINTER(Descriptors), POINTER(Frame)], False),
+    "shg_dem_format_count": (c_size_t, [], False),
+    "shg_dem_format_name": (c_char_p, [c_uint32], False),
     "shg_status_name": (c_char_p, [_S], True),
     "shg_last_error": (c_size_t, [c_char_p, c_size_t], True),
     "shg_debug_panic": (_S, [], False),
@@ -240,6 +249,10 @@ PENDING = {
     "shg_fit_mesh": "the SH fit of a mesh (Fit SH)",
     "shg_mesh_outer_shell": "mesh triage / outer shell (Fit SH on raw scans)",
     "shg_mesh_descriptors": "the shape descriptors of `shgrain describe` (Fit SH)",
+    "shg_descriptor_count": "the library's descriptor table (Fit SH, the descriptor panel)",
+    "shg_descriptors_values": "the descriptor values in the library's column order (Fit SH)",
+    "shg_descriptors_to_world": "the SH descriptors' points in world coordinates (Fit SH)",
+    "shg_dem_format_count": "the library's DEM format table (Export for DEM)",
     "shg_coeffs_read_anm": "reading .anm files",
     "shg_population_read": "reading coefficient tables and .anm files",
     "shg_model_fit": "fitting a population model (Fit Population)",
@@ -299,6 +312,44 @@ def lmax_max():
     if _lib is None or "shg_fit_lmax_max" in _lib.missing:
         return 200
     return int(_lib.cdll.shg_fit_lmax_max())
+
+
+def fit_lmax_default():
+    """The library's default SH degree of a fit (``shg_fit_lmax_default``: ``shgrain fit``'s)."""
+    if _lib is None or "shg_fit_lmax_default" in _lib.missing:
+        return 20
+    return int(_lib.cdll.shg_fit_lmax_default())
+
+
+def describe_oversampling_default():
+    """The library's default grid oversampling of SH descriptors
+    (``shg_describe_oversampling_default``: ``shgrain describe --oversampling``'s)."""
+    if _lib is None or "shg_describe_oversampling_default" in _lib.missing:
+        return 3.0
+    return float(_lib.cdll.shg_describe_oversampling_default())
+
+
+def descriptor_columns():
+    """The descriptor columns of ``shgrain describe`` (its CSV header after ``name,repr``), in
+    order, from the library's table (``shg_descriptor_count`` / ``shg_descriptor_name``)."""
+    require("shg_descriptor_count")
+    c = _c()
+    return tuple(c.shg_descriptor_name(i).decode("utf-8") for i in range(c.shg_descriptor_count()))
+
+
+def descriptor_units():
+    """The unit of each of :func:`descriptor_columns` (``shg_descriptor_unit``)."""
+    require("shg_descriptor_count")
+    c = _c()
+    return tuple(c.shg_descriptor_unit(i).decode("utf-8") for i in range(c.shg_descriptor_count()))
+
+
+def dem_formats():
+    """``shgrain export-dem --format`` names → ``SHG_DEM_*`` codes, from the library's table
+    (``shg_dem_format_count`` / ``shg_dem_format_name``), in code order."""
+    require("shg_dem_format_count")
+    c = _c()
+    return {c.shg_dem_format_name(i).decode("utf-8"): i for i in range(c.shg_dem_format_count())}
 
 
 def _c():
@@ -472,32 +523,18 @@ def mesh_measures(positions, triangles):
     return Mesh.from_arrays(positions, triangles).measures()
 
 
-#: The descriptor columns of ``shgrain describe`` (its CSV header after ``name,repr``), in order.
-DESCRIPTOR_COLUMNS = (
-    "volume", "area", "cx", "cy", "cz", "I1", "I2", "I3", "a", "b", "c", "EI", "FI", "sphericity",
-    "convexity", "inscribed_radius", "roundness", "mean_H", "mean_K", "gauss_bonnet", "hull_volume",
-    "inscribed_cx", "inscribed_cy", "inscribed_cz", "corner_fraction",
-)
-
 #: Representations ``shgrain describe`` describes: the mesh and the SH form.
 REPRESENTATIONS = ("mesh", "sh")
 
 
-def _to_world(centroid, rotation, q):
-    """``frame.to_world``: ``centroid + rotationᵀ·q`` (rows of ``rotation`` = local axes), summed
-    in the library's order so that the numbers are its own."""
-    p = [float(v) for v in centroid]
-    for i in range(3):
-        p[i] += rotation[0][i] * q[0] + rotation[1][i] * q[1] + rotation[2][i] * q[2]
-    return p
-
-
-def _descriptor_row(d, centroid, inscribed):
-    """``{column: value}`` of a :class:`Descriptors`, as ``shgrain describe`` writes its row."""
-    v = [d.volume, d.area, *centroid, *d.moments[:], *d.semi_axes[:], d.ei, d.fi, d.sphericity, d.convexity,
-         d.inscribed_radius, d.roundness, d.mean_h, d.mean_k, d.gauss_bonnet, d.hull_volume, *inscribed,
-         d.corner_fraction]
-    return dict(zip(DESCRIPTOR_COLUMNS, (float(x) for x in v)))
+def _descriptor_row(d):
+    """``{column: value}`` of a :class:`Descriptors`, as ``shgrain describe`` writes its row
+    (``shg_descriptors_values``: the library's columns and order)."""
+    require("shg_descriptors_values")
+    names = descriptor_columns()
+    values = (c_double * len(names))()
+    call("shg_descriptors_values", ctypes.byref(d), values, len(names))
+    return dict(zip(names, (float(x) for x in values)))
 
 
 class FitResult:
@@ -511,7 +548,7 @@ class FitResult:
 
 
 def fit_mesh(positions, triangles, lmax, lanczos=None, outer_shell=True, describe=REPRESENTATIONS,
-             oversampling=3.0):
+             oversampling=None):
     """SH fit of a closed, outward grain mesh (one body: its outer shell).
 
     ``lanczos`` is the degree l0 the Lanczos σ filter starts from, or ``None``. With
@@ -519,8 +556,9 @@ def fit_mesh(positions, triangles, lmax, lanczos=None, outer_shell=True, describ
     outward (``shg_mesh_outer_shell``, as ``shgrain fit`` does); a defective mesh is an error
     naming the reason. ``describe`` names the representations (``"mesh"``, ``"sh"``) whose
     descriptors are computed as ``shgrain describe --repr …`` computes them: the mesh row on
-    the fitted mesh, the SH row on the coefficients (grid ``oversampling``) with its centroid and
-    inscribed centre in world coordinates. Returns a :class:`FitResult`: coefficients
+    the fitted mesh, the SH row on the coefficients (grid ``oversampling``; ``None``: the library's default, that
+    of ``shgrain describe``) with its centroid and inscribed centre in world coordinates
+    (``shg_descriptors_to_world``). Returns a :class:`FitResult`: coefficients
     (principal frame), the frame, and descriptors ``{"mesh_volume": …, "sh_EI": …,
     "multi_fraction": …, "miss_fraction": …}`` (the last two: the fit's star-shape fractions).
     """
@@ -557,12 +595,14 @@ def fit_mesh(positions, triangles, lmax, lanczos=None, outer_shell=True, describ
         if rep == "mesh":
             require("shg_mesh_descriptors")
             call("shg_mesh_descriptors", mesh._h, ctypes.byref(d))
-            row = _descriptor_row(d, d.centroid[:], d.inscribed_center[:])
+            row = _descriptor_row(d)
         elif rep == "sh":
             require("shg_coeffs_descriptors")
-            call("shg_coeffs_descriptors", coeffs._h, oversampling, ctypes.byref(d))
-            r = rotation.tolist()
-            row = _descriptor_row(d, _to_world(fr.centroid, r, d.centroid), _to_world(fr.centroid, r, d.inscribed_center))
+            require("shg_descriptors_to_world")
+            over = describe_oversampling_default() if oversampling is None else oversampling
+            call("shg_coeffs_descriptors", coeffs._h, over, ctypes.byref(d))
+            call("shg_descriptors_to_world", ctypes.byref(d), ctypes.byref(fr))
+            row = _descriptor_row(d)
         else:
             raise ValueError("unknown representation {!r}: expected one of {}".format(rep, REPRESENTATIONS))
         descriptors.update(("{}_{}".format(rep, k), v) for k, v in row.items())
@@ -799,10 +839,6 @@ class Clump:
             self._h = c_void_p()
 
 
-#: ``shgrain export-dem --format`` names → ``SHG_DEM_*`` codes.
-DEM_FORMATS = {"liggghts": 0, "yade": 1, "lammps": 2, "pfc": 3, "mercurydpm": 4}
-
-
 def export_dem(out_dir, fmt, clumps, names, templates, positions, quaternions, box, density=2650.0,
                steps=2000000, seed=0):
     """``shgrain export-dem`` of ``clumps`` (:class:`Clump`, named ``names``) with grains placed
@@ -810,8 +846,9 @@ def export_dem(out_dir, fmt, clumps, names, templates, positions, quaternions, b
     ``positions[i]`` and orientation ``quaternions[i]`` (``w x y z``, body → world) in the box
     ``[0, box]``. Returns the number of files written into ``out_dir``."""
     require("shg_dem_export")
-    if fmt not in DEM_FORMATS:
-        raise ValueError("DEM format {!r}: expected one of {}".format(fmt, ", ".join(DEM_FORMATS)))
+    formats = dem_formats()
+    if fmt not in formats:
+        raise ValueError("DEM format {!r}: expected one of {}".format(fmt, ", ".join(formats)))
     c = _c()
     tpl = np.ascontiguousarray(templates, dtype=np.uint32)
     pos = np.ascontiguousarray(positions, dtype=np.float64).reshape(-1)
@@ -819,7 +856,7 @@ def export_dem(out_dir, fmt, clumps, names, templates, positions, quaternions, b
     opts = c_void_p()
     call("shg_dem_options_new", ctypes.byref(opts))
     try:
-        call("shg_dem_options_set_format", opts, DEM_FORMATS[fmt])
+        call("shg_dem_options_set_format", opts, formats[fmt])
         call("shg_dem_options_set_density", opts, density)
         call("shg_dem_options_set_steps", opts, steps)
         call("shg_dem_options_set_seed", opts, seed)

@@ -68,7 +68,7 @@ def descriptor_key(rep, column):
 def _clear_descriptors(obj):
     """Remove the descriptors of an earlier fit (another representation may not be recomputed)."""
     for rep in _native.REPRESENTATIONS:
-        for col in _native.DESCRIPTOR_COLUMNS:
+        for col in _native.descriptor_columns():
             obj.pop(descriptor_key(rep, col), None)
 
 

@@ -6,12 +6,15 @@ calls set them: ``bpy.ops.mesh.shgrain_fit(lmax=12)``); the scene holds the same
 (``Scene.shgrain``) for the sidebar panels. An operator property that the caller did not set
 takes the scene's value (:func:`resolve`), and is then set on the operator, so the redo panel
 shows the values that were used. The properties are built at register time because the range
-of ``lmax`` comes from the loaded library (``shg_fit_lmax_max``).
+of ``lmax``, the defaults of ``lmax`` and of the descriptor oversampling and the list of DEM
+formats come from the loaded library (``shg_fit_lmax_max``, ``shg_fit_lmax_default``,
+``shg_describe_oversampling_default``, ``shg_dem_format_name``): the add-on keeps no copy.
 
 Lengths are in Blender units; ``units.record`` says what one is.
 """
 
 import bpy
+from . import _native
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty, StringProperty
 from bpy.types import PropertyGroup
 
@@ -27,7 +30,7 @@ def fit(lmax_max, options=frozenset()):
     o = set(options)
     return {
         "lmax": IntProperty(name="Degree", description="Maximum SH degree lmax (the library accepts 0 to {})".format(
-            lmax_max), default=20, min=1, max=lmax_max, options=o),
+            lmax_max), default=_native.fit_lmax_default(), min=1, max=lmax_max, options=o),
         "use_lanczos": BoolProperty(
             name="Lanczos", description="Apply the Lanczos sigma filter to the coefficients", default=False, options=o),
         "use_outer_shell": BoolProperty(
@@ -51,7 +54,8 @@ def fit(lmax_max, options=frozenset()):
             default="BOTH", options=o),
         "describe_oversampling": FloatProperty(
             name="Oversampling", description="Grid oversampling of the SH area and curvature integrals "
-            "(`shgrain describe --oversampling`)", default=3.0, min=1.0, max=16.0, options=o),
+            "(`shgrain describe --oversampling`)", default=_native.describe_oversampling_default(), min=1.0, max=16.0,
+            options=o),
     }
 
 
@@ -145,18 +149,30 @@ def assembly(options=frozenset()):
     }
 
 
+#: How the panel labels the library's DEM formats (a format without a label here shows its name).
+_DEM_LABELS = {
+    "liggghts": ("LIGGGHTS", "in.liggghts + templates/ (inserts the grains itself)"),
+    "yade": ("YADE", "yade_run.py with the assembly's positions and orientations"),
+    "lammps": ("LAMMPS", "in.lammps + templates/*.mol (inserts the grains itself)"),
+    "pfc": ("PFC", "pfc_run.p3dat with the assembly's positions and orientations"),
+    "mercurydpm": ("MercuryDPM", "templates/*.clump + mercury_assembly.txt"),
+}
+
+
+def dem_format_items():
+    """The Format menu: every DEM format of the loaded library (``shgrain export-dem --format``),
+    in its code order."""
+    return tuple((name,) + _DEM_LABELS.get(name, (name, "shgrain export-dem --format " + name))
+                 for name in _native.dem_formats())
+
+
 def export(options=frozenset()):
     o = set(options)
     return {
         "collection_name": StringProperty(name="Collection", default="shgrain assembly", options=o),
         "dem_format": EnumProperty(
             name="Format",
-            items=(("liggghts", "LIGGGHTS", "in.liggghts + templates/ (inserts the grains itself)"),
-                   ("yade", "YADE", "yade_run.py with the assembly's positions and orientations"),
-                   ("lammps", "LAMMPS", "in.lammps + templates/*.mol (inserts the grains itself)"),
-                   ("pfc", "PFC", "pfc_run.p3dat with the assembly's positions and orientations"),
-                   ("mercurydpm", "MercuryDPM", "templates/*.clump + mercury_assembly.txt")),
-            default="yade", options=o),
+            items=dem_format_items(), default="yade", options=o),
         "dem_spheres": IntProperty(name="Spheres", description="Spheres per clump", default=20, min=1, options=o),
         "dem_voxels": IntProperty(name="Voxels", description="Voxels along a grain's longest side", default=48,
                                   min=8, max=1024, options=o),

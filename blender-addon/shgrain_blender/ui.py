@@ -76,7 +76,7 @@ class VIEW3D_PT_shgrain_fit(View3DShgrainPanel, Panel):
             grid.label(text="")
             for r in reps:
                 grid.label(text=r)
-            for col_name in _native.DESCRIPTOR_COLUMNS:
+            for col_name in _native.descriptor_columns():
                 grid.label(text=col_name)
                 for r in reps:
                     grid.label(text="{:.6g}".format(obj[descriptor_key(r, col_name)]))

@@ -54,6 +54,50 @@ inline void require_abi() {
                                           " but the header is ABI " + std::to_string(SHG_ABI_VERSION));
 }
 
+/* ---- the library's tables (hosts list these; they keep no copies) ----------------------- */
+
+/// The descriptor columns of `shgrain describe` (its CSV header after `name,repr`), in order.
+inline std::vector<std::string> descriptor_names() {
+    std::vector<std::string> v;
+    for (std::size_t i = 0; i < shg_descriptor_count(); ++i) v.emplace_back(shg_descriptor_name(i));
+    return v;
+}
+
+/// The unit of each descriptor column ("1", "length", "length^3", "1/length", ...), in order.
+inline std::vector<std::string> descriptor_units() {
+    std::vector<std::string> v;
+    for (std::size_t i = 0; i < shg_descriptor_count(); ++i) v.emplace_back(shg_descriptor_unit(i));
+    return v;
+}
+
+/// The values of `d` in the order of descriptor_names(), as `shgrain describe` writes its row.
+inline std::vector<double> descriptor_values(const shg_descriptors& d) {
+    std::vector<double> v(shg_descriptor_count());
+    check(shg_descriptors_values(&d, v.data(), v.size()));
+    return v;
+}
+
+/// The DEM format names of `shgrain export-dem --format`; entry i has code i (SHG_DEM_*).
+inline std::vector<std::string> dem_format_names() {
+    std::vector<std::string> v;
+    for (std::size_t i = 0; i < shg_dem_format_count(); ++i) v.emplace_back(shg_dem_format_name(uint32_t(i)));
+    return v;
+}
+
+/// A point of `frame` in world coordinates (the library's Frame::to_world).
+inline std::array<double, 3> to_world(const shg_frame& frame, const std::array<double, 3>& q) {
+    std::array<double, 3> p{};
+    check(shg_frame_to_world(&frame, q.data(), p.data()));
+    return p;
+}
+
+/// SH descriptors computed in `frame` with their centroid and inscribed centre in world
+/// coordinates (as `shgrain describe` reports a fitted mesh's SH row).
+inline shg_descriptors to_world(const shg_frame& frame, shg_descriptors d) {
+    check(shg_descriptors_to_world(&d, &frame));
+    return d;
+}
+
 namespace detail {
 /// Takes ownership of a shg_string and returns its text.
 inline std::string take(shg_string* s) {
@@ -278,8 +322,9 @@ public:
     }
     /// Writes an .anm file (atomically).
     void write_anm(const std::string& path) const { check(shg_coeffs_write_anm(get(), path.c_str())); }
-    /// Shape descriptors of the SH surface (grid oversampling >= 1; 4 as `shgrain describe`).
-    shg_descriptors descriptors(double oversampling = 4.0) const {
+    /// Shape descriptors of the SH surface (grid oversampling >= 1; the default is the library's,
+    /// that of `shgrain describe`: shg_describe_oversampling_default()).
+    shg_descriptors descriptors(double oversampling = shg_describe_oversampling_default()) const {
         shg_descriptors d{};
         check(shg_coeffs_descriptors(get(), oversampling, &d));
         return d;

@@ -95,6 +95,7 @@ fn table(a: &ConvergenceArgs) -> Result<(Vec<usize>, Vec<[f64; 14]>, String)> {
     let ls = parse_lmax(&a.lmax, a.step)?;
     let opt = ShOptions { oversampling: a.oversampling };
     let path = PathBuf::from(&a.input);
+    #[allow(clippy::type_complexity)] // one local binding: the reference and how to compute each degree
     let (reference, what, sh_at): (Descriptors, String, Box<dyn Fn(usize) -> Result<Descriptors> + Sync>) = if path.exists() {
         let m = crate::io::mesh::read_mesh(&path)?;
         let (shell, _) = outer_shell(&m, &TriageRules::default())?;

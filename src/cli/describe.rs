@@ -2,9 +2,10 @@
 //! row per grain and representation.
 
 use super::batch::{check_unique, csv_output, report_failures, BatchFlags, Run};
-use crate::descriptors::{describe_mesh, describe_sh, Descriptors, ShOptions};
+use crate::descriptors::{describe_mesh, describe_sh, Descriptors, ShOptions, COLUMNS};
 use crate::error::{Error, Result};
 use crate::fit::{fit_mesh, FitOptions};
+use crate::io::descriptors::{csv_row, header};
 use crate::mesh::triage::{outer_shell, TriageRules};
 use crate::sh::Coeffs;
 use clap::{Args, ValueEnum};
@@ -38,7 +39,7 @@ pub struct DescribeArgs {
     #[arg(long)]
     pub lmax: Option<usize>,
     /// Grid oversampling of the SH area and curvature integrals and of the hull (≥ 1).
-    #[arg(long, default_value_t = 3.0)]
+    #[arg(long, default_value_t = ShOptions::default().oversampling)]
     pub oversampling: f64,
     /// Geodesic resolution of the mesh reconstructed from SH input for `--repr mesh`
     /// (20·res² triangles).
@@ -49,62 +50,20 @@ pub struct DescribeArgs {
     pub batch: BatchFlags,
 }
 
-/// The CSV header: the columns, then extra ones.
-pub const HEADER: &str = "name,repr,volume,area,cx,cy,cz,I1,I2,I3,a,b,c,EI,FI,sphericity,convexity,inscribed_radius,roundness,mean_H,mean_K,gauss_bonnet,hull_volume,inscribed_cx,inscribed_cy,inscribed_cz,corner_fraction";
-
-/// The numbers of a row, in [`HEADER`] order after `name,repr`.
-fn row_values(d: &Descriptors) -> [f64; 25] {
-    [
-        d.volume,
-        d.area,
-        d.centroid[0],
-        d.centroid[1],
-        d.centroid[2],
-        d.moments[0],
-        d.moments[1],
-        d.moments[2],
-        d.semi_axes[0],
-        d.semi_axes[1],
-        d.semi_axes[2],
-        d.ei,
-        d.fi,
-        d.sphericity,
-        d.convexity,
-        d.inscribed_radius,
-        d.roundness,
-        d.mean_h,
-        d.mean_k,
-        d.gauss_bonnet,
-        d.hull_volume,
-        d.inscribed_center[0],
-        d.inscribed_center[1],
-        d.inscribed_center[2],
-        d.corner_fraction,
-    ]
-}
-
 /// Refuses descriptors holding a NaN or an infinity (never written as numbers).
 fn check_finite(d: &Descriptors) -> Result<()> {
-    let names: Vec<&str> = HEADER.split(',').skip(2).collect();
-    match row_values(d).iter().position(|x| !x.is_finite()) {
+    let v = d.values();
+    match v.iter().position(|x| !x.is_finite()) {
         None => Ok(()),
         Some(k) => Err(Error::Numeric(format!(
             "{} descriptor `{}` is {} (volume {:e}, area {:e}): the grain's numbers leave the double range or it is degenerate",
             d.repr.as_str(),
-            names[k],
-            row_values(d)[k],
+            COLUMNS[k].name,
+            v[k],
             d.volume,
             d.area
         ))),
     }
-}
-
-/// One CSV row (numbers with 17 significant digits: round-trip exact).
-pub fn csv_row(name: &str, d: &Descriptors) -> String {
-    let v = row_values(d);
-    let nums: Vec<String> = v.iter().map(|x| format!("{x:.16e}")).collect();
-    let quoted = if name.contains([',', '"', '\n']) { format!("\"{}\"", name.replace('"', "\"\"")) } else { name.to_string() };
-    format!("{quoted},{},{}", d.repr.as_str(), nums.join(","))
 }
 
 fn is_mesh(p: &std::path::Path) -> bool {
@@ -146,8 +105,7 @@ fn describe_mesh_file(p: &std::path::Path, a: &DescribeArgs, repr: ReprChoice) -
         let fit = fit_mesh(&shell, &FitOptions { lmax: a.lmax.unwrap_or(20), ..Default::default() })?;
         let mut d = describe_sh(&fit.coeffs, &ShOptions { oversampling: a.oversampling })?;
         // report the SH centroid in the mesh's world coordinates, like the mesh row
-        d.centroid = fit.frame.to_world(d.centroid);
-        d.inscribed_center = fit.frame.to_world(d.inscribed_center);
+        d.to_world(&fit.frame);
         out.push(d);
     }
     Ok(out)
@@ -221,7 +179,7 @@ pub fn run(a: DescribeArgs) -> i32 {
         Ok(vec![ds.iter().map(|d| csv_row(&n, d) + "\n").collect()])
     });
     let p = &a.output;
-    let wrote = super::batch::write_csv(p, &format!("{HEADER}\n"), |w| {
+    let wrote = super::batch::write_csv(p, &format!("{}\n", header()), |w| {
         run.for_each_done(|_, parts| w.write_all(parts[0].as_bytes()).map_err(|e| Error::io(p, e)))
     });
     if let Err(e) = wrote.and_then(|d| run.finish(vec![csv_output("output", "csv", p, d)])) {

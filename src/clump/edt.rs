@@ -119,7 +119,7 @@ mod tests {
             for b in 0..n {
                 if feat[b] {
                     let (bi, bj, bk) = (b / 30, (b / 6) % 5, b % 6);
-                    let s = ((ai as f64 - bi as f64).powi(2) + (aj as f64 - bj as f64).powi(2) + (ak as f64 - bk as f64).powi(2)) as f64;
+                    let s = (ai as f64 - bi as f64).powi(2) + (aj as f64 - bj as f64).powi(2) + (ak as f64 - bk as f64).powi(2);
                     best = best.min(s);
                 }
             }

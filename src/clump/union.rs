@@ -77,7 +77,7 @@ pub fn union_properties(spheres: &[Sphere], opts: &UnionOptions) -> Result<Union
         return Err(Error::Empty("a clump needs at least one sphere".into()));
     }
     for (i, s) in spheres.iter().enumerate() {
-        if !(s.r.is_finite() && s.r > 0.0) || !s.c.iter().all(|v| v.is_finite()) {
+        if !(s.r.is_finite() && s.r > 0.0 && s.c.iter().all(|v| v.is_finite())) {
             return Err(Error::Param(format!("sphere {i}: centre {:?}, radius {} must be finite with r > 0", s.c, s.r)));
         }
     }

@@ -35,7 +35,7 @@ pub fn write_template(w: &mut dyn Write, t: &Template) -> Result<()> {
 pub fn prime_seed(seed: u64, k: u64) -> u64 {
     let mut n = 10007 + k * 1009 + seed % 1_000_000;
     loop {
-        if (2..).take_while(|d| d * d <= n).all(|d| n % d != 0) {
+        if (2..).take_while(|d| d * d <= n).all(|d| !n.is_multiple_of(d)) {
             return n;
         }
         n += 1;

@@ -528,7 +528,7 @@ pub fn setup(templates: Vec<Template>, o: &SetupOptions) -> Result<Setup> {
         return Ok(finish(templates, fractions, o, b, grains, warnings));
     }
     let counts = apportion(n, &fractions);
-    let mut order: Vec<usize> = counts.iter().enumerate().flat_map(|(k, &c)| std::iter::repeat(k).take(c)).collect();
+    let mut order: Vec<usize> = counts.iter().enumerate().flat_map(|(k, &c)| std::iter::repeat_n(k, c)).collect();
     let mut rng = ChaCha8Rng::seed_from_u64(o.seed);
     rng.set_stream(0);
     for i in (1..order.len()).rev() {

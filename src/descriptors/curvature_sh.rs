@@ -173,6 +173,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::approx_constant)] // 1.5707963 is a test direction near the equator, not π/2
     fn ellipsoid_series_curvature_matches_the_closed_form() {
         // a triaxial ellipsoid: its series converges geometrically, lmax 48 is near rounding
         let (a, b, c) = (1.0, 1.3, 2.0);

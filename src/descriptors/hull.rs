@@ -393,6 +393,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::excessive_precision)] // reference values as recorded (17 significant digits + 1)
     fn volumes_and_areas_are_qhulls() {
         // Qhull 2020.2 (the qhull crate 0.4.1, option Qt, this module until 2026-12-17) on the
         // same points, printed with 17 digits: volume, area, triangles. Ours agreed to < 1e-14

@@ -15,6 +15,7 @@
 //! Everything here is pure computation on in-memory values (no I/O). Units are those of
 //! the input; inertias are for density 1.
 
+pub mod columns;
 pub mod curvature_mesh;
 pub mod curvature_sh;
 pub mod distance;
@@ -30,6 +31,7 @@ use crate::error::{Error, Result};
 use crate::mesh::mass::{mass_properties, surface_area};
 use crate::mesh::Mesh;
 use crate::sh::Coeffs;
+pub use columns::{Column, COLUMNS, COLUMN_COUNT};
 use std::f64::consts::PI;
 
 /// Which representation a row of descriptors was computed from.

@@ -95,6 +95,44 @@ impl From<&Descriptors> for shg_descriptors {
     }
 }
 
+fn rows(f: &[f64; 9]) -> [[f64; 3]; 3] {
+    [[f[0], f[1], f[2]], [f[3], f[4], f[5]], [f[6], f[7], f[8]]]
+}
+
+impl TryFrom<&shg_descriptors> for Descriptors {
+    type Error = crate::error::Error;
+    /// The core descriptors of a C struct (the tables of `ffi::tables` read them).
+    fn try_from(d: &shg_descriptors) -> crate::error::Result<Self> {
+        let repr = match d.repr {
+            SHG_REPR_MESH => Repr::Mesh,
+            SHG_REPR_SH => Repr::Sh,
+            r => return Err(crate::error::Error::Param(format!("descriptor repr code {r} is not SHG_REPR_MESH (0) or SHG_REPR_SH (1)"))),
+        };
+        Ok(Descriptors {
+            repr,
+            volume: d.volume,
+            area: d.area,
+            centroid: d.centroid,
+            inertia: rows(&d.inertia),
+            moments: d.moments,
+            axes: rows(&d.axes),
+            semi_axes: d.semi_axes,
+            ei: d.ei,
+            fi: d.fi,
+            sphericity: d.sphericity,
+            hull_volume: d.hull_volume,
+            convexity: d.convexity,
+            inscribed_center: d.inscribed_center,
+            inscribed_radius: d.inscribed_radius,
+            roundness: d.roundness,
+            mean_h: d.mean_h,
+            mean_k: d.mean_k,
+            gauss_bonnet: d.gauss_bonnet,
+            corner_fraction: d.corner_fraction,
+        })
+    }
+}
+
 /// Descriptors of a closed, outward triangle mesh.
 ///
 /// # Errors
@@ -110,8 +148,8 @@ pub extern "C" fn shg_mesh_descriptors(mesh: *const shg_mesh, out_descriptors: *
     })
 }
 
-/// Descriptors of the SH surface of `coeffs` in its frame; `oversampling` (≥ 1; 3 is the
-/// default of `shgrain describe`) sets the grid of the area and curvature integrals and the hull.
+/// Descriptors of the SH surface of `coeffs` in its frame; `oversampling` (≥ 1;
+/// `shg_describe_oversampling_default()` is the default of `shgrain describe`) sets the grid of the area and curvature integrals and the hull.
 ///
 /// # Errors
 /// `SHG_ERR_NUMERIC` where r ≤ 0 (not star-shaped), `SHG_ERR_PARAM` for a bad oversampling,

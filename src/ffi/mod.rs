@@ -38,6 +38,7 @@ pub mod model;
 pub mod overlap;
 pub mod population;
 pub mod string;
+pub mod tables;
 pub mod triage;
 
 use std::cell::RefCell;

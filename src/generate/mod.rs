@@ -87,6 +87,13 @@ pub(crate) fn mean_std(v: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
     (m, s.sqrt())
 }
 
+/// Names of `n` sampled grains: `virtual_<i>` with `i` zero-padded to the digits of `n`
+/// (`virtual_0` … `virtual_9` for 10), so that they sort in sampling order.
+pub fn virtual_names(n: usize) -> Vec<String> {
+    let width = n.to_string().len();
+    (0..n).map(|i| format!("virtual_{i:0width$}")).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -106,11 +113,4 @@ mod tests {
         assert!((log_sum_exp(v.iter().copied()) - (1000.0 + 2f64.ln())).abs() < 1e-12);
         assert_eq!(log_sum_exp([f64::NEG_INFINITY].iter().copied()), f64::NEG_INFINITY);
     }
-}
-
-/// Names of `n` sampled grains: `virtual_<i>` with `i` zero-padded to the digits of `n`
-/// (`virtual_0` … `virtual_9` for 10), so that they sort in sampling order.
-pub fn virtual_names(n: usize) -> Vec<String> {
-    let width = n.to_string().len();
-    (0..n).map(|i| format!("virtual_{i:0width$}")).collect()
 }

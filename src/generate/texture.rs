@@ -116,6 +116,7 @@ fn texture_of(g: &[f64], l1: usize, lmax: usize) -> (Vec<f64>, Vec<f64>) {
 }
 
 /// PCA of the rows keeping `fraction` of the variance: (mean, axes as rows, scores).
+#[allow(clippy::type_complexity)] // a private helper's three results, named in its doc line
 fn reduce(rows: &[Vec<f64>], fraction: f64) -> Result<(Vec<f64>, Vec<Vec<f64>>, DMatrix<f64>)> {
     let n = rows.len();
     let dim = rows.first().map_or(0, Vec::len);

@@ -264,7 +264,8 @@ fn format_rows(names: &[String], values: &[Vec<f64>]) -> Vec<u8> {
     out
 }
 
-fn csv_field(s: &str) -> String {
+/// A CSV field, quoted (RFC 4180) when it holds a comma, a quote or a line break.
+pub(crate) fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n', '\r']) {
         format!("\"{}\"", s.replace('"', "\"\""))
     } else {

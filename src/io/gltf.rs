@@ -297,7 +297,7 @@ fn add_mesh(doc: &gltf::Document, m: &gltf::Mesh, x: &[[f64; 4]; 4], bufs: &[Vec
             Some(ix) => ix.into_u32().collect(),
             None => (0..pos.len() as u32).collect(),
         };
-        if idx.len() % 3 != 0 {
+        if !idx.len().is_multiple_of(3) {
             return Err(Error::Parse(format!("glTF: mesh {mi} primitive {pi} has {} indices, not a multiple of 3", idx.len())));
         }
         if let Some(&bad) = idx.iter().find(|&&i| i as usize >= pos.len()) {

@@ -8,6 +8,7 @@ pub mod atomic;
 pub mod clump;
 pub mod coeffs;
 pub mod dem;
+pub mod descriptors;
 pub mod gltf;
 pub mod mesh;
 pub mod model;

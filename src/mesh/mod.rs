@@ -43,7 +43,7 @@ impl Mesh {
     /// # Errors
     /// [`Error::Mesh`] when a length is not a multiple of 3, or as [`Mesh::new`].
     pub fn from_flat(positions: &[f64], triangles: &[u32]) -> Result<Self> {
-        if positions.len() % 3 != 0 || triangles.len() % 3 != 0 {
+        if !positions.len().is_multiple_of(3) || !triangles.len().is_multiple_of(3) {
             return Err(Error::Mesh(format!(
                 "flat arrays must have lengths divisible by 3 (positions {}, triangles {})",
                 positions.len(),

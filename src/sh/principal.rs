@@ -418,6 +418,7 @@ fn for_grain(e: Error, name: &str) -> Error {
 ///
 /// # Errors
 /// Errors of [`to_principal_frame`] other than a grain that is not star-shaped, naming the row.
+#[allow(clippy::type_complexity)] // (table, conventions, rows kept): each part named in the doc
 pub fn population_in_principal_frame<'a>(
     c: &'a DMatrix<f64>,
     conventions: &'a Conventions,

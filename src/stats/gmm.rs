@@ -199,7 +199,7 @@ pub fn gmm(x: &DMatrix<f64>, k: usize, o: &GmmOptions) -> Result<Gmm> {
         g.mean_log_likelihood = final_ll;
         g.converged = converged;
         g.n_iter = it;
-        if best.as_ref().map_or(true, |b| final_ll > b.mean_log_likelihood) {
+        if best.as_ref().is_none_or(|b| final_ll > b.mean_log_likelihood) {
             best = Some(g);
         }
     }

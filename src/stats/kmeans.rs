@@ -88,7 +88,7 @@ fn init_pp(x: &DMatrix<f64>, k: usize, rng: &mut ChaCha8Rng) -> DMatrix<f64> {
             }
             let newd: Vec<f64> = (0..n).map(|j| closest[j].min((0..x.ncols()).map(|i| (x[(j, i)] - x[(cand, i)]).powi(2)).sum())).collect();
             let p: f64 = newd.iter().sum();
-            if best.as_ref().map_or(true, |b| p < b.0) {
+            if best.as_ref().is_none_or(|b| p < b.0) {
                 best = Some((p, cand, newd));
             }
         }
@@ -179,7 +179,7 @@ pub fn kmeans(x: &DMatrix<f64>, k: usize, o: &KMeansOptions) -> Result<KMeans> {
         let mut rng = ChaCha8Rng::seed_from_u64(o.seed);
         rng.set_stream(r as u64);
         let fit = lloyd(x, init_pp(x, k, &mut rng), o, tol_abs);
-        if best.as_ref().map_or(true, |b| fit.inertia < b.inertia) {
+        if best.as_ref().is_none_or(|b| fit.inertia < b.inertia) {
             best = Some(fit);
         }
     }

@@ -49,13 +49,13 @@ fn available(host: Host) -> bool {
         Host::Extension => venv_python().exists(),
     };
     if !ok {
-        eprintln!(
-            "SKIPPED: {} is not installed (run .ci/install-blender.sh)",
+        crate::common::skip(format_args!(
+            "{} is not installed (run .ci/install-blender.sh)",
             match host {
                 Host::Legacy => "Debian's `blender` executable",
                 Host::Extension => "the bpy venv (python with bpy 5.0.1)",
             }
-        );
+        ));
     }
     ok
 }

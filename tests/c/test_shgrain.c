@@ -755,6 +755,54 @@ static void test_descriptors(void) {
     shg_mesh_free(m);
 }
 
+/* The tables the library exports (descriptor columns and units, DEM formats, defaults) and the
+ * one frame transform. */
+static void test_tables(void) {
+    double vals[32], q[3] = {0.0, 0.0, 1.0}, p[3];
+    size_t i, n = shg_descriptor_count();
+    shg_descriptors d;
+    shg_frame f;
+    CHECK(n == 25, "shg_descriptor_count() = %zu", n);
+    CHECK(strcmp(shg_descriptor_name(0), "volume") == 0 && strcmp(shg_descriptor_unit(0), "length^3") == 0, "column 0");
+    CHECK(strcmp(shg_descriptor_name(11), "EI") == 0 && strcmp(shg_descriptor_unit(11), "1") == 0, "column 11");
+    CHECK(strcmp(shg_descriptor_name(n - 1), "corner_fraction") == 0, "last column %s", shg_descriptor_name(n - 1));
+    CHECK(shg_descriptor_name(n) == NULL && shg_descriptor_unit(n) == NULL, "past the end");
+    for (i = 0; i < n; ++i)
+        CHECK(shg_descriptor_name(i) != NULL && shg_descriptor_unit(i) != NULL, "column %zu", i);
+    CHECK(shg_dem_format_count() == 5, "shg_dem_format_count() = %zu", shg_dem_format_count());
+    CHECK(strcmp(shg_dem_format_name(SHG_DEM_LIGGGHTS), "liggghts") == 0 && strcmp(shg_dem_format_name(SHG_DEM_YADE), "yade") == 0 &&
+              strcmp(shg_dem_format_name(SHG_DEM_MERCURYDPM), "mercurydpm") == 0 && shg_dem_format_name(5) == NULL,
+          "DEM names");
+    CHECK(shg_describe_oversampling_default() == 3.0, "describe oversampling %g", shg_describe_oversampling_default());
+    CHECK(shg_fit_lmax_default() == 20 && shg_fit_lmax_default() <= shg_fit_lmax_max(), "lmax default %zu", shg_fit_lmax_default());
+    CHECK(shg_fit_oversampling_default() == 2.0, "fit oversampling %g", shg_fit_oversampling_default());
+
+    memset(&d, 0, sizeof d);
+    memset(&f, 0, sizeof f);
+    d.repr = SHG_REPR_SH;
+    d.volume = 2.0;
+    d.ei = 0.5;
+    d.centroid[0] = 0.5;
+    d.inscribed_center[1] = 0.25;
+    d.corner_fraction = 0.125;
+    EXPECT(shg_descriptors_values(&d, vals, n), SHG_OK);
+    CHECK(vals[0] == 2.0 && vals[2] == 0.5 && vals[11] == 0.5 && vals[22] == 0.25 && vals[24] == 0.125, "values in column order");
+    EXPECT(shg_descriptors_values(&d, vals, n - 1), SHG_ERR_BAD_SIZE);
+    EXPECT(shg_descriptors_values(NULL, vals, n), SHG_ERR_NULL_ARGUMENT);
+    /* a frame turned 90 degrees about z and moved by (1, 2, 3): local x is world y */
+    f.centroid[0] = 1.0, f.centroid[1] = 2.0, f.centroid[2] = 3.0;
+    f.rotation[1] = 1.0, f.rotation[3] = -1.0, f.rotation[8] = 1.0;
+    EXPECT(shg_frame_to_world(&f, q, p), SHG_OK);
+    CHECK(p[0] == 1.0 && p[1] == 2.0 && p[2] == 4.0, "to_world %g %g %g", p[0], p[1], p[2]);
+    EXPECT(shg_frame_to_world(&f, q, q), SHG_OK);
+    CHECK(q[2] == 4.0, "in place");
+    EXPECT(shg_frame_to_world(NULL, q, p), SHG_ERR_NULL_ARGUMENT);
+    EXPECT(shg_descriptors_to_world(&d, &f), SHG_OK);
+    CHECK(d.centroid[0] == 1.0 && d.centroid[1] == 2.5 && d.inscribed_center[0] == 0.75 && d.volume == 2.0, "descriptors to world");
+    d.repr = 9;
+    EXPECT(shg_descriptors_to_world(&d, &f), SHG_ERR_PARAM);
+    EXPECT(shg_descriptors_to_world(&d, NULL), SHG_ERR_NULL_ARGUMENT);
+}
 
 static int file_exists(const char *dir, const char *name) {
     char p[600];
@@ -1280,6 +1328,7 @@ int main(int argc, char **argv) {
     test_anm_and_reconstruct();
     test_io_and_triage();
     test_descriptors();
+    test_tables();
     test_overlaps();
     test_population();
     test_model();

@@ -225,7 +225,7 @@ pub(crate) fn program(names: &[&str]) -> Option<String> {
             return Some(n.to_string());
         }
     }
-    eprintln!("SKIPPED: none of {names:?} is installed (.ci/install-clump.sh installs it)");
+    crate::common::skip(format_args!("none of {names:?} is installed (.ci/install-clump.sh installs it)"));
     None
 }
 
@@ -498,15 +498,15 @@ pub(crate) fn parse_report(text: &str) -> Report {
     r
 }
 
-/// The run settled (its last kinetic energy below 1e-3 of the peak of its `SHGRAIN-KE`
-/// lines), holds `n` grains (the counts add up), and its bed lies inside the box with a
-/// plausible solid fraction; returns the report.
 thread_local! {
     /// Set while checking a run in a box the host chose (e.g. Blender's assembly box, far wider
     /// than the bed of a few grains): the solid fraction of the bed is then not a packing figure.
     pub(crate) static HOST_BOX: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
 }
 
+/// The run settled (its last kinetic energy below 1e-3 of the peak of its `SHGRAIN-KE`
+/// lines), holds `n` grains (the counts add up), and its bed lies inside the box with a
+/// plausible solid fraction; returns the report.
 pub(crate) fn check_settled(code: &str, text: &str, n: usize, box_size: [f64; 3]) -> Report {
     let r = parse_report(text);
     assert!(r.ke.len() >= 3, "{code}: {} SHGRAIN-KE lines", r.ke.len());

@@ -76,6 +76,7 @@ fn fixture(per_family: usize, resolution: usize) -> Fixture {
 
 /// A batch command under test: its arguments for output base `b` (no `--shard`/`--resume`),
 /// the paths it writes, and the output flags `shgrain merge` needs.
+#[allow(clippy::type_complexity)] // three closures, each named by its field
 struct Case {
     name: &'static str,
     args: Box<dyn Fn(&Fixture, &str) -> Vec<String>>,
@@ -430,7 +431,9 @@ fn slurm_array_pipeline_equals_the_single_machine_run() {
     let conf = match slurm_up(&sdir.path().join("cluster")) {
         Ok(c) => c,
         Err(why) => {
-            eprintln!("SKIPPED: no one-node Slurm cluster could start ({why}); .ci/install-slurm.sh installs it, the test needs root");
+            crate::common::skip(format_args!(
+                "no one-node Slurm cluster could start ({why}); .ci/install-slurm.sh installs it, the test needs root"
+            ));
             return;
         }
     };

@@ -272,7 +272,7 @@ fn oracle_python() -> Option<PathBuf> {
     if py.exists() {
         Some(py)
     } else {
-        eprintln!("SKIPPED: {} is absent (run .ci/install-oracle.sh)", py.display());
+        crate::common::skip(format_args!("{} is absent (run .ci/install-oracle.sh)", py.display()));
         None
     }
 }
@@ -496,6 +496,7 @@ fn fdot57_volume_area_and_gauss_bonnet_match_nist() {
 }
 
 #[test]
+#[allow(clippy::excessive_precision)] // reference values as recorded (17 significant digits + 1)
 fn stone_hulls_are_qhulls() {
     // Qhull 2020.2 (the qhull crate 0.4.1, option Qt: the hull shgrain used until 2026-12-17)
     // on the outer shells' vertices, printed with 17 digits: volume (m³), area (m²), triangles

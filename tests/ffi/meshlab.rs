@@ -15,7 +15,7 @@ fn oracle_python() -> Option<PathBuf> {
     let py = PathBuf::from(venvs).join("oracle/bin/python");
     let ok = Command::new(&py).args(["-c", "import pymeshlab, numpy"]).output().map(|o| o.status.success()).unwrap_or(false);
     if !ok {
-        eprintln!("SKIPPED: {} with pymeshlab is absent (.ci/install-oracle.sh makes it)", py.display());
+        crate::common::skip(format_args!("{} with pymeshlab is absent (.ci/install-oracle.sh makes it)", py.display()));
         return None;
     }
     Some(py)

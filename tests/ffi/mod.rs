@@ -101,7 +101,7 @@ fn header_is_up_to_date() {
         .into_iter()
         .find(|b| have(b));
     let Some(bin) = bin else {
-        eprintln!("SKIPPED: cbindgen is not installed (.ci/install-ffi.sh installs 0.29.0)");
+        crate::common::skip(format_args!("cbindgen is not installed (.ci/install-ffi.sh installs 0.29.0)"));
         return;
     };
     let ver = run_ok(Command::new(&bin).arg("--version"), "cbindgen --version");
@@ -136,7 +136,7 @@ fn header_compiles_as_c89_and_cpp17() {
     let inc = format!("-I{}", root().join("include").display());
     for (cc, std, file) in [("gcc", "-std=c89", &src), ("g++", "-std=c++17", &cpp)] {
         if !have(cc) {
-            eprintln!("SKIPPED: {cc} is absent");
+            crate::common::skip(format_args!("{cc} is absent"));
             continue;
         }
         run_ok(
@@ -149,7 +149,7 @@ fn header_compiles_as_c89_and_cpp17() {
 #[test]
 fn c_test_program_under_valgrind() {
     if !have("cc") {
-        eprintln!("SKIPPED: no C compiler (cc)");
+        crate::common::skip(format_args!("no C compiler (cc)"));
         return;
     }
     let dir = tempfile::tempdir().unwrap();
@@ -170,7 +170,7 @@ fn run_counted(exe: &Path, args: &[&std::ffi::OsStr], what: &str) {
         c.args(["--leak-check=full", "--error-exitcode=1", "--errors-for-leak-kinds=definite,indirect", "-q"]).arg(exe);
         c
     } else {
-        eprintln!("SKIPPED (valgrind part of {what}): valgrind is absent");
+        crate::common::skip(format_args!("the valgrind part of {what}: valgrind is absent"));
         Command::new(exe)
     };
     cmd.args(args).env("RUST_BACKTRACE", "0");
@@ -182,7 +182,7 @@ fn run_counted(exe: &Path, args: &[&std::ffi::OsStr], what: &str) {
 #[test]
 fn cpp_layer_test_under_valgrind() {
     if !have("g++") {
-        eprintln!("SKIPPED: g++ is absent");
+        crate::common::skip(format_args!("g++ is absent"));
         return;
     }
     let dir = tempfile::tempdir().unwrap();
@@ -200,7 +200,7 @@ fn readme_examples_compile_and_run() {
         ("g++", "-std=c++17", "examples/cpp/fit_ellipsoid.cpp", "semi-axes 0.99"),
     ] {
         if !have(cc) {
-            eprintln!("SKIPPED: {cc} is absent");
+            crate::common::skip(format_args!("{cc} is absent"));
             continue;
         }
         let exe = dir.path().join(Path::new(src).file_stem().unwrap());
@@ -214,7 +214,7 @@ fn readme_examples_compile_and_run() {
 #[test]
 fn python_ctypes_loads_the_library_and_fits_a_mesh() {
     if !have("python3") {
-        eprintln!("SKIPPED: python3 is absent");
+        crate::common::skip(format_args!("python3 is absent"));
         return;
     }
     let lib = lib_dir().join("libshgrain.so");
@@ -269,7 +269,7 @@ fn c_test_calls_every_exported_function() {
             continue;
         }
         if let Some(open) = line.find('(') {
-            if let Some(name) = line[..open].split(|c: char| c == ' ' || c == '*').last() {
+            if let Some(name) = line[..open].split([' ', '*']).next_back() {
                 if name.starts_with("shg_") {
                     names.push(name.to_string());
                 }
@@ -380,4 +380,117 @@ fn abi_model_sample_clump_and_dem_give_the_commands_bytes() {
     shg_clump_options_free(co);
     shg_mesh_free(shell);
     shg_mesh_free(m);
+}
+
+/// One `kind \t key \t value` table as a host prints it (tests/cpp/list_tables.cpp,
+/// tests/ffi/list_tables.py).
+fn host_table(out: &str, kind: &str) -> Vec<(String, String)> {
+    out.lines()
+        .filter_map(|l| {
+            let mut f = l.split('\t');
+            (f.next() == Some(kind)).then(|| (f.next().unwrap_or("").to_string(), f.next().unwrap_or("").to_string()))
+        })
+        .collect()
+}
+
+/// The tables the library owns reach every host unchanged, and no host keeps a copy: the
+/// descriptor columns (names, units, order) and the DEM formats (names, codes) as the CLI
+/// writes them, as the C++ layer (and so the MeshLab filter) and the Blender add-on's ctypes
+/// layer list them, and the defaults (describe's oversampling, fit's lmax and its range). A
+/// host whose list differs from the library's fails here. Prints the table that
+/// ARCHITECTURE.md's "Shared tables" section shows.
+#[test]
+fn hosts_list_the_library_tables() {
+    use shgrain::dem::Format;
+    use shgrain::descriptors::COLUMNS;
+    let lib_cols: Vec<(String, String)> = COLUMNS.iter().map(|c| (c.name.to_string(), c.unit.to_string())).collect();
+    let lib_dem: Vec<(String, String)> = Format::ALL.iter().enumerate().map(|(i, f)| (i.to_string(), f.name().to_string())).collect();
+    let lib_defaults = [
+        ("describe_oversampling", shgrain::descriptors::ShOptions::default().oversampling.to_string()),
+        ("fit_lmax", shgrain::fit::FitOptions::default().lmax.to_string()),
+        ("fit_lmax_max", shgrain::fit::LMAX_MAX.to_string()),
+    ];
+
+    // the command line: describe's header, export-dem's --format choices
+    let header = shgrain::io::descriptors::header();
+    let cli_cols: Vec<&str> = header.split(',').skip(2).collect();
+    assert_eq!(cli_cols, lib_cols.iter().map(|c| c.0.as_str()).collect::<Vec<_>>(), "shgrain describe's header");
+    let help = run_ok(Command::new(crate::common::shgrain_bin()).args(["export-dem", "--help"]), "shgrain export-dem --help");
+    let values = help.split("[possible values: ").nth(1).and_then(|s| s.split(']').next()).expect("export-dem --help lists --format");
+    assert_eq!(values.split(", ").collect::<Vec<_>>(), Format::ALL.map(Format::name), "export-dem --format");
+
+    // the C++ layer (the MeshLab filter's only way to the library)
+    let mut hosts: Vec<(&str, String)> = Vec::new();
+    if have("g++") {
+        let dir = tempfile::tempdir().unwrap();
+        let exe = dir.path().join("list_tables");
+        compile("g++", &[root().join("tests/cpp/list_tables.cpp")], &exe, &["-std=c++17", "-pedantic"]);
+        hosts.push(("C++ (shgrain.hpp, MeshLab filter)", run_ok(&mut Command::new(&exe), "list_tables")));
+    } else {
+        crate::common::skip("g++ is absent (the C++ host table)");
+    }
+    // the Blender add-on's ctypes layer (plain Python with numpy; no Blender needed)
+    let py = PathBuf::from(std::env::var("SHGRAIN_VENVS").unwrap_or_else(|_| "/opt/shgrain-venvs".into())).join("oracle/bin/python");
+    if py.exists() {
+        let lib = lib_dir().join("libshgrain.so");
+        let out = run_ok(Command::new(&py).arg(root().join("tests/ffi/list_tables.py")).arg(&lib), "tests/ffi/list_tables.py");
+        // the keys Fit SH stores are `<repr>_<column>` of the library's columns, in its order
+        let fit_keys: Vec<String> = host_table(&out, "fit").into_iter().map(|(k, _)| k).filter(|k| k.starts_with("sh_")).collect();
+        let want: Vec<String> = lib_cols.iter().map(|c| format!("sh_{}", c.0)).collect();
+        assert_eq!(fit_keys, want, "the Blender add-on's Fit SH keys");
+        hosts.push(("Python (_native.py, Blender add-on)", out));
+    } else {
+        crate::common::skip(format_args!("{} is absent (the Python host table; .ci/install-oracle.sh makes it)", py.display()));
+    }
+    for (host, out) in &hosts {
+        assert_eq!(host_table(out, "descriptor"), lib_cols, "{host}: descriptor columns");
+        assert_eq!(host_table(out, "dem"), lib_dem, "{host}: DEM formats");
+        let defaults = host_table(out, "default");
+        for (k, v) in &lib_defaults {
+            let got = defaults.iter().find(|(dk, _)| dk == k).map(|(_, dv)| dv.as_str());
+            let same = got.and_then(|g| g.parse::<f64>().ok()) == v.parse::<f64>().ok();
+            assert!(same, "{host}: default {k} is {got:?}, the library's is {v}");
+        }
+        if host.starts_with("C++") {
+            assert!(
+                defaults.contains(&("coeffs_descriptors_is_library_default".into(), "1".into())),
+                "{host}: Coeffs::descriptors() default"
+            );
+        }
+    }
+
+    // no host keeps its own copy: names that appear only in the tables
+    for f in [
+        "cpp/include/shgrain.hpp",
+        "meshlab-filter/filter_shgrain.cpp",
+        "blender-addon/shgrain_blender/_native.py",
+        "blender-addon/shgrain_blender/operators.py",
+        "blender-addon/shgrain_blender/ui.py",
+        "blender-addon/shgrain_blender/settings.py",
+    ] {
+        let text = std::fs::read_to_string(root().join(f)).unwrap();
+        for copy in ["\"inscribed_cz\"", "\"corner_fraction\"", "\"mean_H\"", "\"mercurydpm\": 4", "oversampling = 4.0", "oversampling=3.0"]
+        {
+            assert!(!text.contains(copy), "{f} holds its own copy of a library table ({copy}): read it from the library");
+        }
+    }
+
+    // the listing (ARCHITECTURE.md, "Shared tables")
+    let mut md = String::from("| descriptor | unit | C ABI index | `describe` CSV column |");
+    for (h, _) in &hosts {
+        md.push_str(&format!(" {h} |"));
+    }
+    md.push_str(&format!("\n|{}\n", " --- |".repeat(4 + hosts.len())));
+    for (i, (n, u)) in lib_cols.iter().enumerate() {
+        md.push_str(&format!("| {n} | {u} | {i} | {} |", i + 3));
+        for _ in &hosts {
+            md.push_str(" ✓ |");
+        }
+        md.push('\n');
+    }
+    md.push_str("\n| DEM format | `SHG_DEM_*` code |\n| --- | --- |\n");
+    for (c, n) in &lib_dem {
+        md.push_str(&format!("| {n} | {c} |\n"));
+    }
+    eprintln!("{md}");
 }

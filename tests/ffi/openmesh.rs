@@ -17,11 +17,11 @@ fn oracle_exe(_dir: &Path) -> Option<PathBuf> {
 
 fn build_oracle() -> Option<PathBuf> {
     if !have("g++") {
-        eprintln!("SKIPPED: g++ is absent (.ci/install-ffi.sh installs it)");
+        crate::common::skip(format_args!("g++ is absent (.ci/install-ffi.sh installs it)"));
         return None;
     }
     if !Path::new("/usr/include/OpenMesh/Core/IO/MeshIO.hh").exists() {
-        eprintln!("SKIPPED: OpenMesh headers are absent (apt libopenmesh-dev; .ci/install-ffi.sh)");
+        crate::common::skip(format_args!("OpenMesh headers are absent (apt libopenmesh-dev; .ci/install-ffi.sh)"));
         return None;
     }
     let dir = tempfile::Builder::new().prefix("shgrain-openmesh-").tempdir().unwrap().keep();

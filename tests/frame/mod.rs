@@ -151,7 +151,7 @@ fn c_abi_moves_a_set_into_its_principal_frame() {
     let mut q = std::ptr::null_mut();
     assert_eq!(shg_coeffs_to_principal_frame(h, &mut q, std::ptr::null_mut()), SHG_OK);
     shg_coeffs_free(q);
-    let zeros = vec![0.0; 16];
+    let zeros = [0.0; 16];
     let mut z = std::ptr::null_mut();
     assert_eq!(shg_coeffs_new(zeros.as_ptr(), 16, SHG_FRAME_INPUT, &mut z), SHG_OK);
     let mut none = std::ptr::null_mut();

@@ -221,7 +221,7 @@ fn case2_oversized_requests_are_refused() {
     shgrain::ffi::model::shg_model_free(model);
 
     let mut c = std::ptr::null_mut();
-    let mut vals = vec![0.0; 4];
+    let mut vals = [0.0; 4];
     vals[0] = 3.0;
     assert_eq!(shgrain::ffi::coeffs::shg_coeffs_new(vals.as_ptr(), 4, 0, &mut c), SHG_OK);
     let mut desc = std::mem::MaybeUninit::uninit();
@@ -425,7 +425,7 @@ fn case5_finite_grains_give_finite_descriptors_or_clear_errors() {
         assert!((d2.semi_axes[k] / (1e21 * d1.semi_axes[k]) - 1.0).abs() < 1e-12, "{:?} vs {:?}", d2.semi_axes, d1.semi_axes);
     }
     assert!((d2.ei - d1.ei).abs() < 1e-12 && (d2.fi - d1.fi).abs() < 1e-12, "EI {} {} FI {} {}", d2.ei, d1.ei, d2.fi, d1.fi);
-    let row = shgrain::cli::describe::csv_row("big", &d2);
+    let row = shgrain::io::descriptors::csv_row("big", &d2);
     for x in row.split(',').skip(2) {
         assert!(x.parse::<f64>().unwrap().is_finite(), "{row}");
     }

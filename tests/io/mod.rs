@@ -390,7 +390,7 @@ fn stones_agree_with_numpy_scipy_reference() {
     let venvs = std::env::var("SHGRAIN_VENVS").unwrap_or_else(|_| "/opt/shgrain-venvs".into());
     let py = Path::new(&venvs).join("oracle/bin/python");
     if !py.exists() {
-        eprintln!("SKIPPED: {} is absent (.ci/install-oracle.sh makes it)", py.display());
+        crate::common::skip(format_args!("{} is absent (.ci/install-oracle.sh makes it)", py.display()));
         return;
     }
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/io/stones_reference.py");

@@ -24,9 +24,20 @@ macro_rules! need {
         match $e {
             Ok(x) => x,
             Err(why) => {
-                eprintln!("SKIPPED: {why}");
+                crate::common::skip(why);
                 return;
             }
+        }
+    };
+}
+
+/// `need!` for `../shared/data`: its absence stays a skip under `SHGRAIN_REQUIRE_EXTERNAL=1`
+/// (`shared_data` has printed why).
+macro_rules! need_data {
+    ($e:expr) => {
+        match $e {
+            Some(x) => x,
+            None => return,
         }
     };
 }
@@ -35,8 +46,8 @@ macro_rules! need {
 const FILTERS: [&str; 4] =
     ["shgrain_sh_fit_and_descriptors", "shgrain_sh_reconstruction", "shgrain_sphere_clump", "shgrain_virtual_grains"];
 
-fn stone(name: &str) -> Result<PathBuf, String> {
-    crate::common::shared_data("stones").map(|d| d.join(name)).ok_or_else(|| "../shared/data/stones is absent".to_string())
+fn stone(name: &str) -> Option<PathBuf> {
+    crate::common::shared_data("stones").map(|d| d.join(name))
 }
 
 /// Runs the pymeshlab driver on a job; returns its JSON answer.
@@ -129,7 +140,7 @@ fn mlx(filters: &[String]) -> String {
 fn meshlabserver_2020_loads_the_plugin_from_the_private_prefix() {
     let plugin = need!(host::plugin(Host::Desktop2020));
     need!(host::meshlabserver(&plugin));
-    let input = need!(stone("stone-2.stl"));
+    let input = need_data!(stone("stone-2.stl"));
     // A filter that does not exist fails with MeshLab's own message and status 255 ...
     let (rc, log) = meshlabserver(&plugin, &input, &mlx(&[mlx_filter("shgrain: No Such Filter", &[])]));
     assert_eq!(rc, 255, "unknown filter: exit status; log:\n{log}");
@@ -249,7 +260,7 @@ fn value(step: &Value, key: &str) -> f64 {
 fn pymeshlab_fit_descriptors_agree_with_meshlab_measures() {
     let plugin = need!(host::plugin(Host::Py2025));
     let dir = tempfile::tempdir().unwrap();
-    let inputs = [need!(stone("stone-4.stl")), manufactured_grain(dir.path())];
+    let inputs = [need_data!(stone("stone-4.stl")), manufactured_grain(dir.path())];
     for input in &inputs {
         let out = pymeshlab_job(
             &plugin,
@@ -305,11 +316,11 @@ fn floats(v: &Value) -> Vec<f64> {
 #[test]
 fn pymeshlab_reconstruction_layer_counts_and_volume() {
     let plugin = need!(host::plugin(Host::Py2025));
-    let thames = need!(crate::common::shared_data("thames-ellipsoid").ok_or("thames-ellipsoid is absent"));
+    let thames = need_data!(crate::common::shared_data("thames-ellipsoid"));
     let anm = thames.join("ellipsoid-anm-00003.dat"); // semi-axes 10, 10, 9
     let exact = 4.0 / 3.0 * std::f64::consts::PI * 10.0 * 10.0 * 9.0;
     let res = 40usize;
-    let s4 = need!(stone("stone-4.stl"));
+    let s4 = need_data!(stone("stone-4.stl"));
     let out = pymeshlab_job(
         &plugin,
         &json!({"mesh": s4, "steps": [
@@ -392,7 +403,7 @@ fn pymeshlab_descriptors_equal_shgrain_describe() {
     let plugin = need!(host::plugin(Host::Py2025));
     let dir = tempfile::tempdir().unwrap();
     let m = manufactured(dir.path());
-    for input in [need!(stone("stone-4.stl")), m.mesh] {
+    for input in [need_data!(stone("stone-4.stl")), m.mesh] {
         let out = pymeshlab_job(
             &plugin,
             &json!({"mesh": input, "steps": [
@@ -439,7 +450,7 @@ fn pymeshlab_virtual_grains_are_shgrain_sample_and_reproducible_by_seed() {
     };
     let out = pymeshlab_job(
         &plugin,
-        &json!({"mesh": need!(stone("stone-2.stl")), "steps": [
+        &json!({"mesh": need_data!(stone("stone-2.stl")), "steps": [
             vg(seed, "layers"), vg(seed, "layers"), vg(seed + 1, "layers"), vg(seed, "grid")]}),
     );
     for (i, s) in out["steps"].as_array().unwrap().iter().enumerate() {
@@ -482,7 +493,7 @@ fn pymeshlab_sphere_clump_equals_shgrain_clump() {
     let sres = 3usize;
     let unit = shgrain::mesh::mass::mass_properties(&shgrain::mesh::sphere::geodesic_sphere(sres)).volume;
     // (input, spheres, voxels, method, in the mesh's coordinates)
-    let cases = [(need!(stone("stone-4.stl")), 10, 32, "coverage", false), (m.mesh, 6, 24, "edt", true)];
+    let cases = [(need_data!(stone("stone-4.stl")), 10, 32, "coverage", false), (m.mesh, 6, 24, "edt", true)];
     for (input, n, voxels, method, input_frame) in &cases {
         let stem = input.file_stem().unwrap().to_string_lossy().into_owned();
         let cli_dir = dir.path().join(format!("{stem}-cli"));
@@ -627,7 +638,7 @@ fn read_json(p: &Path, log: &str) -> Value {
 fn meshlabserver_2020_runs_the_filters_and_writes_json() {
     let plugin = need!(host::plugin(Host::Desktop2020));
     need!(host::meshlabserver(&plugin));
-    let input = need!(stone("stone-4.stl"));
+    let input = need_data!(stone("stone-4.stl"));
     let dir = tempfile::tempdir().unwrap();
     let d = |n: &str| dir.path().join(n).display().to_string();
     let m = manufactured(dir.path());
@@ -702,7 +713,7 @@ fn meshlabserver_2020_runs_the_filters_and_writes_json() {
 fn meshlabserver_2020_failures_exit_255_with_the_message() {
     let plugin = need!(host::plugin(Host::Desktop2020));
     need!(host::meshlabserver(&plugin));
-    let input = need!(stone("stone-4.stl"));
+    let input = need_data!(stone("stone-4.stl"));
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.anm");
     std::fs::write(&bad, "0 0 1.0 0.0\n1 1 oops 0\n").unwrap();
@@ -734,7 +745,7 @@ fn pymeshlab_fit_equals_shgrain_fit_on_the_same_file() {
     let dir = tempfile::tempdir().unwrap();
     let grain = manufactured_grain(dir.path());
     // (file, Lanczos l0; 0 = none)
-    let inputs = [(need!(stone("stone-2.stl")), 0), (need!(stone("stone-4.stl")), 0), (grain.clone(), 0), (grain, 10)];
+    let inputs = [(need_data!(stone("stone-2.stl")), 0), (need_data!(stone("stone-4.stl")), 0), (grain.clone(), 0), (grain, 10)];
     for (input, l0) in &inputs {
         let stem = format!("{}-l{l0}", input.file_stem().unwrap().to_str().unwrap());
         let cli_csv = dir.path().join(format!("{stem}.csv"));
@@ -806,7 +817,7 @@ fn pymeshlab_fit_equals_shgrain_fit_on_the_same_file() {
 #[test]
 fn pymeshlab_reconstruction_with_lanczos_equals_shgrain_reconstruct() {
     let plugin = need!(host::plugin(Host::Py2025));
-    let thames = need!(crate::common::shared_data("thames-ellipsoid").ok_or("thames-ellipsoid is absent"));
+    let thames = need_data!(crate::common::shared_data("thames-ellipsoid"));
     let anm = thames.join("ellipsoid-anm-00050.dat");
     let dir = tempfile::tempdir().unwrap();
     let st = Command::new(crate::common::shgrain_bin())

@@ -51,7 +51,7 @@ fn shipped_library_is_stripped_and_small() {
     let lib = library();
     let profile = lib.parent().and_then(Path::parent).and_then(Path::file_name).map(|s| s.to_string_lossy().into_owned());
     if profile.as_deref() != Some("release") {
-        eprintln!("SKIPPED: {} is not a release build (profile {profile:?})", lib.display());
+        crate::common::skip(format_args!("{} is not a release build (profile {profile:?})", lib.display()));
         return;
     }
     let bytes = std::fs::read(&lib).unwrap();
@@ -74,7 +74,7 @@ fn elf_section_names_are_read() {
     f[..6].copy_from_slice(b"\x7fELF\x02\x01");
     let str_off = 64;
     f.extend_from_slice(strtab);
-    while f.len() % 8 != 0 {
+    while !f.len().is_multiple_of(8) {
         f.push(0);
     }
     let shoff = f.len();
@@ -119,7 +119,7 @@ fn plot_renders_with_system_fonts_hidden() {
         .arg(tmp.path())
         .output();
     if !probe.as_ref().map(|o| o.status.success()).unwrap_or(false) {
-        eprintln!("SKIPPED (fonts hidden): no private mount namespace here (needs root and unshare): {probe:?}");
+        crate::common::skip(format_args!("the fonts-hidden part: no private mount namespace here (needs root and unshare): {probe:?}"));
         return;
     }
     let out = plot(&hidden, true);
@@ -152,7 +152,8 @@ fn ci_runs_the_fresh_machine_demo_first() {
         let s = std::fs::read_to_string(&script).unwrap();
         assert!(s.contains("cargo run --release -- demo"), "fresh-machine.sh no longer runs the README's demo");
     } else {
-        eprintln!("SKIPPED (script check): {} is absent", script.display());
+        // ../shared is outside the repository: a skip in every mode, as for `shared_data`
+        eprintln!("SKIPPED (shared tools): the script check: {} is absent", script.display());
     }
     let readme = std::fs::read_to_string(repo().join("README.md")).unwrap();
     assert!(readme.contains("cargo run --release -- demo"), "README's demo command changed: update fresh-machine.sh and .ci/run");
@@ -165,7 +166,7 @@ fn ci_runs_the_fresh_machine_demo_first() {
 #[test]
 fn meshlab_sources_follow_the_machines_apt_mirror() {
     if Command::new("apt-get").arg("--version").output().is_err() {
-        eprintln!("SKIPPED: apt-get is absent");
+        crate::common::skip(format_args!("apt-get is absent"));
         return;
     }
     let tmp = tempfile::tempdir().unwrap();
@@ -223,7 +224,7 @@ fn doc_block(doc: &str, needle: &str) -> String {
 fn blender_packaging_commands_in_the_docs_run_as_written() {
     let py = PathBuf::from(venvs()).join("bpy/bin/python");
     if !py.exists() {
-        eprintln!("SKIPPED: {} is absent (run .ci/install-blender.sh)", py.display());
+        crate::common::skip(format_args!("{} is absent (run .ci/install-blender.sh)", py.display()));
         return;
     }
     let tmp = tempfile::tempdir().unwrap();
@@ -259,7 +260,7 @@ fn meshlab_cmake_line_in_the_docs_finds_pymeshlab() {
     let has_pymeshlab = Command::new(&py).args(["-c", "import pymeshlab"]).output().map(|o| o.status.success()).unwrap_or(false);
     let has_tools = ["cmake", "g++"].iter().all(|t| Command::new(t).arg("--version").output().is_ok());
     if !has_pymeshlab || !has_tools {
-        eprintln!("SKIPPED: {py} with pymeshlab, cmake or g++ is absent (run .ci/install-meshlab.sh)");
+        crate::common::skip(format_args!("{py} with pymeshlab, cmake or g++ is absent (run .ci/install-meshlab.sh)"));
         return;
     }
     let start = lines.iter().position(|l| l.starts_with("cmake ")).unwrap();
