@@ -295,9 +295,6 @@ pub fn run(a: AnalyzeArgs) -> i32 {
             );
             0
         }
-        Err(e) => {
-            eprintln!("shgrain analyze: {e}");
-            2
-        }
+        Err(e) => super::common::fail("analyze", e),
     }
 }

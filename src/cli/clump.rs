@@ -97,8 +97,7 @@ pub fn run(a: ClumpArgs) -> i32 {
         (None, Some(e), None) => Target::MaxVolumeError(e),
         (None, None, Some(e)) => Target::MaxSurfaceError(e),
         _ => {
-            eprintln!("shgrain clump: give exactly one of --spheres N, --max-volume-error E, --max-surface-error E");
-            return 2;
+            return super::common::usage("clump", "give exactly one of --spheres N, --max-volume-error E, --max-surface-error E");
         }
     };
     let opts = ClumpOptions {
@@ -114,17 +113,14 @@ pub fn run(a: ClumpArgs) -> i32 {
     };
     // fail fast on option errors that do not depend on the grain
     if let Err(e) = crate::clump::generate::check_options(&opts) {
-        eprintln!("shgrain clump: {e}");
-        return 2;
+        return super::common::fail("clump", e);
     }
     let (grains, mut failed) = load_inputs(&a.inputs);
     if let Err(e) = check_unique(grains.iter().map(|g| (g.name.clone(), g.input()))) {
-        eprintln!("shgrain clump: {e}");
-        return 2;
+        return super::common::fail("clump", e);
     }
     if let Err(e) = std::fs::create_dir_all(&a.output) {
-        eprintln!("shgrain clump: {}: {e}", a.output.display());
-        return 1;
+        return super::common::fail("clump", crate::Error::io(&a.output, e));
     }
     let mut v = a.clone();
     v.output = PathBuf::new();
@@ -132,8 +128,7 @@ pub fn run(a: ClumpArgs) -> i32 {
     let run = match Run::start("clump", &format!("{v:?}"), &a.output, &a.batch, grains.len(), &[&a.output]) {
         Ok(r) => r,
         Err(e) => {
-            eprintln!("shgrain clump: {e}");
-            return 1;
+            return super::common::fail("clump", e);
         }
     };
     // per grain: its mesh, the clump, its files (each written atomically), its quality line
@@ -173,8 +168,7 @@ pub fn run(a: ClumpArgs) -> i32 {
         run.finish(outputs)
     });
     if let Err(e) = wrote {
-        eprintln!("shgrain clump: {e}");
-        return 1;
+        return super::common::fail("clump", e);
     }
     let total = out.ok.len() + failed.len();
     let o = crate::cli::batch::BatchOutcome { ok: out.ok, failed };

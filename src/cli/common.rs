@@ -21,6 +21,33 @@ pub fn file_stem(name: &str) -> String {
     stem.chars().map(|c| if c.is_ascii_alphanumeric() || "-_.".contains(c) { c } else { '_' }).collect()
 }
 
+/// The mesh formats a command writes (`--format`); `.gltf` is read only.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MeshOut {
+    /// Binary STL.
+    Stl,
+    /// Wavefront OBJ.
+    Obj,
+    /// Stanford PLY (binary little-endian).
+    Ply,
+    /// glTF 2.0 binary.
+    Glb,
+}
+
+impl MeshOut {
+    /// The file extension of the format ([`crate::io::mesh::MeshFormat::extension`]).
+    pub fn extension(self) -> &'static str {
+        use crate::io::mesh::MeshFormat;
+        match self {
+            MeshOut::Stl => MeshFormat::Stl,
+            MeshOut::Obj => MeshFormat::Obj,
+            MeshOut::Ply => MeshFormat::Ply,
+            MeshOut::Glb => MeshFormat::Glb,
+        }
+        .extension()
+    }
+}
+
 /// Creates an output folder (and parents).
 ///
 /// # Errors
@@ -30,10 +57,49 @@ pub fn ensure_dir(d: &Path) -> crate::Result<PathBuf> {
     Ok(d.to_path_buf())
 }
 
-/// Prints `shgrain <cmd>: <error>` and returns exit code 1.
-pub fn fail(cmd: &str, e: impl std::fmt::Display) -> i32 {
+/// Exit code: every input succeeded.
+pub const EXIT_OK: i32 = 0;
+/// Exit code: an input could not be read or processed (the others were still written).
+pub const EXIT_FAILED: i32 = 1;
+/// Exit code: the command line asks for something the command cannot do (clap's own code for
+/// its parse errors).
+pub const EXIT_USAGE: i32 = 2;
+
+/// Why a command stopped, with the exit code it gives.
+pub trait Stop: std::fmt::Display {
+    /// [`EXIT_FAILED`] unless the reason is a usage error.
+    fn exit_code(&self) -> i32 {
+        EXIT_FAILED
+    }
+}
+
+impl Stop for crate::Error {
+    /// [`EXIT_USAGE`] for [`crate::Error::Param`] (an option out of range, an unknown file
+    /// extension, a request over the resource limits), [`EXIT_FAILED`] for every other error
+    /// (an input that cannot be read, parsed or processed, an output that cannot be written).
+    fn exit_code(&self) -> i32 {
+        match self {
+            crate::Error::Param(_) => EXIT_USAGE,
+            _ => EXIT_FAILED,
+        }
+    }
+}
+
+impl Stop for &str {}
+impl Stop for String {}
+
+/// The one error path of every command: prints `shgrain <cmd>: <reason>` and returns the
+/// reason's exit code ([`Stop::exit_code`]).
+pub fn fail(cmd: &str, e: impl Stop) -> i32 {
     eprintln!("shgrain {cmd}: {e}");
-    1
+    e.exit_code()
+}
+
+/// A usage error found by the command itself (clap finds the others): prints it and returns
+/// [`EXIT_USAGE`].
+pub fn usage(cmd: &str, msg: impl std::fmt::Display) -> i32 {
+    eprintln!("shgrain {cmd}: {msg}");
+    EXIT_USAGE
 }
 
 /// CPU seconds (user + system, all threads) this process has used so far, from

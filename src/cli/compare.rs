@@ -372,9 +372,6 @@ pub fn run(a: CompareArgs) -> i32 {
             );
             0
         }
-        Err(e) => {
-            eprintln!("shgrain compare: {e}");
-            1
-        }
+        Err(e) => super::common::fail("compare", e),
     }
 }

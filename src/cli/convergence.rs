@@ -220,8 +220,7 @@ pub fn run(a: ConvergenceArgs) -> i32 {
     let (ls, rows, what) = match table(&a) {
         Ok(t) => t,
         Err(e) => {
-            eprintln!("shgrain convergence: {e}");
-            return 1;
+            return super::common::fail("convergence", e);
         }
     };
     let mut text = format!("# relative errors of the SH form against the {what}\nlmax,{}\n", QUANTITIES.join(","));
@@ -231,16 +230,14 @@ pub fn run(a: ConvergenceArgs) -> i32 {
     match &a.output {
         Some(p) => {
             if let Err(e) = crate::io::atomic::write_atomic(p, |w| w.write_all(text.as_bytes()).map_err(|e| Error::io(p, e))) {
-                eprintln!("shgrain convergence: {e}");
-                return 1;
+                return super::common::fail("convergence", e);
             }
         }
         None => print!("{text}"),
     }
     if let Some(p) = &a.plot {
         if let Err(e) = plot(p, &format!("{}: SH vs {}", a.input, what.split(' ').next().unwrap_or("")), &ls, &rows) {
-            eprintln!("shgrain convergence: {e}");
-            return 1;
+            return super::common::fail("convergence", e);
         }
     }
     0

@@ -87,7 +87,7 @@ pub fn run(a: ConvertArgs) -> i32 {
         return anm_to_csv(&a, &view);
     }
     if a.inputs.len() != 1 {
-        return fail("convert", "give one coefficient CSV, or any number of .anm files (not both)");
+        return super::common::usage("convert", "give one coefficient CSV, or any number of .anm files (not both)");
     }
     let t = match read_coeff_table(&a.inputs[0]) {
         Ok(t) => t,
@@ -178,7 +178,7 @@ fn anm_to_csv(a: &ConvertArgs, view: &str) -> i32 {
     }
     report_moves(&moves);
     let Some((conventions, _)) = first else {
-        return fail("convert", "no coefficient input given");
+        return super::common::usage("convert", "no coefficient input given");
     };
     let fp = run.fingerprint().to_string();
     let written = write_coeff_csv(&a.output, &conventions, Some(&fp), |w| {

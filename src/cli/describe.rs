@@ -67,7 +67,7 @@ fn check_finite(d: &Descriptors) -> Result<()> {
 }
 
 fn is_mesh(p: &std::path::Path) -> bool {
-    p.extension().and_then(|e| e.to_str()).is_some_and(|e| ["stl", "obj", "ply", "glb", "gltf"].contains(&e.to_ascii_lowercase().as_str()))
+    crate::io::mesh::MeshFormat::is_mesh_path(p)
 }
 
 enum Item {
@@ -115,8 +115,7 @@ fn describe_mesh_file(p: &std::path::Path, a: &DescribeArgs, repr: ReprChoice) -
 /// others are still written), 2 for unusable arguments.
 pub fn run(a: DescribeArgs) -> i32 {
     if !(a.oversampling >= 1.0) {
-        eprintln!("shgrain describe: --oversampling must be ≥ 1");
-        return 2;
+        return super::common::usage("describe", "--oversampling must be ≥ 1");
     }
     let mut items = Vec::new();
     for p in &a.inputs {
@@ -130,20 +129,21 @@ pub fn run(a: DescribeArgs) -> i32 {
                     }
                 }
                 Err(e) => {
-                    eprintln!("shgrain describe: {e}");
-                    return 2;
+                    return super::common::fail("describe", e);
                 }
             }
         } else if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("anm")) {
             items.push(Item::AnmFile(p.clone()));
         } else {
-            eprintln!(
-                "shgrain describe: {}: unknown input extension {}; expected a mesh (.stl, .obj, .ply, .gltf, .glb), \
+            return super::common::usage(
+                "describe",
+                format_args!(
+                    "{}: unknown input extension {}; expected a mesh (.stl, .obj, .ply, .gltf, .glb), \
                  a coefficient CSV (.csv) or .anm files",
-                p.display(),
-                p.extension().map_or_else(|| "(none)".to_string(), |e| format!("`.{}`", e.to_string_lossy()))
+                    p.display(),
+                    p.extension().map_or_else(|| "(none)".to_string(), |e| format!("`.{}`", e.to_string_lossy()))
+                ),
             );
-            return 2;
         }
     }
     let name = |i: &Item| match i {
@@ -155,8 +155,7 @@ pub fn run(a: DescribeArgs) -> i32 {
         Item::Row(n, _) => format!("row {n:?}"),
     });
     if let Err(e) = check_unique(items.iter().map(name).zip(inputs)) {
-        eprintln!("shgrain describe: {e}");
-        return 2;
+        return super::common::fail("describe", e);
     }
     let mut v = a.clone();
     v.output = PathBuf::new();
@@ -164,8 +163,7 @@ pub fn run(a: DescribeArgs) -> i32 {
     let run = match Run::start("describe", &format!("{v:?}"), &a.output, &a.batch, items.len(), &[]) {
         Ok(r) => r,
         Err(e) => {
-            eprintln!("shgrain describe: {e}");
-            return 1;
+            return super::common::fail("describe", e);
         }
     };
     let outcome = run.batch(&items, name, |i| {
@@ -183,8 +181,7 @@ pub fn run(a: DescribeArgs) -> i32 {
         run.for_each_done(|_, parts| w.write_all(parts[0].as_bytes()).map_err(|e| Error::io(p, e)))
     });
     if let Err(e) = wrote.and_then(|d| run.finish(vec![csv_output("output", "csv", p, d)])) {
-        eprintln!("shgrain describe: {e}");
-        return 1;
+        return super::common::fail("describe", e);
     }
     report_failures("shgrain describe", &outcome)
 }

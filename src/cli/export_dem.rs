@@ -1,7 +1,7 @@
 //! `shgrain export-dem`: DEM templates and a ready-to-run settling script from a clumps folder.
 
 use crate::dem::{self, SetupOptions};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -95,14 +95,7 @@ pub fn run(a: ExportDemArgs) -> i32 {
             );
             0
         }
-        Err(e) => {
-            eprintln!("shgrain export-dem: {e}");
-            if matches!(e, Error::Param(_) | Error::Empty(_)) {
-                2
-            } else {
-                1
-            }
-        }
+        Err(e) => super::common::fail("export-dem", e),
     }
 }
 

@@ -35,9 +35,9 @@ pub struct ManufactureArgs {
     /// Also write each grain's analytic surface as a mesh here.
     #[arg(long)]
     pub meshes: Option<PathBuf>,
-    /// Mesh format (stl, obj, ply, glb).
-    #[arg(long, default_value = "stl")]
-    pub format: String,
+    /// Mesh format.
+    #[arg(long, value_enum, default_value_t = super::common::MeshOut::Stl)]
+    pub format: super::common::MeshOut,
     /// Subdivision of the geodesic sphere the meshes sample r(θ, φ) on (20·n² faces).
     #[arg(long, default_value_t = 24)]
     pub resolution: usize,
@@ -73,10 +73,7 @@ fn write_params(path: &Path, p: &Population) -> crate::Result<()> {
 }
 
 fn write_meshes(dir: &Path, a: &ManufactureArgs, p: &Population) -> crate::Result<()> {
-    let ext = a.format.to_ascii_lowercase();
-    if !["stl", "obj", "ply", "glb"].contains(&ext.as_str()) {
-        return Err(Error::Param(format!("mesh format {:?}: expected stl, obj, ply or glb", a.format)));
-    }
+    let ext = a.format.extension();
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let sphere = crate::mesh::sphere::geodesic_sphere(a.resolution);
     for (n, q) in p.names.iter().zip(&p.params) {
@@ -113,9 +110,6 @@ pub fn run(a: ManufactureArgs) -> i32 {
             eprintln!("shgrain manufacture: {n} grains -> {} (+ {})", a.output.display(), params_path(&a.output).display());
             0
         }
-        Err(e) => {
-            eprintln!("shgrain manufacture: {e}");
-            2
-        }
+        Err(e) => super::common::fail("manufacture", e),
     }
 }

@@ -158,10 +158,7 @@ pub fn run(a: ModelArgs) -> i32 {
                 );
                 0
             }
-            Err(e) => {
-                eprintln!("shgrain model fit: {e}");
-                1
-            }
+            Err(e) => super::common::fail("model fit", e),
         },
     }
 }

@@ -34,8 +34,7 @@ pub fn run(a: QuadratureArgs) -> i32 {
                         rows.push(format!("{name},{l},{m},{},{},{e:.6e}", r.n_elements, r.weight.len()));
                     }
                     Err(e) => {
-                        eprintln!("shgrain quadrature: {e}");
-                        return 2;
+                        return super::common::fail("quadrature", e);
                     }
                 }
             }
@@ -45,10 +44,7 @@ pub fn run(a: QuadratureArgs) -> i32 {
     match a.output {
         Some(p) => match crate::io::atomic::write_atomic(&p, |w| w.write_all(text.as_bytes()).map_err(|e| crate::Error::io(&p, e))) {
             Ok(()) => 0,
-            Err(e) => {
-                eprintln!("shgrain quadrature: {e}");
-                1
-            }
+            Err(e) => super::common::fail("quadrature", e),
         },
         None => {
             print!("{text}");

@@ -18,9 +18,9 @@ pub struct ReconstructArgs {
     /// Output folder.
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Mesh format: stl, obj, ply or glb.
-    #[arg(long, default_value = "stl")]
-    pub format: String,
+    /// Mesh format.
+    #[arg(long, value_enum, default_value_t = super::common::MeshOut::Stl)]
+    pub format: super::common::MeshOut,
     /// Geodesic resolution n: the mesh has 20 n^2 triangles.
     #[arg(long, default_value_t = 40)]
     pub resolution: usize,
@@ -34,9 +34,6 @@ pub struct ReconstructArgs {
 
 /// Runs `shgrain reconstruct`.
 pub fn run(a: ReconstructArgs) -> i32 {
-    if !["stl", "obj", "ply", "glb"].contains(&a.format.as_str()) {
-        return fail("reconstruct", format!("unknown format {:?} (stl, obj, ply, glb)", a.format));
-    }
     let table = match read_coeff_inputs(&a.inputs) {
         Ok(t) => t,
         Err(e) => return fail("reconstruct", e),
@@ -45,7 +42,7 @@ pub fn run(a: ReconstructArgs) -> i32 {
         Ok(d) => d,
         Err(e) => return fail("reconstruct", e),
     };
-    let files: Vec<String> = table.names.iter().map(|n| format!("{}.{}", file_stem(n), a.format)).collect();
+    let files: Vec<String> = table.names.iter().map(|n| format!("{}.{}", file_stem(n), a.format.extension())).collect();
     if let Err(e) = check_unique(files.iter().cloned().zip(table.names.iter().map(|n| format!("grain {n:?}")))) {
         return fail("reconstruct", e);
     }

@@ -170,9 +170,6 @@ pub fn run(a: SampleArgs) -> i32 {
             }
             0
         }
-        Err(e) => {
-            eprintln!("shgrain sample: {e}");
-            1
-        }
+        Err(e) => super::common::fail("sample", e),
     }
 }

@@ -61,7 +61,7 @@ pub struct ValidateArgs {
 }
 
 fn is_mesh(p: &Path) -> bool {
-    p.extension().and_then(|e| e.to_str()).is_some_and(|e| ["stl", "obj", "ply", "glb", "gltf"].contains(&e.to_ascii_lowercase().as_str()))
+    crate::io::mesh::MeshFormat::is_mesh_path(p)
 }
 
 /// Reads the inputs: coefficients, or meshes fitted by [`super::fit::fit_file`] (the code of
@@ -347,9 +347,6 @@ pub fn run(a: ValidateArgs) -> i32 {
             );
             0
         }
-        Err(e) => {
-            eprintln!("shgrain validate: {e}");
-            1
-        }
+        Err(e) => super::common::fail("validate", e),
     }
 }

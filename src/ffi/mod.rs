@@ -10,7 +10,7 @@
 //!   reused. Outputs (`out` pointers, caller buffers) are written only when it returns
 //!   [`SHG_OK`]. The message of the last failure on the calling thread is copied
 //!   out by [`shg_last_error`].
-//! * One panic boundary ([`guard`]) around the body of every exported function: a panic
+//! * One panic boundary (`guard`) around the body of every exported function: a panic
 //!   becomes [`SHG_ERR_PANIC`], never an abort of the host program.
 //! * Meshes cross as flat arrays: positions `double[3·nv]`, triangles `uint32_t[3·nf]`
 //!   (counter-clockwise seen from outside). The caller owns output memory: fixed-size results

@@ -4,7 +4,7 @@
 //! Any real `g` gives `r = exp(Σ g_i Y_i) > 0` everywhere, so a density of `g` cannot produce
 //! a grain with `r ≤ 0` *before* the radius series is truncated to `lmax`; the truncated series
 //! `c = P_lmax exp(g·Y)` is then checked on a grid at least as fine as the one `describe
-//! --repr sh` integrates on ([`LogRadius::is_valid`]). Scaling a grain by `s` adds
+//! --repr sh` integrates on ([`LogRadius::check`]). Scaling a grain by `s` adds
 //! `√(4π) ln s` to `g_0` and changes nothing else, so the shape is scale-free by construction.
 //!
 //! # Grids and accuracy

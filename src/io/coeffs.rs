@@ -125,7 +125,7 @@ const ROWS_PER_BATCH: usize = 2048;
 
 /// Writes the CSV and its sidecar as one unit ([`write_coeff_csv`], without a run fingerprint).
 ///
-/// Rows are formatted in parallel, [`ROWS_PER_TASK`] rows into one byte buffer per task, and
+/// Rows are formatted in parallel, `ROWS_PER_TASK` rows into one byte buffer per task, and
 /// the buffers are written in row order, so the bytes do not depend on the thread count.
 ///
 /// # Errors

@@ -35,26 +35,39 @@ pub enum MeshFormat {
 }
 
 impl MeshFormat {
+    /// Every format, readable ones first in the order of [`MeshFormat::from_path`]'s message.
+    pub const ALL: [MeshFormat; 5] = [MeshFormat::Stl, MeshFormat::Obj, MeshFormat::Ply, MeshFormat::Gltf, MeshFormat::Glb];
+
+    /// The file extension (lower case, without the dot).
+    pub fn extension(self) -> &'static str {
+        match self {
+            MeshFormat::Stl => "stl",
+            MeshFormat::Obj => "obj",
+            MeshFormat::Ply => "ply",
+            MeshFormat::Gltf => "gltf",
+            MeshFormat::Glb => "glb",
+        }
+    }
+
+    /// Whether `path` names a mesh file by its extension (see [`MeshFormat::from_path`]).
+    pub fn is_mesh_path(path: &Path) -> bool {
+        MeshFormat::from_path(path).is_ok()
+    }
+
     /// The format of `path` from its extension (case-insensitive).
     ///
     /// # Errors
     /// [`Error::Param`] naming the file for a missing or unknown extension.
     pub fn from_path(path: &Path) -> Result<MeshFormat> {
         let ext = path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase());
-        Ok(match ext.as_deref() {
-            Some("stl") => MeshFormat::Stl,
-            Some("obj") => MeshFormat::Obj,
-            Some("ply") => MeshFormat::Ply,
-            Some("gltf") => MeshFormat::Gltf,
-            Some("glb") => MeshFormat::Glb,
-            _ => {
-                return Err(Error::Param(format!(
-                    "{}: unknown mesh file extension {}; expected .stl, .obj, .ply, .gltf or .glb",
-                    path.display(),
-                    ext.map(|e| format!("`.{e}`")).unwrap_or_else(|| "(none)".into())
-                )))
-            }
-        })
+        match MeshFormat::ALL.into_iter().find(|f| ext.as_deref() == Some(f.extension())) {
+            Some(f) => Ok(f),
+            None => Err(Error::Param(format!(
+                "{}: unknown mesh file extension {}; expected .stl, .obj, .ply, .gltf or .glb",
+                path.display(),
+                ext.map(|e| format!("`.{e}`")).unwrap_or_else(|| "(none)".into())
+            ))),
+        }
     }
 }
 

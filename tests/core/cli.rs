@@ -106,3 +106,70 @@ fn demo_runs_from_nothing() {
         assert!(std::fs::read_dir(out.path().join(d)).unwrap().count() > 0, "demo wrote nothing in {d}");
     }
 }
+
+/// The exit-code rule of every command (README "Commands"): 1 when an input failed (here: a
+/// missing input file), 2 for a usage error (clap's own, or an option the command refuses).
+/// One row per command; a command added to `shgrain --help` without a row here fails.
+#[test]
+fn every_command_exits_1_for_a_failed_input_and_2_for_a_usage_error() {
+    let d = tempfile::tempdir().unwrap();
+    let run = |args: &[&str]| -> (i32, String) {
+        let o = Command::new(shgrain_bin()).args(args).current_dir(d.path()).output().unwrap();
+        (o.status.code().unwrap_or(-1), String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr))
+    };
+    // (command, args whose input is missing → 1, args with a usage error → 2)
+    let table: [(&str, Option<&[&str]>, &[&str]); 19] = [
+        ("demo", None, &["demo", "--bogus"]),
+        ("triage", Some(&["triage", "nope.stl", "-o", "t.csv"]), &["triage", "nope.stl"]),
+        ("fit", Some(&["fit", "nope.stl", "-o", "c.csv"]), &["fit", "nope.stl", "-o", "c.csv", "--lmax", "999"]),
+        ("reconstruct", Some(&["reconstruct", "nope.csv", "-o", "r"]), &["reconstruct", "nope.csv", "-o", "r", "--format", "xyz"]),
+        ("spectrum", Some(&["spectrum", "nope.csv"]), &["spectrum"]),
+        ("convert", Some(&["convert", "nope.anm", "-o", "c.csv"]), &["convert", "a.csv", "b.anm", "-o", "x"]),
+        ("quadrature", None, &["quadrature", "--bogus"]),
+        ("describe", Some(&["describe", "nope.stl", "-o", "d.csv"]), &["describe", "nope.stl", "-o", "d.csv", "--oversampling", "0.5"]),
+        ("convergence", Some(&["convergence", "nope.stl"]), &["convergence", "nope.stl", "--bogus"]),
+        ("manufacture", None, &["manufacture", "bogus", "-n", "3", "-o", "m.csv"]),
+        ("analyze", Some(&["analyze", "nope.csv", "-o", "a"]), &["analyze", "nope.csv"]),
+        ("model", Some(&["model", "fit", "nope.csv", "-o", "m.json"]), &["model", "fit", "nope.csv", "-o", "m.json", "--model", "bogus"]),
+        ("sample", Some(&["sample", "nope.json", "-n", "3", "-o", "v.csv"]), &["sample", "nope.json", "-o", "v.csv"]),
+        ("compare", Some(&["compare", "nope.csv", "nope2.csv", "-o", "c"]), &["compare", "nope.csv", "-o", "c"]),
+        ("validate", Some(&["validate", "nope.csv", "-o", "v"]), &["validate", "nope.csv", "-o", "v", "--bogus"]),
+        ("clump", Some(&["clump", "nope.stl", "-o", "k", "--spheres", "5"]), &["clump", "nope.stl", "-o", "k"]),
+        ("merge", Some(&["merge", "nope.csv", "-o", "m.csv"]), &["merge", "-o", "m.csv"]),
+        (
+            "export-dem",
+            Some(&["export-dem", "--format", "yade", "nope", "-o", "e"]),
+            &["export-dem", "--format", "bogus", "nope", "-o", "e"],
+        ),
+        ("bench-read", Some(&["bench-read", "nope.stl"]), &["bench-read", "--bogus"]),
+    ];
+    // every visible command has a row
+    let (_, help) = run(&["--help"]);
+    let listed: Vec<&str> = help
+        .split("Commands:")
+        .nth(1)
+        .unwrap_or("")
+        .lines()
+        .take_while(|l| !l.trim().is_empty())
+        .filter_map(|l| l.split_whitespace().next())
+        .filter(|c| *c != "help")
+        .collect();
+    for c in &listed {
+        assert!(table.iter().any(|(name, _, _)| name == c), "`shgrain {c}` has no row in the exit-code table");
+    }
+    let mut wrong = Vec::new();
+    for (name, failed_input, usage) in table {
+        if let Some(args) = failed_input {
+            let (code, err) = run(args);
+            if code != 1 {
+                wrong.push(format!("{name}: `shgrain {}` exited {code}, expected 1 (an input failed): {err}", args.join(" ")));
+            }
+        }
+        let (code, err) = run(usage);
+        if code != 2 {
+            wrong.push(format!("{name}: `shgrain {}` exited {code}, expected 2 (usage): {err}", usage.join(" ")));
+        }
+        assert!(!d.path().join("m.csv").exists() && !d.path().join("c.csv").exists(), "{name}: an output appeared");
+    }
+    assert!(wrong.is_empty(), "exit codes off the rule:\n{}", wrong.join("\n"));
+}
