@@ -3,6 +3,7 @@
 //! `DIR/summary.json`, SVG plots (`pca.svg`, `selection.svg`, `clusters.svg`) and the mean
 //! shape and first PCA modes as STL meshes.
 
+use crate::io::atomic::write_text;
 use crate::stats::analysis::{analyze, Analysis, AnalysisOptions, Components};
 use crate::stats::selection::{Method, SelectionOptions};
 use crate::Error;
@@ -48,10 +49,6 @@ pub struct AnalyzeArgs {
 
 fn opt(v: Option<f64>) -> String {
     v.map_or(String::new(), |x| format!("{x:e}"))
-}
-
-fn write_text(path: &Path, text: &str) -> crate::Result<()> {
-    crate::io::atomic::write_atomic(path, |w| w.write_all(text.as_bytes()).map_err(|e| Error::io(path, e)))
 }
 
 fn tables(a: &Analysis, names: &[String]) -> Vec<(&'static str, String)> {
@@ -271,7 +268,7 @@ fn go(a: &AnalyzeArgs) -> crate::Result<Analysis> {
         let _ = std::fs::remove_file(&tmp);
         let bytes = res?;
         let out = a.output.join(f);
-        crate::io::atomic::write_atomic(&out, |w| w.write_all(&bytes).map_err(|e| Error::io(&out, e)))?;
+        crate::io::atomic::write_text(&out, &bytes)?;
     }
     write_shapes(&a.output, &an, &c, &conv)?;
     Ok(an)

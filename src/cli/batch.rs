@@ -460,7 +460,7 @@ impl Run {
             };
             let json = serde_json::to_string_pretty(&m).map_err(|e| Error::Parse(e.to_string()))?;
             let mp = manifest_path(&self.output);
-            crate::io::atomic::write_atomic(&mp, |w| w.write_all(json.as_bytes()).map_err(|e| Error::io(&mp, e)))?;
+            crate::io::atomic::write_text(&mp, json.as_bytes())?;
         }
         let jp = &self.journal.path;
         std::fs::remove_file(jp).map_err(|e| Error::io(jp, e))?;

@@ -6,7 +6,7 @@ use crate::generate::compare::{
     mmd2, precision_recall, relative, wasserstein1, CopyCheck, Standardizer, SH_DESCRIPTOR_NAMES,
 };
 use crate::generate::manifold::fit_member;
-use crate::io::atomic::write_atomic;
+use crate::io::atomic::{write_atomic, write_text};
 use crate::io::coeffs::{read_coeff_inputs, CoeffTable};
 use crate::sh::transform::Transform;
 use crate::stats::manufacture::Family;
@@ -195,7 +195,7 @@ fn histogram_svg(path: &Path, name: &str, real: &[f64], virt: &[f64]) -> Result<
         y0 + ph / 2.0,
         y0 + ph / 2.0
     );
-    write_atomic(path, |w| w.write_all(svg.as_bytes()).map_err(|e| Error::io(path, e)))
+    write_text(path, svg.as_bytes())
 }
 
 fn go(a: &CompareArgs) -> Result<Summary> {
@@ -311,7 +311,7 @@ fn go(a: &CompareArgs) -> Result<Summary> {
     };
     let spath = a.output.join("summary.json");
     let json = serde_json::to_string_pretty(&s).map_err(|e| Error::Numeric(e.to_string()))?;
-    write_atomic(&spath, |w| w.write_all(json.as_bytes()).map_err(|e| Error::io(&spath, e)))?;
+    write_text(&spath, json.as_bytes())?;
     let rpath = a.output.join("report.md");
     write_atomic(&rpath, |w| {
         let e = |x: std::io::Error| Error::io(&rpath, x);

@@ -96,7 +96,10 @@ fn table(a: &ConvergenceArgs) -> Result<(Vec<usize>, Vec<[f64; 14]>, String)> {
     let opt = ShOptions { oversampling: a.oversampling };
     let path = PathBuf::from(&a.input);
     #[allow(clippy::type_complexity)] // one local binding: the reference and how to compute each degree
-    let (reference, what, sh_at): (Descriptors, String, Box<dyn Fn(usize) -> Result<Descriptors> + Sync>) = if path.exists() {
+    let (reference, what, sh_at): (Descriptors, String, Box<dyn Fn(usize) -> Result<Descriptors> + Sync>) = if path.exists()
+        || crate::io::mesh::MeshFormat::is_mesh_path(&path)
+    {
+        // a mesh file name that does not exist is a failed input (read_mesh names it), not a spec
         let m = crate::io::mesh::read_mesh(&path)?;
         let (shell, _) = outer_shell(&m, &TriageRules::default())?;
         let r = describe_mesh(&shell)?;
@@ -157,7 +160,7 @@ fn plot(path: &std::path::Path, title: &str, ls: &[usize], rows: &[[f64; 14]]) -
             .map_err(|e| Error::Io(format!("{}: plot failed: {e}", path.display())))?;
         image_png(&buf, 900, 600).map_err(|e| Error::Io(format!("{}: PNG encoding failed: {e}", path.display())))?
     };
-    crate::io::atomic::write_atomic(path, |w| w.write_all(&bytes).map_err(|e| Error::io(path, e)))?;
+    crate::io::atomic::write_text(path, &bytes)?;
     Ok(())
 }
 
@@ -229,7 +232,7 @@ pub fn run(a: ConvergenceArgs) -> i32 {
     }
     match &a.output {
         Some(p) => {
-            if let Err(e) = crate::io::atomic::write_atomic(p, |w| w.write_all(text.as_bytes()).map_err(|e| Error::io(p, e))) {
+            if let Err(e) = crate::io::atomic::write_text(p, text.as_bytes()) {
                 return super::common::fail("convergence", e);
             }
         }

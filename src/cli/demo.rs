@@ -114,7 +114,7 @@ fn demo(a: &DemoArgs) -> crate::Result<()> {
     println!("wrote {}/meshes/*.stl, {}/reconstructed/*.stl, {}/coeffs.csv (+ .json sidecar)", dir.display(), dir.display(), dir.display());
     let res = if a.core_only { Ok(()) } else { population_pipeline(&dir, a.population, &mut log) };
     let rp = dir.join("report.md");
-    crate::io::atomic::write_atomic(&rp, |w| w.write_all(log.report(a.core_only).as_bytes()).map_err(|e| crate::Error::io(&rp, e)))?;
+    crate::io::atomic::write_text(&rp, log.report(a.core_only).as_bytes())?;
     println!("{}", log.totals());
     if res.is_ok() {
         println!("demo: all steps done; summary in {}", rp.display());

@@ -31,7 +31,7 @@ pub struct FitArgs {
     pub frames: Option<PathBuf>,
     /// Quadrature: `gl` (Gauss-Legendre x FFT, exact for band-limited r), or the thesis's element
     /// meshes `uniform`, `semi-uniform`, `igloo` (eq. 2.23).
-    #[arg(long, default_value = "gl")]
+    #[arg(long, default_value = "gl", value_parser = quadrature_parser())]
     pub quadrature: String,
     /// Oversampling of the Gauss-Legendre grid (nlat = ceil(os*(lmax+1)), nlon = 2 nlat - 1).
     #[arg(long, default_value_t = 2.0)]
@@ -45,6 +45,18 @@ pub struct FitArgs {
     /// Sharding and resuming.
     #[command(flatten)]
     pub batch: BatchFlags,
+}
+
+/// `--quadrature`: gl (alias gauss-legendre), uniform, semi-uniform, igloo; clap refuses any
+/// other word (exit 2).
+fn quadrature_parser() -> clap::builder::PossibleValuesParser {
+    use clap::builder::PossibleValue;
+    clap::builder::PossibleValuesParser::new([
+        PossibleValue::new("gl").alias("gauss-legendre"),
+        PossibleValue::new("uniform"),
+        PossibleValue::new("semi-uniform").alias("semiuniform"),
+        PossibleValue::new("igloo"),
+    ])
 }
 
 impl FitArgs {
@@ -74,44 +86,20 @@ pub fn fit_file(fitter: &Fitter, path: &std::path::Path) -> crate::Result<(Fit, 
     Ok((fitter.fit(&shell)?, rep))
 }
 
-/// The header of the `--frames` table.
-const FRAMES_HEADER: &str = "name,cx,cy,cz,r00,r01,r02,r10,r11,r12,r20,r21,r22,I1,I2,I3,volume,a,b,c,multi_crossing_fraction,miss_fraction,n_rays,shell_faces,set_aside,triage\n";
-
 /// The journaled lines of one fitted grain: coefficient row, frames row, report line and the
 /// conventions (JSON).
 fn fit_parts(name: &str, fit: &Fit, rep: &TriageReport) -> Result<Vec<String>, crate::Error> {
-    let f = &fit.frame;
-    let r = &f.rotation;
-    let frames = format!(
-        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\",\"{}\"\n",
-        name,
-        f.centroid[0],
-        f.centroid[1],
-        f.centroid[2],
-        r[0][0],
-        r[0][1],
-        r[0][2],
-        r[1][0],
-        r[1][1],
-        r[1][2],
-        r[2][0],
-        r[2][1],
-        r[2][2],
-        f.moments[0],
-        f.moments[1],
-        f.moments[2],
-        f.volume,
-        f.semi_axes[0],
-        f.semi_axes[1],
-        f.semi_axes[2],
-        fit.multi_fraction,
-        fit.miss_fraction,
-        fit.n_rays,
-        rep.shell.len(),
-        rep.set_aside_summary().replace('"', "'"),
-        rep.reason.replace('"', "'")
-    );
-    let note = if rep.set_aside.is_empty() { String::new() } else { format!("; set aside {}", rep.set_aside_summary()) };
+    let set_aside = rep.set_aside_summary();
+    let summary = crate::io::frames::FitSummary {
+        multi_fraction: fit.multi_fraction,
+        miss_fraction: fit.miss_fraction,
+        n_rays: fit.n_rays,
+        shell_faces: rep.shell.len(),
+        set_aside: &set_aside,
+        triage: &rep.reason,
+    };
+    let frames = crate::io::frames::row(name, &fit.frame, &summary);
+    let note = if rep.set_aside.is_empty() { String::new() } else { format!("; set aside {set_aside}") };
     let report = format!(
         "{name}: fitted (lmax {}, {} rays, {:.2}% not star-shaped){note}",
         fit.coeffs.lmax(),
@@ -205,7 +193,7 @@ fn write_outputs(a: &FitArgs, run: &Run) -> crate::Result<Option<Vec<ShardOutput
     })?;
     let mut outputs = vec![csv_output("output", "coeff-csv", &a.output, digest)];
     if let Some(fp) = &a.frames {
-        let d = super::batch::write_csv(fp, FRAMES_HEADER, |w| {
+        let d = super::batch::write_csv(fp, crate::io::frames::HEADER, |w| {
             run.for_each_done(|_, p| w.write_all(p[1].as_bytes()).map_err(|e| crate::Error::io(fp, e)))
         })?;
         outputs.push(csv_output("frames", "csv", fp, d));

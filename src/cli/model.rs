@@ -29,7 +29,7 @@ pub struct FitArgs {
     pub inputs: Vec<PathBuf>,
     /// Density: ftkde (form–texture KDE of the log-radius, the default: docs/gen.md), or the
     /// thesis's densities of the principal components: gaussian, nataf, kde, mkde.
-    #[arg(long, default_value = "ftkde")]
+    #[arg(long, default_value = "ftkde", value_parser = model_parser())]
     pub model: String,
     /// Keep the smallest m with cumulative variance ≥ this fraction (eq. 4.26).
     #[arg(long, conflicts_with = "components")]
@@ -44,7 +44,7 @@ pub struct FitArgs {
     pub clusters: String,
     /// Size ĉ0 independent of shape (H0, eq. 4.41) or modelled jointly (gaussian, nataf, kde,
     /// mkde; default independent). ftkde always models size jointly.
-    #[arg(long)]
+    #[arg(long, value_parser = size_parser())]
     pub size: Option<String>,
     /// Folds of the cross-validation (KDE, M-KDE).
     #[arg(long, default_value_t = 4)]
@@ -82,6 +82,17 @@ fn labels_from(spec: &str, names: &[String]) -> Result<Option<Vec<usize>>> {
         .map(|n| map.get(n).copied().ok_or_else(|| Error::Mismatch(format!("{}: no cluster label for grain {n:?}", path.display()))))
         .collect::<Result<Vec<_>>>()
         .map(Some)
+}
+
+/// `--model`: the names of [`ModelKind`] (ftkde, gaussian, nataf, kde, mkde); clap refuses
+/// any other word (exit 2) and lists these in `--help`.
+pub(crate) fn model_parser() -> impl clap::builder::TypedValueParser<Value = String> {
+    clap::builder::PossibleValuesParser::new(ModelKind::ALL.map(ModelKind::name))
+}
+
+/// `--size`: independent or joint.
+pub(crate) fn size_parser() -> impl clap::builder::TypedValueParser<Value = String> {
+    clap::builder::PossibleValuesParser::new(["independent", "joint"])
 }
 
 /// The library options of the `model fit` flags (shared with `shgrain validate`).

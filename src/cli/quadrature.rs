@@ -42,7 +42,7 @@ pub fn run(a: QuadratureArgs) -> i32 {
     }
     let text = rows.join("\n") + "\n";
     match a.output {
-        Some(p) => match crate::io::atomic::write_atomic(&p, |w| w.write_all(text.as_bytes()).map_err(|e| crate::Error::io(&p, e))) {
+        Some(p) => match crate::io::atomic::write_text(&p, text.as_bytes()) {
             Ok(()) => 0,
             Err(e) => super::common::fail("quadrature", e),
         },

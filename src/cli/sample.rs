@@ -39,7 +39,7 @@ pub struct SampleArgs {
     #[arg(long, value_name = "D50,SIGMA")]
     pub psd_lognormal: Option<String>,
     /// What the gradation's fractions count: `mass` (sieve analyses) or `number`.
-    #[arg(long, default_value = "mass")]
+    #[arg(long, default_value = "mass", value_parser = clap::builder::PossibleValuesParser::new(["mass", "number"]))]
     pub psd_basis: String,
     /// Sharding (of the grain indices) and resuming.
     #[command(flatten)]

@@ -44,7 +44,7 @@ pub fn run(a: SpectrumArgs) -> i32 {
     }
     match &a.output {
         Some(p) => {
-            if let Err(e) = crate::io::atomic::write_atomic(p, |w| w.write_all(s.as_bytes()).map_err(|e| crate::Error::io(p, e))) {
+            if let Err(e) = crate::io::atomic::write_text(p, s.as_bytes()) {
                 return fail("spectrum", e);
             }
         }
@@ -52,7 +52,7 @@ pub fn run(a: SpectrumArgs) -> i32 {
     }
     if let Some(p) = &a.plot {
         let svg = spectrum_svg(&spectra);
-        if let Err(e) = crate::io::atomic::write_atomic(p, |w| w.write_all(svg.as_bytes()).map_err(|e| crate::Error::io(p, e))) {
+        if let Err(e) = crate::io::atomic::write_text(p, svg.as_bytes()) {
             return fail("spectrum", e);
         }
     }

@@ -8,7 +8,7 @@ use crate::fit::{FitOptions as ShFitOptions, Fitter};
 use crate::generate::compare::SH_DESCRIPTOR_NAMES;
 use crate::generate::model::FitOptions;
 use crate::generate::validate::{run as validate, ValidateOptions, ValidationReport};
-use crate::io::atomic::write_atomic;
+use crate::io::atomic::write_text;
 use crate::io::coeffs::{read_coeff_inputs, CoeffTable};
 use crate::{Error, Result};
 use clap::Args;
@@ -26,7 +26,7 @@ pub struct ValidateArgs {
     #[arg(short, long)]
     pub output: PathBuf,
     /// Model: gaussian, nataf, kde, mkde (default: the library's default, as `model fit`).
-    #[arg(long)]
+    #[arg(long, value_parser = super::model::model_parser())]
     pub model: Option<String>,
     /// Training fraction of the seeded split.
     #[arg(long, default_value_t = 0.5)]
@@ -44,7 +44,7 @@ pub struct ValidateArgs {
     #[arg(long)]
     pub components: Option<usize>,
     /// As `model fit --size` (independent or joint; ftkde is always joint).
-    #[arg(long)]
+    #[arg(long, value_parser = super::model::size_parser())]
     pub size: Option<String>,
     /// As `model fit --folds`.
     #[arg(long, default_value_t = 4)]
@@ -101,10 +101,6 @@ fn options(a: &ValidateArgs, t: &CoeffTable) -> Result<ValidateOptions> {
         describe: crate::descriptors::ShOptions { oversampling: a.oversampling },
         ..Default::default()
     })
-}
-
-fn write_text(path: &Path, text: &str) -> Result<()> {
-    write_atomic(path, |w| w.write_all(text.as_bytes()).map_err(|e| Error::io(path, e)))
 }
 
 fn fmt_opt(v: Option<f64>) -> String {
@@ -282,7 +278,7 @@ fn write_png(
         .map_err(|e| Error::Io(format!("{}: plot failed: {e}", path.display())))?;
     let bytes =
         super::convergence::image_png(&buf, w, h).map_err(|e| Error::Io(format!("{}: PNG encoding failed: {e}", path.display())))?;
-    write_atomic(path, |wr| wr.write_all(&bytes).map_err(|e| Error::io(path, e)))
+    write_text(path, &bytes)
 }
 
 fn go(a: &ValidateArgs) -> Result<ValidationReport> {

@@ -59,6 +59,9 @@ pub enum ModelKind {
 }
 
 impl ModelKind {
+    /// Every model kind, the default first (`model fit --model`'s choices).
+    pub const ALL: [ModelKind; 5] = [ModelKind::Ftkde, ModelKind::Gaussian, ModelKind::Nataf, ModelKind::Kde, ModelKind::Mkde];
+
     /// Parses `gaussian|nataf|kde|mkde`.
     ///
     /// # Errors

@@ -112,7 +112,7 @@ pub fn format_anm(c: &Coeffs) -> String {
 /// [`Error::Io`] for file-system failures.
 pub fn write_anm(path: &Path, c: &Coeffs) -> Result<()> {
     let text = format_anm(c);
-    super::atomic::write_atomic(path, |w| w.write_all(text.as_bytes()).map_err(|e| Error::io(path, e)))
+    super::atomic::write_text(path, text.as_bytes())
 }
 
 #[cfg(test)]

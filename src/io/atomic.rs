@@ -225,6 +225,14 @@ where
     })
 }
 
+/// Writes `bytes` (text or binary) to `path` atomically ([`write_atomic`]).
+///
+/// # Errors
+/// [`Error::Io`] naming `path`.
+pub fn write_text(path: &Path, bytes: impl AsRef<[u8]>) -> Result<()> {
+    write_atomic(path, |w| w.write_all(bytes.as_ref()).map_err(|e| Error::io(path, e)))
+}
+
 /// Puts a copy of `src` at `dst` atomically: a hard link under a temporary name renamed over
 /// `dst` (no bytes copied: the way `shgrain merge` gathers a million small clump files), or,
 /// where `src` and `dst` are on different file systems, a byte copy through [`write_atomic`].

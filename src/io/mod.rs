@@ -9,6 +9,7 @@ pub mod clump;
 pub mod coeffs;
 pub mod dem;
 pub mod descriptors;
+pub mod frames;
 pub mod gltf;
 pub mod mesh;
 pub mod model;

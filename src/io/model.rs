@@ -3,7 +3,7 @@
 
 use crate::error::{Error, Result};
 use crate::generate::model::Model;
-use crate::io::atomic::write_atomic;
+use crate::io::atomic::write_text;
 use std::path::Path;
 
 /// Reads and checks a model file.
@@ -30,5 +30,5 @@ pub fn read_model(path: &Path) -> Result<Model> {
 /// [`Error::Io`] naming the file; as [`Model::to_json`].
 pub fn write_model(path: &Path, model: &Model) -> Result<()> {
     let json = model.to_json()?;
-    write_atomic(path, |w| w.write_all(json.as_bytes()).map_err(|e| Error::io(path, e)))
+    write_text(path, json.as_bytes())
 }

@@ -131,7 +131,11 @@ fn every_command_exits_1_for_a_failed_input_and_2_for_a_usage_error() {
         ("manufacture", None, &["manufacture", "bogus", "-n", "3", "-o", "m.csv"]),
         ("analyze", Some(&["analyze", "nope.csv", "-o", "a"]), &["analyze", "nope.csv"]),
         ("model", Some(&["model", "fit", "nope.csv", "-o", "m.json"]), &["model", "fit", "nope.csv", "-o", "m.json", "--model", "bogus"]),
-        ("sample", Some(&["sample", "nope.json", "-n", "3", "-o", "v.csv"]), &["sample", "nope.json", "-o", "v.csv"]),
+        (
+            "sample",
+            Some(&["sample", "nope.json", "-n", "3", "-o", "v.csv"]),
+            &["sample", "nope.json", "-n", "3", "-o", "v.csv", "--psd-basis", "bogus"],
+        ),
         ("compare", Some(&["compare", "nope.csv", "nope2.csv", "-o", "c"]), &["compare", "nope.csv", "-o", "c"]),
         ("validate", Some(&["validate", "nope.csv", "-o", "v"]), &["validate", "nope.csv", "-o", "v", "--bogus"]),
         ("clump", Some(&["clump", "nope.stl", "-o", "k", "--spheres", "5"]), &["clump", "nope.stl", "-o", "k"]),

@@ -459,7 +459,8 @@ fn hosts_list_the_library_tables() {
         }
     }
 
-    // no host keeps its own copy: names that appear only in the tables
+    // no host keeps its own copy: CSV column names that only the table has (the C struct's
+    // fields, which the ctypes layer declares, are `inscribed_center`, `mean_h`, ...)
     for f in [
         "cpp/include/shgrain.hpp",
         "meshlab-filter/filter_shgrain.cpp",
@@ -469,7 +470,7 @@ fn hosts_list_the_library_tables() {
         "blender-addon/shgrain_blender/settings.py",
     ] {
         let text = std::fs::read_to_string(root().join(f)).unwrap();
-        for copy in ["\"inscribed_cz\"", "\"corner_fraction\"", "\"mean_H\"", "\"mercurydpm\": 4", "oversampling = 4.0", "oversampling=3.0"]
+        for copy in ["\"inscribed_cz\"", "\"mean_H\"", "\"mercurydpm\": 4", "oversampling = 4.0", "oversampling=3.0"]
         {
             assert!(!text.contains(copy), "{f} holds its own copy of a library table ({copy}): read it from the library");
         }
