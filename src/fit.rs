@@ -57,24 +57,43 @@ impl Default for FitOptions {
     }
 }
 
+/// The degree range of a fit: `lmax ≤` [`LMAX_MAX`] (the one check behind
+/// [`FitOptions::validate`] and `shg_fit_options_set_lmax`).
+///
+/// # Errors
+/// [`Error::Param`] naming the degree.
+pub fn check_lmax(lmax: usize) -> Result<()> {
+    if lmax > LMAX_MAX {
+        return Err(Error::Param(format!("lmax {lmax} is out of range (0..={LMAX_MAX})")));
+    }
+    Ok(())
+}
+
+/// The Gauss–Legendre oversampling range of a fit: finite, in [1, 64].
+///
+/// # Errors
+/// [`Error::Param`] naming the value.
+pub fn check_oversampling(oversampling: f64) -> Result<()> {
+    if !(oversampling.is_finite() && (1.0..=64.0).contains(&oversampling)) {
+        return Err(Error::Param(format!("oversampling {oversampling} must be in [1, 64]")));
+    }
+    Ok(())
+}
+
 impl FitOptions {
     /// Checks the ranges (lmax ≤ [`LMAX_MAX`], oversampling in [1, 64], Lanczos l0 ≤ lmax).
     ///
     /// # Errors
     /// [`Error::Param`] naming the bad option.
     pub fn validate(&self) -> Result<()> {
-        if self.lmax > LMAX_MAX {
-            return Err(Error::Param(format!("lmax {} is out of range (0..={LMAX_MAX})", self.lmax)));
-        }
+        check_lmax(self.lmax)?;
         if let Some(l0) = self.lanczos {
             if l0 > self.lmax {
                 return Err(Error::Param(format!("Lanczos l0 = {l0} is above lmax = {}", self.lmax)));
             }
         }
         if let Quadrature::GaussLegendre { oversampling } = self.quadrature {
-            if !(oversampling.is_finite() && (1.0..=64.0).contains(&oversampling)) {
-                return Err(Error::Param(format!("oversampling {oversampling} must be in [1, 64]")));
-            }
+            check_oversampling(oversampling)?;
         }
         Ok(())
     }

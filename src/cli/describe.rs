@@ -114,8 +114,8 @@ fn describe_mesh_file(p: &std::path::Path, a: &DescribeArgs, repr: ReprChoice) -
 /// Runs `shgrain describe`; exit code 0 when every input succeeded, 1 when some failed (the
 /// others are still written), 2 for unusable arguments.
 pub fn run(a: DescribeArgs) -> i32 {
-    if !(a.oversampling >= 1.0) {
-        return super::common::usage("describe", "--oversampling must be ≥ 1");
+    if let Err(e) = crate::descriptors::sh_integrals::check_oversampling(a.oversampling) {
+        return super::common::fail("describe", e);
     }
     let mut items = Vec::new();
     for p in &a.inputs {

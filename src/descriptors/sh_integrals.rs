@@ -33,15 +33,25 @@ pub struct ShQuadrature {
     pub nlon: usize,
 }
 
+/// The grid oversampling range of SH descriptors: finite and ≥ 1 (the one check behind
+/// [`ShQuadrature::for_lmax`], `describe --oversampling` and `shg_coeffs_descriptors`).
+///
+/// # Errors
+/// [`Error::Param`] naming the value.
+pub fn check_oversampling(oversampling: f64) -> Result<()> {
+    if !(oversampling >= 1.0) || !oversampling.is_finite() {
+        return Err(Error::Param(format!("oversampling {oversampling} must be a finite number ≥ 1")));
+    }
+    Ok(())
+}
+
 impl ShQuadrature {
     /// `nlat = max(⌈(5L+3)/2⌉, ⌈oversampling·(L+1)⌉)`, `nlon = 2·nlat − 1`.
     ///
     /// # Errors
     /// [`Error::Param`] for an oversampling below 1 or not finite.
     pub fn for_lmax(lmax: usize, oversampling: f64) -> Result<Self> {
-        if !(oversampling >= 1.0) || !oversampling.is_finite() {
-            return Err(Error::Param(format!("oversampling {oversampling} must be a finite number ≥ 1")));
-        }
+        check_oversampling(oversampling)?;
         let exact = (5 * lmax + 3).div_ceil(2);
         let nlat = exact.max((oversampling * (lmax + 1) as f64).ceil() as usize).max(2);
         Ok(ShQuadrature { lmax, nlat, nlon: 2 * nlat - 1 })

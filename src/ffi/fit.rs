@@ -57,9 +57,7 @@ fn opts_mut<'a>(o: *mut shg_fit_options) -> FfiResult<&'a mut FitOptions> {
 pub extern "C" fn shg_fit_options_set_lmax(options: *mut shg_fit_options, lmax: usize) -> shg_status {
     guard(|| {
         let o = opts_mut(options)?;
-        if lmax > crate::fit::LMAX_MAX {
-            return Err(Error::Param(format!("lmax {lmax} is out of range (0..={})", crate::fit::LMAX_MAX)).into());
-        }
+        crate::fit::check_lmax(lmax)?;
         o.lmax = lmax;
         Ok(())
     })
@@ -95,9 +93,7 @@ pub extern "C" fn shg_fit_options_clear_lanczos(options: *mut shg_fit_options) -
 pub extern "C" fn shg_fit_options_set_gauss_legendre(options: *mut shg_fit_options, oversampling: f64) -> shg_status {
     guard(|| {
         let o = opts_mut(options)?;
-        if !(oversampling.is_finite() && (1.0..=64.0).contains(&oversampling)) {
-            return Err(Error::Param(format!("oversampling {oversampling} must be in [1, 64]")).into());
-        }
+        crate::fit::check_oversampling(oversampling)?;
         o.quadrature = Quadrature::GaussLegendre { oversampling };
         Ok(())
     })

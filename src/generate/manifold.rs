@@ -22,29 +22,15 @@ use crate::sh::analytic::NodeTable;
 use crate::sh::transform::Transform;
 use crate::stats::manufacture::{Family, GrainParams};
 
-/// The support of a family's free shape parameters (thesis Tables 4.1, 4.2): names, lower
-/// and upper bounds. Parameters not listed are fixed (`r_F = 1` for cubes and cylinders,
-/// `ε2 = ε1` for cubes, `ε2 = 1` for cylinders, `ε1 = ε2 = 1` for ellipsoids).
+/// The support of a family's free shape parameters: [`Family::support`] (thesis Tables 4.1,
+/// 4.2, one home with the sampler of [`GrainParams::sample`]).
 pub fn support(f: Family) -> (&'static [&'static str], &'static [(f64, f64)]) {
-    match f {
-        Family::Spheroid => (&["rE", "rF"], &[(0.8, 1.0), (0.8, 1.0)]),
-        Family::Prolate => (&["rE", "rF"], &[(0.4, 0.6), (0.75, 1.0)]),
-        Family::Oblate => (&["rE", "rF"], &[(0.75, 1.0), (0.4, 0.6)]),
-        Family::Cube => (&["rE", "e1"], &[(0.8, 1.0), (0.2, 0.75)]),
-        Family::Cylinder => (&["rE", "e1"], &[(0.8, 1.0), (0.1, 0.5)]),
-        Family::Diamond => (&["rE", "rF", "e1", "e2"], &[(0.6, 1.0), (0.6, 1.0), (1.0, 2.0), (1.0, 2.0)]),
-        Family::Box => (&["rE", "rF", "e1", "e2"], &[(0.6, 1.0), (0.6, 1.0), (0.2, 1.0), (0.2, 1.0)]),
-    }
+    f.support()
 }
 
-/// `(rE, rF, ε1, ε2)` of the family member with free parameters `p`.
+/// `(rE, rF, ε1, ε2)` of the family member with free parameters `p` ([`Family::full_params`]).
 fn full_params(f: Family, p: &[f64]) -> (f64, f64, f64, f64) {
-    match f {
-        Family::Spheroid | Family::Prolate | Family::Oblate => (p[0], p[1], 1.0, 1.0),
-        Family::Cube => (p[0], 1.0, p[1], p[1]),
-        Family::Cylinder => (p[0], 1.0, p[1], 1.0),
-        Family::Diamond | Family::Box => (p[0], p[1], p[2], p[3]),
-    }
+    f.full_params(p)
 }
 
 /// The best-fitting member of a family.

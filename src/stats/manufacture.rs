@@ -55,6 +55,33 @@ pub enum Family {
 }
 
 impl Family {
+    /// The support of the family's free shape parameters (thesis Tables 4.1, 4.2): names,
+    /// lower and upper bounds, in the order [`GrainParams::sample`] draws them. Parameters
+    /// not listed are fixed (`r_F = 1` for cubes and cylinders, `ε2 = ε1` for cubes, `ε2 = 1`
+    /// for cylinders, `ε1 = ε2 = 1` for ellipsoids; [`Family::full_params`]).
+    pub fn support(self) -> (&'static [&'static str], &'static [(f64, f64)]) {
+        match self {
+            Family::Spheroid => (&["rE", "rF"], &[(0.8, 1.0), (0.8, 1.0)]),
+            Family::Prolate => (&["rE", "rF"], &[(0.4, 0.6), (0.75, 1.0)]),
+            Family::Oblate => (&["rE", "rF"], &[(0.75, 1.0), (0.4, 0.6)]),
+            Family::Cube => (&["rE", "e1"], &[(0.8, 1.0), (0.2, 0.75)]),
+            Family::Cylinder => (&["rE", "e1"], &[(0.8, 1.0), (0.1, 0.5)]),
+            Family::Diamond => (&["rE", "rF", "e1", "e2"], &[(0.6, 1.0), (0.6, 1.0), (1.0, 2.0), (1.0, 2.0)]),
+            Family::Box => (&["rE", "rF", "e1", "e2"], &[(0.6, 1.0), (0.6, 1.0), (0.2, 1.0), (0.2, 1.0)]),
+        }
+    }
+
+    /// `(rE, rF, ε1, ε2)` of the member with free parameters `p` (as [`Family::support`]
+    /// lists them).
+    pub fn full_params(self, p: &[f64]) -> (f64, f64, f64, f64) {
+        match self {
+            Family::Spheroid | Family::Prolate | Family::Oblate => (p[0], p[1], 1.0, 1.0),
+            Family::Cube => (p[0], 1.0, p[1], p[1]),
+            Family::Cylinder => (p[0], 1.0, p[1], 1.0),
+            Family::Diamond | Family::Box => (p[0], p[1], p[2], p[3]),
+        }
+    }
+
     /// All families, in the thesis's order.
     pub const ALL: [Family; 7] =
         [Family::Spheroid, Family::Prolate, Family::Oblate, Family::Cube, Family::Cylinder, Family::Diamond, Family::Box];
@@ -154,20 +181,9 @@ impl GrainParams {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         rng.set_stream((family.id() << 32) | (k as u64 & 0xffff_ffff));
         let l = rng.gen_range(1.0..10.0);
-        let mut u = |lo: f64, hi: f64| rng.gen_range(lo..hi);
-        let (re, rf, e1, e2) = match family {
-            Family::Spheroid => (u(0.8, 1.0), u(0.8, 1.0), 1.0, 1.0),
-            Family::Prolate => (u(0.4, 0.6), u(0.75, 1.0), 1.0, 1.0),
-            Family::Oblate => (u(0.75, 1.0), u(0.4, 0.6), 1.0, 1.0),
-            Family::Cube => {
-                let re = u(0.8, 1.0);
-                let e = u(0.2, 0.75);
-                (re, 1.0, e, e)
-            }
-            Family::Cylinder => (u(0.8, 1.0), 1.0, u(0.1, 0.5), 1.0),
-            Family::Diamond => (u(0.6, 1.0), u(0.6, 1.0), u(1.0, 2.0), u(1.0, 2.0)),
-            Family::Box => (u(0.6, 1.0), u(0.6, 1.0), u(0.2, 1.0), u(0.2, 1.0)),
-        };
+        // the free parameters in the table's order, each uniform on its range
+        let p: Vec<f64> = family.support().1.iter().map(|&(lo, hi)| rng.gen_range(lo..hi)).collect();
+        let (re, rf, e1, e2) = family.full_params(&p);
         // the table's ranges always give valid parameters
         GrainParams::new(family, l, re, rf, e1, e2).expect("table parameters are valid")
     }

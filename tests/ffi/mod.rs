@@ -470,8 +470,7 @@ fn hosts_list_the_library_tables() {
         "blender-addon/shgrain_blender/settings.py",
     ] {
         let text = std::fs::read_to_string(root().join(f)).unwrap();
-        for copy in ["\"inscribed_cz\"", "\"mean_H\"", "\"mercurydpm\": 4", "oversampling = 4.0", "oversampling=3.0"]
-        {
+        for copy in ["\"inscribed_cz\"", "\"mean_H\"", "\"mercurydpm\": 4", "oversampling = 4.0", "oversampling=3.0"] {
             assert!(!text.contains(copy), "{f} holds its own copy of a library table ({copy}): read it from the library");
         }
     }
