@@ -1,7 +1,8 @@
 //! The one integration-test binary; each area of shgrain is a module in `tests/`.
 //!
 //! Tests that need `../shared/data` (outside the repository) skip with a message when it is
-//! absent: see [`common::shared_data`].
+//! absent: see [`common::shared_data`]. Tests whose external program is absent call
+//! [`common::skip`], which fails instead under `SHGRAIN_REQUIRE_EXTERNAL=1` (set by `.ci/run`).
 
 mod blender;
 mod clump;
