@@ -251,7 +251,7 @@ fn go(a: &AnalyzeArgs) -> crate::Result<Analysis> {
     for (f, text) in tables(&an, &names) {
         write_text(&a.output.join(f), &text)?;
     }
-    write_text(&a.output.join("summary.json"), &summary(&an, &label, conv.lmax))?;
+    write_text(&a.output.join("summary.json"), summary(&an, &label, conv.lmax))?;
     // plots: drawn into a string-free temporary then moved into place atomically
     let rel = crate::stats::normalize::split_size(&crate::stats::normalize::normalize(&c)?).1;
     let z = an.pca.project(&rel, an.m.max(2).min(an.pca.dim()))?;

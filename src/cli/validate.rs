@@ -298,7 +298,7 @@ fn go(a: &ValidateArgs) -> Result<ValidationReport> {
         write_png(&a.output.join(format!("hist_{name}.png")), |root| draw_hist(root, name, &h, &v))?;
         write_png(&a.output.join(format!("qq_{name}.png")), |root| draw_qq(root, name, &h, &v))?;
     }
-    write_text(&a.output.join("validation.csv"), &validation_csv(&r))?;
+    write_text(&a.output.join("validation.csv"), validation_csv(&r))?;
     let mut json = serde_json::to_value(&r).map_err(|e| Error::Numeric(e.to_string()))?;
     if let Some(o) = json.as_object_mut() {
         o.insert("inputs".into(), serde_json::json!(a.inputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>()));
@@ -307,7 +307,7 @@ fn go(a: &ValidateArgs) -> Result<ValidationReport> {
     }
     let text = serde_json::to_string_pretty(&json).map_err(|e| Error::Numeric(e.to_string()))? + "\n";
     write_text(&a.output.join("summary.json"), &text)?;
-    write_text(&a.output.join("report.md"), &report_md(a, &r))?;
+    write_text(&a.output.join("report.md"), report_md(a, &r))?;
     Ok(r)
 }
 

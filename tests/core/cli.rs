@@ -118,7 +118,8 @@ fn every_command_exits_1_for_a_failed_input_and_2_for_a_usage_error() {
         (o.status.code().unwrap_or(-1), String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr))
     };
     // (command, args whose input is missing → 1, args with a usage error → 2)
-    let table: [(&str, Option<&[&str]>, &[&str]); 19] = [
+    type Row<'a> = (&'a str, Option<&'a [&'a str]>, &'a [&'a str]);
+    let table: [Row; 19] = [
         ("demo", None, &["demo", "--bogus"]),
         ("triage", Some(&["triage", "nope.stl", "-o", "t.csv"]), &["triage", "nope.stl"]),
         ("fit", Some(&["fit", "nope.stl", "-o", "c.csv"]), &["fit", "nope.stl", "-o", "c.csv", "--lmax", "999"]),
