@@ -623,9 +623,9 @@ fn convergence_command_tables_and_plots() {
     let d = describe_sh(&Shape::Ellipsoid { a: 1.0, b: 1.0, c: 2.0 }.coefficients(12, 4.0).unwrap(), &ShOptions::default()).unwrap();
     assert!(rel(rows[2][1], rel(d.volume, 8.0 * PI / 3.0)) < 1e-2);
     assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
-    // a bad spec is an error, not a panic
+    // a bad spec is a usage error (exit 2, the CLI's rule: ARCHITECTURE.md "One CLI idiom"), not a panic
     let st = std::process::Command::new(shgrain_bin()).args(["convergence", "cube:1"]).output().unwrap();
-    assert_eq!(st.status.code(), Some(1));
+    assert_eq!(st.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&st.stderr).contains("unknown shape"));
 }
 
