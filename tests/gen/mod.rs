@@ -234,8 +234,9 @@ fn bad_input_gives_clear_errors() {
             assert_eq!(m["clusters"].as_array().unwrap().len(), 2);
         }
     }
+    // an option out of range is a usage error (exit 2: ARCHITECTURE.md "One CLI idiom")
     let (code, err) = run(&["model", "fit", csv.to_str().unwrap(), "--clusters", "0", "-o", mj.to_str().unwrap()], &[]);
-    assert_eq!(code, 1, "{err}");
+    assert_eq!(code, 2, "{err}");
     // a truncated model file
     let cut = tmp.path().join("cut.json");
     std::fs::write(&cut, &std::fs::read_to_string(&newer).unwrap()[..200]).unwrap();
