@@ -156,13 +156,14 @@ fn case2_oversized_requests_are_refused() {
     shgrain::io::model::write_model(&mp, &small_model(ModelKind::Gaussian, SizeMode::Independent)).unwrap();
     let t = Instant::now();
     let out = d.path().join("v.csv");
+    // a request over the limits is a usage error (exit 2: ARCHITECTURE.md "One CLI idiom")
     let (code, err) = run(&["sample", mp.to_str().unwrap(), "-n", "10000000000", "-o", out.to_str().unwrap()]);
-    assert_eq!(code, 1, "{err}");
+    assert_eq!(code, 2, "{err}");
     assert!(err.contains("10000000000 virtual grains") && err.contains("--max-memory"), "{err}");
     assert!(!out.exists());
     // an explicit --max-memory lowers the limit (and a bad one is refused)
     let (code, err) = run(&["--max-memory", "0.000001", "sample", mp.to_str().unwrap(), "-n", "1000", "-o", out.to_str().unwrap()]);
-    assert_eq!(code, 1, "{err}");
+    assert_eq!(code, 2, "{err}");
     assert!(err.contains("limit of 0.000 GB"), "{err}");
     let (code, _) = run(&["--max-memory", "-1", "sample", mp.to_str().unwrap(), "-o", out.to_str().unwrap()]);
     assert_eq!(code, 2);
