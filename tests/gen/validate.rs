@@ -191,13 +191,14 @@ fn validate_rejects_bad_input_clearly() {
     let mut args = vec!["validate"];
     args.extend(&three);
     args.extend(["-o", out.to_str().unwrap(), "--split", "1.5"]);
+    // options out of range are usage errors (exit 2: ARCHITECTURE.md "One CLI idiom")
     let (code, err) = run(&args);
-    assert!(code == 1 && err.contains("--split"), "{err}");
+    assert!(code == 2 && err.contains("--split"), "{err}");
     let (code, err) = run(&["validate", "/nonexistent/x.csv", "-o", out.to_str().unwrap()]);
     assert!(code == 1 && err.contains("/nonexistent/x.csv"), "{err}");
     let mut args = vec!["validate"];
     args.extend(&three);
     args.extend(["-o", out.to_str().unwrap(), "--model", "flow9"]);
     let (code, err) = run(&args);
-    assert!(code == 1 && err.contains("flow9"), "{err}");
+    assert!(code == 2 && err.contains("flow9"), "{err}");
 }
