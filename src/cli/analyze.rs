@@ -3,6 +3,7 @@
 //! `DIR/summary.json`, SVG plots (`pca.svg`, `selection.svg`, `clusters.svg`) and the mean
 //! shape and first PCA modes as STL meshes.
 
+use crate::io::atomic::write_text;
 use crate::stats::analysis::{analyze, Analysis, AnalysisOptions, Components};
 use crate::stats::selection::{Method, SelectionOptions};
 use crate::Error;
@@ -48,10 +49,6 @@ pub struct AnalyzeArgs {
 
 fn opt(v: Option<f64>) -> String {
     v.map_or(String::new(), |x| format!("{x:e}"))
-}
-
-fn write_text(path: &Path, text: &str) -> crate::Result<()> {
-    crate::io::atomic::write_atomic(path, |w| w.write_all(text.as_bytes()).map_err(|e| Error::io(path, e)))
 }
 
 fn tables(a: &Analysis, names: &[String]) -> Vec<(&'static str, String)> {
@@ -254,7 +251,7 @@ fn go(a: &AnalyzeArgs) -> crate::Result<Analysis> {
     for (f, text) in tables(&an, &names) {
         write_text(&a.output.join(f), &text)?;
     }
-    write_text(&a.output.join("summary.json"), &summary(&an, &label, conv.lmax))?;
+    write_text(&a.output.join("summary.json"), summary(&an, &label, conv.lmax))?;
     // plots: drawn into a string-free temporary then moved into place atomically
     let rel = crate::stats::normalize::split_size(&crate::stats::normalize::normalize(&c)?).1;
     let z = an.pca.project(&rel, an.m.max(2).min(an.pca.dim()))?;
@@ -271,7 +268,7 @@ fn go(a: &AnalyzeArgs) -> crate::Result<Analysis> {
         let _ = std::fs::remove_file(&tmp);
         let bytes = res?;
         let out = a.output.join(f);
-        crate::io::atomic::write_atomic(&out, |w| w.write_all(&bytes).map_err(|e| Error::io(&out, e)))?;
+        crate::io::atomic::write_text(&out, &bytes)?;
     }
     write_shapes(&a.output, &an, &c, &conv)?;
     Ok(an)
@@ -295,9 +292,6 @@ pub fn run(a: AnalyzeArgs) -> i32 {
             );
             0
         }
-        Err(e) => {
-            eprintln!("shgrain analyze: {e}");
-            2
-        }
+        Err(e) => super::common::fail("analyze", e),
     }
 }

@@ -19,7 +19,7 @@ pub struct PsdArgs {
     #[arg(long, value_name = "D50,SIGMA")]
     pub psd_lognormal: Option<String>,
     /// What the gradation's fractions count: `mass` (sieve analyses) or `number`.
-    #[arg(long, default_value = "mass")]
+    #[arg(long, default_value = "mass", value_parser = clap::builder::PossibleValuesParser::new(["mass", "number"]))]
     pub psd_basis: String,
 }
 

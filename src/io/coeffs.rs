@@ -127,7 +127,7 @@ const SEQUENTIAL_ROWS: usize = 64;
 
 /// Writes the CSV and its sidecar as one unit ([`write_coeff_csv`], without a run fingerprint).
 ///
-/// Rows are formatted in parallel, [`ROWS_PER_TASK`] rows into one byte buffer per task, and
+/// Rows are formatted in parallel, `ROWS_PER_TASK` rows into one byte buffer per task, and
 /// the buffers are written in row order, so the bytes do not depend on the thread count.
 ///
 /// # Errors
@@ -266,7 +266,8 @@ fn format_rows(names: &[String], values: &[Vec<f64>]) -> Vec<u8> {
     out
 }
 
-fn csv_field(s: &str) -> String {
+/// A CSV field, quoted (RFC 4180) when it holds a comma, a quote or a line break.
+pub(crate) fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n', '\r']) {
         format!("\"{}\"", s.replace('"', "\"\""))
     } else {

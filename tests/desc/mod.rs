@@ -272,7 +272,7 @@ fn oracle_python() -> Option<PathBuf> {
     if py.exists() {
         Some(py)
     } else {
-        eprintln!("SKIPPED: {} is absent (run .ci/install-oracle.sh)", py.display());
+        crate::common::skip(format_args!("{} is absent (run .ci/install-oracle.sh)", py.display()));
         None
     }
 }
@@ -496,6 +496,7 @@ fn fdot57_volume_area_and_gauss_bonnet_match_nist() {
 }
 
 #[test]
+#[allow(clippy::excessive_precision)] // reference values as recorded (17 significant digits + 1)
 fn stone_hulls_are_qhulls() {
     // Qhull 2020.2 (the qhull crate 0.4.1, option Qt: the hull shgrain used until 2026-12-17)
     // on the outer shells' vertices, printed with 17 digits: volume (m³), area (m²), triangles
@@ -622,9 +623,9 @@ fn convergence_command_tables_and_plots() {
     let d = describe_sh(&Shape::Ellipsoid { a: 1.0, b: 1.0, c: 2.0 }.coefficients(12, 4.0).unwrap(), &ShOptions::default()).unwrap();
     assert!(rel(rows[2][1], rel(d.volume, 8.0 * PI / 3.0)) < 1e-2);
     assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
-    // a bad spec is an error, not a panic
+    // a bad spec is a usage error (exit 2, the CLI's rule: ARCHITECTURE.md "One CLI idiom"), not a panic
     let st = std::process::Command::new(shgrain_bin()).args(["convergence", "cube:1"]).output().unwrap();
-    assert_eq!(st.status.code(), Some(1));
+    assert_eq!(st.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&st.stderr).contains("unknown shape"));
 }
 
