@@ -5,14 +5,16 @@
 //! A grain is `g`, the SH coefficients of `ln r` (so every draw has `r > 0`). It is split at
 //! the **form degree** `L1` (default [`DEFAULT_FORM_DEGREE`]):
 //! * size `g_0` (`= √(4π)·mean ln r`);
-//! * **form**: `g_lm` for `1 ≤ l ≤ L1` — elongation, flatness, the overall block shape —
-//!   reduced by a PCA to the components holding [`FitOptions::form_variance`] of its variance;
+//! * **form**: `g_lm` for `1 ≤ l ≤ L1` — with the default `L1 = 2`, elongation and flatness
+//!   (the equivalent ellipsoid) — reduced by a PCA to the components holding
+//!   [`FitOptions::form_variance`] of its variance;
 //! * **texture**: for `L1 < l ≤ lmax`, the per-degree log energy `t_l = ln Σ_m g_lm²`
 //!   (rotation invariant: how rough, at which scale) reduced by a PCA to
 //!   [`FitOptions::texture_variance`], and the per-degree **direction** `g_l/‖g_l‖` of each
 //!   training grain (where its edges, corners and dents sit relative to its form).
 //!
-//! The joint vector `z = [g_0, form scores, texture scores]` gets a KDE whose kernel, in each
+//! The joint vector `z = [g_0, form scores, texture scores]`, each coordinate first mapped to
+//! its marginal normal score ([`NormalScores`]), gets a KDE whose kernel, in each
 //! block (size, form, texture) whitened by that block's covariance `Σ_b = L_b L_bᵀ`, is
 //! isotropic with the block's own bandwidth `h_b` (K-fold cross-validated likelihood of the
 //! block's whitened points, [`super::kde::Kde::fit`]; one bandwidth for all would be set by
@@ -21,7 +23,9 @@
 //! shared by the blocks, which keeps size, form and texture tied; `ξ ~ N(0, I)`). Each block's
 //! mean and covariance are those of the population. The
 //! virtual grain takes its form and its per-degree energies from `z` and its texture
-//! directions from the parent `j`.
+//! directions from the parent `j`. The form and texture bandwidths are then scaled down to
+//! the smallest factor at which the draws are still as novel as fresh real grains
+//! ([`FormTexture::calibrate_novelty`]).
 //!
 //! # Why (measured, docs/gen.md)
 //! A KDE of all SH components adds kernel noise to every degree, which roughens every virtual
@@ -29,11 +33,15 @@
 //! with the right energies (the random-phase generators of the SHPSG kind) lose the coherence
 //! of real edges and corners (convexity too high, roundness off); rotating a parent's texture
 //! away from its form did the same on a smaller scale. Keeping the parent's directions with a
-//! new form and new energies passed every held-out test on the real sets.
+//! new form and new energies fixed sphericity and convexity; a new degree-3–4 block shape under
+//! a parent's edges (`L1 = 4`) left cement grains less convex than real ones, and the
+//! likelihood-optimal kernels blurred flatness and roundness: `L1 = 2`, normal scores and the
+//! novelty calibration pass the held-out targets on fdot57 and sika-cement07.
 //!
 //! Size and shape are modelled jointly (`g_0` is a coordinate), so size–shape dependence is
 //! kept; [`FormTexture::sample_given_size`] draws the conditional density at a given `g_0`.
 
+use super::compare::quantile;
 use super::kde::{BandwidthReport, Kde};
 use super::logradius::LogRadius;
 use crate::error::{Error, Result};
@@ -44,8 +52,11 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-/// Default form degree `L1`.
-pub const DEFAULT_FORM_DEGREE: usize = 4;
+/// Default form degree `L1`: the form is the equivalent-ellipsoid part (degrees 1–2); every
+/// higher degree is texture, which keeps the parent's coherent block shape (docs/gen.md:
+/// `L1 = 4` put new degree-3–4 faces under a parent's edges and made virtual cement grains
+/// less convex than real ones).
+pub const DEFAULT_FORM_DEGREE: usize = 2;
 
 /// Floor of a degree's energy before its logarithm, relative to the grain's `g_0²`.
 const ENERGY_FLOOR: f64 = 1e-24;
@@ -98,6 +109,110 @@ pub struct FormTexture {
     /// Per training grain, the texture directions: `g_l/‖g_l‖` for `L1 < l ≤ lmax`,
     /// concatenated (length `(lmax+1)² − (L1+1)²`).
     pub directions: Vec<Vec<f64>>,
+    /// The marginal normal-score transform of `z` ([`NormalScores`]); empty in model files
+    /// written before it (their density is in `z` itself).
+    #[serde(default)]
+    pub scores: NormalScores,
+    /// The factor `α` applied to the cross-validated form and texture bandwidths (already in
+    /// [`FormTexture::bandwidths`]) by the novelty calibration; 1 in files before it.
+    #[serde(default = "one")]
+    pub novelty_scale: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// Bandwidth factors the novelty calibration tries, smallest first.
+pub const NOVELTY_SCALES: &[f64] = &[0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9];
+
+/// Marginal normal-score transform: each coordinate `z_i` is mapped through its empirical
+/// distribution to a standard normal score, `u = Φ⁻¹(F̂_i(z))`, before the KDE, and back after a
+/// draw. The knots are the training values in increasing order against the normal quantiles of
+/// the plotting positions `(k + ½)/n`; between knots the map is linear, beyond the end knots it
+/// continues with the end segments' slopes.
+///
+/// Why (docs/gen.md): a Gaussian kernel blurs a skewed or bounded marginal (the flatness of
+/// grains whose two larger axes are nearly equal, the energy of a smooth degree); in normal
+/// scores the blur with Silverman's variance correction keeps each marginal's shape.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct NormalScores {
+    /// Per coordinate, the training values in increasing order (`n` each).
+    pub sorted: Vec<Vec<f64>>,
+    /// The normal quantiles `Φ⁻¹((k + ½)/n)`, `k = 0 … n−1`.
+    pub quantiles: Vec<f64>,
+}
+
+impl NormalScores {
+    /// Fits the transform to the rows of `z` (`n × dim`) and returns it with the transformed
+    /// matrix (each training value replaced by the normal quantile of its rank).
+    fn fit(z: &DMatrix<f64>) -> (NormalScores, DMatrix<f64>) {
+        use statrs::distribution::{ContinuousCDF, Normal};
+        let (n, dim) = z.shape();
+        let std = Normal::new(0.0, 1.0).expect("the standard normal");
+        let quantiles: Vec<f64> = (0..n).map(|k| std.inverse_cdf((k as f64 + 0.5) / n as f64)).collect();
+        let mut u = DMatrix::zeros(n, dim);
+        let mut sorted = Vec::with_capacity(dim);
+        for i in 0..dim {
+            let mut order: Vec<usize> = (0..n).collect();
+            order.sort_by(|&a, &b| z[(a, i)].total_cmp(&z[(b, i)]));
+            for (k, &j) in order.iter().enumerate() {
+                u[(j, i)] = quantiles[k];
+            }
+            sorted.push(order.iter().map(|&j| z[(j, i)]).collect());
+        }
+        (NormalScores { sorted, quantiles }, u)
+    }
+
+    /// Whether the transform is in use (model files before it have none).
+    fn is_active(&self) -> bool {
+        !self.sorted.is_empty()
+    }
+
+    /// Normal score of value `x` of coordinate `i`.
+    fn to_score(&self, i: usize, x: f64) -> f64 {
+        interp(x, &self.sorted[i], &self.quantiles)
+    }
+
+    /// Value of coordinate `i` at normal score `u`.
+    fn from_score(&self, i: usize, u: f64) -> f64 {
+        interp(u, &self.quantiles, &self.sorted[i])
+    }
+
+    /// Checks the shapes against `dim` coordinates and `n` training grains.
+    fn validate(&self, dim: usize, n: usize) -> std::result::Result<(), String> {
+        if !self.is_active() {
+            return if self.quantiles.is_empty() { Ok(()) } else { Err("normal-score quantiles without knots".into()) };
+        }
+        let increasing = |v: &[f64]| v.iter().all(|x| x.is_finite()) && v.windows(2).all(|w| w[0] <= w[1]);
+        if self.sorted.len() != dim || self.quantiles.len() != n || self.sorted.iter().any(|s| s.len() != n) {
+            return Err(format!(
+                "normal-score knots: {} coordinates of {} values for dim {dim}, n {n}",
+                self.sorted.len(),
+                self.quantiles.len()
+            ));
+        }
+        if !(increasing(&self.quantiles) && self.quantiles.windows(2).all(|w| w[0] < w[1]) && self.sorted.iter().all(|s| increasing(s))) {
+            return Err("normal-score knots are not finite and increasing".into());
+        }
+        Ok(())
+    }
+}
+
+/// Piecewise-linear map through the knots `(xs[k], ys[k])` (`xs` non-decreasing), continued
+/// beyond the end knots with the end segments' slopes; a single knot maps everything to `ys[0]`.
+fn interp(x: f64, xs: &[f64], ys: &[f64]) -> f64 {
+    let n = xs.len();
+    if n < 2 {
+        return ys.first().copied().unwrap_or(x);
+    }
+    let k = xs.partition_point(|v| *v <= x).clamp(1, n - 1) - 1;
+    let dx = xs[k + 1] - xs[k];
+    if dx > 0.0 {
+        ys[k] + (x - xs[k]) * (ys[k + 1] - ys[k]) / dx
+    } else {
+        0.5 * (ys[k] + ys[k + 1])
+    }
 }
 
 /// Per-degree log energies `t_l`, `L1 < l ≤ lmax`, and unit directions of `g`.
@@ -168,6 +283,7 @@ impl FormTexture {
             i if i <= k1 => fs[(j, i - 1)],
             i => ts[(j, i - 1 - k1)],
         });
+        let (scores, z) = NormalScores::fit(&z);
         let mu: DVector<f64> = DVector::from_fn(dim, |i, _| z.column(i).iter().sum::<f64>() / n as f64);
         let centred = DMatrix::from_fn(n, dim, |j, i| z[(j, i)] - mu[i]);
         let full = centred.transpose() * &centred / n as f64;
@@ -212,7 +328,7 @@ impl FormTexture {
         }
         let report = report.expect("the size block is never empty");
         let kde = Kde::with_bandwidth(white, report.chosen)?;
-        let model = FormTexture {
+        let mut model = FormTexture {
             lmax,
             form_degree: l1,
             form_mean,
@@ -224,8 +340,44 @@ impl FormTexture {
             kde,
             bandwidths,
             directions,
+            scores,
+            novelty_scale: 1.0,
         };
+        model.calibrate_novelty(g, opts.seed);
         Ok((model, report))
+    }
+
+    /// Scales the form and texture bandwidths by the smallest `α` of [`NOVELTY_SCALES`] at
+    /// which virtual grains are as novel as fresh real grains, in the rotation-invariant
+    /// spectrum `‖g_l‖, l ≥ 1`: the median distance from a draw to its nearest training grain
+    /// is at least the median leave-one-out distance of the training grains (what a held-out
+    /// grain gives), and at most 5 % of the draws are nearer than the 5 % quantile of those
+    /// distances (no more near-copies than fresh grains give). The cross-validated bandwidths maximise a
+    /// likelihood in 5–30 dimensions and blur every descriptor beyond what novelty needs
+    /// (docs/gen.md); `α = 1` when no smaller one reaches the reference. The size bandwidth is
+    /// left as cross-validated. Seeded by `seed`; `O(|scales|·N²·lmax)`.
+    fn calibrate_novelty(&mut self, g: &[Vec<f64>], seed: u64) {
+        let spectrum = |c: &[f64]| -> Vec<f64> { crate::sh::filter::energy_spectrum(c)[1..].to_vec() };
+        let train: Vec<Vec<f64>> = g.iter().map(|c| spectrum(c)).collect();
+        let index = super::nearest::NnIndex::new(&train);
+        let loo = index.kth_distances(&train, 1, true);
+        let (reference, near) = (quantile(&loo, 0.5), quantile(&loo, 0.05));
+        let cv = self.bandwidths.clone();
+        for &alpha in NOVELTY_SCALES {
+            for (k, h) in self.bandwidths.iter_mut().enumerate().skip(1) {
+                *h = cv[k] * alpha;
+            }
+            let mut rng = <ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed ^ 0x6e6f_7665_6c74_7900);
+            let draws: Vec<Vec<f64>> = (0..g.len()).map(|_| spectrum(&self.sample(&mut rng))).collect();
+            let d = index.kth_distances(&draws, 1, false);
+            let copies = d.iter().filter(|&&v| v < near).count() as f64 / d.len() as f64;
+            if quantile(&d, 0.5) >= reference && copies <= 0.05 {
+                self.novelty_scale = alpha;
+                return;
+            }
+        }
+        self.bandwidths = cv;
+        self.novelty_scale = 1.0;
     }
 
     /// Dimension of `z` (size, form and texture scores).
@@ -270,6 +422,9 @@ impl FormTexture {
         if self.directions.len() != self.kde.points.len() || self.directions.iter().any(|d| d.len() != nt) {
             return bad("texture directions".into());
         }
+        if let Err(e) = self.scores.validate(dim, self.kde.points.len()) {
+            return bad(e);
+        }
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
         if !(finite(&self.form_mean)
             && finite(&self.texture_mean)
@@ -293,7 +448,12 @@ impl FormTexture {
     fn assemble(&self, w: &[f64], parent: usize) -> Vec<f64> {
         let dim = self.dim();
         let ws: Vec<f64> = (0..dim).map(|k| w[k] / (1.0 + self.bandwidths[k] * self.bandwidths[k]).sqrt()).collect();
-        let z: Vec<f64> = (0..dim).map(|i| self.mean[i] + (0..=i).map(|k| self.chol[i][k] * ws[k]).sum::<f64>()).collect();
+        let mut z: Vec<f64> = (0..dim).map(|i| self.mean[i] + (0..=i).map(|k| self.chol[i][k] * ws[k]).sum::<f64>()).collect();
+        if self.scores.is_active() {
+            for (i, zi) in z.iter_mut().enumerate() {
+                *zi = self.scores.from_score(i, *zi);
+            }
+        }
         let (l, l1) = (self.lmax, self.form_degree);
         let nf = (l1 + 1) * (l1 + 1);
         let k1 = self.form_axes.len();
@@ -342,7 +502,8 @@ impl FormTexture {
     /// [`Error::Param`] when no kernel has weight at `g0` (a size far outside the data).
     pub fn sample_given_size(&self, rng: &mut ChaCha8Rng, g0: f64) -> Result<Vec<f64>> {
         let s = (1.0 + self.bandwidths[0] * self.bandwidths[0]).sqrt();
-        let w0 = (g0 - self.mean[0]) / self.chol[0][0] * s;
+        let u0 = if self.scores.is_active() { self.scores.to_score(0, g0) } else { g0 };
+        let w0 = (u0 - self.mean[0]) / self.chol[0][0] * s;
         let width = self.bandwidths[0] * self.kde.sigma[0];
         let logw: Vec<f64> = self.kde.points.iter().map(|p| -0.5 * ((w0 - p[0]) / width).powi(2)).collect();
         let mx = logw.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -452,6 +613,61 @@ mod tests {
             })
             .fold(f64::NEG_INFINITY, f64::max);
         assert!((best - 1.0).abs() < 1e-12, "{best}");
+    }
+
+    #[test]
+    fn normal_scores_invert_and_keep_a_skewed_marginal() {
+        // the elongation coefficient g[6] exponential (skewness 2): the draws keep its skew,
+        // which a Gaussian kernel on the raw values shrinks towards 0
+        let mut g = population(400);
+        let mut r = ChaCha8Rng::seed_from_u64(11);
+        for x in g.iter_mut() {
+            x[6] = 0.2 - 0.1 * (1.0 - r.gen::<f64>()).ln();
+        }
+        let (m, _) = FormTexture::fit(&g, &FitOptions::default()).unwrap();
+        let ns = &m.scores;
+        for i in 0..m.dim() {
+            for x in [-3.0, -0.3, 0.0, 0.41, 2.5, 9.0] {
+                let back = ns.from_score(i, ns.to_score(i, x));
+                assert!((back - x).abs() < 1e-9 * (1.0 + x.abs()), "coordinate {i}: {x} -> {back}");
+            }
+        }
+        let skew = |v: &[f64]| {
+            let (mu, sd) = crate::generate::mean_std(v.iter().copied());
+            v.iter().map(|x| ((x - mu) / sd).powi(3)).sum::<f64>() / v.len() as f64
+        };
+        let real: Vec<f64> = g.iter().map(|x| x[6]).collect();
+        let virt: Vec<f64> = (0..20_000).map(|i| m.sample(&mut sample_rng(4, i))[6]).collect();
+        let (sr, sv) = (skew(&real), skew(&virt));
+        assert!(sr > 1.5, "the toy population is skewed: {sr}");
+        // measured 0.92 of the training skewness (the kernel smooths the tail a little)
+        assert!((sv / sr - 1.0).abs() < 0.2, "skewness {sv} of the draws against {sr}");
+    }
+
+    #[test]
+    fn novelty_calibration_meets_its_criterion() {
+        let g = population(300);
+        let (m, _) = FormTexture::fit(&g, &FitOptions::default()).unwrap();
+        let a = m.novelty_scale;
+        assert!(a == 1.0 || NOVELTY_SCALES.contains(&a), "{a}");
+        let spectrum = |c: &[f64]| -> Vec<f64> { crate::sh::filter::energy_spectrum(c)[1..].to_vec() };
+        let train: Vec<Vec<f64>> = g.iter().map(|c| spectrum(c)).collect();
+        let index = crate::generate::nearest::NnIndex::new(&train);
+        let loo = index.kth_distances(&train, 1, true);
+        let draws: Vec<Vec<f64>> = (0..2000).map(|i| spectrum(&m.sample(&mut sample_rng(8, i)))).collect();
+        let d = index.kth_distances(&draws, 1, false);
+        // fresh draws (another seed than the calibration's) are as far from the training
+        // grains as left-out training grains, within the sampling error of a median
+        let ratio = quantile(&d, 0.5) / quantile(&loo, 0.5);
+        assert!(ratio > 0.9, "median distance ratio {ratio} at alpha {a}");
+        let copies = d.iter().filter(|&&v| v < quantile(&loo, 0.05)).count() as f64 / d.len() as f64;
+        assert!(copies < 0.08, "{copies} of the draws are near-copies at alpha {a}");
+        // and a smaller scale would have been chosen if it met the criterion: the CV bandwidths
+        // times alpha are what the model holds
+        let mut cv = m.clone();
+        cv.bandwidths.iter_mut().skip(1).for_each(|h| *h /= a);
+        cv.calibrate_novelty(&g, 0);
+        assert_eq!(cv.novelty_scale, a);
     }
 
     #[test]
