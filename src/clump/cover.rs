@@ -61,15 +61,32 @@ impl Coverage {
     /// Number of uncovered voxels whose centre lies in the ball of radius `r` (length units
     /// of `grid`) about the centre of voxel `ci` (counts as of the last refresh).
     pub fn count_ball(&self, grid: &VoxelGrid, ci: usize, r: f64) -> usize {
-        self.count_columns(ci, &BallColumns::new(r / grid.h))
+        self.count_columns(ci, &BallColumns::new(r / grid.h, self.dims))
     }
 
     /// [`Coverage::count_ball`] with the ball's columns given (the same count).
+    ///
+    /// # Performance
+    /// O(columns): two prefix reads per column. A ball whose bounding box lies inside the grid
+    /// (the usual case: deep centres) reads them at fixed offsets from the centre, with no
+    /// clipping; one touching the border clips column by column.
     pub fn count_columns(&self, ci: usize, ball: &BallColumns) -> usize {
         let [nx, ny, nz] = self.dims;
         let k0 = ci % nz;
         let j0 = (ci / nz) % ny;
         let i0 = ci / (ny * nz);
+        let m = ball.m as usize;
+        if ball.dims == self.dims && i0 >= m && i0 + m < nx && j0 >= m && j0 + m < ny && k0 >= m && k0 + m < nz {
+            // every column is whole: prefix indices (i·ny + j)·(nz + 1) + k at fixed offsets
+            let base = (i0 * ny + j0) * (nz + 1) + k0;
+            let p = &self.prefix[base - ball.reach..=base + ball.reach + 1];
+            let (mut hi, mut lo) = (0u32, 0u32);
+            for &(l, h) in &ball.offsets {
+                hi = hi.wrapping_add(p[h as usize]);
+                lo = lo.wrapping_add(p[l as usize]);
+            }
+            return hi.wrapping_sub(lo) as usize;
+        }
         let mut n = 0;
         for &(di, dj, mk) in &ball.cols {
             let (i, j) = (i0 as i64 + di, j0 as i64 + dj);
@@ -86,14 +103,25 @@ impl Coverage {
 }
 
 /// The voxel columns of a ball about a voxel centre: `(di, dj, mk)` = the column at offset
-/// `(di, dj)` holds the voxels `k0 − mk ..= k0 + mk` (radius in voxel units).
+/// `(di, dj)` holds the voxels `k0 − mk ..= k0 + mk` (radius in voxel units), and the same
+/// columns as prefix-sum offsets for a grid of given dimensions.
 pub struct BallColumns {
     cols: Vec<(i64, i64, i64)>,
+    /// `⌊rv⌋`: every column lies within `m` voxels of the centre along each axis.
+    m: i64,
+    /// The grid dimensions `offsets` are for.
+    dims: [usize; 3],
+    /// Per column, the prefix indices of its first voxel and one past its last, relative to
+    /// `centre − reach` (centre = the prefix index `(i0·ny + j0)·(nz + 1) + k0`); all lie in
+    /// `0 ..= 2·reach + 1`.
+    offsets: Vec<(u32, u32)>,
+    /// `(m·ny + m)·(nz + 1) + m`: how far the lowest offset lies below the centre.
+    reach: usize,
 }
 
 impl BallColumns {
-    /// The columns of the ball of radius `rv` voxels.
-    pub fn new(rv: f64) -> Self {
+    /// The columns of the ball of radius `rv` voxels, for counts on a grid of `dims` voxels.
+    pub fn new(rv: f64, dims: [usize; 3]) -> Self {
         // truncation is floor for these non-negative values (and no libm call)
         let m = rv as i64;
         let r2 = rv * rv;
@@ -106,7 +134,16 @@ impl BallColumns {
                 cols.push((di, dj, rem2.max(0.0).sqrt() as i64));
             }
         }
-        BallColumns { cols }
+        let (ny, nz) = (dims[1] as i64, dims[2] as i64);
+        let reach = ((m * ny + m) * (nz + 1) + m) as usize;
+        let offsets = cols
+            .iter()
+            .map(|&(di, dj, mk)| {
+                let c = (di * ny + dj) * (nz + 1) + reach as i64;
+                ((c - mk) as u32, (c + mk + 1) as u32)
+            })
+            .collect();
+        BallColumns { cols, m, dims, offsets, reach }
     }
 }
 
@@ -132,7 +169,7 @@ mod tests {
             c.cover(id);
         }
         c.refresh();
-        for r in [0.4, 1.0, 1.3, 2.2] {
+        for r in [0.4, 1.0, 1.3, 2.2, 3.0] {
             for ci in [ci, 0, inside.len() - 1] {
                 assert_eq!(c.count_ball(&grid, ci, r), brute(&c.uncovered, ci, r), "r {r} voxel {ci}");
             }

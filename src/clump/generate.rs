@@ -7,7 +7,7 @@ use super::solid::{check_closed, surface_samples, voxelize, LocalSurface, Surfac
 use super::union::{union_properties, UnionOptions, UnionProperties};
 use super::Sphere;
 use crate::error::{Error, Result};
-use crate::mesh::mass::{mass_properties, norm, sub};
+use crate::mesh::mass::{dist2, mass_properties, norm, sub};
 use crate::Mesh;
 
 /// How the next sphere's centre is chosen.
@@ -397,15 +397,29 @@ impl<'a> Greedy<'a> {
         // gains only shrink as coverage grows (submodular), so a re-evaluated top that still
         // beats the next bound is the true best
         let mut heap: std::collections::BinaryHeap<(usize, std::cmp::Reverse<usize>)> = std::collections::BinaryHeap::new();
-        // the ball columns of each radius in use (candidates share few distinct depths)
-        let mut balls: std::collections::HashMap<u64, BallColumns> = std::collections::HashMap::new();
-        let mut count =
-            |cov: &Coverage, c: usize, r: f64| cov.count_columns(c, balls.entry(r.to_bits()).or_insert_with(|| BallColumns::new(r / h)));
+        // the ball columns of each radius in use (candidates share few distinct depths), and
+        // per candidate voxel the index of its ball
+        let mut balls: Vec<BallColumns> = Vec::new();
+        let mut ball_of: Vec<u32> = Vec::new();
+        // per candidate voxel: how many spheres there were when its heap entry was counted.
+        // Its count can only have changed if a sphere placed since then covered a voxel of its
+        // ball (newly covered voxels lie within max(r, √3·h) of that sphere's centre), so an
+        // entry with no such sphere still holds its exact count and needs no recount (the same
+        // choice as recounting it: a popped top whose count beats the next bound is taken)
+        let mut counted_at: Vec<u32> = Vec::new();
         if self.opts.method == Method::Coverage {
+            let mut ball_index: std::collections::HashMap<u64, u32> = std::collections::HashMap::new();
+            ball_of = vec![u32::MAX; grid.inside.len()];
+            counted_at = vec![0; grid.inside.len()];
             for &c in &self.candidates {
                 let r = fixed.unwrap_or(self.depth[c] + 0.5 * h);
                 if self.depth[c] + 0.9 * h >= rmin {
-                    heap.push((count(&cov, c, r), std::cmp::Reverse(c)));
+                    let b = *ball_index.entry(r.to_bits()).or_insert_with(|| {
+                        balls.push(BallColumns::new(r / h, grid.dims));
+                        (balls.len() - 1) as u32
+                    });
+                    ball_of[c] = b;
+                    heap.push((cov.count_columns(c, &balls[b as usize]), std::cmp::Reverse(c)));
                 }
             }
         }
@@ -422,12 +436,16 @@ impl<'a> Greedy<'a> {
                 }
                 Method::Coverage => {
                     let mut found = None;
-                    while let Some((_, std::cmp::Reverse(c))) = heap.pop() {
+                    while let Some((bound, std::cmp::Reverse(c))) = heap.pop() {
                         if rejected[c] {
                             continue;
                         }
                         let r = fixed.unwrap_or(self.depth[c] + 0.5 * h);
-                        let g = count(&cov, c, r);
+                        let p = grid.center(c);
+                        let reach = r + 3f64.sqrt() * h + 1e-9 * h;
+                        let stale = spheres[counted_at[c] as usize..].iter().any(|s| dist2(s.c, p) <= (reach + s.r).powi(2));
+                        let g = if stale { cov.count_columns(c, &balls[ball_of[c] as usize]) } else { bound };
+                        counted_at[c] = spheres.len() as u32;
                         if g == 0 {
                             continue;
                         }

@@ -50,16 +50,19 @@ pub fn convex_hull(points: &[[f64; 3]]) -> Result<Hull> {
         return Err(Error::Numeric(format!("convex hull of {} points: at most 2³² − 1 are supported", points.len())));
     }
     let triangles = Quickhull::new(points)?.run()?;
-    let mut used: Vec<u32> = triangles.iter().flatten().copied().collect();
-    used.sort_unstable();
-    used.dedup();
-    let mut o = [0.0; 3];
-    for &i in &used {
-        for a in 0..3 {
-            o[a] += points[i as usize][a];
-        }
+    let mut used = vec![false; points.len()];
+    for &i in triangles.iter().flatten() {
+        used[i as usize] = true;
     }
-    let o = o.map(|x| x / used.len() as f64);
+    // the mean of the hull's vertices, summed in index order
+    let (mut o, mut n) = ([0.0; 3], 0usize);
+    for (p, _) in points.iter().zip(&used).filter(|(_, &u)| u) {
+        for a in 0..3 {
+            o[a] += p[a];
+        }
+        n += 1;
+    }
+    let o = o.map(|x| x / n as f64);
     let (mut volume, mut area) = (0.0, 0.0);
     for t in &triangles {
         let [a, b, c] = t.map(|i| points[i as usize]);
@@ -97,8 +100,16 @@ const NONE: u32 = u32::MAX;
 struct Face {
     v: [u32; 3],
     n: [u32; 3],
+    /// The first vertex `a`, the floating-point normal `n̂ = fl((b − a) × (c − a))` and, per
+    /// component, the sum of the absolute products in it (`|û_y v̂_z| + |û_z v̂_y|`, …): the
+    /// filter of [`Quickhull::is_above`].
+    a: [f64; 3],
     normal: [f64; 3],
-    outside: Vec<u32>,
+    abs_normal: [f64; 3],
+    /// The outside points it owns: a list threaded through `Quickhull::next`, in the order
+    /// they were given (first and last; `NONE` when empty).
+    head: u32,
+    tail: u32,
     far: u32,
     far_d: f64,
     alive: bool,
@@ -111,11 +122,13 @@ struct Quickhull<'a> {
     seen: Vec<(u32, bool)>,
     /// Per point: the new face whose first vertex it is, and the pass that set it.
     start_of: Vec<(u32, u32)>,
+    /// Per point: the next point of the same face's outside list (`NONE` at the end).
+    next: Vec<u32>,
 }
 
 impl<'a> Quickhull<'a> {
     fn new(p: &'a [[f64; 3]]) -> Result<Self> {
-        let mut q = Quickhull { p, faces: Vec::new(), seen: Vec::new(), start_of: vec![(NONE, NONE); p.len()] };
+        let mut q = Quickhull { p, faces: Vec::new(), seen: Vec::new(), start_of: vec![(NONE, NONE); p.len()], next: vec![NONE; p.len()] };
         let [a, b, c, d] = q.initial_simplex()?;
         // four faces, each oriented so that the opposite vertex is below it
         let mut tris = [[a, b, c, d], [a, b, d, c], [a, c, d, b], [b, c, d, a]];
@@ -184,28 +197,58 @@ impl<'a> Quickhull<'a> {
 
     fn push_face(&mut self, v: [u32; 3]) -> u32 {
         let [a, b, c] = v.map(|i| self.p[i as usize]);
-        let normal = cross(sub(b, a), sub(c, a));
-        self.faces.push(Face { v, n: [NONE; 3], normal, outside: Vec::new(), far: NONE, far_d: 0.0, alive: true });
+        let (u, w) = (sub(b, a), sub(c, a));
+        let normal = cross(u, w);
+        let abs_normal = [
+            (u[1] * w[2]).abs() + (u[2] * w[1]).abs(),
+            (u[2] * w[0]).abs() + (u[0] * w[2]).abs(),
+            (u[0] * w[1]).abs() + (u[1] * w[0]).abs(),
+        ];
+        self.faces.push(Face { v, n: [NONE; 3], a, normal, abs_normal, head: NONE, tail: NONE, far: NONE, far_d: 0.0, alive: true });
         self.seen.push((NONE, false));
         (self.faces.len() - 1) as u32
     }
 
-    fn is_above(&self, f: u32, i: u32) -> bool {
-        let v = self.faces[f as usize].v;
-        above(self.p[v[0] as usize], self.p[v[1] as usize], self.p[v[2] as usize], self.p[i as usize])
+    /// Whether point `i` is strictly above face `f` (exactly [`above`]), and the floating-point
+    /// `d = n̂·fl(x − a)` (|n| times the distance above the plane, used to pick the furthest point).
+    ///
+    /// A static filter decides first: `d` is a sum of the six permanent terms `±û_i v̂_j ŵ_k`
+    /// of `det(b − a, c − a, x − a)` (which has the sign of `−orient3d(a, b, c, x)`), each
+    /// carrying at most 8 roundings (the three differences, the cross product's product and
+    /// difference, the product with `ŵ` and the two additions), so `|d − det| ≤ γ₈·P ≈ 8.9e-16·P`
+    /// with `P = Σ|û_i v̂_j ŵ_k|`. When `|d| > 1e-14·P + 1e-290` (a wide margin, also over
+    /// gradual underflow) the sign of `d` is the exact sign; otherwise, and for non-finite
+    /// values, Shewchuk's adaptive `orient3d` decides. Same answers as `orient3d` alone, about
+    /// a third of the memory traffic (no gather of the three vertices).
+    fn is_above(&self, f: u32, i: u32) -> (bool, f64) {
+        let face = &self.faces[f as usize];
+        let x = self.p[i as usize];
+        let w = sub(x, face.a);
+        let d = dot(face.normal, w);
+        let perm = face.abs_normal[0] * w[0].abs() + face.abs_normal[1] * w[1].abs() + face.abs_normal[2] * w[2].abs();
+        if d.abs() > 1e-14 * perm + 1e-290 {
+            return (d > 0.0, d);
+        }
+        let v = face.v;
+        (above(self.p[v[0] as usize], self.p[v[1] as usize], self.p[v[2] as usize], x), d)
     }
 
     /// Gives point `i` to the first face of `faces` it is strictly above (none: it is inside
     /// or on the hull and never a vertex of it).
     fn assign(&mut self, i: u32, faces: impl IntoIterator<Item = usize>) {
         for f in faces {
-            if self.is_above(f as u32, i) {
+            if let (true, d) = self.is_above(f as u32, i) {
                 let face = &mut self.faces[f];
-                let d = dot(face.normal, sub(self.p[i as usize], self.p[face.v[0] as usize]));
                 if face.far == NONE || d > face.far_d {
                     (face.far, face.far_d) = (i, d);
                 }
-                face.outside.push(i);
+                if face.tail == NONE {
+                    face.head = i;
+                } else {
+                    self.next[face.tail as usize] = i;
+                }
+                face.tail = i;
+                self.next[i as usize] = NONE;
                 return;
             }
         }
@@ -219,7 +262,7 @@ impl<'a> Quickhull<'a> {
         let mut stack = Vec::new();
         while let Some(f0) = todo.pop() {
             let face = &self.faces[f0 as usize];
-            if !face.alive || face.outside.is_empty() {
+            if !face.alive || face.head == NONE {
                 continue;
             }
             let apex = face.far;
@@ -237,7 +280,7 @@ impl<'a> Quickhull<'a> {
                     let vis = match self.seen[h as usize] {
                         (s, v) if s == pass => v,
                         _ => {
-                            let v = self.is_above(h, apex);
+                            let v = self.is_above(h, apex).0;
                             self.seen[h as usize] = (pass, v);
                             if v {
                                 stack.push(h);
@@ -280,14 +323,17 @@ impl<'a> Quickhull<'a> {
             // the points of the removed faces go to the new faces they are above, or are inside
             for &g in &visible {
                 self.faces[g as usize].alive = false;
-                let pts = std::mem::take(&mut self.faces[g as usize].outside);
-                for i in pts {
+                let mut i = std::mem::replace(&mut self.faces[g as usize].head, NONE);
+                self.faces[g as usize].tail = NONE;
+                while i != NONE {
+                    let after = self.next[i as usize];
                     if i != apex {
                         self.assign(i, first_new..self.faces.len());
                     }
+                    i = after;
                 }
             }
-            todo.extend((first_new as u32..self.faces.len() as u32).filter(|&f| !self.faces[f as usize].outside.is_empty()));
+            todo.extend((first_new as u32..self.faces.len() as u32).filter(|&f| self.faces[f as usize].head != NONE));
         }
         Ok(self.faces.iter().filter(|f| f.alive).map(|f| f.v).collect())
     }

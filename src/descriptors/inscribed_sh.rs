@@ -76,6 +76,8 @@ struct Field<'a> {
     c: &'a Coeffs,
     s: &'a ShSurface,
     pe: PointEval,
+    /// The grid nodes, contiguous (the distance scan of every touch-point search reads them all).
+    nodes: Vec<[f64; 3]>,
     d2: Vec<f64>,
     poles: [[f64; 3]; 2],
     /// The refined `(θ, φ)` of each seed node of the previous call (a warm start: the centre
@@ -103,7 +105,8 @@ impl<'a> Field<'a> {
         for k in 0..nlon {
             h2 = h2.max(dist2(at(0, k), poles[0])).max(dist2(at(nlat - 1, k), poles[1]));
         }
-        Field { c, s, pe: PointEval::new(c.lmax()), d2: vec![0.0; s.curv.len()], poles, warm: Default::default(), slack: 0.25 * h2 }
+        let nodes = s.curv.iter().map(|c| c.point).collect();
+        Field { c, s, pe: PointEval::new(c.lmax()), nodes, d2: vec![0.0; s.curv.len()], poles, warm: Default::default(), slack: 0.25 * h2 }
     }
 
     /// Whether `p` is strictly inside (star-shaped about the origin: `|p| < r(direction of p)`).
@@ -119,9 +122,9 @@ impl<'a> Field<'a> {
     /// The lattice node (5×5×5 over the nodes' bounding box) farthest from a sub-sample of the
     /// nodes, among those inside the surface.
     fn best_lattice_node(&mut self) -> Option<[f64; 3]> {
-        let pts: Vec<[f64; 3]> = self.s.curv.iter().map(|c| c.point).collect();
+        let pts = &self.nodes;
         let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-        for p in &pts {
+        for p in pts {
             for a in 0..3 {
                 lo[a] = lo[a].min(p[a]);
                 hi[a] = hi[a].max(p[a]);
@@ -149,8 +152,8 @@ impl<'a> Field<'a> {
     /// The touch points of `p` within `margin` of the nearest node, nearest first (never empty).
     fn touches(&mut self, p: [f64; 3], margin: f64) -> Vec<Touch> {
         let (nlat, nlon) = (self.s.grid.nlat, self.s.grid.nlon);
-        for (d, c) in self.d2.iter_mut().zip(&self.s.curv) {
-            *d = dist2(c.point, p);
+        for (d, q) in self.d2.iter_mut().zip(&self.nodes) {
+            *d = dist2(*q, p);
         }
         let pole_d2 = self.poles.map(|q| dist2(q, p));
         let dmin = self.d2.iter().copied().fold(pole_d2[0].min(pole_d2[1]), f64::min).sqrt();
