@@ -396,7 +396,11 @@ impl<'a> Greedy<'a> {
         // lazy greedy (coverage): max-heap of gain upper bounds over the candidate centres;
         // gains only shrink as coverage grows (submodular), so a re-evaluated top that still
         // beats the next bound is the true best
-        let mut heap: std::collections::BinaryHeap<(usize, std::cmp::Reverse<usize>)> = std::collections::BinaryHeap::new();
+        // Entries are packed `gain << 32 | (u32::MAX − voxel)`: the larger gain first, the lower
+        // voxel index among equal gains, and every key distinct (so the pop order does not
+        // depend on how the heap was built).
+        let key = |g: usize, c: usize| ((g as u64) << 32) | (u32::MAX as u64 - c as u64);
+        let mut heap: std::collections::BinaryHeap<u64> = std::collections::BinaryHeap::new();
         // the ball columns of each radius in use (candidates share few distinct depths), and
         // per candidate voxel the index of its ball
         let mut balls: Vec<BallColumns> = Vec::new();
@@ -408,20 +412,24 @@ impl<'a> Greedy<'a> {
         // choice as recounting it: a popped top whose count beats the next bound is taken)
         let mut counted_at: Vec<u32> = Vec::new();
         if self.opts.method == Method::Coverage {
-            let mut ball_index: std::collections::HashMap<u64, u32> = std::collections::HashMap::new();
+            if grid.inside.len() >= u32::MAX as usize {
+                return Err(Error::Param(format!("{} voxels: at most 2³² − 1 are supported", grid.inside.len())));
+            }
+            let radius = |c: usize| fixed.unwrap_or(self.depth[c] + 0.5 * h);
+            let used: Vec<usize> = self.candidates.iter().copied().filter(|&c| self.depth[c] + 0.9 * h >= rmin).collect();
+            let mut radii: Vec<u64> = used.iter().map(|&c| radius(c).to_bits()).collect();
+            radii.sort_unstable();
+            radii.dedup();
+            balls = radii.iter().map(|&b| BallColumns::new(f64::from_bits(b) / h, grid.dims)).collect();
             ball_of = vec![u32::MAX; grid.inside.len()];
             counted_at = vec![0; grid.inside.len()];
-            for &c in &self.candidates {
-                let r = fixed.unwrap_or(self.depth[c] + 0.5 * h);
-                if self.depth[c] + 0.9 * h >= rmin {
-                    let b = *ball_index.entry(r.to_bits()).or_insert_with(|| {
-                        balls.push(BallColumns::new(r / h, grid.dims));
-                        (balls.len() - 1) as u32
-                    });
-                    ball_of[c] = b;
-                    heap.push((cov.count_columns(c, &balls[b as usize]), std::cmp::Reverse(c)));
-                }
+            let mut keys = Vec::with_capacity(used.len());
+            for c in used {
+                let b = radii.binary_search(&radius(c).to_bits()).unwrap_or(0);
+                ball_of[c] = b as u32;
+                keys.push(key(cov.count_columns(c, &balls[b]), c));
             }
+            heap = keys.into();
         }
         while spheres.len() < cap {
             if cov.n_covered >= self.n_inside {
@@ -436,7 +444,8 @@ impl<'a> Greedy<'a> {
                 }
                 Method::Coverage => {
                     let mut found = None;
-                    while let Some((bound, std::cmp::Reverse(c))) = heap.pop() {
+                    while let Some(top) = heap.pop() {
+                        let (bound, c) = ((top >> 32) as usize, (u32::MAX as u64 - (top & u64::from(u32::MAX))) as usize);
                         if rejected[c] {
                             continue;
                         }
@@ -449,11 +458,11 @@ impl<'a> Greedy<'a> {
                         if g == 0 {
                             continue;
                         }
-                        if heap.peek().is_none_or(|&(top, _)| g >= top) {
+                        if heap.peek().is_none_or(|&next| g >= (next >> 32) as usize) {
                             found = Some(c);
                             break;
                         }
-                        heap.push((g, std::cmp::Reverse(c)));
+                        heap.push(key(g, c));
                     }
                     if found.is_none() {
                         // candidates exhausted: fall back to the deepest uncovered voxel
