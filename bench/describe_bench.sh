@@ -29,7 +29,10 @@ case "$KIND" in
     D="$(dirname "$0")/../../shared/data"
     [ -d "$D" ] || { echo "SKIPPED: $D is absent"; exit 0; }
     for set in fdot57 thames-real/sika-cement07 thames-real/cement133; do
-      F=("$D/$set"/*-anm-*.dat)
+      # the data ship as *-anm-*.dat; describe knows .anm files by their extension
+      mkdir -p "$T/$set"
+      for f in "$D/$set"/*-anm-*.dat; do ln -sf "$(realpath "$f")" "$T/$set/$(basename "$f" .dat).anm"; done
+      F=("$T/$set"/*.anm)
       run "${#F[@]} grains of $set" "${F[@]}"
     done
     "$BIN" fit "$D"/stones/stone-*.stl --lmax "$L" -o "$T/stones.csv" >/dev/null 2>&1

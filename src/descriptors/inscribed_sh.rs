@@ -28,7 +28,7 @@
 //!   very irregular grains with several far-apart local maxima.
 
 use super::inscribed::InscribedSphere;
-use super::sh_integrals::{refine_closest, ShSurface};
+use super::sh_integrals::{refine_closest, Foot, ShSurface, Start};
 use crate::error::{Error, Result};
 use crate::mesh::mass::{dist2, dot, norm, sub};
 use crate::sh::transform::PointEval;
@@ -80,9 +80,9 @@ struct Field<'a> {
     nodes: Vec<[f64; 3]>,
     d2: Vec<f64>,
     poles: [[f64; 3]; 2],
-    /// The refined `(θ, φ)` of each seed node of the previous call (a warm start: the centre
+    /// The refined foot point of each seed node of the previous call (a warm start: the centre
     /// moves little between calls, and Newton from last time's foot point needs fewer steps).
-    warm: std::collections::HashMap<usize, [f64; 2]>,
+    warm: std::collections::HashMap<usize, Foot>,
     /// `h²/4` with `h` the largest distance between grid neighbours: a node within `h/√2` of the
     /// closest point `x*` (at distance `d`) is at most `d + h²/4d` from `p`.
     slack: f64,
@@ -194,9 +194,10 @@ impl<'a> Field<'a> {
         let mut out: Vec<Touch> = Vec::with_capacity(seeds.len());
         let mut warm = std::collections::HashMap::with_capacity(seeds.len());
         for (_, th, ph, node) in seeds {
-            let [th, ph] = self.warm.get(&node).copied().unwrap_or([th, ph]);
-            let (dist, point, at) = refine_closest(&mut self.pe, self.c, p, th, ph);
-            warm.insert(node, at);
+            let start = self.warm.get(&node).map_or(Start::Angles(th, ph), |&f| Start::Foot(f));
+            let (dist, foot) = refine_closest(&mut self.pe, self.c, p, start);
+            warm.insert(node, foot);
+            let point = foot.point();
             if !out.iter().any(|t| dist2(t.point, point) <= (1e-9 * scale).powi(2)) {
                 out.push(Touch { point, dist });
             }

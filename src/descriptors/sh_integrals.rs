@@ -286,14 +286,41 @@ fn in_origin_tetra(x: [f64; 3], t: &[[f64; 3]; 3]) -> bool {
     l.iter().all(|&v| v > 0.0) && l[0] + l[1] + l[2] < 1.0 - 1e-12
 }
 
+/// Where [`refine_closest`] starts: at angles `(θ, φ)`, or at the foot point of an earlier
+/// call (its position and derivatives, which depend on the angles only, are reused: one series
+/// evaluation less, the same numbers).
+#[derive(Debug, Clone, Copy)]
+pub enum Start {
+    /// At `(θ, φ)` (radians).
+    Angles(f64, f64),
+    /// At an earlier result.
+    Foot(Foot),
+}
+
+/// A point of the surface as [`refine_closest`] leaves it: its `(θ, φ)` and `x, x_θ, x_φ, x_θθ,
+/// x_θφ, x_φφ` there.
+#[derive(Debug, Clone, Copy)]
+pub struct Foot {
+    /// `(θ, φ)` (radians).
+    pub at: [f64; 2],
+    geom: [[f64; 3]; 6],
+}
+
+impl Foot {
+    /// The surface point `x(θ, φ)`.
+    pub fn point(&self) -> [f64; 3] {
+        self.geom[0]
+    }
+}
+
 /// The surface point closest to `p` near the start `(θ0, φ0)`: damped Newton
 /// (Levenberg–Marquardt) on `f(θ, φ) = ½|x(θ, φ) − p|²` with the exact Hessian
 /// `JᵀJ + Σ (x − p)·∂²x`, each step kept only when it lowers `f`. Gauss–Newton alone (without
 /// the second term) overshoots where the surface nearly osculates the sphere of radius `|x − p|`
 /// — exactly at the touch points of an inscribed sphere — and stops short there. Returns the
-/// distance, the point, its `(θ, φ)` (a point of the surface, so the distance is an upper bound on `p`'s
+/// distance and the point with its `(θ, φ)` (a point of the surface, so the distance is an upper bound on `p`'s
 /// distance to the surface, equal to it when the start lies in the basin of the closest point).
-pub fn refine_closest(pe: &mut PointEval, c: &Coeffs, p: [f64; 3], theta0: f64, phi0: f64) -> (f64, [f64; 3], [f64; 2]) {
+pub fn refine_closest(pe: &mut PointEval, c: &Coeffs, p: [f64; 3], start: Start) -> (f64, Foot) {
     // x, x_θ, x_φ, x_θθ, x_θφ, x_φφ at (t, f)
     let geom = |d: &PointDerivs, t: f64, f: f64| {
         let (st, ct) = t.sin_cos();
@@ -313,8 +340,15 @@ pub fn refine_closest(pe: &mut PointEval, c: &Coeffs, p: [f64; 3], theta0: f64, 
         [x, xt, xf, xtt, xtf, xff]
     };
     let half_d2 = |x: [f64; 3]| 0.5 * ((x[0] - p[0]).powi(2) + (x[1] - p[1]).powi(2) + (x[2] - p[2]).powi(2));
+    let [theta0, phi0] = match start {
+        Start::Angles(t, f) => [t, f],
+        Start::Foot(foot) => foot.at,
+    };
     let (mut t, mut f) = (theta0, phi0.clamp(1e-6, PI - 1e-6));
-    let mut g = geom(&pe.eval_d2(&c.values, t, f), t, f);
+    let mut g = match start {
+        Start::Foot(foot) if foot.at == [t, f] => foot.geom,
+        _ => geom(&pe.eval_d2(&c.values, t, f), t, f),
+    };
     let mut fx = half_d2(g[0]);
     let mut mu = 0.0f64;
     for _ in 0..30 {
@@ -353,7 +387,7 @@ pub fn refine_closest(pe: &mut PointEval, c: &Coeffs, p: [f64; 3], theta0: f64, 
             break;
         }
     }
-    ((2.0 * fx).sqrt(), g[0], [t, f])
+    ((2.0 * fx).sqrt(), Foot { at: [t, f], geom: g })
 }
 
 use crate::mesh::mass::{cross, dot};
