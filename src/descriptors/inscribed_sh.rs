@@ -82,7 +82,8 @@ struct Field<'a> {
     poles: [[f64; 3]; 2],
     /// The refined foot point of each seed node of the previous call (a warm start: the centre
     /// moves little between calls, and Newton from last time's foot point needs fewer steps).
-    warm: std::collections::HashMap<usize, Foot>,
+    /// (seed node, foot point); at most [`MAX_TOUCH`] entries, one per node.
+    warm: Vec<(usize, Foot)>,
     /// `h²/4` with `h` the largest distance between grid neighbours: a node within `h/√2` of the
     /// closest point `x*` (at distance `d`) is at most `d + h²/4d` from `p`.
     slack: f64,
@@ -152,11 +153,13 @@ impl<'a> Field<'a> {
     /// The touch points of `p` within `margin` of the nearest node, nearest first (never empty).
     fn touches(&mut self, p: [f64; 3], margin: f64) -> Vec<Touch> {
         let (nlat, nlon) = (self.s.grid.nlat, self.s.grid.nlon);
+        let pole_d2 = self.poles.map(|q| dist2(q, p));
+        let mut dmin2 = pole_d2[0].min(pole_d2[1]);
         for (d, q) in self.d2.iter_mut().zip(&self.nodes) {
             *d = dist2(*q, p);
+            dmin2 = dmin2.min(*d);
         }
-        let pole_d2 = self.poles.map(|q| dist2(q, p));
-        let dmin = self.d2.iter().copied().fold(pole_d2[0].min(pole_d2[1]), f64::min).sqrt();
+        let dmin = dmin2.sqrt();
         // a node can be farther than the closest point of its basin by up to h²/4d, so seeds
         // are taken within that slack of the nearest node as well
         let thr = (dmin + margin + self.slack / dmin.max(1e-300)).powi(2);
@@ -192,11 +195,11 @@ impl<'a> Field<'a> {
         seeds.truncate(MAX_TOUCH);
         let scale = dmin.max(1e-300);
         let mut out: Vec<Touch> = Vec::with_capacity(seeds.len());
-        let mut warm = std::collections::HashMap::with_capacity(seeds.len());
+        let mut warm = Vec::with_capacity(seeds.len());
         for (_, th, ph, node) in seeds {
-            let start = self.warm.get(&node).map_or(Start::Angles(th, ph), |&f| Start::Foot(f));
+            let start = self.warm.iter().find(|w| w.0 == node).map_or(Start::Angles(th, ph), |w| Start::Foot(w.1));
             let (dist, foot) = refine_closest(&mut self.pe, self.c, p, start);
-            warm.insert(node, foot);
+            warm.push((node, foot));
             let point = foot.point();
             if !out.iter().any(|t| dist2(t.point, point) <= (1e-9 * scale).powi(2)) {
                 out.push(Touch { point, dist });
