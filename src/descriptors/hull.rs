@@ -370,6 +370,45 @@ mod tests {
     }
 
     #[test]
+    fn filtered_orientation_equals_orient3d() {
+        // faces and points on and within a few ulps of common planes, and far from them: the
+        // filter must give orient3d's answer every time (both branches are taken)
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut p: Vec<[f64; 3]> = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        for _ in 0..400 {
+            let (x, y) = (rng.gen_range(-3i32..4) as f64 * 0.1, rng.gen_range(-3i32..4) as f64 * 0.1);
+            let z = [0.0, 1e-17, -1e-17, f64::EPSILON, 1e-3, rng.gen_range(-1.0..1.0)][rng.gen_range(0..6)];
+            // the plane x + y + z = 1 (rounded) and the plane z = 0, nudged by ulps or not
+            p.push([x, y, z]);
+            let w = 1.0 - x - y;
+            p.push([x, y, if rng.gen_bool(0.5) { w } else { w + rng.gen_range(-2i32..3) as f64 * f64::EPSILON }]);
+        }
+        let mut q = Quickhull::new(&p).unwrap();
+        let (mut exact, mut filtered) = (0, 0);
+        for _ in 0..300 {
+            let t = [0, 1, 2].map(|_| rng.gen_range(0..p.len() as u32));
+            if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
+                continue;
+            }
+            let f = q.push_face(t);
+            for i in 0..p.len() as u32 {
+                let (a, b, c) = (p[t[0] as usize], p[t[1] as usize], p[t[2] as usize]);
+                let want = above(a, b, c, p[i as usize]);
+                assert_eq!(q.is_above(f, i).0, want, "face {t:?}, point {i}");
+                let x = sub(p[i as usize], a);
+                let face = &q.faces[f as usize];
+                let perm: f64 = (0..3).map(|k| face.abs_normal[k] * x[k].abs()).sum();
+                if dot(face.normal, x).abs() > 1e-14 * perm + 1e-290 {
+                    filtered += 1;
+                } else {
+                    exact += 1;
+                }
+            }
+        }
+        assert!(exact > 1000 && filtered > 1000, "exact {exact}, filtered {filtered}");
+    }
+
+    #[test]
     fn cube_with_interior_and_coplanar_points() {
         let mut p: Vec<[f64; 3]> =
             (0..8).map(|i| [(i & 1) as f64 * 2.0, ((i >> 1) & 1) as f64 * 3.0, ((i >> 2) & 1) as f64 * 5.0]).collect();
