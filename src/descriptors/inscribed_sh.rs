@@ -28,7 +28,7 @@
 //!   very irregular grains with several far-apart local maxima.
 
 use super::inscribed::InscribedSphere;
-use super::sh_integrals::{refine_closest, ShSurface};
+use super::sh_integrals::{refine_closest, Foot, ShSurface, Start};
 use crate::error::{Error, Result};
 use crate::mesh::mass::{dist2, dot, norm, sub};
 use crate::sh::transform::PointEval;
@@ -76,11 +76,14 @@ struct Field<'a> {
     c: &'a Coeffs,
     s: &'a ShSurface,
     pe: PointEval,
+    /// The grid nodes, contiguous (the distance scan of every touch-point search reads them all).
+    nodes: Vec<[f64; 3]>,
     d2: Vec<f64>,
     poles: [[f64; 3]; 2],
-    /// The refined `(θ, φ)` of each seed node of the previous call (a warm start: the centre
+    /// The refined foot point of each seed node of the previous call (a warm start: the centre
     /// moves little between calls, and Newton from last time's foot point needs fewer steps).
-    warm: std::collections::HashMap<usize, [f64; 2]>,
+    /// (seed node, foot point); at most [`MAX_TOUCH`] entries, one per node.
+    warm: Vec<(usize, Foot)>,
     /// `h²/4` with `h` the largest distance between grid neighbours: a node within `h/√2` of the
     /// closest point `x*` (at distance `d`) is at most `d + h²/4d` from `p`.
     slack: f64,
@@ -103,7 +106,8 @@ impl<'a> Field<'a> {
         for k in 0..nlon {
             h2 = h2.max(dist2(at(0, k), poles[0])).max(dist2(at(nlat - 1, k), poles[1]));
         }
-        Field { c, s, pe: PointEval::new(c.lmax()), d2: vec![0.0; s.curv.len()], poles, warm: Default::default(), slack: 0.25 * h2 }
+        let nodes = s.curv.iter().map(|c| c.point).collect();
+        Field { c, s, pe: PointEval::new(c.lmax()), nodes, d2: vec![0.0; s.curv.len()], poles, warm: Default::default(), slack: 0.25 * h2 }
     }
 
     /// Whether `p` is strictly inside (star-shaped about the origin: `|p| < r(direction of p)`).
@@ -119,9 +123,9 @@ impl<'a> Field<'a> {
     /// The lattice node (5×5×5 over the nodes' bounding box) farthest from a sub-sample of the
     /// nodes, among those inside the surface.
     fn best_lattice_node(&mut self) -> Option<[f64; 3]> {
-        let pts: Vec<[f64; 3]> = self.s.curv.iter().map(|c| c.point).collect();
+        let pts = &self.nodes;
         let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-        for p in &pts {
+        for p in pts {
             for a in 0..3 {
                 lo[a] = lo[a].min(p[a]);
                 hi[a] = hi[a].max(p[a]);
@@ -149,11 +153,13 @@ impl<'a> Field<'a> {
     /// The touch points of `p` within `margin` of the nearest node, nearest first (never empty).
     fn touches(&mut self, p: [f64; 3], margin: f64) -> Vec<Touch> {
         let (nlat, nlon) = (self.s.grid.nlat, self.s.grid.nlon);
-        for (d, c) in self.d2.iter_mut().zip(&self.s.curv) {
-            *d = dist2(c.point, p);
-        }
         let pole_d2 = self.poles.map(|q| dist2(q, p));
-        let dmin = self.d2.iter().copied().fold(pole_d2[0].min(pole_d2[1]), f64::min).sqrt();
+        let mut dmin2 = pole_d2[0].min(pole_d2[1]);
+        for (d, q) in self.d2.iter_mut().zip(&self.nodes) {
+            *d = dist2(*q, p);
+            dmin2 = dmin2.min(*d);
+        }
+        let dmin = dmin2.sqrt();
         // a node can be farther than the closest point of its basin by up to h²/4d, so seeds
         // are taken within that slack of the nearest node as well
         let thr = (dmin + margin + self.slack / dmin.max(1e-300)).powi(2);
@@ -189,11 +195,12 @@ impl<'a> Field<'a> {
         seeds.truncate(MAX_TOUCH);
         let scale = dmin.max(1e-300);
         let mut out: Vec<Touch> = Vec::with_capacity(seeds.len());
-        let mut warm = std::collections::HashMap::with_capacity(seeds.len());
+        let mut warm = Vec::with_capacity(seeds.len());
         for (_, th, ph, node) in seeds {
-            let [th, ph] = self.warm.get(&node).copied().unwrap_or([th, ph]);
-            let (dist, point, at) = refine_closest(&mut self.pe, self.c, p, th, ph);
-            warm.insert(node, at);
+            let start = self.warm.iter().find(|w| w.0 == node).map_or(Start::Angles(th, ph), |w| Start::Foot(w.1));
+            let (dist, foot) = refine_closest(&mut self.pe, self.c, p, start);
+            warm.push((node, foot));
+            let point = foot.point();
             if !out.iter().any(|t| dist2(t.point, point) <= (1e-9 * scale).powi(2)) {
                 out.push(Touch { point, dist });
             }
