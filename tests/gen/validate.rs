@@ -10,10 +10,10 @@ use shgrain::generate::compare::{knn_cv_accuracy, ks_statistic, precision_recall
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// Switch for the coordinator: when the default model is good, set this to `true` and
-/// `validate_fdot57_end_to_end` asserts issue 14's floor-relative KS bounds and the classifier
-/// bound on FDOT-57 (the test prints every number either way).
-const ASSERT_TARGET: bool = false;
+/// On (since the default model passes on FDOT-57, 2026-12-18): `validate_fdot57_end_to_end`
+/// asserts issue 14's floor-relative KS bounds, the classifier bound, the invalid-draw bound and
+/// the copy check on FDOT-57 (the test prints every number either way).
+const ASSERT_TARGET: bool = true;
 
 fn run(args: &[&str]) -> (i32, String) {
     let o = Command::new(shgrain_bin()).args(args).output().unwrap();
@@ -148,6 +148,9 @@ fn validate_fdot57_end_to_end() {
                 std::fs::read_to_string(out.join("validation.csv")).unwrap()
             );
             assert!(s["verdict"]["classifier"].as_bool().unwrap(), "classifier {}", s["classifier"]);
+            for part in ["invalid", "no_copies", "all"] {
+                assert!(s["verdict"][part].as_bool().unwrap(), "{part}: {}", s["verdict"]);
+            }
         }
     }
 }
