@@ -152,9 +152,7 @@ fn anm_to_csv(a: &ConvertArgs, view: &str) -> i32 {
             Ok(vec![coeff_row(&grain_name(p), &c.values), conv, p.display().to_string(), moved])
         },
     );
-    if !out.failed.is_empty() {
-        return report_failures("convert", &out);
-    }
+    // like `fit`: the grains that converted are written, the failures listed, exit 1
     // the conventions of the first file; every other must agree
     let mut first: Option<(Conventions, String)> = None;
     let mut moves = Vec::new();
@@ -178,6 +176,10 @@ fn anm_to_csv(a: &ConvertArgs, view: &str) -> i32 {
     }
     report_moves(&moves);
     let Some((conventions, _)) = first else {
+        if !out.failed.is_empty() {
+            report_failures("convert", &out);
+            return fail("convert", "no .anm file could be converted; nothing written");
+        }
         return super::common::usage("convert", "no coefficient input given");
     };
     let fp = run.fingerprint().to_string();
@@ -189,10 +191,9 @@ fn anm_to_csv(a: &ConvertArgs, view: &str) -> i32 {
         })?;
         Ok(n)
     });
-    let n = run.range().len();
     if let Err(e) = written.and_then(|d| run.finish(vec![csv_output("output", "coeff-csv", &a.output, d)])) {
         return fail("convert", e);
     }
-    eprintln!("convert: {n} grains written to {}", a.output.display());
-    0
+    eprintln!("convert: {} of {} grains written to {}", out.ok.len(), run.range().len(), a.output.display());
+    report_failures("convert", &out)
 }
