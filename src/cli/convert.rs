@@ -191,9 +191,10 @@ fn anm_to_csv(a: &ConvertArgs, view: &str) -> i32 {
         })?;
         Ok(n)
     });
+    let n = run.range().len();
     if let Err(e) = written.and_then(|d| run.finish(vec![csv_output("output", "coeff-csv", &a.output, d)])) {
         return fail("convert", e);
     }
-    eprintln!("convert: {} of {} grains written to {}", out.ok.len(), run.range().len(), a.output.display());
+    eprintln!("convert: {} of {n} grains written to {}", out.ok.len(), a.output.display());
     report_failures("convert", &out)
 }
