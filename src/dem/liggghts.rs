@@ -207,7 +207,7 @@ mod tests {
     #[test]
     fn prime_seeds_are_prime_spread_and_reproducible() {
         // trial division as the reference
-        let slow = |n: u64| n >= 2 && (2..).take_while(|d| d * d <= n).all(|d| n % d != 0);
+        let slow = |n: u64| n >= 2 && (2..).take_while(|d| d * d <= n).all(|d| !n.is_multiple_of(d));
         for n in (0..20_000u64).chain([2_147_483_647, 2_147_483_646, 999_999_937, 561, 1_105, 41_041, 3_215_031_751]) {
             assert_eq!(is_prime(n), slow(n), "{n}");
         }

@@ -156,6 +156,7 @@ pub struct SizeCoord {
 /// A density of the scores (and the size coordinate in joint mode).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase")]
+#[allow(clippy::large_enum_variant)] // one density per cluster, built once: boxing would buy nothing
 pub enum ShapeModel {
     /// See [`Gaussian`].
     Gaussian(Gaussian),

@@ -25,7 +25,7 @@
 //! virtual grain takes its form and its per-degree energies from `z` and its texture
 //! directions from the parent `j`. The form and texture bandwidths are then scaled down to
 //! the smallest factor at which the draws are still as novel as fresh real grains
-//! ([`FormTexture::calibrate_novelty`]).
+//! (`FormTexture::calibrate_novelty`).
 //!
 //! # Why (measured, docs/gen.md)
 //! A KDE of all SH components adds kernel noise to every degree, which roughens every virtual
@@ -170,12 +170,12 @@ impl NormalScores {
     }
 
     /// Normal score of value `x` of coordinate `i`.
-    fn to_score(&self, i: usize, x: f64) -> f64 {
+    fn score_of(&self, i: usize, x: f64) -> f64 {
         interp(x, &self.sorted[i], &self.quantiles)
     }
 
     /// Value of coordinate `i` at normal score `u`.
-    fn from_score(&self, i: usize, u: f64) -> f64 {
+    fn value_at_score(&self, i: usize, u: f64) -> f64 {
         interp(u, &self.quantiles, &self.sorted[i])
     }
 
@@ -452,7 +452,7 @@ impl FormTexture {
         let mut z: Vec<f64> = (0..dim).map(|i| self.mean[i] + (0..=i).map(|k| self.chol[i][k] * ws[k]).sum::<f64>()).collect();
         if self.scores.is_active() {
             for (i, zi) in z.iter_mut().enumerate() {
-                *zi = self.scores.from_score(i, *zi);
+                *zi = self.scores.value_at_score(i, *zi);
             }
         }
         let (l, l1) = (self.lmax, self.form_degree);
@@ -503,7 +503,7 @@ impl FormTexture {
     /// [`Error::Param`] when no kernel has weight at `g0` (a size far outside the data).
     pub fn sample_given_size(&self, rng: &mut ChaCha8Rng, g0: f64) -> Result<Vec<f64>> {
         let s = (1.0 + self.bandwidths[0] * self.bandwidths[0]).sqrt();
-        let u0 = if self.scores.is_active() { self.scores.to_score(0, g0) } else { g0 };
+        let u0 = if self.scores.is_active() { self.scores.score_of(0, g0) } else { g0 };
         let w0 = (u0 - self.mean[0]) / self.chol[0][0] * s;
         let width = self.bandwidths[0] * self.kde.sigma[0];
         let logw: Vec<f64> = self.kde.points.iter().map(|p| -0.5 * ((w0 - p[0]) / width).powi(2)).collect();
@@ -629,7 +629,7 @@ mod tests {
         let ns = &m.scores;
         for i in 0..m.dim() {
             for x in [-3.0, -0.3, 0.0, 0.41, 2.5, 9.0] {
-                let back = ns.from_score(i, ns.to_score(i, x));
+                let back = ns.value_at_score(i, ns.score_of(i, x));
                 assert!((back - x).abs() < 1e-9 * (1.0 + x.abs()), "coordinate {i}: {x} -> {back}");
             }
         }

@@ -894,7 +894,7 @@ fn graded_stones_follow_the_gradation_in_every_code() {
     if let Some(prog) = program(&["liggghts"]) {
         let text = check_liggghts_run(&prog, &export("liggghts"), &t, n, true);
         let sizes: Vec<f64> =
-            parse_report(&text).counts.iter().flat_map(|(&j, &c)| std::iter::repeat(grading::equivalent_diameter(&t[j])).take(c)).collect();
+            parse_report(&text).counts.iter().flat_map(|(&j, &c)| std::iter::repeat_n(grading::equivalent_diameter(&t[j]), c)).collect();
         check_gradation("LIGGGHTS", &sizes, &g, k);
     }
     if let Some(prog) = program(&["lmp", "lmp_serial", "lammps"]) {
