@@ -13,8 +13,8 @@ pub struct ManufactureArgs {
     /// Family (spheroid, prolate, oblate, cube, cylinder, diamond, box); with --mix a
     /// comma-separated list (default: prolate,oblate,spheroid,cube,cylinder).
     pub family: Option<String>,
-    /// Grains per family.
-    #[arg(short, default_value_t = 1000)]
+    /// Grains per family (≥ 1).
+    #[arg(short, default_value_t = 1000, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     pub n: usize,
     /// Seed of the random draws.
     #[arg(long, default_value_t = 0)]

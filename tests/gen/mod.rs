@@ -212,7 +212,7 @@ fn bad_input_gives_clear_errors() {
         let mut a = vec!["sample", mj.to_str().unwrap(), "-n", "5", "-o", out.to_str().unwrap()];
         a.extend(extra);
         let (code, err) = run(&a, &[]);
-        assert_eq!(code, 1, "{extra:?}: {err}");
+        assert_eq!(code, 2, "{extra:?}: {err}");
         assert!(err.contains(want), "{extra:?}: {err}");
         assert!(!out.exists(), "no output on error");
     }

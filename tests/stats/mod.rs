@@ -317,20 +317,22 @@ fn analyze_rejects_bad_input_with_a_message() {
     let d = tempfile::tempdir().unwrap();
     let header = "name,c0,c1,c2,c3\n";
     let cases = [
-        ("empty.csv", String::new(), "no `name` column"),
-        ("header.csv", header.to_string(), "no grains"),
-        ("single.csv", format!("{header}g0,3.5,0.1,0.2,0.3\n"), "at least 2 grains"),
-        ("nan.csv", format!("{header}g0,3.5,0.1,0.2,0.3\ng1,3.0,NaN,0.2,0.1\ng2,3.1,0.1,0.0,0.1\n"), "nan.csv:3: c1"),
-        ("ragged.csv", format!("{header}g0,3.5,0.1,0.2\n"), "ragged.csv:2"),
-        ("negative.csv", format!("{header}g0,-3.5,0.1,0.2,0.3\ng1,3.0,0.1,0.2,0.1\ng2,3.1,0.1,0.0,0.1\n"), "c0"),
+        ("empty.csv", String::new(), "no `name` column", 1),
+        ("header.csv", header.to_string(), "no grains", 1),
+        ("single.csv", format!("{header}g0,3.5,0.1,0.2,0.3\n"), "at least 2 grains", 1),
+        ("nan.csv", format!("{header}g0,3.5,0.1,0.2,0.3\ng1,3.0,NaN,0.2,0.1\ng2,3.1,0.1,0.0,0.1\n"), "nan.csv:3: c1", 1),
+        ("ragged.csv", format!("{header}g0,3.5,0.1,0.2\n"), "ragged.csv:2", 1),
+        ("negative.csv", format!("{header}g0,-3.5,0.1,0.2,0.3\ng1,3.0,0.1,0.2,0.1\ng2,3.1,0.1,0.0,0.1\n"), "c0", 2),
     ];
-    for (f, text, msg) in cases {
+    // exit 1 for an input that failed, 2 for a parameter error (`cli::common::fail`): a
+    // non-positive c0 is reported as a parameter of the normalisation
+    for (f, text, msg, want) in cases {
         let p = d.path().join(f);
         std::fs::write(&p, text).unwrap();
         let out = d.path().join(format!("{f}.out"));
         let o = Command::new(bin()).arg("analyze").arg(&p).arg("-o").arg(&out).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{f}: {err}");
+        assert_eq!(o.status.code(), Some(want), "{f}: {err}");
         assert!(err.contains(msg) && err.contains(f), "{f}: {err}");
         assert!(!out.join("pca.csv").exists(), "{f}: no output on failure");
     }
