@@ -8,7 +8,7 @@
 //!    depth (distance to the surface, to within half a voxel);
 //! 3. spheres are added greedily ([`generate`]): a centre is picked in the part of the
 //!    interior not yet covered, and its radius is the *exact* distance from that centre to
-//!    the mesh ([`solid::SurfaceDistance`]), so every sphere is inscribed in the grain;
+//!    the mesh ([`crate::mesh::distance::SurfaceDistance`]), so every sphere is inscribed in the grain;
 //! 4. the clump's exact-to-quadrature mass properties ([`union::union_properties`]) give
 //!    its centre of mass, and the spheres are shifted so that it is at the origin.
 //!

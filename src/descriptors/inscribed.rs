@@ -1,5 +1,5 @@
 //! The largest inscribed sphere of a closed mesh: the interior point farthest from the
-//! surface, `max_p d(p)` with `d` the signed distance (positive inside, [`super::distance`]).
+//! surface, `max_p d(p)` with `d` the signed distance (positive inside, [`crate::mesh::distance`]).
 //!
 //! * **Maximisation**: `d` is continuous but not smooth nor concave in general, so a
 //!   derivative-free Nelder–Mead simplex (Nelder & Mead 1965) is run from the best few nodes
@@ -12,8 +12,8 @@
 //!   triangles that can be closest once the simplex is small (exact pruning by the Lipschitz
 //!   bound of `d`).
 
-pub use super::distance::{NearDistance, SignedDistance};
 use crate::error::{Error, Result};
+pub use crate::mesh::distance::{NearDistance, SignedDistance};
 use crate::mesh::mass::{norm, sub};
 use crate::mesh::Mesh;
 

@@ -18,7 +18,6 @@
 pub mod columns;
 pub mod curvature_mesh;
 pub mod curvature_sh;
-pub mod distance;
 pub mod ellipsoid;
 pub mod hull;
 pub mod inscribed;

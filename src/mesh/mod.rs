@@ -7,6 +7,7 @@
 //! `double[3·nv]`, triangles `uint32_t[3·nf]`.
 
 pub mod closest;
+pub mod distance;
 pub mod mass;
 pub mod overlap;
 pub mod selfintersect;

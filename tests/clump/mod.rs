@@ -165,7 +165,7 @@ fn a_single_sphere_gives_one_sphere_of_the_same_radius() {
     // the clump command reconstructs an icosphere of 8000 faces inscribed in the ball: the
     // sphere must be that polyhedron's inradius (exact distance from its centre to the faces)
     let m = shgrain::reconstruct::reconstruct(&c, 20).unwrap();
-    let inr = shgrain::clump::solid::SurfaceDistance::new(&m).distance([0.0; 3]);
+    let inr = shgrain::mesh::distance::SurfaceDistance::new(&m).distance([0.0; 3]);
     // (the centre is found by a compass search on the exact distance: 2e-4 relative)
     assert!((v[3] / inr - 1.0).abs() < 2e-4, "radius {} vs the mesh inradius {inr}", v[3]);
     assert!((inr / 0.01 - 1.0).abs() < 2e-3);
