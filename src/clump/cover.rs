@@ -117,6 +117,12 @@ pub struct BallColumns {
     offsets: Vec<(u32, u32)>,
     /// `(m·ny + m)·(nz + 1) + m`: how far the lowest offset lies below the centre.
     reach: usize,
+    /// Number of voxels of the ball.
+    total: usize,
+    /// `round(rv²)`, and the flat voxel offsets `(di·ny + dj)·nz + dk` of the ball's voxels at
+    /// exactly that squared distance from the centre (its rim; a few dozen).
+    rim_sq: i64,
+    rim: Vec<i64>,
 }
 
 impl BallColumns {
@@ -143,7 +149,40 @@ impl BallColumns {
                 ((c - mk) as u32, (c + mk + 1) as u32)
             })
             .collect();
-        BallColumns { cols, m, dims, offsets, reach }
+        let total = cols.iter().map(|&(_, _, mk)| (2 * mk + 1) as usize).sum();
+        let rim_sq = (rv * rv).round() as i64;
+        let mut rim = Vec::new();
+        for &(di, dj, mk) in &cols {
+            if di * di + dj * dj + mk * mk == rim_sq {
+                let c = (di * ny + dj) * nz;
+                rim.push(c + mk);
+                if mk > 0 {
+                    rim.push(c - mk);
+                }
+            }
+        }
+        BallColumns { cols, m, dims, offsets, reach, total, rim_sq, rim }
+    }
+
+    /// The number of inside voxels of this ball about voxel `ci`, when the ball is the depth
+    /// ball of `ci` (radius `√sq` voxels, `sq` the squared EDT of `ci` to the nearest outside
+    /// voxel centre, voxel units) and `inside` the grid's inside voxels: the same number as
+    /// [`Coverage::count_columns`] before any voxel is covered, from the ball's rim alone.
+    /// `None` when the ball is not that (another radius) or reaches the grid's border.
+    ///
+    /// Exact: every voxel nearer than `√sq` is inside (none outside is nearer), and the ball's
+    /// columns hold every voxel at squared distance `< sq` and none beyond `sq` (the radius is
+    /// `√sq` to rounding, far below the unit gap of integer squared distances), so only its
+    /// rim, the voxels at exactly `sq`, can be outside.
+    pub fn inside_count(&self, inside: &[bool], ci: usize, sq: f64) -> Option<usize> {
+        let [nx, ny, nz] = self.dims;
+        let (i0, j0, k0) = (ci / (ny * nz), (ci / nz) % ny, ci % nz);
+        let m = self.m as usize;
+        if sq != self.rim_sq as f64 || !(i0 >= m && i0 + m < nx && j0 >= m && j0 + m < ny && k0 >= m && k0 + m < nz) {
+            return None;
+        }
+        let outside_rim = self.rim.iter().filter(|&&o| !inside[(ci as i64 + o) as usize]).count();
+        Some(self.total - outside_rim)
     }
 }
 
@@ -175,5 +214,41 @@ mod tests {
             }
         }
         assert_eq!(c.n_covered, (0..inside.len()).step_by(3).filter(|&i| inside[i]).count());
+    }
+
+    #[test]
+    fn depth_ball_counts_from_the_rim_equal_the_column_counts() {
+        // a lumpy solid (union of two balls and a slab) in a padded grid; every inside voxel's
+        // depth ball, at the radius the greedy pass uses, counted both ways
+        let dims = [30, 26, 22];
+        let [nx, ny, nz] = dims;
+        let inside: Vec<bool> = (0..nx * ny * nz)
+            .map(|id| {
+                let (i, j, k) = ((id / (ny * nz)) as f64, ((id / nz) % ny) as f64, (id % nz) as f64);
+                let b1 = (i - 11.0).powi(2) + (j - 12.0).powi(2) + (k - 10.0).powi(2) <= 72.0;
+                let b2 = (i - 19.3).powi(2) + (j - 13.1).powi(2) + (k - 11.4).powi(2) <= 40.0;
+                let slab = (3.0..=26.0).contains(&i) && (4.0..=8.0).contains(&j) && (5.0..=16.0).contains(&k);
+                b1 || b2 || slab
+            })
+            .collect();
+        let h = 0.37;
+        let grid = VoxelGrid { origin: [0.0; 3], h, dims, inside: inside.clone() };
+        let outside: Vec<bool> = inside.iter().map(|&b| !b).collect();
+        let sq = crate::clump::edt::squared_edt(&outside, dims);
+        let cov = Coverage::new(&grid);
+        let (mut fast, mut rims) = (0, 0);
+        for ci in (0..inside.len()).filter(|&i| inside[i]) {
+            let r = (sq[ci].sqrt() - 0.5) * h + 0.5 * h;
+            let ball = BallColumns::new(r / h, dims);
+            let slow = cov.count_columns(ci, &ball);
+            if let Some(n) = ball.inside_count(&inside, ci, sq[ci]) {
+                assert_eq!(n, slow, "voxel {ci}, sq {}", sq[ci]);
+                fast += 1;
+                rims += usize::from(n < ball.total);
+            }
+            assert_eq!(ball.inside_count(&inside, ci, sq[ci] + 1.0), None);
+        }
+        // the rim path answered for most voxels, and outside rim voxels were met
+        assert!(fast > 2000 && rims > 500, "{fast} answered, {rims} with an outside rim voxel");
     }
 }

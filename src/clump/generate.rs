@@ -372,198 +372,244 @@ impl<'a> Greedy<'a> {
     }
 
     /// One greedy pass; `fixed` = the one radius of an equal-radius clump.
+    ///
+    /// Each step picks a centre ([`LazyGains::pop_best`] or [`Greedy::best_uncovered`]),
+    /// refines it and takes its exact inscribed radius (grown by [`Greedy::grow`] for the
+    /// coverage method), covers the sphere's voxels ([`Greedy::cover_sphere`]) and checks the
+    /// stop rule ([`StopRule::after_sphere`]).
     fn pass(&self, fixed: Option<f64>) -> Result<Pass> {
-        let grid = self.grid;
-        let h = grid.h;
-        let [nx, ny, nz] = grid.dims;
         let cap = match self.opts.target {
             Target::Spheres(n) => n,
             _ => self.opts.max_spheres,
         };
         let rmin = fixed.unwrap_or(self.opts.min_radius);
-        let mut rejected = vec![false; grid.inside.len()];
+        let n = self.grid.inside.len();
+        let mut rejected = vec![false; n];
         // outside voxels already inside some sphere (each counted once as a loss)
-        let mut out_cov = vec![false; grid.inside.len()];
-        let mut dev: Vec<f64> = vec![f64::INFINITY; self.samples.len()];
+        let mut out_cov = vec![false; n];
         let mut spheres: Vec<Sphere> = Vec::new();
-        let mut best = f64::INFINITY;
-        let mut met = false;
-        let mut next_check = 1usize;
-        let mut cov = Coverage::new(grid);
+        let mut stop = StopRule { dev: vec![f64::INFINITY; self.samples.len()], best: f64::INFINITY, met: false, next_check: 1 };
+        let mut cov = Coverage::new(self.grid);
         // edt method: squared EDT of the uncovered region (to the nearest covered or outside
         // voxel), updated after each sphere
         let mut eu: Vec<f64> = if self.opts.method == Method::Edt { self.sq_outside.clone() } else { Vec::new() };
+        let mut lazy = if self.opts.method == Method::Coverage { Some(LazyGains::new(self, fixed, rmin, &cov)?) } else { None };
         let mut newly: Vec<usize> = Vec::new();
-        // lazy greedy (coverage): max-heap of gain upper bounds over the candidate centres;
-        // gains only shrink as coverage grows (submodular), so a re-evaluated top that still
-        // beats the next bound is the true best
-        // Entries are packed `gain << 32 | (u32::MAX − voxel)`: the larger gain first, the lower
-        // voxel index among equal gains, and every key distinct (so the pop order does not
-        // depend on how the heap was built).
-        let key = |g: usize, c: usize| ((g as u64) << 32) | (u32::MAX as u64 - c as u64);
-        let mut heap: std::collections::BinaryHeap<u64> = std::collections::BinaryHeap::new();
-        // the ball columns of each radius in use (candidates share few distinct depths), and
-        // per candidate voxel the index of its ball
-        let mut balls: Vec<BallColumns> = Vec::new();
-        let mut ball_of: Vec<u32> = Vec::new();
-        // per candidate voxel: how many spheres there were when its heap entry was counted.
-        // Its count can only have changed if a sphere placed since then covered a voxel of its
-        // ball (newly covered voxels lie within max(r, √3·h) of that sphere's centre), so an
-        // entry with no such sphere still holds its exact count and needs no recount (the same
-        // choice as recounting it: a popped top whose count beats the next bound is taken)
-        let mut counted_at: Vec<u32> = Vec::new();
-        if self.opts.method == Method::Coverage {
-            if grid.inside.len() >= u32::MAX as usize {
-                return Err(Error::Param(format!("{} voxels: at most 2³² − 1 are supported", grid.inside.len())));
-            }
-            let radius = |c: usize| fixed.unwrap_or(self.depth[c] + 0.5 * h);
-            let used: Vec<usize> = self.candidates.iter().copied().filter(|&c| self.depth[c] + 0.9 * h >= rmin).collect();
-            let mut radii: Vec<u64> = used.iter().map(|&c| radius(c).to_bits()).collect();
-            radii.sort_unstable();
-            radii.dedup();
-            balls = radii.iter().map(|&b| BallColumns::new(f64::from_bits(b) / h, grid.dims)).collect();
-            ball_of = vec![u32::MAX; grid.inside.len()];
-            counted_at = vec![0; grid.inside.len()];
-            let mut keys = Vec::with_capacity(used.len());
-            for c in used {
-                let b = radii.binary_search(&radius(c).to_bits()).unwrap_or(0);
-                ball_of[c] = b as u32;
-                keys.push(key(cov.count_columns(c, &balls[b]), c));
-            }
-            heap = keys.into();
-        }
         while spheres.len() < cap {
             if cov.n_covered >= self.n_inside {
                 break;
             }
-            let pick = match self.opts.method {
-                Method::Edt => {
-                    let ok = |i: usize| cov.uncovered[i] && !rejected[i] && self.depth[i] + 0.9 * h >= rmin;
-                    (0..eu.len())
-                        .filter(|&i| ok(i))
-                        .max_by(|&a, &b| eu[a].partial_cmp(&eu[b]).unwrap_or(std::cmp::Ordering::Equal).then(b.cmp(&a)))
-                }
-                Method::Coverage => {
-                    let mut found = None;
-                    while let Some(top) = heap.pop() {
-                        let (bound, c) = ((top >> 32) as usize, (u32::MAX as u64 - (top & u64::from(u32::MAX))) as usize);
-                        if rejected[c] {
-                            continue;
-                        }
-                        let r = fixed.unwrap_or(self.depth[c] + 0.5 * h);
-                        let p = grid.center(c);
-                        let reach = r + 3f64.sqrt() * h + 1e-9 * h;
-                        let stale = spheres[counted_at[c] as usize..].iter().any(|s| dist2(s.c, p) <= (reach + s.r).powi(2));
-                        let g = if stale { cov.count_columns(c, &balls[ball_of[c] as usize]) } else { bound };
-                        counted_at[c] = spheres.len() as u32;
-                        if g == 0 {
-                            continue;
-                        }
-                        if heap.peek().is_none_or(|&next| g >= (next >> 32) as usize) {
-                            found = Some(c);
-                            break;
-                        }
-                        heap.push(key(g, c));
-                    }
-                    if found.is_none() {
-                        // candidates exhausted: fall back to the deepest uncovered voxel
-                        found = (0..cov.uncovered.len())
-                            .filter(|&i| cov.uncovered[i] && !rejected[i] && self.depth[i] + 0.9 * h >= rmin)
-                            .max_by(|&a, &b| {
-                                self.depth[a].partial_cmp(&self.depth[b]).unwrap_or(std::cmp::Ordering::Equal).then(b.cmp(&a))
-                            });
-                    }
-                    found
-                }
+            let pick = match lazy.as_mut() {
+                Some(lazy) => lazy.pop_best(self, fixed, &spheres, &rejected, &cov).or_else(|| {
+                    // candidates exhausted: fall back to the deepest uncovered voxel
+                    self.best_uncovered(&self.depth, &cov, &rejected, rmin)
+                }),
+                None => self.best_uncovered(&eu, &cov, &rejected, rmin),
             };
             let Some(ci) = pick else { break };
             let (c, exact) = self.refine(ci, fixed.is_some());
             let r = match fixed {
-                Some(rf) if exact + 1e-12 * rf < rf => {
-                    rejected[ci] = true;
-                    continue;
-                }
-                Some(rf) => rf,
-                None if exact < rmin || exact <= 0.0 => {
-                    rejected[ci] = true;
-                    continue;
-                }
-                None if self.opts.method == Method::Coverage => self.grow(c, exact, &cov.uncovered, &out_cov),
-                None => exact,
+                Some(rf) if exact + 1e-12 * rf < rf => None,
+                Some(rf) => Some(rf),
+                None if exact < rmin || exact <= 0.0 => None,
+                None if self.opts.method == Method::Coverage => Some(self.grow(c, exact, &cov.uncovered, &out_cov)),
+                None => Some(exact),
+            };
+            let Some(r) = r else {
+                rejected[ci] = true;
+                continue;
             };
             let s = Sphere { c, r };
             spheres.push(s);
-            // cover voxels of the ball (and the centre voxel, so that progress is certain)
-            let lo = [0, 1, 2].map(|k| (((c[k] - r - grid.origin[k]) / h).floor().max(0.0)) as usize);
-            let hi = [0, 1, 2].map(|k| (((c[k] + r - grid.origin[k]) / h).ceil().max(0.0)) as usize);
-            for i in lo[0]..=hi[0].min(nx - 1) {
-                for j in lo[1]..=hi[1].min(ny - 1) {
-                    for kk in lo[2]..=hi[2].min(nz - 1) {
-                        let id = (i * ny + j) * nz + kk;
-                        if norm(sub(grid.center_ijk([i, j, kk]), c)) <= r {
-                            if cov.cover(id) {
-                                newly.push(id);
-                            } else if !grid.inside[id] {
-                                out_cov[id] = true;
-                            }
-                        }
-                    }
-                }
-            }
-            if cov.cover(ci) {
-                newly.push(ci);
-            }
-            cov.refresh();
+            self.cover_sphere(s, ci, &mut cov, &mut out_cov, &mut newly);
             if self.opts.method == Method::Edt {
-                lower_edt(&mut eu, grid.dims, &newly);
+                lower_edt(&mut eu, self.grid.dims, &newly);
             }
             newly.clear();
-            if matches!(self.opts.target, Target::MaxSurfaceError(_)) {
-                for (d, p) in dev.iter_mut().zip(self.samples) {
-                    *d = d.min((norm(sub(*p, c)) - r).max(0.0));
-                }
+            if stop.after_sphere(self, &spheres, &cov)? {
+                break;
             }
-            // stop rules
-            match self.opts.target {
-                Target::Spheres(_) => {}
-                Target::MaxVolumeError(e) => {
-                    let proxy = 1.0 - cov.n_covered as f64 / self.n_inside as f64;
-                    // the voxel proxy ignores protrusion: check the union volume after every
-                    // sphere once the proxy is near the target, so that a clump that starts to
-                    // overshoot is caught in passing
-                    if spheres.len() >= next_check {
-                        next_check = spheres.len() + 1;
-                        let u = union_properties(&spheres, &UnionOptions::default())?;
-                        let err = ((u.volume - self.volume) / self.volume).abs();
-                        best = best.min(err);
-                        if err <= e {
-                            met = true;
-                            break;
+        }
+        let uncovered_fraction = 1.0 - cov.n_covered as f64 / self.n_inside as f64;
+        Ok(Pass { spheres, uncovered_fraction, met: stop.met, best: stop.best })
+    }
+
+    /// The uncovered, not rejected voxel deep enough for `rmin` with the largest `field`
+    /// value (the lower voxel index among equal ones).
+    fn best_uncovered(&self, field: &[f64], cov: &Coverage, rejected: &[bool], rmin: f64) -> Option<usize> {
+        let h = self.grid.h;
+        (0..field.len())
+            .filter(|&i| cov.uncovered[i] && !rejected[i] && self.depth[i] + 0.9 * h >= rmin)
+            .max_by(|&a, &b| field[a].partial_cmp(&field[b]).unwrap_or(std::cmp::Ordering::Equal).then(b.cmp(&a)))
+    }
+
+    /// Covers the voxels of sphere `s` (and its centre voxel `ci`, so that progress is
+    /// certain): the inside ones in `cov` (listed in `newly`), the outside ones in `out_cov`.
+    fn cover_sphere(&self, s: Sphere, ci: usize, cov: &mut Coverage, out_cov: &mut [bool], newly: &mut Vec<usize>) {
+        let grid = self.grid;
+        let (h, [nx, ny, nz]) = (grid.h, grid.dims);
+        let (c, r) = (s.c, s.r);
+        let lo = [0, 1, 2].map(|k| (((c[k] - r - grid.origin[k]) / h).floor().max(0.0)) as usize);
+        let hi = [0, 1, 2].map(|k| (((c[k] + r - grid.origin[k]) / h).ceil().max(0.0)) as usize);
+        for i in lo[0]..=hi[0].min(nx - 1) {
+            for j in lo[1]..=hi[1].min(ny - 1) {
+                for kk in lo[2]..=hi[2].min(nz - 1) {
+                    let id = (i * ny + j) * nz + kk;
+                    if norm(sub(grid.center_ijk([i, j, kk]), c)) <= r {
+                        if cov.cover(id) {
+                            newly.push(id);
+                        } else if !grid.inside[id] {
+                            out_cov[id] = true;
                         }
-                    } else {
-                        best = best.min(proxy);
-                    }
-                }
-                Target::MaxSurfaceError(e) => {
-                    let (mut sw, mut swd) = (0.0, 0.0);
-                    for (d, w) in dev.iter().zip(self.weights) {
-                        sw += w;
-                        swd += w * d;
-                    }
-                    // the clamped running value is a lower bound: confirm with the exact one
-                    let mut mean = swd / sw / self.req;
-                    if mean <= e {
-                        mean = super::quality::surface_deviation_given(self.samples, self.weights, &spheres, Some(&dev)).0 / self.req;
-                    }
-                    best = best.min(mean);
-                    if mean <= e {
-                        met = true;
-                        break;
                     }
                 }
             }
         }
-        Ok(Pass { spheres, uncovered_fraction: 1.0 - cov.n_covered as f64 / self.n_inside as f64, met, best })
+        if cov.cover(ci) {
+            newly.push(ci);
+        }
+        cov.refresh();
+    }
+}
+
+/// The lazy greedy of the coverage method: a max-heap of gain upper bounds over the
+/// candidate centres; gains only shrink as coverage grows (submodular), so a re-evaluated top
+/// that still beats the next bound is the true best.
+struct LazyGains {
+    /// Entries packed `gain << 32 | (u32::MAX − voxel)`: the larger gain first, the lower voxel
+    /// index among equal gains, and every key distinct (so the pop order does not depend on
+    /// how the heap was built).
+    heap: std::collections::BinaryHeap<u64>,
+    /// The ball columns of each radius in use (candidates share few distinct depths).
+    balls: Vec<BallColumns>,
+    /// Per candidate voxel: the index of its ball in `balls`.
+    ball_of: Vec<u32>,
+    /// Per candidate voxel: how many spheres there were when its heap entry was counted.
+    /// Its count can only have changed if a sphere placed since then covered a voxel of its
+    /// ball (newly covered voxels lie within max(r, √3·h) of that sphere's centre), so an
+    /// entry with no such sphere still holds its exact count and needs no recount (the same
+    /// choice as recounting it: a popped top whose count beats the next bound is taken).
+    counted_at: Vec<u32>,
+}
+
+impl LazyGains {
+    fn key(g: usize, c: usize) -> u64 {
+        ((g as u64) << 32) | (u32::MAX as u64 - c as u64)
+    }
+
+    /// Every candidate deep enough for `rmin`, with its gain on `cov` (nothing covered yet).
+    ///
+    /// # Performance
+    /// A candidate's ball at its own depth (`fixed = None`) holds only inside voxels but for
+    /// its rim, so its first count reads the rim ([`BallColumns::inside_count`], a few dozen
+    /// voxels) instead of every column (the same number).
+    fn new(g: &Greedy, fixed: Option<f64>, rmin: f64, cov: &Coverage) -> Result<Self> {
+        let (grid, h) = (g.grid, g.grid.h);
+        if grid.inside.len() >= u32::MAX as usize {
+            return Err(Error::Param(format!("{} voxels: at most 2³² − 1 are supported", grid.inside.len())));
+        }
+        let radius = |c: usize| fixed.unwrap_or(g.depth[c] + 0.5 * h);
+        let used: Vec<usize> = g.candidates.iter().copied().filter(|&c| g.depth[c] + 0.9 * h >= rmin).collect();
+        let mut radii: Vec<u64> = used.iter().map(|&c| radius(c).to_bits()).collect();
+        radii.sort_unstable();
+        radii.dedup();
+        let balls: Vec<BallColumns> = radii.iter().map(|&b| BallColumns::new(f64::from_bits(b) / h, grid.dims)).collect();
+        let mut ball_of = vec![u32::MAX; grid.inside.len()];
+        let mut keys = Vec::with_capacity(used.len());
+        for c in used {
+            let b = radii.binary_search(&radius(c).to_bits()).unwrap_or(0);
+            ball_of[c] = b as u32;
+            let ball = &balls[b];
+            let fresh = if fixed.is_none() { ball.inside_count(&grid.inside, c, g.sq_outside[c]) } else { None };
+            keys.push(Self::key(fresh.unwrap_or_else(|| cov.count_columns(c, ball)), c));
+        }
+        Ok(LazyGains { heap: keys.into(), balls, ball_of, counted_at: vec![0; grid.inside.len()] })
+    }
+
+    /// The candidate of largest gain on `cov` (lower voxel index among equal gains), taken
+    /// off the heap; `None` when no candidate has a gain left.
+    fn pop_best(&mut self, g: &Greedy, fixed: Option<f64>, spheres: &[Sphere], rejected: &[bool], cov: &Coverage) -> Option<usize> {
+        let h = g.grid.h;
+        while let Some(top) = self.heap.pop() {
+            let (bound, c) = ((top >> 32) as usize, (u32::MAX as u64 - (top & u64::from(u32::MAX))) as usize);
+            if rejected[c] {
+                continue;
+            }
+            let r = fixed.unwrap_or(g.depth[c] + 0.5 * h);
+            let p = g.grid.center(c);
+            let reach = r + 3f64.sqrt() * h + 1e-9 * h;
+            let stale = spheres[self.counted_at[c] as usize..].iter().any(|s| dist2(s.c, p) <= (reach + s.r).powi(2));
+            let gain = if stale { cov.count_columns(c, &self.balls[self.ball_of[c] as usize]) } else { bound };
+            self.counted_at[c] = spheres.len() as u32;
+            if gain == 0 {
+                continue;
+            }
+            if self.heap.peek().is_none_or(|&next| gain >= (next >> 32) as usize) {
+                return Some(c);
+            }
+            self.heap.push(Self::key(gain, c));
+        }
+        None
+    }
+}
+
+/// The stop rules' running state in a pass.
+struct StopRule {
+    /// Per surface sample, its distance outside the clump so far (surface-error target only).
+    dev: Vec<f64>,
+    /// The best value of the target's measure reached so far.
+    best: f64,
+    /// Whether the target is met.
+    met: bool,
+    /// Sphere count at which the union volume is next computed (volume target).
+    next_check: usize,
+}
+
+impl StopRule {
+    /// Updates the state after the last sphere of `spheres` was placed; `true` when the
+    /// target is met (the pass stops).
+    fn after_sphere(&mut self, g: &Greedy, spheres: &[Sphere], cov: &Coverage) -> Result<bool> {
+        let Some(&Sphere { c, r }) = spheres.last() else { return Ok(false) };
+        match g.opts.target {
+            Target::Spheres(_) => {}
+            Target::MaxVolumeError(e) => {
+                let proxy = 1.0 - cov.n_covered as f64 / g.n_inside as f64;
+                // the voxel proxy ignores protrusion: check the union volume after every
+                // sphere once the proxy is near the target, so that a clump that starts to
+                // overshoot is caught in passing
+                if spheres.len() >= self.next_check {
+                    self.next_check = spheres.len() + 1;
+                    let u = union_properties(spheres, &UnionOptions::default())?;
+                    let err = ((u.volume - g.volume) / g.volume).abs();
+                    self.best = self.best.min(err);
+                    if err <= e {
+                        self.met = true;
+                    }
+                } else {
+                    self.best = self.best.min(proxy);
+                }
+            }
+            Target::MaxSurfaceError(e) => {
+                for (d, p) in self.dev.iter_mut().zip(g.samples) {
+                    *d = d.min((norm(sub(*p, c)) - r).max(0.0));
+                }
+                let (mut sw, mut swd) = (0.0, 0.0);
+                for (d, w) in self.dev.iter().zip(g.weights) {
+                    sw += w;
+                    swd += w * d;
+                }
+                // the clamped running value is a lower bound: confirm with the exact one
+                let mut mean = swd / sw / g.req;
+                if mean <= e {
+                    mean = super::quality::surface_deviation_given(g.samples, g.weights, spheres, Some(&self.dev)).0 / g.req;
+                }
+                self.best = self.best.min(mean);
+                if mean <= e {
+                    self.met = true;
+                }
+            }
+        }
+        Ok(self.met)
     }
 }
 
