@@ -21,8 +21,8 @@
 //! (`|p − closest point|`), so the two entry points give the same bits for the same point.
 //!
 //! No crate: parry3d-f64 would bring the same closest point and a BVH, but with a second
-//! mesh type and a large dependency for a short scan; the distances are tested against
-//! brute force and analytic spheres instead.
+//! mesh type and a large dependency for a few hundred lines; the distances are tested
+//! against brute force and analytic spheres instead.
 
 use crate::error::{Error, Result};
 use crate::mesh::closest::{closest_point_on_triangle, Feature};
@@ -554,6 +554,23 @@ mod tests {
             } else if r > 1.0 {
                 assert!(d < 0.0);
             }
+        }
+    }
+
+    #[test]
+    fn signed_and_unsigned_queries_give_the_same_bits() {
+        let mut m = geodesic_sphere(10);
+        for p in m.positions.iter_mut() {
+            let s = 1.0 + 0.2 * (2.0 * p[0]).sin() * (3.0 * p[2]).cos();
+            *p = p.map(|x| x * s);
+        }
+        let (sd, ud) = (SignedDistance::new(&m).unwrap(), SurfaceDistance::new(&m));
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for _ in 0..500 {
+            let p = [rng.gen_range(-1.4..1.4), rng.gen_range(-1.4..1.4), rng.gen_range(-1.4..1.4)];
+            let d = ud.distance(p);
+            assert_eq!(sd.query(p).0.abs(), d, "at {p:?}");
+            assert_eq!(d, brute(&m, p), "at {p:?}");
         }
     }
 
