@@ -11,7 +11,7 @@ use shgrain::mesh::triage::{outer_shell, TriageRules};
 use shgrain::mesh::weld::weld_exact;
 use shgrain::raycast::{cast, cast_grid};
 use shgrain::sh::analytic::Shape;
-use shgrain::sh::grid::Grid;
+use shgrain::sh::grid::GaussLegendreGrid;
 
 fn grain_stl() -> Vec<u8> {
     let mut m = Shape::Superquadric { a: 1.0, re: 0.7, rf: 0.8, e1: 0.7, e2: 0.9 }.mesh(64).unwrap();
@@ -43,7 +43,7 @@ fn stages(c: &mut Criterion) {
     });
     g.bench_function("triage_outer_shell", |b| b.iter(|| outer_shell(black_box(&mesh), &TriageRules::default()).unwrap()));
     g.bench_function("principal_frame", |b| b.iter(|| principal_frame(black_box(&shell)).unwrap()));
-    let grid = Grid::for_lmax(20, 2.0).unwrap();
+    let grid = GaussLegendreGrid::for_lmax(20, 2.0).unwrap();
     g.bench_function("raycast_3486_rays_grid_raster", |b| b.iter(|| cast_grid(black_box(&local), &grid).unwrap()));
     g.bench_function("raycast_3486_rays_direction_bins", |b| b.iter(|| cast(black_box(&local), fitter.directions()).unwrap()));
     g.bench_function("transform_lmax20", |b| b.iter(|| fitter.transform(black_box(&samples.r)).unwrap()));

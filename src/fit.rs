@@ -3,30 +3,32 @@
 //! The input must be the grain's closed, outward outer shell (see `mesh::triage`). Steps:
 //! 1. [`crate::frame::principal_frame`]: centroid and axes (a < b < c on x, y, z);
 //! 2. the mesh is moved into that frame and rays are cast from the centroid along the
-//!    quadrature's directions ([`crate::raycast`], outermost crossing; on the Gauss–Legendre
-//!    grid by rasterising triangle footprints, [`crate::raycast::cast_grid`]);
-//! 3. coefficients by the quadrature: the Gauss–Legendre × FFT transform (default, exact for
-//!    band-limited r) or the thesis's element mesh (eq. 2.23);
+//!    directions of the [`RaySampling`] ([`crate::raycast`], outermost crossing; on the
+//!    Gauss–Legendre grid by rasterising triangle footprints, [`crate::raycast::cast_grid`]);
+//! 3. coefficients by the integration rule of those directions: the Gauss–Legendre × FFT
+//!    transform (default, exact for band-limited r) or the thesis's element rule (eq. 2.23);
 //! 4. optionally the Lanczos σ filter (eq. 2.24).
 
 use crate::error::{Error, Result};
 use crate::frame::{principal_frame, Frame};
 use crate::mesh::Mesh;
 use crate::raycast::{cast, cast_grid, RadialSamples};
-use crate::sh::quadrature::{analyze_rule, element_rule, rule_directions, ElementLayout};
+use crate::sh::elements::{analyze_rule, element_rule, rule_directions, ElementLayout};
 use crate::sh::transform::Transform;
 use crate::sh::{filter, Coeffs, Conventions, FrameKind};
 
-/// How the projection integrals `⟨r, Y_i⟩` are computed.
+/// Where a fit casts its rays and how it integrates the radii into the projections
+/// `⟨r, Y_i⟩` (the user's `--quadrature` choice): the directions and the weights come together.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Quadrature {
+pub enum RaySampling {
     /// Gauss–Legendre in cos φ × uniform θ with an FFT; `nlat = ⌈oversampling·(lmax+1)⌉`,
     /// `nlon = 2·nlat − 1` (oversampling ≥ 1; 2 gives 42 × 83 rays at lmax 20).
     GaussLegendre {
         /// Oversampling factor.
         oversampling: f64,
     },
-    /// The thesis's element mesh (eq. 2.23) with `ng × ng` Gauss points per element.
+    /// The Gauss points of the thesis's element mesh ([`crate::sh::elements`], eq. 2.23) with
+    /// `ng × ng` points per element.
     Elements {
         /// Layout of the elements.
         layout: ElementLayout,
@@ -42,8 +44,8 @@ pub enum Quadrature {
 pub struct FitOptions {
     /// Highest degree (thesis default 20).
     pub lmax: usize,
-    /// Quadrature.
-    pub quadrature: Quadrature,
+    /// Ray directions and integration rule.
+    pub sampling: RaySampling,
     /// Lanczos filter from this degree (none when `None`).
     pub lanczos: Option<usize>,
 }
@@ -53,7 +55,7 @@ pub const LMAX_MAX: usize = 200;
 
 impl Default for FitOptions {
     fn default() -> Self {
-        FitOptions { lmax: 20, quadrature: Quadrature::GaussLegendre { oversampling: 2.0 }, lanczos: None }
+        FitOptions { lmax: 20, sampling: RaySampling::GaussLegendre { oversampling: 2.0 }, lanczos: None }
     }
 }
 
@@ -92,7 +94,7 @@ impl FitOptions {
                 return Err(Error::Param(format!("Lanczos l0 = {l0} is above lmax = {}", self.lmax)));
             }
         }
-        if let Quadrature::GaussLegendre { oversampling } = self.quadrature {
+        if let RaySampling::GaussLegendre { oversampling } = self.sampling {
             check_oversampling(oversampling)?;
         }
         Ok(())
@@ -119,7 +121,7 @@ pub struct Fit {
 pub struct Fitter {
     opts: FitOptions,
     plan: Option<Transform>,
-    rule: Option<crate::sh::quadrature::Rule>,
+    rule: Option<crate::sh::elements::ElementRule>,
     dirs: Vec<[f64; 3]>,
 }
 
@@ -130,13 +132,13 @@ impl Fitter {
     /// [`Error::Param`] for invalid options.
     pub fn new(opts: FitOptions) -> Result<Self> {
         opts.validate()?;
-        match opts.quadrature {
-            Quadrature::GaussLegendre { oversampling } => {
+        match opts.sampling {
+            RaySampling::GaussLegendre { oversampling } => {
                 let plan = Transform::for_lmax(opts.lmax, oversampling)?;
                 let dirs = plan.grid().directions();
                 Ok(Fitter { opts, plan: Some(plan), rule: None, dirs })
             }
-            Quadrature::Elements { layout, n_elements, ng } => {
+            RaySampling::Elements { layout, n_elements, ng } => {
                 let rule = element_rule(layout, n_elements, ng)?;
                 let dirs = rule_directions(&rule);
                 Ok(Fitter { opts, plan: None, rule: Some(rule), dirs })
@@ -262,8 +264,8 @@ mod tests {
     fn element_quadrature_agrees_with_gauss_legendre_on_a_smooth_grain() {
         let m = scaled_sphere(40, [1.0, 1.2, 1.5]);
         let a = fit_mesh(&m, &FitOptions { lmax: 8, ..Default::default() }).unwrap();
-        let q = Quadrature::Elements { layout: ElementLayout::Uniform, n_elements: 5000, ng: 3 };
-        let b = fit_mesh(&m, &FitOptions { lmax: 8, quadrature: q, lanczos: None }).unwrap();
+        let q = RaySampling::Elements { layout: ElementLayout::Uniform, n_elements: 5000, ng: 3 };
+        let b = fit_mesh(&m, &FitOptions { lmax: 8, sampling: q, lanczos: None }).unwrap();
         let d = a.coeffs.values.iter().zip(&b.coeffs.values).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
         assert!(d < 2e-3 * a.coeffs.values[0], "{d:e}");
     }

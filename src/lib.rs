@@ -10,7 +10,7 @@
 //! * [`frame`]: the principal frame of a grain (centroid, inertia axes, a < b < c along
 //!   x, y, z) and the equivalent-ellipsoid semi-axes.
 //! * [`sh`]: real orthonormal SH conventions and coefficient sets, Legendre recurrences,
-//!   Gauss–Legendre grids, transforms, element quadratures, filters, analytic shapes.
+//!   Gauss–Legendre grids, transforms, element rules, filters, analytic shapes.
 //! * [`raycast`]: the radial function r(θ, φ) of a mesh by ray casting from the centroid.
 //! * [`fit`]: mesh → principal frame → r(θ, φ) → coefficients.
 //! * [`reconstruct`]: coefficients → closed triangle mesh.

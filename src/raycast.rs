@@ -18,7 +18,7 @@
 use crate::error::{Error, Result};
 use crate::mesh::mass::{cross, dot, sub};
 use crate::mesh::Mesh;
-use crate::sh::grid::Grid;
+use crate::sh::grid::GaussLegendreGrid;
 
 /// Pseudo-angle of (x, y) in [0, 4): monotone in atan2(y, x) mod 2π.
 #[inline]
@@ -246,7 +246,7 @@ pub fn cast(mesh: &Mesh, dirs: &[[f64; 3]]) -> Result<RadialSamples> {
 }
 
 /// Casts rays from the origin along every node of a Gauss–Legendre grid (row-major, as
-/// [`Grid::directions`]) by rasterising each triangle's angular footprint onto the grid: a
+/// [`GaussLegendreGrid::directions`]) by rasterising each triangle's angular footprint onto the grid: a
 /// triangle is tested only against the grid directions inside its footprint, so no
 /// per-direction structure is built. Same results as [`cast`] on `grid.directions()`.
 ///
@@ -261,7 +261,7 @@ pub fn cast(mesh: &Mesh, dirs: &[[f64; 3]]) -> Result<RadialSamples> {
 /// # Performance
 /// O(#V + #F) with a small constant, plus one ray–triangle test per (triangle, direction)
 /// pair whose footprints meet.
-pub fn cast_grid(mesh: &Mesh, grid: &Grid) -> Result<RadialSamples> {
+pub fn cast_grid(mesh: &Mesh, grid: &GaussLegendreGrid) -> Result<RadialSamples> {
     mesh.validate()?;
     let (nlat, nlon) = (grid.nlat, grid.nlon);
     // normalised exactly as `cast` does, so that both give bit-identical distances
@@ -444,12 +444,12 @@ pub fn cast_brute_force(mesh: &Mesh, dirs: &[[f64; 3]]) -> RadialSamples {
 mod tests {
     use super::*;
     use crate::mesh::sphere::geodesic_sphere;
-    use crate::sh::grid::Grid;
+    use crate::sh::grid::GaussLegendreGrid;
 
     #[test]
     fn sphere_radius_everywhere_and_matches_brute_force() {
         let m = geodesic_sphere(20);
-        let g = Grid::for_lmax(20, 2.0).unwrap();
+        let g = GaussLegendreGrid::for_lmax(20, 2.0).unwrap();
         let dirs = g.directions();
         let s = cast(&m, &dirs).unwrap();
         let b = cast_brute_force(&m, &dirs);
@@ -472,7 +472,7 @@ mod tests {
                 let s = 1.0 + 0.3 * rng.gen_range(-1.0..1.0);
                 *p = [p[0] * s + shift[0], p[1] * s + shift[1], p[2] * s + shift[2]];
             }
-            let g = Grid::for_lmax(lmax, os).unwrap();
+            let g = GaussLegendreGrid::for_lmax(lmax, os).unwrap();
             let a = cast_grid(&m, &g).unwrap();
             let b = cast_brute_force(&m, &g.directions());
             assert_eq!(a.crossings, b.crossings, "n={n}");
@@ -486,7 +486,7 @@ mod tests {
         let off = a.positions.len() as u32;
         a.positions.extend(b.positions.iter().map(|p| p.map(|v| 0.5 * v)));
         a.triangles.extend(b.triangles.iter().map(|t| [t[0] + off, t[2] + off, t[1] + off]));
-        let g = Grid::for_lmax(10, 2.0).unwrap();
+        let g = GaussLegendreGrid::for_lmax(10, 2.0).unwrap();
         assert_eq!(cast_grid(&a, &g).unwrap().crossings, cast_brute_force(&a, &g.directions()).crossings);
     }
 
@@ -509,7 +509,7 @@ mod tests {
         let off = a.positions.len() as u32;
         a.positions.extend(b.positions.iter().map(|p| p.map(|v| 0.5 * v)));
         a.triangles.extend(b.triangles.iter().map(|t| [t[0] + off, t[2] + off, t[1] + off]));
-        let dirs = Grid::for_lmax(8, 1.0).unwrap().directions();
+        let dirs = GaussLegendreGrid::for_lmax(8, 1.0).unwrap().directions();
         let s = cast(&a, &dirs).unwrap();
         assert!(s.crossings.iter().all(|&c| c == 2));
         assert_eq!(s.multi_fraction(), 1.0);

@@ -2,11 +2,11 @@
 
 use super::batch::{check_unique, csv_output, report_failures, BatchFlags, Run, ShardOutput};
 use super::common::{fail, grain_name};
-use crate::fit::{Fit, FitOptions, Fitter, Quadrature};
+use crate::fit::{Fit, FitOptions, Fitter, RaySampling};
 use crate::io::coeffs::{coeff_row, write_coeff_csv};
 use crate::io::mesh::read_mesh;
 use crate::mesh::triage::{outer_shell, TriageReport, TriageRules};
-use crate::sh::quadrature::ElementLayout;
+use crate::sh::elements::ElementLayout;
 use crate::sh::Conventions;
 use clap::Args;
 use std::path::PathBuf;
@@ -66,10 +66,10 @@ impl FitArgs {
     /// [`crate::Error::Param`] for an unknown quadrature or invalid values.
     pub fn options(&self) -> crate::Result<FitOptions> {
         let quadrature = match self.quadrature.as_str() {
-            "gl" | "gauss-legendre" => Quadrature::GaussLegendre { oversampling: self.oversampling },
-            other => Quadrature::Elements { layout: other.parse::<ElementLayout>()?, n_elements: self.elements, ng: self.ng },
+            "gl" | "gauss-legendre" => RaySampling::GaussLegendre { oversampling: self.oversampling },
+            other => RaySampling::Elements { layout: other.parse::<ElementLayout>()?, n_elements: self.elements, ng: self.ng },
         };
-        let o = FitOptions { lmax: self.lmax, quadrature, lanczos: self.lanczos };
+        let o = FitOptions { lmax: self.lmax, sampling: quadrature, lanczos: self.lanczos };
         o.validate()?;
         Ok(o)
     }

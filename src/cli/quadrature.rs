@@ -1,6 +1,6 @@
 //! `shgrain quadrature`: the thesis's quadrature study (Figs 2.11–2.13) as a table.
 
-use crate::sh::quadrature::{element_rule, ElementLayout};
+use crate::sh::elements::{element_rule, ElementLayout};
 use crate::sh::transform::basis_at;
 use clap::Args;
 

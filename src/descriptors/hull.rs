@@ -483,10 +483,9 @@ mod tests {
         // Qhull 2020.2 (the qhull crate 0.4.1, option Qt, this module until 2026-12-17) on the
         // same points, printed with 17 digits: volume, area, triangles. Ours agreed to < 1e-14
         // with the same triangle counts (stones: tests/desc).
-        use crate::descriptors::sh_integrals::{ShQuadrature, ShSurface};
-        let grid = |c: &crate::sh::Coeffs, os: f64| {
-            ShSurface::new(c, ShQuadrature::for_lmax(c.lmax(), os).unwrap()).unwrap().grid_mesh().positions
-        };
+        use crate::descriptors::sh_integrals::{ShSurface, SurfaceGrid};
+        let grid =
+            |c: &crate::sh::Coeffs, os: f64| ShSurface::new(c, SurfaceGrid::for_lmax(c.lmax(), os).unwrap()).unwrap().grid_mesh().positions;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         let mut ball = Vec::new();
         while ball.len() < 3000 {

@@ -337,7 +337,7 @@ fn project_simplex(v: &mut [f64]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::descriptors::sh_integrals::ShQuadrature;
+    use crate::descriptors::sh_integrals::SurfaceGrid;
     use crate::sh::analytic::Shape;
 
     #[test]
@@ -360,9 +360,9 @@ mod tests {
         // distance to a dense sample (an upper bound of the true one), and within that sample's
         // resolution below it (nlat 400: spacing ≤ 0.009, gap error ≤ 0.0045²/2d ≈ 1.2e-5)
         let c = crate::descriptors::sh_integrals::tests::bumpy_grain();
-        let s = ShSurface::new(&c, ShQuadrature::for_lmax(12, 3.0).unwrap()).unwrap();
+        let s = ShSurface::new(&c, SurfaceGrid::for_lmax(12, 3.0).unwrap()).unwrap();
         let ins = inscribed_sphere_sh(&c, &s, s.mass_properties().centroid, 1e-9).unwrap();
-        let dense = ShSurface::new(&c, ShQuadrature { lmax: 12, nlat: 400, nlon: 799 }).unwrap();
+        let dense = ShSurface::new(&c, SurfaceGrid { lmax: 12, nlat: 400, nlon: 799 }).unwrap();
         let brute = dense.curv.iter().map(|v| dist2(v.point, ins.center)).fold(f64::INFINITY, f64::min).sqrt();
         assert!(ins.radius <= brute + 1e-12, "radius {} exceeds the distance {brute}", ins.radius);
         assert!(ins.radius > brute - 2e-5, "radius {} vs distance {brute}", ins.radius);
@@ -389,7 +389,7 @@ mod tests {
         // centre, touching at (±1, 0, 0) (the curvature radii there, 2.25 and 4, exceed 1); the
         // distance falls off the centre in every direction, so a far start must climb back
         let c = Shape::Ellipsoid { a: 1.0, b: 1.5, c: 2.0 }.coefficients(30, 4.0).unwrap();
-        let s = ShSurface::new(&c, ShQuadrature::for_lmax(30, 4.0).unwrap()).unwrap();
+        let s = ShSurface::new(&c, SurfaceGrid::for_lmax(30, 4.0).unwrap()).unwrap();
         let ins = inscribed_sphere_sh(&c, &s, [0.3, -0.6, 0.9], 1e-10).unwrap();
         assert!((ins.radius - 1.0).abs() < 1e-6, "radius {}", ins.radius);
         assert!(norm(ins.center) < 1e-3, "centre {:?}", ins.center);

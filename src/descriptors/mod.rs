@@ -163,9 +163,9 @@ pub fn describe_mesh(mesh: &Mesh) -> Result<Descriptors> {
 ///
 /// # Errors
 /// [`Error::Numeric`] when `r ≤ 0` somewhere on the grid (not star-shaped); errors of
-/// [`sh_integrals::ShQuadrature::for_lmax`], the hull and the inscribed sphere.
+/// [`sh_integrals::SurfaceGrid::for_lmax`], the hull and the inscribed sphere.
 pub fn describe_sh(c: &Coeffs, opt: &ShOptions) -> Result<Descriptors> {
-    let q = sh_integrals::ShQuadrature::for_lmax(c.lmax(), opt.oversampling)?;
+    let q = sh_integrals::SurfaceGrid::for_lmax(c.lmax(), opt.oversampling)?;
     let s = sh_integrals::ShSurface::new(c, q)?;
     let mp = s.mass_properties();
     if !(mp.volume > 0.0) {

@@ -5,7 +5,7 @@
 //! With the series of degree `L`, `r³` is band-limited to `3L`, the centroid integrand
 //! `r⁴u` to `4L+1` and the second-moment integrand `r⁵uuᵀ` to `5L+2`. A Gauss–Legendre ×
 //! uniform grid with `nlat` latitudes and `nlon = 2·nlat − 1` azimuths integrates every
-//! degree `≤ 2·nlat − 2` exactly, so [`ShQuadrature::for_lmax`] takes
+//! degree `≤ 2·nlat − 2` exactly, so [`SurfaceGrid::for_lmax`] takes
 //! `nlat ≥ ⌈(5L+3)/2⌉`: **volume, centroid and inertia are exact up to rounding** (≈1e-15
 //! relative). The area element `r√(r_θ² + (r² + r_φ²) sin²φ)` and the curvatures are not
 //! band-limited; they converge spectrally with the grid for a smooth `r > 0`, and the grid is
@@ -17,14 +17,16 @@ use super::curvature_sh::{radial_curvature, RadialCurvature};
 use crate::error::{Error, Result};
 use crate::mesh::mass::{inertia_from_second_moment, MassProperties};
 use crate::mesh::Mesh;
-use crate::sh::grid::Grid;
+use crate::sh::grid::GaussLegendreGrid;
 use crate::sh::transform::{PointDerivs, PointEval, Transform};
 use crate::sh::Coeffs;
 use std::f64::consts::PI;
 
-/// The grid used for one degree: exact for volume and inertia, oversampled for the rest.
+/// The size of the Gauss–Legendre grid that the surface integrals of a degree-`lmax` series use:
+/// exact for volume and inertia, oversampled for the rest ([`ShSurface::new`] builds the
+/// [`GaussLegendreGrid`] of this size).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ShQuadrature {
+pub struct SurfaceGrid {
     /// Degree of the series.
     pub lmax: usize,
     /// Latitudes (Gauss–Legendre in cos φ).
@@ -34,7 +36,7 @@ pub struct ShQuadrature {
 }
 
 /// The grid oversampling range of SH descriptors: finite and ≥ 1 (the one check behind
-/// [`ShQuadrature::for_lmax`], `describe --oversampling` and `shg_coeffs_descriptors`).
+/// [`SurfaceGrid::for_lmax`], `describe --oversampling` and `shg_coeffs_descriptors`).
 ///
 /// # Errors
 /// [`Error::Param`] naming the value.
@@ -45,7 +47,7 @@ pub fn check_oversampling(oversampling: f64) -> Result<()> {
     Ok(())
 }
 
-impl ShQuadrature {
+impl SurfaceGrid {
     /// `nlat = max(⌈(5L+3)/2⌉, ⌈oversampling·(L+1)⌉)`, `nlon = 2·nlat − 1`.
     ///
     /// # Errors
@@ -54,15 +56,15 @@ impl ShQuadrature {
         check_oversampling(oversampling)?;
         let exact = (5 * lmax + 3).div_ceil(2);
         let nlat = exact.max((oversampling * (lmax + 1) as f64).ceil() as usize).max(2);
-        Ok(ShQuadrature { lmax, nlat, nlon: 2 * nlat - 1 })
+        Ok(SurfaceGrid { lmax, nlat, nlon: 2 * nlat - 1 })
     }
 }
 
-/// Samples of an SH surface on a [`ShQuadrature`] grid, row-major (`j·nlon + k`).
+/// Samples of an SH surface on a [`SurfaceGrid`] grid, row-major (`j·nlon + k`).
 #[derive(Debug, Clone)]
 pub struct ShSurface {
     /// The grid.
-    pub grid: Grid,
+    pub grid: GaussLegendreGrid,
     /// `r` at each node.
     pub r: Vec<f64>,
     /// Curvature and geometry at each node.
@@ -82,8 +84,8 @@ impl ShSurface {
     /// [`Error::Mismatch`] when `c` has a higher degree than `q.lmax`; [`Error::Numeric`] when
     /// the radius is not positive or not finite at some node (the series is not a star-shaped
     /// surface there: the message gives θ, φ and r).
-    pub fn new(c: &Coeffs, q: ShQuadrature) -> Result<Self> {
-        let grid = Grid::new(q.nlat, q.nlon)?;
+    pub fn new(c: &Coeffs, q: SurfaceGrid) -> Result<Self> {
+        let grid = GaussLegendreGrid::new(q.nlat, q.nlon)?;
         let t = Transform::new(q.lmax, grid.clone())?;
         let d = t.synthesize_d2(&c.values)?;
         let n = grid.len();
@@ -149,7 +151,7 @@ impl ShSurface {
     /// Third central moments `T_abc = ∫ (x − x̄)_a (x − x̄)_b (x − x̄)_c dV` about `centroid`
     /// (length⁶), in the coefficients' frame, from the raw moments `⅙∫r⁶ u⊗u⊗u dΩ`,
     /// `⅕∫r⁵uuᵀdΩ`, `¼∫r⁴u dΩ` and the volume. The integrand `r⁶u⊗u⊗u` has degree `6L+3`, so
-    /// the values are **exact up to rounding when `nlat ≥ 3L+2`** ([`ShQuadrature::for_lmax`]
+    /// the values are **exact up to rounding when `nlat ≥ 3L+2`** ([`SurfaceGrid::for_lmax`]
     /// with oversampling ≥ 3); on a coarser grid they are a quadrature estimate. The third moment
     /// along a unit axis `u` is `Σ T_abc u_a u_b u_c` (the sign rule of [`crate::frame`]).
     pub fn third_moments(&self, centroid: [f64; 3]) -> [[[f64; 3]; 3]; 3] {
@@ -410,7 +412,7 @@ pub(crate) mod tests {
     #[test]
     fn sphere_integrals_are_exact() {
         let c = Shape::Sphere { r: 1.5 }.coefficients(8, 2.0).unwrap();
-        let s = ShSurface::new(&c, ShQuadrature::for_lmax(8, 4.0).unwrap()).unwrap();
+        let s = ShSurface::new(&c, SurfaceGrid::for_lmax(8, 4.0).unwrap()).unwrap();
         let mp = s.mass_properties();
         let v = 4.0 / 3.0 * PI * 1.5f64.powi(3);
         assert!((mp.volume / v - 1.0).abs() < 1e-14);
@@ -437,7 +439,7 @@ pub(crate) mod tests {
     fn hull_of_the_candidates_is_the_hull_of_every_node() {
         // a bumpy grain (concave dimples between bumps): the filter must drop nodes and keep the hull
         let c = bumpy_grain();
-        let s = ShSurface::new(&c, ShQuadrature::for_lmax(12, 4.0).unwrap()).unwrap();
+        let s = ShSurface::new(&c, SurfaceGrid::for_lmax(12, 4.0).unwrap()).unwrap();
         let m = s.grid_mesh();
         let cand = hull_candidates(&m, s.grid.nlat, s.grid.nlon);
         assert!(cand.len() < m.positions.len() * 9 / 10, "{} of {}", cand.len(), m.positions.len());
@@ -452,9 +454,9 @@ pub(crate) mod tests {
         // extrapolated; its raw ratio differs from it by < 1e-4), the default grid's extrapolated
         // convexity must be several times closer than its raw ratio, and both ≥ 1
         let c = bumpy_grain();
-        let (reference, dense_raw) = ShSurface::new(&c, ShQuadrature { lmax: 12, nlat: 240, nlon: 479 }).unwrap().convexity().unwrap();
+        let (reference, dense_raw) = ShSurface::new(&c, SurfaceGrid { lmax: 12, nlat: 240, nlon: 479 }).unwrap().convexity().unwrap();
         assert!((reference - dense_raw).abs() < 1e-4, "{reference} vs {dense_raw}");
-        let (rich, raw) = ShSurface::new(&c, ShQuadrature::for_lmax(12, 3.0).unwrap()).unwrap().convexity().unwrap();
+        let (rich, raw) = ShSurface::new(&c, SurfaceGrid::for_lmax(12, 3.0).unwrap()).unwrap().convexity().unwrap();
         assert!(raw >= 1.0 && rich >= raw, "{rich} {raw}");
         assert!((rich - reference).abs() * 4.0 < (raw - reference).abs(), "extrapolated {rich}, raw {raw}, reference {reference}");
     }
@@ -464,7 +466,7 @@ pub(crate) mod tests {
         let mut c = Coeffs::zeros(2, crate::sh::FrameKind::Input);
         c.values[0] = 1.0; // mean radius 0.28
         c.values[2] = 2.0; // strong Y_1^0: r < 0 in the south
-        let e = ShSurface::new(&c, ShQuadrature::for_lmax(2, 4.0).unwrap()).unwrap_err();
+        let e = ShSurface::new(&c, SurfaceGrid::for_lmax(2, 4.0).unwrap()).unwrap_err();
         assert!(e.to_string().contains("star-shaped"), "{e}");
     }
 }

@@ -5,8 +5,8 @@ use super::coeffs::shg_coeffs;
 use super::frame::shg_frame;
 use super::mesh::{mesh_ref, shg_mesh};
 use super::{arg, guard, guard_value, out, put, shg_status, FfiResult};
-use crate::fit::{Fit, FitOptions, Fitter, Quadrature};
-use crate::sh::quadrature::ElementLayout;
+use crate::fit::{Fit, FitOptions, Fitter, RaySampling};
+use crate::sh::elements::ElementLayout;
 use crate::Error;
 
 /// Element layout code: constant Δθ and Δφ.
@@ -94,7 +94,7 @@ pub extern "C" fn shg_fit_options_set_gauss_legendre(options: *mut shg_fit_optio
     guard(|| {
         let o = opts_mut(options)?;
         crate::fit::check_oversampling(oversampling)?;
-        o.quadrature = Quadrature::GaussLegendre { oversampling };
+        o.sampling = RaySampling::GaussLegendre { oversampling };
         Ok(())
     })
 }
@@ -114,7 +114,7 @@ pub extern "C" fn shg_fit_options_set_elements(options: *mut shg_fit_options, la
         if n_elements == 0 || ng == 0 {
             return Err(Error::Param(format!("element quadrature needs n_elements ≥ 1 and ng ≥ 1 (got {n_elements}, {ng})")).into());
         }
-        o.quadrature = Quadrature::Elements { layout, n_elements, ng };
+        o.sampling = RaySampling::Elements { layout, n_elements, ng };
         Ok(())
     })
 }

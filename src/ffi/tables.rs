@@ -127,8 +127,8 @@ pub extern "C" fn shg_fit_lmax_default() -> usize {
 /// The default Gauss–Legendre oversampling of a fit (`shgrain fit --oversampling`; 2).
 #[no_mangle]
 pub extern "C" fn shg_fit_oversampling_default() -> f64 {
-    match FitOptions::default().quadrature {
-        crate::fit::Quadrature::GaussLegendre { oversampling } => oversampling,
+    match FitOptions::default().sampling {
+        crate::fit::RaySampling::GaussLegendre { oversampling } => oversampling,
         _ => f64::NAN,
     }
 }

@@ -22,7 +22,7 @@
 
 use super::nearest::NnIndex;
 use crate::descriptors::ellipsoid::principal_moments;
-use crate::descriptors::sh_integrals::{ShQuadrature, ShSurface};
+use crate::descriptors::sh_integrals::{ShSurface, SurfaceGrid};
 use crate::descriptors::sphericity::sphericity;
 use crate::descriptors::{describe_sh, ShOptions};
 use crate::error::{Error, Result};
@@ -271,12 +271,12 @@ impl Descriptors {
 }
 
 /// The quadrature [`descriptors`] uses for degree `lmax`: the descriptors module's grid
-/// ([`ShQuadrature::for_lmax`] with oversampling 3: exact for volume and inertia).
+/// ([`SurfaceGrid::for_lmax`] with oversampling 3: exact for volume and inertia).
 ///
 /// # Errors
-/// As [`ShQuadrature::for_lmax`].
-pub fn descriptor_plan(lmax: usize) -> Result<ShQuadrature> {
-    ShQuadrature::for_lmax(lmax, 3.0)
+/// As [`SurfaceGrid::for_lmax`].
+pub fn descriptor_plan(lmax: usize) -> Result<SurfaceGrid> {
+    SurfaceGrid::for_lmax(lmax, 3.0)
 }
 
 /// Volume, EI = b/c, FI = a/b and sphericity of a star-shaped grain `r(θ, φ) = Σ c_i Y_i`,
@@ -288,7 +288,7 @@ pub fn descriptor_plan(lmax: usize) -> Result<ShQuadrature> {
 /// [`Error::Mismatch`] for a coefficient count that is not `(lmax+1)²` of the plan's degree or
 /// below, [`Error::Numeric`] for a grain whose `r` is not positive everywhere on the grid or that
 /// is flat (no equivalent ellipsoid).
-pub fn descriptors(c: &[f64], plan: &ShQuadrature) -> Result<Descriptors> {
+pub fn descriptors(c: &[f64], plan: &SurfaceGrid) -> Result<Descriptors> {
     let lmax = crate::sh::lmax_of_len(c.len()).ok_or_else(|| Error::Mismatch(format!("{} coefficients is not (lmax+1)^2", c.len())))?;
     let coeffs = Coeffs::new(c.to_vec(), Conventions::new(lmax, FrameKind::Input))?;
     let surf = ShSurface::new(&coeffs, *plan)?;

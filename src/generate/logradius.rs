@@ -40,7 +40,7 @@
 //! grains on both sides of the margin.
 
 use crate::error::{Error, Result};
-use crate::sh::grid::Grid;
+use crate::sh::grid::GaussLegendreGrid;
 use crate::sh::legendre::{n_tri, tri, Legendre};
 use crate::sh::transform::Transform;
 use rustfft::num_complex::Complex;
@@ -99,7 +99,7 @@ pub struct ValidityScratch {
 }
 
 impl ValidityPlan {
-    fn new(lmax: usize, grid: &Grid) -> ValidityPlan {
+    fn new(lmax: usize, grid: &GaussLegendreGrid) -> ValidityPlan {
         let nt = n_tri(lmax);
         let nh = grid.nlat.div_ceil(2);
         let lg = Legendre::new(lmax);
@@ -223,7 +223,7 @@ impl LogRadius {
         }
         let check = Transform::for_lmax(lmax, 3.0)?;
         let valid = ValidityPlan::new(lmax, check.grid());
-        Ok(LogRadius { transform: Transform::new(lmax, Grid::new(nlat, nlon)?)?, check, valid })
+        Ok(LogRadius { transform: Transform::new(lmax, GaussLegendreGrid::new(nlat, nlon)?)?, check, valid })
     }
 
     /// Degree of the plan.

@@ -10,7 +10,7 @@
 //! * [`Shape::SmoothCube`]: thesis eq. 3.27, `r = (|x̂|^{2/ε} + |ŷ|^{2/ε} + |ẑ|^{2/ε})^{−ε/2}`
 //!   (the superquadric with `A = r_E = r_F = 1`, `ε1 = ε2 = ε`).
 
-use super::grid::Grid;
+use super::grid::GaussLegendreGrid;
 use super::transform::Transform;
 use super::{Coeffs, Conventions, FrameKind};
 use crate::error::{Error, Result};
@@ -123,7 +123,7 @@ impl Shape {
     /// [`Error::Param`] for bad shape parameters or grid sizes.
     pub fn coefficients(&self, lmax: usize, oversampling: f64) -> Result<Coeffs> {
         self.validate()?;
-        let t = Transform::new(lmax, Grid::for_lmax(lmax, oversampling)?)?;
+        let t = Transform::new(lmax, GaussLegendreGrid::for_lmax(lmax, oversampling)?)?;
         self.coefficients_with(&t)
     }
 
@@ -206,7 +206,7 @@ pub struct NodeTable {
 
 impl NodeTable {
     /// The table of `g`.
-    pub fn new(g: &Grid) -> Self {
+    pub fn new(g: &GaussLegendreGrid) -> Self {
         let (rows, cols) = (g.nlat.div_ceil(2), g.nlon / 2 + 1);
         let mut t = NodeTable {
             nlat: g.nlat,
@@ -304,7 +304,7 @@ mod tests {
             Shape::Superquadric { a: 1.0, re: 0.9, rf: 0.75, e1: 0.6, e2: 0.8 },
             Shape::SmoothCube { eps: 0.5 },
         ] {
-            let g = Grid::new(800, 1600).unwrap();
+            let g = GaussLegendreGrid::new(800, 1600).unwrap();
             let mut f = Vec::with_capacity(g.len());
             for j in 0..g.nlat {
                 for k in 0..g.nlon {

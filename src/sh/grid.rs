@@ -1,9 +1,9 @@
 //! Sampling grids on the sphere: Gauss–Legendre nodes in `cos φ` × uniform θ.
 //!
-//! A [`Grid`] of `nlat` Gauss–Legendre latitudes and `nlon` equally spaced azimuths
+//! A [`GaussLegendreGrid`] of `nlat` Gauss–Legendre latitudes and `nlon` equally spaced azimuths
 //! `θ_k = 2πk/nlon` integrates exactly every band-limited function of degree
 //! `≤ min(2·nlat − 1, nlon − 1)`; the transform of degree `lmax` is exact on a grid with
-//! `nlat ≥ lmax + 1` and `nlon ≥ 2·lmax + 1` ([`Grid::for_lmax`] with oversampling 1).
+//! `nlat ≥ lmax + 1` and `nlon ≥ 2·lmax + 1` ([`GaussLegendreGrid::for_lmax`] with oversampling 1).
 //! Rows run north to south (`cos φ` descending), as in SHTOOLS/ducc0's "GL" layout.
 
 use crate::error::{Error, Result};
@@ -53,9 +53,10 @@ pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
     (x, w)
 }
 
-/// A Gauss–Legendre (cos φ) × uniform (θ) grid.
+/// The nodes of a Gauss–Legendre (cos φ) × uniform (θ) grid and their latitude weights: the
+/// grid every SH transform ([`super::transform::Transform`]) samples on.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Grid {
+pub struct GaussLegendreGrid {
     /// Number of latitudes (Gauss–Legendre nodes in cos φ).
     pub nlat: usize,
     /// Number of azimuths.
@@ -68,7 +69,7 @@ pub struct Grid {
     pub lat_weights: Vec<f64>,
 }
 
-impl Grid {
+impl GaussLegendreGrid {
     /// A grid of `nlat` latitudes and `nlon` azimuths.
     ///
     /// # Errors
@@ -80,7 +81,7 @@ impl Grid {
         crate::limits::check(&crate::limits::Request::Grid { nlat, nlon })?;
         let (cos_phi, lat_weights) = gauss_legendre(nlat);
         let sin_phi = cos_phi.iter().map(|&x: &f64| (1.0 - x * x).max(0.0).sqrt()).collect();
-        Ok(Grid { nlat, nlon, cos_phi, sin_phi, lat_weights })
+        Ok(GaussLegendreGrid { nlat, nlon, cos_phi, sin_phi, lat_weights })
     }
 
     /// The grid for a degree-`lmax` transform with `oversampling ≥ 1`:
@@ -94,7 +95,7 @@ impl Grid {
             return Err(Error::Param(format!("oversampling {oversampling} must be in [1, 64]")));
         }
         let nlat = (oversampling * (lmax + 1) as f64 - 1e-9).ceil() as usize;
-        Grid::new(nlat, 2 * nlat - 1)
+        GaussLegendreGrid::new(nlat, 2 * nlat - 1)
     }
 
     /// Azimuth `θ_k = 2πk/nlon`.
@@ -120,7 +121,7 @@ impl Grid {
         self.nlat * self.nlon
     }
 
-    /// Whether the grid has no nodes (never, for a grid made by [`Grid::new`]).
+    /// Whether the grid has no nodes (never, for a grid made by [`GaussLegendreGrid::new`]).
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
@@ -182,11 +183,11 @@ mod tests {
 
     #[test]
     fn grid_sizes_and_area() {
-        let g = Grid::for_lmax(20, 2.0).unwrap();
+        let g = GaussLegendreGrid::for_lmax(20, 2.0).unwrap();
         assert_eq!((g.nlat, g.nlon), (42, 83));
         let ones = vec![1.0; g.len()];
         assert!((g.integrate(&ones) - 4.0 * PI).abs() < 1e-13);
-        assert!(Grid::for_lmax(20, 0.5).is_err());
-        assert!(Grid::new(0, 3).is_err());
+        assert!(GaussLegendreGrid::for_lmax(20, 0.5).is_err());
+        assert!(GaussLegendreGrid::new(0, 3).is_err());
     }
 }

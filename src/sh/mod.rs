@@ -15,19 +15,19 @@
 //!   [`crate::frame`]); analytic shapes are in their own axes.
 //!
 //! Modules: [`legendre`] (normalised associated Legendre functions and their φ-derivatives),
-//! [`grid`] (Gauss–Legendre × uniform grids), [`transform`] (analysis with an FFT in θ,
-//! synthesis on grids and at points, with derivatives), [`quadrature`] (the thesis's
-//! element meshes of eq. 2.23), [`filter`] (Lanczos σ, energy spectrum, L² error),
+//! [`grid`] (the Gauss–Legendre × uniform node grid), [`transform`] (the analysis/synthesis
+//! plan on that grid: analysis with an FFT in θ, synthesis on grids and at points, with
+//! derivatives), [`elements`] (the thesis's element rules of eq. 2.23: nodes and weights), [`filter`] (Lanczos σ, energy spectrum, L² error),
 //! [`analytic`] (radial functions of analytic shapes), [`rotate`] (exact rotation by Wigner-D
 //! matrices), [`principal`] (a series moved into its principal frame, the rule of `fit`).
 
 pub mod analytic;
 pub mod complex;
+pub mod elements;
 pub mod filter;
 pub mod grid;
 pub mod legendre;
 pub mod principal;
-pub mod quadrature;
 pub mod rotate;
 pub mod transform;
 

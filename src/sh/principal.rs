@@ -28,11 +28,11 @@
 //! grid, measured in docs/frame.md. The output's inertia tensor is diagonal to rounding and
 //! its volume equals the input's up to that truncation.
 
-use super::grid::Grid;
+use super::grid::GaussLegendreGrid;
 use super::rotate::WignerD;
 use super::transform::{PointEval, Transform};
 use super::{Coeffs, Conventions, FrameKind};
-use crate::descriptors::sh_integrals::{ShQuadrature, ShSurface};
+use crate::descriptors::sh_integrals::{ShSurface, SurfaceGrid};
 use crate::error::{Error, Result};
 use crate::frame::{frame_from_moments, Frame};
 use crate::mesh::mass::{dot, MassProperties};
@@ -73,7 +73,7 @@ pub struct PrincipalPose {
 
 /// The exact mass properties and surface samples of a series (star-shaped about the origin).
 fn surface(c: &Coeffs) -> Result<ShSurface> {
-    ShSurface::new(c, ShQuadrature::for_lmax(c.lmax(), 3.0)?)
+    ShSurface::new(c, SurfaceGrid::for_lmax(c.lmax(), 3.0)?)
 }
 
 fn r_eq(mp: &MassProperties) -> f64 {
@@ -243,18 +243,18 @@ fn bracketed_root(
 }
 
 /// The same surface expanded about `centre` (a point inside it about which it is star-shaped):
-/// radii from `centre` along the directions of `Grid::for_lmax(L, oversampling)` by
+/// radii from `centre` along the directions of `GaussLegendreGrid::for_lmax(L, oversampling)` by
 /// [`ray_radius`], analysed to the same degree. Conventions are kept.
 ///
 /// # Errors
-/// As [`ray_radius`] and [`Grid::for_lmax`].
+/// As [`ray_radius`] and [`GaussLegendreGrid::for_lmax`].
 ///
 /// # Performance
 /// `nlat·nlon` rays of ≈ 10 point evaluations of `O(L²)` each (≈ 0.1 s at L = 30 with the
 /// default oversampling), in parallel over latitudes.
 pub fn recentre(c: &Coeffs, centre: [f64; 3], oversampling: f64) -> Result<Coeffs> {
     let l = c.lmax();
-    let grid = Grid::for_lmax(l, oversampling)?;
+    let grid = GaussLegendreGrid::for_lmax(l, oversampling)?;
     let dirs = grid.directions();
     let nlon = grid.nlon;
     let rows: Vec<Result<Vec<f64>>> = dirs
@@ -303,7 +303,7 @@ pub fn to_principal_frame(c: &Coeffs) -> Result<(Coeffs, PrincipalPose)> {
 /// As [`to_principal_frame`]; [`Error::Param`] for a bad oversampling.
 pub fn to_principal_frame_with(c: &Coeffs, oversampling: f64) -> Result<(Coeffs, PrincipalPose)> {
     c.conventions.check_supported()?;
-    Grid::for_lmax(0, oversampling)?; // validates the oversampling before any work
+    GaussLegendreGrid::for_lmax(0, oversampling)?; // validates the oversampling before any work
     let s0 = surface(c)?;
     let mut mp = s0.mass_properties();
     let req = r_eq(&mp);
@@ -486,10 +486,10 @@ mod tests {
     fn third_moments_of_a_shifted_sphere_vanish_and_of_a_grain_match_the_mesh() {
         // the grid polyhedron of the series is an independent reference (O(h²) close)
         let c = bumpy_grain();
-        let s = ShSurface::new(&c, ShQuadrature::for_lmax(12, 3.0).unwrap()).unwrap();
+        let s = ShSurface::new(&c, SurfaceGrid::for_lmax(12, 3.0).unwrap()).unwrap();
         let mp = s.mass_properties();
         let t = s.third_moments(mp.centroid);
-        let fine = ShSurface::new(&c, ShQuadrature { lmax: 12, nlat: 400, nlon: 799 }).unwrap();
+        let fine = ShSurface::new(&c, SurfaceGrid { lmax: 12, nlat: 400, nlon: 799 }).unwrap();
         let m = fine.grid_mesh();
         let f = crate::frame::principal_frame(&m).unwrap();
         let along: Vec<f64> = f.rotation.iter().map(|&u| third_moment_along(&t, u)).collect();

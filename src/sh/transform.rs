@@ -1,6 +1,6 @@
 //! Forward and inverse SH transforms.
 //!
-//! [`Transform`] is a plan for one degree and one [`Grid`]: the normalised Legendre values at
+//! [`Transform`] is a plan for one degree and one [`GaussLegendreGrid`]: the normalised Legendre values at
 //! the grid's latitudes and FFT plans in θ, made once and shared by every grain (it is `Sync`).
 //! Analysis (`samples → coefficients`) is exact for band-limited samples of degree ≤ lmax
 //! when `nlat ≥ lmax+1` and `nlon ≥ 2·lmax+1`; it costs `O(nlat·nlon log nlon +
@@ -9,7 +9,7 @@
 //! [`PointEval`] evaluates a series and its derivatives at arbitrary `(θ, φ)` in
 //! `O(lmax²)` per point (one scratch buffer per thread).
 
-use super::grid::Grid;
+use super::grid::GaussLegendreGrid;
 use super::legendre::{n_tri, tri, Legendre};
 use super::n_coeffs;
 use crate::error::{Error, Result};
@@ -21,7 +21,7 @@ use std::sync::Arc;
 /// A transform plan: degree, grid, Legendre tables and FFTs.
 pub struct Transform {
     lmax: usize,
-    grid: Grid,
+    grid: GaussLegendreGrid,
     /// `N_l^m(φ_j)` packed per latitude: `plm[j * n_tri + tri(l, m)]`.
     plm: Vec<f64>,
     fwd: Arc<dyn Fft<f64>>,
@@ -57,7 +57,7 @@ impl Transform {
     /// # Errors
     /// [`Error::Param`] when the grid cannot carry degree `lmax` (`nlon ≤ lmax`) or lmax is
     /// absurd (> 2000).
-    pub fn new(lmax: usize, grid: Grid) -> Result<Self> {
+    pub fn new(lmax: usize, grid: GaussLegendreGrid) -> Result<Self> {
         if lmax > 2000 {
             return Err(Error::Param(format!("lmax {lmax} is out of range (0..=2000)")));
         }
@@ -77,12 +77,12 @@ impl Transform {
         Ok(Transform { lmax, grid, plm, fwd, inv })
     }
 
-    /// The plan `fit` uses: `Grid::for_lmax(lmax, oversampling)`.
+    /// The plan `fit` uses: `GaussLegendreGrid::for_lmax(lmax, oversampling)`.
     ///
     /// # Errors
-    /// As [`Grid::for_lmax`] and [`Transform::new`].
+    /// As [`GaussLegendreGrid::for_lmax`] and [`Transform::new`].
     pub fn for_lmax(lmax: usize, oversampling: f64) -> Result<Self> {
-        Transform::new(lmax, Grid::for_lmax(lmax, oversampling)?)
+        Transform::new(lmax, GaussLegendreGrid::for_lmax(lmax, oversampling)?)
     }
 
     /// Degree of the plan.
@@ -91,7 +91,7 @@ impl Transform {
     }
 
     /// The grid.
-    pub fn grid(&self) -> &Grid {
+    pub fn grid(&self) -> &GaussLegendreGrid {
         &self.grid
     }
 
@@ -353,7 +353,7 @@ mod tests {
     #[test]
     fn orthonormal_on_the_grid_to_degree_60() {
         let lmax = 60;
-        let g = Grid::for_lmax(lmax, 1.0).unwrap(); // 61 x 121: exact for products of degree 120
+        let g = GaussLegendreGrid::for_lmax(lmax, 1.0).unwrap(); // 61 x 121: exact for products of degree 120
         let t = Transform::new(lmax, g.clone()).unwrap();
         let mut worst: f64 = 0.0;
         // analyse each basis function sampled on the grid: the result must be a unit vector

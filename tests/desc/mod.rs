@@ -4,12 +4,12 @@
 use crate::common::{shared_data, shgrain_bin};
 use shgrain::descriptors::curvature_sh::{ellipsoid_curvature, power_surface_principal};
 use shgrain::descriptors::roundness::roundness;
-use shgrain::descriptors::sh_integrals::{ShQuadrature, ShSurface};
+use shgrain::descriptors::sh_integrals::{ShSurface, SurfaceGrid};
 use shgrain::descriptors::{describe_mesh, describe_sh, Descriptors, ShOptions};
 use shgrain::mesh::sphere::geodesic_sphere;
 use shgrain::mesh::Mesh;
 use shgrain::sh::analytic::Shape;
-use shgrain::sh::grid::Grid;
+use shgrain::sh::grid::GaussLegendreGrid;
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
@@ -80,7 +80,7 @@ fn revolution_ellipsoid_sh_descriptors() {
     let i_exact = [v_exact * (a * a + c * c) / 5.0, v_exact * (a * a + c * c) / 5.0, v_exact * 2.0 * a * a / 5.0];
     // ⟨H⟩ of the analytic surface by a fine product rule over the (θ, φ) parametrisation
     // x = (a sinφ cosθ, a sinφ sinθ, c cosφ): dA = a sinφ √(c² sin²φ + a² cos²φ) dφ dθ
-    let g = Grid::new(400, 3).unwrap();
+    let g = GaussLegendreGrid::new(400, 3).unwrap();
     let (mut ih, mut s_q) = (0.0, 0.0);
     for j in 0..g.nlat {
         let (sp, cp) = (g.sin_phi[j], g.cos_phi[j]);
@@ -160,7 +160,7 @@ fn smooth_cube_volume_and_inertia_converge_to_the_beta_values() {
     let mut last = (f64::INFINITY, f64::INFINITY);
     for lmax in [8, 16, 24, 32, 40] {
         let co = shape.coefficients(lmax, 4.0).unwrap();
-        let s = ShSurface::new(&co, ShQuadrature::for_lmax(lmax, 4.0).unwrap()).unwrap();
+        let s = ShSurface::new(&co, SurfaceGrid::for_lmax(lmax, 4.0).unwrap()).unwrap();
         let mp = s.mass_properties();
         let e = (rel(mp.volume, v), rel(mp.inertia[0][0], ixx));
         eprintln!("smooth cube eps 0.25 lmax {lmax}: V {:.3e} Ixx {:.3e}", e.0, e.1);
@@ -176,7 +176,7 @@ fn smooth_cube_volume_and_inertia_converge_to_the_beta_values() {
 /// `r² dΩ / (u·n)`, κ_is = 1 (the unit ball is the largest inscribed sphere for ε ≤ 1).
 fn smooth_cube_roundness_analytic(eps: f64) -> f64 {
     let q = 2.0 / eps;
-    let g = Grid::new(300, 599).unwrap();
+    let g = GaussLegendreGrid::new(300, 599).unwrap();
     let shape = Shape::SmoothCube { eps };
     let (mut k2, mut w) = (Vec::new(), Vec::new());
     for j in 0..g.nlat {
@@ -463,7 +463,7 @@ fn fdot57_volume_area_and_gauss_bonnet_match_nist() {
         let num = |i: usize| f[i].parse::<f64>().unwrap();
         let (name, v, s, nnn, gb) = (f[0], num(7), num(8), num(12) as usize, num(13));
         let c = shgrain::io::anm::read_anm(&dir.join(name)).unwrap().truncated(nnn);
-        let surf = ShSurface::new(&c, ShQuadrature::for_lmax(nnn, 12.0).unwrap()).unwrap();
+        let surf = ShSurface::new(&c, SurfaceGrid::for_lmax(nnn, 12.0).unwrap()).unwrap();
         let vol = surf.mass_properties().volume;
         let area = surf.area();
         let ik: f64 = surf.curv.iter().zip(&surf.area_weight).map(|(k, w)| k.k * w).sum::<f64>() / (4.0 * PI);
@@ -650,16 +650,16 @@ fn random_grains_inscribed_radius_and_convexity_are_accurate() {
             c.values[i] = Normal::new(0.0, 0.06 / deg).unwrap().sample(&mut rng);
         }
         let d = describe_sh(&c, &ShOptions::default()).unwrap();
-        let dense = ShSurface::new(&c, ShQuadrature { lmax: l, nlat: 400, nlon: 799 }).unwrap();
+        let dense = ShSurface::new(&c, SurfaceGrid { lmax: l, nlat: 400, nlon: 799 }).unwrap();
         let brute = dense
             .curv
             .iter()
             .map(|v| (0..3).map(|a| (v.point[a] - d.inscribed_center[a]).powi(2)).sum::<f64>())
             .fold(f64::INFINITY, f64::min)
             .sqrt();
-        let (reference, _) = ShSurface::new(&c, ShQuadrature { lmax: l, nlat: 252, nlon: 503 }).unwrap().convexity().unwrap();
+        let (reference, _) = ShSurface::new(&c, SurfaceGrid { lmax: l, nlat: 252, nlon: 503 }).unwrap().convexity().unwrap();
         let (_, raw) =
-            ShSurface::new(&c, ShQuadrature::for_lmax(l, ShOptions::default().oversampling).unwrap()).unwrap().convexity().unwrap();
+            ShSurface::new(&c, SurfaceGrid::for_lmax(l, ShOptions::default().oversampling).unwrap()).unwrap().convexity().unwrap();
         eprintln!(
             "grain {g}: radius {:.6} − dense distance {:+.1e}; convexity {:.6} − reference {:+.1e} (raw grid ratio {:+.1e})",
             d.inscribed_radius,

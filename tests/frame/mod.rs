@@ -19,8 +19,8 @@ fn anm_files(dir: &std::path::Path) -> Vec<PathBuf> {
 
 /// Volume, centroid, inertia and third moments of a series (exact quadrature).
 fn moments(c: &shgrain::sh::Coeffs) -> (shgrain::mesh::mass::MassProperties, [f64; 3]) {
-    use shgrain::descriptors::sh_integrals::{ShQuadrature, ShSurface};
-    let s = ShSurface::new(c, ShQuadrature::for_lmax(c.lmax(), 3.0).unwrap()).unwrap();
+    use shgrain::descriptors::sh_integrals::{ShSurface, SurfaceGrid};
+    let s = ShSurface::new(c, SurfaceGrid::for_lmax(c.lmax(), 3.0).unwrap()).unwrap();
     let mp = s.mass_properties();
     let t = s.third_moments(mp.centroid);
     (mp, [t[0][0][0], t[1][1][1], t[2][2][2]])

@@ -1,5 +1,7 @@
-//! The thesis's element meshes of the sphere (section 2.2.3, eq. 2.23): rectangles in the
-//! (θ, φ) plane with `ng × ng` tensor Gauss points each, in three layouts.
+//! Element rules on the sphere (the thesis's element meshes, section 2.2.3, eq. 2.23):
+//! rectangles in the (θ, φ) plane with `ng × ng` tensor Gauss points each, in three layouts.
+//! An [`ElementRule`] is a node rule (directions and weights), the alternative to the
+//! Gauss–Legendre grid of [`super::grid`].
 //!
 //! * [`ElementLayout::Uniform`]: constant Δθ and Δφ.
 //! * [`ElementLayout::SemiUniform`]: constant Δθ, φ bands uniform in `α` with
@@ -39,9 +41,9 @@ impl std::str::FromStr for ElementLayout {
     }
 }
 
-/// A quadrature rule on the sphere: points `(θ, φ)` and weights for `∫ f dΩ`.
+/// The nodes of an element mesh: points `(θ, φ)` and weights for `∫ f dΩ`.
 #[derive(Debug, Clone, Default)]
-pub struct Rule {
+pub struct ElementRule {
     /// Azimuths θ.
     pub theta: Vec<f64>,
     /// Polar angles φ.
@@ -52,7 +54,7 @@ pub struct Rule {
     pub n_elements: usize,
 }
 
-impl Rule {
+impl ElementRule {
     /// `Σ w f(θ, φ)`.
     pub fn integrate(&self, mut f: impl FnMut(f64, f64) -> f64) -> f64 {
         self.theta.iter().zip(&self.phi).zip(&self.weight).map(|((&t, &p), &w)| w * f(t, p)).sum()
@@ -64,7 +66,7 @@ impl Rule {
 ///
 /// # Errors
 /// [`Error::Param`] when `n_elements < 2`, `ng = 0` or either is absurd.
-pub fn element_rule(layout: ElementLayout, n_elements: usize, ng: usize) -> Result<Rule> {
+pub fn element_rule(layout: ElementLayout, n_elements: usize, ng: usize) -> Result<ElementRule> {
     if !(2..=10_000_000).contains(&n_elements) || !(1..=64).contains(&ng) {
         return Err(Error::Param(format!("element mesh of {n_elements} elements x {ng}^2 points is out of range")));
     }
@@ -98,7 +100,7 @@ pub fn element_rule(layout: ElementLayout, n_elements: usize, ng: usize) -> Resu
         }
     };
     let (xg, wg) = gauss_legendre(ng);
-    let mut rule = Rule::default();
+    let mut rule = ElementRule::default();
     for (p0, p1, nt) in bands {
         let dp = p1 - p0;
         let dt = 2.0 * PI / nt as f64;
@@ -128,7 +130,7 @@ pub fn element_rule(layout: ElementLayout, n_elements: usize, ng: usize) -> Resu
 ///
 /// # Performance
 /// O(points × (lmax+1)²).
-pub fn analyze_rule(rule: &Rule, f: &[f64], lmax: usize) -> Result<Vec<f64>> {
+pub fn analyze_rule(rule: &ElementRule, f: &[f64], lmax: usize) -> Result<Vec<f64>> {
     if f.len() != rule.weight.len() {
         return Err(Error::Param(format!("{} samples for a rule of {} points", f.len(), rule.weight.len())));
     }
@@ -155,7 +157,7 @@ pub fn analyze_rule(rule: &Rule, f: &[f64], lmax: usize) -> Result<Vec<f64>> {
 }
 
 /// Unit directions of the points of `rule`.
-pub fn rule_directions(rule: &Rule) -> Vec<[f64; 3]> {
+pub fn rule_directions(rule: &ElementRule) -> Vec<[f64; 3]> {
     rule.theta.iter().zip(&rule.phi).map(|(&t, &p)| [t.cos() * p.sin(), t.sin() * p.sin(), p.cos()]).collect()
 }
 
