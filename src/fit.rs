@@ -13,7 +13,7 @@ use crate::error::{Error, Result};
 use crate::frame::{principal_frame, Frame};
 use crate::mesh::Mesh;
 use crate::raycast::{cast, cast_grid, RadialSamples};
-use crate::sh::elements::{analyze_rule, element_rule, rule_directions, ElementLayout};
+use crate::sh::elements::{analyze_rule, element_rule, rule_directions, ElementLayout, ElementRule};
 use crate::sh::transform::Transform;
 use crate::sh::{filter, Coeffs, Conventions, FrameKind};
 
@@ -116,12 +116,23 @@ pub struct Fit {
     pub n_rays: usize,
 }
 
-/// A reusable fitter: the transform plan is built once and shared by every grain (`Sync`).
+/// How a [`Fitter`] turns radii into coefficients, built once from its [`RaySampling`]: each
+/// variant carries the one rule it needs, so a fitter cannot exist without one.
+#[derive(Debug)]
+enum Projection {
+    /// The Gauss–Legendre × FFT transform plan; rays go along its grid's nodes.
+    GaussLegendre(Transform),
+    /// The element rule of eq. 2.23; rays go along its nodes.
+    Elements(ElementRule),
+}
+
+/// A reusable fitter: the transform plan (or element rule) is built once and shared by every
+/// grain (`Sync`).
 #[derive(Debug)]
 pub struct Fitter {
     opts: FitOptions,
-    plan: Option<Transform>,
-    rule: Option<crate::sh::elements::ElementRule>,
+    projection: Projection,
+    /// The ray directions of `projection`, in the principal frame.
     dirs: Vec<[f64; 3]>,
 }
 
@@ -132,18 +143,19 @@ impl Fitter {
     /// [`Error::Param`] for invalid options.
     pub fn new(opts: FitOptions) -> Result<Self> {
         opts.validate()?;
-        match opts.sampling {
+        let (projection, dirs) = match opts.sampling {
             RaySampling::GaussLegendre { oversampling } => {
                 let plan = Transform::for_lmax(opts.lmax, oversampling)?;
                 let dirs = plan.grid().directions();
-                Ok(Fitter { opts, plan: Some(plan), rule: None, dirs })
+                (Projection::GaussLegendre(plan), dirs)
             }
             RaySampling::Elements { layout, n_elements, ng } => {
                 let rule = element_rule(layout, n_elements, ng)?;
                 let dirs = rule_directions(&rule);
-                Ok(Fitter { opts, plan: None, rule: Some(rule), dirs })
+                (Projection::Elements(rule), dirs)
             }
-        }
+        };
+        Ok(Fitter { opts, projection, dirs })
     }
 
     /// The options.
@@ -161,10 +173,9 @@ impl Fitter {
     /// # Errors
     /// [`Error::Numeric`] for NaN samples, as the transform otherwise.
     pub fn transform(&self, r: &[f64]) -> Result<Vec<f64>> {
-        match (&self.plan, &self.rule) {
-            (Some(p), _) => p.analyze(r),
-            (None, Some(rule)) => analyze_rule(rule, r, self.opts.lmax),
-            _ => Err(Error::Param("fitter has no quadrature".into())),
+        match &self.projection {
+            Projection::GaussLegendre(plan) => plan.analyze(r),
+            Projection::Elements(rule) => analyze_rule(rule, r, self.opts.lmax),
         }
     }
 
@@ -176,9 +187,9 @@ impl Fitter {
     pub fn fit(&self, mesh: &Mesh) -> Result<Fit> {
         let frame = principal_frame(mesh)?;
         let local = frame.apply(mesh);
-        let samples: RadialSamples = match &self.plan {
-            Some(p) => cast_grid(&local, p.grid())?,
-            None => cast(&local, &self.dirs)?,
+        let samples: RadialSamples = match &self.projection {
+            Projection::GaussLegendre(plan) => cast_grid(&local, plan.grid())?,
+            Projection::Elements(_) => cast(&local, &self.dirs)?,
         };
         let miss = samples.miss_fraction();
         if miss > 0.0 {
