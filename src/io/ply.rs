@@ -170,7 +170,30 @@ pub fn read_ply(bytes: &[u8], opts: &PlyOptions) -> Result<PlyMesh> {
     if bytes.is_empty() {
         return Err(Error::Parse("empty file (0 bytes)".into()));
     }
-    // header: lines up to and including `end_header`
+    let header = read_header(bytes)?;
+    let (vertex, face) = mesh_elements(&header.elements)?;
+    check_counts(&header.elements, header.format, bytes.len() - header.body)?;
+    let layout = MeshLayout::find(&header.elements, vertex, face)?;
+    let mut r = Reader { bytes, pos: header.body, format: header.format, line: header.lines + 1 };
+    let mesh = read_body(&mut r, &header.elements, &layout, opts)?;
+    if mesh.mesh.triangles.is_empty() {
+        return Err(Error::Parse("PLY: the file has no faces".into()));
+    }
+    Ok(mesh)
+}
+
+/// The header of a PLY file: its format, its elements and where the data begins.
+struct Header {
+    format: Format,
+    elements: Vec<Element>,
+    /// Byte offset of the first byte after `end_header`'s line.
+    body: usize,
+    /// Number of header lines (`end_header` included).
+    lines: usize,
+}
+
+/// Reads the header: lines up to and including `end_header`.
+fn read_header(bytes: &[u8]) -> Result<Header> {
     let mut pos = 0;
     let mut line_no = 0;
     let mut format = None;
@@ -209,20 +232,7 @@ pub fn read_ply(bytes: &[u8], opts: &PlyOptions) -> Result<PlyMesh> {
             }
             Some("property") => {
                 let el = elements.last_mut().ok_or_else(|| bad("property before any element"))?;
-                if w.get(1) == Some(&"list") {
-                    if w.len() != 5 {
-                        return Err(bad("expected `property list <count type> <index type> <name>`"));
-                    }
-                    let c = Scalar::parse(w[2]).ok_or_else(|| bad("unknown type"))?;
-                    let i = Scalar::parse(w[3]).ok_or_else(|| bad("unknown type"))?;
-                    el.props.push(Prop::List(w[4].to_string(), c, i));
-                } else {
-                    if w.len() != 3 {
-                        return Err(bad("expected `property <type> <name>`"));
-                    }
-                    let s = Scalar::parse(w[1]).ok_or_else(|| bad("unknown type"))?;
-                    el.props.push(Prop::Scalar(w[2].to_string(), s));
-                }
+                el.props.push(parse_property(&w).map_err(bad)?);
             }
             Some("end_header") => {
                 ended = true;
@@ -235,37 +245,81 @@ pub fn read_ply(bytes: &[u8], opts: &PlyOptions) -> Result<PlyMesh> {
         return Err(Error::Parse("PLY: the header has no `end_header`".into()));
     }
     let format = format.ok_or_else(|| Error::Parse("PLY: the header has no `format` line".into()))?;
-    let vi = elements.iter().position(|e| e.name == "vertex").ok_or_else(|| Error::Parse("PLY: no `vertex` element".into()))?;
+    Ok(Header { format, elements, body: pos, lines: line_no })
+}
+
+/// A `property` header line split into words: a scalar or a list property, or what is wrong.
+fn parse_property(w: &[&str]) -> std::result::Result<Prop, &'static str> {
+    if w.get(1) == Some(&"list") {
+        if w.len() != 5 {
+            return Err("expected `property list <count type> <index type> <name>`");
+        }
+        let c = Scalar::parse(w[2]).ok_or("unknown type")?;
+        let i = Scalar::parse(w[3]).ok_or("unknown type")?;
+        Ok(Prop::List(w[4].to_string(), c, i))
+    } else {
+        if w.len() != 3 {
+            return Err("expected `property <type> <name>`");
+        }
+        let s = Scalar::parse(w[1]).ok_or("unknown type")?;
+        Ok(Prop::Scalar(w[2].to_string(), s))
+    }
+}
+
+/// Where the mesh lies among the elements: the `vertex` and `face` elements, the positions
+/// of `x y z` among the vertex properties and of the index list among the face properties.
+struct MeshLayout {
+    vertex: usize,
+    face: usize,
+    xyz: Vec<usize>,
+    list: usize,
+}
+
+/// The indices of the `vertex` and `face` elements, or what is missing (a file with vertices
+/// and no faces is named as a point cloud).
+fn mesh_elements(elements: &[Element]) -> Result<(usize, usize)> {
+    let vertex = elements.iter().position(|e| e.name == "vertex").ok_or_else(|| Error::Parse("PLY: no `vertex` element".into()))?;
     let point_cloud = |nv: usize| {
         Error::Parse(format!(
             "PLY: a point cloud ({nv} vertices and no faces), not a surface mesh: reconstruct a closed surface from the \
              points first (e.g. screened Poisson reconstruction in MeshLab or CloudCompare), then read that mesh"
         ))
     };
-    let fi = elements.iter().position(|e| e.name == "face").ok_or_else(|| point_cloud(elements[vi].count))?;
-    if elements[fi].count == 0 {
-        return Err(point_cloud(elements[vi].count));
+    let face = elements.iter().position(|e| e.name == "face").ok_or_else(|| point_cloud(elements[vertex].count))?;
+    if elements[face].count == 0 {
+        return Err(point_cloud(elements[vertex].count));
     }
-    check_counts(&elements, format, bytes.len() - pos)?;
-    let xyz: Vec<usize> = ["x", "y", "z"]
-        .iter()
-        .map(|n| {
-            elements[vi]
-                .props
-                .iter()
-                .position(|p| matches!(p, Prop::Scalar(m, _) if m == n))
-                .ok_or_else(|| Error::Parse(format!("PLY: the vertex element has no scalar property `{n}`")))
-        })
-        .collect::<Result<_>>()?;
-    let list = elements[fi]
-        .props
-        .iter()
-        .position(|p| matches!(p, Prop::List(m, _, _) if m == "vertex_indices" || m == "vertex_index"))
-        .ok_or_else(|| Error::Parse("PLY: the face element has no list property `vertex_indices`".into()))?;
+    Ok((vertex, face))
+}
 
-    let mut r = Reader { bytes, pos, format, line: line_no + 1 };
-    let nv = elements[vi].count;
-    let mut positions: Vec<[f64; 3]> = Vec::with_capacity(nv.min(bytes.len()));
+impl MeshLayout {
+    /// Finds `x y z` among the properties of element `vertex` and the index list among those
+    /// of element `face`.
+    fn find(elements: &[Element], vertex: usize, face: usize) -> Result<Self> {
+        let xyz: Vec<usize> = ["x", "y", "z"]
+            .iter()
+            .map(|n| {
+                elements[vertex]
+                    .props
+                    .iter()
+                    .position(|p| matches!(p, Prop::Scalar(m, _) if m == n))
+                    .ok_or_else(|| Error::Parse(format!("PLY: the vertex element has no scalar property `{n}`")))
+            })
+            .collect::<Result<_>>()?;
+        let list = elements[face]
+            .props
+            .iter()
+            .position(|p| matches!(p, Prop::List(m, _, _) if m == "vertex_indices" || m == "vertex_index"))
+            .ok_or_else(|| Error::Parse("PLY: the face element has no list property `vertex_indices`".into()))?;
+        Ok(MeshLayout { vertex, face, xyz, list })
+    }
+}
+
+/// Reads every element's items in file order, keeping the vertex positions and the faces
+/// (fan-triangulated where `opts` allows it) and reading past everything else.
+fn read_body(r: &mut Reader, elements: &[Element], layout: &MeshLayout, opts: &PlyOptions) -> Result<PlyMesh> {
+    let nv = elements[layout.vertex].count;
+    let mut positions: Vec<[f64; 3]> = Vec::with_capacity(nv.min(r.bytes.len()));
     let mut triangles: Vec<[u32; 3]> = Vec::new();
     let mut fans = 0;
     let mut corners: Vec<f64> = Vec::new();
@@ -280,8 +334,8 @@ pub fn read_ply(bytes: &[u8], opts: &PlyOptions) -> Result<PlyMesh> {
                 match prop {
                     Prop::Scalar(_, s) => {
                         let v = r.value(*s)?;
-                        if ei == vi {
-                            if let Some(k) = xyz.iter().position(|&q| q == pi) {
+                        if ei == layout.vertex {
+                            if let Some(k) = layout.xyz.iter().position(|&q| q == pi) {
                                 p[k] = v;
                             }
                         }
@@ -295,42 +349,14 @@ pub fn read_ply(bytes: &[u8], opts: &PlyOptions) -> Result<PlyMesh> {
                         for _ in 0..n as usize {
                             corners.push(r.value(*is)?);
                         }
-                        if ei == fi && pi == list {
-                            let idx = corners
-                                .iter()
-                                .map(|&c| {
-                                    if c >= 0.0 && c.fract() == 0.0 && (c as usize) < nv {
-                                        Ok(c as u32)
-                                    } else {
-                                        Err(Error::Parse(format!("PLY: face {item} ({at}): index {c} is not a vertex (there are {nv})")))
-                                    }
-                                })
-                                .collect::<Result<Vec<u32>>>()?;
-                            if idx.len() < 3 {
-                                return Err(Error::Parse(format!(
-                                    "PLY: face {item} ({at}) has {} corners; a face needs at least 3",
-                                    idx.len()
-                                )));
-                            }
-                            if idx.len() > 3 {
-                                if !opts.triangulate_polygons {
-                                    return Err(Error::Parse(format!(
-                                        "PLY: face {item} ({at}) is a polygon with {} corners; shgrain reads triangle \
-                                         meshes only (triangulate the mesh first, or read it with polygon \
-                                         fan-triangulation enabled)",
-                                        idx.len()
-                                    )));
-                                }
-                                fans += 1;
-                            }
-                            for k in 1..idx.len() - 1 {
-                                triangles.push([idx[0], idx[k], idx[k + 1]]);
-                            }
+                        if ei == layout.face && pi == layout.list {
+                            let face = Face { item, at: &at, nv };
+                            fans += usize::from(face.triangulate(&corners, opts, &mut triangles)?);
                         }
                     }
                 }
             }
-            if ei == vi {
+            if ei == layout.vertex {
                 if !p.iter().all(|x| x.is_finite()) {
                     return Err(Error::Parse(format!("PLY: vertex {item} ({at}) has a non-finite coordinate {p:?}")));
                 }
@@ -338,10 +364,48 @@ pub fn read_ply(bytes: &[u8], opts: &PlyOptions) -> Result<PlyMesh> {
             }
         }
     }
-    if triangles.is_empty() {
-        return Err(Error::Parse("PLY: the file has no faces".into()));
-    }
     Ok(PlyMesh { mesh: Mesh { positions, triangles }, fan_triangulated: fans })
+}
+
+/// One face item, for its error messages: its number, where it starts, the vertex count.
+struct Face<'a> {
+    item: usize,
+    at: &'a str,
+    nv: usize,
+}
+
+impl Face<'_> {
+    /// Checks the face's corner indices and appends its triangles (a fan for a polygon when
+    /// `opts` allows one); returns whether it was fan-triangulated.
+    fn triangulate(&self, corners: &[f64], opts: &PlyOptions, triangles: &mut Vec<[u32; 3]>) -> Result<bool> {
+        let Face { item, at, nv } = *self;
+        let idx = corners
+            .iter()
+            .map(|&c| {
+                if c >= 0.0 && c.fract() == 0.0 && (c as usize) < nv {
+                    Ok(c as u32)
+                } else {
+                    Err(Error::Parse(format!("PLY: face {item} ({at}): index {c} is not a vertex (there are {nv})")))
+                }
+            })
+            .collect::<Result<Vec<u32>>>()?;
+        if idx.len() < 3 {
+            return Err(Error::Parse(format!("PLY: face {item} ({at}) has {} corners; a face needs at least 3", idx.len())));
+        }
+        let fanned = idx.len() > 3;
+        if fanned && !opts.triangulate_polygons {
+            return Err(Error::Parse(format!(
+                "PLY: face {item} ({at}) is a polygon with {} corners; shgrain reads triangle \
+                 meshes only (triangulate the mesh first, or read it with polygon \
+                 fan-triangulation enabled)",
+                idx.len()
+            )));
+        }
+        for k in 1..idx.len() - 1 {
+            triangles.push([idx[0], idx[k], idx[k + 1]]);
+        }
+        Ok(fanned)
+    }
 }
 
 /// Refuses a header whose declared element counts need more bytes than follow it, before

@@ -26,7 +26,9 @@
 //!
 //! Nothing set aside is ever mixed into the shell: [`outer_shell`] returns the shell alone.
 
-use super::topology::{component_info, degenerate_faces, dot, edge_components, vertex_components, winding_number, EdgeTable, UnionFind};
+use super::topology::{
+    component_info, degenerate_faces, dot, edge_components, vertex_components, winding_number, ComponentInfo, EdgeTable, UnionFind,
+};
 use super::Mesh;
 use crate::error::{Error, Result};
 
@@ -187,25 +189,7 @@ impl TriageReport {
 /// # Performance
 /// O(#V + #F) plus O(#shell faces) per set-aside part (winding numbers).
 pub fn triage(mesh: &Mesh, rules: &TriageRules) -> TriageReport {
-    let mut rep = TriageReport {
-        vertices: mesh.positions.len(),
-        faces: mesh.triangles.len(),
-        boundary_edges: 0,
-        non_manifold_edges: 0,
-        degenerate_faces: 0,
-        components: 0,
-        vertex_components: 0,
-        consistent: true,
-        outward: false,
-        shell: Vec::new(),
-        shell_volume: 0.0,
-        shell_boundary_edges: 0,
-        shell_non_manifold_edges: 0,
-        degenerate_kept: 0,
-        set_aside: Vec::new(),
-        verdict: Verdict::Defective,
-        reason: String::new(),
-    };
+    let mut rep = TriageReport::empty(mesh);
     if let Err(e) = mesh.validate() {
         rep.reason = e.to_string();
         return rep;
@@ -227,16 +211,85 @@ pub fn triage(mesh: &Mesh, rules: &TriageRules) -> TriageReport {
         return rep;
     }
     let s = (0..n).max_by(|&a, &b| info[a].signed_volume.abs().total_cmp(&info[b].signed_volume.abs()).then(b.cmp(&a))).unwrap_or(0);
-    let mut shell = info[s].faces.clone();
-    let mut shell_vol = info[s].signed_volume;
-    let mut sb = info[s].boundary_edges;
-    let mut snm = info[s].non_manifold_edges;
-    let mut sinc = info[s].inconsistent_edges;
-    // put degenerate faces back only if that closes an open shell
-    let mut kept_deg: Vec<u32> = Vec::new();
-    if sb > 0 && rep.degenerate_faces > 0 {
+    let mut shell = Shell::of(&info[s]);
+    if shell.boundary > 0 && rep.degenerate_faces > 0 {
+        shell.close_with_degenerate(mesh, &deg);
+    }
+    rep.degenerate_kept = shell.degenerate_kept;
+    rep.shell_volume = shell.volume;
+    rep.outward = shell.volume > 0.0;
+    rep.shell_boundary_edges = shell.boundary;
+    rep.shell_non_manifold_edges = shell.non_manifold;
+
+    rep.set_aside = classify_others(mesh, &info, s, &shell, rules);
+    if shell.degenerate_kept == 0 {
+        rep.set_aside.extend(degenerate_pieces(mesh, &deg));
+    }
+
+    let mut why = shell.problems(mesh, rules);
+    why.extend(large_body_problems(&rep.set_aside, shell.volume, rules));
+    if why.is_empty() {
+        rep.verdict = Verdict::Usable;
+        rep.reason = shell.what_was_done(&rep);
+    } else {
+        rep.reason = why.join("; ");
+    }
+    rep.shell = shell.faces;
+    rep
+}
+
+impl TriageReport {
+    /// The report before any check: the mesh's sizes, everything else empty, defective.
+    fn empty(mesh: &Mesh) -> Self {
+        TriageReport {
+            vertices: mesh.positions.len(),
+            faces: mesh.triangles.len(),
+            boundary_edges: 0,
+            non_manifold_edges: 0,
+            degenerate_faces: 0,
+            components: 0,
+            vertex_components: 0,
+            consistent: true,
+            outward: false,
+            shell: Vec::new(),
+            shell_volume: 0.0,
+            shell_boundary_edges: 0,
+            shell_non_manifold_edges: 0,
+            degenerate_kept: 0,
+            set_aside: Vec::new(),
+            verdict: Verdict::Defective,
+            reason: String::new(),
+        }
+    }
+}
+
+/// The outer shell as triage builds it: its faces and edge counts, and its signed volume.
+struct Shell {
+    faces: Vec<u32>,
+    volume: f64,
+    boundary: usize,
+    non_manifold: usize,
+    inconsistent: usize,
+    /// Degenerate faces put back to close it.
+    degenerate_kept: usize,
+}
+
+impl Shell {
+    fn of(c: &ComponentInfo) -> Self {
+        Shell {
+            faces: c.faces.clone(),
+            volume: c.signed_volume,
+            boundary: c.boundary_edges,
+            non_manifold: c.non_manifold_edges,
+            inconsistent: c.inconsistent_edges,
+            degenerate_kept: 0,
+        }
+    }
+
+    /// Puts the degenerate faces (`deg`) back into an open shell, only if that closes it.
+    fn close_with_degenerate(&mut self, mesh: &Mesh, deg: &[bool]) {
         let mut in_shell = vec![false; mesh.triangles.len()];
-        for &f in &shell {
+        for &f in &self.faces {
             in_shell[f as usize] = true;
         }
         for (f, &d) in deg.iter().enumerate() {
@@ -246,24 +299,75 @@ pub fn triage(mesh: &Mesh, rules: &TriageRules) -> TriageReport {
         }
         let t = EdgeTable::new(mesh, |f| in_shell[f]);
         if t.n_boundary() == 0 && t.n_non_manifold() == 0 {
-            kept_deg = (0..mesh.triangles.len() as u32).filter(|&f| deg[f as usize]).collect();
-            shell.extend_from_slice(&kept_deg);
-            shell.sort_unstable();
-            sb = 0;
-            snm = 0;
-            sinc = t.n_inconsistent();
+            let kept: Vec<u32> = (0..mesh.triangles.len() as u32).filter(|&f| deg[f as usize]).collect();
+            self.faces.extend_from_slice(&kept);
+            self.faces.sort_unstable();
+            self.degenerate_kept = kept.len();
+            self.boundary = 0;
+            self.non_manifold = 0;
+            self.inconsistent = t.n_inconsistent();
             // zero-area faces add nothing to the volume, up to rounding
-            shell_vol = component_info(mesh, &t, &labels_of(mesh.triangles.len(), &shell), 1)[0].signed_volume;
+            self.volume = component_info(mesh, &t, &labels_of(mesh.triangles.len(), &self.faces), 1)[0].signed_volume;
         }
     }
-    rep.degenerate_kept = kept_deg.len();
-    rep.shell_volume = shell_vol;
-    rep.outward = shell_vol > 0.0;
-    rep.shell_boundary_edges = sb;
-    rep.shell_non_manifold_edges = snm;
 
-    // classify the other components against the shell
-    let sign = if shell_vol < 0.0 { -1.0 } else { 1.0 };
+    /// What keeps the shell itself from being usable under `rules`.
+    fn problems(&self, mesh: &Mesh, rules: &TriageRules) -> Vec<String> {
+        let (sb, snm, sinc, shell_vol) = (self.boundary, self.non_manifold, self.inconsistent, self.volume);
+        let mut why: Vec<String> = Vec::new();
+        if sb > 0 && !rules.allow_open_shell {
+            why.push(format!("outer shell is open: {sb} boundary edges (a hole)"));
+        }
+        if snm > 0 && !rules.allow_non_manifold_shell {
+            why.push(format!("outer shell has {snm} non-manifold edges (bodies glued along edges)"));
+        }
+        if sinc > 0 {
+            why.push(format!("outer shell orientation is inconsistent: {sinc} edges traversed the same way by both faces"));
+        }
+        if shell_vol < 0.0 && !rules.turn_outward {
+            why.push("outer shell is inside-out (negative volume) and turning it outward is not allowed".into());
+        }
+        if shell_vol == 0.0 {
+            why.push("outer shell encloses no volume".into());
+        }
+        if !shell_vol.is_finite() {
+            let span = mesh.positions.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+            why.push(format!(
+                "outer shell volume is {shell_vol} (not a finite number): coordinates up to {span:e} overflow double-precision \
+                 arithmetic; rescale the mesh (e.g. to mm or m)"
+            ));
+        }
+        why
+    }
+
+    /// The reason of a usable verdict: what was done to reach it, or that nothing was needed.
+    fn what_was_done(&self, rep: &TriageReport) -> String {
+        let mut done = Vec::new();
+        if self.volume < 0.0 {
+            done.push("inside-out shell turned outward".to_string());
+        }
+        if self.boundary > 0 {
+            done.push(format!("open shell accepted ({} boundary edges)", self.boundary));
+        }
+        if self.degenerate_kept > 0 {
+            done.push(format!("{} degenerate faces kept to close the shell", self.degenerate_kept));
+        }
+        if !rep.set_aside.is_empty() {
+            done.push(format!("set aside {}", rep.set_aside_summary()));
+        }
+        if done.is_empty() {
+            "clean closed outward shell".into()
+        } else {
+            done.join("; ")
+        }
+    }
+}
+
+/// Every component but the shell (`s`), classified by the winding number of its largest
+/// face's centroid with respect to the shell.
+fn classify_others(mesh: &Mesh, info: &[ComponentInfo], s: usize, shell: &Shell, rules: &TriageRules) -> Vec<SetAside> {
+    let sign = if shell.volume < 0.0 { -1.0 } else { 1.0 };
+    let mut out = Vec::new();
     for (c, ci) in info.iter().enumerate() {
         if c == s {
             continue;
@@ -271,7 +375,7 @@ pub fn triage(mesh: &Mesh, rules: &TriageRules) -> TriageReport {
         let f = *ci.faces.iter().max_by(|&&a, &&b| tri_area2(mesh, a).total_cmp(&tri_area2(mesh, b))).expect("components have faces");
         let [a, b, d] = mesh.corners(f as usize);
         let p = [(a[0] + b[0] + d[0]) / 3.0, (a[1] + b[1] + d[1]) / 3.0, (a[2] + b[2] + d[2]) / 3.0];
-        let w = sign * winding_number(mesh, &shell, p);
+        let w = sign * winding_number(mesh, &shell.faces, p);
         let inside = w.abs() > rules.inside_winding;
         let closed = ci.closed();
         let kind = if !inside {
@@ -281,40 +385,17 @@ pub fn triage(mesh: &Mesh, rules: &TriageRules) -> TriageReport {
         } else {
             PartKind::SuspendedTriangles
         };
-        rep.set_aside.push(SetAside { kind, faces: ci.faces.clone(), closed, volume: ci.signed_volume });
+        out.push(SetAside { kind, faces: ci.faces.clone(), closed, volume: ci.signed_volume });
     }
-    if kept_deg.is_empty() {
-        rep.set_aside.extend(degenerate_pieces(mesh, &deg));
-    }
-    rep.shell = shell;
+    out
+}
 
-    // verdict
-    let mut why: Vec<String> = Vec::new();
-    if sb > 0 && !rules.allow_open_shell {
-        why.push(format!("outer shell is open: {sb} boundary edges (a hole)"));
-    }
-    if snm > 0 && !rules.allow_non_manifold_shell {
-        why.push(format!("outer shell has {snm} non-manifold edges (bodies glued along edges)"));
-    }
-    if sinc > 0 {
-        why.push(format!("outer shell orientation is inconsistent: {sinc} edges traversed the same way by both faces"));
-    }
-    if shell_vol < 0.0 && !rules.turn_outward {
-        why.push("outer shell is inside-out (negative volume) and turning it outward is not allowed".into());
-    }
-    if shell_vol == 0.0 {
-        why.push("outer shell encloses no volume".into());
-    }
-    if !shell_vol.is_finite() {
-        let span = mesh.positions.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
-        why.push(format!(
-            "outer shell volume is {shell_vol} (not a finite number): coordinates up to {span:e} overflow double-precision \
-             arithmetic; rescale the mesh (e.g. to mm or m)"
-        ));
-    }
+/// Closed set-aside bodies above `rules.max_extra_body_fraction` of the shell's volume:
+/// large cavities first, then large bodies outside (glued or mixed grains).
+fn large_body_problems(set_aside: &[SetAside], shell_vol: f64, rules: &TriageRules) -> Vec<String> {
+    let mut why = Vec::new();
     for cavity in [true, false] {
-        let big: Vec<&SetAside> = rep
-            .set_aside
+        let big: Vec<&SetAside> = set_aside
             .iter()
             .filter(|p| {
                 p.closed && (p.kind == PartKind::Cavity) == cavity && p.volume.abs() > rules.max_extra_body_fraction * shell_vol.abs()
@@ -335,26 +416,7 @@ pub fn triage(mesh: &Mesh, rules: &TriageRules) -> TriageReport {
             format!("several large bodies: {n} set-aside bod{s} outside the outer shell above {f:.3} of its volume (largest {l:.3}), glued or mixed grains")
         });
     }
-    if why.is_empty() {
-        rep.verdict = Verdict::Usable;
-        let mut done = Vec::new();
-        if shell_vol < 0.0 {
-            done.push("inside-out shell turned outward".to_string());
-        }
-        if sb > 0 {
-            done.push(format!("open shell accepted ({sb} boundary edges)"));
-        }
-        if rep.degenerate_kept > 0 {
-            done.push(format!("{} degenerate faces kept to close the shell", rep.degenerate_kept));
-        }
-        if !rep.set_aside.is_empty() {
-            done.push(format!("set aside {}", rep.set_aside_summary()));
-        }
-        rep.reason = if done.is_empty() { "clean closed outward shell".into() } else { done.join("; ") };
-    } else {
-        rep.reason = why.join("; ");
-    }
-    rep
+    why
 }
 
 fn labels_of(nf: usize, faces: &[u32]) -> Vec<u32> {
