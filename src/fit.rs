@@ -220,15 +220,10 @@ pub fn fit_mesh(mesh: &Mesh, opts: &FitOptions) -> Result<Fit> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::sphere::geodesic_sphere;
     use crate::sh::analytic::Shape;
 
     fn scaled_sphere(n: usize, s: [f64; 3]) -> Mesh {
-        let mut m = geodesic_sphere(n);
-        for p in &mut m.positions {
-            *p = [p[0] * s[0], p[1] * s[1], p[2] * s[2]];
-        }
-        m
+        crate::testing::ellipsoid(s[0], s[1], s[2], n)
     }
 
     #[test]
@@ -265,7 +260,7 @@ mod tests {
         }
         let f0 = fit_mesh(&m, &FitOptions::default()).unwrap();
         let mut m2 = m.clone();
-        m2.transform(&crate::frame::tests_support::rot(0.7, 2.1, -0.4), [10.0, -4.0, 3.0]);
+        m2.transform(&crate::testing::rotation(0.7, 2.1, -0.4), [10.0, -4.0, 3.0]);
         let f1 = fit_mesh(&m2, &FitOptions::default()).unwrap();
         let d = f0.coeffs.values.iter().zip(&f1.coeffs.values).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         assert!(d < 1e-9 * f0.coeffs.values[0], "max |dc| = {d:e}");
@@ -285,8 +280,7 @@ mod tests {
     fn bad_options_and_open_meshes_are_refused() {
         assert!(Fitter::new(FitOptions { lmax: 500, ..Default::default() }).is_err());
         assert!(Fitter::new(FitOptions { lanczos: Some(30), ..Default::default() }).is_err());
-        let mut open = geodesic_sphere(8);
-        open.triangles.truncate(open.triangles.len() - 10);
+        let open = crate::testing::open_sphere(8, 10);
         assert!(fit_mesh(&open, &FitOptions::default()).is_err());
     }
 }

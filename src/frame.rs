@@ -200,34 +200,10 @@ pub fn equivalent_ellipsoid(volume: f64, moments: [f64; 3]) -> Result<[f64; 3]> 
 }
 
 #[cfg(test)]
-pub(crate) mod tests_support {
-    pub(crate) use super::tests::rot;
-}
-
-#[cfg(test)]
 mod tests {
     use super::*;
     use crate::mesh::sphere::geodesic_sphere;
-
-    fn ellipsoid_mesh(a: f64, b: f64, c: f64, n: usize) -> Mesh {
-        let mut m = geodesic_sphere(n);
-        for p in &mut m.positions {
-            *p = [p[0] * a, p[1] * b, p[2] * c];
-        }
-        m
-    }
-
-    /// A rotation from Euler angles.
-    pub(crate) fn rot(ax: f64, ay: f64, az: f64) -> [[f64; 3]; 3] {
-        let (sx, cx) = ax.sin_cos();
-        let (sy, cy) = ay.sin_cos();
-        let (sz, cz) = az.sin_cos();
-        let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, cx, -sx, 0.0, sx, cx);
-        let ry = Matrix3::new(cy, 0.0, sy, 0.0, 1.0, 0.0, -sy, 0.0, cy);
-        let rz = Matrix3::new(cz, -sz, 0.0, sz, cz, 0.0, 0.0, 0.0, 1.0);
-        let r = rz * ry * rx;
-        [[r[(0, 0)], r[(0, 1)], r[(0, 2)]], [r[(1, 0)], r[(1, 1)], r[(1, 2)]], [r[(2, 0)], r[(2, 1)], r[(2, 2)]]]
-    }
+    use crate::testing::{ellipsoid as ellipsoid_mesh, rotation as rot};
 
     #[test]
     fn equivalent_ellipsoid_of_an_ellipsoid_is_itself() {

@@ -52,3 +52,5 @@ pub mod io;
 pub mod limits;
 pub mod raycast;
 pub mod reconstruct;
+#[cfg(test)]
+pub(crate) mod testing;

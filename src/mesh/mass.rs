@@ -122,26 +122,7 @@ pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// Axis-aligned box [0,lx]×[0,ly]×[0,lz] as 12 outward triangles.
-    fn cuboid(lx: f64, ly: f64, lz: f64) -> Mesh {
-        let p = (0..8).map(|i| [lx * (i & 1) as f64, ly * ((i >> 1) & 1) as f64, lz * ((i >> 2) & 1) as f64]).collect();
-        let t = vec![
-            [0, 2, 1],
-            [1, 2, 3],
-            [4, 5, 6],
-            [5, 7, 6],
-            [0, 1, 4],
-            [1, 5, 4],
-            [2, 6, 3],
-            [3, 6, 7],
-            [0, 4, 2],
-            [2, 4, 6],
-            [1, 3, 5],
-            [3, 7, 5],
-        ];
-        Mesh::new(p, t).unwrap()
-    }
+    use crate::testing::cuboid;
 
     #[test]
     fn cuboid_mass_properties_are_exact() {

@@ -200,12 +200,8 @@ mod tests {
         m
     }
 
-    /// A unit cube [0,1]³, outward.
     fn cube() -> Mesh {
-        let p = (0..8).map(|i| [(i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64]).collect();
-        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
-        let t = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
-        Mesh::new(p, t).unwrap()
+        crate::testing::cuboid(1.0, 1.0, 1.0)
     }
 
     #[test]

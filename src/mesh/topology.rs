@@ -388,13 +388,7 @@ pub(crate) use super::mass::{cross, dot, sub};
 mod tests {
     use super::*;
     use crate::mesh::sphere::geodesic_sphere;
-
-    fn tetra() -> Mesh {
-        Mesh {
-            positions: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-            triangles: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
-        }
-    }
+    use crate::testing::tetrahedron as tetra;
 
     #[test]
     fn closed_tetrahedron() {

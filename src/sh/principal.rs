@@ -452,9 +452,8 @@ pub fn population_in_principal_frame<'a>(
 mod tests {
     use super::*;
     use crate::descriptors::sh_integrals::tests::bumpy_grain;
-    use crate::frame::tests_support::rot;
     use crate::sh::rotate::rotate;
-    use crate::sh::rotate::tests::bumped_ellipsoid;
+    use crate::testing::{bumped_ellipsoid, rotation as rot};
 
     fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
         a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)

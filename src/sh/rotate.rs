@@ -209,25 +209,12 @@ pub fn rotate(c: &Coeffs, r: &[[f64; 3]; 3]) -> Result<Coeffs> {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::frame::tests_support::rot;
     use crate::sh::filter::energy_spectrum;
     use crate::sh::transform::{basis_at, PointEval};
     use crate::sh::FrameKind;
+    use crate::testing::{bumped_ellipsoid, rotation as rot};
     use rand::{Rng, SeedableRng};
     use std::f64::consts::PI;
-
-    /// A smooth asymmetric grain mesh: the unit sphere scaled to 1 × 1.3 × 1.7 after the radial
-    /// factor `1 + 0.1 s + 0.05 s²`, `s = x + 0.5y + 0.3z` (every third moment non-zero; analytic,
-    /// so its SH spectrum decays fast), on a geodesic sphere of resolution `n`.
-    pub(crate) fn bumped_ellipsoid(n: usize) -> crate::mesh::Mesh {
-        let mut m = crate::mesh::sphere::geodesic_sphere(n);
-        for p in &mut m.positions {
-            let s = p[0] + 0.5 * p[1] + 0.3 * p[2];
-            let f = 1.0 + 0.1 * s + 0.05 * s * s;
-            *p = [p[0] * f, 1.3 * p[1] * f, 1.7 * p[2] * f];
-        }
-        m
-    }
 
     /// The coefficients of a mesh's radial function about the origin (the fit's rays and
     /// transform, without its frame).

@@ -9,6 +9,8 @@
 //! `SKIPPED (shared data): <why>`).
 #![allow(dead_code)]
 
+pub mod corpus;
+
 use std::fmt::Display;
 use std::path::PathBuf;
 

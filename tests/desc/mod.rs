@@ -224,13 +224,7 @@ fn superquadric_mesh(seed: u64) -> Mesh {
         e1: rng.gen_range(0.4..1.5),
         e2: rng.gen_range(0.4..1.5),
     };
-    let mut m = geodesic_sphere(14);
-    for p in &mut m.positions {
-        let th = p[1].atan2(p[0]);
-        let ph = p[2].clamp(-1.0, 1.0).acos();
-        let r = s.radius(th, ph);
-        *p = p.map(|x| x * r);
-    }
+    let mut m = s.mesh(14).unwrap();
     let rot = rotation(rng.gen_range(0.0..6.0), rng.gen_range(0.0..6.0), rng.gen_range(0.0..6.0));
     m.transform(&rot, [rng.gen_range(-5.0..5.0), rng.gen_range(-5.0..5.0), rng.gen_range(-5.0..5.0)]);
     m

@@ -1,9 +1,9 @@
 //! Meshes for the oracle tests: geodesic spheres and manufactured superquadric meshes (the
-//! geodesic sphere's directions pushed out to the analytic radius), with coordinates rounded
-//! to `f32` so that every reader (OpenMesh's parses into floats, MeshLab's too) sees exactly the
+//! geodesic sphere's directions pushed out to the analytic radius, `common::corpus::radial_mesh`),
+//! with coordinates rounded to `f32` so that every reader (OpenMesh's parses into floats, MeshLab's too) sees exactly the
 //! numbers we hold; written as OBJ.
 
-use shgrain::mesh::sphere::geodesic_sphere;
+use crate::common::corpus::radial_mesh;
 use shgrain::sh::analytic::Shape;
 use shgrain::Mesh;
 use std::io::Write;
@@ -17,20 +17,6 @@ pub struct Case {
     pub mesh: Mesh,
     /// The analytic shape whose surface the vertices lie on.
     pub shape: Shape,
-}
-
-/// `shape`'s surface sampled at the vertices of the geodesic sphere with `20 n²` faces.
-pub fn radial_mesh(shape: Shape, n: usize) -> Mesh {
-    let mut m = geodesic_sphere(n);
-    for p in &mut m.positions {
-        let theta = p[1].atan2(p[0]);
-        let phi = p[2].clamp(-1.0, 1.0).acos();
-        let r = shape.radius(theta, phi);
-        for x in p.iter_mut() {
-            *x = (r * *x) as f32 as f64;
-        }
-    }
-    m
 }
 
 /// The oracle corpus: icospheres (three radii, coarse to fine) and superquadrics (an

@@ -412,10 +412,7 @@ fn case4_inconsistent_models_are_refused() {
 #[test]
 fn case5_finite_grains_give_finite_descriptors_or_clear_errors() {
     // a 1e21-unit ellipsoid: semi-axes scale exactly, EI/FI are those of the unit one
-    let mut m = geodesic_sphere(16);
-    for p in &mut m.positions {
-        *p = [p[0], 2.0 * p[1], 3.0 * p[2]];
-    }
+    let m = crate::common::corpus::ellipsoid(1.0, 2.0, 3.0, 16);
     let d1 = shgrain::descriptors::describe_mesh(&m).unwrap();
     let mut big = m.clone();
     for p in &mut big.positions {

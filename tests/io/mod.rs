@@ -4,6 +4,7 @@
 mod hardening;
 mod regressions;
 
+use crate::common::corpus::{all_meshes, f32_grain, open_sphere, two_spheres, Property};
 use crate::common::{shared_data, shgrain_bin};
 use shgrain::io::mesh::{decode_mesh, MeshFormat};
 use shgrain::io::mesh::{read_mesh, read_mesh_with, write_mesh, ReadOptions};
@@ -11,20 +12,9 @@ use shgrain::mesh::mass::mass_properties;
 use shgrain::mesh::sphere::geodesic_sphere;
 use shgrain::mesh::topology::EdgeTable;
 use shgrain::mesh::triage::{outer_shell, triage, PartKind, TriageRules, Verdict};
-use shgrain::mesh::weld::{weld_exact, weld_indexed};
+use shgrain::mesh::weld::weld_exact;
 use shgrain::Mesh;
 use std::path::Path;
-
-/// A closed outward test mesh (an ellipsoid-like icosphere) whose coordinates are exactly
-/// representable in `f32`, so that every format can give it back bit for bit.
-fn f32_mesh() -> Mesh {
-    let mut m = geodesic_sphere(5);
-    for p in &mut m.positions {
-        *p = [(1.5 * p[0]) as f32 as f64, (0.7 * p[1] + 2.0) as f32 as f64, (p[2] - 0.25) as f32 as f64];
-    }
-    // vertex order = order of first use by the triangles, as every reader numbers them
-    weld_indexed(&m)
-}
 
 fn bin_stl(header: &[u8], tris: &[[[f32; 3]; 3]]) -> Vec<u8> {
     let mut h = [b' '; 80];
@@ -50,7 +40,7 @@ fn soup(m: &Mesh) -> Vec<[[f32; 3]; 3]> {
 #[test]
 fn every_format_round_trips_exactly() {
     let d = tempfile::tempdir().unwrap();
-    let m = f32_mesh();
+    let m = f32_grain();
     for ext in ["stl", "obj", "ply", "glb"] {
         let p = d.path().join(format!("grain.{ext}"));
         write_mesh(&p, &m).unwrap();
@@ -73,10 +63,35 @@ fn every_format_round_trips_exactly() {
     assert!(e.contains("write .glb instead"), "{e}");
 }
 
+/// The whole corpus (`common::corpus`) through every writable format and back, bit for bit,
+/// and through triage, whose verdict and reason must name each fixture's property.
+#[test]
+fn every_corpus_mesh_round_trips_every_format_and_triages() {
+    let d = tempfile::tempdir().unwrap();
+    let formats: Vec<MeshFormat> = MeshFormat::ALL.into_iter().filter(|&f| f != MeshFormat::Gltf).collect();
+    assert_eq!(formats.len(), 4, "every format but .gltf (refused on output) is written");
+    for fx in all_meshes() {
+        for f in &formats {
+            let p = d.path().join(format!("{}.{}", fx.name, f.extension()));
+            write_mesh(&p, &fx.mesh).unwrap();
+            assert!(read_mesh(&p).unwrap() == fx.mesh, "{}: write then read {p:?} must give the same mesh", fx.name);
+        }
+        let r = triage(&fx.mesh, &TriageRules::default());
+        let (verdict, reason) = match fx.property {
+            Property::ClosedGenus0 => (Verdict::Usable, "clean closed outward shell"),
+            Property::InsideOut => (Verdict::Usable, "inside-out shell turned outward"),
+            Property::Open => (Verdict::Defective, "outer shell is open: 3 boundary edges"),
+            Property::MultiBody => (Verdict::Defective, "several large bodies: 1 set-aside body"),
+        };
+        assert_eq!(r.verdict, verdict, "{}: {}", fx.name, r.reason);
+        assert!(r.reason.contains(reason), "{}: {:?} should say {reason:?}", fx.name, r.reason);
+    }
+}
+
 #[test]
 fn binary_stl_with_ascii_looking_headers_and_ascii_stl() {
     let d = tempfile::tempdir().unwrap();
-    let m = f32_mesh();
+    let m = f32_grain();
     let s = soup(&m);
     for (i, h) in
         [&b"solid shgrain (binary, despite the header)"[..], b"COLOR=\x7f\x7f\x7f MATERIAL=\x7f\x7f\x7f", b"solid"].iter().enumerate()
@@ -106,7 +121,7 @@ fn binary_stl_with_ascii_looking_headers_and_ascii_stl() {
 
 #[test]
 fn ply_both_endiannesses_and_ascii_read_the_same_mesh() {
-    let m = f32_mesh();
+    let m = f32_grain();
     let mut variants = Vec::new();
     for (name, fmt) in [("ascii", 0), ("binary_little_endian", 1), ("binary_big_endian", 2)] {
         let mut b = format!(
@@ -160,7 +175,7 @@ fn ply_both_endiannesses_and_ascii_read_the_same_mesh() {
 
 #[test]
 fn welding_is_exact_on_a_soup() {
-    let m = f32_mesh();
+    let m = f32_grain();
     let s = soup(&m);
     let w = weld_exact(&s);
     assert!(w == m, "every corner finds its vertex, nothing merged that differs");
@@ -179,7 +194,7 @@ fn welding_is_exact_on_a_soup() {
 #[test]
 fn bad_inputs_give_clear_errors() {
     let d = tempfile::tempdir().unwrap();
-    let m = f32_mesh();
+    let m = f32_grain();
     let good = bin_stl(b"shgrain", &soup(&m));
     let mut nan = soup(&m);
     nan[4][1][2] = f32::NAN;
@@ -236,18 +251,13 @@ fn bad_inputs_give_clear_errors() {
 #[test]
 fn open_meshes_and_two_bodies_are_defective_with_reasons() {
     let rules = TriageRules::default();
-    let mut open = geodesic_sphere(4);
-    open.triangles.truncate(open.triangles.len() - 2);
+    let open = open_sphere(4, 2);
     let r = triage(&open, &rules);
     assert_eq!(r.verdict, Verdict::Defective);
     assert!(r.reason.contains("open") && r.reason.contains("boundary edges"), "{}", r.reason);
     let e = outer_shell(&open, &rules).unwrap_err().to_string();
     assert!(e.contains("hole"), "{e}");
-    let mut two = geodesic_sphere(4);
-    let n = two.positions.len() as u32;
-    let b = geodesic_sphere(4);
-    two.positions.extend(b.positions.iter().map(|p| [p[0] + 3.0, p[1], p[2]]));
-    two.triangles.extend(b.triangles.iter().map(|t| [t[0] + n, t[1] + n, t[2] + n]));
+    let two = two_spheres(4, 1.0);
     let r = triage(&two, &rules);
     assert_eq!(r.verdict, Verdict::Defective);
     assert_eq!(r.components, 2);
@@ -258,7 +268,7 @@ fn open_meshes_and_two_bodies_are_defective_with_reasons() {
 #[test]
 fn triage_command_keeps_going_past_bad_files() {
     let d = tempfile::tempdir().unwrap();
-    let m = f32_mesh();
+    let m = f32_grain();
     let mut inside_out = m.clone();
     inside_out.flip();
     let mut open = m.clone();
