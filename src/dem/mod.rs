@@ -489,16 +489,7 @@ pub fn setup(templates: Vec<Template>, o: &SetupOptions) -> Result<Setup> {
         return Err(Error::Empty("--assembly N: N = 0 grains".into()));
     }
     crate::limits::check(&crate::limits::Request::Assembly { grains: n })?;
-    if !(o.density.is_finite() && o.density > 0.0) {
-        return Err(Error::Param(format!("--density {} must be positive", o.density)));
-    }
-    o.contact.check()?;
-    if o.steps == 0 {
-        return Err(Error::Param("--steps 0: the run needs at least one time step".into()));
-    }
-    if !(o.ke_fraction > 0.0 && o.ke_fraction < 1.0) {
-        return Err(Error::Param(format!("--settle-ke {} must be in (0, 1)", o.ke_fraction)));
-    }
+    check_run(o)?;
     let mut warnings = Vec::new();
     let f = match o.units {
         Some(u) => u.metres(),
@@ -507,19 +498,7 @@ pub fn setup(templates: Vec<Template>, o: &SetupOptions) -> Result<Setup> {
             1.0
         }
     };
-    let fractions = match &o.fractions {
-        None => vec![1.0 / templates.len() as f64; templates.len()],
-        Some(p) => {
-            if p.len() != templates.len() {
-                return Err(Error::Mismatch(format!("{} template fractions for {} templates", p.len(), templates.len())));
-            }
-            let s: f64 = p.iter().sum();
-            if !(p.iter().all(|v| v.is_finite() && *v >= 0.0) && s > 0.0) {
-                return Err(Error::Param("template fractions must be ≥ 0 with a positive sum".into()));
-            }
-            p.iter().map(|v| v / s).collect()
-        }
-    };
+    let fractions = template_fractions(o.fractions.as_deref(), templates.len())?;
     // a gradation scales the templates in the data's unit, before the conversion to metres
     let (templates, fractions, classes) = match &o.gradation {
         None => (templates, fractions, Vec::new()),
@@ -558,13 +537,7 @@ pub fn setup(templates: Vec<Template>, o: &SetupOptions) -> Result<Setup> {
         return Ok(finish(templates, fractions, o, b, grains, (classes, warnings)));
     }
     let counts = apportion(n, &fractions);
-    let mut order: Vec<usize> = counts.iter().enumerate().flat_map(|(k, &c)| std::iter::repeat_n(k, c)).collect();
-    let mut rng = ChaCha8Rng::seed_from_u64(o.seed);
-    rng.set_stream(0);
-    for i in (1..order.len()).rev() {
-        let j = rng.gen_range(0..=i);
-        order.swap(i, j);
-    }
+    let order = shuffled_order(&counts, o.seed);
     let bmax = (0..templates.len()).filter(|&k| fractions[k] > 0.0).map(|k| templates[k].bound).fold(0.0, f64::max);
     let pitch = 1.05 * 2.0 * bmax;
     let box_size = match o.box_size {
@@ -594,21 +567,73 @@ pub fn setup(templates: Vec<Template>, o: &SetupOptions) -> Result<Setup> {
         [0.5 * (box_size[0] - per[0] as f64 * pitch) + 0.5 * pitch, 0.5 * (box_size[1] - per[1] as f64 * pitch) + 0.5 * pitch, 0.5 * pitch];
     let mut grains = Vec::with_capacity(n);
     for (i, &template) in order.iter().enumerate() {
-        let mut rng = ChaCha8Rng::seed_from_u64(o.seed);
-        rng.set_stream(i as u64 + 1);
-        let (u1, u2, u3): (f64, f64, f64) = (rng.gen(), rng.gen(), rng.gen());
-        let tau = 2.0 * std::f64::consts::PI;
-        let q = [
-            (1.0 - u1).sqrt() * (tau * u2).sin(),
-            (1.0 - u1).sqrt() * (tau * u2).cos(),
-            u1.sqrt() * (tau * u3).sin(),
-            u1.sqrt() * (tau * u3).cos(),
-        ];
         let (ix, iy, iz) = (i % per[0], (i / per[0]) % per[1], i / (per[0] * per[1]));
         let position = [off[0] + ix as f64 * pitch, off[1] + iy as f64 * pitch, off[2] + iz as f64 * pitch];
-        grains.push(Placed { template, position, quaternion: [q[3], q[0], q[1], q[2]] });
+        grains.push(Placed { template, position, quaternion: random_orientation(o.seed, i) });
     }
     Ok(finish(templates, fractions, o, box_size, grains, (classes, warnings)))
+}
+
+/// The run's physical and numerical options: density, contact parameters, step cap and the
+/// settling kinetic-energy fraction.
+fn check_run(o: &SetupOptions) -> Result<()> {
+    if !(o.density.is_finite() && o.density > 0.0) {
+        return Err(Error::Param(format!("--density {} must be positive", o.density)));
+    }
+    o.contact.check()?;
+    if o.steps == 0 {
+        return Err(Error::Param("--steps 0: the run needs at least one time step".into()));
+    }
+    if !(o.ke_fraction > 0.0 && o.ke_fraction < 1.0) {
+        return Err(Error::Param(format!("--settle-ke {} must be in (0, 1)", o.ke_fraction)));
+    }
+    Ok(())
+}
+
+/// The templates' number fractions, normalised to sum 1 (equal when none are given).
+fn template_fractions(given: Option<&[f64]>, n_templates: usize) -> Result<Vec<f64>> {
+    match given {
+        None => Ok(vec![1.0 / n_templates as f64; n_templates]),
+        Some(p) => {
+            if p.len() != n_templates {
+                return Err(Error::Mismatch(format!("{} template fractions for {} templates", p.len(), n_templates)));
+            }
+            let s: f64 = p.iter().sum();
+            if !(p.iter().all(|v| v.is_finite() && *v >= 0.0) && s > 0.0) {
+                return Err(Error::Param("template fractions must be ≥ 0 with a positive sum".into()));
+            }
+            Ok(p.iter().map(|v| v / s).collect())
+        }
+    }
+}
+
+/// Template `k` repeated `counts[k]` times, shuffled (Fisher–Yates) by the ChaCha8 stream 0
+/// of `seed`.
+fn shuffled_order(counts: &[usize], seed: u64) -> Vec<usize> {
+    let mut order: Vec<usize> = counts.iter().enumerate().flat_map(|(k, &c)| std::iter::repeat_n(k, c)).collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(0);
+    for i in (1..order.len()).rev() {
+        let j = rng.gen_range(0..=i);
+        order.swap(i, j);
+    }
+    order
+}
+
+/// The uniform random orientation of grain `i` (Shoemake's quaternion from three uniforms of
+/// the ChaCha8 stream `i + 1` of `seed`), as `[w, x, y, z]`.
+fn random_orientation(seed: u64, i: usize) -> [f64; 4] {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(i as u64 + 1);
+    let (u1, u2, u3): (f64, f64, f64) = (rng.gen(), rng.gen(), rng.gen());
+    let tau = 2.0 * std::f64::consts::PI;
+    let q = [
+        (1.0 - u1).sqrt() * (tau * u2).sin(),
+        (1.0 - u1).sqrt() * (tau * u2).cos(),
+        u1.sqrt() * (tau * u3).sin(),
+        u1.sqrt() * (tau * u3).cos(),
+    ];
+    [q[3], q[0], q[1], q[2]]
 }
 
 /// Checks given placements: as many as asked, known templates, finite positions inside the
