@@ -3,30 +3,32 @@
 //! The input must be the grain's closed, outward outer shell (see `mesh::triage`). Steps:
 //! 1. [`crate::frame::principal_frame`]: centroid and axes (a < b < c on x, y, z);
 //! 2. the mesh is moved into that frame and rays are cast from the centroid along the
-//!    quadrature's directions ([`crate::raycast`], outermost crossing; on the Gauss–Legendre
-//!    grid by rasterising triangle footprints, [`crate::raycast::cast_grid`]);
-//! 3. coefficients by the quadrature: the Gauss–Legendre × FFT transform (default, exact for
-//!    band-limited r) or the thesis's element mesh (eq. 2.23);
+//!    directions of the [`RaySampling`] ([`crate::raycast`], outermost crossing; on the
+//!    Gauss–Legendre grid by rasterising triangle footprints, [`crate::raycast::cast_grid`]);
+//! 3. coefficients by the integration rule of those directions: the Gauss–Legendre × FFT
+//!    transform (default, exact for band-limited r) or the thesis's element rule (eq. 2.23);
 //! 4. optionally the Lanczos σ filter (eq. 2.24).
 
 use crate::error::{Error, Result};
 use crate::frame::{principal_frame, Frame};
 use crate::mesh::Mesh;
 use crate::raycast::{cast, cast_grid, RadialSamples};
-use crate::sh::quadrature::{analyze_rule, element_rule, rule_directions, ElementLayout};
+use crate::sh::elements::{analyze_rule, element_rule, rule_directions, ElementLayout, ElementRule};
 use crate::sh::transform::Transform;
 use crate::sh::{filter, Coeffs, Conventions, FrameKind};
 
-/// How the projection integrals `⟨r, Y_i⟩` are computed.
+/// Where a fit casts its rays and how it integrates the radii into the projections
+/// `⟨r, Y_i⟩` (the user's `--quadrature` choice): the directions and the weights come together.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Quadrature {
+pub enum RaySampling {
     /// Gauss–Legendre in cos φ × uniform θ with an FFT; `nlat = ⌈oversampling·(lmax+1)⌉`,
     /// `nlon = 2·nlat − 1` (oversampling ≥ 1; 2 gives 42 × 83 rays at lmax 20).
     GaussLegendre {
         /// Oversampling factor.
         oversampling: f64,
     },
-    /// The thesis's element mesh (eq. 2.23) with `ng × ng` Gauss points per element.
+    /// The Gauss points of the thesis's element mesh ([`crate::sh::elements`], eq. 2.23) with
+    /// `ng × ng` points per element.
     Elements {
         /// Layout of the elements.
         layout: ElementLayout,
@@ -42,8 +44,8 @@ pub enum Quadrature {
 pub struct FitOptions {
     /// Highest degree (thesis default 20).
     pub lmax: usize,
-    /// Quadrature.
-    pub quadrature: Quadrature,
+    /// Ray directions and integration rule.
+    pub sampling: RaySampling,
     /// Lanczos filter from this degree (none when `None`).
     pub lanczos: Option<usize>,
 }
@@ -53,7 +55,7 @@ pub const LMAX_MAX: usize = 200;
 
 impl Default for FitOptions {
     fn default() -> Self {
-        FitOptions { lmax: 20, quadrature: Quadrature::GaussLegendre { oversampling: 2.0 }, lanczos: None }
+        FitOptions { lmax: 20, sampling: RaySampling::GaussLegendre { oversampling: 2.0 }, lanczos: None }
     }
 }
 
@@ -92,7 +94,7 @@ impl FitOptions {
                 return Err(Error::Param(format!("Lanczos l0 = {l0} is above lmax = {}", self.lmax)));
             }
         }
-        if let Quadrature::GaussLegendre { oversampling } = self.quadrature {
+        if let RaySampling::GaussLegendre { oversampling } = self.sampling {
             check_oversampling(oversampling)?;
         }
         Ok(())
@@ -114,12 +116,23 @@ pub struct Fit {
     pub n_rays: usize,
 }
 
-/// A reusable fitter: the transform plan is built once and shared by every grain (`Sync`).
+/// How a [`Fitter`] turns radii into coefficients, built once from its [`RaySampling`]: each
+/// variant carries the one rule it needs, so a fitter cannot exist without one.
+#[derive(Debug)]
+enum Projection {
+    /// The Gauss–Legendre × FFT transform plan; rays go along its grid's nodes.
+    GaussLegendre(Transform),
+    /// The element rule of eq. 2.23; rays go along its nodes.
+    Elements(ElementRule),
+}
+
+/// A reusable fitter: the transform plan (or element rule) is built once and shared by every
+/// grain (`Sync`).
 #[derive(Debug)]
 pub struct Fitter {
     opts: FitOptions,
-    plan: Option<Transform>,
-    rule: Option<crate::sh::quadrature::Rule>,
+    projection: Projection,
+    /// The ray directions of `projection`, in the principal frame.
     dirs: Vec<[f64; 3]>,
 }
 
@@ -130,18 +143,19 @@ impl Fitter {
     /// [`Error::Param`] for invalid options.
     pub fn new(opts: FitOptions) -> Result<Self> {
         opts.validate()?;
-        match opts.quadrature {
-            Quadrature::GaussLegendre { oversampling } => {
+        let (projection, dirs) = match opts.sampling {
+            RaySampling::GaussLegendre { oversampling } => {
                 let plan = Transform::for_lmax(opts.lmax, oversampling)?;
                 let dirs = plan.grid().directions();
-                Ok(Fitter { opts, plan: Some(plan), rule: None, dirs })
+                (Projection::GaussLegendre(plan), dirs)
             }
-            Quadrature::Elements { layout, n_elements, ng } => {
+            RaySampling::Elements { layout, n_elements, ng } => {
                 let rule = element_rule(layout, n_elements, ng)?;
                 let dirs = rule_directions(&rule);
-                Ok(Fitter { opts, plan: None, rule: Some(rule), dirs })
+                (Projection::Elements(rule), dirs)
             }
-        }
+        };
+        Ok(Fitter { opts, projection, dirs })
     }
 
     /// The options.
@@ -159,10 +173,9 @@ impl Fitter {
     /// # Errors
     /// [`Error::Numeric`] for NaN samples, as the transform otherwise.
     pub fn transform(&self, r: &[f64]) -> Result<Vec<f64>> {
-        match (&self.plan, &self.rule) {
-            (Some(p), _) => p.analyze(r),
-            (None, Some(rule)) => analyze_rule(rule, r, self.opts.lmax),
-            _ => Err(Error::Param("fitter has no quadrature".into())),
+        match &self.projection {
+            Projection::GaussLegendre(plan) => plan.analyze(r),
+            Projection::Elements(rule) => analyze_rule(rule, r, self.opts.lmax),
         }
     }
 
@@ -174,9 +187,9 @@ impl Fitter {
     pub fn fit(&self, mesh: &Mesh) -> Result<Fit> {
         let frame = principal_frame(mesh)?;
         let local = frame.apply(mesh);
-        let samples: RadialSamples = match &self.plan {
-            Some(p) => cast_grid(&local, p.grid())?,
-            None => cast(&local, &self.dirs)?,
+        let samples: RadialSamples = match &self.projection {
+            Projection::GaussLegendre(plan) => cast_grid(&local, plan.grid())?,
+            Projection::Elements(_) => cast(&local, &self.dirs)?,
         };
         let miss = samples.miss_fraction();
         if miss > 0.0 {
@@ -207,15 +220,10 @@ pub fn fit_mesh(mesh: &Mesh, opts: &FitOptions) -> Result<Fit> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::sphere::geodesic_sphere;
     use crate::sh::analytic::Shape;
 
     fn scaled_sphere(n: usize, s: [f64; 3]) -> Mesh {
-        let mut m = geodesic_sphere(n);
-        for p in &mut m.positions {
-            *p = [p[0] * s[0], p[1] * s[1], p[2] * s[2]];
-        }
-        m
+        crate::testing::ellipsoid(s[0], s[1], s[2], n)
     }
 
     #[test]
@@ -252,7 +260,7 @@ mod tests {
         }
         let f0 = fit_mesh(&m, &FitOptions::default()).unwrap();
         let mut m2 = m.clone();
-        m2.transform(&crate::frame::tests_support::rot(0.7, 2.1, -0.4), [10.0, -4.0, 3.0]);
+        m2.transform(&crate::testing::rotation(0.7, 2.1, -0.4), [10.0, -4.0, 3.0]);
         let f1 = fit_mesh(&m2, &FitOptions::default()).unwrap();
         let d = f0.coeffs.values.iter().zip(&f1.coeffs.values).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         assert!(d < 1e-9 * f0.coeffs.values[0], "max |dc| = {d:e}");
@@ -262,8 +270,8 @@ mod tests {
     fn element_quadrature_agrees_with_gauss_legendre_on_a_smooth_grain() {
         let m = scaled_sphere(40, [1.0, 1.2, 1.5]);
         let a = fit_mesh(&m, &FitOptions { lmax: 8, ..Default::default() }).unwrap();
-        let q = Quadrature::Elements { layout: ElementLayout::Uniform, n_elements: 5000, ng: 3 };
-        let b = fit_mesh(&m, &FitOptions { lmax: 8, quadrature: q, lanczos: None }).unwrap();
+        let q = RaySampling::Elements { layout: ElementLayout::Uniform, n_elements: 5000, ng: 3 };
+        let b = fit_mesh(&m, &FitOptions { lmax: 8, sampling: q, lanczos: None }).unwrap();
         let d = a.coeffs.values.iter().zip(&b.coeffs.values).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
         assert!(d < 2e-3 * a.coeffs.values[0], "{d:e}");
     }
@@ -272,8 +280,7 @@ mod tests {
     fn bad_options_and_open_meshes_are_refused() {
         assert!(Fitter::new(FitOptions { lmax: 500, ..Default::default() }).is_err());
         assert!(Fitter::new(FitOptions { lanczos: Some(30), ..Default::default() }).is_err());
-        let mut open = geodesic_sphere(8);
-        open.triangles.truncate(open.triangles.len() - 10);
+        let open = crate::testing::open_sphere(8, 10);
         assert!(fit_mesh(&open, &FitOptions::default()).is_err());
     }
 }
