@@ -3,6 +3,7 @@
 //! `DIR/summary.json`, SVG plots (`pca.svg`, `selection.svg`, `clusters.svg`) and the mean
 //! shape and first PCA modes as STL meshes.
 
+use super::common::{Finished, Outcome};
 use crate::io::atomic::write_text;
 use crate::stats::analysis::{analyze, Analysis, AnalysisOptions, Components};
 use crate::stats::selection::{Method, SelectionOptions};
@@ -62,7 +63,7 @@ fn tables(a: &Analysis, names: &[String]) -> Vec<(&'static str, String)> {
     }
     let mut cl = String::from("name,kmeans,gmm\n");
     for (j, n) in names.iter().enumerate() {
-        let _ = writeln!(cl, "{n},{},{}", a.selection.kmeans_labels[j], a.selection.gmm_labels[j]);
+        let _ = writeln!(cl, "{},{},{}", crate::io::csv_text::field(n), a.selection.kmeans_labels[j], a.selection.gmm_labels[j]);
     }
     let mut t = String::from("test,subset,coefficient,statistic,p_value\n");
     for r in &a.tests {
@@ -224,8 +225,7 @@ fn go(a: &AnalyzeArgs) -> crate::Result<Analysis> {
         eprintln!("shgrain analyze: warning: no conventions sidecar beside the table; assuming this library's conventions");
     }
     let (names, conv) = (t.names.clone(), t.conventions.clone());
-    let d = crate::sh::n_coeffs(conv.lmax);
-    let c = nalgebra::DMatrix::from_fn(t.len(), d, |j, i| t.values[j][i]);
+    let c = super::common::population_matrix(&t, &a.inputs)?;
     let label = a.inputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(" ");
     let components = match (a.variance, a.components) {
         (_, Some(m)) => Components::Count(m),
@@ -275,23 +275,19 @@ fn go(a: &AnalyzeArgs) -> crate::Result<Analysis> {
 }
 
 /// Runs `shgrain analyze`; returns the exit code (0 ok, 2 on bad input).
-pub fn run(a: AnalyzeArgs) -> i32 {
-    match go(&a) {
-        Ok(an) => {
-            let t: Vec<String> = an.seconds.iter().map(|(k, v)| format!("{k} {v:.3} s")).collect();
-            eprintln!(
-                "shgrain analyze: {} grains, m95 = {}, m99 = {}, clustering on m = {}; K-Means Nc = {}, mixture Nc = {} -> {} ({})",
-                an.n_grains,
-                an.m95,
-                an.m99,
-                an.m,
-                an.selection.kmeans_nc,
-                an.selection.gmm_nc,
-                a.output.display(),
-                t.join(", ")
-            );
-            0
-        }
-        Err(e) => super::common::fail("analyze", e),
-    }
+pub fn run(a: AnalyzeArgs) -> Outcome {
+    let an = go(&a)?;
+    let t: Vec<String> = an.seconds.iter().map(|(k, v)| format!("{k} {v:.3} s")).collect();
+    eprintln!(
+        "shgrain analyze: {} grains, m95 = {}, m99 = {}, clustering on m = {}; K-Means Nc = {}, mixture Nc = {} -> {} ({})",
+        an.n_grains,
+        an.m95,
+        an.m99,
+        an.m,
+        an.selection.kmeans_nc,
+        an.selection.gmm_nc,
+        a.output.display(),
+        t.join(", ")
+    );
+    Ok(Finished::AllOk)
 }

@@ -82,16 +82,19 @@ where
     }
 }
 
-/// Prints the failures of a batch to stderr; returns the exit code (0 when none failed, 1 else).
-pub fn report_failures<T>(what: &str, o: &BatchOutcome<T>) -> i32 {
-    if o.failed.is_empty() {
-        return 0;
+impl<T> BatchOutcome<T> {
+    /// Prints the failures (if any) to stderr as `shgrain <cmd>: F of N inputs failed:` and one
+    /// line `  <input>: <reason>` each; returns how the batch finished.
+    pub fn report(&self, cmd: &str) -> super::common::Finished {
+        if self.failed.is_empty() {
+            return super::common::Finished::AllOk;
+        }
+        eprintln!("shgrain {cmd}: {} of {} inputs failed:", self.failed.len(), self.failed.len() + self.ok.len());
+        for (n, e) in &self.failed {
+            eprintln!("  {n}: {e}");
+        }
+        super::common::Finished::SomeFailed
     }
-    eprintln!("{what}: {} of {} inputs failed:", o.failed.len(), o.failed.len() + o.ok.len());
-    for (n, e) in &o.failed {
-        eprintln!("  {n}: {e}");
-    }
-    1
 }
 
 /// Shard `index` of `count` (0-based): the inputs `⌊n·index/count⌋ .. ⌊n·(index+1)/count⌋` of a

@@ -1,7 +1,8 @@
 //! `shgrain bench-read`: the reading floor of `fit`, for benchmarks — read (and weld) every
 //! file in parallel exactly as `fit` does, and do nothing else.
 
-use super::batch::{report_failures, run_batch};
+use super::batch::run_batch;
+use super::common::Outcome;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -17,7 +18,7 @@ pub struct BenchReadArgs {
 }
 
 /// Runs `shgrain bench-read`; prints the number of triangles read.
-pub fn run(a: BenchReadArgs) -> i32 {
+pub fn run(a: BenchReadArgs) -> Outcome {
     let out = run_batch(
         &a.meshes,
         |p| p.display().to_string(),
@@ -31,5 +32,5 @@ pub fn run(a: BenchReadArgs) -> i32 {
         },
     );
     println!("{} triangles", out.ok.iter().map(|(_, n)| n).sum::<usize>());
-    report_failures("bench-read", &out)
+    Ok(out.report("bench-read"))
 }

@@ -1,9 +1,11 @@
 //! `shgrain clump`: sphere clumps of grains (meshes or SH coefficients) with a quality table.
 
-use crate::cli::batch::{check_unique, csv_output, folder_output, report_failures, BatchFlags, Run};
+use super::common::Outcome;
+use crate::cli::batch::{check_unique, csv_output, folder_output, BatchFlags, Run};
 use crate::clump::{clump_mesh, Clump, ClumpOptions, Method, Target};
 use crate::error::Result;
 use crate::sh::Coeffs;
+use crate::Error;
 use crate::Mesh;
 use clap::{Args, ValueEnum};
 use std::path::{Path, PathBuf};
@@ -91,14 +93,12 @@ impl Grain {
 }
 
 /// Runs `shgrain clump`; exit code 0, 1 (some grains failed) or 2 (bad arguments).
-pub fn run(a: ClumpArgs) -> i32 {
+pub fn run(a: ClumpArgs) -> Outcome {
     let target = match (a.spheres, a.max_volume_error, a.max_surface_error) {
         (Some(n), None, None) => Target::Spheres(n),
         (None, Some(e), None) => Target::MaxVolumeError(e),
         (None, None, Some(e)) => Target::MaxSurfaceError(e),
-        _ => {
-            return super::common::usage("clump", "give exactly one of --spheres N, --max-volume-error E, --max-surface-error E");
-        }
+        _ => return Err(Error::Param("give exactly one of --spheres N, --max-volume-error E, --max-surface-error E".into())),
     };
     let opts = ClumpOptions {
         method: match a.method {
@@ -112,25 +112,14 @@ pub fn run(a: ClumpArgs) -> i32 {
         max_spheres: a.max_spheres,
     };
     // fail fast on option errors that do not depend on the grain
-    if let Err(e) = crate::clump::generate::check_options(&opts) {
-        return super::common::fail("clump", e);
-    }
+    crate::clump::generate::check_options(&opts)?;
     let (grains, mut failed) = load_inputs(&a.inputs);
-    if let Err(e) = check_unique(grains.iter().map(|g| (g.name.clone(), g.input()))) {
-        return super::common::fail("clump", e);
-    }
-    if let Err(e) = std::fs::create_dir_all(&a.output) {
-        return super::common::fail("clump", crate::Error::io(&a.output, e));
-    }
+    check_unique(grains.iter().map(|g| (g.name.clone(), g.input())))?;
+    std::fs::create_dir_all(&a.output).map_err(|e| Error::io(&a.output, e))?;
     let mut v = a.clone();
     v.output = PathBuf::new();
     v.batch = BatchFlags::default();
-    let run = match Run::start("clump", &format!("{v:?}"), &a.output, &a.batch, grains.len(), &[&a.output]) {
-        Ok(r) => r,
-        Err(e) => {
-            return super::common::fail("clump", e);
-        }
-    };
+    let run = Run::start("clump", &format!("{v:?}"), &a.output, &a.batch, grains.len(), &[&a.output])?;
     // per grain: its mesh, the clump, its files (each written atomically), its quality line
     let out = run.batch(
         &grains,
@@ -153,29 +142,24 @@ pub fn run(a: ClumpArgs) -> i32 {
     let mut files = Vec::new();
     let qp = a.output.join("quality.csv");
     let mut outputs = Vec::new();
-    let wrote = run.for_each_done(|_, p| {
+    run.for_each_done(|_, p| {
         files.extend(p[1..].iter().cloned());
         Ok(())
-    });
-    let wrote = wrote.and_then(|_| {
-        if !out.ok.is_empty() {
-            let d = crate::cli::batch::write_csv(&qp, &format!("{}\n", crate::io::clump::QUALITY_HEADER), |w| {
-                run.for_each_done(|_, p| w.write_all(p[0].as_bytes()).map_err(|e| crate::Error::io(&qp, e)))
-            })?;
-            outputs.push(csv_output("quality", "csv", &qp, d));
-        }
-        outputs.push(folder_output("output", &a.output, files));
-        run.finish(outputs)
-    });
-    if let Err(e) = wrote {
-        return super::common::fail("clump", e);
+    })?;
+    if !out.ok.is_empty() {
+        let d = crate::cli::batch::write_csv(&qp, &format!("{}\n", crate::io::clump::QUALITY_HEADER), |w| {
+            run.for_each_done(|_, p| w.write_all(p[0].as_bytes()).map_err(|e| Error::io(&qp, e)))
+        })?;
+        outputs.push(csv_output("quality", "csv", &qp, d));
     }
+    outputs.push(folder_output("output", &a.output, files));
+    run.finish(outputs)?;
     let total = out.ok.len() + failed.len();
     let o = crate::cli::batch::BatchOutcome { ok: out.ok, failed };
     if o.failed.is_empty() {
         eprintln!("shgrain clump: {total} clumps in {}", a.output.display());
     }
-    report_failures("shgrain clump", &o)
+    Ok(o.report("clump"))
 }
 
 /// Writes a grain's clump file, its mass-properties record `<grain>.json` (and its
@@ -213,7 +197,7 @@ fn grain_name(s: &str) -> String {
 fn load_inputs(inputs: &[PathBuf]) -> (Vec<Grain>, Vec<(String, String)>) {
     let mut grains = Vec::new();
     let mut failed = Vec::new();
-    let is_coeff = |p: &PathBuf| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv") || e.eq_ignore_ascii_case("anm"));
+    let is_coeff = |p: &PathBuf| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) || super::common::is_anm_path(p);
     let (coeff, meshes): (Vec<PathBuf>, Vec<PathBuf>) = inputs.iter().cloned().partition(is_coeff);
     if !coeff.is_empty() {
         match crate::io::coeffs::read_coeff_inputs(&coeff) {

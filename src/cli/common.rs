@@ -21,6 +21,16 @@ pub fn file_stem(name: &str) -> String {
     stem.chars().map(|c| if c.is_ascii_alphanumeric() || "-_.".contains(c) { c } else { '_' }).collect()
 }
 
+/// Whether a path names a Garboczi `.anm` coefficient file by its extension: `.anm`, or `.dat`,
+/// the extension NIST's shape sets give their `.anm` files (`A-anm-00001.dat` in
+/// `../shared/data`; every coefficient command reads a non-CSV input as `.anm`). A `.dat` that
+/// is something else (a quadrature table, a geometry list) is told apart by its content: the
+/// `.anm` reader refuses it naming the file and the first line that is not an `n m re im` row,
+/// and a batch reports it as that input's failure.
+pub fn is_anm_path(p: &Path) -> bool {
+    p.extension().is_some_and(|e| e.eq_ignore_ascii_case("anm") || e.eq_ignore_ascii_case("dat"))
+}
+
 /// The mesh formats a command writes (`--format`); `.gltf` is read only.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum MeshOut {
@@ -48,6 +58,39 @@ impl MeshOut {
     }
 }
 
+/// The parser of an option whose fixed choices are a table the library owns (`names`, e.g.
+/// `Family::ALL.map(Family::name)`): clap lists them in `--help` and refuses any other word
+/// (exit 2), and `parse` (the library's own) gives the field the library's type. This is
+/// clap's `ValueEnum` for types of the core, which does not depend on clap; choices that exist
+/// only on the command line are `ValueEnum`s.
+pub fn choice<T: Clone + Send + Sync + 'static>(
+    names: impl IntoIterator<Item = &'static str>,
+    parse: fn(&str) -> crate::Result<T>,
+) -> impl clap::builder::TypedValueParser<Value = T> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(names).try_map(move |s| parse(&s))
+}
+
+/// The coefficient matrix of a population (rows = grains) read from the files `inputs`,
+/// checked as the statistics require ([`crate::stats::normalize::check_coefficients`]: rows,
+/// finite values, `c0 > 0`). What it finds is wrong with the files, not with the command line,
+/// so every error is a data error (exit 1) naming the files.
+///
+/// # Errors
+/// [`crate::Error::Parse`] (a value that no grain has: `c0 ≤ 0`, not finite) or
+/// [`crate::Error::Empty`] (no grains), each naming `inputs`.
+pub fn population_matrix(t: &crate::io::coeffs::CoeffTable, inputs: &[PathBuf]) -> crate::Result<nalgebra::DMatrix<f64>> {
+    let d = crate::sh::n_coeffs(t.conventions.lmax);
+    let c = nalgebra::DMatrix::from_fn(t.values.len(), d, |j, i| t.values[j][i]);
+    let label = inputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(" ");
+    crate::stats::normalize::check_coefficients(&c).map_err(|e| match e {
+        crate::Error::Empty(m) => crate::Error::Empty(format!("{label}: {m}")),
+        crate::Error::Param(m) | crate::Error::Numeric(m) => crate::Error::Parse(format!("{label}: {m}")),
+        e => e,
+    })?;
+    Ok(c)
+}
+
 /// Creates an output folder (and parents).
 ///
 /// # Errors
@@ -65,41 +108,45 @@ pub const EXIT_FAILED: i32 = 1;
 /// its parse errors).
 pub const EXIT_USAGE: i32 = 2;
 
-/// Why a command stopped, with the exit code it gives.
-pub trait Stop: std::fmt::Display {
-    /// [`EXIT_FAILED`] unless the reason is a usage error.
-    fn exit_code(&self) -> i32 {
-        EXIT_FAILED
+/// How a command that ran to its end finished; a command that stops early returns the
+/// [`crate::Error`] that stopped it instead. Every command's `run` returns an [`Outcome`], and
+/// [`exit`] turns it into the exit code: the one error/exit path of the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[must_use]
+pub enum Finished {
+    /// Every input succeeded: exit [`EXIT_OK`].
+    AllOk,
+    /// Some inputs failed (each was reported with its reason; the others' outputs were
+    /// written): exit [`EXIT_FAILED`].
+    SomeFailed,
+}
+
+/// What a command's `run` returns: how it finished, or why it stopped.
+pub type Outcome = crate::Result<Finished>;
+
+/// The exit code of an error: [`EXIT_USAGE`] for [`crate::Error::Param`] (an option out of
+/// range, an unknown file extension, options that contradict each other, a request over the
+/// resource limits), [`EXIT_FAILED`] for every other error (an input that cannot be read,
+/// parsed or processed, an output that cannot be written).
+pub fn exit_code(e: &crate::Error) -> i32 {
+    match e {
+        crate::Error::Param(_) => EXIT_USAGE,
+        _ => EXIT_FAILED,
     }
 }
 
-impl Stop for crate::Error {
-    /// [`EXIT_USAGE`] for [`crate::Error::Param`] (an option out of range, an unknown file
-    /// extension, a request over the resource limits), [`EXIT_FAILED`] for every other error
-    /// (an input that cannot be read, parsed or processed, an output that cannot be written).
-    fn exit_code(&self) -> i32 {
-        match self {
-            crate::Error::Param(_) => EXIT_USAGE,
-            _ => EXIT_FAILED,
+/// The one exit path of every command: [`EXIT_OK`] / [`EXIT_FAILED`] for a command that ran to
+/// its end ([`Finished`]); for one that stopped, prints `shgrain <cmd>: <reason>` to stderr and
+/// returns [`exit_code`] of the reason.
+pub fn exit(cmd: &str, outcome: Outcome) -> i32 {
+    match outcome {
+        Ok(Finished::AllOk) => EXIT_OK,
+        Ok(Finished::SomeFailed) => EXIT_FAILED,
+        Err(e) => {
+            eprintln!("shgrain {cmd}: {e}");
+            exit_code(&e)
         }
     }
-}
-
-impl Stop for &str {}
-impl Stop for String {}
-
-/// The one error path of every command: prints `shgrain <cmd>: <reason>` and returns the
-/// reason's exit code ([`Stop::exit_code`]).
-pub fn fail(cmd: &str, e: impl Stop) -> i32 {
-    eprintln!("shgrain {cmd}: {e}");
-    e.exit_code()
-}
-
-/// A usage error found by the command itself (clap finds the others): prints it and returns
-/// [`EXIT_USAGE`].
-pub fn usage(cmd: &str, msg: impl std::fmt::Display) -> i32 {
-    eprintln!("shgrain {cmd}: {msg}");
-    EXIT_USAGE
 }
 
 /// CPU seconds (user + system, all threads) this process has used so far, from

@@ -1,6 +1,7 @@
 //! `shgrain compare`: virtual against real grains (descriptor histograms and distances, MMD,
 //! copy check, coverage, manifold distance for manufactured families).
 
+use super::common::{Finished, Outcome};
 use crate::generate::compare::{
     copy_check_and_coverage, describe_population, descriptor_plan, descriptors, evenly_spaced, knn_accuracy, ks_statistic, median_distance,
     mmd2, precision_recall, relative, wasserstein1, CopyCheck, Standardizer, SH_DESCRIPTOR_NAMES,
@@ -28,8 +29,8 @@ pub struct CompareArgs {
     pub output: PathBuf,
     /// Manufactured family of the real grains for the manifold distance (default: the
     /// family column of `<real stem>.params.csv` when present and unique).
-    #[arg(long)]
-    pub family: Option<String>,
+    #[arg(long, value_parser = super::common::choice(Family::ALL.map(Family::name), Family::parse))]
+    pub family: Option<Family>,
     /// Grains (first N of each set) whose manifold distance is computed.
     #[arg(long, default_value_t = 200)]
     pub manifold_max: usize,
@@ -109,9 +110,9 @@ pub struct Summary {
     pub manifold: Option<ManifoldSummary>,
 }
 
-fn family_of(real: &Path, t: &CoeffTable, arg: &Option<String>) -> Result<Option<Family>> {
+fn family_of(real: &Path, t: &CoeffTable, arg: Option<Family>) -> Result<Option<Family>> {
     if let Some(f) = arg {
-        return Family::parse(f).map(Some);
+        return Ok(Some(f));
     }
     let stem = real.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
     let p = real.with_file_name(format!("{stem}.params.csv"));
@@ -263,7 +264,7 @@ fn go(a: &CompareArgs) -> Result<Summary> {
     let ell = median_distance(&mr).max(1e-300);
     let mmd = if mv.len() >= 2 { mmd2(&mr, &mv, ell)? } else { f64::NAN };
     let (cc, cov) = copy_check_and_coverage(&rr, &rv)?;
-    let manifold = match family_of(&a.real, &real, &a.family)? {
+    let manifold = match family_of(&a.real, &real, a.family)? {
         None => None,
         Some(f) => {
             let t = Transform::for_lmax(real.conventions.lmax, a.oversampling)?;
@@ -275,10 +276,10 @@ fn go(a: &CompareArgs) -> Result<Summary> {
             write_atomic(&mpath, |w| {
                 writeln!(w, "set,name,distance").map_err(|e| Error::io(&mpath, e))?;
                 for (i, d) in fr.iter().enumerate() {
-                    writeln!(w, "real,{},{d}", real.names[i]).map_err(|e| Error::io(&mpath, e))?;
+                    writeln!(w, "real,{},{d}", crate::io::csv_text::field(&real.names[i])).map_err(|e| Error::io(&mpath, e))?;
                 }
                 for (i, d) in fv.iter().enumerate() {
-                    writeln!(w, "virtual,{},{d}", virt.names[i]).map_err(|e| Error::io(&mpath, e))?;
+                    writeln!(w, "virtual,{},{d}", crate::io::csv_text::field(&virt.names[i])).map_err(|e| Error::io(&mpath, e))?;
                 }
                 Ok(())
             })?;
@@ -358,19 +359,15 @@ fn go(a: &CompareArgs) -> Result<Summary> {
 }
 
 /// Runs `shgrain compare`; returns the exit code.
-pub fn run(a: CompareArgs) -> i32 {
-    match go(&a) {
-        Ok(s) => {
-            eprintln!(
-                "shgrain compare: {} real vs {} virtual grains -> {} (coverage {:.3}, MMD² {:.3e})",
-                s.n_real,
-                s.n_virtual,
-                a.output.display(),
-                s.coverage,
-                s.mmd2
-            );
-            0
-        }
-        Err(e) => super::common::fail("compare", e),
-    }
+pub fn run(a: CompareArgs) -> Outcome {
+    let s = go(&a)?;
+    eprintln!(
+        "shgrain compare: {} real vs {} virtual grains -> {} (coverage {:.3}, MMD² {:.3e})",
+        s.n_real,
+        s.n_virtual,
+        a.output.display(),
+        s.coverage,
+        s.mmd2
+    );
+    Ok(Finished::AllOk)
 }

@@ -1,6 +1,7 @@
 //! `shgrain convergence`: relative errors of the SH-form descriptors against the mesh (or an
 //! analytic shape) as lmax grows — the thesis's Figs 3.7, 3.9 and 3.13 as a command.
 
+use super::common::{Finished, Outcome};
 use crate::descriptors::{describe_mesh, describe_sh, Descriptors, ShOptions};
 use crate::error::{Error, Result};
 use crate::fit::{fit_mesh, FitOptions};
@@ -219,29 +220,18 @@ pub(crate) fn image_png(rgb: &[u8], w: u32, h: u32) -> std::result::Result<Vec<u
 }
 
 /// Runs `shgrain convergence`; exit code 0, 1 on failure.
-pub fn run(a: ConvergenceArgs) -> i32 {
-    let (ls, rows, what) = match table(&a) {
-        Ok(t) => t,
-        Err(e) => {
-            return super::common::fail("convergence", e);
-        }
-    };
+pub fn run(a: ConvergenceArgs) -> Outcome {
+    let (ls, rows, what) = table(&a)?;
     let mut text = format!("# relative errors of the SH form against the {what}\nlmax,{}\n", QUANTITIES.join(","));
     for (l, r) in ls.iter().zip(&rows) {
         text.push_str(&format!("{l},{}\n", r.iter().map(|v| format!("{v:.3e}")).collect::<Vec<_>>().join(",")));
     }
     match &a.output {
-        Some(p) => {
-            if let Err(e) = crate::io::atomic::write_text(p, text.as_bytes()) {
-                return super::common::fail("convergence", e);
-            }
-        }
+        Some(p) => crate::io::atomic::write_text(p, text.as_bytes())?,
         None => print!("{text}"),
     }
     if let Some(p) = &a.plot {
-        if let Err(e) = plot(p, &format!("{}: SH vs {}", a.input, what.split(' ').next().unwrap_or("")), &ls, &rows) {
-            return super::common::fail("convergence", e);
-        }
+        plot(p, &format!("{}: SH vs {}", a.input, what.split(' ').next().unwrap_or("")), &ls, &rows)?;
     }
-    0
+    Ok(Finished::AllOk)
 }

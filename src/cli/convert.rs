@@ -2,8 +2,8 @@
 //! `--frame principal` also moves every grain into its principal frame (the rule of `fit`,
 //! [`crate::sh::principal`]).
 
-use super::batch::{check_unique, csv_output, folder_output, report_failures, BatchFlags, Run};
-use super::common::{ensure_dir, fail, file_stem, grain_name};
+use super::batch::{check_unique, csv_output, folder_output, BatchFlags, Run};
+use super::common::{ensure_dir, file_stem, grain_name, Finished, Outcome};
 use crate::io::anm::{read_anm, write_anm};
 use crate::io::coeffs::{coeff_row, read_coeff_table, write_coeff_csv};
 use crate::sh::Conventions;
@@ -77,7 +77,7 @@ fn report_moves(moves: &[String]) {
 }
 
 /// Runs `shgrain convert`.
-pub fn run(a: ConvertArgs) -> i32 {
+pub fn run(a: ConvertArgs) -> Outcome {
     let is_csv = |p: &PathBuf| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"));
     let mut v = a.clone();
     v.output = PathBuf::new();
@@ -87,24 +87,13 @@ pub fn run(a: ConvertArgs) -> i32 {
         return anm_to_csv(&a, &view);
     }
     if a.inputs.len() != 1 {
-        return super::common::usage("convert", "give one coefficient CSV, or any number of .anm files (not both)");
+        return Err(Error::Param("give one coefficient CSV, or any number of .anm files (not both)".into()));
     }
-    let t = match read_coeff_table(&a.inputs[0]) {
-        Ok(t) => t,
-        Err(e) => return fail("convert", e),
-    };
+    let t = read_coeff_table(&a.inputs[0])?;
     let stems: Vec<String> = t.names.iter().map(|n| format!("{}.anm", file_stem(n))).collect();
-    if let Err(e) = check_unique(stems.iter().cloned().zip(t.names.iter().map(|n| format!("row {n:?}")))) {
-        return fail("convert", e);
-    }
-    let dir = match ensure_dir(&a.output) {
-        Ok(d) => d,
-        Err(e) => return fail("convert", e),
-    };
-    let run = match Run::start("convert", &view, &a.output, &a.batch, t.len(), &[&dir]) {
-        Ok(r) => r,
-        Err(e) => return fail("convert", e),
-    };
+    check_unique(stems.iter().cloned().zip(t.names.iter().map(|n| format!("row {n:?}"))))?;
+    let dir = ensure_dir(&a.output)?;
+    let run = Run::start("convert", &view, &a.output, &a.batch, t.len(), &[&dir])?;
     let idx: Vec<usize> = (0..t.len()).collect();
     let out = run.batch(
         &idx,
@@ -116,7 +105,7 @@ pub fn run(a: ConvertArgs) -> i32 {
         },
     );
     if !out.failed.is_empty() {
-        return report_failures("convert", &out);
+        return Ok(out.report("convert"));
     }
     let mut files = Vec::new();
     let mut moves = Vec::new();
@@ -127,22 +116,15 @@ pub fn run(a: ConvertArgs) -> i32 {
     });
     report_moves(&moves);
     let n = files.len();
-    if let Err(e) = listed.and_then(|_| run.finish(vec![folder_output("output", &dir, files)])) {
-        return fail("convert", e);
-    }
-    eprintln!("convert: {n} .anm files written to {}", dir.display());
-    0
+    listed.and_then(|_| run.finish(vec![folder_output("output", &dir, files)]))?;
+    eprintln!("shgrain convert: {n} .anm files written to {}", dir.display());
+    Ok(Finished::AllOk)
 }
 
 /// `.anm` files → one coefficient CSV (all of one lmax and conventions).
-fn anm_to_csv(a: &ConvertArgs, view: &str) -> i32 {
-    if let Err(e) = check_unique(a.inputs.iter().map(|p| (grain_name(p), p.display().to_string()))) {
-        return fail("convert", e);
-    }
-    let run = match Run::start("convert", view, &a.output, &a.batch, a.inputs.len(), &[]) {
-        Ok(r) => r,
-        Err(e) => return fail("convert", e),
-    };
+fn anm_to_csv(a: &ConvertArgs, view: &str) -> Outcome {
+    check_unique(a.inputs.iter().map(|p| (grain_name(p), p.display().to_string())))?;
+    let run = Run::start("convert", view, &a.output, &a.batch, a.inputs.len(), &[])?;
     let out = run.batch(
         &a.inputs,
         |p| p.display().to_string(),
@@ -156,7 +138,7 @@ fn anm_to_csv(a: &ConvertArgs, view: &str) -> i32 {
     // the conventions of the first file; every other must agree
     let mut first: Option<(Conventions, String)> = None;
     let mut moves = Vec::new();
-    let checked = run.for_each_done(|_, p| {
+    run.for_each_done(|_, p| {
         moves.extend(p.get(3).cloned());
         let c: Conventions = serde_json::from_str(&p[1]).map_err(|e| Error::Parse(e.to_string()))?;
         match &first {
@@ -170,17 +152,14 @@ fn anm_to_csv(a: &ConvertArgs, view: &str) -> i32 {
             Some(_) => {}
         }
         Ok(())
-    });
-    if let Err(e) = checked {
-        return fail("convert", e);
-    }
+    })?;
     report_moves(&moves);
     let Some((conventions, _)) = first else {
         if !out.failed.is_empty() {
-            report_failures("convert", &out);
-            return fail("convert", "no .anm file could be converted; nothing written");
+            let _ = out.report("convert");
+            return Err(Error::Empty("no .anm file could be converted; nothing written".into()));
         }
-        return super::common::usage("convert", "no coefficient input given");
+        return Err(Error::Param("no coefficient input given".into()));
     };
     let fp = run.fingerprint().to_string();
     let written = write_coeff_csv(&a.output, &conventions, Some(&fp), |w| {
@@ -192,9 +171,7 @@ fn anm_to_csv(a: &ConvertArgs, view: &str) -> i32 {
         Ok(n)
     });
     let n = run.range().len();
-    if let Err(e) = written.and_then(|d| run.finish(vec![csv_output("output", "coeff-csv", &a.output, d)])) {
-        return fail("convert", e);
-    }
-    eprintln!("convert: {} of {n} grains written to {}", out.ok.len(), a.output.display());
-    report_failures("convert", &out)
+    written.and_then(|d| run.finish(vec![csv_output("output", "coeff-csv", &a.output, d)]))?;
+    eprintln!("shgrain convert: {} of {n} grains written to {}", out.ok.len(), a.output.display());
+    Ok(out.report("convert"))
 }

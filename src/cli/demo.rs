@@ -10,7 +10,7 @@
 //! `clump` and `export-dem` for LIGGGHTS, YADE and LAMMPS on 20 virtual grains. Every output
 //! lands in the demo folder; `report.md` there lists them with each step's wall and CPU time.
 
-use super::common::{ensure_dir, fail, process_cpu_seconds};
+use super::common::{ensure_dir, process_cpu_seconds, Finished, Outcome};
 use crate::fit::{FitOptions, Fitter};
 use crate::io::coeffs::{write_coeff_table, CoeffTable};
 use crate::io::mesh::{read_mesh, write_mesh};
@@ -52,11 +52,8 @@ pub fn demo_shapes() -> Vec<(&'static str, Shape)> {
 }
 
 /// Runs `shgrain demo`.
-pub fn run(a: DemoArgs) -> i32 {
-    match demo(&a) {
-        Ok(()) => 0,
-        Err(e) => fail("demo", e),
-    }
+pub fn run(a: DemoArgs) -> Outcome {
+    demo(&a).map(|()| Finished::AllOk)
 }
 
 fn demo(a: &DemoArgs) -> crate::Result<()> {

@@ -1,7 +1,8 @@
 //! `shgrain describe`: shape descriptors (thesis chapter 3) of meshes and SH forms, one CSV
 //! row per grain and representation.
 
-use super::batch::{check_unique, csv_output, report_failures, BatchFlags, Run};
+use super::batch::{check_unique, csv_output, BatchFlags, Run};
+use super::common::Outcome;
 use crate::descriptors::{describe_mesh, describe_sh, Descriptors, ShOptions, COLUMNS};
 use crate::error::{Error, Result};
 use crate::fit::{fit_mesh, FitOptions};
@@ -25,7 +26,8 @@ pub enum ReprChoice {
 /// Arguments of `shgrain describe`.
 #[derive(Args, Debug, Clone)]
 pub struct DescribeArgs {
-    /// Meshes (STL/OBJ/PLY/GLB), one coefficient CSV, or `.anm` files.
+    /// Meshes (STL/OBJ/PLY/GLB), one coefficient CSV, or `.anm` files (`.anm`, or `.dat` as
+    /// NIST's shape sets name them).
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// Output CSV.
@@ -113,37 +115,26 @@ fn describe_mesh_file(p: &std::path::Path, a: &DescribeArgs, repr: ReprChoice) -
 
 /// Runs `shgrain describe`; exit code 0 when every input succeeded, 1 when some failed (the
 /// others are still written), 2 for unusable arguments.
-pub fn run(a: DescribeArgs) -> i32 {
-    if let Err(e) = crate::descriptors::sh_integrals::check_oversampling(a.oversampling) {
-        return super::common::fail("describe", e);
-    }
+pub fn run(a: DescribeArgs) -> Outcome {
+    crate::descriptors::sh_integrals::check_oversampling(a.oversampling)?;
     let mut items = Vec::new();
     for p in &a.inputs {
         if is_mesh(p) {
             items.push(Item::MeshFile(p.clone()));
         } else if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
-            match crate::io::coeffs::read_coeff_table(p) {
-                Ok(t) => {
-                    for i in 0..t.len() {
-                        items.push(Item::Row(t.names[i].clone(), t.coeffs(i)));
-                    }
-                }
-                Err(e) => {
-                    return super::common::fail("describe", e);
-                }
+            let t = crate::io::coeffs::read_coeff_table(p)?;
+            for i in 0..t.len() {
+                items.push(Item::Row(t.names[i].clone(), t.coeffs(i)));
             }
-        } else if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("anm")) {
+        } else if super::common::is_anm_path(p) {
             items.push(Item::AnmFile(p.clone()));
         } else {
-            return super::common::usage(
-                "describe",
-                format_args!(
-                    "{}: unknown input extension {}; expected a mesh (.stl, .obj, .ply, .gltf, .glb), \
-                 a coefficient CSV (.csv) or .anm files",
-                    p.display(),
-                    p.extension().map_or_else(|| "(none)".to_string(), |e| format!("`.{}`", e.to_string_lossy()))
-                ),
-            );
+            return Err(Error::Param(format!(
+                "{}: unknown input extension {}; expected a mesh (.stl, .obj, .ply, .gltf, .glb), \
+                 a coefficient CSV (.csv) or .anm files (.anm, .dat)",
+                p.display(),
+                p.extension().map_or_else(|| "(none)".to_string(), |e| format!("`.{}`", e.to_string_lossy()))
+            )));
         }
     }
     let name = |i: &Item| match i {
@@ -154,18 +145,11 @@ pub fn run(a: DescribeArgs) -> i32 {
         Item::MeshFile(p) | Item::AnmFile(p) => p.display().to_string(),
         Item::Row(n, _) => format!("row {n:?}"),
     });
-    if let Err(e) = check_unique(items.iter().map(name).zip(inputs)) {
-        return super::common::fail("describe", e);
-    }
+    check_unique(items.iter().map(name).zip(inputs))?;
     let mut v = a.clone();
     v.output = PathBuf::new();
     v.batch = BatchFlags::default();
-    let run = match Run::start("describe", &format!("{v:?}"), &a.output, &a.batch, items.len(), &[]) {
-        Ok(r) => r,
-        Err(e) => {
-            return super::common::fail("describe", e);
-        }
-    };
+    let run = Run::start("describe", &format!("{v:?}"), &a.output, &a.batch, items.len(), &[])?;
     let outcome = run.batch(&items, name, |i| {
         let ds = match i {
             Item::MeshFile(p) => describe_mesh_file(p, &a, a.repr.unwrap_or(ReprChoice::Mesh)),
@@ -180,8 +164,6 @@ pub fn run(a: DescribeArgs) -> i32 {
     let wrote = super::batch::write_csv(p, &format!("{}\n", header()), |w| {
         run.for_each_done(|_, parts| w.write_all(parts[0].as_bytes()).map_err(|e| Error::io(p, e)))
     });
-    if let Err(e) = wrote.and_then(|d| run.finish(vec![csv_output("output", "csv", p, d)])) {
-        return super::common::fail("describe", e);
-    }
-    report_failures("shgrain describe", &outcome)
+    wrote.and_then(|d| run.finish(vec![csv_output("output", "csv", p, d)]))?;
+    Ok(outcome.report("describe"))
 }

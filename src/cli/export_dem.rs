@@ -1,5 +1,6 @@
 //! `shgrain export-dem`: DEM templates and a ready-to-run settling script from a clumps folder.
 
+use super::common::{Finished, Outcome};
 use crate::dem::{self, SetupOptions};
 use crate::error::Result;
 use clap::Args;
@@ -90,31 +91,23 @@ pub struct ExportDemArgs {
 }
 
 /// Runs `shgrain export-dem`; exit code 0, 1 (failure) or 2 (bad arguments).
-pub fn run(a: ExportDemArgs) -> i32 {
-    match export(&a) {
-        Ok((s, n)) => {
-            for w in &s.warnings {
-                eprintln!("shgrain export-dem: warning: {w}");
-            }
-            let [x, y, z] = s.box_size;
-            if !s.classes.is_empty() {
-                let d: Vec<String> = s.classes.iter().map(|c| format!("{:.4e}", c.d)).collect();
-                eprintln!(
-                    "shgrain export-dem: {} size classes of equal number, sizes {} m (size_classes.csv)",
-                    s.classes.len(),
-                    d.join(" ")
-                );
-            }
-            eprintln!(
-                "shgrain export-dem: {n} files in {} ({} grains, box {x:.4} × {y:.4} × {z:.4} m, time step {:.3e} s)",
-                a.output.display(),
-                s.grains.len(),
-                s.dt
-            );
-            0
-        }
-        Err(e) => super::common::fail("export-dem", e),
+pub fn run(a: ExportDemArgs) -> Outcome {
+    let (s, n) = export(&a)?;
+    for w in &s.warnings {
+        eprintln!("shgrain export-dem: warning: {w}");
     }
+    let [x, y, z] = s.box_size;
+    if !s.classes.is_empty() {
+        let d: Vec<String> = s.classes.iter().map(|c| format!("{:.4e}", c.d)).collect();
+        eprintln!("shgrain export-dem: {} size classes of equal number, sizes {} m (size_classes.csv)", s.classes.len(), d.join(" "));
+    }
+    eprintln!(
+        "shgrain export-dem: {n} files in {} ({} grains, box {x:.4} × {y:.4} × {z:.4} m, time step {:.3e} s)",
+        a.output.display(),
+        s.grains.len(),
+        s.dt
+    );
+    Ok(Finished::AllOk)
 }
 
 fn export(a: &ExportDemArgs) -> Result<(dem::Setup, usize)> {

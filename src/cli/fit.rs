@@ -1,7 +1,7 @@
 //! `shgrain fit`: meshes → coefficient CSV (+ sidecar) and an optional frames table.
 
-use super::batch::{check_unique, csv_output, report_failures, BatchFlags, Run, ShardOutput};
-use super::common::{fail, grain_name};
+use super::batch::{check_unique, csv_output, BatchFlags, Run, ShardOutput};
+use super::common::{grain_name, Outcome};
 use crate::fit::{Fit, FitOptions, Fitter, Quadrature};
 use crate::io::coeffs::{coeff_row, write_coeff_csv};
 use crate::io::mesh::read_mesh;
@@ -31,8 +31,8 @@ pub struct FitArgs {
     pub frames: Option<PathBuf>,
     /// Quadrature: `gl` (Gauss-Legendre x FFT, exact for band-limited r), or the thesis's element
     /// meshes `uniform`, `semi-uniform`, `igloo` (eq. 2.23).
-    #[arg(long, default_value = "gl", value_parser = quadrature_parser())]
-    pub quadrature: String,
+    #[arg(long, value_enum, default_value_t = QuadratureArg::Gl)]
+    pub quadrature: QuadratureArg,
     /// Oversampling of the Gauss-Legendre grid (nlat = ceil(os*(lmax+1)), nlon = 2 nlat - 1).
     #[arg(long, default_value_t = 2.0)]
     pub oversampling: f64,
@@ -47,16 +47,40 @@ pub struct FitArgs {
     pub batch: BatchFlags,
 }
 
-/// `--quadrature`: gl (alias gauss-legendre), uniform, semi-uniform, igloo; clap refuses any
-/// other word (exit 2).
-fn quadrature_parser() -> clap::builder::PossibleValuesParser {
-    use clap::builder::PossibleValue;
-    clap::builder::PossibleValuesParser::new([
-        PossibleValue::new("gl").alias("gauss-legendre"),
-        PossibleValue::new("uniform"),
-        PossibleValue::new("semi-uniform").alias("semiuniform"),
-        PossibleValue::new("igloo"),
-    ])
+/// `--quadrature`: gl (alias gauss-legendre), uniform, semi-uniform (alias semiuniform),
+/// igloo; clap refuses any other word (exit 2).
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum QuadratureArg {
+    /// Gauss-Legendre × FFT.
+    #[value(alias = "gauss-legendre")]
+    Gl,
+    /// Uniform element mesh.
+    Uniform,
+    /// Semi-uniform element mesh.
+    #[value(alias = "semiuniform")]
+    SemiUniform,
+    /// Igloo element mesh.
+    Igloo,
+}
+
+impl QuadratureArg {
+    /// The option's word (`gl`, `uniform`, `semi-uniform`, `igloo`).
+    pub fn name(self) -> &'static str {
+        match self {
+            QuadratureArg::Gl => "gl",
+            QuadratureArg::Uniform => "uniform",
+            QuadratureArg::SemiUniform => "semi-uniform",
+            QuadratureArg::Igloo => "igloo",
+        }
+    }
+}
+
+/// Shown as the option's word (`"gl"`), as the option's former `String` was: the argument view
+/// that run fingerprints digest keeps its bytes.
+impl std::fmt::Debug for QuadratureArg {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:?}", self.name())
+    }
 }
 
 impl FitArgs {
@@ -65,9 +89,15 @@ impl FitArgs {
     /// # Errors
     /// [`crate::Error::Param`] for an unknown quadrature or invalid values.
     pub fn options(&self) -> crate::Result<FitOptions> {
-        let quadrature = match self.quadrature.as_str() {
-            "gl" | "gauss-legendre" => Quadrature::GaussLegendre { oversampling: self.oversampling },
-            other => Quadrature::Elements { layout: other.parse::<ElementLayout>()?, n_elements: self.elements, ng: self.ng },
+        let layout = match self.quadrature {
+            QuadratureArg::Gl => None,
+            QuadratureArg::Uniform => Some(ElementLayout::Uniform),
+            QuadratureArg::SemiUniform => Some(ElementLayout::SemiUniform),
+            QuadratureArg::Igloo => Some(ElementLayout::Igloo),
+        };
+        let quadrature = match layout {
+            None => Quadrature::GaussLegendre { oversampling: self.oversampling },
+            Some(layout) => Quadrature::Elements { layout, n_elements: self.elements, ng: self.ng },
         };
         let o = FitOptions { lmax: self.lmax, quadrature, lanczos: self.lanczos };
         o.validate()?;
@@ -120,22 +150,10 @@ fn view(a: &FitArgs) -> String {
 }
 
 /// Runs `shgrain fit`.
-pub fn run(a: FitArgs) -> i32 {
-    let opts = match a.options() {
-        Ok(o) => o,
-        Err(e) => return fail("fit", e),
-    };
-    let fitter = match Fitter::new(opts) {
-        Ok(f) => f,
-        Err(e) => return fail("fit", e),
-    };
-    if let Err(e) = check_unique(a.meshes.iter().map(|p| (grain_name(p), p.display().to_string()))) {
-        return fail("fit", e);
-    }
-    let run = match Run::start("fit", &view(&a), &a.output, &a.batch, a.meshes.len(), &[]) {
-        Ok(r) => r,
-        Err(e) => return fail("fit", e),
-    };
+pub fn run(a: FitArgs) -> Outcome {
+    let fitter = Fitter::new(a.options()?)?;
+    check_unique(a.meshes.iter().map(|p| (grain_name(p), p.display().to_string())))?;
+    let run = Run::start("fit", &view(&a), &a.output, &a.batch, a.meshes.len(), &[])?;
     let out = run.batch(
         &a.meshes,
         |p| p.display().to_string(),
@@ -144,19 +162,13 @@ pub fn run(a: FitArgs) -> i32 {
             fit_parts(&grain_name(p), &fit, &rep)
         },
     );
-    let outputs = match write_outputs(&a, &run) {
-        Ok(Some(o)) => o,
-        Ok(None) => {
-            report_failures("fit", &out);
-            return fail("fit", "no mesh could be fitted; nothing written");
-        }
-        Err(e) => return fail("fit", e),
+    let Some(outputs) = write_outputs(&a, &run)? else {
+        let _ = out.report("fit");
+        return Err(crate::Error::Empty("no mesh could be fitted; nothing written".into()));
     };
-    eprintln!("fit: {} of {} meshes written to {}", out.ok.len(), run.range().len(), a.output.display());
-    if let Err(e) = run.finish(outputs) {
-        return fail("fit", e);
-    }
-    report_failures("fit", &out)
+    eprintln!("shgrain fit: {} of {} meshes written to {}", out.ok.len(), run.range().len(), a.output.display());
+    run.finish(outputs)?;
+    Ok(out.report("fit"))
 }
 
 /// Writes the coefficient CSV (+ sidecar) and the frames table from the journal; `None` when

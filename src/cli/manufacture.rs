@@ -1,6 +1,7 @@
 //! `shgrain manufacture`: the thesis's manufactured populations (Tables 4.1, 4.2) as a
 //! coefficient table, a parameter table (the truth) and optionally meshes.
 
+use super::common::{Finished, Outcome};
 use crate::sh::{Conventions, FrameKind};
 use crate::stats::manufacture::{manufacture, Family, Population};
 use crate::Error;
@@ -12,7 +13,8 @@ use std::path::{Path, PathBuf};
 pub struct ManufactureArgs {
     /// Family (spheroid, prolate, oblate, cube, cylinder, diamond, box); with --mix a
     /// comma-separated list (default: prolate,oblate,spheroid,cube,cylinder).
-    pub family: Option<String>,
+    #[arg(value_delimiter = ',', value_parser = super::common::choice(Family::ALL.map(Family::name), Family::parse))]
+    pub family: Vec<Family>,
     /// Grains per family (≥ 1).
     #[arg(short, default_value_t = 1000, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     pub n: usize,
@@ -50,11 +52,11 @@ pub fn params_path(output: &Path) -> PathBuf {
 }
 
 fn families(a: &ManufactureArgs) -> crate::Result<Vec<Family>> {
-    let spec = a.family.clone().unwrap_or_else(|| if a.mix { "prolate,oblate,spheroid,cube,cylinder".into() } else { String::new() });
-    if spec.is_empty() {
-        return Err(Error::Param("a family is required (spheroid, prolate, oblate, cube, cylinder, diamond, box)".into()));
-    }
-    let f: Vec<Family> = spec.split(',').map(Family::parse).collect::<crate::Result<_>>()?;
+    let f = match (a.family.is_empty(), a.mix) {
+        (false, _) => a.family.clone(),
+        (true, true) => vec![Family::Prolate, Family::Oblate, Family::Spheroid, Family::Cube, Family::Cylinder],
+        (true, false) => return Err(Error::Param("a family is required (spheroid, prolate, oblate, cube, cylinder, diamond, box)".into())),
+    };
     if f.len() > 1 && !a.mix {
         return Err(Error::Param(format!("{} families given: add --mix for a labelled mixture", f.len())));
     }
@@ -66,7 +68,19 @@ fn write_params(path: &Path, p: &Population) -> crate::Result<()> {
         let e = |e: std::io::Error| Error::io(path, e);
         writeln!(w, "name,family,L,A,rE,rF,e1,e2").map_err(e)?;
         for (n, q) in p.names.iter().zip(&p.params) {
-            writeln!(w, "{n},{},{:e},{:e},{:e},{:e},{:e},{:e}", q.family.name(), q.l, q.a, q.re, q.rf, q.e1, q.e2).map_err(e)?;
+            writeln!(
+                w,
+                "{},{},{:e},{:e},{:e},{:e},{:e},{:e}",
+                crate::io::csv_text::field(n),
+                q.family.name(),
+                q.l,
+                q.a,
+                q.re,
+                q.rf,
+                q.e1,
+                q.e2
+            )
+            .map_err(e)?;
         }
         Ok(())
     })
@@ -104,12 +118,8 @@ fn go(a: &ManufactureArgs) -> crate::Result<usize> {
 }
 
 /// Runs `shgrain manufacture`; returns the exit code (0 ok, 2 bad arguments or failure).
-pub fn run(a: ManufactureArgs) -> i32 {
-    match go(&a) {
-        Ok(n) => {
-            eprintln!("shgrain manufacture: {n} grains -> {} (+ {})", a.output.display(), params_path(&a.output).display());
-            0
-        }
-        Err(e) => super::common::fail("manufacture", e),
-    }
+pub fn run(a: ManufactureArgs) -> Outcome {
+    let n = go(&a)?;
+    eprintln!("shgrain manufacture: {n} grains -> {} (+ {})", a.output.display(), params_path(&a.output).display());
+    Ok(Finished::AllOk)
 }

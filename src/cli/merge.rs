@@ -8,6 +8,7 @@
 //! does not grow with the number of rows; folder outputs are gathered file by file (hard links where possible).
 
 use super::batch::{manifest_path, ShardManifest, ShardOutput};
+use super::common::{Finished, Outcome};
 use crate::error::{Error, Result};
 use crate::io::atomic::{link_or_copy_atomic, write_atomic, HashingReader, OutputLock};
 use crate::io::coeffs::{coeff_header, read_sidecar_run, write_coeff_csv};
@@ -234,12 +235,8 @@ fn go(a: &MergeArgs) -> Result<String> {
 }
 
 /// Runs `shgrain merge`; exit code 0, or 1 with the reason.
-pub fn run(a: MergeArgs) -> i32 {
-    match go(&a) {
-        Ok(s) => {
-            eprintln!("shgrain merge: {s}");
-            0
-        }
-        Err(e) => super::common::fail("merge", e),
-    }
+pub fn run(a: MergeArgs) -> Outcome {
+    let s = go(&a)?;
+    eprintln!("shgrain merge: {s}");
+    Ok(Finished::AllOk)
 }

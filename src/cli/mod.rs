@@ -1,5 +1,6 @@
 //! The `shgrain` command line. One module per command; each has a clap `Args` struct and a
-//! `run` function returning the process exit code. Only this layer prints.
+//! `run` function returning a [`common::Outcome`], which [`common::exit`] (in `dispatch`, the
+//! one exit path) turns into the process exit code. Only this layer prints.
 
 use clap::{Parser, Subcommand};
 
@@ -119,12 +120,37 @@ fn apply_limits(cli: &Cli) -> crate::Result<()> {
     crate::limits::set_limits(l).map_err(|e| crate::Error::Param(format!("--max-work / --max-memory: {e}")))
 }
 
-fn dispatch(cli: Cli) -> i32 {
-    if let Err(e) = apply_limits(&cli) {
-        eprintln!("shgrain: {e}");
-        return 2;
+impl Command {
+    /// The command's name as the user typed it (the prefix of its messages).
+    fn name(&self) -> &'static str {
+        match self {
+            Command::Demo(_) => "demo",
+            Command::Fit(_) => "fit",
+            Command::Reconstruct(_) => "reconstruct",
+            Command::Spectrum(_) => "spectrum",
+            Command::Convert(_) => "convert",
+            Command::BenchRead(_) => "bench-read",
+            Command::Quadrature(_) => "quadrature",
+            Command::Triage(_) => "triage",
+            Command::Manufacture(_) => "manufacture",
+            Command::Model(_) => "model fit",
+            Command::Sample(_) => "sample",
+            Command::Compare(_) => "compare",
+            Command::Validate(_) => "validate",
+            Command::Analyze(_) => "analyze",
+            Command::Describe(_) => "describe",
+            Command::Convergence(_) => "convergence",
+            Command::Clump(_) => "clump",
+            Command::ExportDem(_) => "export-dem",
+            Command::Merge(_) => "merge",
+        }
     }
-    match cli.command {
+}
+
+/// Runs the parsed command line through the one exit path ([`common::exit`]).
+fn dispatch(cli: Cli) -> i32 {
+    let name = cli.command.name();
+    let outcome = apply_limits(&cli).and_then(|()| match cli.command {
         Command::Demo(a) => demo::run(a),
         Command::Fit(a) => fit::run(a),
         Command::Reconstruct(a) => reconstruct::run(a),
@@ -144,5 +170,6 @@ fn dispatch(cli: Cli) -> i32 {
         Command::Clump(a) => clump::run(a),
         Command::ExportDem(a) => export_dem::run(a),
         Command::Merge(a) => merge::run(a),
-    }
+    });
+    common::exit(name, outcome)
 }

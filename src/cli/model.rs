@@ -1,11 +1,11 @@
 //! `shgrain model fit`: fit a generative model to a coefficient table and write it as JSON.
 
+use super::common::{Finished, Outcome};
 use crate::generate::labels::{fit_model, Clusters};
 use crate::generate::model::{Components, FitOptions, Model, ModelKind, SizeMode};
 use crate::io::coeffs::read_coeff_inputs;
 use crate::{Error, Result};
 use clap::{Args, Subcommand};
-use nalgebra::DMatrix;
 use std::path::PathBuf;
 
 /// Arguments of `shgrain model`.
@@ -30,7 +30,7 @@ pub struct FitArgs {
     /// Density: ftkde (form–texture KDE of the log-radius, the default: docs/gen.md), or the
     /// thesis's densities of the principal components: gaussian, nataf, kde, mkde.
     #[arg(long, default_value = "ftkde", value_parser = model_parser())]
-    pub model: String,
+    pub model: ModelKind,
     /// Keep the smallest m with cumulative variance ≥ this fraction (eq. 4.26).
     #[arg(long, conflicts_with = "components")]
     pub variance: Option<f64>,
@@ -44,8 +44,8 @@ pub struct FitArgs {
     pub clusters: String,
     /// Size ĉ0 independent of shape (H0, eq. 4.41) or modelled jointly (gaussian, nataf, kde,
     /// mkde; default independent). ftkde always models size jointly.
-    #[arg(long, value_parser = size_parser())]
-    pub size: Option<String>,
+    #[arg(long, value_enum)]
+    pub size: Option<SizeArg>,
     /// Folds of the cross-validation (KDE, M-KDE).
     #[arg(long, default_value_t = 4)]
     pub folds: usize,
@@ -86,37 +86,39 @@ fn labels_from(spec: &str, names: &[String]) -> Result<Option<Vec<usize>>> {
 
 /// `--model`: the names of [`ModelKind`] (ftkde, gaussian, nataf, kde, mkde); clap refuses
 /// any other word (exit 2) and lists these in `--help`.
-pub(crate) fn model_parser() -> impl clap::builder::TypedValueParser<Value = String> {
-    clap::builder::PossibleValuesParser::new(ModelKind::ALL.map(ModelKind::name))
+pub(crate) fn model_parser() -> impl clap::builder::TypedValueParser<Value = ModelKind> {
+    super::common::choice(ModelKind::ALL.map(ModelKind::name), ModelKind::parse)
 }
 
-/// `--size`: independent or joint.
-pub(crate) fn size_parser() -> impl clap::builder::TypedValueParser<Value = String> {
-    clap::builder::PossibleValuesParser::new(["independent", "joint"])
+/// `--size`: whether the size ĉ0 is modelled apart from the shape or with it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SizeArg {
+    /// Size independent of shape (H0, eq. 4.41).
+    Independent,
+    /// Size modelled jointly with shape.
+    Joint,
 }
 
 /// The library options of the `model fit` flags (shared with `shgrain validate`).
 ///
 /// # Errors
-/// [`Error::Param`] for an unknown model or size mode.
+/// [`Error::Param`] for `--size independent` with the ftkde model.
 pub fn fit_options(
-    model: &str,
+    kind: ModelKind,
     variance: Option<f64>,
     components: Option<usize>,
-    size: Option<&str>,
+    size: Option<SizeArg>,
     folds: usize,
     seed: u64,
 ) -> Result<FitOptions> {
-    let kind = ModelKind::parse(model)?;
     let size = match (size, kind) {
-        (None, _) | (Some("independent"), ModelKind::Gaussian | ModelKind::Nataf | ModelKind::Kde | ModelKind::Mkde) => {
+        (None, _) | (Some(SizeArg::Independent), ModelKind::Gaussian | ModelKind::Nataf | ModelKind::Kde | ModelKind::Mkde) => {
             SizeMode::Independent
         }
-        (Some("joint"), _) => SizeMode::Joint,
-        (Some("independent"), ModelKind::Ftkde) => {
+        (Some(SizeArg::Joint), _) => SizeMode::Joint,
+        (Some(SizeArg::Independent), ModelKind::Ftkde) => {
             return Err(Error::Param("--size independent: the ftkde model always models size jointly with shape".into()))
         }
-        (Some(s), _) => return Err(Error::Param(format!("--size {s:?}: expected independent or joint"))),
     };
     let components = match (variance, components) {
         (_, Some(m)) => Components::Count(m),
@@ -140,36 +142,33 @@ pub fn cluster_spec(spec: &str, names: &[String]) -> Result<(Clusters, Option<Ve
 }
 
 fn go(a: &FitArgs) -> Result<Model> {
-    let opts = fit_options(&a.model, a.variance, a.components, a.size.as_deref(), a.folds, a.seed)?;
+    let opts = fit_options(a.model, a.variance, a.components, a.size, a.folds, a.seed)?;
     let t = read_coeff_inputs(&a.inputs)?;
     let (clusters, given) = cluster_spec(&a.clusters, &t.names)?;
-    let d = crate::sh::n_coeffs(t.conventions.lmax);
-    let c = DMatrix::from_fn(t.values.len(), d, |j, i| t.values[j][i]);
+    let c = super::common::population_matrix(&t, &a.inputs)?;
     let model = fit_model(&c, &t.conventions, &opts, clusters, given.as_deref())?;
     crate::io::model::write_model(&a.output, &model)?;
     Ok(model)
 }
 
 /// Runs `shgrain model`; returns the exit code.
-pub fn run(a: ModelArgs) -> i32 {
+pub fn run(a: ModelArgs) -> Outcome {
     match a.cmd {
-        ModelCmd::Fit(f) => match go(&f) {
-            Ok(m) => {
-                if m.n_excluded > 0 {
-                    eprintln!("shgrain model fit: {} grain(s) left out: their series has r ≤ 0 somewhere (not star-shaped)", m.n_excluded);
-                }
-                eprintln!(
-                    "shgrain model fit: {} model of {} grains, m = {} (CV {:.4}), {} cluster(s) -> {}",
-                    m.kind.name(),
-                    m.n_grains,
-                    m.components(),
-                    m.basis.cumulative_variance,
-                    m.clusters.len(),
-                    f.output.display()
-                );
-                0
+        ModelCmd::Fit(f) => {
+            let m = go(&f)?;
+            if m.n_excluded > 0 {
+                eprintln!("shgrain model fit: {} grain(s) left out: their series has r ≤ 0 somewhere (not star-shaped)", m.n_excluded);
             }
-            Err(e) => super::common::fail("model fit", e),
-        },
+            eprintln!(
+                "shgrain model fit: {} model of {} grains, m = {} (CV {:.4}), {} cluster(s) -> {}",
+                m.kind.name(),
+                m.n_grains,
+                m.components(),
+                m.basis.cumulative_variance,
+                m.clusters.len(),
+                f.output.display()
+            );
+            Ok(Finished::AllOk)
+        }
     }
 }

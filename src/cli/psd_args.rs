@@ -19,8 +19,30 @@ pub struct PsdArgs {
     #[arg(long, value_name = "D50,SIGMA")]
     pub psd_lognormal: Option<String>,
     /// What the gradation's fractions count: `mass` (sieve analyses) or `number`.
-    #[arg(long, default_value = "mass", value_parser = clap::builder::PossibleValuesParser::new(["mass", "number"]))]
-    pub psd_basis: String,
+    #[arg(long, value_enum, default_value_t = BasisArg::Mass)]
+    pub psd_basis: BasisArg,
+}
+
+/// `--psd-basis`: what a gradation's fractions count ([`Basis`]).
+#[derive(Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum BasisArg {
+    /// Fraction of the total mass (sieve analyses).
+    #[default]
+    Mass,
+    /// Fraction of the number of grains.
+    Number,
+}
+
+/// Shown as the word given (`"mass"`), as the option's former `String` was: the argument view
+/// that run fingerprints digest keeps its bytes.
+impl std::fmt::Debug for BasisArg {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let name = match self {
+            BasisArg::Mass => "mass",
+            BasisArg::Number => "number",
+        };
+        write!(f, "{name:?}")
+    }
 }
 
 impl PsdArgs {
@@ -30,10 +52,9 @@ impl PsdArgs {
     /// [`Error::Param`] for a bad basis or `D50,SIGMA`; as [`crate::io::psd::read_psd`] and
     /// [`Gradation::lognormal`].
     pub fn gradation(&self) -> Result<Option<Gradation>> {
-        let basis = match self.psd_basis.as_str() {
-            "mass" => Basis::Mass,
-            "number" => Basis::Number,
-            s => return Err(Error::Param(format!("--psd-basis {s:?}: expected mass or number"))),
+        let basis = match self.psd_basis {
+            BasisArg::Mass => Basis::Mass,
+            BasisArg::Number => Basis::Number,
         };
         if let Some(p) = &self.psd {
             return crate::io::psd::read_psd(p, basis).map(Some);

@@ -1,5 +1,6 @@
 //! `shgrain quadrature`: the thesis's quadrature study (Figs 2.11–2.13) as a table.
 
+use super::common::{Finished, Outcome};
 use crate::sh::quadrature::{element_rule, ElementLayout};
 use crate::sh::transform::basis_at;
 use clap::Args;
@@ -20,7 +21,7 @@ pub struct QuadratureArgs {
 
 /// Prints (or writes) `layout, l, m, n_elements, n_points, abs_error` of `‖Y_l^m‖² = 1` for
 /// Y_15^0, Y_20^10 and Y_10^10 on the uniform, semi-uniform and igloo meshes.
-pub fn run(a: QuadratureArgs) -> i32 {
+pub fn run(a: QuadratureArgs) -> Outcome {
     let mut rows = vec!["layout,l,m,n_elements,n_points,abs_error".to_string()];
     for (l, m) in [(15usize, 0isize), (20, 10), (10, 10)] {
         let i = crate::sh::index(l, m);
@@ -28,27 +29,16 @@ pub fn run(a: QuadratureArgs) -> i32 {
             [("uniform", ElementLayout::Uniform), ("semi-uniform", ElementLayout::SemiUniform), ("igloo", ElementLayout::Igloo)]
         {
             for &ne in &a.elements {
-                match element_rule(layout, ne, a.ng) {
-                    Ok(r) => {
-                        let e = (r.integrate(|t, p| basis_at(l, t, p)[i].powi(2)) - 1.0).abs();
-                        rows.push(format!("{name},{l},{m},{},{},{e:.6e}", r.n_elements, r.weight.len()));
-                    }
-                    Err(e) => {
-                        return super::common::fail("quadrature", e);
-                    }
-                }
+                let r = element_rule(layout, ne, a.ng)?;
+                let e = (r.integrate(|t, p| basis_at(l, t, p)[i].powi(2)) - 1.0).abs();
+                rows.push(format!("{name},{l},{m},{},{},{e:.6e}", r.n_elements, r.weight.len()));
             }
         }
     }
     let text = rows.join("\n") + "\n";
     match a.output {
-        Some(p) => match crate::io::atomic::write_text(&p, text.as_bytes()) {
-            Ok(()) => 0,
-            Err(e) => super::common::fail("quadrature", e),
-        },
-        None => {
-            print!("{text}");
-            0
-        }
+        Some(p) => crate::io::atomic::write_text(&p, text.as_bytes())?,
+        None => print!("{text}"),
     }
+    Ok(Finished::AllOk)
 }

@@ -1,7 +1,7 @@
 //! `shgrain reconstruct`: coefficients → one mesh file per grain.
 
-use super::batch::{check_unique, folder_output, report_failures, BatchFlags, Run};
-use super::common::{ensure_dir, fail, file_stem};
+use super::batch::{check_unique, folder_output, BatchFlags, Run};
+use super::common::{ensure_dir, file_stem, Outcome};
 use crate::io::coeffs::read_coeff_inputs;
 use crate::io::mesh::write_mesh;
 use crate::reconstruct::reconstruct;
@@ -33,26 +33,15 @@ pub struct ReconstructArgs {
 }
 
 /// Runs `shgrain reconstruct`.
-pub fn run(a: ReconstructArgs) -> i32 {
-    let table = match read_coeff_inputs(&a.inputs) {
-        Ok(t) => t,
-        Err(e) => return fail("reconstruct", e),
-    };
-    let dir = match ensure_dir(&a.output) {
-        Ok(d) => d,
-        Err(e) => return fail("reconstruct", e),
-    };
+pub fn run(a: ReconstructArgs) -> Outcome {
+    let table = read_coeff_inputs(&a.inputs)?;
+    let dir = ensure_dir(&a.output)?;
     let files: Vec<String> = table.names.iter().map(|n| format!("{}.{}", file_stem(n), a.format.extension())).collect();
-    if let Err(e) = check_unique(files.iter().cloned().zip(table.names.iter().map(|n| format!("grain {n:?}")))) {
-        return fail("reconstruct", e);
-    }
+    check_unique(files.iter().cloned().zip(table.names.iter().map(|n| format!("grain {n:?}"))))?;
     let mut v = a.clone();
     v.output = PathBuf::new();
     v.batch = BatchFlags::default();
-    let run = match Run::start("reconstruct", &format!("{v:?}"), &a.output, &a.batch, table.len(), &[&dir]) {
-        Ok(r) => r,
-        Err(e) => return fail("reconstruct", e),
-    };
+    let run = Run::start("reconstruct", &format!("{v:?}"), &a.output, &a.batch, table.len(), &[&dir])?;
     let idx: Vec<usize> = (0..table.len()).collect();
     let out = run.batch(
         &idx,
@@ -68,13 +57,11 @@ pub fn run(a: ReconstructArgs) -> i32 {
         },
     );
     let mut written = Vec::new();
-    let listed = run.for_each_done(|_, p| {
+    run.for_each_done(|_, p| {
         written.push(p[0].clone());
         Ok(())
-    });
-    if let Err(e) = listed.and_then(|_| run.finish(vec![folder_output("output", &dir, written)])) {
-        return fail("reconstruct", e);
-    }
-    eprintln!("reconstruct: {} of {} grains written to {}", out.ok.len(), out.ok.len() + out.failed.len(), dir.display());
-    report_failures("reconstruct", &out)
+    })?;
+    run.finish(vec![folder_output("output", &dir, written)])?;
+    eprintln!("shgrain reconstruct: {} of {} grains written to {}", out.ok.len(), out.ok.len() + out.failed.len(), dir.display());
+    Ok(out.report("reconstruct"))
 }

@@ -1,6 +1,7 @@
 //! `shgrain sample`: draw virtual grains from a model file.
 
 use super::batch::{csv_output, folder_output, BatchFlags, Run};
+use super::common::{Finished, Outcome};
 use crate::io::coeffs::{coeff_row, write_coeff_csv};
 use crate::io::model::read_model;
 use crate::sh::Coeffs;
@@ -122,21 +123,17 @@ fn go(a: &SampleArgs) -> Result<(usize, usize, usize)> {
     Ok((grains.len(), failures, rejected))
 }
 
-/// Runs `shgrain sample`; returns the exit code (1 on error or when a mesh could not be written).
-pub fn run(a: SampleArgs) -> i32 {
-    match go(&a) {
-        Ok((n, f, rej)) => {
-            let rate = 100.0 * rej as f64 / (n + rej).max(1) as f64;
-            eprintln!(
-                "shgrain sample: {n} virtual grains -> {} ({rej} draw(s) with r ≤ 0 somewhere refused and redrawn: {rate:.3} % of draws)",
-                a.output.display()
-            );
-            if f > 0 {
-                eprintln!("shgrain sample: {f} mesh(es) could not be written");
-                return 1;
-            }
-            0
-        }
-        Err(e) => super::common::fail("sample", e),
+/// Runs `shgrain sample`; some failed when a mesh could not be written.
+pub fn run(a: SampleArgs) -> Outcome {
+    let (n, f, rej) = go(&a)?;
+    let rate = 100.0 * rej as f64 / (n + rej).max(1) as f64;
+    eprintln!(
+        "shgrain sample: {n} virtual grains -> {} ({rej} draw(s) with r ≤ 0 somewhere refused and redrawn: {rate:.3} % of draws)",
+        a.output.display()
+    );
+    if f > 0 {
+        eprintln!("shgrain sample: {f} mesh(es) could not be written");
+        return Ok(Finished::SomeFailed);
     }
+    Ok(Finished::AllOk)
 }

@@ -1,7 +1,7 @@
 //! `shgrain spectrum`: the energy per degree E(l) (thesis eq. 2.18) of each grain, as a table
 //! and optionally an SVG plot of log10 E(l).
 
-use super::common::fail;
+use super::common::{Finished, Outcome};
 use crate::io::coeffs::read_coeff_inputs;
 use crate::sh::filter::energy_spectrum;
 use clap::Args;
@@ -23,11 +23,8 @@ pub struct SpectrumArgs {
 }
 
 /// Runs `shgrain spectrum`.
-pub fn run(a: SpectrumArgs) -> i32 {
-    let t = match read_coeff_inputs(&a.inputs) {
-        Ok(t) => t,
-        Err(e) => return fail("spectrum", e),
-    };
+pub fn run(a: SpectrumArgs) -> Outcome {
+    let t = read_coeff_inputs(&a.inputs)?;
     let lmax = t.conventions.lmax;
     let spectra: Vec<Vec<f64>> = t.values.iter().map(|v| energy_spectrum(v)).collect();
     let mut s = String::from("name");
@@ -36,27 +33,21 @@ pub fn run(a: SpectrumArgs) -> i32 {
     }
     s.push('\n');
     for (n, e) in t.names.iter().zip(&spectra) {
-        s.push_str(n);
+        s.push_str(&crate::io::csv_text::field(n));
         for v in e {
             let _ = write!(s, ",{v:e}");
         }
         s.push('\n');
     }
     match &a.output {
-        Some(p) => {
-            if let Err(e) = crate::io::atomic::write_text(p, s.as_bytes()) {
-                return fail("spectrum", e);
-            }
-        }
+        Some(p) => crate::io::atomic::write_text(p, s.as_bytes())?,
         None => print!("{s}"),
     }
     if let Some(p) = &a.plot {
         let svg = spectrum_svg(&spectra);
-        if let Err(e) = crate::io::atomic::write_text(p, svg.as_bytes()) {
-            return fail("spectrum", e);
-        }
+        crate::io::atomic::write_text(p, svg.as_bytes())?;
     }
-    0
+    Ok(Finished::AllOk)
 }
 
 /// A log-log SVG plot of E(l+1) against l+1, one polyline per grain.

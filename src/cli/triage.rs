@@ -1,8 +1,8 @@
 //! `shgrain triage`: per mesh, its topology counts, orientation, set-aside parts and the
 //! usable/defective verdict, as one CSV row; then the thesis Table 2.1 summary.
 
-use super::batch::{check_unique, csv_output, report_failures, BatchFlags, Run};
-use super::common::fail;
+use super::batch::{check_unique, csv_output, BatchFlags, Run};
+use super::common::Outcome;
 use crate::io::mesh::{read_mesh_with, ReadOptions};
 use crate::mesh::triage::{triage, PartKind, TriageReport, TriageRules, Verdict};
 use clap::Args;
@@ -93,7 +93,7 @@ pub fn row(name: &str, r: &TriageReport, fans: usize) -> Vec<String> {
 
 /// Runs `shgrain triage`; returns the exit code (1 if any file could not be read or the CSV
 /// could not be written, 0 otherwise: a defective verdict is a result, not a failure).
-pub fn run(a: TriageArgs) -> i32 {
+pub fn run(a: TriageArgs) -> Outcome {
     let rules = TriageRules {
         max_extra_body_fraction: a.max_extra_body_fraction,
         allow_open_shell: a.allow_open_shell,
@@ -102,16 +102,11 @@ pub fn run(a: TriageArgs) -> i32 {
         ..TriageRules::default()
     };
     let opts = ReadOptions { triangulate_polygons: a.triangulate_polygons };
-    if let Err(e) = check_unique(a.meshes.iter().map(|p| (p.display().to_string(), p.display().to_string()))) {
-        return fail("triage", e);
-    }
+    check_unique(a.meshes.iter().map(|p| (p.display().to_string(), p.display().to_string())))?;
     let mut v = a.clone();
     v.output = PathBuf::new();
     v.batch = BatchFlags::default();
-    let run = match Run::start("triage", &format!("{v:?}"), &a.output, &a.batch, a.meshes.len(), &[]) {
-        Ok(r) => r,
-        Err(e) => return fail("triage", e),
-    };
+    let run = Run::start("triage", &format!("{v:?}"), &a.output, &a.batch, a.meshes.len(), &[])?;
     // per mesh: the CSV line, the verdict and its reason
     let out = run.batch(
         &a.meshes,
@@ -123,10 +118,7 @@ pub fn run(a: TriageArgs) -> i32 {
             Ok(vec![line, if rep.verdict == Verdict::Usable { "usable".into() } else { "defective".into() }, rep.reason.clone()])
         },
     );
-    let header = match csv_line(&HEADER.map(String::from)) {
-        Ok(h) => h,
-        Err(e) => return fail("triage", e),
-    };
+    let header = csv_line(&HEADER.map(String::from))?;
     let p = &a.output;
     let wrote = super::batch::write_csv(p, &header, |w| {
         run.for_each_done(|_, parts| w.write_all(parts[0].as_bytes()).map_err(|e| crate::Error::io(p, e)))
@@ -152,15 +144,9 @@ pub fn run(a: TriageArgs) -> i32 {
     for d in &defective {
         println!("{d}");
     }
-    let mut code = report_failures("shgrain triage", &out);
-    match wrote.and_then(|d| counted.map(|_| d)).and_then(|d| run.finish(vec![csv_output("output", "csv", p, d)])) {
-        Ok(()) => {}
-        Err(e) => {
-            eprintln!("shgrain triage: {e}");
-            code = 1;
-        }
-    }
-    code
+    let finished = out.report("triage");
+    wrote.and_then(|d| counted.map(|_| d)).and_then(|d| run.finish(vec![csv_output("output", "csv", p, d)]))?;
+    Ok(finished)
 }
 
 /// One CSV record as the `csv` crate writes it (quoting as needed, `\n`-terminated).

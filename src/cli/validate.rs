@@ -2,7 +2,8 @@
 //! ([`crate::generate::validate`]): reads the grains, runs the protocol, writes
 //! `validation.csv`, `summary.json`, histogram and QQ PNGs per descriptor and `report.md`.
 
-use super::batch::{report_failures, run_batch};
+use super::batch::run_batch;
+use super::common::{Finished, Outcome};
 use super::model::{cluster_spec, fit_options};
 use crate::fit::{FitOptions as ShFitOptions, Fitter};
 use crate::generate::compare::SH_DESCRIPTOR_NAMES;
@@ -12,7 +13,6 @@ use crate::io::atomic::write_text;
 use crate::io::coeffs::{read_coeff_inputs, CoeffTable};
 use crate::{Error, Result};
 use clap::Args;
-use nalgebra::DMatrix;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `shgrain validate`.
@@ -27,7 +27,7 @@ pub struct ValidateArgs {
     pub output: PathBuf,
     /// Model: gaussian, nataf, kde, mkde (default: the library's default, as `model fit`).
     #[arg(long, value_parser = super::model::model_parser())]
-    pub model: Option<String>,
+    pub model: Option<crate::generate::model::ModelKind>,
     /// Training fraction of the seeded split.
     #[arg(long, default_value_t = 0.5)]
     pub split: f64,
@@ -44,8 +44,8 @@ pub struct ValidateArgs {
     #[arg(long)]
     pub components: Option<usize>,
     /// As `model fit --size` (independent or joint; ftkde is always joint).
-    #[arg(long, value_parser = super::model::size_parser())]
-    pub size: Option<String>,
+    #[arg(long, value_enum)]
+    pub size: Option<super::model::SizeArg>,
     /// As `model fit --folds`.
     #[arg(long, default_value_t = 4)]
     pub folds: usize,
@@ -76,7 +76,7 @@ fn read_inputs(a: &ValidateArgs) -> Result<CoeffTable> {
     let fitter = Fitter::new(ShFitOptions { lmax: a.lmax, ..Default::default() })?;
     let out = run_batch(&a.inputs, |p| p.display().to_string(), |p| super::fit::fit_file(&fitter, p));
     if !out.failed.is_empty() {
-        report_failures("shgrain validate", &out);
+        let _ = out.report("validate");
         let (n, e) = &out.failed[0];
         return Err(Error::Mesh(format!("{n}: {e} ({} of {} meshes could not be fitted)", out.failed.len(), a.inputs.len())));
     }
@@ -88,8 +88,8 @@ fn read_inputs(a: &ValidateArgs) -> Result<CoeffTable> {
 }
 
 fn options(a: &ValidateArgs, t: &CoeffTable) -> Result<ValidateOptions> {
-    let model = a.model.clone().unwrap_or_else(|| FitOptions::default().kind.name().to_string());
-    let fit = fit_options(&model, a.variance, a.components, a.size.as_deref(), a.folds, a.seed)?;
+    let model = a.model.unwrap_or(FitOptions::default().kind);
+    let fit = fit_options(model, a.variance, a.components, a.size, a.folds, a.seed)?;
     let (clusters, labels) = cluster_spec(&a.clusters, &t.names)?;
     Ok(ValidateOptions {
         fit,
@@ -287,8 +287,7 @@ fn go(a: &ValidateArgs) -> Result<ValidationReport> {
     }
     let t = read_inputs(a)?;
     let opts = options(a, &t)?;
-    let d = crate::sh::n_coeffs(t.conventions.lmax);
-    let c = DMatrix::from_fn(t.values.len(), d, |j, i| t.values[j][i]);
+    let c = super::common::population_matrix(&t, &a.inputs)?;
     let r = validate(&c, &t.conventions, &opts)?;
     std::fs::create_dir_all(&a.output).map_err(|e| Error::io(&a.output, e))?;
     super::common::register_plot_font()?;
@@ -313,36 +312,32 @@ fn go(a: &ValidateArgs) -> Result<ValidationReport> {
 
 /// Runs `shgrain validate`; exit code 0 when it ran (whether the model passes is in the
 /// report), 1 on error.
-pub fn run(a: ValidateArgs) -> i32 {
+pub fn run(a: ValidateArgs) -> Outcome {
     let clock = std::time::Instant::now();
-    match go(&a) {
-        Ok(r) => {
-            let ks: Vec<String> = r
-                .descriptors
-                .iter()
-                .map(|d| format!("{} {:.3} ({:.3}{})", d.descriptor, d.ks, d.ks_floor, if d.pass == Some(false) { "!" } else { "" }))
-                .collect();
-            eprintln!(
-                "shgrain validate: {} model, {} train / {} held / {} virtual; KS (floor): {}; classifier {:.3} (floor {:.3}); precision {:.3} recall {:.3}; copy fraction {:.3} ratio {:.3}; invalid {} ({:.2} %); verdict {}; {:.1} s -> {}",
-                r.model,
-                r.n_train,
-                r.n_held,
-                r.n_virtual,
-                ks.join(", "),
-                r.classifier.accuracy,
-                r.classifier.floor,
-                r.precision_recall.precision,
-                r.precision_recall.recall,
-                r.memorisation.copy_fraction,
-                r.memorisation.ratio,
-                r.invalid.invalid,
-                100.0 * r.invalid.rate,
-                if r.verdict.all { "PASS" } else { "FAIL" },
-                clock.elapsed().as_secs_f64(),
-                a.output.display()
-            );
-            0
-        }
-        Err(e) => super::common::fail("validate", e),
-    }
+    let r = go(&a)?;
+    let ks: Vec<String> = r
+        .descriptors
+        .iter()
+        .map(|d| format!("{} {:.3} ({:.3}{})", d.descriptor, d.ks, d.ks_floor, if d.pass == Some(false) { "!" } else { "" }))
+        .collect();
+    eprintln!(
+        "shgrain validate: {} model, {} train / {} held / {} virtual; KS (floor): {}; classifier {:.3} (floor {:.3}); precision {:.3} recall {:.3}; copy fraction {:.3} ratio {:.3}; invalid {} ({:.2} %); verdict {}; {:.1} s -> {}",
+        r.model,
+        r.n_train,
+        r.n_held,
+        r.n_virtual,
+        ks.join(", "),
+        r.classifier.accuracy,
+        r.classifier.floor,
+        r.precision_recall.precision,
+        r.precision_recall.recall,
+        r.memorisation.copy_fraction,
+        r.memorisation.ratio,
+        r.invalid.invalid,
+        100.0 * r.invalid.rate,
+        if r.verdict.all { "PASS" } else { "FAIL" },
+        clock.elapsed().as_secs_f64(),
+        a.output.display()
+    );
+    Ok(Finished::AllOk)
 }

@@ -142,8 +142,17 @@ pub fn write_clump_file(p: &Path, spheres: &[Sphere]) -> Result<()> {
 /// One line of `quality.csv` (with its `\n`), as [`write_quality_csv`] writes it.
 pub fn quality_row(n: &str, q: &Quality) -> String {
     format!(
-        "{n},{},{:.9e},{:.9e},{:.9e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}\n",
-        q.n_spheres, q.r_min, q.r_max, q.volume, q.volume_error, q.com_offset, q.inertia_error, q.surface_mean, q.surface_max
+        "{},{},{:.9e},{:.9e},{:.9e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}\n",
+        crate::io::csv_text::field(n),
+        q.n_spheres,
+        q.r_min,
+        q.r_max,
+        q.volume,
+        q.volume_error,
+        q.com_offset,
+        q.inertia_error,
+        q.surface_mean,
+        q.surface_max
     )
 }
 

@@ -256,7 +256,7 @@ fn format_rows(names: &[String], values: &[Vec<f64>]) -> Vec<u8> {
     let mut out = Vec::with_capacity(names.len() * (16 + 25 * width));
     let mut fmt = ryu::Buffer::new();
     for (n, v) in names.iter().zip(values) {
-        out.extend_from_slice(csv_field(n).as_bytes());
+        out.extend_from_slice(super::csv_text::field(n).as_bytes());
         for &x in v {
             out.push(b',');
             out.extend_from_slice(fmt.format(x).as_bytes());
@@ -264,15 +264,6 @@ fn format_rows(names: &[String], values: &[Vec<f64>]) -> Vec<u8> {
         out.push(b'\n');
     }
     out
-}
-
-/// A CSV field, quoted (RFC 4180) when it holds a comma, a quote or a line break.
-pub(crate) fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
 }
 
 /// Reads a coefficient CSV and its sidecar.

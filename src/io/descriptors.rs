@@ -3,7 +3,7 @@
 //! significant digits (`{:.16e}`, round-trip exact).
 
 use crate::descriptors::{Descriptors, COLUMNS};
-use crate::io::coeffs::csv_field;
+use crate::io::csv_text::field as csv_field;
 
 /// The header line (without its newline).
 pub fn header() -> String {

@@ -7,6 +7,7 @@ pub mod anm;
 pub mod atomic;
 pub mod clump;
 pub mod coeffs;
+pub mod csv_text;
 pub mod dem;
 pub mod descriptors;
 pub mod frames;

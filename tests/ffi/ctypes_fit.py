@@ -4,9 +4,22 @@ as a status with its message. Usage: python3 ctypes_fit.py LIBSHGRAIN. Prints
 "N passed, M failed"; exit status 1 on any failure."""
 import ctypes
 import math
+import os
 import sys
 
-ABI = 1  # SHG_ABI_VERSION of include/shgrain.h
+
+def header_abi():
+    """``SHG_ABI_VERSION`` of the committed include/shgrain.h (read, not copied)."""
+    header = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "include", "shgrain.h")
+    with open(header, encoding="utf-8") as f:
+        for line in f:
+            parts = line.split()
+            if parts[:2] == ["#define", "SHG_ABI_VERSION"]:
+                return int(parts[2])
+    raise SystemExit(header + ": no SHG_ABI_VERSION")
+
+
+ABI = header_abi()
 SHG_OK, SHG_ERR_MESH, SHG_ERR_NULL_ARGUMENT = 0, 3, 100
 passed = failed = 0
 

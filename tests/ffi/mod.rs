@@ -4,6 +4,7 @@
 //! print `SKIPPED: <why>` and return (`.ci/install-ffi.sh` installs them all).
 
 mod fixtures;
+mod hosts;
 mod meshlab;
 mod openmesh;
 

@@ -322,10 +322,10 @@ fn analyze_rejects_bad_input_with_a_message() {
         ("single.csv", format!("{header}g0,3.5,0.1,0.2,0.3\n"), "at least 2 grains", 1),
         ("nan.csv", format!("{header}g0,3.5,0.1,0.2,0.3\ng1,3.0,NaN,0.2,0.1\ng2,3.1,0.1,0.0,0.1\n"), "nan.csv:3: c1", 1),
         ("ragged.csv", format!("{header}g0,3.5,0.1,0.2\n"), "ragged.csv:2", 1),
-        ("negative.csv", format!("{header}g0,-3.5,0.1,0.2,0.3\ng1,3.0,0.1,0.2,0.1\ng2,3.1,0.1,0.0,0.1\n"), "c0", 2),
+        ("negative.csv", format!("{header}g0,-3.5,0.1,0.2,0.3\ng1,3.0,0.1,0.2,0.1\ng2,3.1,0.1,0.0,0.1\n"), "c0", 1),
     ];
-    // exit 1 for an input that failed, 2 for a parameter error (`cli::common::fail`): a
-    // non-positive c0 is reported as a parameter of the normalisation
+    // exit 1 for an input that failed (`cli::common::exit`): a non-positive c0 is a data error
+    // of the file (`cli::common::population_matrix`), not a usage error
     for (f, text, msg, want) in cases {
         let p = d.path().join(f);
         std::fs::write(&p, text).unwrap();
