@@ -67,7 +67,7 @@ fn report_moves(moves: &[String]) {
     a.sort_by(f64::total_cmp);
     o.sort_by(f64::total_cmp);
     eprintln!(
-        "convert: {} grains moved into their principal frames; rotation angle median {:.1}°, max {:.1}°; centroid offset / R_eq median {:.2e}, max {:.2e}",
+        "shgrain convert: {} grains moved into their principal frames; rotation angle median {:.1}°, max {:.1}°; centroid offset / R_eq median {:.2e}, max {:.2e}",
         a.len(),
         a[a.len() / 2],
         a[a.len() - 1],
