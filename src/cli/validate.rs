@@ -1,6 +1,6 @@
 //! `shgrain validate`: held-out validation of a generative model on a real population
 //! ([`crate::generate::validate`]): reads the grains, runs the protocol, writes
-//! `validation.csv`, `summary.json`, histogram and QQ PNGs per descriptor and `report.md`.
+//! `validation.csv`, `descriptors.csv`, `summary.json`, histogram and QQ PNGs per descriptor and `report.md`.
 
 use super::batch::{report_failures, run_batch};
 use super::model::{cluster_spec, fit_options};
@@ -105,6 +105,22 @@ fn options(a: &ValidateArgs, t: &CoeffTable) -> Result<ValidateOptions> {
 
 fn fmt_opt(v: Option<f64>) -> String {
     v.map(|x| format!("{x}")).unwrap_or_default()
+}
+
+/// `descriptors.csv`: one row per grain that has descriptors, `set` (train, held, virtual)
+/// then the [`SH_DESCRIPTOR_NAMES`] values, for plots and statistics of one's own.
+fn descriptors_csv(r: &ValidationReport) -> String {
+    let mut s = format!("set,{}\n", SH_DESCRIPTOR_NAMES.join(","));
+    for (set, rows) in ["train", "held", "virtual"].iter().zip(&r.values) {
+        for v in rows {
+            s.push_str(set);
+            for x in v {
+                s.push_str(&format!(",{x:e}"));
+            }
+            s.push('\n');
+        }
+    }
+    s
 }
 
 fn validation_csv(r: &ValidationReport) -> String {
@@ -299,6 +315,7 @@ fn go(a: &ValidateArgs) -> Result<ValidationReport> {
         write_png(&a.output.join(format!("qq_{name}.png")), |root| draw_qq(root, name, &h, &v))?;
     }
     write_text(&a.output.join("validation.csv"), validation_csv(&r))?;
+    write_text(&a.output.join("descriptors.csv"), descriptors_csv(&r))?;
     let mut json = serde_json::to_value(&r).map_err(|e| Error::Numeric(e.to_string()))?;
     if let Some(o) = json.as_object_mut() {
         o.insert("inputs".into(), serde_json::json!(a.inputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>()));

@@ -113,18 +113,27 @@ pub struct FormTexture {
     /// written before it (their density is in `z` itself).
     #[serde(default)]
     pub scores: NormalScores,
-    /// The factor `α` applied to the cross-validated form and texture bandwidths (already in
-    /// [`FormTexture::bandwidths`]) by the novelty calibration; 1 in files before it.
+    /// The factor `α_f` applied to the cross-validated form bandwidth (already in
+    /// [`FormTexture::bandwidths`]) by the novelty calibration; 1 in files before it. In files
+    /// without `texture_scale` it was applied to the texture bandwidth too.
     #[serde(default = "one")]
     pub novelty_scale: f64,
+    /// The factor `α_t` applied to the cross-validated texture bandwidth by the novelty
+    /// calibration (already in [`FormTexture::bandwidths`]); absent in files before
+    /// 2026-12-18's second calibration, where `novelty_scale` was both factors.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub texture_scale: Option<f64>,
 }
 
 fn one() -> f64 {
     1.0
 }
 
+/// Least number of draws of the novelty calibration (a multiple of the training grains).
+pub const CALIBRATION_DRAWS: usize = 2000;
+
 /// Bandwidth factors the novelty calibration tries, smallest first.
-pub const NOVELTY_SCALES: &[f64] = &[0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9];
+pub const NOVELTY_SCALES: &[f64] = &[0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0];
 
 /// Marginal normal-score transform: each coordinate `z_i` is mapped through its empirical
 /// distribution to a standard normal score, `u = Φ⁻¹(F̂_i(z))`, before the KDE, and back after a
@@ -343,20 +352,33 @@ impl FormTexture {
             directions,
             scores,
             novelty_scale: 1.0,
+            texture_scale: Some(1.0),
         };
         model.calibrate_novelty(g, opts.seed);
         Ok((model, report))
     }
 
-    /// Scales the form and texture bandwidths by the smallest `α` of [`NOVELTY_SCALES`] at
-    /// which virtual grains are as novel as fresh real grains, in the rotation-invariant
-    /// spectrum `‖g_l‖, l ≥ 1`: the median distance from a draw to its nearest training grain
-    /// is at least the median leave-one-out distance of the training grains (what a held-out
-    /// grain gives), and at most 5 % of the draws are nearer than the 5 % quantile of those
-    /// distances (no more near-copies than fresh grains give). The cross-validated bandwidths maximise a
-    /// likelihood in 5–30 dimensions and blur every descriptor beyond what novelty needs
-    /// (docs/gen.md); `α = 1` when no smaller one reaches the reference. The size bandwidth is
-    /// left as cross-validated. Seeded by `seed`; `O(|scales|·N²·lmax)`.
+    /// Scales the texture and form bandwidths by the factors `(α_t, α_f)` of
+    /// [`NOVELTY_SCALES`]² with the least texture noise — the smallest `α_t`, then the smallest
+    /// `α_f` — at which virtual grains are as novel as fresh real grains, in the
+    /// rotation-invariant spectrum `‖g_l‖, l ≥ 1`: the median distance from a draw to its
+    /// nearest training grain is at least the median leave-one-out distance of the training
+    /// grains (what a held-out grain gives), and at most 5 % of the draws are nearer than the
+    /// 5 % quantile of those distances (no more near-copies than fresh grains give). The draws:
+    /// every training grain the parent of the same number of them ([`FormTexture::sample_from`]),
+    /// at least [`CALIBRATION_DRAWS`] in all (with 48 training grains, one draw each left the
+    /// 5 % criterion to 2 draws, and the chosen pair to luck), the same random streams for every
+    /// pair.
+    ///
+    /// Why this order (docs/gen.md): the cross-validated bandwidths maximise a likelihood in
+    /// 5–30 dimensions and blur every descriptor beyond what novelty needs; and the two kinds
+    /// of noise are not alike. Texture noise changes a parent's degree energies under its own
+    /// directions, so that the edges and faces its degrees build together no longer line up:
+    /// every texture draw is rougher, less convex than its parent. Form noise gives the
+    /// parent's texture another equivalent ellipsoid, which real grains also have. So novelty
+    /// is bought with form noise first. `(1, 1)` when no pair reaches the reference. The size
+    /// bandwidth is left as cross-validated. Seeded by `seed`;
+    /// `O(|scales|²·N·(N·lmax + d))`.
     fn calibrate_novelty(&mut self, g: &[Vec<f64>], seed: u64) {
         let spectrum = |c: &[f64]| -> Vec<f64> { crate::sh::filter::energy_spectrum(c)[1..].to_vec() };
         let train: Vec<Vec<f64>> = g.iter().map(|c| spectrum(c)).collect();
@@ -364,21 +386,30 @@ impl FormTexture {
         let loo = index.kth_distances(&train, 1, true);
         let (reference, near) = (quantile(&loo, 0.5), quantile(&loo, 0.05));
         let cv = self.bandwidths.clone();
-        for &alpha in NOVELTY_SCALES {
-            for (k, h) in self.bandwidths.iter_mut().enumerate().skip(1) {
-                *h = cv[k] * alpha;
-            }
-            let mut rng = <ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed ^ 0x6e6f_7665_6c74_7900);
-            let draws: Vec<Vec<f64>> = (0..g.len()).map(|_| spectrum(&self.sample(&mut rng))).collect();
-            let d = index.kth_distances(&draws, 1, false);
-            let copies = d.iter().filter(|&&v| v < near).count() as f64 / d.len() as f64;
-            if quantile(&d, 0.5) >= reference && copies <= 0.05 {
-                self.novelty_scale = alpha;
-                return;
+        let k1 = self.form_axes.len();
+        let n = self.n_parents();
+        let n_draws = n * CALIBRATION_DRAWS.div_ceil(n);
+        for &at in NOVELTY_SCALES {
+            for &af in NOVELTY_SCALES {
+                for (k, h) in self.bandwidths.iter_mut().enumerate().skip(1) {
+                    *h = cv[k] * if k <= k1 { af } else { at };
+                }
+                let draws: Vec<Vec<f64>> = (0..n_draws)
+                    .into_par_iter()
+                    .map(|i| spectrum(&self.sample_from(&mut super::sample_rng(seed ^ 0x6e6f_7665_6c74_7900, i as u64), i % n)))
+                    .collect();
+                let d = index.kth_distances(&draws, 1, false);
+                let copies = d.iter().filter(|&&v| v < near).count() as f64 / d.len() as f64;
+                if quantile(&d, 0.5) >= reference && copies <= 0.05 {
+                    self.novelty_scale = af;
+                    self.texture_scale = Some(at);
+                    return;
+                }
             }
         }
         self.bandwidths = cv;
         self.novelty_scale = 1.0;
+        self.texture_scale = Some(1.0);
     }
 
     /// Dimension of `z` (size, form and texture scores).
@@ -483,9 +514,20 @@ impl FormTexture {
         g
     }
 
-    /// One draw: the log-radius series of a virtual grain.
+    /// One draw: the log-radius series of a virtual grain (its parent drawn at random).
     pub fn sample(&self, rng: &mut ChaCha8Rng) -> Vec<f64> {
         let j = rng.gen_range(0..self.kde.points.len());
+        self.sample_from(rng, j)
+    }
+
+    /// Number of training grains (kernels, parents).
+    pub fn n_parents(&self) -> usize {
+        self.kde.points.len()
+    }
+
+    /// One draw from the kernel of training grain `j` (`j < n_parents()`): a virtual grain
+    /// whose parent is `j` ([`super::parents`] deals the parents of a sample).
+    pub fn sample_from(&self, rng: &mut ChaCha8Rng, j: usize) -> Vec<f64> {
         let mut w = vec![0.0; self.dim()];
         super::normal_vec(rng, &mut w);
         for (i, wi) in w.iter_mut().enumerate() {
@@ -649,8 +691,8 @@ mod tests {
     fn novelty_calibration_meets_its_criterion() {
         let g = population(300);
         let (m, _) = FormTexture::fit(&g, &FitOptions::default()).unwrap();
-        let a = m.novelty_scale;
-        assert!(a == 1.0 || NOVELTY_SCALES.contains(&a), "{a}");
+        let (a, at) = (m.novelty_scale, m.texture_scale.expect("a new fit records its texture factor"));
+        assert!(NOVELTY_SCALES.contains(&a) && NOVELTY_SCALES.contains(&at), "{a} {at}");
         let spectrum = |c: &[f64]| -> Vec<f64> { crate::sh::filter::energy_spectrum(c)[1..].to_vec() };
         let train: Vec<Vec<f64>> = g.iter().map(|c| spectrum(c)).collect();
         let index = crate::generate::nearest::NnIndex::new(&train);
@@ -663,9 +705,9 @@ mod tests {
         // as they are (measured on this population: ratio 0.89 at alpha 1)
         let ratio = quantile(&d, 0.5) / quantile(&loo, 0.5);
         let copies = d.iter().filter(|&&v| v < quantile(&loo, 0.05)).count() as f64 / d.len() as f64;
-        if a < 1.0 {
-            assert!(ratio > 0.9, "median distance ratio {ratio} at alpha {a}");
-            assert!(copies < 0.08, "{copies} of the draws are near-copies at alpha {a}");
+        if a < 1.0 || at < 1.0 {
+            assert!(ratio > 0.9, "median distance ratio {ratio} at factors {at}, {a}");
+            assert!(copies < 0.08, "{copies} of the draws are near-copies at factors {at}, {a}");
         }
         // a population of near-duplicate pairs: left-out grains have a twin, so the smallest
         // scale is already as novel as a fresh grain
@@ -678,13 +720,17 @@ mod tests {
             })
             .collect();
         let (mt, _) = FormTexture::fit(&twins, &FitOptions::default()).unwrap();
-        assert_eq!(mt.novelty_scale, NOVELTY_SCALES[0]);
+        assert_eq!((mt.texture_scale, mt.novelty_scale), (Some(NOVELTY_SCALES[0]), NOVELTY_SCALES[0]));
         // and a smaller scale would have been chosen if it met the criterion: the CV bandwidths
         // times alpha are what the model holds
         let mut cv = m.clone();
-        cv.bandwidths.iter_mut().skip(1).for_each(|h| *h /= a);
+        let k1 = m.form_axes.len();
+        cv.bandwidths.iter_mut().enumerate().skip(1).for_each(|(k, h)| *h /= if k <= k1 { a } else { at });
         cv.calibrate_novelty(&g, 0);
-        assert_eq!(cv.novelty_scale, a);
+        assert_eq!((cv.novelty_scale, cv.texture_scale), (a, Some(at)));
+        for (h, h0) in cv.bandwidths.iter().zip(&m.bandwidths) {
+            assert!((h / h0 - 1.0).abs() < 1e-12, "{h} {h0}");
+        }
     }
 
     #[test]
