@@ -16,7 +16,7 @@
 //! [`model`] holds the fitted [`model::Model`] (serialised as versioned JSON) and its
 //! sampler; [`compare`] the two-sample statistics (KS, Wasserstein-1, MMD, copy check,
 //! coverage, classifier test, precision/recall, memorisation), [`nearest`] the exact
-//! nearest-neighbour search they use, [`parents`] the balanced parents of a form–texture sample, [`manifold`] the distance of a grain to a manufactured
+//! nearest-neighbour search they use, [`manifold`] the distance of a grain to a manufactured
 //! family and [`validate`] the held-out validation protocol of `shgrain validate`.
 //!
 //! # Reproducibility
@@ -36,7 +36,6 @@ pub mod mkde;
 pub mod model;
 pub mod nataf;
 pub mod nearest;
-pub mod parents;
 pub mod texture;
 pub mod validate;
 

@@ -24,7 +24,6 @@ use super::kde::{BandwidthReport, Kde};
 use super::logradius::{LogRadius, ValidityScratch};
 use super::mkde::{Mkde, MkdeReport};
 use super::nataf::Nataf;
-use super::parents::BalancedParents;
 use super::sample_rng;
 use super::texture::{self, FormTexture};
 use crate::error::{Error, Result};
@@ -738,43 +737,15 @@ impl Model {
             acc += c.weight / total;
             cum.push(acc);
         }
-        // balanced parents (module `parents`) for a form–texture model without a gradation:
-        // grain i's first draw comes from the kernel of training grain `parents.parent(i)`
-        // (global index over the clusters, in order); redraws pick at random
-        let kernels: Option<Vec<&FormTexture>> = self
-            .clusters
-            .iter()
-            .map(|c| match &c.shape {
-                ShapeModel::FormTexture(f) => Some(f),
-                _ => None,
-            })
-            .collect();
-        let balanced = kernels.filter(|_| gradation.is_none()).map(|fs| {
-            let total = fs.iter().map(|f| f.n_parents()).sum::<usize>();
-            (fs, BalancedParents::new(total, start, n, seed))
-        });
         let out: Vec<Result<(Vec<f64>, usize)>> = (start..start + n)
             .into_par_iter()
             .map_init(ValidityScratch::default, |scratch, i| {
                 let mut rng = sample_rng(seed, i as u64);
                 let size = gradation.map(|g| g.number_quantile(rng.gen::<f64>()));
                 for attempt in 0..MAX_ATTEMPTS {
-                    let mut c = match &balanced {
-                        Some((fs, parents)) if attempt == 0 => {
-                            let mut j = parents.parent(i);
-                            let mut ci = 0;
-                            while j >= fs[ci].n_parents() {
-                                j -= fs[ci].n_parents();
-                                ci += 1;
-                            }
-                            plan.from_log(&fs[ci].sample_from(&mut rng, j))?
-                        }
-                        _ => {
-                            let u: f64 = rng.gen();
-                            let ci = cum.iter().position(|&c| u < c).unwrap_or(self.clusters.len() - 1);
-                            self.draw(&self.clusters[ci], &mut rng, &plan, size)?
-                        }
-                    };
+                    let u: f64 = rng.gen();
+                    let ci = cum.iter().position(|&c| u < c).unwrap_or(self.clusters.len() - 1);
+                    let mut c = self.draw(&self.clusters[ci], &mut rng, &plan, size)?;
                     if let Some(k) = c.iter().position(|v| !v.is_finite()) {
                         // a model of absurd values, not an unlucky draw: no redrawing helps
                         return Err(Error::Numeric(format!("virtual grain {i}: the model gives coefficient c{k} = {}: not written", c[k])));

@@ -224,6 +224,35 @@ fn interp(x: f64, xs: &[f64], ys: &[f64]) -> f64 {
     }
 }
 
+/// The novelty test of [`FormTexture::calibrate_novelty`]: the median distance of `draws` to
+/// their nearest indexed grain is at least `reference`, and at most 5 % are nearer than `near`.
+fn novel(index: &super::nearest::NnIndex, draws: &[Vec<f64>], reference: f64, near: f64) -> bool {
+    let d = index.kth_distances(draws, 1, false);
+    let copies = d.iter().filter(|&&v| v < near).count() as f64 / d.len() as f64;
+    quantile(&d, 0.5) >= reference && copies <= 0.05
+}
+
+/// The training grains in the radius spectrum `E(l)/c_0` of their series (`validate`'s copy
+/// features), with the leave-one-out median and 5 % quantile.
+struct RadiusCheck {
+    plan: LogRadius,
+    index: super::nearest::NnIndex,
+    reference: f64,
+    near: f64,
+}
+
+impl RadiusCheck {
+    fn new(g: &[Vec<f64>]) -> Option<RadiusCheck> {
+        let plan = LogRadius::new(crate::sh::lmax_of_len(g.first()?.len())?).ok()?;
+        let train: Option<Vec<Vec<f64>>> =
+            g.par_iter().map(|x| plan.from_log(x).ok().and_then(|c| super::compare::spectrum_features(&c).ok())).collect();
+        let train = train?;
+        let index = super::nearest::NnIndex::new(&train);
+        let loo = index.kth_distances(&train, 1, true);
+        Some(RadiusCheck { plan, index, reference: quantile(&loo, 0.5), near: quantile(&loo, 0.05) })
+    }
+}
+
 /// Per-degree log energies `t_l`, `L1 < l ≤ lmax`, and unit directions of `g`.
 fn texture_of(g: &[f64], l1: usize, lmax: usize) -> (Vec<f64>, Vec<f64>) {
     let floor = ENERGY_FLOOR * g[0] * g[0] + f64::MIN_POSITIVE;
@@ -364,7 +393,8 @@ impl FormTexture {
     /// rotation-invariant spectrum `‖g_l‖, l ≥ 1`: the median distance from a draw to its
     /// nearest training grain is at least the median leave-one-out distance of the training
     /// grains (what a held-out grain gives), and at most 5 % of the draws are nearer than the
-    /// 5 % quantile of those distances (no more near-copies than fresh grains give). The draws:
+    /// 5 % quantile of those distances (no more near-copies than fresh grains give), and the
+    /// same in the radius spectrum of the emitted series ([`FormTexture::novel_in_radius`]). The draws:
     /// every training grain the parent of the same number of them ([`FormTexture::sample_from`]),
     /// at least [`CALIBRATION_DRAWS`] in all (with 48 training grains, one draw each left the
     /// 5 % criterion to 2 draws, and the chosen pair to luck), the same random streams for every
@@ -389,6 +419,7 @@ impl FormTexture {
         let k1 = self.form_axes.len();
         let n = self.n_parents();
         let n_draws = n * CALIBRATION_DRAWS.div_ceil(n);
+        let radius = RadiusCheck::new(g);
         for &at in NOVELTY_SCALES {
             for &af in NOVELTY_SCALES {
                 for (k, h) in self.bandwidths.iter_mut().enumerate().skip(1) {
@@ -398,9 +429,7 @@ impl FormTexture {
                     .into_par_iter()
                     .map(|i| spectrum(&self.sample_from(&mut super::sample_rng(seed ^ 0x6e6f_7665_6c74_7900, i as u64), i % n)))
                     .collect();
-                let d = index.kth_distances(&draws, 1, false);
-                let copies = d.iter().filter(|&&v| v < near).count() as f64 / d.len() as f64;
-                if quantile(&d, 0.5) >= reference && copies <= 0.05 {
+                if novel(&index, &draws, reference, near) && self.novel_in_radius(radius.as_ref(), seed, n_draws) {
                     self.novelty_scale = af;
                     self.texture_scale = Some(at);
                     return;
@@ -410,6 +439,24 @@ impl FormTexture {
         self.bandwidths = cv;
         self.novelty_scale = 1.0;
         self.texture_scale = Some(1.0);
+    }
+
+    /// The novelty criterion again, in the radius spectrum `E(l)/c_0` of the series the
+    /// sampler emits (`validate`'s copy check): the same draws as the log-radius test. A pair
+    /// that passes in the log spectrum but not here is not taken (on FDOT-57's 48 training
+    /// grains the two spaces disagreed). `true` without a radius plan (a degree the log-radius
+    /// grid refuses).
+    fn novel_in_radius(&self, radius: Option<&RadiusCheck>, seed: u64, n_draws: usize) -> bool {
+        let Some(rc) = radius else { return true };
+        let n = self.n_parents();
+        let draws: Option<Vec<Vec<f64>>> = (0..n_draws)
+            .into_par_iter()
+            .map(|i| {
+                let g = self.sample_from(&mut super::sample_rng(seed ^ 0x6e6f_7665_6c74_7900, i as u64), i % n);
+                rc.plan.from_log(&g).ok().and_then(|c| super::compare::spectrum_features(&c).ok())
+            })
+            .collect();
+        draws.is_some_and(|d| novel(&rc.index, &d, rc.reference, rc.near))
     }
 
     /// Dimension of `z` (size, form and texture scores).
@@ -525,8 +572,8 @@ impl FormTexture {
         self.kde.points.len()
     }
 
-    /// One draw from the kernel of training grain `j` (`j < n_parents()`): a virtual grain
-    /// whose parent is `j` ([`super::parents`] deals the parents of a sample).
+    /// One draw from the kernel of training grain `j` (`j < n_parents()`): a virtual grain whose
+    /// parent is `j`.
     pub fn sample_from(&self, rng: &mut ChaCha8Rng, j: usize) -> Vec<f64> {
         let mut w = vec![0.0; self.dim()];
         super::normal_vec(rng, &mut w);
