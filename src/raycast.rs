@@ -63,97 +63,17 @@ impl DirectionBins {
         // per-vertex direction data
         let dirs: Vec<[f64; 3]> = mesh.positions.iter().map(|p| unit_or_zero(*p)).collect();
         let pang: Vec<f64> = dirs.iter().map(|d| pseudo_angle(d[0], d[1])).collect();
-        let zbin = |z: f64| ((((z + 1.0) * 0.5) * nz as f64).floor() as isize).clamp(0, nz as isize - 1) as usize;
-        let eps = 1e-9;
-        // footprint per triangle: (z0, z1, t0, tcount)
-        let mut foot: Vec<[u32; 4]> = Vec::with_capacity(nf);
-        for t in &mesh.triangles {
-            let ids = [t[0] as usize, t[1] as usize, t[2] as usize];
-            let u = [dirs[ids[0]], dirs[ids[1]], dirs[ids[2]]];
-            let degenerate = u.iter().any(|d| d == &[0.0; 3]);
-            let mut zmin = u[0][2].min(u[1][2]).min(u[2][2]);
-            let mut zmax = u[0][2].max(u[1][2]).max(u[2][2]);
-            let mut wide = degenerate;
-            for k in 0..3 {
-                let (a, b) = (u[k], u[(k + 1) % 3]);
-                if dot(a, b) < -0.5 {
-                    wide = true; // an edge over 120°: be conservative
-                }
-                let n = cross(a, b);
-                let nn = dot(n, n);
-                if nn < 1e-30 {
-                    continue;
-                }
-                // point of maximal z on the great circle: p* ∝ ẑ − (n_z/|n|²) n
-                let pz = [-(n[2] / nn) * n[0], -(n[2] / nn) * n[1], 1.0 - (n[2] / nn) * n[2]];
-                let on_arc = |p: [f64; 3]| dot(cross(a, p), n) >= 0.0 && dot(cross(p, b), n) >= 0.0;
-                let zext = (1.0 - n[2] * n[2] / nn).max(0.0).sqrt();
-                if on_arc(pz) {
-                    zmax = zmax.max(zext);
-                }
-                if on_arc(pz.map(|v| -v)) {
-                    zmin = zmin.min(-zext);
-                }
-            }
-            // θ-range: circular hull of the three pseudo-angles
-            let mut a = [pang[ids[0]], pang[ids[1]], pang[ids[2]]];
-            a.sort_by(f64::total_cmp);
-            let gaps = [a[1] - a[0], a[2] - a[1], a[0] + 4.0 - a[2]];
-            let (gmax, gi) = gaps.iter().enumerate().map(|(i, g)| (*g, i)).fold((-1.0, 0), |m, x| if x.0 > m.0 { x } else { m });
-            let (tlo, thi) = match gi {
-                0 => (a[1], a[0] + 4.0),
-                1 => (a[2], a[1] + 4.0),
-                _ => (a[0], a[2]),
-            };
-            if gmax < 2.0 + eps {
-                // the footprint may hold a pole: test ±ẑ inside the spherical triangle
-                for (s, zp) in [(1.0, [0.0, 0.0, 1.0]), (-1.0, [0.0, 0.0, -1.0])] {
-                    if may_hold(&u, zp) {
-                        wide = true;
-                        if s > 0.0 {
-                            zmax = 1.0;
-                        } else {
-                            zmin = -1.0;
-                        }
-                    }
-                }
-            }
-            let (z0, z1) = (zbin(zmin - eps), zbin(zmax + eps));
-            let (t0, tcount) = if wide {
-                (0, nt)
-            } else {
-                let b0 = (((tlo - eps) * 0.25) * nt as f64).floor() as isize;
-                let b1 = (((thi + eps) * 0.25) * nt as f64).floor() as isize;
-                (b0.rem_euclid(nt as isize) as usize, ((b1 - b0 + 1) as usize).min(nt))
-            };
-            foot.push([z0 as u32, z1 as u32, t0 as u32, tcount as u32]);
-        }
-        // counting sort into CSR
-        let nb = nz * nt;
-        let mut count = vec![0u32; nb + 1];
-        for f in &foot {
-            for z in f[0]..=f[1] {
-                for k in 0..f[3] {
-                    count[z as usize * nt + ((f[2] + k) as usize % nt) + 1] += 1;
-                }
-            }
-        }
-        for i in 0..nb {
-            count[i + 1] += count[i];
-        }
-        let mut fill = count.clone();
-        let mut items = vec![0u32; count[nb] as usize];
-        for (fi, f) in foot.iter().enumerate() {
-            for z in f[0]..=f[1] {
-                for k in 0..f[3] {
-                    let b = z as usize * nt + ((f[2] + k) as usize % nt);
-                    items[fill[b] as usize] = fi as u32;
-                    fill[b] += 1;
-                }
-            }
-        }
+        let foot: Vec<[u32; 4]> = mesh
+            .triangles
+            .iter()
+            .map(|t| {
+                let ids = [t[0] as usize, t[1] as usize, t[2] as usize];
+                bin_footprint([dirs[ids[0]], dirs[ids[1]], dirs[ids[2]]], [pang[ids[0]], pang[ids[1]], pang[ids[2]]], nz, nt)
+            })
+            .collect();
+        let (start, items) = bin_contents(&foot, nz, nt);
         let tris = (0..nf).map(|f| mesh.corners(f)).collect();
-        Ok(DirectionBins { nz, nt, start: count, items, tris })
+        Ok(DirectionBins { nz, nt, start, items, tris })
     }
 
     /// Distances of all crossings of the ray `t·d`, `t > 0` (unsorted, duplicates where the ray
@@ -170,6 +90,101 @@ impl DirectionBins {
             }
         }
     }
+}
+
+/// The bins a triangle with vertex directions `u` (unit, or zero for a vertex at the origin)
+/// and pseudo-angles `pang` overlaps, in a grid of `nz × nt` bins: `[z0, z1, t0, tcount]`, the
+/// z-bins `z0..=z1` and the `tcount` θ-bins from `t0` on (cyclic).
+fn bin_footprint(u: [[f64; 3]; 3], pang: [f64; 3], nz: usize, nt: usize) -> [u32; 4] {
+    let zbin = |z: f64| ((((z + 1.0) * 0.5) * nz as f64).floor() as isize).clamp(0, nz as isize - 1) as usize;
+    let eps = 1e-9;
+    let degenerate = u.iter().any(|d| d == &[0.0; 3]);
+    let mut zmin = u[0][2].min(u[1][2]).min(u[2][2]);
+    let mut zmax = u[0][2].max(u[1][2]).max(u[2][2]);
+    let mut wide = degenerate;
+    for k in 0..3 {
+        let (a, b) = (u[k], u[(k + 1) % 3]);
+        if dot(a, b) < -0.5 {
+            wide = true; // an edge over 120°: be conservative
+        }
+        let n = cross(a, b);
+        let nn = dot(n, n);
+        if nn < 1e-30 {
+            continue;
+        }
+        // point of maximal z on the great circle: p* ∝ ẑ − (n_z/|n|²) n
+        let pz = [-(n[2] / nn) * n[0], -(n[2] / nn) * n[1], 1.0 - (n[2] / nn) * n[2]];
+        let on_arc = |p: [f64; 3]| dot(cross(a, p), n) >= 0.0 && dot(cross(p, b), n) >= 0.0;
+        let zext = (1.0 - n[2] * n[2] / nn).max(0.0).sqrt();
+        if on_arc(pz) {
+            zmax = zmax.max(zext);
+        }
+        if on_arc(pz.map(|v| -v)) {
+            zmin = zmin.min(-zext);
+        }
+    }
+    // θ-range: circular hull of the three pseudo-angles
+    let mut a = pang;
+    a.sort_by(f64::total_cmp);
+    let gaps = [a[1] - a[0], a[2] - a[1], a[0] + 4.0 - a[2]];
+    let (gmax, gi) = gaps.iter().enumerate().map(|(i, g)| (*g, i)).fold((-1.0, 0), |m, x| if x.0 > m.0 { x } else { m });
+    let (tlo, thi) = match gi {
+        0 => (a[1], a[0] + 4.0),
+        1 => (a[2], a[1] + 4.0),
+        _ => (a[0], a[2]),
+    };
+    if gmax < 2.0 + eps {
+        // the footprint may hold a pole: test ±ẑ inside the spherical triangle
+        for (s, zp) in [(1.0, [0.0, 0.0, 1.0]), (-1.0, [0.0, 0.0, -1.0])] {
+            if may_hold(&u, zp) {
+                wide = true;
+                if s > 0.0 {
+                    zmax = 1.0;
+                } else {
+                    zmin = -1.0;
+                }
+            }
+        }
+    }
+    let (z0, z1) = (zbin(zmin - eps), zbin(zmax + eps));
+    let (t0, tcount) = if wide {
+        (0, nt)
+    } else {
+        let b0 = (((tlo - eps) * 0.25) * nt as f64).floor() as isize;
+        let b1 = (((thi + eps) * 0.25) * nt as f64).floor() as isize;
+        (b0.rem_euclid(nt as isize) as usize, ((b1 - b0 + 1) as usize).min(nt))
+    };
+    [z0 as u32, z1 as u32, t0 as u32, tcount as u32]
+}
+
+/// The triangles of each of the `nz × nt` bins from the triangles' footprints
+/// ([`bin_footprint`]), by a counting sort: `(start, items)`, bin `b` holding
+/// `items[start[b]..start[b + 1]]` in triangle order.
+fn bin_contents(foot: &[[u32; 4]], nz: usize, nt: usize) -> (Vec<u32>, Vec<u32>) {
+    let nb = nz * nt;
+    let mut count = vec![0u32; nb + 1];
+    for f in foot {
+        for z in f[0]..=f[1] {
+            for k in 0..f[3] {
+                count[z as usize * nt + ((f[2] + k) as usize % nt) + 1] += 1;
+            }
+        }
+    }
+    for i in 0..nb {
+        count[i + 1] += count[i];
+    }
+    let mut fill = count.clone();
+    let mut items = vec![0u32; count[nb] as usize];
+    for (fi, f) in foot.iter().enumerate() {
+        for z in f[0]..=f[1] {
+            for k in 0..f[3] {
+                let b = z as usize * nt + ((f[2] + k) as usize % nt);
+                items[fill[b] as usize] = fi as u32;
+                fill[b] += 1;
+            }
+        }
+    }
+    (count, items)
 }
 
 /// Möller–Trumbore intersection of the ray `t·d` (origin 0) with a triangle; edges and
@@ -276,8 +291,6 @@ pub fn cast_grid(mesh: &Mesh, grid: &GaussLegendreGrid) -> Result<RadialSamples>
     let unit: Vec<[f64; 3]> = mesh.positions.iter().map(|p| unit_or_zero(*p)).collect();
     // rows ascending in z for binary search (grid rows descend in cos φ)
     let zrow: Vec<f64> = grid.cos_phi.iter().rev().copied().collect();
-    let dth = 2.0 * std::f64::consts::PI / nlon as f64;
-    let eps = 1e-9;
     let mut hits: Vec<(u32, f64)> = Vec::new();
     for t in &mesh.triangles {
         let u = [unit[t[0] as usize], unit[t[1] as usize], unit[t[2] as usize]];
@@ -291,70 +304,9 @@ pub fn cast_grid(mesh: &Mesh, grid: &GaussLegendreGrid) -> Result<RadialSamples>
             }
             continue;
         }
-        let (mut zlo, mut zhi) = (f64::MAX, f64::MIN);
-        let mut wide = false;
-        for k in 0..3 {
-            let (a, b) = (u[k], u[(k + 1) % 3]);
-            let c2 = 0.5 * (1.0 + dot(a, b));
-            if c2 < 0.25 {
-                wide = true; // an edge over 120 degrees: be conservative
-                zlo = -1.0;
-                zhi = 1.0;
-                break;
-            }
-            let ch = c2.sqrt();
-            let (lo, hi) = (a[2].min(b[2]), a[2].max(b[2]));
-            zhi = zhi.max(if hi > 0.0 { hi / ch } else { hi });
-            zlo = zlo.min(if lo < 0.0 { lo / ch } else { lo });
-        }
-        // rows inside [zlo, zhi]
-        let r0 = zrow.partition_point(|&z| z < zlo - eps);
-        let r1 = zrow.partition_point(|&z| z <= zhi + eps);
-        if r0 >= r1 {
-            continue;
-        }
-        // azimuth range: circular hull of the vertices' azimuths in [0, 2π)
-        let mut th = [0.0f64; 3];
-        for k in 0..3 {
-            th[k] = u[k][1].atan2(u[k][0]).rem_euclid(2.0 * std::f64::consts::PI);
-        }
-        th.sort_by(f64::total_cmp);
-        let tau = 2.0 * std::f64::consts::PI;
-        let gaps = [th[1] - th[0], th[2] - th[1], th[0] + tau - th[2]];
-        let gi = if gaps[0] >= gaps[1] && gaps[0] >= gaps[2] {
-            0
-        } else if gaps[1] >= gaps[2] {
-            1
-        } else {
-            2
-        };
-        let (tlo, thi) = match gi {
-            0 => (th[1], th[0] + tau),
-            1 => (th[2], th[1] + tau),
-            _ => (th[0], th[2]),
-        };
-        if !wide && gaps[gi] < std::f64::consts::PI + 1e-6 {
-            // the vertices surround the z axis: the triangle may hold a pole
-            if may_hold(&u, [0.0, 0.0, 1.0]) || may_hold(&u, [0.0, 0.0, -1.0]) {
-                wide = true;
-            }
-        }
+        let Some((rows, k0, k1)) = grid_footprint(&u, &zrow, nlon) else { continue };
         let tri = mesh_tri(mesh, t);
-        let (r0, r1) = if wide {
-            // with a pole inside, z reaches ±1 on that side
-            (
-                zrow.partition_point(|&z| z < zlo.min(if u.iter().any(|d| d[2] < 0.0) { -1.0 } else { zlo }) - eps),
-                zrow.partition_point(|&z| z <= zhi.max(if u.iter().any(|d| d[2] > 0.0) { 1.0 } else { zhi }) + eps),
-            )
-        } else {
-            (r0, r1)
-        };
-        let (k0, k1) =
-            if wide { (0isize, nlon as isize - 1) } else { (((tlo - eps) / dth).ceil() as isize, ((thi + eps) / dth).floor() as isize) };
-        if k0 > k1 {
-            continue;
-        }
-        for r in r0..r1 {
+        for r in rows {
             let j = nlat - 1 - r;
             for kk in k0..=k1 {
                 let k = kk.rem_euclid(nlon as isize) as usize;
@@ -365,8 +317,78 @@ pub fn cast_grid(mesh: &Mesh, grid: &GaussLegendreGrid) -> Result<RadialSamples>
             }
         }
     }
+    Ok(outermost_per_direction(hits, dirs.len()))
+}
+
+/// The grid nodes a triangle with unit vertex directions `u` may hit ([`cast_grid`]'s
+/// footprint): the rows (indices into `zrow`, the grid's `cos φ` ascending) and the azimuth
+/// columns `k0..=k1` (of `nlon`, to be taken modulo `nlon`); `None` when it covers no node.
+fn grid_footprint(u: &[[f64; 3]; 3], zrow: &[f64], nlon: usize) -> Option<(std::ops::Range<usize>, isize, isize)> {
+    let dth = 2.0 * std::f64::consts::PI / nlon as f64;
+    let eps = 1e-9;
+    let (mut zlo, mut zhi) = (f64::MAX, f64::MIN);
+    let mut wide = false;
+    for k in 0..3 {
+        let (a, b) = (u[k], u[(k + 1) % 3]);
+        let c2 = 0.5 * (1.0 + dot(a, b));
+        if c2 < 0.25 {
+            wide = true; // an edge over 120 degrees: be conservative
+            zlo = -1.0;
+            zhi = 1.0;
+            break;
+        }
+        let ch = c2.sqrt();
+        let (lo, hi) = (a[2].min(b[2]), a[2].max(b[2]));
+        zhi = zhi.max(if hi > 0.0 { hi / ch } else { hi });
+        zlo = zlo.min(if lo < 0.0 { lo / ch } else { lo });
+    }
+    // rows inside [zlo, zhi]
+    let r0 = zrow.partition_point(|&z| z < zlo - eps);
+    let r1 = zrow.partition_point(|&z| z <= zhi + eps);
+    if r0 >= r1 {
+        return None;
+    }
+    // azimuth range: circular hull of the vertices' azimuths in [0, 2π)
+    let tau = 2.0 * std::f64::consts::PI;
+    let mut th = u.map(|v| v[1].atan2(v[0]).rem_euclid(tau));
+    th.sort_by(f64::total_cmp);
+    let gaps = [th[1] - th[0], th[2] - th[1], th[0] + tau - th[2]];
+    let gi = if gaps[0] >= gaps[1] && gaps[0] >= gaps[2] {
+        0
+    } else if gaps[1] >= gaps[2] {
+        1
+    } else {
+        2
+    };
+    let (tlo, thi) = match gi {
+        0 => (th[1], th[0] + tau),
+        1 => (th[2], th[1] + tau),
+        _ => (th[0], th[2]),
+    };
+    if !wide && gaps[gi] < std::f64::consts::PI + 1e-6 {
+        // the vertices surround the z axis: the triangle may hold a pole
+        if may_hold(u, [0.0, 0.0, 1.0]) || may_hold(u, [0.0, 0.0, -1.0]) {
+            wide = true;
+        }
+    }
+    let (r0, r1) = if wide {
+        // with a pole inside, z reaches ±1 on that side
+        (
+            zrow.partition_point(|&z| z < zlo.min(if u.iter().any(|d| d[2] < 0.0) { -1.0 } else { zlo }) - eps),
+            zrow.partition_point(|&z| z <= zhi.max(if u.iter().any(|d| d[2] > 0.0) { 1.0 } else { zhi }) + eps),
+        )
+    } else {
+        (r0, r1)
+    };
+    let (k0, k1) =
+        if wide { (0isize, nlon as isize - 1) } else { (((tlo - eps) / dth).ceil() as isize, ((thi + eps) / dth).floor() as isize) };
+    (k0 <= k1).then_some((r0..r1, k0, k1))
+}
+
+/// The outermost crossing and the number of distinct crossings of each of `n` directions
+/// from the hits `(direction, distance)` (crossings closer than 1e-9 relative count once).
+fn outermost_per_direction(mut hits: Vec<(u32, f64)>, n: usize) -> RadialSamples {
     hits.sort_unstable_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
-    let n = dirs.len();
     let mut out = RadialSamples { r: vec![f64::NAN; n], crossings: vec![0; n] };
     let mut last = (u32::MAX, f64::NEG_INFINITY);
     for &(i, t) in &hits {
@@ -377,7 +399,7 @@ pub fn cast_grid(mesh: &Mesh, grid: &GaussLegendreGrid) -> Result<RadialSamples>
         out.r[iu] = t;
         last = (i, t);
     }
-    Ok(out)
+    out
 }
 
 #[inline]

@@ -4,7 +4,7 @@
 use super::common::{Finished, Outcome};
 use crate::generate::compare::{
     copy_check_and_coverage, describe_population, descriptor_plan, descriptors, evenly_spaced, knn_accuracy, ks_statistic, median_distance,
-    mmd2, precision_recall, relative, wasserstein1, CopyCheck, Standardizer, SH_DESCRIPTOR_NAMES,
+    mmd2, precision_recall, relative, wasserstein1, CopyCheck, PopulationDescriptors, Standardizer, SH_DESCRIPTOR_NAMES,
 };
 use crate::generate::manifold::fit_member;
 use crate::io::atomic::{write_atomic, write_text};
@@ -199,7 +199,27 @@ fn histogram_svg(path: &Path, name: &str, real: &[f64], virt: &[f64]) -> Result<
     write_text(path, svg.as_bytes())
 }
 
-fn go(a: &CompareArgs) -> Result<Summary> {
+/// The descriptors of both sets: the four exact integrals of every grain (their failure is
+/// the invalid-draw check) and all eight of `describe --repr sh` on at most `describe_max`
+/// grains of each set.
+struct Described {
+    /// Exact integrals of the real grains that have them.
+    exact_real: Vec<[f64; 4]>,
+    /// Exact integrals of the virtual grains that have them.
+    exact_virtual: Vec<[f64; 4]>,
+    /// Virtual grains without exact integrals (not valid star-shaped solids).
+    n_invalid: usize,
+    /// The eight descriptors of the real subset.
+    real: PopulationDescriptors,
+    /// The eight descriptors of the virtual subset.
+    virt: PopulationDescriptors,
+}
+
+/// One row of `distances.csv`: descriptor, KS, Wasserstein-1.
+type DistanceRow = (String, f64, f64);
+
+/// Reads both sets; they must share lmax, and the real one needs 2 grains.
+fn read_sets(a: &CompareArgs) -> Result<(CoeffTable, CoeffTable)> {
     let real = read_coeff_inputs(std::slice::from_ref(&a.real))?;
     let virt = read_coeff_inputs(std::slice::from_ref(&a.virtual_))?;
     if real.conventions.lmax != virt.conventions.lmax {
@@ -215,8 +235,11 @@ fn go(a: &CompareArgs) -> Result<Summary> {
     if real.len() < 2 {
         return Err(Error::Empty(format!("{}: at least 2 real grains are needed, got {}", a.real.display(), real.len())));
     }
-    std::fs::create_dir_all(&a.output).map_err(|e| Error::io(&a.output, e))?;
-    // the four exact integrals on every grain (their failure is the invalid-draw check) ...
+    Ok((real, virt))
+}
+
+/// The descriptors of both sets ([`Described`]); at least 6 grains of each set must have them.
+fn describe_sets(a: &CompareArgs, real: &CoeffTable, virt: &CoeffTable) -> Result<Described> {
     let plan = descriptor_plan(real.conventions.lmax)?;
     let exact =
         |v: &[Vec<f64>]| -> Vec<Option<[f64; 4]>> { v.par_iter().map(|c| descriptors(c, &plan).ok().map(|d| d.values())).collect() };
@@ -224,7 +247,6 @@ fn go(a: &CompareArgs) -> Result<Summary> {
     let n_invalid = ev.iter().filter(|d| d.is_none()).count();
     let er: Vec<[f64; 4]> = er.into_iter().flatten().collect();
     let ev: Vec<[f64; 4]> = ev.into_iter().flatten().collect();
-    // ... and all eight of `describe --repr sh` on at most `describe_max` grains of each set
     let opt = crate::descriptors::ShOptions { oversampling: a.describe_oversampling };
     let cap = |n: usize| if a.describe_max == 0 { n } else { a.describe_max.min(n) };
     let (sr, sv) = (evenly_spaced(&real.values, cap(real.len())), evenly_spaced(&virt.values, cap(virt.len())));
@@ -237,81 +259,78 @@ fn go(a: &CompareArgs) -> Result<Summary> {
             dr.first_error.as_ref().or(dv.first_error.as_ref()).map(|e| format!("; first failure: {e}")).unwrap_or_default()
         )));
     }
+    Ok(Described { exact_real: er, exact_virtual: ev, n_invalid, real: dr, virt: dv })
+}
+
+/// KS and W1 per descriptor, with `hist_<name>.svg` of each.
+fn distances(a: &CompareArgs, d: &Described) -> Result<Vec<DistanceRow>> {
     let mut rows = Vec::new();
     for (k, name) in SH_DESCRIPTOR_NAMES.iter().enumerate() {
-        let (r, v) =
-            if k < 4 { (er.iter().map(|d| d[k]).collect(), ev.iter().map(|d| d[k]).collect()) } else { (dr.column(k), dv.column(k)) };
+        let (r, v) = if k < 4 {
+            (d.exact_real.iter().map(|x| x[k]).collect(), d.exact_virtual.iter().map(|x| x[k]).collect())
+        } else {
+            (d.real.column(k), d.virt.column(k))
+        };
         rows.push((name.to_string(), ks_statistic(&r, &v)?, wasserstein1(&r, &v)?));
         histogram_svg(&a.output.join(format!("hist_{name}.svg")), name, &r, &v)?;
     }
-    let xr: Vec<Vec<f64>> = dr.values.iter().map(|d| d.to_vec()).collect();
-    let xv: Vec<Vec<f64>> = dv.values.iter().map(|d| d.to_vec()).collect();
+    Ok(rows)
+}
+
+/// `distances.csv`.
+fn write_distances(a: &CompareArgs, rows: &[DistanceRow]) -> Result<()> {
+    let dpath = a.output.join("distances.csv");
+    write_atomic(&dpath, |w| {
+        writeln!(w, "descriptor,ks,wasserstein").map_err(|e| Error::io(&dpath, e))?;
+        for (n, k, ws) in rows {
+            writeln!(w, "{n},{k},{ws}").map_err(|e| Error::io(&dpath, e))?;
+        }
+        Ok(())
+    })
+}
+
+/// The classifier two-sample test's accuracy, and precision and recall, on the eight
+/// descriptors (standardised by the real set for precision/recall).
+fn classifier_and_manifolds(a: &CompareArgs, d: &Described) -> Result<(f64, f64, f64)> {
+    let xr: Vec<Vec<f64>> = d.real.values.iter().map(|x| x.to_vec()).collect();
+    let xv: Vec<Vec<f64>> = d.virt.values.iter().map(|x| x.to_vec()).collect();
     let accuracy = knn_accuracy(&xr, &xv, 5, 5, a.seed)?;
     let st = Standardizer::fit(&xr)?;
     let n_pr = xr.len().min(xv.len());
     let (precision, recall) = precision_recall(&st.apply(&evenly_spaced(&xr, n_pr)), &st.apply(&evenly_spaced(&xv, n_pr)), 3)?;
-    let dpath = a.output.join("distances.csv");
-    write_atomic(&dpath, |w| {
-        writeln!(w, "descriptor,ks,wasserstein").map_err(|e| Error::io(&dpath, e))?;
-        for (n, k, ws) in &rows {
-            writeln!(w, "{n},{k},{ws}").map_err(|e| Error::io(&dpath, e))?;
+    Ok((accuracy, precision, recall))
+}
+
+/// The manifold distance of the first `manifold_max` grains of each set to `family`, with
+/// `manifold.csv`.
+fn manifold_distance(a: &CompareArgs, real: &CoeffTable, virt: &CoeffTable, f: Family) -> Result<ManifoldSummary> {
+    let t = Transform::for_lmax(real.conventions.lmax, a.oversampling)?;
+    let n = a.manifold_max.min(real.len()).min(virt.len());
+    let dist = |v: &[Vec<f64>]| -> Vec<f64> { v[..n].par_iter().map(|c| fit_member(c, f, &t).map_or(f64::NAN, |m| m.distance)).collect() };
+    let (fr, fv) = (dist(&real.values), dist(&virt.values));
+    let mpath = a.output.join("manifold.csv");
+    write_atomic(&mpath, |w| {
+        writeln!(w, "set,name,distance").map_err(|e| Error::io(&mpath, e))?;
+        for (i, d) in fr.iter().enumerate() {
+            writeln!(w, "real,{},{d}", crate::io::csv_text::field(&real.names[i])).map_err(|e| Error::io(&mpath, e))?;
+        }
+        for (i, d) in fv.iter().enumerate() {
+            writeln!(w, "virtual,{},{d}", crate::io::csv_text::field(&virt.names[i])).map_err(|e| Error::io(&mpath, e))?;
         }
         Ok(())
     })?;
-    let rr = relative(&real.values)?;
-    let rv = relative(&virt.values)?;
-    let (mr, mv) = (evenly_spaced(&rr, a.mmd_max), evenly_spaced(&rv, a.mmd_max));
-    let ell = median_distance(&mr).max(1e-300);
-    let mmd = if mv.len() >= 2 { mmd2(&mr, &mv, ell)? } else { f64::NAN };
-    let (cc, cov) = copy_check_and_coverage(&rr, &rv)?;
-    let manifold = match family_of(&a.real, &real, a.family)? {
-        None => None,
-        Some(f) => {
-            let t = Transform::for_lmax(real.conventions.lmax, a.oversampling)?;
-            let n = a.manifold_max.min(real.len()).min(virt.len());
-            let dist =
-                |v: &[Vec<f64>]| -> Vec<f64> { v[..n].par_iter().map(|c| fit_member(c, f, &t).map_or(f64::NAN, |m| m.distance)).collect() };
-            let (fr, fv) = (dist(&real.values), dist(&virt.values));
-            let mpath = a.output.join("manifold.csv");
-            write_atomic(&mpath, |w| {
-                writeln!(w, "set,name,distance").map_err(|e| Error::io(&mpath, e))?;
-                for (i, d) in fr.iter().enumerate() {
-                    writeln!(w, "real,{},{d}", crate::io::csv_text::field(&real.names[i])).map_err(|e| Error::io(&mpath, e))?;
-                }
-                for (i, d) in fv.iter().enumerate() {
-                    writeln!(w, "virtual,{},{d}", crate::io::csv_text::field(&virt.names[i])).map_err(|e| Error::io(&mpath, e))?;
-                }
-                Ok(())
-            })?;
-            let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
-            Some(ManifoldSummary {
-                family: f.name().to_string(),
-                n,
-                real_mean: mean(&fr),
-                virtual_mean: mean(&fv),
-                virtual_median: crate::generate::compare::quantile(&fv, 0.5),
-            })
-        }
-    };
-    let s = Summary {
-        n_real: real.len(),
-        n_virtual: virt.len(),
-        n_virtual_invalid: n_invalid,
-        n_failed: [dr.failed + dr.invalid, dv.failed],
-        describe_oversampling: a.describe_oversampling,
-        n_described: [dr.values.len(), dv.values.len()],
-        classifier_accuracy: accuracy,
-        precision,
-        recall,
-        mmd2: mmd,
-        mmd_bandwidth: ell,
-        copy_check: cc,
-        coverage: cov,
-        manifold,
-    };
-    let spath = a.output.join("summary.json");
-    let json = serde_json::to_string_pretty(&s).map_err(|e| Error::Numeric(e.to_string()))?;
-    write_text(&spath, json.as_bytes())?;
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    Ok(ManifoldSummary {
+        family: f.name().to_string(),
+        n,
+        real_mean: mean(&fr),
+        virtual_mean: mean(&fv),
+        virtual_median: crate::generate::compare::quantile(&fv, 0.5),
+    })
+}
+
+/// `report.md`: the summary and the distance table, in words.
+fn write_report(a: &CompareArgs, s: &Summary, rows: &[DistanceRow]) -> Result<()> {
     let rpath = a.output.join("report.md");
     write_atomic(&rpath, |w| {
         let e = |x: std::io::Error| Error::io(&rpath, x);
@@ -326,7 +345,7 @@ fn go(a: &CompareArgs) -> Result<Summary> {
         )
         .map_err(e)?;
         writeln!(w, "| descriptor | KS | Wasserstein-1 | histogram |\n|---|---|---|---|").map_err(e)?;
-        for (n, k, ws) in &rows {
+        for (n, k, ws) in rows {
             writeln!(w, "| {n} | {k:.4} | {ws:.4e} | ![]({}) |", format_args!("hist_{n}.svg")).map_err(e)?;
         }
         writeln!(
@@ -354,7 +373,46 @@ fn go(a: &CompareArgs) -> Result<Summary> {
             .map_err(e)?;
         }
         Ok(())
-    })?;
+    })
+}
+
+fn go(a: &CompareArgs) -> Result<Summary> {
+    let (real, virt) = read_sets(a)?;
+    std::fs::create_dir_all(&a.output).map_err(|e| Error::io(&a.output, e))?;
+    let d = describe_sets(a, &real, &virt)?;
+    let rows = distances(a, &d)?;
+    let (accuracy, precision, recall) = classifier_and_manifolds(a, &d)?;
+    write_distances(a, &rows)?;
+    let rr = relative(&real.values)?;
+    let rv = relative(&virt.values)?;
+    let (mr, mv) = (evenly_spaced(&rr, a.mmd_max), evenly_spaced(&rv, a.mmd_max));
+    let ell = median_distance(&mr).max(1e-300);
+    let mmd = if mv.len() >= 2 { mmd2(&mr, &mv, ell)? } else { f64::NAN };
+    let (cc, cov) = copy_check_and_coverage(&rr, &rv)?;
+    let manifold = match family_of(&a.real, &real, a.family)? {
+        None => None,
+        Some(f) => Some(manifold_distance(a, &real, &virt, f)?),
+    };
+    let s = Summary {
+        n_real: real.len(),
+        n_virtual: virt.len(),
+        n_virtual_invalid: d.n_invalid,
+        n_failed: [d.real.failed + d.real.invalid, d.virt.failed],
+        describe_oversampling: a.describe_oversampling,
+        n_described: [d.real.values.len(), d.virt.values.len()],
+        classifier_accuracy: accuracy,
+        precision,
+        recall,
+        mmd2: mmd,
+        mmd_bandwidth: ell,
+        copy_check: cc,
+        coverage: cov,
+        manifold,
+    };
+    let spath = a.output.join("summary.json");
+    let json = serde_json::to_string_pretty(&s).map_err(|e| Error::Numeric(e.to_string()))?;
+    write_text(&spath, json.as_bytes())?;
+    write_report(a, &s, &rows)?;
     Ok(s)
 }
 

@@ -6,18 +6,9 @@ use crate::error::Result;
 use clap::Args;
 use std::path::PathBuf;
 
-/// `--format`: the names of [`dem::Format`] (liggghts, yade, lammps, pfc, mercurydpm).
-fn format_parser() -> impl clap::builder::TypedValueParser<Value = dem::Format> {
-    use clap::builder::TypedValueParser;
-    clap::builder::PossibleValuesParser::new(dem::Format::ALL.map(dem::Format::name))
-        .map(|s| dem::Format::ALL.into_iter().find(|f| f.name() == s).unwrap_or(dem::Format::Liggghts))
-}
-
 /// `--units`: m, mm, um.
 pub(crate) fn units_parser() -> impl clap::builder::TypedValueParser<Value = dem::LengthUnit> {
-    use clap::builder::TypedValueParser;
-    clap::builder::PossibleValuesParser::new(dem::LengthUnit::ALL.map(dem::LengthUnit::name))
-        .map(|s| dem::LengthUnit::parse(&s).unwrap_or(dem::LengthUnit::M))
+    super::common::choice(dem::LengthUnit::ALL.map(dem::LengthUnit::name), dem::LengthUnit::parse)
 }
 
 /// Arguments of `shgrain export-dem`.
@@ -26,7 +17,7 @@ pub struct ExportDemArgs {
     /// Target DEM code: liggghts (`in.liggghts` + `templates/*.txt`), yade (`yade_run.py`),
     /// lammps (`in.lammps` + `templates/*.mol`), pfc (`pfc_run.p3dat`, not verified by a run),
     /// mercurydpm (`templates/<name>/…` in MClump's layout + `ShgrainSettle.cpp`, not verified by a run).
-    #[arg(long, value_parser = format_parser())]
+    #[arg(long, value_parser = super::common::choice(dem::Format::ALL.map(dem::Format::name), dem::Format::parse))]
     pub format: dem::Format,
     /// Folder written by `shgrain clump` (`*.txt` clumps, `*.json` mass files, optional `*.anm`).
     pub clumps: PathBuf,

@@ -108,14 +108,36 @@ fn rep(value: f64, n: usize) -> String {
 /// [`crate::Error::Io`] when the writer fails.
 pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
     let e = werr("in.liggghts");
-    let [bx, by, bz] = s.box_size;
     let used = s.used();
-    let k = used.len();
     let n: usize = s.grains.len();
-    let bmax = s.bound_max();
+    let model = if s.contact.rolling_friction > 0.0 {
+        "model hertz tangential history rolling_friction cdt"
+    } else {
+        "model hertz tangential history"
+    };
+    let mut o = box_materials_and_walls(s, used.len(), model);
+    o += &templates_and_distribution(s, &used);
+    o += &insertions(s, used.len());
+    o += "fix integr all multisphere\n";
+    let fam = Family {
+        ke_computes: "compute shg_ket all ke/multisphere\ncompute shg_ker all erotate/multisphere\n",
+        ke_names: &["shg_ket", "shg_ker"],
+        stop: "shgrain_stop_on_error",
+    };
+    let spheres: Vec<usize> = used.iter().map(|&t| s.templates[t].spheres.len()).collect();
+    let volumes: Vec<f64> = used.iter().map(|&t| s.templates[t].volume).collect();
+    o += &settle::prelude(&fam, &spheres, &volumes);
+    let dumps = "dump dfin all custom 1 final.dump id type x y z radius\nrun 0 post no\nundump dfin\n";
+    o += &settle::run_and_report(&fam, s, n, s.dt, s.check_every, dumps);
+    w.write_all(o.as_bytes()).map_err(&e)
+}
+
+/// The header, the box with `k` atom types, the per-type material properties, the contact
+/// `model`, the time step, gravity and the six walls.
+fn box_materials_and_walls(s: &Setup, k: usize, model: &str) -> String {
+    let [bx, by, bz] = s.box_size;
+    let n: usize = s.grains.len();
     let c = &s.contact;
-    let rolling = c.rolling_friction > 0.0;
-    let model = if rolling { "model hertz tangential history rolling_friction cdt" } else { "model hertz tangential history" };
     let mut o = String::new();
     o += &format!("# shgrain export-dem: {n} grains from {k} clump templates, settling under gravity (SI units)\n");
     o += "# run: liggghts -in in.liggghts\n";
@@ -126,7 +148,7 @@ pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
     o += &format!("fix m2 all property/global poissonsRatio peratomtype {}\n", rep(c.poisson, k));
     o += &format!("fix m3 all property/global coefficientRestitution peratomtypepair {k} {}\n", rep(c.restitution, k * k));
     o += &format!("fix m4 all property/global coefficientFriction peratomtypepair {k} {}\n", rep(c.friction, k * k));
-    if rolling {
+    if c.rolling_friction > 0.0 {
         o += &format!("fix m5 all property/global coefficientRollingFriction peratomtypepair {k} {}\n", rep(c.rolling_friction, k * k));
     }
     o += &format!("pair_style gran {model}\npair_coeff * *\n");
@@ -142,6 +164,15 @@ pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
     ] {
         o += &format!("fix {id} all wall/gran {model} primitive type 1 {plane} {v:e}\n");
     }
+    o
+}
+
+/// One `particletemplate/multisphere` per template in use (atom type = its place in `used`,
+/// with our mass and inertia when [`Setup::explicit_mass`]) and the number-based
+/// distribution `pdd` over them.
+fn templates_and_distribution(s: &Setup, used: &[usize]) -> String {
+    let k = used.len();
+    let mut o = String::new();
     for (j, &t_k) in used.iter().enumerate() {
         let t = &s.templates[t_k];
         o += &format!("# template {t_k}: {} ({} spheres, number fraction {:.6})\n", t.name, t.spheres.len(), s.fractions[t_k]);
@@ -162,14 +193,20 @@ pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
         o += "\n";
     }
     o += &format!("fix pdd all particledistribution/discrete/numberbased {} {k}", prime_seed(s.seed, 1));
-    for &t_k in &used {
+    for &t_k in used {
         o += &format!(" pts{t_k} {:.12}", s.fractions[t_k]);
     }
     o += "\n";
-    // one insertion per lattice site of the draw: every grain goes in at the first step, its
-    // template drawn by LIGGGHTS from the intended fractions, its orientation random (the
-    // regions are small: LIGGGHTS' default volume_limit 1e-8 m³ refuses them for mm grains)
-    let a = 0.02 * bmax;
+    o
+}
+
+/// One insertion per lattice site of the draw (`k` templates in use): every grain goes in at
+/// the first step, its template drawn by LIGGGHTS from the intended fractions, its
+/// orientation random (the regions are small: LIGGGHTS' default volume_limit 1e-8 m³ refuses
+/// them for mm grains).
+fn insertions(s: &Setup, k: usize) -> String {
+    let a = 0.02 * s.bound_max();
+    let mut o = String::new();
     for (i, g) in s.grains.iter().enumerate() {
         let p = g.position;
         o += &format!(
@@ -186,18 +223,7 @@ pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
             prime_seed(s.seed, 2 * k as u64 + 5 + i as u64)
         );
     }
-    o += "fix integr all multisphere\n";
-    let fam = Family {
-        ke_computes: "compute shg_ket all ke/multisphere\ncompute shg_ker all erotate/multisphere\n",
-        ke_names: &["shg_ket", "shg_ker"],
-        stop: "shgrain_stop_on_error",
-    };
-    let spheres: Vec<usize> = used.iter().map(|&t| s.templates[t].spheres.len()).collect();
-    let volumes: Vec<f64> = used.iter().map(|&t| s.templates[t].volume).collect();
-    o += &settle::prelude(&fam, &spheres, &volumes);
-    let dumps = "dump dfin all custom 1 final.dump id type x y z radius\nrun 0 post no\nundump dfin\n";
-    o += &settle::run_and_report(&fam, s, n, s.dt, s.check_every, dumps);
-    w.write_all(o.as_bytes()).map_err(&e)
+    o
 }
 
 #[cfg(test)]

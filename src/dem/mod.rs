@@ -65,6 +65,17 @@ impl Format {
             Format::Mercurydpm => "mercurydpm",
         }
     }
+
+    /// The format named `s` (its [`Format::name`], as `--format` takes it).
+    ///
+    /// # Errors
+    /// [`Error::Param`] listing the names of [`Format::ALL`].
+    pub fn parse(s: &str) -> Result<Format> {
+        Format::ALL.into_iter().find(|f| f.name() == s).ok_or_else(|| {
+            let names: Vec<&str> = Format::ALL.iter().map(|f| f.name()).collect();
+            Error::Param(format!("unknown DEM format {s:?}: expected one of {}", names.join(", ")))
+        })
+    }
 }
 
 /// A clump template in its principal frame.
@@ -499,6 +510,30 @@ pub fn setup(templates: Vec<Template>, o: &SetupOptions) -> Result<Setup> {
         }
     };
     let fractions = template_fractions(o.fractions.as_deref(), templates.len())?;
+    let (templates, fractions, classes) = graded_in_metres(templates, fractions, o, f, &mut warnings)?;
+    if o.box_size.is_some() && o.solid_fraction.is_some() {
+        return Err(Error::Param("give the box (--box) or a target solid fraction (--solid-fraction), not both".into()));
+    }
+    if let Some(p) = &o.placements {
+        let b = box_in_metres(o.box_size.ok_or_else(|| Error::Param("placed grains need the box size".into()))?, f)?;
+        let scaled: Vec<Placed> = p.iter().map(|g| Placed { position: g.position.map(|v| v * f), ..*g }).collect();
+        let grains = check_placements(&templates, &scaled, n, b)?;
+        return Ok(finish(templates, fractions, o, b, grains, (classes, warnings)));
+    }
+    let (box_size, grains) = lattice_draw(&templates, &fractions, o, n, f)?;
+    Ok(finish(templates, fractions, o, box_size, grains, (classes, warnings)))
+}
+
+/// The templates (and their fractions and size classes) after the gradation, if any, in
+/// metres (`f` metres per unit of the data); warns about templates outside 1 µm – 1 m.
+#[allow(clippy::type_complexity)] // a private helper's three results, named in its doc line
+fn graded_in_metres(
+    templates: Vec<Template>,
+    fractions: Vec<f64>,
+    o: &SetupOptions,
+    f: f64,
+    warnings: &mut Vec<String>,
+) -> Result<(Vec<Template>, Vec<f64>, Vec<grading::SizeClass>)> {
     // a gradation scales the templates in the data's unit, before the conversion to metres
     let (templates, fractions, classes) = match &o.gradation {
         None => (templates, fractions, Vec::new()),
@@ -521,33 +556,33 @@ pub fn setup(templates: Vec<Template>, o: &SetupOptions) -> Result<Setup> {
                 .push(format!("template {}: {size:.3e} m across in SI units, outside 1 µm – 1 m: check the length unit (--units)", t.name));
         }
     }
-    let scale_box = |b: [f64; 3]| -> Result<[f64; 3]> {
-        if !b.iter().all(|v| v.is_finite() && *v > 0.0) {
-            return Err(Error::Param(format!("--box {b:?} must be three positive lengths")));
-        }
-        Ok(b.map(|v| v * f))
-    };
-    if o.box_size.is_some() && o.solid_fraction.is_some() {
-        return Err(Error::Param("give the box (--box) or a target solid fraction (--solid-fraction), not both".into()));
+    Ok((templates, fractions, classes))
+}
+
+/// The box `b` given in the data's unit, in metres (`f` metres per unit).
+fn box_in_metres(b: [f64; 3], f: f64) -> Result<[f64; 3]> {
+    if !b.iter().all(|v| v.is_finite() && *v > 0.0) {
+        return Err(Error::Param(format!("--box {b:?} must be three positive lengths")));
     }
-    if let Some(p) = &o.placements {
-        let b = scale_box(o.box_size.ok_or_else(|| Error::Param("placed grains need the box size".into()))?)?;
-        let scaled: Vec<Placed> = p.iter().map(|g| Placed { position: g.position.map(|v| v * f), ..*g }).collect();
-        let grains = check_placements(&templates, &scaled, n, b)?;
-        return Ok(finish(templates, fractions, o, b, grains, (classes, warnings)));
-    }
-    let counts = apportion(n, &fractions);
+    Ok(b.map(|v| v * f))
+}
+
+/// The lattice draw of `n` grains (see [`setup`]): the box (given, or sized for the solid
+/// fraction) and the grains in their shuffled order at the lattice sites, filled from the
+/// bottom.
+fn lattice_draw(templates: &[Template], fractions: &[f64], o: &SetupOptions, n: usize, f: f64) -> Result<([f64; 3], Vec<Placed>)> {
+    let counts = apportion(n, fractions);
     let order = shuffled_order(&counts, o.seed);
     let bmax = (0..templates.len()).filter(|&k| fractions[k] > 0.0).map(|k| templates[k].bound).fold(0.0, f64::max);
     let pitch = 1.05 * 2.0 * bmax;
     let box_size = match o.box_size {
-        Some(b) => scale_box(b)?,
+        Some(b) => box_in_metres(b, f)?,
         None => {
             let phi = o.solid_fraction.unwrap_or(DEFAULT_SOLID_FRACTION);
             if !(phi > 0.0 && phi < 1.0) {
                 return Err(Error::Param(format!("--solid-fraction {phi} must be in (0, 1)")));
             }
-            let vt: f64 = counts.iter().zip(&templates).map(|(&c, t)| c as f64 * t.volume).sum();
+            let vt: f64 = counts.iter().zip(templates).map(|(&c, t)| c as f64 * t.volume).sum();
             let nx = ((vt / phi).cbrt() / pitch).ceil().max(2.0);
             let side = nx * pitch;
             let layers = (n as f64 / (nx * nx)).ceil();
@@ -571,7 +606,7 @@ pub fn setup(templates: Vec<Template>, o: &SetupOptions) -> Result<Setup> {
         let position = [off[0] + ix as f64 * pitch, off[1] + iy as f64 * pitch, off[2] + iz as f64 * pitch];
         grains.push(Placed { template, position, quaternion: random_orientation(o.seed, i) });
     }
-    Ok(finish(templates, fractions, o, box_size, grains, (classes, warnings)))
+    Ok((box_size, grains))
 }
 
 /// The run's physical and numerical options: density, contact parameters, step cap and the
@@ -741,6 +776,16 @@ pub(crate) fn werr(what: &str) -> impl Fn(std::io::Error) -> Error + '_ {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn format_names_round_trip_and_a_bad_name_lists_them() {
+        for f in Format::ALL {
+            assert_eq!(Format::parse(f.name()).unwrap(), f);
+        }
+        let Err(Error::Param(m)) = Format::parse("Yade") else { panic!("a name in another case is not a format") };
+        assert_eq!(m, r#"unknown DEM format "Yade": expected one of liggghts, yade, lammps, pfc, mercurydpm"#);
+        assert!(Format::parse("").is_err());
+    }
 
     fn three() -> Vec<Sphere> {
         // a bent chain in a skew frame

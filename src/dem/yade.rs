@@ -36,6 +36,19 @@ use std::io::Write;
 /// [`crate::Error::Io`] when the writer fails.
 pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
     let e = werr("yade_run.py");
+    let mut o = constants_and_walls(s);
+    o += &templates_table(s);
+    o += &grains_table(s);
+    o += &contact_constants(s);
+    o += BUILD_CLUMPS;
+    o += ENGINES;
+    o += HELPERS;
+    o += SETTLE_LOOP;
+    w.write_all(o.as_bytes()).map_err(&e)
+}
+
+/// The script's header, run constants, material and the six walls of the box.
+fn constants_and_walls(s: &Setup) -> String {
     let [bx, by, bz] = s.box_size;
     let c = &s.contact;
     let mut o = String::new();
@@ -60,6 +73,12 @@ pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
     );
     o += "for ax, lo, hi in ((0, 0.0, BOX[0]), (1, 0.0, BOX[1]), (2, 0.0, BOX[2])):\n";
     o += "    O.bodies.append(utils.wall(lo, axis=ax, sense=1))\n    O.bodies.append(utils.wall(hi, axis=ax, sense=-1))\n";
+    o
+}
+
+/// `TEMPLATES`: name, mass, principal moments and spheres of each template, and its volume.
+fn templates_table(s: &Setup) -> String {
+    let mut o = String::new();
     o += "# templates: name, mass, principal moments (kg, kg m^2), spheres (x y z r) in the principal frame, volume (m^3)\nTEMPLATES = [\n";
     for t in &s.templates {
         let i = t.moments.map(|v| v * s.density);
@@ -69,7 +88,14 @@ pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
         }
         o += &format!("], {:.12e}),\n", t.volume);
     }
-    o += "]\n# grains: template, position, rotation matrix body->world (rows)\nGRAINS = [\n";
+    o += "]\n";
+    o
+}
+
+/// `GRAINS`: template, position and body → world rotation of each grain.
+fn grains_table(s: &Setup) -> String {
+    let mut o = String::new();
+    o += "# grains: template, position, rotation matrix body->world (rows)\nGRAINS = [\n";
     for g in &s.grains {
         let r = quat_matrix(g.quaternion);
         o += &format!(
@@ -90,13 +116,23 @@ pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
         );
     }
     o += "]\n";
-    o += &format!("REST = {}\nGRAVITY = {GRAVITY}\nUSED = {:?}\n", c.restitution, s.used());
-    // rolling resistance: Mindlin's moment law, stiffness kt·r̄² (kt = 2/7·E·r̄), plastic
-    // limit eta·R_mean·F_n
+    o
+}
+
+/// Restitution, gravity, the templates in use, and the rolling resistance: Mindlin's moment
+/// law, stiffness `kt·r̄²` (`kt = 2/7·E·r̄`), plastic limit `eta·R_mean·F_n`.
+fn contact_constants(s: &Setup) -> String {
+    let c = &s.contact;
+    let mut o = format!("REST = {}\nGRAVITY = {GRAVITY}\nUSED = {:?}\n", c.restitution, s.used());
     let r = s.mean_sphere_radius();
     let krot = if c.rolling_friction > 0.0 { 2.0 / 7.0 * c.young * r * r * r } else { 0.0 };
     o += &format!("ROLLING = {:e}\nKROT = {krot:e}\n", c.rolling_friction);
-    o += r#"clumps = []
+    o
+}
+
+/// Builds every grain as a clump (`discretization=40`), records YADE's own mass and inertia in
+/// `yade_computed.txt`, and with `EXPLICIT` overwrites them with ours in YADE's local frame.
+const BUILD_CLUMPS: &str = r#"clumps = []
 comp = open('yade_computed.txt', 'w')
 comp.write('# grain template mass Ix Iy Iz (YADE discretization=40, local principal frame)\n')
 worst = 0.0
@@ -121,7 +157,10 @@ for gi, (k, pos, Q) in enumerate(GRAINS):
     clumps.append((gi, k, cid, ids))
 comp.close()
 print('shgrain: largest off-diagonal inertia left in YADE local frames: %.3e of the trace' % worst)
-en = MatchMaker(algo='val', val=REST)
+"#;
+
+/// Hertz–Mindlin contacts, no numerical damping, the time step.
+const ENGINES: &str = r#"en = MatchMaker(algo='val', val=REST)
 es = MatchMaker(algo='val', val=REST)
 O.engines = [
     ForceResetter(),
@@ -133,7 +172,11 @@ O.engines = [
 ]
 O.dt = DT
 
-def kinetic():
+"#;
+
+/// Kinetic energy of the clumps, the grains outside the box, `yade_result.txt`, and the error
+/// exit.
+const HELPERS: &str = r#"def kinetic():
     ke = 0.0
     for gi, k, cid, ids in clumps:
         st = O.bodies[cid].state
@@ -164,7 +207,11 @@ def fail(msg):
     sys.stdout.flush()
     os._exit(2)
 
-peak, ke, settled = 0.0, 0.0, False
+"#;
+
+/// Runs in chunks of `EVERY` steps until the kinetic energy falls below `KE_FRACTION` of its
+/// peak; prints the `SHGRAIN-*` lines and exits.
+const SETTLE_LOOP: &str = r#"peak, ke, settled = 0.0, 0.0, False
 while O.iter < MAX_STEPS:
     O.run(EVERY, True)
     ke = kinetic()
@@ -189,5 +236,3 @@ print('SHGRAIN-RUN-COMPLETE')
 sys.stdout.flush()
 os._exit(0)
 "#;
-    w.write_all(o.as_bytes()).map_err(&e)
-}

@@ -129,6 +129,102 @@ fn log_kernel(y2: f64, p2: &[f64], lambda: &[f64], h: f64, m: usize) -> f64 {
     -0.5 * (quad + logdet + m as f64 * LN_2PI)
 }
 
+/// The `h` grid of the cross-validation: ratio √2 over 2^−20 … 2^4 times the mean
+/// per-component variance of the `m`-dimensional points.
+fn h_grid(points: &[Vec<f64>], m: usize) -> Vec<f64> {
+    let mut var = 0.0;
+    for i in 0..m {
+        let (_, s) = super::mean_std(points.iter().map(|p| p[i]));
+        var += s * s;
+    }
+    let scale = (var / m as f64).max(1e-300);
+    (-40..=8).map(|e| scale * 2f64.powf(e as f64 / 2.0)).collect()
+}
+
+/// One candidate `k`'s cross-validation: per fold, the held-out `members`, the `train`ing
+/// points and the local eigen-decompositions of the training kernels (in `train` order).
+struct FoldedKernels<'a> {
+    points: &'a [Vec<f64>],
+    members: &'a [Vec<usize>],
+    train: &'a [Vec<usize>],
+    locals: Vec<Vec<Local>>,
+}
+
+impl FoldedKernels<'_> {
+    /// Mean held-out log-likelihood per point for every `h` of `hs`; per kernel and `h` the
+    /// log-determinant and the weights `1/(λ_a+h) − 1/h` are tabulated once.
+    fn log_likelihood(&self, hs: &[f64]) -> Vec<f64> {
+        let g = hs.len();
+        let mut tot = vec![0.0; g];
+        for f in 0..self.members.len() {
+            let tabs = self.kernel_tables(f, hs);
+            for row in self.held_out(f, hs, &tabs) {
+                for (gi, v) in row.into_iter().enumerate() {
+                    tot[gi] += v;
+                }
+            }
+        }
+        tot.into_iter().map(|v| v / self.points.len() as f64).collect()
+    }
+
+    /// Per training kernel of fold `f`: the constant `−½(ln det + m ln 2π)` per `h`, and the
+    /// weights `1/(λ_a+h) − 1/h` (`r` per `h`).
+    fn kernel_tables(&self, f: usize, hs: &[f64]) -> Vec<(Vec<f64>, Vec<f64>)> {
+        let m = self.points[0].len();
+        let g = hs.len();
+        self.locals[f]
+            .par_iter()
+            .map(|loc| {
+                let r = loc.lambda.len();
+                let mut cst = Vec::with_capacity(g);
+                let mut wts = Vec::with_capacity(g * r);
+                for &h in hs {
+                    let ld = (m - r) as f64 * h.ln() + loc.lambda.iter().map(|l| (l + h).ln()).sum::<f64>();
+                    cst.push(-0.5 * (ld + m as f64 * LN_2PI));
+                    wts.extend(loc.lambda.iter().map(|l| 1.0 / (l + h) - 1.0 / h));
+                }
+                (cst, wts)
+            })
+            .collect()
+    }
+
+    /// The log-likelihood of every held-out point of fold `f` under the fold's training
+    /// kernels, for every `h` of `hs` (rows: held-out points).
+    fn held_out(&self, f: usize, hs: &[f64], tabs: &[(Vec<f64>, Vec<f64>)]) -> Vec<Vec<f64>> {
+        let (points, train) = (self.points, &self.train[f]);
+        let m = points[0].len();
+        let g = hs.len();
+        let inv_h: Vec<f64> = hs.iter().map(|h| 1.0 / h).collect();
+        let ln_n = (train.len() as f64).ln();
+        self.members[f]
+            .par_iter()
+            .map(|&t| {
+                let nt = train.len();
+                let mut vals = vec![0.0; g * nt];
+                let mut p2 = Vec::new();
+                let mut y = vec![0.0; m];
+                for (li, &j) in train.iter().enumerate() {
+                    for (yi, (a, b)) in y.iter_mut().zip(points[t].iter().zip(&points[j])) {
+                        *yi = a - b;
+                    }
+                    let y2: f64 = y.iter().map(|v| v * v).sum();
+                    let loc = &self.locals[f][li];
+                    let r = loc.lambda.len();
+                    p2.clear();
+                    p2.extend(loc.vecs.iter().map(|v| v.iter().zip(&y).map(|(a, b)| a * b).sum::<f64>().powi(2)));
+                    let (cst, wts) = &tabs[li];
+                    for gi in 0..g {
+                        let w = &wts[gi * r..(gi + 1) * r];
+                        let quad = y2 * inv_h[gi] + p2.iter().zip(w).map(|(p, w)| p * w).sum::<f64>();
+                        vals[gi * nt + li] = cst[gi] - 0.5 * quad;
+                    }
+                }
+                (0..g).map(|gi| log_sum_exp(vals[gi * nt..(gi + 1) * nt].iter().copied()) - ln_n).collect()
+            })
+            .collect()
+    }
+}
+
 impl Mkde {
     /// An M-KDE of `points` with given `k` and `h` (neighbours among all points).
     ///
@@ -168,14 +264,7 @@ impl Mkde {
         let members: Vec<Vec<usize>> = (0..folds).map(|f| (0..n).filter(|&i| fold[i] == f).collect()).collect();
         let train: Vec<Vec<usize>> = (0..folds).map(|f| (0..n).filter(|&i| fold[i] != f).collect()).collect();
         let min_train = train.iter().map(|t| t.len()).min().unwrap_or(0);
-        // scale of the h grid: the mean per-component variance
-        let mut var = 0.0;
-        for i in 0..m {
-            let (_, s) = super::mean_std(points.iter().map(|p| p[i]));
-            var += s * s;
-        }
-        let scale = (var / m as f64).max(1e-300);
-        let hgrid: Vec<f64> = (-40..=8).map(|e| scale * 2f64.powf(e as f64 / 2.0)).collect();
+        let hgrid = h_grid(&points, m);
         let ks: Vec<usize> =
             [1, 2, 3, 4, 5, 6, 8, 12, 16, 24, 32, 48].into_iter().filter(|&k| k < min_train && (k < m || m == 1)).collect();
         if ks.is_empty() {
@@ -188,63 +277,8 @@ impl Mkde {
             let locals: Vec<Vec<Local>> = (0..folds)
                 .map(|f| train[f].par_iter().map(|&j| local_eigen(&points, j, &knn(&points, j, &train[f], k))).collect())
                 .collect();
-            // log-likelihood of every held-out point for every h on the grid; per kernel and
-            // h the log-determinant and the weights 1/(λ_a+h) − 1/h are tabulated once
-            let eval = |hs: &[f64]| -> Vec<f64> {
-                let g = hs.len();
-                let mut tot = vec![0.0; g];
-                for f in 0..folds {
-                    let tabs: Vec<(Vec<f64>, Vec<f64>)> = locals[f]
-                        .par_iter()
-                        .map(|loc| {
-                            let r = loc.lambda.len();
-                            let mut cst = Vec::with_capacity(g);
-                            let mut wts = Vec::with_capacity(g * r);
-                            for &h in hs {
-                                let ld = (m - r) as f64 * h.ln() + loc.lambda.iter().map(|l| (l + h).ln()).sum::<f64>();
-                                cst.push(-0.5 * (ld + m as f64 * LN_2PI));
-                                wts.extend(loc.lambda.iter().map(|l| 1.0 / (l + h) - 1.0 / h));
-                            }
-                            (cst, wts)
-                        })
-                        .collect();
-                    let inv_h: Vec<f64> = hs.iter().map(|h| 1.0 / h).collect();
-                    let ln_n = (train[f].len() as f64).ln();
-                    let part: Vec<Vec<f64>> = members[f]
-                        .par_iter()
-                        .map(|&t| {
-                            let nt = train[f].len();
-                            let mut vals = vec![0.0; g * nt];
-                            let mut p2 = Vec::new();
-                            let mut y = vec![0.0; m];
-                            for (li, &j) in train[f].iter().enumerate() {
-                                for (yi, (a, b)) in y.iter_mut().zip(points[t].iter().zip(&points[j])) {
-                                    *yi = a - b;
-                                }
-                                let y2: f64 = y.iter().map(|v| v * v).sum();
-                                let loc = &locals[f][li];
-                                let r = loc.lambda.len();
-                                p2.clear();
-                                p2.extend(loc.vecs.iter().map(|v| v.iter().zip(&y).map(|(a, b)| a * b).sum::<f64>().powi(2)));
-                                let (cst, wts) = &tabs[li];
-                                for gi in 0..g {
-                                    let w = &wts[gi * r..(gi + 1) * r];
-                                    let quad = y2 * inv_h[gi] + p2.iter().zip(w).map(|(p, w)| p * w).sum::<f64>();
-                                    vals[gi * nt + li] = cst[gi] - 0.5 * quad;
-                                }
-                            }
-                            (0..g).map(|gi| log_sum_exp(vals[gi * nt..(gi + 1) * nt].iter().copied()) - ln_n).collect()
-                        })
-                        .collect();
-                    for row in part {
-                        for (gi, v) in row.into_iter().enumerate() {
-                            tot[gi] += v;
-                        }
-                    }
-                }
-                tot.into_iter().map(|v| v / n as f64).collect()
-            };
-            let ll = eval(&hgrid);
+            let cvk = FoldedKernels { points: &points, members: &members, train: &train, locals };
+            let ll = cvk.log_likelihood(&hgrid);
             for (g, &h) in hgrid.iter().enumerate() {
                 cv.push((k, h, ll[g]));
                 if ll[g].is_finite() && ll[g] > best.2 {
@@ -256,7 +290,7 @@ impl Mkde {
                 let lo = hgrid[g.saturating_sub(1)];
                 let hi = hgrid[(g + 1).min(hgrid.len() - 1)];
                 let mut trace = Vec::new();
-                let hb = golden_max(&|h| eval(&[h])[0], lo, hi, 10, &mut trace);
+                let hb = golden_max(&|h| cvk.log_likelihood(&[h])[0], lo, hi, 10, &mut trace);
                 for &(h, l) in &trace {
                     cv.push((k, h, l));
                     if l.is_finite() && l > best.2 {

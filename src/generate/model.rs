@@ -344,6 +344,86 @@ pub fn diameters(rows: &[Vec<f64>], plan: &LogRadius) -> Result<Vec<f64>> {
         .collect()
 }
 
+/// The checks of [`Model::fit`]'s input (column count, grains, finite values, labels); the
+/// labels, one per grain (all 0 when none are given).
+fn check_fit_input(c: &DMatrix<f64>, conventions: &Conventions, labels: Option<&[usize]>) -> Result<Vec<usize>> {
+    let d = crate::sh::n_coeffs(conventions.lmax);
+    if c.ncols() != d {
+        return Err(Error::Mismatch(format!("{} coefficients per grain, lmax {} needs {d}", c.ncols(), conventions.lmax)));
+    }
+    let n = c.nrows();
+    if n < 2 {
+        return Err(Error::Empty(format!("a population model needs at least 2 grains, got {n}")));
+    }
+    if let Some(k) = c.iter().position(|v| !v.is_finite()) {
+        let (j, i) = (k % n, k / n);
+        return Err(Error::Numeric(format!("grain {j}: coefficient c{i} is {}", c[(j, i)])));
+    }
+    match labels {
+        Some(l) if l.len() != n => Err(Error::Mismatch(format!("{} cluster labels for {n} grains", l.len()))),
+        Some(l) => Ok(l.to_vec()),
+        None => Ok(vec![0; n]),
+    }
+}
+
+/// The population in the PCA models' coordinates: the scores (rows = grains), `ln ĉ0` per grain
+/// and the size coordinate.
+struct Coordinates<'a> {
+    scores: &'a DMatrix<f64>,
+    logs: &'a [f64],
+    size_coord: SizeCoord,
+}
+
+impl Coordinates<'_> {
+    /// The points of grains `idx`: the size coordinate first under [`SizeMode::Joint`], then
+    /// the scores.
+    fn points(&self, idx: &[usize], size: SizeMode) -> Vec<Vec<f64>> {
+        let m = self.scores.ncols();
+        let SizeCoord { offset, scale } = self.size_coord;
+        idx.iter()
+            .map(|&j| {
+                let mut v = Vec::with_capacity(m + 1);
+                if size == SizeMode::Joint {
+                    v.push((self.logs[j] - offset) * scale);
+                }
+                v.extend(self.scores.row(j).iter().copied());
+                v
+            })
+            .collect()
+    }
+}
+
+/// The model of cluster `lab` (the `ci`-th, members `idx` of `n` grains) in the PCA models:
+/// its shape density and, under [`SizeMode::Independent`], its 1-D KDE of the log sizes.
+fn fit_cluster(lab: usize, idx: &[usize], ci: usize, n: usize, x: &Coordinates, opts: &FitOptions) -> Result<ClusterModel> {
+    let pts = x.points(idx, opts.size);
+    let need = if opts.kind == ModelKind::Mkde { 8 } else { 2 };
+    check_cluster_size(lab, pts.len(), need, opts.kind)?;
+    let seed = opts.seed.wrapping_add(ci as u64);
+    let (shape, calibration) = match opts.kind {
+        ModelKind::Gaussian => (ShapeModel::Gaussian(Gaussian::fit(&pts)?), Calibration::None),
+        ModelKind::Nataf => (ShapeModel::Nataf(Nataf::fit(&pts)?), Calibration::None),
+        ModelKind::Kde => {
+            let (k, r) = Kde::fit(pts, opts.folds, seed)?;
+            (ShapeModel::Kde(k), Calibration::Kde(r))
+        }
+        ModelKind::Mkde => {
+            let (k, r) = Mkde::fit(pts, opts.folds, seed)?;
+            (ShapeModel::Mkde(k), Calibration::Mkde(r))
+        }
+        ModelKind::Ftkde => unreachable!("fitted by fit_form_texture"),
+    };
+    let size = match opts.size {
+        SizeMode::Independent => {
+            let v: Vec<f64> = idx.iter().map(|&j| x.logs[j]).collect();
+            let nn = v.len();
+            Some(Kde::sorted_1d(v, Kde::scott(nn, 1))?)
+        }
+        SizeMode::Joint => None,
+    };
+    Ok(ClusterModel { label: lab, weight: idx.len() as f64 / n as f64, count: idx.len(), size, shape, calibration })
+}
+
 impl Model {
     /// Fits a model to coefficients `c` (rows = grains, `(lmax+1)²` columns following
     /// `conventions`), with optional cluster `labels` (one per grain; `None` = one cluster).
@@ -356,22 +436,8 @@ impl Model {
     pub fn fit(c: &DMatrix<f64>, conventions: &Conventions, opts: &FitOptions, labels: Option<&[usize]>) -> Result<Model> {
         conventions.check_supported()?;
         let d = crate::sh::n_coeffs(conventions.lmax);
-        if c.ncols() != d {
-            return Err(Error::Mismatch(format!("{} coefficients per grain, lmax {} needs {d}", c.ncols(), conventions.lmax)));
-        }
+        let labels = check_fit_input(c, conventions, labels)?;
         let n = c.nrows();
-        if n < 2 {
-            return Err(Error::Empty(format!("a population model needs at least 2 grains, got {n}")));
-        }
-        if let Some(k) = c.iter().position(|v| !v.is_finite()) {
-            let (j, i) = (k % n, k / n);
-            return Err(Error::Numeric(format!("grain {j}: coefficient c{i} is {}", c[(j, i)])));
-        }
-        let labels: Vec<usize> = match labels {
-            Some(l) if l.len() != n => return Err(Error::Mismatch(format!("{} cluster labels for {n} grains", l.len()))),
-            Some(l) => l.to_vec(),
-            None => vec![0; n],
-        };
         // grains given in another frame are rotated exactly into their principal frames first;
         // those that are not star-shaped about their centroid are left out and counted
         let (c, conventions, kept) = crate::sh::principal::population_in_principal_frame(c, conventions)?;
@@ -405,44 +471,10 @@ impl Model {
         let s1 = p.pca.variances[0].sqrt();
         let scale = if sd > 0.0 && s1 > 0.0 { s1 / sd } else { 1.0 };
         let size_coord = SizeCoord { offset, scale };
+        let x = Coordinates { scores: &scores, logs: &logs, size_coord };
         let mut clusters = Vec::new();
         for (ci, (lab, idx)) in cluster_members(&labels).into_iter().enumerate() {
-            let pts: Vec<Vec<f64>> = idx
-                .iter()
-                .map(|&j| {
-                    let mut v = Vec::with_capacity(m + 1);
-                    if opts.size == SizeMode::Joint {
-                        v.push((logs[j] - offset) * scale);
-                    }
-                    v.extend(scores.row(j).iter().copied());
-                    v
-                })
-                .collect();
-            let need = if opts.kind == ModelKind::Mkde { 8 } else { 2 };
-            check_cluster_size(lab, pts.len(), need, opts.kind)?;
-            let seed = opts.seed.wrapping_add(ci as u64);
-            let (shape, calibration) = match opts.kind {
-                ModelKind::Gaussian => (ShapeModel::Gaussian(Gaussian::fit(&pts)?), Calibration::None),
-                ModelKind::Nataf => (ShapeModel::Nataf(Nataf::fit(&pts)?), Calibration::None),
-                ModelKind::Kde => {
-                    let (k, r) = Kde::fit(pts, opts.folds, seed)?;
-                    (ShapeModel::Kde(k), Calibration::Kde(r))
-                }
-                ModelKind::Mkde => {
-                    let (k, r) = Mkde::fit(pts, opts.folds, seed)?;
-                    (ShapeModel::Mkde(k), Calibration::Mkde(r))
-                }
-                ModelKind::Ftkde => unreachable!("fitted by fit_form_texture"),
-            };
-            let size = match opts.size {
-                SizeMode::Independent => {
-                    let v: Vec<f64> = idx.iter().map(|&j| logs[j]).collect();
-                    let nn = v.len();
-                    Some(Kde::sorted_1d(v, Kde::scott(nn, 1))?)
-                }
-                SizeMode::Joint => None,
-            };
-            clusters.push(ClusterModel { label: lab, weight: idx.len() as f64 / n as f64, count: idx.len(), size, shape, calibration });
+            clusters.push(fit_cluster(lab, &idx, ci, n, &x, opts)?);
         }
         let cv = p.pca.cumulative_variance()[m - 1];
         let basis = Basis {

@@ -284,6 +284,49 @@ fn reduce(rows: &[Vec<f64>], fraction: f64) -> Result<(Vec<f64>, Vec<Vec<f64>>, 
     Ok((pca.mean.iter().copied().collect(), axes, scores))
 }
 
+/// The lower Cholesky factor of the block-diagonal part of the covariance `full` (blocks:
+/// size, form, texture), with a jitter of 1e-12 of the mean variance on the diagonal.
+fn block_cholesky(full: &DMatrix<f64>, blocks: &[std::ops::Range<usize>; 3]) -> Result<DMatrix<f64>> {
+    let dim = full.nrows();
+    let mut cov = DMatrix::zeros(dim, dim);
+    for b in blocks {
+        for i in b.clone() {
+            for k in b.clone() {
+                cov[(i, k)] = full[(i, k)];
+            }
+        }
+    }
+    let jitter = 1e-12 * cov.trace().max(f64::MIN_POSITIVE) / dim as f64;
+    for i in 0..dim {
+        cov[(i, i)] += jitter;
+    }
+    Ok(nalgebra::Cholesky::new(cov)
+        .ok_or_else(|| {
+            Error::Numeric("form-texture model: the covariance of the size, form and texture scores is not positive definite".into())
+        })?
+        .l())
+}
+
+/// Each non-empty block's cross-validated KDE bandwidth on the whitened points (the block's
+/// index added to the seed), per coordinate, and the report of the texture block (of the
+/// size block when there is no texture block).
+fn block_bandwidths(white: &[Vec<f64>], blocks: &[std::ops::Range<usize>; 3], opts: &FitOptions) -> Result<(Vec<f64>, BandwidthReport)> {
+    let mut bandwidths = vec![0.0; white[0].len()];
+    let mut report = None;
+    for (bi, b) in blocks.iter().enumerate() {
+        if b.is_empty() {
+            continue;
+        }
+        let pts: Vec<Vec<f64>> = white.iter().map(|w| w[b.clone()].to_vec()).collect();
+        let (_, r) = Kde::fit(pts, opts.folds, opts.seed.wrapping_add(bi as u64))?;
+        bandwidths[b.clone()].iter_mut().for_each(|h| *h = r.chosen);
+        if bi == 2 || report.is_none() {
+            report = Some(r);
+        }
+    }
+    Ok((bandwidths, report.expect("the size block is never empty")))
+}
+
 impl FormTexture {
     /// Fits the model to log-radius coefficient sets `g` (one per grain, all of degree `lmax`).
     ///
@@ -329,43 +372,14 @@ impl FormTexture {
         // block-diagonal whitening (size, form, texture) so that each block gets its own
         // cross-validated bandwidth; the blocks stay tied through the shared parent
         let blocks = [0..1, 1..1 + k1, 1 + k1..dim];
-        let mut cov = DMatrix::zeros(dim, dim);
-        for b in &blocks {
-            for i in b.clone() {
-                for k in b.clone() {
-                    cov[(i, k)] = full[(i, k)];
-                }
-            }
-        }
-        let jitter = 1e-12 * cov.trace().max(f64::MIN_POSITIVE) / dim as f64;
-        for i in 0..dim {
-            cov[(i, i)] += jitter;
-        }
-        let chol = nalgebra::Cholesky::new(cov)
-            .ok_or_else(|| {
-                Error::Numeric("form-texture model: the covariance of the size, form and texture scores is not positive definite".into())
-            })?
-            .l();
+        let chol = block_cholesky(&full, &blocks)?;
         let white: Vec<Vec<f64>> = (0..n)
             .map(|j| {
                 let x = chol.solve_lower_triangular(&centred.row(j).transpose()).expect("a Cholesky factor has a non-zero diagonal");
                 x.iter().copied().collect()
             })
             .collect();
-        let mut bandwidths = vec![0.0; dim];
-        let mut report = None;
-        for (bi, b) in blocks.iter().enumerate() {
-            if b.is_empty() {
-                continue;
-            }
-            let pts: Vec<Vec<f64>> = white.iter().map(|w| w[b.clone()].to_vec()).collect();
-            let (_, r) = Kde::fit(pts, opts.folds, opts.seed.wrapping_add(bi as u64))?;
-            bandwidths[b.clone()].iter_mut().for_each(|h| *h = r.chosen);
-            if bi == 2 || report.is_none() {
-                report = Some(r);
-            }
-        }
-        let report = report.expect("the size block is never empty");
+        let (bandwidths, report) = block_bandwidths(&white, &blocks, opts)?;
         let kde = Kde::with_bandwidth(white, report.chosen)?;
         let mut model = FormTexture {
             lmax,

@@ -301,46 +301,28 @@ fn as_rows(d: &PopulationDescriptors) -> Vec<Vec<f64>> {
     d.values.iter().map(|v| v.to_vec()).collect()
 }
 
-/// Runs the validation protocol (module docs) on the coefficient rows `c` (one grain per row,
-/// `(lmax+1)²` columns in `conventions`).
-///
-/// # Errors
-/// As [`split_indices`], [`fit_model`], [`super::model::Model::sample`]; [`Error::Param`] for a ratio that
-/// gives no virtual grain; [`Error::Empty`] when too few grains of a part have descriptors
-/// for the statistics.
-pub fn run(c: &DMatrix<f64>, conventions: &Conventions, opts: &ValidateOptions) -> Result<ValidationReport> {
+/// The training and held-out rows and the number of virtual grains, after the checks of the
+/// options against `n` grains.
+fn split_and_count(n: usize, opts: &ValidateOptions) -> Result<(Vec<usize>, Vec<usize>, usize)> {
     if !(opts.ratio.is_finite() && opts.ratio > 0.0) {
         return Err(Error::Param(format!("--ratio {}: must be a positive number", opts.ratio)));
     }
-    let (train_i, held_i) = split_indices(c.nrows(), opts.split, opts.seed)?;
+    let (train_i, held_i) = split_indices(n, opts.split, opts.seed)?;
     let n_virtual = (opts.ratio * held_i.len() as f64).round() as usize;
     if n_virtual == 0 {
         return Err(Error::Param(format!("--ratio {} with {} held-out grains gives no virtual grain", opts.ratio, held_i.len())));
     }
     if let Some(l) = &opts.labels {
-        if l.len() != c.nrows() {
-            return Err(Error::Mismatch(format!("{} cluster labels for {} grains", l.len(), c.nrows())));
+        if l.len() != n {
+            return Err(Error::Mismatch(format!("{} cluster labels for {} grains", l.len(), n)));
         }
     }
-    let mut t = Timings::default();
-    let clock = Instant::now();
-    let train_c = DMatrix::from_fn(train_i.len(), c.ncols(), |j, i| c[(train_i[j], i)]);
-    let given: Option<Vec<usize>> = opts.labels.as_ref().map(|l| train_i.iter().map(|&j| l[j]).collect());
-    let model = fit_model(&train_c, conventions, &opts.fit, opts.clusters, given.as_deref())?;
-    t.fit = clock.elapsed().as_secs_f64();
-    let clock = Instant::now();
-    let drawn = model.sample_checked(0, n_virtual, opts.seed, None)?;
-    let (virt, refused) = (drawn.rows, drawn.rejected);
-    t.sample = clock.elapsed().as_secs_f64();
-    let (train_rows, held_rows) = (rows_of(c, &train_i), rows_of(c, &held_i));
-    let clock = Instant::now();
-    let dt = describe_population(&train_rows, &opts.describe);
-    let dh = describe_population(&held_rows, &opts.describe);
-    let dv = describe_population(&virt, &opts.describe);
-    t.describe = clock.elapsed().as_secs_f64();
-    let clock = Instant::now();
-    let need = opts.folds.max(opts.pr_k + 1).max(2);
-    for (what, d) in [("training", &dt), ("held-out", &dh), ("virtual", &dv)] {
+    Ok((train_i, held_i, n_virtual))
+}
+
+/// Each set needs `need` grains with descriptors.
+fn check_described(sets: [(&str, &PopulationDescriptors); 3], need: usize) -> Result<()> {
+    for (what, d) in sets {
         if d.values.len() < need {
             return Err(Error::Empty(format!(
                 "only {} {what} grains have descriptors (at least {need} needed){}",
@@ -349,6 +331,11 @@ pub fn run(c: &DMatrix<f64>, conventions: &Conventions, opts: &ValidateOptions) 
             )));
         }
     }
+    Ok(())
+}
+
+/// KS and W1 per descriptor, virtual vs held-out beside train vs held-out (step 5).
+fn descriptor_rows(dt: &PopulationDescriptors, dh: &PopulationDescriptors, dv: &PopulationDescriptors) -> Result<Vec<DescriptorRow>> {
     let mut rows = Vec::with_capacity(SH_DESCRIPTOR_NAMES.len());
     for (k, name) in SH_DESCRIPTOR_NAMES.iter().enumerate() {
         let (a, h, v) = (dt.column(k), dh.column(k), dv.column(k));
@@ -366,10 +353,15 @@ pub fn run(c: &DMatrix<f64>, conventions: &Conventions, opts: &ValidateOptions) 
             pass: target.map(|tg| ks <= tg),
         });
     }
-    let (xt, xh, xv) = (as_rows(&dt), as_rows(&dh), as_rows(&dv));
-    let accuracy = knn_accuracy(&xv, &xh, opts.k, opts.folds, opts.seed)?;
-    let floor = knn_accuracy(&xt, &xh, opts.k, opts.folds, opts.seed)?;
-    let classifier = ClassifierResult {
+    Ok(rows)
+}
+
+/// The classifier two-sample test on the descriptor rows of the training, held-out and
+/// virtual grains (step 6).
+fn classifier_test(xt: &[Vec<f64>], xh: &[Vec<f64>], xv: &[Vec<f64>], opts: &ValidateOptions) -> Result<ClassifierResult> {
+    let accuracy = knn_accuracy(xv, xh, opts.k, opts.folds, opts.seed)?;
+    let floor = knn_accuracy(xt, xh, opts.k, opts.folds, opts.seed)?;
+    Ok(ClassifierResult {
         accuracy,
         floor,
         n_per_class: xv.len().min(xh.len()),
@@ -377,24 +369,38 @@ pub fn run(c: &DMatrix<f64>, conventions: &Conventions, opts: &ValidateOptions) 
         folds: opts.folds,
         target: CLASSIFIER_TARGET,
         pass: accuracy <= CLASSIFIER_TARGET,
-    };
-    let st = Standardizer::fit(&xh)?;
-    let zh = st.apply(&xh);
-    let zv = st.apply(&super::compare::evenly_spaced(&xv, xh.len()));
-    let zt = st.apply(&xt);
-    let (precision, recall) = precision_recall(&zh, &zv, opts.pr_k)?;
-    let (precision_floor, recall_floor) = precision_recall(&zh, &zt, opts.pr_k)?;
-    let pr = PrecisionRecall { precision, recall, precision_floor, recall_floor, k: opts.pr_k, n_virtual: zv.len() };
+    })
+}
+
+/// Precision and recall against the held-out grains, standardised by them (step 7).
+fn precision_recall_test(xt: &[Vec<f64>], xh: &[Vec<f64>], xv: &[Vec<f64>], pr_k: usize) -> Result<PrecisionRecall> {
+    let st = Standardizer::fit(xh)?;
+    let zh = st.apply(xh);
+    let zv = st.apply(&super::compare::evenly_spaced(xv, xh.len()));
+    let zt = st.apply(xt);
+    let (precision, recall) = precision_recall(&zh, &zv, pr_k)?;
+    let (precision_floor, recall_floor) = precision_recall(&zh, &zt, pr_k)?;
+    Ok(PrecisionRecall { precision, recall, precision_floor, recall_floor, k: pr_k, n_virtual: zv.len() })
+}
+
+/// Memorisation on the spectrum features, its copy-fraction bound and whether it finds no
+/// copies (step 8).
+fn copy_test(train: &[Vec<f64>], held: &[Vec<f64>], virt: &[Vec<f64>]) -> Result<(Memorisation, f64, bool)> {
     let feats = |rows: &[Vec<f64>]| -> Result<Vec<Vec<f64>>> { rows.iter().map(|r| spectrum_features(r)).collect() };
-    let virt_ok: Vec<Vec<f64>> = dv.index.iter().map(|&i| virt[i].clone()).collect();
-    let mem = memorisation(&feats(&train_rows)?, &feats(&held_rows)?, &feats(&virt_ok)?)?;
-    let cf_bound = copy_fraction_bound(held_rows.len(), virt_ok.len());
+    let mem = memorisation(&feats(train)?, &feats(held)?, &feats(virt)?)?;
+    let cf_bound = copy_fraction_bound(held.len(), virt.len());
     let no_copies = mem.copy_fraction <= cf_bound && mem.ratio >= COPY_RATIO_MIN;
+    Ok((mem, cf_bound, no_copies))
+}
+
+/// The invalid draws of `sampled` virtual grains described as `dv`, the sampler having refused
+/// and redrawn `refused` (step 9).
+fn invalid_draws(dv: &PopulationDescriptors, sampled: usize, refused: usize) -> InvalidDraws {
     // every draw the sampler refused (r ≤ 0 somewhere, redrawn) counts as an invalid draw,
     // beside any grain that still failed the descriptors' own grid
-    let rate = (dv.invalid + refused) as f64 / (n_virtual + refused) as f64;
-    let invalid = InvalidDraws {
-        sampled: n_virtual,
+    let rate = (dv.invalid + refused) as f64 / (sampled + refused) as f64;
+    InvalidDraws {
+        sampled,
         invalid: dv.invalid,
         rate,
         failed: dv.failed,
@@ -402,7 +408,43 @@ pub fn run(c: &DMatrix<f64>, conventions: &Conventions, opts: &ValidateOptions) 
         target: INVALID_TARGET,
         pass: rate <= INVALID_TARGET,
         first_error: dv.first_error.clone(),
-    };
+    }
+}
+
+/// Runs the validation protocol (module docs) on the coefficient rows `c` (one grain per row,
+/// `(lmax+1)²` columns in `conventions`).
+///
+/// # Errors
+/// As [`split_indices`], [`fit_model`], [`super::model::Model::sample`]; [`Error::Param`] for a ratio that
+/// gives no virtual grain; [`Error::Empty`] when too few grains of a part have descriptors
+/// for the statistics.
+pub fn run(c: &DMatrix<f64>, conventions: &Conventions, opts: &ValidateOptions) -> Result<ValidationReport> {
+    let (train_i, held_i, n_virtual) = split_and_count(c.nrows(), opts)?;
+    let mut t = Timings::default();
+    let clock = Instant::now();
+    let train_c = DMatrix::from_fn(train_i.len(), c.ncols(), |j, i| c[(train_i[j], i)]);
+    let given: Option<Vec<usize>> = opts.labels.as_ref().map(|l| train_i.iter().map(|&j| l[j]).collect());
+    let model = fit_model(&train_c, conventions, &opts.fit, opts.clusters, given.as_deref())?;
+    t.fit = clock.elapsed().as_secs_f64();
+    let clock = Instant::now();
+    let drawn = model.sample_checked(0, n_virtual, opts.seed, None)?;
+    let (virt, refused) = (drawn.rows, drawn.rejected);
+    t.sample = clock.elapsed().as_secs_f64();
+    let (train_rows, held_rows) = (rows_of(c, &train_i), rows_of(c, &held_i));
+    let clock = Instant::now();
+    let dt = describe_population(&train_rows, &opts.describe);
+    let dh = describe_population(&held_rows, &opts.describe);
+    let dv = describe_population(&virt, &opts.describe);
+    t.describe = clock.elapsed().as_secs_f64();
+    let clock = Instant::now();
+    check_described([("training", &dt), ("held-out", &dh), ("virtual", &dv)], opts.folds.max(opts.pr_k + 1).max(2))?;
+    let rows = descriptor_rows(&dt, &dh, &dv)?;
+    let (xt, xh, xv) = (as_rows(&dt), as_rows(&dh), as_rows(&dv));
+    let classifier = classifier_test(&xt, &xh, &xv, opts)?;
+    let pr = precision_recall_test(&xt, &xh, &xv, opts.pr_k)?;
+    let virt_ok: Vec<Vec<f64>> = dv.index.iter().map(|&i| virt[i].clone()).collect();
+    let (mem, cf_bound, no_copies) = copy_test(&train_rows, &held_rows, &virt_ok)?;
+    let invalid = invalid_draws(&dv, n_virtual, refused);
     t.statistics = clock.elapsed().as_secs_f64();
     let descriptors_pass = rows.iter().all(|r| r.pass != Some(false));
     let verdict = Verdict {

@@ -280,6 +280,38 @@ pub fn read_coeff_table(path: &Path) -> Result<CoeffTable> {
         .trim(csv::Trim::Headers) // fields are trimmed in `parse_row`, in parallel
         .from_reader(super::atomic::HashingReader::new(std::io::BufReader::with_capacity(1 << 16, file)));
     let headers = rdr.headers().map_err(|e| Error::Parse(format!("{}: {e}", path.display())))?.clone();
+    let TableColumns { name: name_col, coeffs: ccols, lmax } = table_columns(&headers, path)?;
+    let (conventions, sidecar_found, csv_digest) = match table_sidecar(path, lmax)? {
+        Some((side, digest)) => (side, true, digest),
+        None => (Conventions::new(lmax, FrameKind::Input), false, None),
+    };
+    let mut t = CoeffTable::new(conventions);
+    t.sidecar_found = sidecar_found;
+    read_rows(&mut rdr, &mut t, name_col, &ccols, path)?;
+    if let Some(want) = csv_digest {
+        let got = rdr.into_inner().digest();
+        if got != want {
+            return Err(torn_pair(path, &want, &got));
+        }
+    }
+    if t.is_empty() {
+        return Err(Error::Empty(format!("{}: no grains in the table", path.display())));
+    }
+    Ok(t)
+}
+
+/// Where a coefficient table's fields are ([`table_columns`]).
+struct TableColumns {
+    /// The `name` column.
+    name: usize,
+    /// The columns of `c0, c1, …`, as `(i, column)`, ascending in `i`.
+    coeffs: Vec<(usize, usize)>,
+    /// The degree the coefficient columns make.
+    lmax: usize,
+}
+
+/// The columns of the table with `headers` ([`TableColumns`]).
+fn table_columns(headers: &csv::StringRecord, path: &Path) -> Result<TableColumns> {
     let name_col = headers.iter().position(|h| h == "name").ok_or_else(|| Error::Parse(format!("{}: no `name` column", path.display())))?;
     let mut ccols: Vec<(usize, usize)> =
         headers.iter().enumerate().filter_map(|(j, h)| h.strip_prefix('c').and_then(|r| r.parse::<usize>().ok()).map(|i| (i, j))).collect();
@@ -289,69 +321,77 @@ pub fn read_coeff_table(path: &Path) -> Result<CoeffTable> {
     }
     let lmax = lmax_of_len(ccols.len())
         .ok_or_else(|| Error::Parse(format!("{}: {} coefficient columns is not (lmax+1)^2", path.display(), ccols.len())))?;
+    Ok(TableColumns { name: name_col, coeffs: ccols, lmax })
+}
+
+/// The conventions and the CSV digest recorded by the sidecar of `path`, checked against the
+/// CSV's degree `lmax`; `None` when there is no sidecar.
+fn table_sidecar(path: &Path, lmax: usize) -> Result<Option<(Conventions, Option<String>)>> {
     let sp = sidecar_path(path);
-    let mut csv_digest = None;
-    let (conventions, sidecar_found) = if sp.exists() {
-        let bytes = std::fs::read(&sp).map_err(|e| Error::io(&sp, e))?;
-        let text = std::str::from_utf8(&bytes).map_err(|e| {
-            Error::Parse(format!("{}: not a sidecar: byte {} is not UTF-8 text (sidecars are JSON)", sp.display(), e.valid_up_to()))
-        })?;
-        let side: Sidecar =
-            serde_json::from_str(text).map_err(|e| Error::Parse(format!("{}: not a coefficient sidecar: {e}", sp.display())))?;
-        if side.format != SIDECAR_FORMAT {
-            return Err(Error::Mismatch(format!("{}: format {:?} is not {SIDECAR_FORMAT:?}", sp.display(), side.format)));
+    if !sp.exists() {
+        return Ok(None);
+    }
+    let bytes = std::fs::read(&sp).map_err(|e| Error::io(&sp, e))?;
+    let text = std::str::from_utf8(&bytes).map_err(|e| {
+        Error::Parse(format!("{}: not a sidecar: byte {} is not UTF-8 text (sidecars are JSON)", sp.display(), e.valid_up_to()))
+    })?;
+    let side: Sidecar =
+        serde_json::from_str(text).map_err(|e| Error::Parse(format!("{}: not a coefficient sidecar: {e}", sp.display())))?;
+    if side.format != SIDECAR_FORMAT {
+        return Err(Error::Mismatch(format!("{}: format {:?} is not {SIDECAR_FORMAT:?}", sp.display(), side.format)));
+    }
+    if side.version > SIDECAR_VERSION {
+        return Err(Error::Mismatch(format!(
+            "{}: sidecar version {} is newer than this shgrain reads ({SIDECAR_VERSION}); upgrade shgrain",
+            sp.display(),
+            side.version
+        )));
+    }
+    side.conventions.check_supported().map_err(|e| match e {
+        Error::Mismatch(m) => Error::Mismatch(format!("{}: {m}", sp.display())),
+        Error::Parse(m) => Error::Parse(format!("{}: {m}", sp.display())),
+        Error::Param(m) => Error::Param(format!("{}: {m}", sp.display())),
+        e => e,
+    })?;
+    let csv_digest = side.csv_sha256.clone();
+    if side.conventions.lmax != lmax {
+        if let Some(want) = &csv_digest {
+            return Err(torn_pair(path, want, &format!("of lmax {lmax}, the sidecar's {}", side.conventions.lmax)));
         }
-        if side.version > SIDECAR_VERSION {
-            return Err(Error::Mismatch(format!(
-                "{}: sidecar version {} is newer than this shgrain reads ({SIDECAR_VERSION}); upgrade shgrain",
-                sp.display(),
-                side.version
-            )));
-        }
-        side.conventions.check_supported().map_err(|e| match e {
-            Error::Mismatch(m) => Error::Mismatch(format!("{}: {m}", sp.display())),
-            Error::Parse(m) => Error::Parse(format!("{}: {m}", sp.display())),
-            Error::Param(m) => Error::Param(format!("{}: {m}", sp.display())),
-            e => e,
-        })?;
-        csv_digest = side.csv_sha256.clone();
-        if side.conventions.lmax != lmax {
-            if let Some(want) = &csv_digest {
-                return Err(torn_pair(path, want, &format!("of lmax {lmax}, the sidecar's {}", side.conventions.lmax)));
-            }
-            return Err(Error::Mismatch(format!(
-                "{}: sidecar says lmax {} but the CSV has lmax {lmax}",
-                sp.display(),
-                side.conventions.lmax
-            )));
-        }
-        (side.conventions, true)
-    } else {
-        (Conventions::new(lmax, FrameKind::Input), false)
-    };
-    let mut t = CoeffTable::new(conventions);
-    t.sidecar_found = sidecar_found;
-    // Records are split on this thread (csv quoting is sequential) while the previous batch is
-    // parsed on the thread pool; the first error in row order is reported.
+        return Err(Error::Mismatch(format!("{}: sidecar says lmax {} but the CSV has lmax {lmax}", sp.display(), side.conventions.lmax)));
+    }
+    Ok(Some((side.conventions, csv_digest)))
+}
+
+/// Reads every record of `rdr` into `t` (columns `name_col` and `ccols`; the first record is
+/// on line 2 of `path`). Records are split on this thread (csv quoting is sequential) while
+/// the previous batch is parsed on the thread pool; the first error in row order is reported.
+fn read_rows<R: std::io::Read + Send>(
+    rdr: &mut csv::Reader<R>,
+    t: &mut CoeffTable,
+    name_col: usize,
+    ccols: &[(usize, usize)],
+    path: &Path,
+) -> Result<()> {
     let mut cur = vec![csv::ByteRecord::new(); ROWS_PER_BATCH];
     let mut next = cur.clone();
     let mut first_line = 2;
-    let (mut n, mut split_error) = split_batch(&mut rdr, &mut cur, path, first_line);
+    let (mut n, mut split_error) = split_batch(rdr, &mut cur, path, first_line);
     loop {
         let mut rows = Vec::new();
         // A short last batch (a small table, most often) is parsed on this thread: handing it
         // to the pool costs more than parsing it (a wake-up per call: milliseconds on a busy
         // machine).
         let (n_next, next_error) = if n < SEQUENTIAL_ROWS {
-            rows = cur[..n].iter().enumerate().map(|(k, rec)| parse_row(rec, name_col, &ccols, path, first_line + k)).collect();
+            rows = cur[..n].iter().enumerate().map(|(k, rec)| parse_row(rec, name_col, ccols, path, first_line + k)).collect();
             (0, None)
         } else {
             rayon::in_place_scope(|s| {
                 s.spawn(|_| {
-                    rows = cur[..n].par_iter().enumerate().map(|(k, rec)| parse_row(rec, name_col, &ccols, path, first_line + k)).collect();
+                    rows = cur[..n].par_iter().enumerate().map(|(k, rec)| parse_row(rec, name_col, ccols, path, first_line + k)).collect();
                 });
                 if n == ROWS_PER_BATCH && split_error.is_none() {
-                    split_batch(&mut rdr, &mut next, path, first_line + n)
+                    split_batch(rdr, &mut next, path, first_line + n)
                 } else {
                     (0, None)
                 }
@@ -366,22 +406,12 @@ pub fn read_coeff_table(path: &Path) -> Result<CoeffTable> {
             return Err(e);
         }
         if n < ROWS_PER_BATCH {
-            break;
+            return Ok(());
         }
         first_line += n;
         std::mem::swap(&mut cur, &mut next);
         (n, split_error) = (n_next, next_error);
     }
-    if let Some(want) = csv_digest {
-        let got = rdr.into_inner().digest();
-        if got != want {
-            return Err(torn_pair(path, &want, &got));
-        }
-    }
-    if t.is_empty() {
-        return Err(Error::Empty(format!("{}: no grains in the table", path.display())));
-    }
-    Ok(t)
 }
 
 /// Splits up to `batch.len()` records into `batch`, the first being on line `first_line` of

@@ -130,61 +130,26 @@ fn first_non_finite(soup: &Soup) -> Option<(usize, usize)> {
 /// [`Error::Parse`] naming the line of the first unexpected token, unreadable number,
 /// loop that is not a triangle, missing `endsolid`, or NaN/infinite coordinate (with the
 /// vertex number); a file with no facet at all.
-#[allow(clippy::needless_range_loop)] // k and c also number the vertex in messages
 pub fn read_stl_ascii_soup(bytes: &[u8]) -> Result<Soup> {
     let text = std::str::from_utf8(bytes).map_err(|e| {
         let line = bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count() + 1;
         Error::Parse(format!("ASCII STL: line {line}: bytes that are not text"))
     })?;
-    // tokens with their line numbers
-    let toks: Vec<(usize, &str)> =
-        text.lines().enumerate().flat_map(|(i, l)| l.split_ascii_whitespace().map(move |t| (i + 1, t))).collect();
-    let last_line = text.lines().count().max(1);
-    let mut i = 0usize;
-    fn take<'a>(toks: &[(usize, &'a str)], i: &mut usize, last_line: usize, what: &str) -> Result<(usize, &'a str)> {
-        let r =
-            toks.get(*i).copied().ok_or_else(|| Error::Parse(format!("ASCII STL: line {last_line}: file ends where {what} was expected")));
-        *i += 1;
-        r
-    }
-    macro_rules! next {
-        ($what:expr) => {
-            take(&toks, &mut i, last_line, $what)
-        };
-    }
-    fn expect(l: usize, t: &str, want: &str) -> Result<()> {
-        if t.eq_ignore_ascii_case(want) {
-            Ok(())
-        } else {
-            Err(Error::Parse(format!("ASCII STL: line {l}: expected `{want}`, found `{}`", shorten(t))))
-        }
-    }
-    fn number(l: usize, t: &str) -> Result<f32> {
-        t.parse::<f32>().map_err(|_| Error::Parse(format!("ASCII STL: line {l}: `{}` is not a number", shorten(t))))
-    }
+    let mut toks = Tokens::new(text);
     let mut soup = Soup::new();
-    let (l, t) = next!("`solid`")?;
+    let (l, t) = toks.next("`solid`")?;
     expect(l, t, "solid")?;
     // the optional name of a solid: the rest of its line
     let mut skip_line = l;
     loop {
-        let (l, t) = next!("`facet` or `endsolid`")?;
+        let (l, t) = toks.next("`facet` or `endsolid`")?;
         if l == skip_line {
             continue;
         }
         if t.eq_ignore_ascii_case("endsolid") {
-            // name on the same line; then either the end of the file or another `solid`
-            loop {
-                match toks.get(i) {
-                    Some(&(l2, _)) if l2 == l => i += 1,
-                    _ => break,
-                }
-            }
-            match toks.get(i) {
+            match toks.end_solid(l)? {
                 None => break,
-                Some(&(l2, t2)) => {
-                    i += 1;
-                    expect(l2, t2, "solid")?;
+                Some(l2) => {
                     skip_line = l2;
                     continue;
                 }
@@ -194,61 +159,122 @@ pub fn read_stl_ascii_soup(bytes: &[u8]) -> Result<Soup> {
             return Err(Error::Parse(format!("ASCII STL: line {l}: expected `facet` or `endsolid`, found `{}`", shorten(t))));
         }
         skip_line = 0;
-        let (l, t) = next!("`normal`")?;
-        expect(l, t, "normal")?;
-        for _ in 0..3 {
-            let (l, t) = next!("a normal component")?;
-            number(l, t)?;
-        }
-        let (l, t) = next!("`outer`")?;
-        expect(l, t, "outer")?;
-        let (l, t) = next!("`loop`")?;
-        expect(l, t, "loop")?;
-        let mut tri = [[0f32; 3]; 3];
-        for k in 0..4 {
-            let (l, t) = next!("`vertex` or `endloop`")?;
-            if k == 3 {
-                if t.eq_ignore_ascii_case("vertex") {
-                    return Err(Error::Parse(format!(
-                        "ASCII STL: line {l}: facet {} has more than three vertices (only triangles are allowed)",
-                        soup.len()
-                    )));
-                }
-                expect(l, t, "endloop")?;
-                break;
-            }
-            if t.eq_ignore_ascii_case("endloop") {
-                return Err(Error::Parse(format!("ASCII STL: line {l}: facet {} has only {k} vertices", soup.len())));
-            }
-            expect(l, t, "vertex")?;
-            for c in 0..3 {
-                let (l, t) = next!("a vertex coordinate")?;
-                let x = number(l, t)?;
-                if !x.is_finite() {
-                    // a finite decimal beyond ±3.4e38 rounds to an f32 infinity: say so
-                    let why = match t.parse::<f64>() {
-                        Ok(d) if d.is_finite() => {
-                            format!("`{}` is beyond the range of STL's 32-bit floats (±3.4e38): rescale the mesh", shorten(t))
-                        }
-                        _ => format!("a non-finite coordinate `{}`", shorten(t)),
-                    };
-                    return Err(Error::Parse(format!(
-                        "ASCII STL: line {l}: vertex {} (facet {}, corner {k}) has {why}",
-                        3 * soup.len() + k,
-                        soup.len()
-                    )));
-                }
-                tri[k][c] = x;
-            }
-        }
-        let (l, t) = next!("`endfacet`")?;
-        expect(l, t, "endfacet")?;
+        let tri = read_facet(&mut toks, soup.len())?;
         soup.push(tri);
     }
     if soup.is_empty() {
         return Err(Error::Parse("ASCII STL: no facets".into()));
     }
     Ok(soup)
+}
+
+/// The whitespace-separated tokens of an ASCII STL, each with its line number, and a cursor.
+struct Tokens<'a> {
+    toks: Vec<(usize, &'a str)>,
+    at: usize,
+    last_line: usize,
+}
+
+impl<'a> Tokens<'a> {
+    fn new(text: &'a str) -> Self {
+        let toks = text.lines().enumerate().flat_map(|(i, l)| l.split_ascii_whitespace().map(move |t| (i + 1, t))).collect();
+        Tokens { toks, at: 0, last_line: text.lines().count().max(1) }
+    }
+
+    /// The next token; an error saying that the file ends where `what` was expected.
+    fn next(&mut self, what: &str) -> Result<(usize, &'a str)> {
+        let r = self
+            .toks
+            .get(self.at)
+            .copied()
+            .ok_or_else(|| Error::Parse(format!("ASCII STL: line {}: file ends where {what} was expected", self.last_line)));
+        self.at += 1;
+        r
+    }
+
+    /// After `endsolid` on line `l`: skips the solid's name (the rest of that line); `None` at
+    /// the end of the file, else the line of the next `solid` keyword.
+    fn end_solid(&mut self, l: usize) -> Result<Option<usize>> {
+        while matches!(self.toks.get(self.at), Some(&(l2, _)) if l2 == l) {
+            self.at += 1;
+        }
+        match self.toks.get(self.at) {
+            None => Ok(None),
+            Some(&(l2, t2)) => {
+                self.at += 1;
+                expect(l2, t2, "solid")?;
+                Ok(Some(l2))
+            }
+        }
+    }
+}
+
+/// The token `t` on line `l` must be the keyword `want` (any case).
+fn expect(l: usize, t: &str, want: &str) -> Result<()> {
+    if t.eq_ignore_ascii_case(want) {
+        Ok(())
+    } else {
+        Err(Error::Parse(format!("ASCII STL: line {l}: expected `{want}`, found `{}`", shorten(t))))
+    }
+}
+
+/// The token `t` on line `l` as a number.
+fn number(l: usize, t: &str) -> Result<f32> {
+    t.parse::<f32>().map_err(|_| Error::Parse(format!("ASCII STL: line {l}: `{}` is not a number", shorten(t))))
+}
+
+/// Facet `f` after its `facet` keyword: the normal (read, not used), the loop of exactly
+/// three vertices, `endfacet`.
+#[allow(clippy::needless_range_loop)] // k also numbers the vertex in messages
+fn read_facet(toks: &mut Tokens, f: usize) -> Result<[[f32; 3]; 3]> {
+    let (l, t) = toks.next("`normal`")?;
+    expect(l, t, "normal")?;
+    for _ in 0..3 {
+        let (l, t) = toks.next("a normal component")?;
+        number(l, t)?;
+    }
+    let (l, t) = toks.next("`outer`")?;
+    expect(l, t, "outer")?;
+    let (l, t) = toks.next("`loop`")?;
+    expect(l, t, "loop")?;
+    let mut tri = [[0f32; 3]; 3];
+    for k in 0..4 {
+        let (l, t) = toks.next("`vertex` or `endloop`")?;
+        if k == 3 {
+            if t.eq_ignore_ascii_case("vertex") {
+                return Err(Error::Parse(format!(
+                    "ASCII STL: line {l}: facet {f} has more than three vertices (only triangles are allowed)"
+                )));
+            }
+            expect(l, t, "endloop")?;
+            break;
+        }
+        if t.eq_ignore_ascii_case("endloop") {
+            return Err(Error::Parse(format!("ASCII STL: line {l}: facet {f} has only {k} vertices")));
+        }
+        expect(l, t, "vertex")?;
+        for c in 0..3 {
+            let (l, t) = toks.next("a vertex coordinate")?;
+            tri[k][c] = coordinate(l, t, f, k)?;
+        }
+    }
+    let (l, t) = toks.next("`endfacet`")?;
+    expect(l, t, "endfacet")?;
+    Ok(tri)
+}
+
+/// The token `t` on line `l` as a finite coordinate of corner `k` of facet `f`.
+fn coordinate(l: usize, t: &str, f: usize, k: usize) -> Result<f32> {
+    let x = number(l, t)?;
+    if !x.is_finite() {
+        // a finite decimal beyond ±3.4e38 rounds to an f32 infinity: say so
+        let why = match t.parse::<f64>() {
+            Ok(d) if d.is_finite() => format!("`{}` is beyond the range of STL's 32-bit floats (±3.4e38): rescale the mesh", shorten(t)),
+            _ => format!("a non-finite coordinate `{}`", shorten(t)),
+        };
+        return Err(Error::Parse(format!("ASCII STL: line {l}: vertex {} (facet {f}, corner {k}) has {why}", 3 * f + k)));
+    }
+    Ok(x)
 }
 
 fn shorten(t: &str) -> String {
