@@ -159,6 +159,13 @@ pub fn run(a: ModelArgs) -> Outcome {
             if m.n_excluded > 0 {
                 eprintln!("shgrain model fit: {} grain(s) left out: their series has r ≤ 0 somewhere (not star-shaped)", m.n_excluded);
             }
+            let screened = m.screened_parents();
+            if screened > 0 {
+                eprintln!(
+                    "shgrain model fit: {screened} grain(s) kept out of the parents: their kernels gave invalid grains (r ≤ 0 somewhere) in more than {} % of the screening draws",
+                    100.0 * crate::generate::texture::SCREEN_MAX_INVALID
+                );
+            }
             eprintln!(
                 "shgrain model fit: {} model of {} grains, m = {} (CV {:.4}), {} cluster(s) -> {}",
                 m.kind.name(),

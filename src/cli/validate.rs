@@ -189,13 +189,14 @@ fn report_md(a: &ValidateArgs, r: &ValidationReport) -> String {
     ));
     let i = &r.invalid;
     s.push_str(&format!(
-        "Invalid draws (r ≤ 0 on the descriptor grid): {} of {} ({:.3} %, target ≤ {:.1} %); other descriptor failures: {}; sampler rejections: {}.{}\n\n",
+        "Invalid draws (r ≤ 0 on the descriptor grid): {} of {} ({:.3} %, target ≤ {:.1} %); other descriptor failures: {}; sampler rejections: {}; training grains kept out of the parents by the support screening: {}.{}\n\n",
         i.invalid,
         i.sampled,
         100.0 * i.rate,
         100.0 * i.target,
         i.failed,
         i.sampler_rejections.map_or("not reported by this model".to_string(), |v| v.to_string()),
+        i.screened_parents,
         i.first_error.as_ref().map(|e| format!(" First: {e}")).unwrap_or_default()
     ));
     if r.real_failed != [0, 0] {

@@ -542,6 +542,12 @@ impl Model {
         })
     }
 
+    /// Training grains kept out of the parents by the form–texture models' support screening
+    /// ([`super::texture::FormTexture::screened`]), over every cluster; 0 for the other kinds.
+    pub fn screened_parents(&self) -> usize {
+        self.clusters.iter().map(|c| if let ShapeModel::FormTexture(f) = &c.shape { f.screened } else { 0 }).sum()
+    }
+
     /// Number of principal components `m`.
     pub fn components(&self) -> usize {
         self.basis.axes.len()

@@ -123,6 +123,13 @@ pub struct FormTexture {
     /// 2026-12-18's second calibration, where `novelty_scale` was both factors.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub texture_scale: Option<f64>,
+    /// Training grains left out as parents by the support screening
+    /// (`FormTexture::screen_parents`): their kernels gave invalid grains (`r ≤ 0`
+    /// somewhere in the emitted series) in more than [`SCREEN_MAX_INVALID`] of the screening
+    /// draws. The normal-score knots keep every training grain, so `kde.points` and
+    /// `directions` hold `screened` fewer rows than the knots; 0 in files before it.
+    #[serde(default)]
+    pub screened: usize,
 }
 
 fn one() -> f64 {
@@ -131,6 +138,16 @@ fn one() -> f64 {
 
 /// Least number of draws of the novelty calibration (a multiple of the training grains).
 pub const CALIBRATION_DRAWS: usize = 2000;
+
+/// Least number of screening draws per parent (`FormTexture::screen_parents`; more when
+/// there are few parents, so that at least [`SCREEN_TOTAL`] are drawn in all).
+pub const SCREEN_DRAWS: usize = 64;
+
+/// Least number of screening draws in all.
+pub const SCREEN_TOTAL: usize = 8000;
+
+/// A parent whose screening draws are invalid more often than this fraction is left out.
+pub const SCREEN_MAX_INVALID: f64 = 1.0 / 32.0;
 
 /// Bandwidth factors the novelty calibration tries, smallest first.
 pub const NOVELTY_SCALES: &[f64] = &[0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0];
@@ -382,8 +399,10 @@ impl FormTexture {
             scores,
             novelty_scale: 1.0,
             texture_scale: Some(1.0),
+            screened: 0,
         };
         model.calibrate_novelty(g, opts.seed);
+        model.screen_parents(opts.seed)?;
         Ok((model, report))
     }
 
@@ -459,6 +478,51 @@ impl FormTexture {
         draws.is_some_and(|d| novel(&rc.index, &d, rc.reference, rc.near))
     }
 
+    /// Leaves out, as parents, the training grains at the edge of the valid grains: draws
+    /// from each parent's kernel ([`FormTexture::sample_from`], [`SCREEN_DRAWS`] each, at least
+    /// [`SCREEN_TOTAL`] in all, seeded per parent) go through the sampler's own validity test
+    /// ([`LogRadius::is_valid`] of the emitted series), and a parent with more than
+    /// [`SCREEN_MAX_INVALID`] of them invalid loses its kernel (its row of `kde.points` and
+    /// `directions`; counted in [`FormTexture::screened`]). Kept when fewer than 2 parents
+    /// would remain. Returns the number left out.
+    ///
+    /// Why (docs/gen.md): the sampler's refusals are not spread over the population. On
+    /// cement133 (585 training grains, 40 draws each) 10 parents gave every refusal, one of them
+    /// 31 of its 40 draws: grains whose series comes near `r = 0` (a deep re-entrant corner
+    /// near the centroid), where any kernel noise crosses it. Their kernels make invalid grains
+    /// and the refusal step only hides them; left out, the rate falls below the 0.1 %
+    /// while the descriptors of the other draws stay the same.
+    ///
+    /// # Errors
+    /// The errors of [`LogRadius::new`] for the model's degree.
+    fn screen_parents(&mut self, seed: u64) -> Result<usize> {
+        let plan = LogRadius::new(self.lmax)?;
+        let n = self.n_parents();
+        let per = SCREEN_DRAWS.max(SCREEN_TOTAL.div_ceil(n));
+        let invalid: Vec<usize> = (0..n)
+            .into_par_iter()
+            .map_init(super::logradius::ValidityScratch::default, |scratch, j| {
+                let mut rng = super::sample_rng(seed ^ 0x7375_7070_6f72_7400, j as u64);
+                (0..per)
+                    .filter(|_| {
+                        let g = self.sample_from(&mut rng, j);
+                        !matches!(plan.from_log(&g).and_then(|c| plan.is_valid(&c, scratch)), Ok(true))
+                    })
+                    .count()
+            })
+            .collect();
+        let limit = SCREEN_MAX_INVALID * per as f64;
+        let keep: Vec<usize> = (0..n).filter(|&j| invalid[j] as f64 <= limit).collect();
+        if keep.len() == n || keep.len() < 2 {
+            return Ok(0);
+        }
+        self.kde.points = keep.iter().map(|&j| self.kde.points[j].clone()).collect();
+        self.directions = keep.iter().map(|&j| self.directions[j].clone()).collect();
+        let out = n - keep.len();
+        self.screened += out;
+        Ok(out)
+    }
+
     /// Dimension of `z` (size, form and texture scores).
     pub fn dim(&self) -> usize {
         self.mean.len()
@@ -501,7 +565,7 @@ impl FormTexture {
         if self.directions.len() != self.kde.points.len() || self.directions.iter().any(|d| d.len() != nt) {
             return bad("texture directions".into());
         }
-        if let Err(e) = self.scores.validate(dim, self.kde.points.len()) {
+        if let Err(e) = self.scores.validate(dim, self.kde.points.len() + self.screened) {
             return bad(e);
         }
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());

@@ -175,6 +175,10 @@ pub struct InvalidDraws {
     pub failed: usize,
     /// Draws the sampler itself refused and redrew ([`super::model::Sampled::rejected`]).
     pub sampler_rejections: Option<u64>,
+    /// Training grains the model keeps out of its parents ([`super::model::Model::screened_parents`]):
+    /// not draws, so not in `rate`; reported beside it.
+    #[serde(default)]
+    pub screened_parents: usize,
     /// Target rate.
     pub target: f64,
     /// `rate ≤ target`.
@@ -399,6 +403,7 @@ pub fn run(c: &DMatrix<f64>, conventions: &Conventions, opts: &ValidateOptions) 
         rate,
         failed: dv.failed,
         sampler_rejections: Some(refused as u64),
+        screened_parents: model.screened_parents(),
         target: INVALID_TARGET,
         pass: rate <= INVALID_TARGET,
         first_error: dv.first_error.clone(),

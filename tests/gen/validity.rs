@@ -32,10 +32,10 @@ fn no_invalid_grain_in_100000_draws_of_any_model_fitted_to_fdot57() {
         println!("{}: {} refused draws ({:.4} %), {bad} invalid on describe's grid", kind.name(), s.rejected, 100.0 * rate);
         assert_eq!(bad, 0, "{}: {bad} of 100,000 sampled grains have r ≤ 0 on describe's grid", kind.name());
         if kind == ModelKind::Ftkde {
-            // issue 14's target is 0.1 %; the 2026-12-18 default (form degree 2, normal scores,
-            // novelty-calibrated kernels) refuses 0.116 % here (was 0 % with form degree 4):
-            // the bound guards that level, and the gap is recorded in docs/gen.md
-            assert!(rate <= 2e-3, "the default model refused {:.4} % of its draws (measured 0.116 %; issue target 0.1 %)", 100.0 * rate);
+            // issue 14's target, 0.1 %: the 2026-12-18 default (form degree 2, normal scores,
+            // novelty-calibrated kernels) refused 0.116 % here; with the support screening
+            // (2026-12-25: parents whose kernels give invalid grains left out) 0.060 %
+            assert!(rate <= 1e-3, "the default model refused {:.4} % of its draws (measured 0.060 %; issue target 0.1 %)", 100.0 * rate);
         }
     }
 }
