@@ -175,6 +175,10 @@ pub struct InvalidDraws {
     pub failed: usize,
     /// Draws the sampler itself refused and redrew ([`super::model::Sampled::rejected`]).
     pub sampler_rejections: Option<u64>,
+    /// Training grains the model keeps out of its parents ([`super::model::Model::screened_parents`]):
+    /// not draws, so not in `rate`; reported beside it.
+    #[serde(default)]
+    pub screened_parents: usize,
     /// Target rate.
     pub target: f64,
     /// `rate ≤ target`.
@@ -394,8 +398,9 @@ fn copy_test(train: &[Vec<f64>], held: &[Vec<f64>], virt: &[Vec<f64>]) -> Result
 }
 
 /// The invalid draws of `sampled` virtual grains described as `dv`, the sampler having refused
-/// and redrawn `refused` (step 9).
-fn invalid_draws(dv: &PopulationDescriptors, sampled: usize, refused: usize) -> InvalidDraws {
+/// and redrawn `refused`, from a model that kept `screened` training grains out of its parents
+/// (step 9).
+fn invalid_draws(dv: &PopulationDescriptors, sampled: usize, refused: usize, screened: usize) -> InvalidDraws {
     // every draw the sampler refused (r ≤ 0 somewhere, redrawn) counts as an invalid draw,
     // beside any grain that still failed the descriptors' own grid
     let rate = (dv.invalid + refused) as f64 / (sampled + refused) as f64;
@@ -405,6 +410,7 @@ fn invalid_draws(dv: &PopulationDescriptors, sampled: usize, refused: usize) -> 
         rate,
         failed: dv.failed,
         sampler_rejections: Some(refused as u64),
+        screened_parents: screened,
         target: INVALID_TARGET,
         pass: rate <= INVALID_TARGET,
         first_error: dv.first_error.clone(),
@@ -444,7 +450,7 @@ pub fn run(c: &DMatrix<f64>, conventions: &Conventions, opts: &ValidateOptions) 
     let pr = precision_recall_test(&xt, &xh, &xv, opts.pr_k)?;
     let virt_ok: Vec<Vec<f64>> = dv.index.iter().map(|&i| virt[i].clone()).collect();
     let (mem, cf_bound, no_copies) = copy_test(&train_rows, &held_rows, &virt_ok)?;
-    let invalid = invalid_draws(&dv, n_virtual, refused);
+    let invalid = invalid_draws(&dv, n_virtual, refused, model.screened_parents());
     t.statistics = clock.elapsed().as_secs_f64();
     let descriptors_pass = rows.iter().all(|r| r.pass != Some(false));
     let verdict = Verdict {
