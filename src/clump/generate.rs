@@ -3,12 +3,13 @@
 use super::cover::{BallColumns, Coverage};
 use super::edt::squared_edt;
 use super::quality::{assess, Quality};
-use super::solid::{check_closed, surface_samples, voxelize, VoxelGrid};
+use super::solid::{surface_samples, voxelize, VoxelGrid};
 use super::union::{union_properties, UnionOptions, UnionProperties};
 use super::Sphere;
 use crate::error::{Error, Result};
 use crate::mesh::distance::{LocalSurface, SurfaceDistance};
 use crate::mesh::mass::{dist2, mass_properties, norm, sub};
+use crate::mesh::topology::check_closed;
 use crate::Mesh;
 
 /// How the next sphere's centre is chosen.

@@ -8,36 +8,7 @@
 
 use crate::error::{Error, Result};
 use crate::mesh::mass::{cross, norm, sub};
-use crate::mesh::topology::{Edge, EdgeTable};
 use crate::Mesh;
-
-/// Checks that every edge of `mesh` is shared by exactly two triangles with opposite
-/// orientation (closed, oriented, edge-manifold; the definitions of [`crate::mesh::topology`]).
-///
-/// # Errors
-/// [`Error::Mesh`] saying how many edges are open or non-manifold or inconsistently
-/// oriented, with one example edge.
-pub fn check_closed(mesh: &Mesh) -> Result<()> {
-    mesh.validate()?;
-    if mesh.triangles.is_empty() {
-        return Err(Error::Mesh("mesh has no triangles".into()));
-    }
-    let table = EdgeTable::new(mesh, |_| true);
-    let bad = |e: &&Edge| {
-        e.count != 2 || {
-            let s = table.sides_of(e);
-            s[0].forward == s[1].forward
-        }
-    };
-    let n_bad = table.edges.iter().filter(bad).count();
-    if let Some(e) = table.edges.iter().find(bad) {
-        let [a, b] = e.v;
-        return Err(Error::Mesh(format!(
-            "mesh is not closed: {n_bad} edges are open, non-manifold or inconsistently oriented (e.g. vertices {a}-{b}); give a closed outer shell"
-        )));
-    }
-    Ok(())
-}
 
 /// Axis-aligned bounding box `(lo, hi)` of points.
 pub fn bbox(p: &[[f64; 3]]) -> ([f64; 3], [f64; 3]) {
@@ -186,6 +157,7 @@ mod tests {
 
     #[test]
     fn open_mesh_is_rejected() {
+        use crate::mesh::topology::check_closed;
         let mut m = geodesic_sphere(2);
         m.triangles.pop();
         let e = check_closed(&m).unwrap_err();

@@ -238,15 +238,4 @@ pub fn check_no_self_intersection(mesh: &Mesh) -> Result<()> {
     }
 }
 
-/// Checks that every edge is shared by exactly two triangles traversing it in opposite
-/// directions (closed, manifold, consistently oriented): [`crate::clump::solid::check_closed`],
-/// the one definition of a closed mesh that clumps and descriptors share.
-///
-/// # Errors
-/// [`Error::Mesh`] saying how many edges are bad and naming one.
-///
-/// # Performance
-/// O(#V + #F) ([`crate::mesh::topology::EdgeTable`], a counting sort of the edges).
-pub fn check_closed(mesh: &Mesh) -> Result<()> {
-    crate::clump::solid::check_closed(mesh)
-}
+pub use crate::mesh::topology::check_closed;

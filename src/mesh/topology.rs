@@ -24,6 +24,7 @@
 //! vertex; union–find for components), except [`winding_number`] which is O(#F) per point.
 
 use super::Mesh;
+use crate::error::{Error, Result};
 
 /// One undirected edge `{v[0] < v[1]}` and its incident triangle sides.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -383,6 +384,35 @@ pub fn winding_number(mesh: &Mesh, faces: &[u32], p: [f64; 3]) -> f64 {
 }
 
 pub(crate) use super::mass::{cross, dot, sub};
+
+/// Checks that every edge of `mesh` is shared by exactly two triangles with opposite
+/// orientation (closed, oriented, edge-manifold; the definitions of this module): the one definition of
+/// a closed mesh that clumps and descriptors share.
+///
+/// # Errors
+/// [`Error::Mesh`] saying how many edges are open or non-manifold or inconsistently
+/// oriented, with one example edge.
+pub fn check_closed(mesh: &Mesh) -> Result<()> {
+    mesh.validate()?;
+    if mesh.triangles.is_empty() {
+        return Err(Error::Mesh("mesh has no triangles".into()));
+    }
+    let table = EdgeTable::new(mesh, |_| true);
+    let bad = |e: &&Edge| {
+        e.count != 2 || {
+            let s = table.sides_of(e);
+            s[0].forward == s[1].forward
+        }
+    };
+    let n_bad = table.edges.iter().filter(bad).count();
+    if let Some(e) = table.edges.iter().find(bad) {
+        let [a, b] = e.v;
+        return Err(Error::Mesh(format!(
+            "mesh is not closed: {n_bad} edges are open, non-manifold or inconsistently oriented (e.g. vertices {a}-{b}); give a closed outer shell"
+        )));
+    }
+    Ok(())
+}
 
 #[cfg(test)]
 mod tests {
