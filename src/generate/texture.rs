@@ -736,6 +736,43 @@ mod tests {
     }
 
     #[test]
+    fn support_screening_keeps_out_a_parent_whose_draws_are_invalid() {
+        // 60 ordinary grains and one whose texture is so strong that its own radius series (the
+        // truncated expansion of exp(g·Y)) has r ≤ 0 somewhere: its kernel makes invalid grains
+        // and must leave the parents (it also widens the texture block's covariance, so a few
+        // grains next to it in the normal scores go with it: 5 here)
+        let mut g = population(60);
+        let mut r = ChaCha8Rng::seed_from_u64(9);
+        let mut wild = g[0].clone();
+        for l in 5..=8 {
+            for m in 0..2 * l + 1 {
+                wild[l * l + m] = 0.6 * r.sample::<f64, _>(StandardNormal);
+            }
+        }
+        g.push(wild.clone());
+        let plan = LogRadius::new(8).unwrap();
+        let mut scratch = crate::generate::logradius::ValidityScratch::default();
+        let mut valid = |x: &[f64]| plan.is_valid(&plan.from_log(x).unwrap(), &mut scratch).unwrap();
+        assert!(!valid(&wild), "the wild grain's own series must be invalid");
+        let (f, _) = FormTexture::fit(&g, &FitOptions::default()).unwrap();
+        assert!((1..=6).contains(&f.screened), "{} screened", f.screened);
+        assert_eq!(f.n_parents() + f.screened, 61);
+        assert!(!f.directions.contains(&texture_of(&wild, 2, 8).1), "the wild grain's directions are gone");
+        f.validate().unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let bad = (0..2000).filter(|_| !valid(&f.sample(&mut rng))).count();
+        println!("screened {}, {bad} of 2000 draws invalid after the screening", f.screened);
+        assert!(bad as f64 <= 0.5 * SCREEN_MAX_INVALID * 2000.0, "{bad} of 2000 draws invalid after the screening");
+        let back: FormTexture = serde_json::from_str(&serde_json::to_string(&f).unwrap()).unwrap();
+        assert_eq!(back, f);
+        back.validate().unwrap();
+        // the knots still hold the screened grain: a count that disagrees is refused
+        let mut off = f.clone();
+        off.screened = 0;
+        assert!(off.validate().is_err());
+    }
+
+    #[test]
     fn draws_keep_the_mean_and_covariance_of_size_and_form() {
         let g = population(400);
         let (m, _) = FormTexture::fit(&g, &FitOptions::default()).unwrap();
