@@ -171,9 +171,7 @@ pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
         ke_names: &["shg_ket", "shg_ker"],
         stop: "quit 2",
     };
-    let spheres: Vec<usize> = used.iter().map(|&t| s.templates[t].spheres.len()).collect();
-    let volumes: Vec<f64> = used.iter().map(|&t| s.templates[t].volume).collect();
-    o += &settle::prelude(&fam, &spheres, &volumes);
+    o += &settle::prelude(&fam, s, &used);
     o += &format!("timestep {dt:e}\n");
     let dumps = "dump dr all local 1 rigid_final.local c_rl[1] c_rl[2] c_rl[3] c_rl[4] c_rl[5] c_rl[6] c_rl[7] c_rl[8] c_rl[9]\n\
                  dump_modify dr format float %.12g\nrun 0 post no\nundump dr\n\

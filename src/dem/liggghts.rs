@@ -124,9 +124,7 @@ pub fn write_script(w: &mut dyn Write, s: &Setup) -> Result<()> {
         ke_names: &["shg_ket", "shg_ker"],
         stop: "shgrain_stop_on_error",
     };
-    let spheres: Vec<usize> = used.iter().map(|&t| s.templates[t].spheres.len()).collect();
-    let volumes: Vec<f64> = used.iter().map(|&t| s.templates[t].volume).collect();
-    o += &settle::prelude(&fam, &spheres, &volumes);
+    o += &settle::prelude(&fam, s, &used);
     let dumps = "dump dfin all custom 1 final.dump id type x y z radius\nrun 0 post no\nundump dfin\n";
     o += &settle::run_and_report(&fam, s, n, s.dt, s.check_every, dumps);
     w.write_all(o.as_bytes()).map_err(&e)

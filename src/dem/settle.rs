@@ -25,8 +25,11 @@ pub struct Family<'a> {
 }
 
 /// The computes, variables and thermo settings the loop needs; insert before the first run.
-/// `spheres[j]` is the sphere count and `volumes[j]` the volume (m³) of atom type `j + 1`.
-pub fn prelude(f: &Family, spheres: &[usize], volumes: &[f64]) -> String {
+/// Atom type `j + 1` is template `used[j]` of `s` (its sphere count and volume in m³ count
+/// the grains and their volume).
+pub fn prelude(f: &Family, s: &Setup, used: &[usize]) -> String {
+    let spheres: Vec<usize> = used.iter().map(|&t| s.templates[t].spheres.len()).collect();
+    let volumes: Vec<f64> = used.iter().map(|&t| s.templates[t].volume).collect();
     let k = spheres.len();
     let mut o = String::from("# settling diagnostics (shgrain): kinetic energy, grains per template, bed top\n");
     o += f.ke_computes;
