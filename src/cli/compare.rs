@@ -291,7 +291,7 @@ fn write_distances(a: &CompareArgs, rows: &[DistanceRow]) -> Result<()> {
 
 /// The classifier two-sample test's accuracy, and precision and recall, on the eight
 /// descriptors (standardised by the real set for precision/recall).
-fn classifier_and_manifolds(a: &CompareArgs, d: &Described) -> Result<(f64, f64, f64)> {
+fn classifier_precision_recall(a: &CompareArgs, d: &Described) -> Result<(f64, f64, f64)> {
     let xr: Vec<Vec<f64>> = d.real.values.iter().map(|x| x.to_vec()).collect();
     let xv: Vec<Vec<f64>> = d.virt.values.iter().map(|x| x.to_vec()).collect();
     let accuracy = knn_accuracy(&xr, &xv, 5, 5, a.seed)?;
@@ -381,7 +381,7 @@ fn go(a: &CompareArgs) -> Result<Summary> {
     std::fs::create_dir_all(&a.output).map_err(|e| Error::io(&a.output, e))?;
     let d = describe_sets(a, &real, &virt)?;
     let rows = distances(a, &d)?;
-    let (accuracy, precision, recall) = classifier_and_manifolds(a, &d)?;
+    let (accuracy, precision, recall) = classifier_precision_recall(a, &d)?;
     write_distances(a, &rows)?;
     let rr = relative(&real.values)?;
     let rv = relative(&virt.values)?;
