@@ -26,20 +26,53 @@ pub fn reconstruct(coeffs: &Coeffs, resolution: usize) -> Result<Mesh> {
         return Err(Error::Param(format!("resolution {resolution} is out of range (1..=1000)")));
     }
     crate::limits::check(&crate::limits::Request::GeodesicSphere { n: resolution, lmax: coeffs.lmax() })?;
-    let mut m = geodesic_sphere(resolution);
-    let mut pe = PointEval::new(coeffs.lmax());
-    for p in &mut m.positions {
-        let theta = p[1].atan2(p[0]);
-        let phi = p[2].clamp(-1.0, 1.0).acos();
-        let r = pe.eval(&coeffs.values, theta, phi);
-        if !(r > 0.0 && r.is_finite()) {
-            return Err(Error::Numeric(format!(
-                "r(theta={theta:.4}, phi={phi:.4}) = {r:e}: the SH form has no positive radius there (not a valid star-shaped surface)"
-            )));
+    Reconstructor::new(resolution)?.reconstruct(coeffs)
+}
+
+/// [`reconstruct`] for many grains at one resolution: the geodesic sphere and the angles of
+/// its vertices are made once (the same meshes, bit for bit).
+#[derive(Debug, Clone)]
+pub struct Reconstructor {
+    resolution: usize,
+    sphere: Mesh,
+    /// Per vertex of `sphere`: `(θ, φ)`.
+    angles: Vec<(f64, f64)>,
+}
+
+impl Reconstructor {
+    /// The unit sphere of `20·resolution²` triangles and its vertices' angles.
+    ///
+    /// # Errors
+    /// [`Error::Param`] for a resolution out of range (1..=1000).
+    pub fn new(resolution: usize) -> Result<Self> {
+        if !(1..=1000).contains(&resolution) {
+            return Err(Error::Param(format!("resolution {resolution} is out of range (1..=1000)")));
         }
-        *p = p.map(|v| v * r);
+        crate::limits::check(&crate::limits::Request::GeodesicSphere { n: resolution, lmax: 0 })?;
+        let sphere = geodesic_sphere(resolution);
+        let angles = sphere.positions.iter().map(|p| (p[1].atan2(p[0]), p[2].clamp(-1.0, 1.0).acos())).collect();
+        Ok(Reconstructor { resolution, sphere, angles })
     }
-    Ok(m)
+
+    /// The surface `r(θ, φ)` of `coeffs` (see [`reconstruct`]).
+    ///
+    /// # Errors
+    /// As [`reconstruct`].
+    pub fn reconstruct(&self, coeffs: &Coeffs) -> Result<Mesh> {
+        crate::limits::check(&crate::limits::Request::GeodesicSphere { n: self.resolution, lmax: coeffs.lmax() })?;
+        let mut m = self.sphere.clone();
+        let mut pe = PointEval::new(coeffs.lmax());
+        for (p, &(theta, phi)) in m.positions.iter_mut().zip(&self.angles) {
+            let r = pe.eval(&coeffs.values, theta, phi);
+            if !(r > 0.0 && r.is_finite()) {
+                return Err(Error::Numeric(format!(
+                    "r(theta={theta:.4}, phi={phi:.4}) = {r:e}: the SH form has no positive radius there (not a valid star-shaped surface)"
+                )));
+            }
+            *p = p.map(|v| v * r);
+        }
+        Ok(m)
+    }
 }
 
 #[cfg(test)]
