@@ -123,6 +123,11 @@ pub struct BallColumns {
     /// exactly that squared distance from the centre (its rim; a few dozen).
     rim_sq: i64,
     rim: Vec<i64>,
+    /// Per `di = −m ..= m`: the index in `cols` of its first column (`dj = −mj`); one more
+    /// entry, `cols.len()`, closes the last row.
+    row_start: Vec<usize>,
+    /// The columns' half-lengths `mk`, in the order of `cols`.
+    mk: Vec<i32>,
 }
 
 impl BallColumns {
@@ -132,7 +137,9 @@ impl BallColumns {
         let m = rv as i64;
         let r2 = rv * rv;
         let mut cols = Vec::new();
+        let mut row_start = Vec::with_capacity(2 * m as usize + 2);
         for di in -m..=m {
+            row_start.push(cols.len());
             let rem = r2 - (di * di) as f64;
             let mj = rem.max(0.0).sqrt() as i64;
             for dj in -mj..=mj {
@@ -140,6 +147,7 @@ impl BallColumns {
                 cols.push((di, dj, rem2.max(0.0).sqrt() as i64));
             }
         }
+        row_start.push(cols.len());
         let (ny, nz) = (dims[1] as i64, dims[2] as i64);
         let reach = ((m * ny + m) * (nz + 1) + m) as usize;
         let offsets = cols
@@ -161,7 +169,49 @@ impl BallColumns {
                 }
             }
         }
-        BallColumns { cols, m, dims, offsets, reach, total, rim_sq, rim }
+        let mk = cols.iter().map(|&(_, _, mk)| mk as i32).collect();
+        BallColumns { cols, m, dims, offsets, reach, total, rim_sq, rim, row_start, mk }
+    }
+
+    /// Number of voxels of the ball.
+    pub fn len(&self) -> usize {
+        self.total
+    }
+
+    /// Always `false`: a ball holds at least its centre voxel.
+    pub fn is_empty(&self) -> bool {
+        self.total == 0
+    }
+
+    /// Whether every voxel of `inner` about a centre `c` lies in this ball about `c + o`
+    /// (voxel offsets), as sets of voxels: then `inner`'s count about `c` never exceeds this
+    /// ball's count about `c + o`, whatever is covered and wherever the grid's border is
+    /// (both counts read the same voxels, clipped to the same grid).
+    ///
+    /// # Performance
+    /// O(columns of `inner`).
+    pub fn contains_shifted(&self, inner: &BallColumns, o: [i64; 3]) -> bool {
+        let dz = o[2].abs();
+        for ri in 0..inner.row_start.len() - 1 {
+            // inner row di holds dj = −mj ..= mj; it lies in this ball's row di − o[0]
+            let ro = ri as i64 - inner.m - o[0] + self.m;
+            if ro < 0 || ro as usize + 1 >= self.row_start.len() {
+                return false;
+            }
+            let (ia, ib) = (inner.row_start[ri], inner.row_start[ri + 1]);
+            let (oa, ob) = (self.row_start[ro as usize], self.row_start[ro as usize + 1]);
+            let (mj_in, mj_out) = (((ib - ia) / 2) as i64, ((ob - oa) / 2) as i64);
+            // inner dj ↦ dj − o[1]: the first one lands at index mj_out − mj_in − o[1] of the row
+            let start = mj_out - mj_in - o[1];
+            if start < 0 || start + (ib - ia) as i64 > (ob - oa) as i64 {
+                return false;
+            }
+            let outer = &self.mk[oa + start as usize..oa + start as usize + (ib - ia)];
+            if inner.mk[ia..ib].iter().zip(outer).any(|(&mi, &mo)| mi as i64 + dz > mo as i64) {
+                return false;
+            }
+        }
+        true
     }
 
     /// The number of inside voxels of this ball about voxel `ci`, when the ball is the depth
@@ -214,6 +264,33 @@ mod tests {
             }
         }
         assert_eq!(c.n_covered, (0..inside.len()).step_by(3).filter(|&i| inside[i]).count());
+    }
+
+    #[test]
+    fn shifted_containment_is_that_of_the_voxel_sets() {
+        let dims = [40, 40, 40];
+        let set = |b: &BallColumns, o: [i64; 3]| -> std::collections::HashSet<[i64; 3]> {
+            b.cols.iter().flat_map(|&(di, dj, mk)| (-mk..=mk).map(move |dk| [di + o[0], dj + o[1], dk + o[2]])).collect()
+        };
+        let radii = [0.4, 1.0, 1.5, 2.0, 2.3, 3.0, 3.2, 3.7, 4.0, 5.1];
+        let (mut yes, mut no) = (0, 0);
+        for &ri in &radii {
+            let inner = BallColumns::new(ri, dims);
+            for &ro in &radii {
+                let outer = BallColumns::new(ro, dims);
+                for o in [[0, 0, 0], [1, 0, 0], [0, -1, 0], [0, 0, 1], [1, 1, 0], [-1, 0, 1], [1, -1, -1], [2, 0, 0]] {
+                    let (si, so) = (set(&inner, [0; 3]), set(&outer, o));
+                    let want = si.is_subset(&so);
+                    assert_eq!(outer.contains_shifted(&inner, o), want, "inner {ri}, outer {ro}, offset {o:?}");
+                    if want {
+                        yes += 1
+                    } else {
+                        no += 1
+                    }
+                }
+            }
+        }
+        assert!(yes > 50 && no > 50, "{yes} contained, {no} not");
     }
 
     #[test]

@@ -175,6 +175,9 @@ struct Greedy<'a> {
     /// Squared EDT (voxel units) to the nearest outside voxel: the edt method's field before
     /// any sphere.
     sq_outside: Vec<f64>,
+    /// Whether the coverage method keeps dominated candidates out of its heap (always, but in
+    /// the test that compares the picks with and without).
+    prune: bool,
 }
 
 /// Result of one greedy pass.
@@ -208,9 +211,13 @@ impl<'a> Greedy<'a> {
         }
         // exact largest inscribed radius near the deepest voxels
         let mut order: Vec<usize> = (0..depth.len()).filter(|&i| grid.inside[i]).collect();
-        order.sort_by(|&a, &b| depth[b].partial_cmp(&depth[a]).unwrap_or(std::cmp::Ordering::Equal).then(a.cmp(&b)));
+        // the 16 deepest (the lower index among equal depths), in no particular order
+        if order.len() > 16 {
+            order.select_nth_unstable_by(15, |&a, &b| depth[b].partial_cmp(&depth[a]).unwrap_or(std::cmp::Ordering::Equal).then(a.cmp(&b)));
+            order.truncate(16);
+        }
         // (the nearest outside voxel centre, depth + h/2 away, is beyond the surface)
-        let r_big = order.iter().take(16).map(|&i| sd.distance_below(grid.center(i), depth[i] + h)).fold(0.0, f64::max);
+        let r_big = order.iter().map(|&i| sd.distance_below(grid.center(i), depth[i] + h)).fold(0.0, f64::max);
         if r_big < opts.min_radius {
             return Err(Error::Param(format!(
                 "grain is thinner than --min-radius {}: its largest inscribed sphere has radius {:.6}",
@@ -233,7 +240,7 @@ impl<'a> Greedy<'a> {
                 })
             })
             .collect();
-        Ok(Greedy { grid, sd, samples, weights, volume, req, opts: *opts, depth, n_inside, r_big, candidates, sq_outside: sq })
+        Ok(Greedy { grid, sd, samples, weights, volume, req, opts: *opts, depth, n_inside, r_big, candidates, sq_outside: sq, prune: true })
     }
 
     fn run(&mut self) -> Result<Vec<Sphere>> {
@@ -350,7 +357,10 @@ impl<'a> Greedy<'a> {
         let hi = [0, 1, 2].map(|k| (((c[k] + rmax - grid.origin[k]) / h).ceil().max(0.0)) as usize);
         for i in lo[0]..=hi[0].min(nx - 1) {
             for j in lo[1]..=hi[1].min(ny - 1) {
-                for kk in lo[2]..=hi[2].min(nz - 1) {
+                let Some((ka, kb)) = column_span(grid, c, [i, j], rmax, 1, [lo[2], hi[2].min(nz - 1)]) else { continue };
+                // the voxels well inside the inscribed ball are skipped below anyway
+                let (sa, sb) = column_span(grid, c, [i, j], r0, -2, [ka, kb]).unwrap_or((1, 0));
+                for kk in (ka..=kb).filter(|k| !(sa..=sb).contains(k)) {
                     let id = (i * ny + j) * nz + kk;
                     let d = norm(sub(grid.center_ijk([i, j, kk]), c));
                     if d <= r0 || d > rmax {
@@ -454,7 +464,8 @@ impl<'a> Greedy<'a> {
         let hi = [0, 1, 2].map(|k| (((c[k] + r - grid.origin[k]) / h).ceil().max(0.0)) as usize);
         for i in lo[0]..=hi[0].min(nx - 1) {
             for j in lo[1]..=hi[1].min(ny - 1) {
-                for kk in lo[2]..=hi[2].min(nz - 1) {
+                let Some((ka, kb)) = column_span(grid, c, [i, j], r, 1, [lo[2], hi[2].min(nz - 1)]) else { continue };
+                for kk in ka..=kb {
                     let id = (i * ny + j) * nz + kk;
                     if norm(sub(grid.center_ijk([i, j, kk]), c)) <= r {
                         if cov.cover(id) {
@@ -473,15 +484,46 @@ impl<'a> Greedy<'a> {
     }
 }
 
+/// The voxels `k` (within `range`) of column `(i, j)` whose centres lie about within `r`
+/// of `c`: the span of the exact ball, widened by `pad` voxels at each end (`pad = 1`: it
+/// holds every voxel within `r` with a voxel to spare) or narrowed (`pad = −2`: every voxel
+/// in it is nearer than `r` by far more than rounding), `None` when empty.
+fn column_span(grid: &VoxelGrid, c: [f64; 3], [i, j]: [usize; 2], r: f64, pad: i64, range: [usize; 2]) -> Option<(usize, usize)> {
+    let p = grid.center_ijk([i, j, 0]);
+    let rem = r * r - (p[0] - c[0]).powi(2) - (p[1] - c[1]).powi(2);
+    if rem < -1e-9 * r * r || (pad < 0 && rem <= 0.0) {
+        return None;
+    }
+    let kc = (c[2] - grid.origin[2]) / grid.h;
+    let half = rem.max(0.0).sqrt() / grid.h;
+    let a = ((kc - half).floor() as i64 - pad).max(range[0] as i64);
+    let b = ((kc + half).ceil() as i64 + pad).min(range[1] as i64);
+    (a <= b).then_some((a as usize, b as usize))
+}
+
 /// The lazy greedy of the coverage method: a max-heap of gain upper bounds over the
 /// candidate centres; gains only shrink as coverage grows (submodular), so a re-evaluated top
-/// that still beats the next bound is the true best.
+/// whose key still beats the next bound is the true best.
+///
+/// The pick is canonical: the candidate of the largest key — gain, then depth (squared voxel
+/// EDT), then the lower voxel index — whatever the order of the counts before it.
+///
+/// Dominance: a candidate whose ball (as a set of voxels) lies inside the ball of a deeper
+/// neighbouring candidate, its dominator, never has a larger gain than that one, and its key
+/// is smaller at an equal gain, so it cannot be picked while its dominator is in the heap. It
+/// enters the heap only when its dominator leaves it: taken (or rejected) as the pick, or
+/// dropped with no gain left (then the candidates it dominates have none either, and leave
+/// with it). The picks are those of the same greedy over every candidate (tested), from a
+/// heap of a few thousand roots instead of every ridge voxel: plateaus of the depth field (a
+/// box's flat faces) make a third to a half of the inside voxels ridge voxels, and nearly all
+/// of them are dominated by the neighbour one voxel deeper.
 struct LazyGains {
-    /// Entries packed `gain << 32 | (u32::MAX − voxel)`: the larger gain first, the lower voxel
-    /// index among equal gains, and every key distinct (so the pop order does not depend on
-    /// how the heap was built).
-    heap: std::collections::BinaryHeap<u64>,
-    /// The ball columns of each radius in use (candidates share few distinct depths).
+    /// Entries packed `gain << 64 | sq << 32 | (u32::MAX − voxel)` (`sq` the squared voxel
+    /// EDT): the key order above, every key distinct (so the pop order does not depend on how
+    /// the heap was built).
+    heap: std::collections::BinaryHeap<u128>,
+    /// The ball columns of each radius in use (candidates share few distinct depths), in
+    /// increasing radius.
     balls: Vec<BallColumns>,
     /// Per candidate voxel: the index of its ball in `balls`.
     ball_of: Vec<u32>,
@@ -489,50 +531,168 @@ struct LazyGains {
     /// Its count can only have changed if a sphere placed since then covered a voxel of its
     /// ball (newly covered voxels lie within max(r, √3·h) of that sphere's centre), so an
     /// entry with no such sphere still holds its exact count and needs no recount (the same
-    /// choice as recounting it: a popped top whose count beats the next bound is taken).
+    /// choice as recounting it: a popped top whose key beats the next bound is taken).
     counted_at: Vec<u32>,
+    /// Per candidate voxel: the first candidate it dominates (`u32::MAX`: none), and the next
+    /// one with the same dominator (a list per dominator).
+    first_dominated: Vec<u32>,
+    next_dominated: Vec<u32>,
 }
 
+/// The 26 neighbours of a voxel, the six axis ones first: where a ball is held by a
+/// neighbour's it is mostly by an axis neighbour's (the depth rises by a voxel along the
+/// nearest face's normal); the other 20 are tried only when none of those holds it.
+const NEIGHBOURS: [[i64; 3]; 26] = {
+    let mut o = [[0i64; 3]; 26];
+    let mut n = 6;
+    let mut k = 0;
+    while k < 3 {
+        o[2 * k][k] = -1;
+        o[2 * k + 1][k] = 1;
+        k += 1;
+    }
+    let mut v = 0;
+    while v < 27 {
+        let d = [v / 9 - 1, (v / 3) % 3 - 1, v % 3 - 1];
+        if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > 1 {
+            o[n] = [d[0] as i64, d[1] as i64, d[2] as i64];
+            n += 1;
+        }
+        v += 1;
+    }
+    o
+};
+
 impl LazyGains {
-    fn key(g: usize, c: usize) -> u64 {
-        ((g as u64) << 32) | (u32::MAX as u64 - c as u64)
+    fn key(g: &Greedy, gain: usize, c: usize) -> u128 {
+        ((gain as u128) << 64) | ((g.sq_outside[c] as u64 as u128) << 32) | (u32::MAX - c as u32) as u128
     }
 
-    /// Every candidate deep enough for `rmin`, with its gain on `cov` (nothing covered yet).
+    /// Every candidate deep enough for `rmin`, with its gain on `cov` (nothing covered yet);
+    /// only those no other candidate dominates are in the heap.
     ///
     /// # Performance
     /// A candidate's ball at its own depth (`fixed = None`) holds only inside voxels but for
     /// its rim, so its first count reads the rim ([`BallColumns::inside_count`], a few dozen
-    /// voxels) instead of every column (the same number).
+    /// voxels) instead of every column (the same number). Dominance is looked up per
+    /// neighbour: for each ball and offset, the smallest ball that contains it shifted by the
+    /// offset ([`BallColumns::contains_shifted`], found once by bisection: balls grow with
+    /// the radius).
     fn new(g: &Greedy, fixed: Option<f64>, rmin: f64, cov: &Coverage) -> Result<Self> {
         let (grid, h) = (g.grid, g.grid.h);
         if grid.inside.len() >= u32::MAX as usize {
             return Err(Error::Param(format!("{} voxels: at most 2³² − 1 are supported", grid.inside.len())));
         }
-        let radius = |c: usize| fixed.unwrap_or(g.depth[c] + 0.5 * h);
         let used: Vec<usize> = g.candidates.iter().copied().filter(|&c| g.depth[c] + 0.9 * h >= rmin).collect();
-        let mut radii: Vec<u64> = used.iter().map(|&c| radius(c).to_bits()).collect();
-        radii.sort_unstable();
-        radii.dedup();
-        let balls: Vec<BallColumns> = radii.iter().map(|&b| BallColumns::new(f64::from_bits(b) / h, grid.dims)).collect();
-        let mut ball_of = vec![u32::MAX; grid.inside.len()];
-        let mut keys = Vec::with_capacity(used.len());
-        for c in used {
-            let b = radii.binary_search(&radius(c).to_bits()).unwrap_or(0);
-            ball_of[c] = b as u32;
-            let ball = &balls[b];
-            let fresh = if fixed.is_none() { ball.inside_count(&grid.inside, c, g.sq_outside[c]) } else { None };
-            keys.push(Self::key(fresh.unwrap_or_else(|| cov.count_columns(c, ball)), c));
+        // a candidate's radius is its depth + h/2, a function of its squared EDT `sq` (or the
+        // one fixed radius): one ball per `sq` in use, in increasing radius
+        let sq_of = |c: usize| if fixed.is_some() { 0 } else { g.sq_outside[c] as usize };
+        let mut ball_at = vec![u32::MAX; used.iter().map(|&c| sq_of(c) + 1).max().unwrap_or(0)];
+        for &c in &used {
+            ball_at[sq_of(c)] = 0;
         }
-        Ok(LazyGains { heap: keys.into(), balls, ball_of, counted_at: vec![0; grid.inside.len()] })
+        let mut balls = Vec::new();
+        for (sq, b) in ball_at.iter_mut().enumerate().filter(|(_, b)| **b == 0) {
+            let r = fixed.unwrap_or(((sq as f64).sqrt() - 0.5) * h + 0.5 * h);
+            *b = balls.len() as u32;
+            balls.push(BallColumns::new(r / h, grid.dims));
+        }
+        let n = grid.inside.len();
+        let mut ball_of = vec![u32::MAX; n];
+        for &c in &used {
+            ball_of[c] = ball_at[sq_of(c)];
+        }
+        let mut lazy = LazyGains {
+            heap: std::collections::BinaryHeap::new(),
+            balls,
+            ball_of,
+            counted_at: vec![0; n],
+            first_dominated: vec![u32::MAX; n],
+            next_dominated: vec![u32::MAX; n],
+        };
+        // per (ball a, offset): the smallest ball known to contain a shifted, and the largest
+        // known not to (balls grow with the radius, so each answer settles a range)
+        let nb = lazy.balls.len();
+        let slots = if fixed.is_none() { nb * NEIGHBOURS.len() } else { 0 };
+        let (mut known_in, mut known_out) = (vec![u32::MAX; slots], vec![0u32; slots]);
+        let [nx, ny, nz] = grid.dims;
+        let (sny, snz) = (ny as isize, nz as isize);
+        let flat: Vec<isize> = NEIGHBOURS.iter().map(|o| (o[0] as isize * sny + o[1] as isize) * snz + o[2] as isize).collect();
+        let mut keys = Vec::with_capacity(used.len());
+        for &c in &used {
+            let a = lazy.ball_of[c] as usize;
+            let mut dominator: Option<usize> = None;
+            let (i, j, k) = (c / (ny * nz), (c / nz) % ny, c % nz);
+            // (inside voxels lie off the grid's border: voxelize pads every side)
+            if g.prune && fixed.is_none() && i > 0 && j > 0 && k > 0 && i + 1 < nx && j + 1 < ny && k + 1 < nz {
+                for oi in 0..NEIGHBOURS.len() {
+                    if oi == 6 && dominator.is_some() {
+                        break;
+                    }
+                    let d = (c as isize + flat[oi]) as usize;
+                    let b = lazy.ball_of[d];
+                    // only a larger ball (a deeper candidate) can hold it
+                    if b == u32::MAX || b as usize <= a {
+                        continue;
+                    }
+                    let slot = a * NEIGHBOURS.len() + oi;
+                    let holds = if b >= known_in[slot] {
+                        true
+                    } else if b <= known_out[slot] {
+                        false
+                    } else if lazy.balls[b as usize].contains_shifted(&lazy.balls[a], NEIGHBOURS[oi]) {
+                        known_in[slot] = b;
+                        true
+                    } else {
+                        known_out[slot] = b;
+                        false
+                    };
+                    if holds && dominator.is_none_or(|p| Self::key(g, 0, d) > Self::key(g, 0, p)) {
+                        dominator = Some(d);
+                    }
+                }
+            }
+            match dominator {
+                Some(p) => {
+                    lazy.next_dominated[c] = lazy.first_dominated[p];
+                    lazy.first_dominated[p] = c as u32;
+                }
+                None => {
+                    let fresh = if fixed.is_none() { lazy.balls[a].inside_count(&grid.inside, c, g.sq_outside[c]) } else { None };
+                    keys.push(Self::key(g, fresh.unwrap_or_else(|| cov.count_columns(c, &lazy.balls[a])), c));
+                }
+            }
+        }
+        lazy.heap = keys.into();
+        Ok(lazy)
     }
 
-    /// The candidate of largest gain on `cov` (lower voxel index among equal gains), taken
-    /// off the heap; `None` when no candidate has a gain left.
+    /// Puts the candidates that `c` dominates into the heap (`c` has left it), with their
+    /// first counts (upper bounds of their gains) where the rim gives them, else their
+    /// counts on `cov` now.
+    fn release(&mut self, g: &Greedy, c: usize, n_spheres: usize, cov: &Coverage) {
+        let mut d = self.first_dominated[c];
+        while d != u32::MAX {
+            let dc = d as usize;
+            let ball = &self.balls[self.ball_of[dc] as usize];
+            let gain = match ball.inside_count(&g.grid.inside, dc, g.sq_outside[dc]) {
+                Some(n) => n,
+                None => {
+                    self.counted_at[dc] = n_spheres as u32;
+                    cov.count_columns(dc, ball)
+                }
+            };
+            self.heap.push(Self::key(g, gain, dc));
+            d = self.next_dominated[dc];
+        }
+    }
+
+    /// The candidate of the largest key on `cov`, taken off the heap; `None` when no candidate
+    /// has a gain left.
     fn pop_best(&mut self, g: &Greedy, fixed: Option<f64>, spheres: &[Sphere], rejected: &[bool], cov: &Coverage) -> Option<usize> {
         let h = g.grid.h;
         while let Some(top) = self.heap.pop() {
-            let (bound, c) = ((top >> 32) as usize, (u32::MAX as u64 - (top & u64::from(u32::MAX))) as usize);
+            let (bound, c) = ((top >> 64) as usize, (u32::MAX - (top as u32)) as usize);
             if rejected[c] {
                 continue;
             }
@@ -543,12 +703,16 @@ impl LazyGains {
             let gain = if stale { cov.count_columns(c, &self.balls[self.ball_of[c] as usize]) } else { bound };
             self.counted_at[c] = spheres.len() as u32;
             if gain == 0 {
+                // the candidates it dominates have no gain either: they leave with it
                 continue;
             }
-            if self.heap.peek().is_none_or(|&next| gain >= (next >> 32) as usize) {
+            // the same key with the new gain
+            let key = ((gain as u128) << 64) | (top & u128::from(u64::MAX));
+            if self.heap.peek().is_none_or(|&next| key > next) {
+                self.release(g, c, spheres.len(), cov);
                 return Some(c);
             }
-            self.heap.push(Self::key(gain, c));
+            self.heap.push(key);
         }
         None
     }
@@ -672,6 +836,66 @@ mod tests {
             // the inscribed radius of the icosphere is within cos(half edge angle) of 1
             assert!((c.spheres[0].r - 1.0).abs() < 2e-3, "{:?}", c.spheres[0]);
             assert!(norm(c.spheres[0].c) < 1e-12);
+        }
+    }
+
+    /// A greedy run's state on `m` (as [`clump_mesh`] builds it) handed to `f`.
+    fn with_greedy<T>(m: &Mesh, opts: &ClumpOptions, f: impl FnOnce(&mut Greedy) -> T) -> T {
+        let frame = crate::frame::principal_frame(m).unwrap();
+        let m = frame.apply(m);
+        let gp = mass_properties(&m);
+        let grid = voxelize(&m, opts.voxels).unwrap();
+        let sd = SurfaceDistance::new(&m);
+        let (samples, weights) = surface_samples(&m);
+        let mut g = Greedy::new(&grid, &sd, &samples, &weights, gp.volume, 1.0, opts).unwrap();
+        f(&mut g)
+    }
+
+    #[test]
+    fn dominated_candidates_wait_and_the_picks_are_those_of_every_candidate() {
+        // a box (flat faces: plateaus of the depth field, most ridge voxels dominated), an
+        // ellipsoid, and an equal-radius clump (one ball size: no candidate can dominate)
+        let cases = [
+            (crate::testing::cuboid(2.0, 1.3, 0.9), ClumpOptions { voxels: 32, ..Default::default() }, true),
+            (crate::testing::ellipsoid(1.0, 0.7, 0.5, 12), ClumpOptions { voxels: 32, ..Default::default() }, false),
+            (
+                crate::testing::cuboid(2.0, 1.3, 0.9),
+                ClumpOptions { voxels: 24, equal_radius: true, target: Target::Spheres(8), ..Default::default() },
+                false,
+            ),
+        ];
+        for (k, (m, opts, flat)) in cases.iter().enumerate() {
+            let (pruned, all, roots, used) = with_greedy(m, opts, |g| {
+                let fixed = opts.equal_radius.then_some(0.6 * g.r_big);
+                let cov = Coverage::new(g.grid);
+                let lazy = LazyGains::new(g, fixed, 0.0, &cov).unwrap();
+                // every candidate out of the heap is dominated: its ball lies in its dominator's
+                let mut n_dominated = 0;
+                for p in 0..g.grid.inside.len() {
+                    let mut d = lazy.first_dominated[p];
+                    while d != u32::MAX {
+                        let (dp, pp) = (g.grid.center(d as usize), g.grid.center(p));
+                        let o = [0, 1, 2].map(|i| ((pp[i] - dp[i]) / g.grid.h).round() as i64);
+                        let (bd, bp) = (&lazy.balls[lazy.ball_of[d as usize] as usize], &lazy.balls[lazy.ball_of[p] as usize]);
+                        assert!(bp.contains_shifted(bd, o) && g.sq_outside[p] > g.sq_outside[d as usize]);
+                        n_dominated += 1;
+                        d = lazy.next_dominated[d as usize];
+                    }
+                }
+                let roots = lazy.heap.len();
+                assert_eq!(roots + n_dominated, g.candidates.len(), "case {k}");
+                let pruned = g.pass(fixed).unwrap().spheres;
+                g.prune = false;
+                let all = g.pass(fixed).unwrap().spheres;
+                (pruned, all, roots, g.candidates.len())
+            });
+            assert_eq!(pruned, all, "case {k}: the pruned heap picked other spheres");
+            assert!(!pruned.is_empty());
+            if *flat {
+                assert!(roots * 3 < used, "case {k}: {roots} of {used} candidates in the heap");
+            } else if opts.equal_radius {
+                assert_eq!(roots, used, "case {k}: one radius, yet a candidate was dominated");
+            }
         }
     }
 
