@@ -35,8 +35,20 @@ pub fn reconstruct(coeffs: &Coeffs, resolution: usize) -> Result<Mesh> {
 pub struct Reconstructor {
     resolution: usize,
     sphere: Mesh,
-    /// Per vertex of `sphere`: `(θ, φ)`.
-    angles: Vec<(f64, f64)>,
+    /// Per vertex of `sphere`.
+    angles: Vec<Direction>,
+}
+
+/// A vertex direction's angles and the trigonometric values the series needs.
+#[derive(Debug, Clone, Copy)]
+struct Direction {
+    theta: f64,
+    phi: f64,
+    /// `cos φ`, `|sin φ|`.
+    cos_phi: f64,
+    sin_phi: f64,
+    /// `(sin θ, cos θ)`.
+    trig: (f64, f64),
 }
 
 impl Reconstructor {
@@ -50,7 +62,14 @@ impl Reconstructor {
         }
         crate::limits::check(&crate::limits::Request::GeodesicSphere { n: resolution, lmax: 0 })?;
         let sphere = geodesic_sphere(resolution);
-        let angles = sphere.positions.iter().map(|p| (p[1].atan2(p[0]), p[2].clamp(-1.0, 1.0).acos())).collect();
+        let angles = sphere
+            .positions
+            .iter()
+            .map(|p| {
+                let (theta, phi) = (p[1].atan2(p[0]), p[2].clamp(-1.0, 1.0).acos());
+                Direction { theta, phi, cos_phi: phi.cos(), sin_phi: phi.sin().abs(), trig: theta.sin_cos() }
+            })
+            .collect();
         Ok(Reconstructor { resolution, sphere, angles })
     }
 
@@ -62,8 +81,8 @@ impl Reconstructor {
         crate::limits::check(&crate::limits::Request::GeodesicSphere { n: self.resolution, lmax: coeffs.lmax() })?;
         let mut m = self.sphere.clone();
         let mut pe = PointEval::new(coeffs.lmax());
-        for (p, &(theta, phi)) in m.positions.iter_mut().zip(&self.angles) {
-            let r = pe.eval(&coeffs.values, theta, phi);
+        for (p, &Direction { theta, phi, cos_phi, sin_phi, trig }) in m.positions.iter_mut().zip(&self.angles) {
+            let r = pe.eval_trig(&coeffs.values, cos_phi, sin_phi, trig);
             if !(r > 0.0 && r.is_finite()) {
                 return Err(Error::Numeric(format!(
                     "r(theta={theta:.4}, phi={phi:.4}) = {r:e}: the SH form has no positive radius there (not a valid star-shaped surface)"

@@ -79,6 +79,38 @@ impl Legendre {
         }
     }
 
+    /// The series sums of one point, order by order, without storing the `N_l^m`: for each
+    /// `m ≤ lc` (`lc ≤ lmax`), `f(m, a, b)` with `a = Σ_{l=m..=lc} c[l² + l + m]·N_l^m` and
+    /// `b = Σ_{l=m..=lc} c[l² + l − m]·N_l^m` (`b = 0` for `m = 0`), summed in increasing `l`;
+    /// the values are those of [`Legendre::eval`], bit for bit (the same recurrence).
+    pub fn series(&self, x: f64, s: f64, c: &[f64], lc: usize, mut f: impl FnMut(usize, f64, f64)) {
+        let mut pmm = 0.5 / std::f64::consts::PI.sqrt();
+        for m in 0..=lc.min(self.lmax) {
+            if m > 0 {
+                pmm *= self.sect[m] * s;
+            }
+            let (mut a, mut b) = (0.0, 0.0);
+            let mut add = |l: usize, pl: f64| {
+                a += c[l * l + l + m] * pl;
+                if m > 0 {
+                    b += c[l * l + l - m] * pl;
+                }
+            };
+            add(m, pmm);
+            if m < lc {
+                let (mut p2, mut p1) = (pmm, self.first[m] * x * pmm);
+                add(m + 1, p1);
+                for l in (m + 2)..=lc {
+                    let k = tri(l, m);
+                    let p = self.a[k] * (x * p1 - self.b[k] * p2);
+                    add(l, p);
+                    (p2, p1) = (p1, p);
+                }
+            }
+            f(m, a, b);
+        }
+    }
+
     /// Values and first and second φ-derivatives of `N_l^m` into `p`, `dp`, `d2p`.
     pub fn eval_d2(&self, x: f64, s: f64, p: &mut [f64], dp: &mut [f64], d2p: &mut [f64]) {
         let lmax = self.lmax;
@@ -142,6 +174,32 @@ mod tests {
             _ => unreachable!(),
         };
         c(l, m) * p
+    }
+
+    #[test]
+    fn series_sums_equal_the_stored_values_bit_for_bit() {
+        let lg = Legendre::new(12);
+        let mut p = vec![0.0; n_tri(12)];
+        let c: Vec<f64> = (0..13 * 13).map(|i| ((i * 37 % 101) as f64 - 50.0) / 17.0).collect();
+        for phi in [0.0, 0.3, 1.2, PI / 2.0, 2.9, PI] {
+            let (x, s) = (f64::cos(phi), f64::sin(phi).abs());
+            lg.eval(x, s, &mut p);
+            for lc in [0, 5, 12] {
+                let mut seen = 0;
+                lg.series(x, s, &c, lc, |m, a, b| {
+                    let (mut ea, mut eb) = (0.0, 0.0);
+                    for l in m..=lc {
+                        ea += c[l * l + l + m] * p[tri(l, m)];
+                        if m > 0 {
+                            eb += c[l * l + l - m] * p[tri(l, m)];
+                        }
+                    }
+                    assert_eq!((a.to_bits(), b.to_bits()), (ea.to_bits(), eb.to_bits()), "phi {phi}, lc {lc}, m {m}");
+                    seen += 1;
+                });
+                assert_eq!(seen, lc + 1);
+            }
+        }
     }
 
     #[test]

@@ -269,27 +269,23 @@ impl PointEval {
 
     /// `Σ c_i Y_i(θ, φ)`; `c` may be of any degree ≤ the evaluator's (shorter is zero-padded).
     pub fn eval(&mut self, c: &[f64], theta: f64, phi: f64) -> f64 {
+        self.eval_trig(c, phi.cos(), phi.sin().abs(), theta.sin_cos())
+    }
+
+    /// [`PointEval::eval`] from `cos φ`, `|sin φ|` and `(sin θ, cos θ)` (the same value, bit
+    /// for bit, for callers that evaluate many series at the same directions).
+    pub fn eval_trig(&mut self, c: &[f64], cos_phi: f64, sin_phi: f64, (s1, c1): (f64, f64)) -> f64 {
         let lc = super::lmax_of_len(c.len()).unwrap_or(0).min(self.lg.lmax());
-        self.lg.eval(phi.cos(), phi.sin().abs(), &mut self.p);
         let mut r = 0.0;
-        let (s1, c1) = theta.sin_cos();
         let (mut cm, mut sm) = (1.0, 0.0);
-        for m in 0..=lc {
+        self.lg.series(cos_phi, sin_phi, c, lc, |m, a, b| {
             if m > 0 {
                 let t = cm * c1 - sm * s1;
                 sm = sm * c1 + cm * s1;
                 cm = t;
             }
-            let (mut a, mut b) = (0.0, 0.0);
-            for l in m..=lc {
-                let pl = self.p[tri(l, m)];
-                a += c[l * l + l + m] * pl;
-                if m > 0 {
-                    b += c[l * l + l - m] * pl;
-                }
-            }
             r += if m == 0 { a } else { SQRT_2 * (a * cm + b * sm) };
-        }
+        });
         r
     }
 
