@@ -19,6 +19,16 @@
 //! ([`MIN_RELATIVE_RADIUS`]): on the fast grid alone, 6 of 100,000 Nataf draws of FDOT-57
 //! passed and still had r ≤ 0 at one of describe's nodes (test `gen::validity`).
 //!
+//! # The map back
+//! [`LogRadius::from_log`] (every ftkde draw goes through it) is synthesis, `exp` and analysis
+//! on the fast grid, with the symmetry of Gauss–Legendre nodes and weights
+//! (`N_l^m(−x) = (−1)^{l+m} N_l^m(x)`): per mirror pair of latitudes the synthesis sums split by
+//! the parity of `l − m` give the northern row and its mirror for the price of one, both rows
+//! are one complex inverse FFT (`r_north + i r_south`), their `exp`s one forward FFT, and the
+//! analysis sums split by parity the same way (half the table, half the multiply-adds and half
+//! the FFTs of a plain transform; it differs from the plain one by rounding only, ~1e-15 of
+//! `c_0`).
+//!
 //! # The sampler's test
 //! [`LogRadius::is_valid`] decides the same question as [`LogRadius::check`] (is `r` above
 //! the margin at every node of describe's grid?) without the volume and without synthesising
@@ -58,6 +68,8 @@ pub const MIN_RELATIVE_RADIUS: f64 = 1e-3;
 #[derive(Debug)]
 pub struct LogRadius {
     transform: Transform,
+    /// The fast grid prepared for [`LogRadius::from_log`].
+    fast: FastPlan,
     /// The grid `describe --repr sh` integrates on (oversampling 3, `2·nlat − 1` azimuths):
     /// a grain that passes [`LogRadius::check`] has `r > 0` at every node `describe` samples.
     check: Transform,
@@ -100,17 +112,7 @@ pub struct ValidityScratch {
 
 impl ValidityPlan {
     fn new(lmax: usize, grid: &GaussLegendreGrid) -> ValidityPlan {
-        let nt = n_tri(lmax);
-        let nh = grid.nlat.div_ceil(2);
-        let lg = Legendre::new(lmax);
-        let mut packed = vec![0.0; nt];
-        let mut plm = Vec::with_capacity(nh * nt);
-        for j in 0..nh {
-            lg.eval(grid.cos_phi[j], grid.sin_phi[j], &mut packed);
-            for m in 0..=lmax {
-                plm.extend((m..=lmax).map(|l| packed[tri(l, m)]));
-            }
-        }
+        let plm = northern_table(lmax, grid);
         let ymax = (0..=lmax).map(|l| ((2 * l + 1) as f64 / (4.0 * std::f64::consts::PI)).sqrt()).collect();
         let inv = FftPlanner::new().plan_fft_inverse(grid.nlon);
         ValidityPlan { lmax, nlat: grid.nlat, nlon: grid.nlon, plm, ymax, inv }
@@ -202,6 +204,185 @@ impl ValidityPlan {
     }
 }
 
+/// Tables of [`LogRadius::from_log`] on the fast grid (module doc, "The map back"): the
+/// northern half of the Legendre table and the quadrature weights, for the parity split of the
+/// Legendre sums and the two-rows-per-FFT synthesis and analysis.
+struct FastPlan {
+    lmax: usize,
+    nlat: usize,
+    nlon: usize,
+    /// `N_l^m` at the northern latitudes `j < ⌈nlat/2⌉`, per latitude in m-major order
+    /// (`m = 0..=lmax`, then `l = m..=lmax`), `n_tri(lmax)` per latitude.
+    plm: Vec<f64>,
+    /// `w_j · 2π/nlon` at the northern latitudes (Gauss–Legendre weights are symmetric).
+    weight: Vec<f64>,
+    fwd: Arc<dyn Fft<f64>>,
+    inv: Arc<dyn Fft<f64>>,
+}
+
+impl std::fmt::Debug for FastPlan {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "FastPlan(lmax={}, grid {}x{})", self.lmax, self.nlat, self.nlon)
+    }
+}
+
+/// The northern half of the Legendre table of `grid` in m-major order (see [`FastPlan::plm`]).
+fn northern_table(lmax: usize, grid: &GaussLegendreGrid) -> Vec<f64> {
+    let nt = n_tri(lmax);
+    let nh = grid.nlat.div_ceil(2);
+    let lg = Legendre::new(lmax);
+    let mut packed = vec![0.0; nt];
+    let mut plm = Vec::with_capacity(nh * nt);
+    for j in 0..nh {
+        lg.eval(grid.cos_phi[j], grid.sin_phi[j], &mut packed);
+        for m in 0..=lmax {
+            plm.extend((m..=lmax).map(|l| packed[tri(l, m)]));
+        }
+    }
+    plm
+}
+
+/// `(even, odd)` parts of `Σ_i x_i p_i` by the parity of `i` (of `l − m` in an m-major run):
+/// the sum at a latitude is `even + odd`, at its mirror image `even − odd`.
+#[inline]
+fn parity_sums(x: &[f64], p: &[f64]) -> (f64, f64) {
+    let (mut e, mut o) = (0.0, 0.0);
+    let mut it = x.chunks_exact(2).zip(p.chunks_exact(2));
+    for (xs, ps) in &mut it {
+        e += xs[0] * ps[0];
+        o += xs[1] * ps[1];
+    }
+    if x.len() % 2 == 1 {
+        e += x[x.len() - 1] * p[p.len() - 1];
+    }
+    (e, o)
+}
+
+impl FastPlan {
+    fn new(lmax: usize, grid: &GaussLegendreGrid) -> Result<FastPlan> {
+        if grid.nlon <= 2 * lmax {
+            return Err(Error::Param(format!("grid of {} azimuths is too coarse for degree {lmax}", grid.nlon)));
+        }
+        let nh = grid.nlat.div_ceil(2);
+        let dth = 2.0 * std::f64::consts::PI / grid.nlon as f64;
+        let mut planner = FftPlanner::new();
+        Ok(FastPlan {
+            lmax,
+            nlat: grid.nlat,
+            nlon: grid.nlon,
+            plm: northern_table(lmax, grid),
+            weight: (0..nh).map(|j| grid.lat_weights[j] * dth).collect(),
+            fwd: planner.plan_fft_forward(grid.nlon),
+            inv: planner.plan_fft_inverse(grid.nlon),
+        })
+    }
+
+    /// `P_lmax exp(g·Y)` by quadrature on the grid (`g` has `(lmax+1)²` values or fewer, a
+    /// shorter series zero-padded): per mirror pair of latitudes, the Legendre sums split by
+    /// parity give both rows' Fourier coefficients; one complex inverse FFT gives both rows
+    /// (`r_north + i r_south`), `exp` of each, one forward FFT both spectra again, and the
+    /// analysis sums are split by parity the same way.
+    fn exp_of(&self, g: &[f64]) -> Result<Vec<f64>> {
+        let lmax = self.lmax;
+        let lc = crate::sh::lmax_of_len(g.len()).ok_or_else(|| Error::Mismatch(format!("{} coefficients is not (lmax+1)^2", g.len())))?;
+        if lc > lmax {
+            return Err(Error::Mismatch(format!("coefficients of degree {lc} on a degree-{lmax} plan")));
+        }
+        let nt = n_tri(lmax);
+        let n = self.nlon;
+        let sq2 = std::f64::consts::SQRT_2;
+        // the input in the table's m-major order, √2 for m > 0 folded in
+        let (mut ga, mut gb) = (vec![0.0; nt], vec![0.0; nt]);
+        let mut off = 0;
+        for m in 0..=lmax {
+            let f = if m == 0 { 1.0 } else { sq2 };
+            for l in m..=lc {
+                ga[off + l - m] = g[l * l + l + m] * f;
+                if m > 0 {
+                    gb[off + l - m] = g[l * l + l - m] * f;
+                }
+            }
+            off += lmax - m + 1;
+        }
+        let (mut acc_a, mut acc_b) = (vec![0.0; nt], vec![0.0; nt]);
+        let mut buf = vec![Complex::new(0.0, 0.0); n];
+        let mut scratch = vec![Complex::new(0.0, 0.0); self.inv.get_inplace_scratch_len().max(self.fwd.get_inplace_scratch_len())];
+        let nh = self.nlat.div_ceil(2);
+        for j in 0..nh {
+            let p = &self.plm[j * nt..(j + 1) * nt];
+            let mirror = self.nlat - 1 - j != j;
+            // synthesis: z = r_north + i r_south (module doc of `is_valid` for the packing)
+            buf.iter_mut().for_each(|z| *z = Complex::new(0.0, 0.0));
+            let mut off = 0;
+            for m in 0..=lmax {
+                let len = lmax - m + 1;
+                let pp = &p[off..off + len];
+                let (ea, oa) = parity_sums(&ga[off..off + len], pp);
+                let (an, a_s) = (ea + oa, if mirror { ea - oa } else { 0.0 });
+                if m == 0 {
+                    buf[0] = Complex::new(an, a_s);
+                } else {
+                    let (eb, ob) = parity_sums(&gb[off..off + len], pp);
+                    let (bn, bs) = (eb + ob, if mirror { eb - ob } else { 0.0 });
+                    buf[m] = Complex::new(0.5 * (an + bs), 0.5 * (a_s - bn));
+                    buf[n - m] = Complex::new(0.5 * (an - bs), 0.5 * (bn + a_s));
+                }
+                off += len;
+            }
+            self.inv.process_with_scratch(&mut buf, &mut scratch);
+            for z in buf.iter_mut() {
+                *z = Complex::new(z.re.exp(), if mirror { z.im.exp() } else { 0.0 });
+            }
+            if let Some(k) = buf.iter().position(|z| !(z.re.is_finite() && z.im.is_finite())) {
+                return Err(Error::Numeric(format!("exp of the log-radius overflows at latitude row {j} (or its mirror row), column {k}")));
+            }
+            // analysis: Z = FFT(x + i y) gives X_m = (Z_m + conj Z_{n−m})/2 and
+            // Y_m = (Z_m − conj Z_{n−m})/2i; e^{−imθ} sums, so the sine part is −Im
+            self.fwd.process_with_scratch(&mut buf, &mut scratch);
+            let w = self.weight[j];
+            let mut off = 0;
+            for m in 0..=lmax {
+                let len = lmax - m + 1;
+                let (z, zc) = (buf[m], buf[(n - m) % n]);
+                let f = if m == 0 { 0.5 * w } else { 0.5 * w * sq2 };
+                // north (x) and south (y) spectra at m: cos part re, sine part −im
+                let (xn_re, xn_im) = ((z.re + zc.re) * f, (z.im - zc.im) * f);
+                let (ys_re, ys_im) = ((z.im + zc.im) * f, (zc.re - z.re) * f);
+                let (ca, sa) = (xn_re + ys_re, xn_re - ys_re);
+                let (cb, sb) = (-(xn_im + ys_im), -(xn_im - ys_im));
+                let pp = &p[off..off + len];
+                let (aa, ab) = (&mut acc_a[off..off + len], &mut acc_b[off..off + len]);
+                // even l − m: the mirror row adds; odd: it subtracts
+                let pairs = len / 2;
+                for i in 0..pairs {
+                    let (p0, p1) = (pp[2 * i], pp[2 * i + 1]);
+                    aa[2 * i] += p0 * ca;
+                    ab[2 * i] += p0 * cb;
+                    aa[2 * i + 1] += p1 * sa;
+                    ab[2 * i + 1] += p1 * sb;
+                }
+                if len % 2 == 1 {
+                    aa[len - 1] += pp[len - 1] * ca;
+                    ab[len - 1] += pp[len - 1] * cb;
+                }
+                off += len;
+            }
+        }
+        let mut out = vec![0.0; (lmax + 1) * (lmax + 1)];
+        let mut off = 0;
+        for m in 0..=lmax {
+            for l in m..=lmax {
+                out[l * l + l + m] = acc_a[off + l - m];
+                if m > 0 {
+                    out[l * l + l - m] = acc_b[off + l - m];
+                }
+            }
+            off += lmax - m + 1;
+        }
+        Ok(out)
+    }
+}
+
 impl LogRadius {
     /// A plan for degree `lmax`.
     ///
@@ -223,7 +404,9 @@ impl LogRadius {
         }
         let check = Transform::for_lmax(lmax, 3.0)?;
         let valid = ValidityPlan::new(lmax, check.grid());
-        Ok(LogRadius { transform: Transform::new(lmax, GaussLegendreGrid::new(nlat, nlon)?)?, check, valid })
+        let transform = Transform::new(lmax, GaussLegendreGrid::new(nlat, nlon)?)?;
+        let fast = FastPlan::new(lmax, transform.grid())?;
+        Ok(LogRadius { transform, fast, check, valid })
     }
 
     /// Degree of the plan.
@@ -258,10 +441,14 @@ impl LogRadius {
     /// # Errors
     /// [`Error::Numeric`] when `exp` overflows (an absurd `g`); [`Error::Mismatch`] for a
     /// wrong length.
+    ///
+    /// # Performance
+    /// `O(nlat·lmax²/2 + nlat/2 · nlon log nlon)` and `nlat·nlon` `exp`s: the Legendre sums
+    /// split by parity over mirror latitudes and two rows per complex FFT (half the work of a
+    /// plain synthesis and analysis; the same numbers to rounding, unit test
+    /// `the_parity_split_map_equals_the_plain_one`).
     pub fn from_log(&self, g: &[f64]) -> Result<Vec<f64>> {
-        let mut r = self.transform.synthesize(g)?;
-        r.iter_mut().for_each(|v| *v = v.exp());
-        self.transform.analyze(&r)
+        self.fast.exp_of(g)
     }
 
     /// Whether radius coefficients `c` give `r > MIN_RELATIVE_RADIUS · c_0/√(4π)` at every
@@ -356,6 +543,58 @@ mod tests {
             let low = (1..25).map(|i| (c[i] - back[i]).powi(2)).sum::<f64>().sqrt() / c[0];
             assert!(low < 5e-4, "lmax {lmax}: {low}");
         }
+    }
+
+    /// The map of [`LogRadius::from_log`] the plain way: synthesis, `exp`, analysis.
+    fn plain_exp(t: &Transform, g: &[f64]) -> Vec<f64> {
+        let mut r = t.synthesize(g).unwrap();
+        r.iter_mut().for_each(|v| *v = v.exp());
+        t.analyze(&r).unwrap()
+    }
+
+    #[test]
+    fn the_parity_split_map_equals_the_plain_one() {
+        // random log-radius series (a rough grain's spectrum) at odd and even degrees, on the
+        // fast grid (an even number of latitudes) and on grids with an odd number (the middle
+        // row has no mirror); also a shorter series (zero-padded)
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let s4 = (4.0 * std::f64::consts::PI).sqrt();
+        for (lmax, nlat, nlon) in
+            [(1, 0, 0), (4, 0, 0), (7, 0, 0), (20, 0, 0), (26, 0, 0), (30, 0, 0), (5, 13, 24), (12, 29, 64), (30, 63, 125)]
+        {
+            let (t, fast) = if nlat == 0 {
+                let p = LogRadius::new(lmax).unwrap();
+                (Transform::new(lmax, p.transform.grid().clone()).unwrap(), p.fast)
+            } else {
+                let grid = GaussLegendreGrid::new(nlat, nlon).unwrap();
+                (Transform::new(lmax, grid.clone()).unwrap(), FastPlan::new(lmax, &grid).unwrap())
+            };
+            for trial in 0..4 {
+                let lc = if trial == 3 { lmax / 2 } else { lmax };
+                let mut g = vec![0.0; (lc + 1) * (lc + 1)];
+                g[0] = s4 * 2f64.ln();
+                for l in 1..=lc {
+                    for m in 0..2 * l + 1 {
+                        let z: f64 = rng.sample(rand_distr::StandardNormal);
+                        g[l * l + m] = z * 0.3 / ((l + 1) as f64).powf(1.2);
+                    }
+                }
+                let want = plain_exp(&t, &g);
+                let got = fast.exp_of(&g).unwrap();
+                assert_eq!(got.len(), want.len());
+                let scale = want.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                let err = got.iter().zip(&want).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / scale;
+                assert!(err < 1e-13, "lmax {lmax} grid {nlat}x{nlon} trial {trial}: relative difference {err:e}");
+            }
+        }
+        // errors: a series of a higher degree, not a square, an overflowing exp
+        let p = LogRadius::new(4).unwrap();
+        assert!(p.from_log(&[0.0; 36]).is_err());
+        assert!(p.from_log(&[0.0; 10]).is_err());
+        let mut g = vec![0.0; 25];
+        g[0] = 1e4;
+        assert!(matches!(p.from_log(&g), Err(Error::Numeric(s)) if s.contains("overflows")));
+        assert!(FastPlan::new(10, &GaussLegendreGrid::new(11, 20).unwrap()).is_err());
     }
 
     #[test]
