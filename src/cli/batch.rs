@@ -6,7 +6,10 @@
 //! share of its inputs, [`Shard::range`]) and `--resume`. Every finished input's output lines
 //! go to a journal `<output>.journal` (one JSON line per input, fsync'd), from which the
 //! outputs are assembled in input order at the end, so an interrupted run continued with
-//! `--resume` gives the bytes of an uninterrupted one. A lock `<output>.lock` refuses a second
+//! `--resume` gives the bytes of an uninterrupted one ([`Run::batch`]); a command whose
+//! output is one concatenation of large per-input parts (`sample`) streams them in input order
+//! to `<output>.journal-data` instead and journals only their extents
+//! ([`Run::batch_streamed`]). A lock `<output>.lock` refuses a second
 //! writer of the same output; temporary files that dead processes left beside it are removed.
 //! A sharded run also writes `<output>.shard.json` (the run's fingerprint, the shard, and
 //! what it wrote) for `shgrain merge`. See docs/cluster.md.
@@ -37,13 +40,7 @@ where
     T: Send,
     F: Fn(&I) -> crate::Result<T> + Sync,
 {
-    let bar = if std::io::stderr().is_terminal() && inputs.len() > 1 {
-        let b = ProgressBar::new(inputs.len() as u64);
-        b.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed_precise} eta {eta}").unwrap());
-        b
-    } else {
-        ProgressBar::hidden()
-    };
+    let bar = progress_bar(inputs.len());
     let results: Vec<(String, crate::Result<T>)> = inputs
         .par_iter()
         .map(|i| {
@@ -61,6 +58,17 @@ where
         }
     }
     out
+}
+
+/// A progress bar of `n` inputs on a terminal (hidden otherwise or for one input).
+fn progress_bar(n: usize) -> ProgressBar {
+    if std::io::stderr().is_terminal() && n > 1 {
+        let b = ProgressBar::new(n as u64);
+        b.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed_precise} eta {eta}").unwrap());
+        b
+    } else {
+        ProgressBar::hidden()
+    }
 }
 
 /// Runs `f` on one input inside a panic boundary: a panic (a bug in shgrain or in a crate it
@@ -185,6 +193,10 @@ struct JournalHeader {
 struct JournalRecord {
     i: usize,
     parts: Vec<String>,
+    /// `[offset, length]` of the input's bytes in the journal data (a streamed run,
+    /// [`Run::batch_streamed`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    data: Option<[u64; 2]>,
 }
 
 /// The append-only journal of a run: a header line, then one JSON line per finished input
@@ -194,6 +206,9 @@ struct Journal {
     file: Mutex<std::fs::File>,
     /// input index → (offset, length) of its record line.
     index: Mutex<HashMap<usize, (u64, usize)>>,
+    /// input index → `[offset, length]` in the journal data, for the records that have one
+    /// (as read when the journal was opened).
+    extents: HashMap<usize, [u64; 2]>,
 }
 
 impl Journal {
@@ -202,6 +217,7 @@ impl Journal {
     fn open(path: &Path, header: &JournalHeader, resume: bool) -> Result<(Journal, usize)> {
         let head_line = format!("{}\n", serde_json::to_string(header).map_err(|e| Error::Parse(e.to_string()))?);
         let mut index = HashMap::new();
+        let mut extents = HashMap::new();
         if resume && path.exists() {
             let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
             let mut r = std::io::BufReader::new(f);
@@ -235,6 +251,10 @@ impl Journal {
                 match serde_json::from_slice::<JournalRecord>(&line) {
                     Ok(rec) if rec.i < header.n_inputs => {
                         index.insert(rec.i, (good, n));
+                        match rec.data {
+                            Some(x) => extents.insert(rec.i, x),
+                            None => extents.remove(&rec.i),
+                        };
                     }
                     _ => break,
                 }
@@ -246,11 +266,11 @@ impl Journal {
             f.seek(std::io::SeekFrom::End(0)).map_err(|e| Error::io(path, e))?;
             f.sync_data().map_err(|e| Error::io(path, e))?;
             let n = index.len();
-            return Ok((Journal { path: path.to_path_buf(), file: Mutex::new(f), index: Mutex::new(index) }, n));
+            return Ok((Journal { path: path.to_path_buf(), file: Mutex::new(f), index: Mutex::new(index), extents }, n));
         }
         let mut f = std::fs::OpenOptions::new().write(true).create(true).truncate(true).open(path).map_err(|e| Error::io(path, e))?;
         f.write_all(head_line.as_bytes()).and_then(|_| f.sync_data()).map_err(|e| Error::io(path, e))?;
-        Ok((Journal { path: path.to_path_buf(), file: Mutex::new(f), index: Mutex::new(index) }, 0))
+        Ok((Journal { path: path.to_path_buf(), file: Mutex::new(f), index: Mutex::new(index), extents }, 0))
     }
 
     fn is_done(&self, i: usize) -> bool {
@@ -259,18 +279,32 @@ impl Journal {
 
     /// Appends input `i`'s parts and fsyncs.
     fn record(&self, i: usize, parts: Vec<String>) -> Result<()> {
-        let mut line = serde_json::to_vec(&JournalRecord { i, parts }).map_err(|e| Error::Parse(e.to_string()))?;
-        line.push(b'\n');
+        self.record_all(vec![JournalRecord { i, parts, data: None }])
+    }
+
+    /// Appends the records in one write and fsyncs once.
+    fn record_all(&self, recs: Vec<JournalRecord>) -> Result<()> {
+        let mut text = Vec::new();
+        let mut lines = Vec::with_capacity(recs.len());
+        for r in &recs {
+            let at = text.len();
+            serde_json::to_writer(&mut text, r).map_err(|e| Error::Parse(e.to_string()))?;
+            text.push(b'\n');
+            lines.push((r.i, at as u64, text.len() - at));
+        }
         // appended under the lock; fsync'd outside it, so that concurrent inputs share the
         // file system's commits (one fsync covers every line written before it)
         let (at, sync) = {
             let mut f = self.file.lock().unwrap();
             let at = f.stream_position().map_err(|e| Error::io(&self.path, e))?;
-            f.write_all(&line).map_err(|e| Error::io(&self.path, e))?;
+            f.write_all(&text).map_err(|e| Error::io(&self.path, e))?;
             (at, f.try_clone().map_err(|e| Error::io(&self.path, e))?)
         };
         sync.sync_data().map_err(|e| Error::io(&self.path, e))?;
-        self.index.lock().unwrap().insert(i, (at, line.len()));
+        let mut index = self.index.lock().unwrap();
+        for (i, off, len) in lines {
+            index.insert(i, (at + off, len));
+        }
         Ok(())
     }
 }
@@ -424,6 +458,140 @@ impl Run {
         BatchOutcome { ok, failed: out.failed }
     }
 
+    /// [`Run::batch`] for a command whose main output is the concatenation of every input's
+    /// bytes in input order (`sample`'s CSV): `f` gives an input's bytes and its other parts.
+    /// The bytes go straight to the journal data `<output>.journal-data` (which starts with
+    /// `header`), in input order, and only their extents to the journal: the inputs run in
+    /// parallel in waves of a few per thread, a writer thread appends each wave's bytes and
+    /// hashes them (SHA-256) while the next wave runs, fsyncs the data, then journals the
+    /// wave's records (one fsync). So the journal data is always the header and the bytes of a
+    /// prefix of the share, and `--resume` continues after the longest journaled prefix (a
+    /// torn tail of the data is cut off; the prefix is hashed again). The first wave with a
+    /// failed input is the last: the inputs before the first failure are journaled, its
+    /// failure (and any other of that wave) is returned. On success the caller installs the
+    /// data file as its output ([`Streamed`]); [`Run::finish`] removes what is left.
+    ///
+    /// # Errors
+    /// [`Error::Io`] writing or reading the journal data or the journal.
+    pub fn batch_streamed<I, F>(&self, items: &[I], name: impl Fn(&I) -> String + Sync, header: &[u8], f: F) -> Result<Streamed>
+    where
+        I: Sync,
+        F: Fn(&I) -> Result<(Vec<u8>, Vec<String>)> + Sync,
+    {
+        use sha2::Digest;
+        let dp = self.data_path();
+        // the longest journaled prefix of the share whose bytes follow each other in the data
+        let mut end = header.len() as u64;
+        let mut prefix = self.range.start;
+        while prefix < self.range.end {
+            match self.journal.extents.get(&prefix) {
+                Some(&[at, len]) if at == end && self.journal.is_done(prefix) => {
+                    end += len;
+                    prefix += 1;
+                }
+                _ => break,
+            }
+        }
+        let mut hash = sha2::Sha256::new();
+        let mut file = None;
+        if prefix > self.range.start {
+            // a continued run: the data must hold the header and the prefix's bytes
+            let mut fd = std::fs::OpenOptions::new().read(true).write(true).open(&dp).ok();
+            if let Some(fd) = fd.as_mut() {
+                let ok = fd.metadata().is_ok_and(|m| m.len() >= end) && {
+                    let mut head = vec![0; header.len()];
+                    fd.read_exact(&mut head).is_ok() && head == header
+                };
+                if ok {
+                    hash.update(header);
+                    let mut rest = (&mut *fd).take(end - header.len() as u64);
+                    let mut buf = vec![0; 1 << 20];
+                    loop {
+                        let n = rest.read(&mut buf).map_err(|e| Error::io(&dp, e))?;
+                        if n == 0 {
+                            break;
+                        }
+                        hash.update(&buf[..n]);
+                    }
+                    fd.set_len(end).and_then(|_| fd.seek(std::io::SeekFrom::Start(end))).map_err(|e| Error::io(&dp, e))?;
+                    file = fd.try_clone().ok();
+                }
+            }
+            if file.is_none() {
+                eprintln!(
+                    "shgrain {}: {}: missing or shorter than the journal says: starting the output afresh",
+                    self.command,
+                    dp.display()
+                );
+                prefix = self.range.start;
+                end = header.len() as u64;
+                hash = sha2::Sha256::new();
+            }
+        }
+        let mut file = match file {
+            Some(f) => f,
+            None => {
+                let mut f = std::fs::OpenOptions::new().write(true).create(true).truncate(true).open(&dp).map_err(|e| Error::io(&dp, e))?;
+                f.write_all(header).map_err(|e| Error::io(&dp, e))?;
+                hash.update(header);
+                f
+            }
+        };
+        let todo: Vec<(usize, &I)> = (prefix..self.range.end).map(|k| (k, &items[k])).collect();
+        let wave = 2 * rayon::current_num_threads().max(1);
+        let bar = progress_bar(todo.len());
+        bar.inc((prefix - self.range.start) as u64);
+        type Wave = Vec<(usize, Vec<u8>, Vec<String>)>;
+        let mut failed = Vec::new();
+        let written: Result<(u64, sha2::Sha256)> = std::thread::scope(|sc| {
+            let (tx, rx) = std::sync::mpsc::sync_channel::<Wave>(1);
+            let journal = &self.journal;
+            let dp = &dp;
+            let writer = sc.spawn(move || -> Result<(u64, sha2::Sha256)> {
+                for w in rx {
+                    let mut recs = Vec::with_capacity(w.len());
+                    for (k, bytes, parts) in w {
+                        file.write_all(&bytes).map_err(|e| Error::io(dp, e))?;
+                        hash.update(&bytes);
+                        recs.push(JournalRecord { i: k, parts, data: Some([end, bytes.len() as u64]) });
+                        end += bytes.len() as u64;
+                    }
+                    // the bytes are durable before the journal says they are there
+                    file.sync_data().map_err(|e| Error::io(dp, e))?;
+                    journal.record_all(recs)?;
+                }
+                Ok((end, hash))
+            });
+            for chunk in todo.chunks(wave) {
+                let results: Vec<Result<(Vec<u8>, Vec<String>)>> = chunk.par_iter().map(|(_, it)| run_one(&f, it)).collect();
+                let mut good = Vec::with_capacity(chunk.len());
+                for ((k, it), r) in chunk.iter().zip(results) {
+                    match r {
+                        Ok((bytes, parts)) if failed.is_empty() => good.push((*k, bytes, parts)),
+                        Ok(_) => {}
+                        Err(e) => failed.push((name(it), e.to_string())),
+                    }
+                }
+                bar.inc(good.len() as u64);
+                if tx.send(good).is_err() || !failed.is_empty() {
+                    break; // the writer failed (its error is returned) or an input did
+                }
+            }
+            drop(tx);
+            writer.join().unwrap_or_else(|_| Err(Error::Io(format!("{}: the writer of the journal data panicked", dp.display()))))
+        });
+        bar.finish_and_clear();
+        let (len, hash) = written?;
+        let ok = self.range.clone().filter(|k| self.journal.is_done(*k)).map(|k| (name(&items[k]), ())).collect();
+        let digest = crate::io::atomic::hex_digest(hash);
+        Ok(Streamed { outcome: BatchOutcome { ok, failed }, data: dp, digest, len })
+    }
+
+    /// The journal data of a streamed run ([`Run::batch_streamed`]).
+    fn data_path(&self) -> PathBuf {
+        with_suffix(&self.output, ".journal-data")
+    }
+
     /// Calls `g(index, parts)` for every journaled input of the share, in input order (the
     /// parts are read back from the journal one input at a time: bounded memory).
     ///
@@ -465,10 +633,29 @@ impl Run {
             let mp = manifest_path(&self.output);
             crate::io::atomic::write_text(&mp, json.as_bytes())?;
         }
+        let dp = self.data_path();
+        if let Err(e) = std::fs::remove_file(&dp) {
+            if e.kind() != std::io::ErrorKind::NotFound {
+                return Err(Error::io(&dp, e));
+            }
+        }
         let jp = &self.journal.path;
         std::fs::remove_file(jp).map_err(|e| Error::io(jp, e))?;
         Ok(())
     }
+}
+
+/// What [`Run::batch_streamed`] did: the outcome, and the journal data file that holds the
+/// header and, when nothing failed, every input's bytes in input order.
+pub struct Streamed {
+    /// The inputs done (this time or before) and the failures, in input order.
+    pub outcome: BatchOutcome<()>,
+    /// The journal data file (fsync'd), in the output's folder: rename it into place.
+    pub data: PathBuf,
+    /// Its SHA-256 (`sha256:<hex>`).
+    pub digest: String,
+    /// Its length in bytes.
+    pub len: u64,
 }
 
 /// The absolute form of `p` (for manifests read from another folder).
@@ -570,5 +757,71 @@ mod tests {
         drop(run);
         let e = Run::start("t", "other options", &out, &resume, 5, &[]).err().unwrap().to_string();
         assert!(e.contains("another run"), "{e}");
+    }
+
+    #[test]
+    fn a_streamed_run_resumes_after_its_journaled_prefix() {
+        let d = tempfile::tempdir().unwrap();
+        let out = d.path().join("o.csv");
+        let items: Vec<usize> = (0..10).collect();
+        let want: Vec<u8> =
+            std::iter::once("H\n".to_string()).chain(items.iter().map(|i| format!("row {i}\n"))).collect::<String>().into_bytes();
+        let row = |i: usize| Ok((format!("row {i}\n").into_bytes(), vec![format!("p{i}")]));
+        let fresh = BatchFlags { shard: None, resume: false };
+        let resume = BatchFlags { shard: None, resume: true };
+        {
+            // inputs 6 and 8 fail: the first failure ends the run, the inputs before it are
+            // journaled (whatever the wave size), and the first failure reported is 6
+            let run = Run::start("t", "v", &out, &fresh, 10, &[]).unwrap();
+            let s = run
+                .batch_streamed(
+                    &items,
+                    |i| i.to_string(),
+                    b"H\n",
+                    |&i| if i == 6 || i == 8 { Err(Error::Numeric("bad".into())) } else { row(i) },
+                )
+                .unwrap();
+            assert_eq!(s.outcome.failed.first().map(|f| f.0.as_str()), Some("6"));
+            assert_eq!(s.outcome.ok.len(), 6);
+        }
+        // a torn tail (a kill while appending) is cut off on --resume
+        let dp = with_suffix(&out, ".journal-data");
+        std::fs::OpenOptions::new().append(true).open(&dp).unwrap().write_all(b"row 6\nro").unwrap();
+        for trial in 0..2 {
+            let run = Run::start("t", "v", &out, &resume, 10, &[]).unwrap();
+            let calls = std::sync::Mutex::new(Vec::new());
+            let s = run
+                .batch_streamed(
+                    &items,
+                    |i| i.to_string(),
+                    b"H\n",
+                    |&i| {
+                        calls.lock().unwrap().push(i);
+                        row(i)
+                    },
+                )
+                .unwrap();
+            let mut calls = calls.into_inner().unwrap();
+            calls.sort();
+            // trial 0 continues after input 5; trial 1 finds no data file and starts afresh
+            assert_eq!(calls, if trial == 0 { (6..10).collect::<Vec<_>>() } else { items.clone() }, "trial {trial}");
+            assert!(s.outcome.failed.is_empty() && s.outcome.ok.len() == 10);
+            assert_eq!(std::fs::read(&s.data).unwrap(), want, "trial {trial}");
+            assert_eq!((s.digest.clone(), s.len), (digest_bytes(&want), want.len() as u64));
+            let mut parts = Vec::new();
+            run.for_each_done(|k, p| {
+                parts.push(format!("{k}:{}", p[0]));
+                Ok(())
+            })
+            .unwrap();
+            assert_eq!(parts, items.iter().map(|i| format!("{i}:p{i}")).collect::<Vec<_>>());
+            if trial == 0 {
+                std::fs::remove_file(&dp).unwrap();
+                drop(run);
+            } else {
+                run.finish(Vec::new()).unwrap();
+                assert!(!dp.exists() && !with_suffix(&out, ".journal").exists());
+            }
+        }
     }
 }

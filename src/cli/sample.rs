@@ -2,7 +2,7 @@
 
 use super::batch::{csv_output, folder_output, BatchFlags, Run};
 use super::common::{Finished, Outcome};
-use crate::io::coeffs::{coeff_row, write_coeff_csv};
+use crate::io::coeffs::{coeff_header, coeff_rows, install_coeff_csv};
 use crate::io::model::read_model;
 use crate::sh::Coeffs;
 use crate::{Error, Result};
@@ -38,7 +38,8 @@ pub struct SampleArgs {
     pub batch: BatchFlags,
 }
 
-/// Grains sampled (and journaled) as one unit of work.
+/// Grains sampled (and journaled) as one unit of work: their CSV lines go to the journal data
+/// in grain order ([`super::batch::Run::batch_streamed`]), which becomes the output CSV.
 const GRAINS_PER_BLOCK: usize = 256;
 
 fn go(a: &SampleArgs) -> Result<(usize, usize, usize)> {
@@ -67,13 +68,15 @@ fn go(a: &SampleArgs) -> Result<(usize, usize, usize)> {
     let blocks: Vec<std::ops::Range<usize>> =
         grains.clone().step_by(GRAINS_PER_BLOCK).map(|s| s..(s + GRAINS_PER_BLOCK).min(grains.end)).collect();
     run.regroup(blocks.len());
-    let out = run.batch(
+    let header = coeff_header(model.conventions.lmax);
+    let streamed = run.batch_streamed(
         &blocks,
         |b| format!("grains {}..{}", b.start, b.end),
+        header.as_bytes(),
         |b| {
             let drawn = model.sample_checked(b.start, b.len(), a.seed, grad.as_ref())?;
             let rows = drawn.rows;
-            let text: String = rows.iter().zip(&names[b.clone()]).map(|(v, n)| coeff_row(n, v)).collect();
+            let text = coeff_rows(&names[b.clone()], &rows);
             let (mut failures, mut files) = (String::new(), String::new());
             if let Some(dir) = &a.meshes {
                 let res: Vec<Result<()>> = rows
@@ -92,29 +95,27 @@ fn go(a: &SampleArgs) -> Result<(usize, usize, usize)> {
                     }
                 }
             }
-            Ok(vec![text, failures, files, format!("{}\n", drawn.rejected)])
+            Ok((text, vec![failures, files, format!("{}\n", drawn.rejected)]))
         },
-    );
-    if let Some((n, e)) = out.failed.first() {
+    )?;
+    if let Some((n, e)) = streamed.outcome.failed.first() {
         return Err(Error::Numeric(format!("{n}: {e}")));
     }
     let mut failures = 0;
     let mut rejected = 0;
     let mut files = Vec::new();
     run.for_each_done(|_, p| {
-        rejected += p.get(3).and_then(|r| r.trim().parse::<usize>().ok()).unwrap_or(0);
-        for l in p[1].lines() {
+        rejected += p.get(2).and_then(|r| r.trim().parse::<usize>().ok()).unwrap_or(0);
+        for l in p[0].lines() {
             eprintln!("shgrain sample: {l}");
             failures += 1;
         }
-        files.extend(p[2].lines().map(str::to_string));
+        files.extend(p[1].lines().map(str::to_string));
         Ok(())
     })?;
     let fp = run.fingerprint().to_string();
-    let digest = write_coeff_csv(&a.output, &model.conventions, Some(&fp), |w| {
-        run.for_each_done(|_, p| w.write_all(p[0].as_bytes()).map_err(|e| Error::io(&a.output, e)))?;
-        Ok(grains.len())
-    })?;
+    install_coeff_csv(&streamed.data, &a.output, &model.conventions, Some(&fp), grains.len(), &streamed.digest)?;
+    let digest = streamed.digest;
     let mut outputs = vec![csv_output("output", "coeff-csv", &a.output, digest)];
     if let Some(dir) = &a.meshes {
         outputs.push(folder_output("meshes", dir, files));

@@ -160,7 +160,8 @@ impl<R: std::io::Read> std::io::Read for HashingReader<R> {
     }
 }
 
-fn hex_digest(h: Sha256) -> String {
+/// `sha256:<hex>` of a finished hash.
+pub fn hex_digest(h: Sha256) -> String {
     let d = h.finalize();
     let mut s = String::with_capacity(7 + 64);
     s.push_str("sha256:");
@@ -268,22 +269,37 @@ where
     G: FnOnce(&str, &mut dyn Write) -> Result<()>,
 {
     let (data_tmp, digest) = write_temp(data_path, data)?;
-    let side_tmp = match write_temp(sidecar_path, |w| sidecar(&digest, w)) {
-        Ok((t, _)) => t,
-        Err(e) => {
-            let _ = std::fs::remove_file(&data_tmp);
-            return Err(e);
+    install_pair(&data_tmp, data_path, &digest, sidecar_path, sidecar)?;
+    Ok(digest)
+}
+
+/// The second half of [`write_pair`] for a data file already written and fsync'd elsewhere in
+/// `data_path`'s folder (`data_file`, e.g. a batch run's journal data, whose digest the caller
+/// computed while writing it): the sidecar goes to a temporary file, is renamed into place, and
+/// `data_file` is renamed over `data_path` last. On error the sidecar's temporary file is
+/// removed and `data_file` is left as it was.
+///
+/// # Errors
+/// [`Error::Io`] for file-system failures; errors of `sidecar` are passed on.
+pub fn install_pair<G>(data_file: &Path, data_path: &Path, digest: &str, sidecar_path: &Path, sidecar: G) -> Result<()>
+where
+    G: FnOnce(&str, &mut dyn Write) -> Result<()>,
+{
+    let fail = |e: Error| {
+        if data_file.file_name().is_some_and(|n| temp_pid(&n.to_string_lossy()).is_some()) {
+            let _ = std::fs::remove_file(data_file);
         }
-    };
-    let cleanup = |e: Error| {
-        let _ = std::fs::remove_file(&data_tmp);
-        let _ = std::fs::remove_file(&side_tmp);
         e
     };
+    let (side_tmp, _) = write_temp(sidecar_path, |w| sidecar(digest, w)).map_err(fail)?;
+    let cleanup = |e: Error| {
+        let _ = std::fs::remove_file(&side_tmp);
+        fail(e)
+    };
     std::fs::rename(&side_tmp, sidecar_path).map_err(|e| cleanup(Error::io(sidecar_path, e)))?;
-    std::fs::rename(&data_tmp, data_path).map_err(|e| cleanup(Error::io(data_path, e)))?;
+    std::fs::rename(data_file, data_path).map_err(|e| cleanup(Error::io(data_path, e)))?;
     sync_dir(&parent_dir(data_path));
-    Ok(digest)
+    Ok(())
 }
 
 /// An exclusive lock on an output (`<output>.lock`, an advisory `flock`): while it is held, a

@@ -189,6 +189,12 @@ pub fn coeff_row(name: &str, values: &[f64]) -> String {
     String::from_utf8(format_rows(&[name.to_string()], &[values.to_vec()])).expect("CSV rows are UTF-8")
 }
 
+/// The CSV data lines of many grains at once: the bytes of [`coeff_row`] of each
+/// `(names[k], rows[k])`, concatenated (one buffer, no per-row copies).
+pub fn coeff_rows(names: &[String], rows: &[Vec<f64>]) -> Vec<u8> {
+    format_rows(names, rows)
+}
+
 /// Writes a coefficient CSV of `conventions` and its sidecar as one unit
 /// ([`super::atomic::write_pair`]: the sidecar records the CSV's digest and is renamed first).
 /// `body` writes the data lines (as [`coeff_row`]) after the header and returns their number;
@@ -210,19 +216,47 @@ where
             n_grains.set(body(w)?);
             Ok(())
         },
-        |digest, w| {
-            let side = Sidecar {
-                format: SIDECAR_FORMAT.into(),
-                version: SIDECAR_VERSION,
-                n_grains: n_grains.get(),
-                conventions: conventions.clone(),
-                csv_sha256: Some(digest.to_string()),
-                run: run.map(str::to_string),
-            };
-            let json = serde_json::to_string_pretty(&side).map_err(|e| Error::Parse(e.to_string()))?;
-            w.write_all(json.as_bytes()).map_err(|e| Error::io(&sp, e))
-        },
+        |digest, w| write_sidecar(&sp, conventions, n_grains.get(), digest, run, w),
     )
+}
+
+/// Installs `data_file` (a complete coefficient CSV, header and `n_grains` rows, fsync'd, in
+/// `path`'s folder, with SHA-256 `digest`) as the coefficient CSV `path` with its sidecar, as
+/// [`write_coeff_csv`] would have written them ([`super::atomic::install_pair`]: the sidecar is
+/// renamed first).
+///
+/// # Errors
+/// [`Error::Io`] for file-system failures.
+pub fn install_coeff_csv(
+    data_file: &Path,
+    path: &Path,
+    conventions: &Conventions,
+    run: Option<&str>,
+    n_grains: usize,
+    digest: &str,
+) -> Result<()> {
+    let sp = sidecar_path(path);
+    super::atomic::install_pair(data_file, path, digest, &sp, |digest, w| write_sidecar(&sp, conventions, n_grains, digest, run, w))
+}
+
+fn write_sidecar(
+    sp: &Path,
+    conventions: &Conventions,
+    n_grains: usize,
+    digest: &str,
+    run: Option<&str>,
+    w: &mut dyn std::io::Write,
+) -> Result<()> {
+    let side = Sidecar {
+        format: SIDECAR_FORMAT.into(),
+        version: SIDECAR_VERSION,
+        n_grains,
+        conventions: conventions.clone(),
+        csv_sha256: Some(digest.to_string()),
+        run: run.map(str::to_string),
+    };
+    let json = serde_json::to_string_pretty(&side).map_err(|e| Error::Parse(e.to_string()))?;
+    w.write_all(json.as_bytes()).map_err(|e| Error::io(sp, e))
 }
 
 /// What a coefficient sidecar says about the run and the CSV: `(conventions, n_grains, csv
