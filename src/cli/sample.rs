@@ -68,13 +68,14 @@ fn go(a: &SampleArgs) -> Result<(usize, usize, usize)> {
     let blocks: Vec<std::ops::Range<usize>> =
         grains.clone().step_by(GRAINS_PER_BLOCK).map(|s| s..(s + GRAINS_PER_BLOCK).min(grains.end)).collect();
     run.regroup(blocks.len());
+    let sampler = model.sampler()?;
     let header = coeff_header(model.conventions.lmax);
     let streamed = run.batch_streamed(
         &blocks,
         |b| format!("grains {}..{}", b.start, b.end),
         header.as_bytes(),
         |b| {
-            let drawn = model.sample_checked(b.start, b.len(), a.seed, grad.as_ref())?;
+            let drawn = sampler.sample_checked(b.start, b.len(), a.seed, grad.as_ref())?;
             let rows = drawn.rows;
             let text = coeff_rows(&names[b.clone()], &rows);
             let (mut failures, mut files) = (String::new(), String::new());

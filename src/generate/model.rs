@@ -761,12 +761,15 @@ impl Model {
     /// decides, at most half a synthesis of describe's grid); with a gradation also
     /// [`LogRadius::check`] for the volume. Parallel over grains, one work buffer per thread.
     pub fn sample_checked(&self, start: usize, n: usize, seed: u64, gradation: Option<&Gradation>) -> Result<Sampled> {
-        if n == 0 {
-            return Err(Error::Empty("number of virtual grains N = 0: nothing to sample".into()));
-        }
-        if let Some(g) = gradation {
-            g.check_within(self.sizes.min, self.sizes.max, "the sizes the model was fitted on")?;
-        }
+        self.sampler()?.sample_checked(start, n, seed, gradation)
+    }
+
+    /// The plans [`Model::sample_checked`] builds (the log-radius map and validity tables of
+    /// the model's degree, the cluster weights), made once for many calls.
+    ///
+    /// # Errors
+    /// As [`LogRadius::new`].
+    pub fn sampler(&self) -> Result<Sampler<'_>> {
         let plan = LogRadius::new(self.conventions.lmax)?;
         let total: f64 = self.clusters.iter().map(|c| c.weight).sum();
         let mut cum = Vec::with_capacity(self.clusters.len());
@@ -775,6 +778,49 @@ impl Model {
             acc += c.weight / total;
             cum.push(acc);
         }
+        Ok(Sampler { model: self, plan, cum })
+    }
+
+    /// [`Model::sample_checked`] without a gradation, returning the rows only.
+    ///
+    /// # Errors
+    /// As [`Model::sample_checked`].
+    pub fn sample_range(&self, start: usize, n: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
+        Ok(self.sample_checked(start, n, seed, None)?.rows)
+    }
+
+    /// Samples `n` grains (indices `0..n`) with `seed`; see [`Model::sample_range`].
+    ///
+    /// # Errors
+    /// As [`Model::sample_range`].
+    pub fn sample(&self, n: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
+        self.sample_range(0, n, seed)
+    }
+}
+
+/// [`Model::sample_checked`] with its plans made once ([`Model::sampler`]).
+#[derive(Debug)]
+pub struct Sampler<'a> {
+    model: &'a Model,
+    plan: LogRadius,
+    /// Cumulative cluster weights.
+    cum: Vec<f64>,
+}
+
+impl Sampler<'_> {
+    /// [`Model::sample_checked`] (the same rows).
+    ///
+    /// # Errors
+    /// As [`Model::sample_checked`].
+    pub fn sample_checked(&self, start: usize, n: usize, seed: u64, gradation: Option<&Gradation>) -> Result<Sampled> {
+        let m = self.model;
+        if n == 0 {
+            return Err(Error::Empty("number of virtual grains N = 0: nothing to sample".into()));
+        }
+        if let Some(g) = gradation {
+            g.check_within(m.sizes.min, m.sizes.max, "the sizes the model was fitted on")?;
+        }
+        let plan = &self.plan;
         let out: Vec<Result<(Vec<f64>, usize)>> = (start..start + n)
             .into_par_iter()
             .map_init(ValidityScratch::default, |scratch, i| {
@@ -782,8 +828,8 @@ impl Model {
                 let size = gradation.map(|g| g.number_quantile(rng.gen::<f64>()));
                 for attempt in 0..MAX_ATTEMPTS {
                     let u: f64 = rng.gen();
-                    let ci = cum.iter().position(|&c| u < c).unwrap_or(self.clusters.len() - 1);
-                    let mut c = self.draw(&self.clusters[ci], &mut rng, &plan, size)?;
+                    let ci = self.cum.iter().position(|&c| u < c).unwrap_or(m.clusters.len() - 1);
+                    let mut c = m.draw(&m.clusters[ci], &mut rng, plan, size)?;
                     if let Some(k) = c.iter().position(|v| !v.is_finite()) {
                         // a model of absurd values, not an unlucky draw: no redrawing helps
                         return Err(Error::Numeric(format!("virtual grain {i}: the model gives coefficient c{k} = {}: not written", c[k])));
@@ -813,22 +859,6 @@ impl Model {
             rejected += k;
         }
         Ok(Sampled { rows, rejected })
-    }
-
-    /// [`Model::sample_checked`] without a gradation, returning the rows only.
-    ///
-    /// # Errors
-    /// As [`Model::sample_checked`].
-    pub fn sample_range(&self, start: usize, n: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
-        Ok(self.sample_checked(start, n, seed, None)?.rows)
-    }
-
-    /// Samples `n` grains (indices `0..n`) with `seed`; see [`Model::sample_range`].
-    ///
-    /// # Errors
-    /// As [`Model::sample_range`].
-    pub fn sample(&self, n: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
-        self.sample_range(0, n, seed)
     }
 }
 
