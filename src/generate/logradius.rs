@@ -27,7 +27,7 @@
 //! are one complex inverse FFT (`r_north + i r_south`), their `exp`s one forward FFT, and the
 //! analysis sums split by parity the same way (half the table, half the multiply-adds and half
 //! the FFTs of a plain transform; it differs from the plain one by rounding only, ~1e-15 of
-//! `c_0`).
+//! `c_0`). Its `exp` is an inline one within an ulp of [`f64::exp`] (`exp_ulp`).
 //!
 //! # The sampler's test
 //! [`LogRadius::is_valid`] decides the same question as [`LogRadius::check`] (is `r` above
@@ -242,6 +242,81 @@ fn northern_table(lmax: usize, grid: &GaussLegendreGrid) -> Vec<f64> {
     plm
 }
 
+/// `e^x` to within one unit in the last place, inline and without a library call (the map
+/// back takes `nlat·nlon` of them per grain, which made `exp` a seventh of `sample`'s time):
+/// `x = k ln 2 + r` with `|r| ≤ ln 2 / 2` (Cody–Waite: `ln 2` in two parts, the first with
+/// enough trailing zero bits that `k · ln2_hi` is exact), `e^r` by its Taylor series to degree
+/// 13 (truncation below 5e-18 of the value; the small terms are summed before the 1 is added),
+/// and the power of two put into the exponent bits. `|x| ≥ 700` (near overflow and underflow),
+/// NaN and ±∞ go to [`f64::exp`]. Plain multiplications and additions only, so the result is
+/// the same on every machine.
+#[inline]
+fn exp_ulp(x: f64) -> f64 {
+    if !(x.abs() < 700.0) {
+        return x.exp();
+    }
+    exp_core(x)
+}
+
+/// [`exp_ulp`] for `|x| < 700` (no test: callers check), branch-free.
+#[inline(always)]
+fn exp_core(x: f64) -> f64 {
+    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
+    // 1.5 · 2^52: adding and subtracting it rounds to the nearest integer
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    // 1/n! for n = 2..=13
+    const C: [f64; 12] = [
+        0.5,
+        1.0 / 6.0,
+        1.0 / 24.0,
+        1.0 / 120.0,
+        1.0 / 720.0,
+        1.0 / 5040.0,
+        1.0 / 40320.0,
+        1.0 / 362_880.0,
+        1.0 / 3_628_800.0,
+        1.0 / 39_916_800.0,
+        1.0 / 479_001_600.0,
+        1.0 / 6_227_020_800.0,
+    ];
+    let t = x * std::f64::consts::LOG2_E + SHIFT;
+    let kf = t - SHIFT;
+    let r = (x - kf * LN2_HI) - kf * LN2_LO;
+    // q(r) = Σ C[i] r^i by Estrin's scheme (a short dependency chain)
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let r8 = r4 * r4;
+    let p01 = C[0] + C[1] * r;
+    let p23 = C[2] + C[3] * r;
+    let p45 = C[4] + C[5] * r;
+    let p67 = C[6] + C[7] * r;
+    let p89 = C[8] + C[9] * r;
+    let pab = C[10] + C[11] * r;
+    let q = (p01 + r2 * p23) + r4 * (p45 + r2 * p67) + r8 * (p89 + r2 * pab);
+    let er = 1.0 + (r + r2 * q);
+    // k from the low bits of t (t = 1.5·2^52 + k exactly)
+    let k = (t.to_bits() as i64).wrapping_sub(SHIFT.to_bits() as i64);
+    er * f64::from_bits(((k + 1023) as u64) << 52)
+}
+
+/// `exp` of the rows `z.re` (and `z.im` where `both`, else 0) in place ([`exp_ulp`]).
+fn exp_rows(buf: &mut [Complex<f64>], both: bool) {
+    let small = buf.iter().all(|z| z.re.abs() < 700.0 && z.im.abs() < 700.0);
+    if small {
+        for z in buf.iter_mut() {
+            *z = Complex::new(exp_core(z.re), exp_core(z.im));
+        }
+    } else {
+        for z in buf.iter_mut() {
+            *z = Complex::new(exp_ulp(z.re), exp_ulp(z.im));
+        }
+    }
+    if !both {
+        buf.iter_mut().for_each(|z| z.im = 0.0);
+    }
+}
+
 /// `(even, odd)` parts of `Σ_i x_i p_i` by the parity of `i` (of `l − m` in an m-major run):
 /// the sum at a latitude is `even + odd`, at its mirror image `even − odd`.
 #[inline]
@@ -330,9 +405,7 @@ impl FastPlan {
                 off += len;
             }
             self.inv.process_with_scratch(&mut buf, &mut scratch);
-            for z in buf.iter_mut() {
-                *z = Complex::new(z.re.exp(), if mirror { z.im.exp() } else { 0.0 });
-            }
+            exp_rows(&mut buf, mirror);
             if let Some(k) = buf.iter().position(|z| !(z.re.is_finite() && z.im.is_finite())) {
                 return Err(Error::Numeric(format!("exp of the log-radius overflows at latitude row {j} (or its mirror row), column {k}")));
             }
@@ -550,6 +623,34 @@ mod tests {
         let mut r = t.synthesize(g).unwrap();
         r.iter_mut().for_each(|v| *v = v.exp());
         t.analyze(&r).unwrap()
+    }
+
+    #[test]
+    fn exp_ulp_is_within_an_ulp_of_exp() {
+        // against the platform's exp (itself within an ulp): at most 2 ulp apart; most equal
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let (mut worst, mut same, n) = (0.0f64, 0usize, 200_000);
+        for i in 0..n {
+            let x: f64 = match i % 4 {
+                0 => rng.gen_range(-1.0..1.0),
+                1 => rng.gen_range(-20.0..20.0),
+                2 => rng.gen_range(-699.0..699.0),
+                _ => (rng.gen_range(-30i32..30) as f64) * std::f64::consts::LN_2 * 0.5 + rng.gen_range(-1e-9..1e-9),
+            };
+            let (a, b) = (exp_ulp(x), x.exp());
+            let ulp = f64::from_bits(b.to_bits() + 1) - b;
+            worst = worst.max((a - b).abs() / ulp);
+            same += usize::from(a == b);
+        }
+        eprintln!("exp_ulp: worst {worst} ulp from f64::exp, {same} of {n} equal");
+        assert!(worst <= 1.0, "{worst} ulp");
+        assert!(same > n * 9 / 10, "{same} of {n} equal");
+        assert!((exp_ulp(1.0) - std::f64::consts::E).abs() <= 4.5e-16);
+        for (x, want) in [(0.0, 1.0), (-800.0, 0.0), (710.0, f64::INFINITY), (f64::NEG_INFINITY, 0.0)] {
+            assert_eq!(exp_ulp(x), want, "{x}");
+        }
+        assert!(exp_ulp(f64::NAN).is_nan());
+        assert_eq!(exp_ulp(700.5), 700.5f64.exp());
     }
 
     #[test]
