@@ -549,6 +549,7 @@ impl Run {
             let dp = &dp;
             let writer = sc.spawn(move || -> Result<(u64, sha2::Sha256)> {
                 for w in rx {
+                    let wave_start = end;
                     let mut recs = Vec::with_capacity(w.len());
                     for (k, bytes, parts) in w {
                         file.write_all(&bytes).map_err(|e| Error::io(dp, e))?;
@@ -558,6 +559,7 @@ impl Run {
                     }
                     // the bytes are durable before the journal says they are there
                     file.sync_data().map_err(|e| Error::io(dp, e))?;
+                    drop_written_pages(&file, wave_start, end - wave_start);
                     journal.record_all(recs)?;
                 }
                 Ok((end, hash))
@@ -644,6 +646,25 @@ impl Run {
         Ok(())
     }
 }
+
+/// Tells the kernel that the bytes `[at, at + len)` of `file`, written and fsync'd, will not be
+/// read again soon (`posix_fadvise(POSIX_FADV_DONTNEED)`): their page-cache pages are freed and
+/// reused for the next ones instead of the cache growing by the whole output (in a virtual
+/// machine that hands memory back to its host, touching fresh pages was a seventh of `sample`'s
+/// time). Advice only: a failure changes nothing and is ignored; nothing is done off Linux.
+#[cfg(target_os = "linux")]
+fn drop_written_pages(file: &std::fs::File, at: u64, len: u64) {
+    use std::os::fd::AsRawFd;
+    let (Ok(at), Ok(len)) = (libc::off_t::try_from(at), libc::off_t::try_from(len)) else { return };
+    // SAFETY: posix_fadvise reads only its integer arguments; the descriptor is open (borrowed
+    // from `file` for the call).
+    unsafe {
+        libc::posix_fadvise(file.as_raw_fd(), at, len, libc::POSIX_FADV_DONTNEED);
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn drop_written_pages(_: &std::fs::File, _: u64, _: u64) {}
 
 /// What [`Run::batch_streamed`] did: the outcome, and the journal data file that holds the
 /// header and, when nothing failed, every input's bytes in input order.
