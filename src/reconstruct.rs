@@ -22,11 +22,19 @@ use crate::sh::Coeffs;
 /// # Performance
 /// O(#V·lmax²) with #V = 10·resolution² + 2.
 pub fn reconstruct(coeffs: &Coeffs, resolution: usize) -> Result<Mesh> {
-    if !(1..=1000).contains(&resolution) {
-        return Err(Error::Param(format!("resolution {resolution} is out of range (1..=1000)")));
-    }
+    // the series' work is refused before the sphere is built
+    check_resolution(resolution)?;
     crate::limits::check(&crate::limits::Request::GeodesicSphere { n: resolution, lmax: coeffs.lmax() })?;
     Reconstructor::new(resolution)?.reconstruct(coeffs)
+}
+
+/// [`Error::Param`] unless `resolution` is in 1..=1000.
+fn check_resolution(resolution: usize) -> Result<()> {
+    if (1..=1000).contains(&resolution) {
+        Ok(())
+    } else {
+        Err(Error::Param(format!("resolution {resolution} is out of range (1..=1000)")))
+    }
 }
 
 /// [`reconstruct`] for many grains at one resolution: the geodesic sphere and the angles of
@@ -57,9 +65,7 @@ impl Reconstructor {
     /// # Errors
     /// [`Error::Param`] for a resolution out of range (1..=1000).
     pub fn new(resolution: usize) -> Result<Self> {
-        if !(1..=1000).contains(&resolution) {
-            return Err(Error::Param(format!("resolution {resolution} is out of range (1..=1000)")));
-        }
+        check_resolution(resolution)?;
         crate::limits::check(&crate::limits::Request::GeodesicSphere { n: resolution, lmax: 0 })?;
         let sphere = geodesic_sphere(resolution);
         let angles = sphere

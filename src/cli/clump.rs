@@ -120,8 +120,9 @@ pub fn run(a: ClumpArgs) -> Outcome {
     v.output = PathBuf::new();
     v.batch = BatchFlags::default();
     let run = Run::start("clump", &format!("{v:?}"), &a.output, &a.batch, grains.len(), &[&a.output])?;
-    // one unit sphere for every reconstructed row (its error, if any, is each row's)
-    let rec = grains.iter().any(|g| matches!(g.source, Source::Row(..))).then(|| crate::reconstruct::Reconstructor::new(a.resolution));
+    // one unit sphere for every reconstructed row, made by the first (its error, if any, is
+    // each row's)
+    let rec = std::sync::OnceLock::new();
     // per grain: its mesh, the clump, its files (each written atomically), its quality line
     let out = run.batch(
         &grains,
@@ -129,11 +130,8 @@ pub fn run(a: ClumpArgs) -> Outcome {
         |g| {
             let (mesh, coeffs, units) = match &g.source {
                 Source::Row(t, i) => {
-                    let mesh = match &rec {
-                        Some(Ok(r)) => r.reconstruct(&t.coeffs(*i))?,
-                        Some(Err(e)) => return Err(e.clone()),
-                        None => crate::reconstruct::reconstruct(&t.coeffs(*i), a.resolution)?,
-                    };
+                    let rec = rec.get_or_init(|| crate::reconstruct::Reconstructor::new(a.resolution)).as_ref().map_err(Clone::clone)?;
+                    let mesh = rec.reconstruct(&t.coeffs(*i))?;
                     (mesh, Some(t.coeffs(*i)), t.conventions.units)
                 }
                 Source::MeshFile(p) => (read_mesh_input(p)?, None, None),

@@ -173,16 +173,6 @@ impl BallColumns {
         BallColumns { cols, m, dims, offsets, reach, total, rim_sq, rim, row_start, mk }
     }
 
-    /// Number of voxels of the ball.
-    pub fn len(&self) -> usize {
-        self.total
-    }
-
-    /// Always `false`: a ball holds at least its centre voxel.
-    pub fn is_empty(&self) -> bool {
-        self.total == 0
-    }
-
     /// Whether every voxel of `inner` about a centre `c` lies in this ball about `c + o`
     /// (voxel offsets), as sets of voxels: then `inner`'s count about `c` never exceeds this
     /// ball's count about `c + o`, whatever is covered and wherever the grid's border is

@@ -133,15 +133,7 @@ impl ValidityPlan {
         }
         // 2. and 3. latitude pairs
         let nt = n_tri(lmax);
-        s.ca.clear();
-        s.cb.clear();
-        for m in 0..=lmax {
-            let f = if m == 0 { 1.0 } else { std::f64::consts::SQRT_2 };
-            for l in m..=lmax {
-                s.ca.push(c[l * l + l + m] * f);
-                s.cb.push(if m == 0 { 0.0 } else { c[l * l + l - m] * f });
-            }
-        }
+        m_major(c, lmax, lmax, &mut s.ca, &mut s.cb);
         s.north.resize(lmax + 1, (0.0, 0.0));
         s.south.resize(lmax + 1, (0.0, 0.0));
         let n = self.nlon;
@@ -152,21 +144,10 @@ impl ValidityPlan {
             let mut off = 0;
             for m in 0..=lmax {
                 let len = lmax - m + 1;
-                let (pp, ca, cb) = (&p[off..off + len], &s.ca[off..off + len], &s.cb[off..off + len]);
+                let pp = &p[off..off + len];
                 // parity of l − m: even terms keep their sign in the mirror row, odd flip
-                let (mut ea, mut eb, mut oa, mut ob) = (0.0, 0.0, 0.0, 0.0);
-                let mut i = 0;
-                while i + 1 < len {
-                    ea += ca[i] * pp[i];
-                    eb += cb[i] * pp[i];
-                    oa += ca[i + 1] * pp[i + 1];
-                    ob += cb[i + 1] * pp[i + 1];
-                    i += 2;
-                }
-                if i < len {
-                    ea += ca[i] * pp[i];
-                    eb += cb[i] * pp[i];
-                }
+                let (ea, oa) = parity_sums(&s.ca[off..off + len], pp);
+                let (eb, ob) = parity_sums(&s.cb[off..off + len], pp);
                 s.north[m] = (ea + oa, eb + ob);
                 s.south[m] = (ea - oa, eb - ob);
                 off += len;
@@ -186,13 +167,8 @@ impl ValidityPlan {
             // exact: z = r_north + i r_south from one inverse FFT of the packed spectrum
             s.buf.clear();
             s.buf.resize(n, Complex::new(0.0, 0.0));
-            // (b_0 = 0: no sin 0θ term)
-            s.buf[0] = Complex::new(s.north[0].0, if mirror { s.south[0].0 } else { 0.0 });
-            for m in 1..=lmax {
-                let (an, bn) = s.north[m];
-                let (a_s, bs) = if mirror { s.south[m] } else { (0.0, 0.0) };
-                s.buf[m] = Complex::new(0.5 * (an + bs), 0.5 * (a_s - bn));
-                s.buf[n - m] = Complex::new(0.5 * (an - bs), 0.5 * (bn + a_s));
+            for m in 0..=lmax {
+                pack_mirror_rows(&mut s.buf, m, s.north[m], if mirror { s.south[m] } else { (0.0, 0.0) });
             }
             s.fft.resize(self.inv.get_inplace_scratch_len(), Complex::new(0.0, 0.0));
             self.inv.process_with_scratch(&mut s.buf, &mut s.fft);
@@ -317,6 +293,34 @@ fn exp_rows(buf: &mut [Complex<f64>], both: bool) {
     }
 }
 
+/// `c` (degree `lc ≤ lmax`, `(lc+1)²` values) in the m-major order of the Legendre tables
+/// (`m = 0..=lmax`, then `l = m..=lmax`) with `√2` for `m > 0` folded in: `a` the `c_{l,m}`,
+/// `b` the `c_{l,−m}` (0 for `m = 0`); degrees above `lc` are 0.
+fn m_major(c: &[f64], lc: usize, lmax: usize, a: &mut Vec<f64>, b: &mut Vec<f64>) {
+    a.clear();
+    b.clear();
+    for m in 0..=lmax {
+        let f = if m == 0 { 1.0 } else { std::f64::consts::SQRT_2 };
+        for l in m..=lmax {
+            a.push(if l <= lc { c[l * l + l + m] * f } else { 0.0 });
+            b.push(if m == 0 || l > lc { 0.0 } else { c[l * l + l - m] * f });
+        }
+    }
+}
+
+/// Puts order `m` of a northern row's Fourier coefficients `(a_m, b_m)` (`r = Σ a_m cos mθ +
+/// b_m sin mθ`) and of its mirror row's into `buf` (length `nlon`) so that one inverse FFT
+/// gives `r_north + i r_south` at every azimuth (`b_0` is ignored: there is no `sin 0θ` term).
+fn pack_mirror_rows(buf: &mut [Complex<f64>], m: usize, (an, bn): (f64, f64), (a_s, bs): (f64, f64)) {
+    if m == 0 {
+        buf[0] = Complex::new(an, a_s);
+    } else {
+        let n = buf.len();
+        buf[m] = Complex::new(0.5 * (an + bs), 0.5 * (a_s - bn));
+        buf[n - m] = Complex::new(0.5 * (an - bs), 0.5 * (bn + a_s));
+    }
+}
+
 /// `(even, odd)` parts of `Σ_i x_i p_i` by the parity of `i` (of `l − m` in an m-major run):
 /// the sum at a latitude is `even + odd`, at its mirror image `even − odd`.
 #[inline]
@@ -366,19 +370,8 @@ impl FastPlan {
         let nt = n_tri(lmax);
         let n = self.nlon;
         let sq2 = std::f64::consts::SQRT_2;
-        // the input in the table's m-major order, √2 for m > 0 folded in
-        let (mut ga, mut gb) = (vec![0.0; nt], vec![0.0; nt]);
-        let mut off = 0;
-        for m in 0..=lmax {
-            let f = if m == 0 { 1.0 } else { sq2 };
-            for l in m..=lc {
-                ga[off + l - m] = g[l * l + l + m] * f;
-                if m > 0 {
-                    gb[off + l - m] = g[l * l + l - m] * f;
-                }
-            }
-            off += lmax - m + 1;
-        }
+        let (mut ga, mut gb) = (Vec::with_capacity(nt), Vec::with_capacity(nt));
+        m_major(g, lc, lmax, &mut ga, &mut gb);
         let (mut acc_a, mut acc_b) = (vec![0.0; nt], vec![0.0; nt]);
         let mut buf = vec![Complex::new(0.0, 0.0); n];
         let mut scratch = vec![Complex::new(0.0, 0.0); self.inv.get_inplace_scratch_len().max(self.fwd.get_inplace_scratch_len())];
@@ -393,15 +386,9 @@ impl FastPlan {
                 let len = lmax - m + 1;
                 let pp = &p[off..off + len];
                 let (ea, oa) = parity_sums(&ga[off..off + len], pp);
-                let (an, a_s) = (ea + oa, if mirror { ea - oa } else { 0.0 });
-                if m == 0 {
-                    buf[0] = Complex::new(an, a_s);
-                } else {
-                    let (eb, ob) = parity_sums(&gb[off..off + len], pp);
-                    let (bn, bs) = (eb + ob, if mirror { eb - ob } else { 0.0 });
-                    buf[m] = Complex::new(0.5 * (an + bs), 0.5 * (a_s - bn));
-                    buf[n - m] = Complex::new(0.5 * (an - bs), 0.5 * (bn + a_s));
-                }
+                let (eb, ob) = if m == 0 { (0.0, 0.0) } else { parity_sums(&gb[off..off + len], pp) };
+                let south = if mirror { (ea - oa, eb - ob) } else { (0.0, 0.0) };
+                pack_mirror_rows(&mut buf, m, (ea + oa, eb + ob), south);
                 off += len;
             }
             self.inv.process_with_scratch(&mut buf, &mut scratch);

@@ -152,7 +152,7 @@ pub fn write_coeff_table(path: &Path, t: &CoeffTable) -> Result<()> {
             t.names[rows.clone()]
                 .par_chunks(ROWS_PER_TASK)
                 .zip(t.values[rows].par_chunks(ROWS_PER_TASK))
-                .map(|(n, v)| format_rows(n, v))
+                .map(|(n, v)| coeff_rows(n, v))
                 .collect()
         };
         // Batch b+1 is formatted on the thread pool while batch b is written here.
@@ -186,13 +186,7 @@ pub fn coeff_header(lmax: usize) -> String {
 
 /// One data line (with its `\n`) of a coefficient CSV, exactly as [`write_coeff_table`] writes it.
 pub fn coeff_row(name: &str, values: &[f64]) -> String {
-    String::from_utf8(format_rows(&[name.to_string()], &[values.to_vec()])).expect("CSV rows are UTF-8")
-}
-
-/// The CSV data lines of many grains at once: the bytes of [`coeff_row`] of each
-/// `(names[k], rows[k])`, concatenated (one buffer, no per-row copies).
-pub fn coeff_rows(names: &[String], rows: &[Vec<f64>]) -> Vec<u8> {
-    format_rows(names, rows)
+    String::from_utf8(coeff_rows(&[name.to_string()], &[values.to_vec()])).expect("CSV rows are UTF-8")
 }
 
 /// Writes a coefficient CSV of `conventions` and its sidecar as one unit
@@ -285,7 +279,7 @@ fn torn_pair(csv: &Path, want: &str, got: &str) -> Error {
 /// decimal that parses back to the same `f64` (ryu, as serde_json writes them): plain
 /// decimal for 1e-5 ≤ |x| < 1e16 (`0.25`, `3.0`), exponent form otherwise (`1.5e-7`), which
 /// Rust's, Python's and C's parsers all read back bit-exactly.
-fn format_rows(names: &[String], values: &[Vec<f64>]) -> Vec<u8> {
+pub fn coeff_rows(names: &[String], values: &[Vec<f64>]) -> Vec<u8> {
     let width = values.first().map_or(0, |v| v.len());
     let mut out = Vec::with_capacity(names.len() * (16 + 25 * width));
     let mut fmt = ryu::Buffer::new();
