@@ -166,6 +166,12 @@ pub fn run(a: ModelArgs) -> Outcome {
                     100.0 * crate::generate::texture::SCREEN_MAX_INVALID
                 );
             }
+            for r in m.raking() {
+                eprintln!(
+                    "shgrain model fit: parents weighted (raked) so that the draws' volume, EI, FI, sphericity, convexity and roundness match the training grains' (unweighted draws differed by KS {:.3}, critical value {:.3}); effective parents {:.0}",
+                    r.ks, r.critical, r.effective_parents
+                );
+            }
             eprintln!(
                 "shgrain model fit: {} model of {} grains, m = {} (CV {:.4}), {} cluster(s) -> {}",
                 m.kind.name(),

@@ -36,6 +36,8 @@ pub mod mkde;
 pub mod model;
 pub mod nataf;
 pub mod nearest;
+pub mod parents;
+pub mod raking;
 pub mod texture;
 pub mod validate;
 

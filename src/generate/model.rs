@@ -574,7 +574,13 @@ impl Model {
         })
     }
 
-    /// Training grains kept out of the parents by the form–texture models' support screening
+    /// The raking of the form–texture models' parents, per cluster that was raked
+    /// ([`super::texture::FormTexture::raking`]); empty for the other kinds.
+    pub fn raking(&self) -> Vec<super::texture::RakeReport> {
+        self.clusters.iter().filter_map(|c| if let ShapeModel::FormTexture(f) = &c.shape { f.raking } else { None }).collect()
+    }
+
+    /// Training grains kept out of the parents by the support screening
     /// ([`super::texture::FormTexture::screened`]), over every cluster; 0 for the other kinds.
     pub fn screened_parents(&self) -> usize {
         self.clusters.iter().map(|c| if let ShapeModel::FormTexture(f) = &c.shape { f.screened } else { 0 }).sum()
@@ -710,13 +716,29 @@ impl Model {
     /// with `size = Some(d)` the grain is drawn at equivalent-sphere diameter `d` (the
     /// form–texture density conditioned on its size coordinate; the other kinds draw a shape
     /// and are scaled afterwards).
-    fn draw(&self, cl: &ClusterModel, rng: &mut rand_chacha::ChaCha8Rng, plan: &LogRadius, size: Option<f64>) -> Result<Vec<f64>> {
+    fn draw(
+        &self,
+        cl: &ClusterModel,
+        rng: &mut rand_chacha::ChaCha8Rng,
+        plan: &LogRadius,
+        size: Option<f64>,
+        parent: Option<usize>,
+    ) -> Result<Vec<f64>> {
         if let ShapeModel::FormTexture(f) = &cl.shape {
-            let g = match size {
-                None => f.sample(rng),
-                Some(d) => f.sample_given_size(rng, (4.0 * std::f64::consts::PI).sqrt() * (d / 2.0).ln() + self.sizes.log_offset)?,
+            let g = match (size, parent) {
+                (None, Some(j)) => f.sample_from(rng, j),
+                (None, None) => f.sample(rng),
+                (Some(d), _) => {
+                    return plan
+                        .from_log(&f.sample_given_size(rng, (4.0 * std::f64::consts::PI).sqrt() * (d / 2.0).ln() + self.sizes.log_offset)?)
+                }
             };
-            return plan.from_log(&g);
+            let (mut c, v) = plan.from_log_with_volume(&g)?;
+            let k = f.reflect_volume(v);
+            if k != 1.0 {
+                c.iter_mut().for_each(|x| *x *= k);
+            }
+            return Ok(c);
         }
         let joint = self.size_mode == SizeMode::Joint;
         let dim = cl.shape.dim();
@@ -821,6 +843,15 @@ impl Sampler<'_> {
             g.check_within(m.sizes.min, m.sizes.max, "the sizes the model was fitted on")?;
         }
         let plan = &self.plan;
+        // a weighted form-texture model deals its parents in proportion to the weights
+        // (generate::parents); one cluster, no gradation (whose size picks the parent)
+        let dealt = match (&m.clusters[..], gradation) {
+            ([cl], None) => match &cl.shape {
+                ShapeModel::FormTexture(f) => f.weighted_cumulative().map(|cum| super::parents::DealtParents::new(cum, start, n, seed)),
+                _ => None,
+            },
+            _ => None,
+        };
         let out: Vec<Result<(Vec<f64>, usize)>> = (start..start + n)
             .into_par_iter()
             .map_init(ValidityScratch::default, |scratch, i| {
@@ -829,7 +860,7 @@ impl Sampler<'_> {
                 for attempt in 0..MAX_ATTEMPTS {
                     let u: f64 = rng.gen();
                     let ci = self.cum.iter().position(|&c| u < c).unwrap_or(m.clusters.len() - 1);
-                    let mut c = m.draw(&m.clusters[ci], &mut rng, plan, size)?;
+                    let mut c = m.draw(&m.clusters[ci], &mut rng, plan, size, dealt.as_ref().map(|d| d.parent(i)))?;
                     if let Some(k) = c.iter().position(|v| !v.is_finite()) {
                         // a model of absurd values, not an unlucky draw: no redrawing helps
                         return Err(Error::Numeric(format!("virtual grain {i}: the model gives coefficient c{k} = {}: not written", c[k])));

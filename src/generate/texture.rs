@@ -74,11 +74,14 @@ pub struct FitOptions {
     pub folds: usize,
     /// Seed of the fold shuffle.
     pub seed: u64,
+    /// Weight the parents so that the draws' descriptor marginals match the training
+    /// grains' (`FormTexture::rake_parents`).
+    pub rake: bool,
 }
 
 impl Default for FitOptions {
     fn default() -> Self {
-        FitOptions { form_degree: DEFAULT_FORM_DEGREE, form_variance: 0.999, texture_variance: 0.99, folds: 4, seed: 0 }
+        FitOptions { form_degree: DEFAULT_FORM_DEGREE, form_variance: 0.999, texture_variance: 0.99, folds: 4, seed: 0, rake: true }
     }
 }
 
@@ -130,6 +133,22 @@ pub struct FormTexture {
     /// `directions` hold `screened` fewer rows than the knots; 0 in files before it.
     #[serde(default)]
     pub screened: usize,
+    /// Kernel weight of each parent (row of `kde.points`), mean 1, from
+    /// `FormTexture::rake_parents`; empty = equal weights (files before it).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub parent_weights: Vec<f64>,
+    /// The least and greatest volume of the training grains (`(1/3)∫r³dΩ` of `exp(g·Y)`,
+    /// [`LogRadius::from_log_with_volume`]): a draw outside is reflected into it in `ln V`
+    /// ([`FormTexture::reflect_volume`]); absent in files before it (no reflection).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub volume_range: Option<[f64; 2]>,
+    /// What the raking found (`FormTexture::rake_parents`): `None` when it was not done (the
+    /// draws did not differ detectably from the training grains, or files before it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub raking: Option<RakeReport>,
+    /// Cumulative sums of `parent_weights`, built on first use.
+    #[serde(skip)]
+    cumulative: std::sync::OnceLock<Vec<f64>>,
 }
 
 fn one() -> f64 {
@@ -149,8 +168,35 @@ pub const SCREEN_TOTAL: usize = 8000;
 /// A parent whose screening draws are invalid more often than this fraction is left out.
 pub const SCREEN_MAX_INVALID: f64 = 1.0 / 32.0;
 
+/// Least number of raking draws per parent (`FormTexture::rake_parents`).
+pub const RAKE_DRAWS: usize = 4;
+
+/// Least number of raking draws in all.
+pub const RAKE_TOTAL: usize = 2000;
+
+/// The descriptors raked: the first six of [`super::compare::SH_DESCRIPTOR_NAMES`] (volume,
+/// EI, FI, sphericity, convexity, roundness: the held-out targets).
+pub const RAKE_DESCRIPTORS: usize = 6;
+
+/// `c(α) = √(−ln(α/2)/2)` of the two-sample KS test at `α = 0.01`: raking is done only when
+/// some raked descriptor's draws differ from the training grains beyond it.
+pub const RAKE_KS_C: f64 = 1.627_6;
+
 /// Bandwidth factors the novelty calibration tries, smallest first.
 pub const NOVELTY_SCALES: &[f64] = &[0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0];
+
+/// The raking of a form–texture model's parents ([`super::raking`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RakeReport {
+    /// The largest two-sample KS distance, over the raked descriptors, between the unweighted
+    /// draws and the training grains.
+    pub ks: f64,
+    /// Its critical value at 1 % ([`RAKE_KS_C`]`·√((n+m)/(nm))`); raking was done because `ks`
+    /// exceeded it.
+    pub critical: f64,
+    /// Kish's effective number of parents of the weights.
+    pub effective_parents: f64,
+}
 
 /// Marginal normal-score transform: each coordinate `z_i` is mapped through its empirical
 /// distribution to a standard normal score, `u = Φ⁻¹(F̂_i(z))`, before the KDE, and back after a
@@ -414,9 +460,20 @@ impl FormTexture {
             novelty_scale: 1.0,
             texture_scale: Some(1.0),
             screened: 0,
+            parent_weights: vec![],
+            volume_range: None,
+            raking: None,
+            cumulative: Default::default(),
         };
+        model.volume_range = volume_range(g)?;
+        let cv_bandwidths = model.bandwidths.clone();
         model.calibrate_novelty(g, opts.seed);
         model.screen_parents(opts.seed)?;
+        if opts.rake && model.rake_parents(g, opts.seed)? {
+            // the weights move draws between parents: the novelty criterion again, with them
+            model.bandwidths = cv_bandwidths;
+            model.calibrate_novelty(g, opts.seed);
+        }
         Ok((model, report))
     }
 
@@ -428,7 +485,8 @@ impl FormTexture {
     /// grains (what a held-out grain gives), and at most 5 % of the draws are nearer than the
     /// 5 % quantile of those distances (no more near-copies than fresh grains give), and the
     /// same in the radius spectrum of the emitted series ([`FormTexture::novel_in_radius`]). The draws:
-    /// every training grain the parent of the same number of them ([`FormTexture::sample_from`]),
+    /// every training grain the parent of the same number of them (in proportion to the parent
+    /// weights once raked: `FormTexture::spread_parent`; [`FormTexture::sample_from`]),
     /// at least [`CALIBRATION_DRAWS`] in all (with 48 training grains, one draw each left the
     /// 5 % criterion to 2 draws, and the chosen pair to luck), the same random streams for every
     /// pair.
@@ -458,10 +516,16 @@ impl FormTexture {
                 for (k, h) in self.bandwidths.iter_mut().enumerate().skip(1) {
                     *h = cv[k] * if k <= k1 { af } else { at };
                 }
-                let draws: Vec<Vec<f64>> = (0..n_draws)
-                    .into_par_iter()
-                    .map(|i| spectrum(&self.sample_from(&mut super::sample_rng(seed ^ 0x6e6f_7665_6c74_7900, i as u64), i % n)))
-                    .collect();
+                let draws: Vec<Vec<f64>> =
+                    (0..n_draws)
+                        .into_par_iter()
+                        .map(|i| {
+                            spectrum(&self.sample_from(
+                                &mut super::sample_rng(seed ^ 0x6e6f_7665_6c74_7900, i as u64),
+                                self.spread_parent(i, n_draws),
+                            ))
+                        })
+                        .collect();
                 if novel(&index, &draws, reference, near) && self.novel_in_radius(radius.as_ref(), seed, n_draws) {
                     self.novelty_scale = af;
                     self.texture_scale = Some(at);
@@ -481,11 +545,10 @@ impl FormTexture {
     /// grid refuses).
     fn novel_in_radius(&self, radius: Option<&RadiusCheck>, seed: u64, n_draws: usize) -> bool {
         let Some(rc) = radius else { return true };
-        let n = self.n_parents();
         let draws: Option<Vec<Vec<f64>>> = (0..n_draws)
             .into_par_iter()
             .map(|i| {
-                let g = self.sample_from(&mut super::sample_rng(seed ^ 0x6e6f_7665_6c74_7900, i as u64), i % n);
+                let g = self.sample_from(&mut super::sample_rng(seed ^ 0x6e6f_7665_6c74_7900, i as u64), self.spread_parent(i, n_draws));
                 rc.plan.from_log(&g).ok().and_then(|c| super::compare::spectrum_features(&c).ok())
             })
             .collect();
@@ -537,6 +600,64 @@ impl FormTexture {
         Ok(out)
     }
 
+    /// Weights the parents by raking ([`super::raking`]): [`RAKE_DRAWS`] draws per parent
+    /// (at least [`RAKE_TOTAL`] in all, seeded per parent) and the training grains are
+    /// described ([`super::compare::sh_descriptors`] at oversampling 1, the grid `compare`
+    /// uses for its descriptor subset), and the parents get the weights that make the valid
+    /// draws' marginals of volume, EI, FI, sphericity, convexity and roundness match the
+    /// training grains' ([`super::raking::rake`]). Left unweighted when fewer than 2 parents
+    /// or training grains can be described.
+    ///
+    /// # Errors
+    /// The errors of [`LogRadius::new`] and of [`super::raking::rake`].
+    fn rake_parents(&mut self, g: &[Vec<f64>], seed: u64) -> Result<bool> {
+        use super::raking;
+        let plan = LogRadius::new(self.lmax)?;
+        let opt = crate::descriptors::ShOptions { oversampling: 1.0 };
+        // a draw is described as the sampler emits it: its volume reflected into the range
+        let describe = |x: &[f64]| -> Option<Vec<f64>> {
+            let (mut c, v) = plan.from_log_with_volume(x).ok()?;
+            let k = self.reflect_volume(v);
+            c.iter_mut().for_each(|x| *x *= k);
+            let d = super::compare::sh_descriptors(&c, &opt).ok()?;
+            let v = d[..RAKE_DESCRIPTORS].to_vec();
+            v.iter().all(|x| x.is_finite()).then_some(v)
+        };
+        let train: Vec<Vec<f64>> = g.par_iter().filter_map(|x| describe(x)).collect();
+        let n = self.n_parents();
+        let per = RAKE_DRAWS.max(RAKE_TOTAL.div_ceil(n));
+        let draws: Vec<(usize, Option<Vec<f64>>)> = (0..n * per)
+            .into_par_iter()
+            .map(|i| {
+                let j = i / per;
+                let mut rng = super::sample_rng(seed ^ 0x7261_6b65_0000_0000, i as u64);
+                (j, describe(&self.sample_from(&mut rng, j)))
+            })
+            .collect();
+        let (parent, rows): (Vec<usize>, Vec<Vec<f64>>) = draws.into_iter().filter_map(|(j, d)| d.map(|d| (j, d))).unzip();
+        if train.len() < 2 || rows.len() < 2 {
+            return Ok(false);
+        }
+        // only a difference the training grains can detect is corrected: two-sample KS per
+        // descriptor against its critical value at 1 %
+        let crit = RAKE_KS_C * ((train.len() + rows.len()) as f64 / (train.len() * rows.len()) as f64).sqrt();
+        let worst = (0..RAKE_DESCRIPTORS)
+            .map(|k| {
+                let a: Vec<f64> = train.iter().map(|r| r[k]).collect();
+                let b: Vec<f64> = rows.iter().map(|r| r[k]).collect();
+                super::compare::ks_statistic(&a, &b).unwrap_or(0.0)
+            })
+            .fold(0.0, f64::max);
+        if worst <= crit {
+            return Ok(false);
+        }
+        let ro = raking::RakeOptions::for_training(train.len());
+        self.parent_weights = raking::rake(&train, &rows, &parent, n, &ro)?;
+        self.raking = Some(RakeReport { ks: worst, critical: crit, effective_parents: raking::effective_parents(&self.parent_weights) });
+        self.cumulative = Default::default();
+        Ok(true)
+    }
+
     /// Dimension of `z` (size, form and texture scores).
     pub fn dim(&self) -> usize {
         self.mean.len()
@@ -578,6 +699,11 @@ impl FormTexture {
         }
         if self.directions.len() != self.kde.points.len() || self.directions.iter().any(|d| d.len() != nt) {
             return bad("texture directions".into());
+        }
+        if !self.parent_weights.is_empty()
+            && (self.parent_weights.len() != self.kde.points.len() || self.parent_weights.iter().any(|w| !(w.is_finite() && *w > 0.0)))
+        {
+            return bad("parent weights".into());
         }
         if let Err(e) = self.scores.validate(dim, self.kde.points.len() + self.screened) {
             return bad(e);
@@ -641,8 +767,62 @@ impl FormTexture {
 
     /// One draw: the log-radius series of a virtual grain (its parent drawn at random).
     pub fn sample(&self, rng: &mut ChaCha8Rng) -> Vec<f64> {
-        let j = rng.gen_range(0..self.kde.points.len());
+        let j = if self.parent_weights.is_empty() {
+            rng.gen_range(0..self.kde.points.len())
+        } else {
+            let cum = self.cumulative.get_or_init(|| cumulative(&self.parent_weights));
+            let u = rng.gen::<f64>() * cum[cum.len() - 1];
+            cum.partition_point(|&c| c <= u).min(cum.len() - 1)
+        };
         self.sample_from(rng, j)
+    }
+
+    /// The parent of draw `i` of `n_draws` spread over the parents in proportion to their
+    /// weights (systematic: the parent whose share of the cumulative weight holds
+    /// `(i + ½)/n_draws`); `i mod n` for equal weights.
+    fn spread_parent(&self, i: usize, n_draws: usize) -> usize {
+        let n = self.n_parents();
+        if self.parent_weights.is_empty() {
+            return i % n;
+        }
+        let cum = self.cumulative.get_or_init(|| cumulative(&self.parent_weights));
+        let u = (i as f64 + 0.5) / n_draws as f64 * cum[n - 1];
+        cum.partition_point(|&c| c <= u).min(n - 1)
+    }
+
+    /// The factor by which a draw of volume `v` is scaled so that its volume is reflected
+    /// into [`FormTexture::volume_range`] in `ln V` (`V' = V_min²/V` below the least,
+    /// `V_max²/V` above the greatest): `(V'/v)^(1/3)`; 1 inside the range or without one.
+    ///
+    /// Why (docs/gen.md): real sets are cut at a least grain volume (cement133: no grain
+    /// under 1,676 voxel units), and kernel noise in size and shape spills draws below it
+    /// (5 % of cement133's virtual grains, down to half the least real volume); reflection
+    /// is the boundary correction of a kernel density on a bounded support.
+    pub fn reflect_volume(&self, v: f64) -> f64 {
+        let Some([lo, hi]) = self.volume_range else { return 1.0 };
+        if !(v > 0.0) || (v >= lo && v <= hi) || !(hi > lo) {
+            return 1.0;
+        }
+        let (a, b, x) = (lo.ln(), hi.ln(), v.ln());
+        let mut y = x;
+        for _ in 0..64 {
+            if y < a {
+                y = 2.0 * a - y;
+            } else if y > b {
+                y = 2.0 * b - y;
+            } else {
+                break;
+            }
+        }
+        ((y.clamp(a, b) - x) / 3.0).exp()
+    }
+
+    /// The running sums of the parent weights; `None` for equal weights.
+    pub fn weighted_cumulative(&self) -> Option<&[f64]> {
+        if self.parent_weights.is_empty() {
+            return None;
+        }
+        Some(self.cumulative.get_or_init(|| cumulative(&self.parent_weights)))
     }
 
     /// Number of training grains (kernels, parents).
@@ -680,7 +860,8 @@ impl FormTexture {
                 "size coordinate g0 = {g0:.4} is more than 37 kernel widths from every training grain: outside the model's sizes"
             )));
         }
-        let wts: Vec<f64> = logw.iter().map(|v| (v - mx).exp()).collect();
+        let wts: Vec<f64> =
+            logw.iter().enumerate().map(|(j, v)| (v - mx).exp() * self.parent_weights.get(j).copied().unwrap_or(1.0)).collect();
         let total: f64 = wts.iter().sum();
         let u: f64 = rng.gen::<f64>() * total;
         let mut acc = 0.0;
@@ -700,6 +881,30 @@ impl FormTexture {
         w[0] = w0;
         Ok(self.assemble(&w, j))
     }
+}
+
+/// The least and greatest volume of `exp(g·Y)` over the grains `g` (`None` if none is finite).
+///
+/// # Errors
+/// As [`LogRadius::new`].
+fn volume_range(g: &[Vec<f64>]) -> Result<Option<[f64; 2]>> {
+    let Some(lmax) = g.first().and_then(|x| crate::sh::lmax_of_len(x.len())) else { return Ok(None) };
+    let plan = LogRadius::new(lmax)?;
+    let v: Vec<f64> =
+        g.par_iter().filter_map(|x| plan.from_log_with_volume(x).ok().map(|(_, v)| v)).filter(|v| v.is_finite() && *v > 0.0).collect();
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(0.0, f64::max);
+    Ok((lo <= hi).then_some([lo, hi]))
+}
+
+/// Running sums of `w`.
+fn cumulative(w: &[f64]) -> Vec<f64> {
+    w.iter()
+        .scan(0.0, |acc, x| {
+            *acc += x;
+            Some(*acc)
+        })
+        .collect()
 }
 
 /// Log-radius coefficients of each grain (parallel, in input order); a grain whose series
