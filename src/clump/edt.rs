@@ -9,20 +9,16 @@
 /// O(voxels): three passes of the 1-D transform.
 pub fn squared_edt(feature: &[bool], dims: [usize; 3]) -> Vec<f64> {
     let [nx, ny, nz] = dims;
-    let mut d: Vec<f64> = feature.iter().map(|&f| if f { 0.0 } else { f64::INFINITY }).collect();
+    let mut d = vec![0.0; feature.len()];
     let nmax = nx.max(ny).max(nz);
     let mut f = vec![0.0; nmax];
     let mut out = vec![0.0; nmax];
     let mut v = vec![0usize; nmax];
     let mut z = vec![0.0; nmax + 1];
-    // along z (contiguous)
-    for i in 0..nx {
-        for j in 0..ny {
-            let base = (i * ny + j) * nz;
-            f[..nz].copy_from_slice(&d[base..base + nz]);
-            dt1(&f[..nz], &mut out[..nz], &mut v, &mut z);
-            d[base..base + nz].copy_from_slice(&out[..nz]);
-        }
+    // along z (contiguous): the input is 0 or ∞, so the 1-D transform is the squared distance
+    // to the nearest feature of the line, found by two scans (the same integers)
+    for (col, out) in feature.chunks_exact(nz).zip(d.chunks_exact_mut(nz)) {
+        nearest_feature_sq(col, out);
     }
     // along y
     for i in 0..nx {
@@ -49,6 +45,28 @@ pub fn squared_edt(feature: &[bool], dims: [usize; 3]) -> Vec<f64> {
         }
     }
     d
+}
+
+/// The 1-D transform of a line of features (`true`) and non-features: `out[q]` = the squared
+/// distance from `q` to the nearest feature (∞ when there is none). Equal to [`dt1`] of the
+/// 0/∞ line: both are the minimum of the integers `(q − p)²` over the features `p`.
+fn nearest_feature_sq(feature: &[bool], out: &mut [f64]) {
+    let mut last = None;
+    for (q, (&f, o)) in feature.iter().zip(out.iter_mut()).enumerate() {
+        if f {
+            last = Some(q);
+        }
+        *o = last.map_or(f64::INFINITY, |p| ((q - p) * (q - p)) as f64);
+    }
+    let mut next = None;
+    for (q, (&f, o)) in feature.iter().zip(out.iter_mut()).enumerate().rev() {
+        if f {
+            next = Some(q);
+        }
+        if let Some(p) = next {
+            *o = o.min(((p - q) * (p - q)) as f64);
+        }
+    }
 }
 
 /// 1-D squared distance transform of the sampled function `f` (∞ = no feature).
@@ -124,6 +142,20 @@ mod tests {
                 }
             }
             assert_eq!(d[a], best, "voxel {a}");
+        }
+    }
+
+    #[test]
+    fn line_scans_equal_the_parabola_envelope() {
+        for n in [1usize, 2, 7, 30] {
+            for seed in 0..40usize {
+                let feat: Vec<bool> = (0..n).map(|q| (q * 7 + seed * 13 + q * q * seed) % (2 + seed % 5) == 0).collect();
+                let f: Vec<f64> = feat.iter().map(|&b| if b { 0.0 } else { f64::INFINITY }).collect();
+                let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+                dt1(&f, &mut a, &mut vec![0; n], &mut vec![0.0; n + 1]);
+                nearest_feature_sq(&feat, &mut b);
+                assert_eq!(a, b, "n {n}, seed {seed}");
+            }
         }
     }
 

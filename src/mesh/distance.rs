@@ -282,6 +282,14 @@ pub struct SurfaceDistance<'m> {
     tree: Tree,
     /// Per triangle, its bounding ball `[m_x, m_y, m_z, s]`.
     balls: Vec<[f64; 4]>,
+    /// Per triangle, its plane `[n_x, n_y, n_z, n·a]` (unit normal `n`, corner `a`), so that
+    /// `dist(p, T) ≥ |n·p − n·a|`; all zeros (no bound) for a triangle too thin for its normal
+    /// to be accurate.
+    planes: Vec<[f64; 4]>,
+    /// What a plane bound must exceed a distance by to prove the triangle no nearer, against
+    /// the rounding of the normal, the plane offset and the closest point (a billionth of
+    /// the mesh's size: far beyond rounding, far below the gaps the bound is meant to show).
+    plane_slack: f64,
 }
 
 impl<'m> SurfaceDistance<'m> {
@@ -294,7 +302,26 @@ impl<'m> SurfaceDistance<'m> {
                 [m[0], m[1], m[2], t.iter().map(|v| norm(sub(*v, m))).fold(0.0, f64::max)]
             })
             .collect();
-        SurfaceDistance { mesh, tree: Tree::new(mesh), balls }
+        let planes = (0..mesh.triangles.len())
+            .map(|f| {
+                let [a, b, c] = mesh.corners(f);
+                let (u, v) = (sub(b, a), sub(c, a));
+                let n = cross(u, v);
+                let ln = norm(n);
+                // the unit normal's direction is accurate to ~1e-16 / sin(angle at a), and the
+                // closest point to ~1e-16 times the aspect ratio: keep the bound only where
+                // twice the area is above 1e-3 of the longest edge squared (every angle above
+                // ~0.06°)
+                let w = sub(c, b);
+                if !(ln > 1e-3 * dot(u, u).max(dot(v, v)).max(dot(w, w))) {
+                    return [0.0; 4];
+                }
+                let n = [n[0] / ln, n[1] / ln, n[2] / ln];
+                [n[0], n[1], n[2], dot(n, a)]
+            })
+            .collect();
+        let size = mesh.positions.iter().flat_map(|p| p.iter()).fold(0.0f64, |m, v| m.max(v.abs()));
+        SurfaceDistance { mesh, tree: Tree::new(mesh), balls, planes, plane_slack: 1e-9 * size }
     }
 
     /// Exact distance from `p` to the nearest point of the surface.
@@ -342,9 +369,17 @@ pub struct LocalSurface<'s> {
     rho: f64,
     /// Triangle indices, in bins of increasing ball lower bound `ℓ(T) = |c − m| − s`.
     ids: Vec<u32>,
+    /// The bounding balls and planes of the triangles of `ids`, in the same order (read in
+    /// sequence by the queries).
+    balls: Vec<[f64; 4]>,
+    planes: Vec<[f64; 4]>,
     /// Per bin: the end of its indices in `ids` and the smallest `ℓ` of this and every later
     /// bin.
     bins: Vec<(u32, f64)>,
+    /// The position in `ids` of the triangle nearest to the last point whose distance was
+    /// found: tried first by the next query (a local search moves little, so it is usually
+    /// within the bound that ends a rejected probe, and otherwise near the minimum).
+    hint: std::cell::Cell<usize>,
 }
 
 /// Bins of a [`LocalSurface`] (the distance query stops at the first bin entirely beyond
@@ -409,7 +444,9 @@ impl<'s> LocalSurface<'s> {
             least[b] = least[b].min(least[b + 1]);
         }
         let bins = (0..nb).map(|b| (start[b + 1], least[b])).collect();
-        LocalSurface { sd, c, rho, ids, bins }
+        let balls = ids.iter().map(|&f| sd.balls[f as usize]).collect();
+        let planes = ids.iter().map(|&f| sd.planes[f as usize]).collect();
+        LocalSurface { sd, c, rho, ids, balls, planes, bins, hint: std::cell::Cell::new(0) }
     }
 
     /// Number of triangles kept.
@@ -443,28 +480,51 @@ impl<'s> LocalSurface<'s> {
     ///
     /// # Panics
     /// In debug builds, when `q` is outside the region.
+    ///
+    /// # Performance
+    /// The triangle nearest to the previous query's point is tried first; then, past the
+    /// bounding-ball test, a triangle whose plane lies farther than the best distance (by
+    /// `plane_slack`) is skipped without its closest point: on a smooth surface seen from
+    /// inside, that is nearly every triangle but the nearest few. All bounds are valid, so the
+    /// result is the minimum over all triangles, whatever the order.
     pub fn distance_if_above(&self, q: [f64; 3], t: f64) -> Option<f64> {
         let off = norm(sub(q, self.c));
         debug_assert!(off <= self.rho * (1.0 + 1e-12), "{q:?} is outside the local region");
-        let mut best = f64::INFINITY;
+        if self.ids.is_empty() {
+            return Some(f64::INFINITY);
+        }
+        let tri_dist = |at: usize| norm(sub(q, closest_point_on_triangle(q, self.sd.mesh.corners(self.ids[at] as usize)).0));
+        let mut arg = self.hint.get();
+        let mut best = tri_dist(arg);
+        if best <= t {
+            return None;
+        }
+        let slack = self.sd.plane_slack;
         let mut from = 0usize;
         for &(end, least) in &self.bins {
             if least - off >= best * (1.0 + 1e-12) {
                 break;
             }
-            for &f in &self.ids[from..end as usize] {
-                let b = &self.sd.balls[f as usize];
+            let end = end as usize;
+            for (at, (b, pl)) in self.balls[from..end].iter().zip(&self.planes[from..end]).enumerate() {
                 if ball_misses([b[0], b[1], b[2]], b[3], q, best) {
                     continue;
                 }
-                let tri = self.sd.mesh.corners(f as usize);
-                best = best.min(norm(sub(q, closest_point_on_triangle(q, tri).0)));
-                if best <= t {
-                    return None;
+                if (pl[0] * q[0] + pl[1] * q[1] + pl[2] * q[2] - pl[3]).abs() >= best + slack {
+                    continue;
+                }
+                let d = tri_dist(from + at);
+                if d < best {
+                    best = d;
+                    arg = from + at;
+                    if best <= t {
+                        return None;
+                    }
                 }
             }
-            from = end as usize;
+            from = end;
         }
+        self.hint.set(arg);
         Some(best)
     }
 }
