@@ -99,26 +99,77 @@ impl ArcRule {
 /// The moments of the part of the unit sphere outside `caps` (see the module docs); caps with
 /// `kappa ≥ 1` are empty and ignored, a cap with `kappa ≤ −1` covers everything.
 pub fn exposed_moments(caps: &[Cap], rule: &ArcRule) -> Moments {
-    if caps.iter().any(|c| c.kappa <= -1.0) {
-        return Moments::default();
+    Exposed::new(caps).moments(rule)
+}
+
+/// The exposed part of the unit sphere outside a set of caps, as its boundary arcs: found
+/// once, then integrated with any [`ArcRule`] ([`Exposed::moments`]; the union refines its
+/// rule on the same arcs).
+pub enum Exposed {
+    /// A cap with `kappa ≤ −1` covers everything.
+    Covered,
+    /// No proper cap: the whole sphere.
+    Sphere,
+    /// Bounded by arcs of the cap circles.
+    Arcs {
+        /// The local frame `(f0, f1, N)`, `N` opposite the largest cap's centre.
+        frame: [[f64; 3]; 3],
+        /// Per cap, its circle and exposed arcs.
+        circles: Vec<Circle>,
+    },
+}
+
+/// One cap circle of an [`Exposed`] region (`u(t) = κ e + σ (cos t p + sin t q)`, `σ` the
+/// sine of its angular radius) with the parameter intervals that are exposed.
+pub struct Circle {
+    cap: Cap,
+    p: [f64; 3],
+    q: [f64; 3],
+    s: f64,
+    arcs: Vec<(f64, f64)>,
+}
+
+impl Exposed {
+    /// The exposed arcs of the sphere outside `caps` (as [`exposed_moments`]).
+    pub fn new(caps: &[Cap]) -> Self {
+        if caps.iter().any(|c| c.kappa <= -1.0) {
+            return Exposed::Covered;
+        }
+        let caps: Vec<Cap> = caps.iter().copied().filter(|c| c.kappa < 1.0).collect();
+        let Some(big) = caps.iter().min_by(|a, b| a.kappa.partial_cmp(&b.kappa).unwrap_or(std::cmp::Ordering::Equal)) else {
+            return Exposed::Sphere;
+        };
+        // local frame (f0, f1, N) with N opposite the largest cap's centre
+        let n = [-big.e[0], -big.e[1], -big.e[2]];
+        let (f0, f1) = perp_basis(n);
+        let circles = caps
+            .iter()
+            .enumerate()
+            .map(|(j, cj)| {
+                let (p, q) = perp_basis(cj.e);
+                let s = (1.0 - cj.kappa * cj.kappa).max(0.0).sqrt();
+                Circle { cap: *cj, p, q, s, arcs: exposed_arcs(&caps, j, p, q, s) }
+            })
+            .collect();
+        Exposed::Arcs { frame: [f0, f1, n], circles }
     }
-    let caps: Vec<Cap> = caps.iter().copied().filter(|c| c.kappa < 1.0).collect();
-    let Some(big) = caps.iter().min_by(|a, b| a.kappa.partial_cmp(&b.kappa).unwrap_or(std::cmp::Ordering::Equal)) else {
-        return Moments::sphere();
-    };
-    // local frame (f0, f1, N) with N opposite the largest cap's centre
-    let n = [-big.e[0], -big.e[1], -big.e[2]];
-    let (f0, f1) = perp_basis(n);
-    let frame = [f0, f1, n];
-    let mut local = [0.0f64; 20];
-    for (j, cj) in caps.iter().enumerate() {
-        let (p, q) = perp_basis(cj.e);
-        let sj = (1.0 - cj.kappa * cj.kappa).max(0.0).sqrt();
-        for (t0, t1) in exposed_arcs(&caps, j, p, q, sj) {
-            integrate_arc(cj, p, q, sj, t0, t1, &frame, rule, &mut local);
+
+    /// The moments of the exposed region with the arc rule `rule`.
+    pub fn moments(&self, rule: &ArcRule) -> Moments {
+        match self {
+            Exposed::Covered => Moments::default(),
+            Exposed::Sphere => Moments::sphere(),
+            Exposed::Arcs { frame, circles } => {
+                let mut local = [0.0f64; 20];
+                for c in circles {
+                    for &(t0, t1) in &c.arcs {
+                        integrate_arc(&c.cap, c.p, c.q, c.s, t0, t1, frame, rule, &mut local);
+                    }
+                }
+                to_global(&local, frame)
+            }
         }
     }
-    to_global(&local, &frame)
 }
 
 /// The parameter intervals `[t0, t1] ⊂ [0, 2π]` of circle `j` (`u(t) = κ e + σ (cos t p +
@@ -207,8 +258,11 @@ fn integrate_arc(
             let wt = -0.5 * len * w * (u[0] * du[1] - u[1] * du[0]) / rho2;
             let (cphi, sphi, z) = (u[0] / rho, u[1] / rho, u[2]);
             let ii = polar_integrals(rho, z);
+            // x.powi(n) for n ≤ 3, as its repeated squaring rounds: 1, x, x·x, x·(x·x)
+            let pw = |x: f64| [1.0, x, x * x, x * (x * x)];
+            let (cp, sp) = (pw(cphi), pw(sphi));
             for (m, [i, j, k]) in MONOMIALS.iter().enumerate() {
-                out[m] += wt * cphi.powi(*i as i32) * sphi.powi(*j as i32) * ii[i + j + 1][*k];
+                out[m] += wt * cp[*i] * sp[*j] * ii[i + j + 1][*k];
             }
         }
     }

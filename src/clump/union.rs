@@ -23,7 +23,7 @@
 //! O(n² + Σᵢ kᵢ²) for n balls with kᵢ overlapping neighbours, plus a few hundred arc nodes per
 //! ball: no angular grid.
 
-use super::exposed::{exposed_moments, ArcRule, Cap};
+use super::exposed::{ArcRule, Cap, Exposed};
 use super::Sphere;
 use crate::error::{Error, Result};
 use crate::mesh::mass::{dot, norm, sub};
@@ -84,7 +84,8 @@ pub fn union_properties(spheres: &[Sphere], opts: &UnionOptions) -> Result<Union
     // moments about the mean centre (well-conditioned sums)
     let nf = spheres.len() as f64;
     let o = [0, 1, 2].map(|a| spheres.iter().map(|s| s.c[a]).sum::<f64>() / nf);
-    let caps: Vec<Option<Vec<Cap>>> = (0..spheres.len()).map(|i| caps_of(spheres, i)).collect();
+    // each sphere's exposed arcs, found once for every refinement of the rule
+    let caps: Vec<Option<Exposed>> = (0..spheres.len()).map(|i| caps_of(spheres, i).map(|c| Exposed::new(&c))).collect();
     let mut n = opts.start_nodes.max(2);
     let mut last = sums(spheres, &caps, o, &ArcRule::new(n));
     loop {
@@ -132,11 +133,11 @@ fn caps_of(spheres: &[Sphere], i: usize) -> Option<Vec<Cap>> {
 }
 
 /// `∫1, ∫x, ∫x xᵀ` over the union, `x` relative to `o`, with the arc rule `rule`.
-fn sums(spheres: &[Sphere], caps: &[Option<Vec<Cap>>], o: [f64; 3], rule: &ArcRule) -> Sums {
+fn sums(spheres: &[Sphere], exposed: &[Option<Exposed>], o: [f64; 3], rule: &ArcRule) -> Sums {
     let mut t = Sums::default();
-    for (s, caps) in spheres.iter().zip(caps) {
-        let Some(caps) = caps else { continue };
-        let m = exposed_moments(caps, rule);
+    for (s, e) in spheres.iter().zip(exposed) {
+        let Some(e) = e else { continue };
+        let m = e.moments(rule);
         let (c, r) = (sub(s.c, o), s.r);
         let r2 = r * r;
         // ∫_E (c·u + r) dΩ and the first-moment contractions
