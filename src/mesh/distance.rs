@@ -61,10 +61,19 @@ impl Tree {
                 [(p[0][0] + p[1][0] + p[2][0]) / 3.0, (p[0][1] + p[1][1] + p[2][1]) / 3.0, (p[0][2] + p[1][2] + p[2][2]) / 3.0]
             })
             .collect();
+        // per triangle, its box `[lo, hi]`: a node's box is the union of its triangles'
+        let tbox: Vec<[[f64; 3]; 2]> = (0..nf)
+            .map(|f| {
+                let p = mesh.corners(f);
+                let lo = [0, 1, 2].map(|a| p[0][a].min(p[1][a]).min(p[2][a]));
+                let hi = [0, 1, 2].map(|a| p[0][a].max(p[1][a]).max(p[2][a]));
+                [lo, hi]
+            })
+            .collect();
         let mut order: Vec<u32> = (0..nf as u32).collect();
         let mut nodes = Vec::with_capacity(2 * nf / LEAF + 1);
         if nf > 0 {
-            build(mesh, &cent, &mut order, 0, nf, &mut nodes);
+            build(&tbox, &cent, &mut order, 0, nf, &mut nodes);
         }
         Tree { nodes, order }
     }
@@ -290,12 +299,14 @@ pub struct SurfaceDistance<'m> {
     /// the rounding of the normal, the plane offset and the closest point (a billionth of
     /// the mesh's size: far beyond rounding, far below the gaps the bound is meant to show).
     plane_slack: f64,
+    /// The largest bounding-ball radius.
+    ball_max: f64,
 }
 
 impl<'m> SurfaceDistance<'m> {
     /// The hierarchy and the bounding balls of `mesh`'s triangles.
     pub fn new(mesh: &'m Mesh) -> Self {
-        let balls = (0..mesh.triangles.len())
+        let balls: Vec<[f64; 4]> = (0..mesh.triangles.len())
             .map(|f| {
                 let t = mesh.corners(f);
                 let m = [0, 1, 2].map(|k| (t[0][k] + t[1][k] + t[2][k]) / 3.0);
@@ -321,7 +332,8 @@ impl<'m> SurfaceDistance<'m> {
             })
             .collect();
         let size = mesh.positions.iter().flat_map(|p| p.iter()).fold(0.0f64, |m, v| m.max(v.abs()));
-        SurfaceDistance { mesh, tree: Tree::new(mesh), balls, planes, plane_slack: 1e-9 * size }
+        let ball_max = balls.iter().fold(0.0f64, |m, b| m.max(b[3]));
+        SurfaceDistance { mesh, tree: Tree::new(mesh), balls, planes, plane_slack: 1e-9 * size, ball_max }
     }
 
     /// Exact distance from `p` to the nearest point of the surface.
@@ -406,19 +418,33 @@ impl<'s> LocalSurface<'s> {
     }
 
     /// The triangles whose bounding ball comes within `reach` of `c`, binned by `ℓ`.
+    ///
+    /// # Performance
+    /// Found through the box hierarchy: such a triangle's box lies within `reach + s` of `c`
+    /// (its centroid is in it), so only the boxes within `reach` + the largest `s` are opened
+    /// (with a margin against rounding); the set is the same as a scan of every triangle, in
+    /// another order, which no query depends on (each takes a minimum).
     fn within(sd: &'s SurfaceDistance<'s>, c: [f64; 3], rho: f64, reach: f64) -> Self {
         let mut near: Vec<(f64, u32)> = Vec::new();
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for (f, b) in sd.balls.iter().enumerate() {
-            let g = [c[0] - b[0], c[1] - b[1], c[2] - b[2]];
-            let g2 = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
-            let r = (reach + b[3]) * (1.0 + 1e-12);
-            if g2 <= r * r {
-                let l = g2.sqrt() - b[3];
-                lo = lo.min(l);
-                hi = hi.max(l);
-                near.push((l, f as u32));
-            }
+        let open = (reach + sd.ball_max) * (1.0 + 1e-9);
+        sd.tree.visit(
+            c,
+            &mut near,
+            |_, d2| d2 <= open * open,
+            |near, f| {
+                let b = &sd.balls[f as usize];
+                let g = [c[0] - b[0], c[1] - b[1], c[2] - b[2]];
+                let g2 = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
+                let r = (reach + b[3]) * (1.0 + 1e-12);
+                if g2 <= r * r {
+                    near.push((g2.sqrt() - b[3], f));
+                }
+            },
+        );
+        for &(l, _) in &near {
+            lo = lo.min(l);
+            hi = hi.max(l);
         }
         let nb = if near.is_empty() { 0 } else { LOCAL_BINS };
         let w = (hi - lo) / nb as f64;
@@ -537,14 +563,13 @@ fn ball_misses(m: [f64; 3], s: f64, p: [f64; 3], limit: f64) -> bool {
     dot(g, g) >= reach * reach
 }
 
-fn build(mesh: &Mesh, cent: &[[f64; 3]], order: &mut [u32], start: usize, end: usize, nodes: &mut Vec<Node>) -> u32 {
+fn build(tbox: &[[[f64; 3]; 2]], cent: &[[f64; 3]], order: &mut [u32], start: usize, end: usize, nodes: &mut Vec<Node>) -> u32 {
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
     for &f in &order[start..end] {
-        for p in mesh.corners(f as usize) {
-            for a in 0..3 {
-                lo[a] = lo[a].min(p[a]);
-                hi[a] = hi[a].max(p[a]);
-            }
+        let [tl, th] = &tbox[f as usize];
+        for a in 0..3 {
+            lo[a] = lo[a].min(tl[a]);
+            hi[a] = hi[a].max(th[a]);
         }
     }
     let id = nodes.len() as u32;
@@ -560,8 +585,8 @@ fn build(mesh: &Mesh, cent: &[[f64; 3]], order: &mut [u32], start: usize, end: u
         };
         let mid = (start + end) / 2;
         order[start..end].select_nth_unstable_by(mid - start, |&x, &y| cent[x as usize][ax].total_cmp(&cent[y as usize][ax]));
-        let l = build(mesh, cent, order, start, mid, nodes);
-        let r = build(mesh, cent, order, mid, end, nodes);
+        let l = build(tbox, cent, order, start, mid, nodes);
+        let r = build(tbox, cent, order, mid, end, nodes);
         nodes[id as usize] = Node { lo, hi, a: l, b: r, leaf: false };
     }
     id
