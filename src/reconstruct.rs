@@ -47,6 +47,9 @@ pub struct Reconstructor {
     angles: Vec<Direction>,
 }
 
+/// Directions evaluated together by [`Reconstructor::reconstruct`].
+const LANES: usize = 4;
+
 /// A vertex direction's angles and the trigonometric values the series needs.
 #[derive(Debug, Clone, Copy)]
 struct Direction {
@@ -87,8 +90,16 @@ impl Reconstructor {
         crate::limits::check(&crate::limits::Request::GeodesicSphere { n: self.resolution, lmax: coeffs.lmax() })?;
         let mut m = self.sphere.clone();
         let mut pe = PointEval::new(coeffs.lmax());
-        for (p, &Direction { theta, phi, cos_phi, sin_phi, trig }) in m.positions.iter_mut().zip(&self.angles) {
-            let r = pe.eval_trig(&coeffs.values, cos_phi, sin_phi, trig);
+        let c = &coeffs.values;
+        // four directions at a time (the same values as one at a time), the rest one by one
+        let mut radii = Vec::with_capacity(self.angles.len());
+        let mut quads = self.angles.chunks_exact(LANES);
+        for d in &mut quads {
+            let d: [Direction; LANES] = d.try_into().expect("chunks of LANES");
+            radii.extend(pe.eval_trig_lanes(c, d.map(|d| d.cos_phi), d.map(|d| d.sin_phi), d.map(|d| d.trig)));
+        }
+        radii.extend(quads.remainder().iter().map(|d| pe.eval_trig(c, d.cos_phi, d.sin_phi, d.trig)));
+        for ((p, &Direction { theta, phi, .. }), &r) in m.positions.iter_mut().zip(&self.angles).zip(&radii) {
             if !(r > 0.0 && r.is_finite()) {
                 return Err(Error::Numeric(format!(
                     "r(theta={theta:.4}, phi={phi:.4}) = {r:e}: the SH form has no positive radius there (not a valid star-shaped surface)"

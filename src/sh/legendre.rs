@@ -111,6 +111,61 @@ impl Legendre {
         }
     }
 
+    /// [`Legendre::series`] at `N` points at once (`x`, `s` per point), with the same
+    /// coefficients: each lane's sums are those of `series` at its point, bit for bit (the
+    /// same operations in the same order, lane by lane, which the compiler can do in SIMD).
+    pub fn series_lanes<const N: usize>(
+        &self,
+        x: [f64; N],
+        s: [f64; N],
+        c: &[f64],
+        lc: usize,
+        mut f: impl FnMut(usize, [f64; N], [f64; N]),
+    ) {
+        let lc = lc.min(self.lmax);
+        let mut pmm = [0.5 / std::f64::consts::PI.sqrt(); N];
+        for m in 0..=lc {
+            if m > 0 {
+                for i in 0..N {
+                    pmm[i] *= self.sect[m] * s[i];
+                }
+            }
+            let (mut a, mut b) = ([0.0; N], [0.0; N]);
+            let mut add = |l: usize, pl: &[f64; N]| {
+                let ca = c[l * l + l + m];
+                for i in 0..N {
+                    a[i] += ca * pl[i];
+                }
+                if m > 0 {
+                    let cb = c[l * l + l - m];
+                    for i in 0..N {
+                        b[i] += cb * pl[i];
+                    }
+                }
+            };
+            add(m, &pmm);
+            if m < lc {
+                let mut p2 = pmm;
+                let mut p1 = [0.0; N];
+                for i in 0..N {
+                    p1[i] = self.first[m] * x[i] * pmm[i];
+                }
+                add(m + 1, &p1);
+                for l in (m + 2)..=lc {
+                    let k = tri(l, m);
+                    let (ak, bk) = (self.a[k], self.b[k]);
+                    let mut p = [0.0; N];
+                    for i in 0..N {
+                        p[i] = ak * (x[i] * p1[i] - bk * p2[i]);
+                    }
+                    add(l, &p);
+                    (p2, p1) = (p1, p);
+                }
+            }
+            f(m, a, b);
+        }
+    }
+
     /// Values and first and second φ-derivatives of `N_l^m` into `p`, `dp`, `d2p`.
     pub fn eval_d2(&self, x: f64, s: f64, p: &mut [f64], dp: &mut [f64], d2p: &mut [f64]) {
         let lmax = self.lmax;

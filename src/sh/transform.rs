@@ -289,6 +289,26 @@ impl PointEval {
         r
     }
 
+    /// [`PointEval::eval_trig`] at `N` directions at once (per lane `cos φ`, `|sin φ|`,
+    /// `(sin θ, cos θ)`): each lane's value is `eval_trig`'s, bit for bit.
+    pub fn eval_trig_lanes<const N: usize>(&mut self, c: &[f64], cos_phi: [f64; N], sin_phi: [f64; N], trig: [(f64, f64); N]) -> [f64; N] {
+        let lc = super::lmax_of_len(c.len()).unwrap_or(0).min(self.lg.lmax());
+        let mut r = [0.0; N];
+        let (mut cm, mut sm) = ([1.0; N], [0.0; N]);
+        self.lg.series_lanes(cos_phi, sin_phi, c, lc, |m, a, b| {
+            for i in 0..N {
+                let (s1, c1) = trig[i];
+                if m > 0 {
+                    let t = cm[i] * c1 - sm[i] * s1;
+                    sm[i] = sm[i] * c1 + cm[i] * s1;
+                    cm[i] = t;
+                }
+                r[i] += if m == 0 { a[i] } else { SQRT_2 * (a[i] * cm[i] + b[i] * sm[i]) };
+            }
+        });
+        r
+    }
+
     /// Value and first and second derivatives at `(θ, φ)`, `φ ∈ [0, π]`.
     pub fn eval_d2(&mut self, c: &[f64], theta: f64, phi: f64) -> PointDerivs {
         let lc = super::lmax_of_len(c.len()).unwrap_or(0).min(self.lg.lmax());
