@@ -52,7 +52,15 @@ pub fn principal_moments(i: &[[f64; 3]; 3]) -> [f64; 3] {
 /// three spheres, where an exposed arc ends); all three kinds are searched (exposed = not
 /// strictly inside another sphere), so the distance is exact up to rounding.
 pub fn distance_to_union(p: [f64; 3], spheres: &[Sphere]) -> f64 {
-    distance_to_union_near(p, spheres, &mut 0)
+    distance_to_union_near(p, spheres, &mut 0, &mut Scratch::default())
+}
+
+/// Buffers of [`distance_to_union_near`], kept from one sample to the next.
+#[derive(Default)]
+struct Scratch {
+    gap: Vec<f64>,
+    tried: Vec<bool>,
+    near: Vec<usize>,
 }
 
 /// `min_i (|p − c_i| − r_i)` and the `i` that attains it, starting from sphere `first`; a
@@ -80,7 +88,7 @@ fn signed_gap(p: [f64; 3], spheres: &[Sphere], first: usize) -> (f64, usize) {
 
 /// [`distance_to_union`], trying sphere `*hint` first and leaving there the sphere nearest
 /// to `p` (neighbouring samples of a surface share it, which makes the pruning tight).
-fn distance_to_union_near(p: [f64; 3], spheres: &[Sphere], hint: &mut usize) -> f64 {
+fn distance_to_union_near(p: [f64; 3], spheres: &[Sphere], hint: &mut usize, scratch: &mut Scratch) -> f64 {
     let (out, arg) = signed_gap(p, spheres, *hint);
     *hint = arg;
     if out >= 0.0 {
@@ -95,8 +103,11 @@ fn distance_to_union_near(p: [f64; 3], spheres: &[Sphere], hint: &mut usize) -> 
     // is the nearest; then only spheres with a gap below the best can hold a nearer circle or
     // triple point (usually one to three of them).
     let n = spheres.len();
-    let gap: Vec<f64> = spheres.iter().map(|s| (s.r - norm(sub(p, s.c))).abs()).collect();
-    let mut tried = vec![false; n];
+    let Scratch { gap, tried, near } = scratch;
+    gap.clear();
+    gap.extend(spheres.iter().map(|s| (s.r - norm(sub(p, s.c))).abs()));
+    tried.clear();
+    tried.resize(n, false);
     while let Some((i, g)) = gap.iter().copied().enumerate().filter(|&(i, g)| g < best && !tried[i]).min_by(|a, b| a.1.total_cmp(&b.1)) {
         let s = spheres[i];
         let d = sub(p, s.c);
@@ -109,7 +120,8 @@ fn distance_to_union_near(p: [f64; 3], spheres: &[Sphere], hint: &mut usize) -> 
         }
         tried[i] = true;
     }
-    let near: Vec<usize> = (0..n).filter(|&i| gap[i] < best).collect();
+    near.clear();
+    near.extend((0..n).filter(|&i| gap[i] < best));
     for (k, &i) in near.iter().enumerate() {
         for &j in &near[k + 1..] {
             if gap[i].max(gap[j]) >= best {
@@ -125,7 +137,7 @@ fn distance_to_union_near(p: [f64; 3], spheres: &[Sphere], hint: &mut usize) -> 
     }
     // where the circle's nearest point is covered, the nearest point of its exposed arcs is
     // an arc end: a point common to three spheres (a triple point)
-    let near: Vec<usize> = near.into_iter().filter(|&i| gap[i] < best).collect();
+    near.retain(|&i| gap[i] < best);
     for (a, &i) in near.iter().enumerate() {
         for (b, &j) in near.iter().enumerate().skip(a + 1) {
             for &k in &near[b + 1..] {
@@ -211,11 +223,11 @@ pub fn surface_deviation(samples: &[[f64; 3]], weights: &[f64], spheres: &[Spher
 /// inside the union are searched. The same numbers as without `gaps`.
 pub fn surface_deviation_given(samples: &[[f64; 3]], weights: &[f64], spheres: &[Sphere], gaps: Option<&[f64]>) -> (f64, f64) {
     let (mut sw, mut swd, mut mx) = (0.0, 0.0, 0.0f64);
-    let mut hint = 0;
+    let (mut hint, mut scratch) = (0, Scratch::default());
     for (k, (p, &w)) in samples.iter().zip(weights).enumerate() {
         let d = match gaps {
             Some(g) if g[k] > 0.0 => g[k],
-            _ => distance_to_union_near(*p, spheres, &mut hint),
+            _ => distance_to_union_near(*p, spheres, &mut hint, &mut scratch),
         };
         sw += w;
         swd += w * d;
@@ -299,7 +311,7 @@ mod tests {
             let p = [1.3 * h(k, 0.37), 1.0 * h(k, 0.53), 0.8 * h(k, 0.91)];
             let d = distance_to_union(p, &spheres);
             // the running hint changes nothing
-            assert_eq!(distance_to_union_near(p, &spheres, &mut hint), d);
+            assert_eq!(distance_to_union_near(p, &spheres, &mut hint, &mut Scratch::default()), d);
             let sampled = boundary.iter().map(|q| norm(sub(p, *q))).fold(f64::INFINITY, f64::min);
             let out = spheres.iter().map(|s| norm(sub(p, s.c)) - s.r).fold(f64::INFINITY, f64::min);
             if out >= 0.0 {
