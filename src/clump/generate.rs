@@ -465,9 +465,11 @@ impl<'a> Greedy<'a> {
         for i in lo[0]..=hi[0].min(nx - 1) {
             for j in lo[1]..=hi[1].min(ny - 1) {
                 let Some((ka, kb)) = column_span(grid, c, [i, j], r, 1, [lo[2], hi[2].min(nz - 1)]) else { continue };
+                // the voxels of the inner span are inside the ball without their distance
+                let (sa, sb) = column_span(grid, c, [i, j], r, -2, [ka, kb]).unwrap_or((1, 0));
                 for kk in ka..=kb {
                     let id = (i * ny + j) * nz + kk;
-                    if norm(sub(grid.center_ijk([i, j, kk]), c)) <= r {
+                    if (sa..=sb).contains(&kk) || norm(sub(grid.center_ijk([i, j, kk]), c)) <= r {
                         if cov.cover(id) {
                             newly.push(id);
                         } else if !grid.inside[id] {
@@ -518,10 +520,14 @@ fn column_span(grid: &VoxelGrid, c: [f64; 3], [i, j]: [usize; 2], r: f64, pad: i
 /// box's flat faces) make a third to a half of the inside voxels ridge voxels, and nearly all
 /// of them are dominated by the neighbour one voxel deeper.
 struct LazyGains {
-    /// Entries packed `gain << 64 | sq << 32 | (u32::MAX − voxel)` (`sq` the squared voxel
-    /// EDT): the key order above, every key distinct (so the pop order does not depend on how
-    /// the heap was built).
-    heap: std::collections::BinaryHeap<u128>,
+    /// Entries packed `gain << 32 | rank` (see `rank`): the key order above, every key
+    /// distinct (so the pop order does not depend on how the heap was built).
+    heap: MaxHeap,
+    /// Per candidate voxel: its place in the order of depth (squared voxel EDT), then the
+    /// lower voxel index (a larger rank is deeper, or as deep with a lower index); `by_rank`
+    /// is the inverse.
+    rank: Vec<u32>,
+    by_rank: Vec<u32>,
     /// The ball columns of each radius in use (candidates share few distinct depths), in
     /// increasing radius.
     balls: Vec<BallColumns>,
@@ -564,8 +570,8 @@ const NEIGHBOURS: [[i64; 3]; 26] = {
 };
 
 impl LazyGains {
-    fn key(g: &Greedy, gain: usize, c: usize) -> u128 {
-        ((gain as u128) << 64) | ((g.sq_outside[c] as u64 as u128) << 32) | (u32::MAX - c as u32) as u128
+    fn key(&self, gain: usize, c: usize) -> u64 {
+        ((gain as u64) << 32) | u64::from(self.rank[c])
     }
 
     /// Every candidate deep enough for `rmin`, with its gain on `cov` (nothing covered yet);
@@ -602,8 +608,25 @@ impl LazyGains {
         for &c in &used {
             ball_of[c] = ball_at[sq_of(c)];
         }
+        // ranks by a counting sort on the depth; within a depth, filled by decreasing index
+        let mut start = vec![0u32; used.iter().map(|&c| g.sq_outside[c] as usize + 2).max().unwrap_or(1)];
+        for &c in &used {
+            start[g.sq_outside[c] as usize + 1] += 1;
+        }
+        for k in 1..start.len() {
+            start[k] += start[k - 1];
+        }
+        let (mut rank, mut by_rank) = (vec![u32::MAX; n], vec![0u32; used.len()]);
+        for &c in used.iter().rev() {
+            let slot = &mut start[g.sq_outside[c] as usize];
+            by_rank[*slot as usize] = c as u32;
+            rank[c] = *slot;
+            *slot += 1;
+        }
         let mut lazy = LazyGains {
-            heap: std::collections::BinaryHeap::new(),
+            heap: MaxHeap::default(),
+            rank,
+            by_rank,
             balls,
             ball_of,
             counted_at: vec![0; n],
@@ -647,7 +670,7 @@ impl LazyGains {
                         known_out[slot] = b;
                         false
                     };
-                    if holds && dominator.is_none_or(|p| Self::key(g, 0, d) > Self::key(g, 0, p)) {
+                    if holds && dominator.is_none_or(|p| lazy.rank[d] > lazy.rank[p]) {
                         dominator = Some(d);
                     }
                 }
@@ -659,11 +682,11 @@ impl LazyGains {
                 }
                 None => {
                     let fresh = if fixed.is_none() { lazy.balls[a].inside_count(&grid.inside, c, g.sq_outside[c]) } else { None };
-                    keys.push(Self::key(g, fresh.unwrap_or_else(|| cov.count_columns(c, &lazy.balls[a])), c));
+                    keys.push(lazy.key(fresh.unwrap_or_else(|| cov.count_columns(c, &lazy.balls[a])), c));
                 }
             }
         }
-        lazy.heap = keys.into();
+        lazy.heap = MaxHeap::from_keys(keys);
         Ok(lazy)
     }
 
@@ -682,7 +705,8 @@ impl LazyGains {
                     cov.count_columns(dc, ball)
                 }
             };
-            self.heap.push(Self::key(g, gain, dc));
+            let key = self.key(gain, dc);
+            self.heap.push(key);
             d = self.next_dominated[dc];
         }
     }
@@ -691,30 +715,131 @@ impl LazyGains {
     /// has a gain left.
     fn pop_best(&mut self, g: &Greedy, fixed: Option<f64>, spheres: &[Sphere], rejected: &[bool], cov: &Coverage) -> Option<usize> {
         let h = g.grid.h;
-        while let Some(top) = self.heap.pop() {
-            let (bound, c) = ((top >> 64) as usize, (u32::MAX - (top as u32)) as usize);
+        while let Some(top) = self.heap.peek() {
+            let (bound, c) = ((top >> 32) as usize, self.by_rank[(top as u32) as usize] as usize);
             if rejected[c] {
+                self.heap.pop();
                 continue;
             }
             let r = fixed.unwrap_or(g.depth[c] + 0.5 * h);
             let p = g.grid.center(c);
             let reach = r + 3f64.sqrt() * h + 1e-9 * h;
-            let stale = spheres[self.counted_at[c] as usize..].iter().any(|s| dist2(s.c, p) <= (reach + s.r).powi(2));
-            let gain = if stale { cov.count_columns(c, &self.balls[self.ball_of[c] as usize]) } else { bound };
+            let since = &spheres[self.counted_at[c] as usize..];
+            let stale = since.iter().any(|s| dist2(s.c, p) <= (reach + s.r).powi(2));
+            // a ball inside a sphere placed since (every voxel of it within `r` of `p`, and so
+            // within the sphere's radius, by a relative margin far above rounding) has no
+            // gain left: no count needed
+            let buried = stale && since.iter().any(|s| (dist2(s.c, p).sqrt() + r) * (1.0 + 1e-9) <= s.r);
+            let gain = if buried {
+                0
+            } else if stale {
+                cov.count_columns(c, &self.balls[self.ball_of[c] as usize])
+            } else {
+                bound
+            };
             self.counted_at[c] = spheres.len() as u32;
             if gain == 0 {
                 // the candidates it dominates have no gain either: they leave with it
+                self.heap.pop();
                 continue;
             }
-            // the same key with the new gain
-            let key = ((gain as u128) << 64) | (top & u128::from(u64::MAX));
-            if self.heap.peek().is_none_or(|&next| key > next) {
+            // the same key with the new gain: taken if it beats every other key, else it
+            // goes back in its place
+            let key = ((gain as u64) << 32) | (top & u64::from(u32::MAX));
+            if self.heap.second().is_none_or(|next| key > next) {
+                self.heap.pop();
                 self.release(g, c, spheres.len(), cov);
                 return Some(c);
             }
-            self.heap.push(key);
+            self.heap.replace_top(key);
         }
         None
+    }
+}
+
+/// A binary max-heap of distinct keys that can lower its top in place: a recounted top sinks
+/// only to its new level instead of leaving and re-entering (its gain mostly falls a little).
+/// With distinct keys every max-heap pops the same sequence, so the picks do not depend on it.
+#[derive(Default)]
+struct MaxHeap(Vec<u64>);
+
+impl MaxHeap {
+    /// A heap of `keys` (bottom-up heapify).
+    fn from_keys(keys: Vec<u64>) -> Self {
+        let mut h = MaxHeap(keys);
+        for i in (0..h.0.len() / 2).rev() {
+            h.sink(i);
+        }
+        h
+    }
+
+    #[cfg(test)]
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    /// The largest key.
+    fn peek(&self) -> Option<u64> {
+        self.0.first().copied()
+    }
+
+    /// The largest key but the top (the larger of the top's children).
+    fn second(&self) -> Option<u64> {
+        match self.0.len() {
+            0 | 1 => None,
+            2 => Some(self.0[1]),
+            _ => Some(self.0[1].max(self.0[2])),
+        }
+    }
+
+    fn push(&mut self, key: u64) {
+        self.0.push(key);
+        let mut i = self.0.len() - 1;
+        while i > 0 {
+            let up = (i - 1) / 2;
+            if self.0[up] >= key {
+                break;
+            }
+            self.0[i] = self.0[up];
+            i = up;
+        }
+        self.0[i] = key;
+    }
+
+    /// Removes the largest key.
+    fn pop(&mut self) -> Option<u64> {
+        let last = self.0.pop()?;
+        if self.0.is_empty() {
+            return Some(last);
+        }
+        let top = std::mem::replace(&mut self.0[0], last);
+        self.sink(0);
+        Some(top)
+    }
+
+    /// Replaces the largest key by `key`, not larger.
+    fn replace_top(&mut self, key: u64) {
+        self.0[0] = key;
+        self.sink(0);
+    }
+
+    /// Moves the key at `i` down to its place.
+    fn sink(&mut self, mut i: usize) {
+        let n = self.0.len();
+        let key = self.0[i];
+        loop {
+            let l = 2 * i + 1;
+            if l >= n {
+                break;
+            }
+            let c = if l + 1 < n && self.0[l + 1] > self.0[l] { l + 1 } else { l };
+            if self.0[c] <= key {
+                break;
+            }
+            self.0[i] = self.0[c];
+            i = c;
+        }
+        self.0[i] = key;
     }
 }
 
