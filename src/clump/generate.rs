@@ -170,7 +170,8 @@ struct Greedy<'a> {
     /// Largest exact inscribed radius found.
     r_big: f64,
     /// Candidate centres of the coverage method: ridge voxels of the depth field (a local
-    /// maximum along at least one axis), a superset of the voxelised medial axis.
+    /// maximum along at least one axis, deeper than at least one of its two neighbours on it:
+    /// a voxel of a plateau along every axis, such as a box's flat-faced slabs, is none).
     candidates: Vec<usize>,
     /// Squared EDT (voxel units) to the nearest outside voxel: the edt method's field before
     /// any sphere.
@@ -236,7 +237,8 @@ impl<'a> Greedy<'a> {
                 (0..3).any(|k| {
                     let lo = if ijk[k] > 0 { depth[i - stride[k]] } else { 0.0 };
                     let hi = if ijk[k] + 1 < n_of[k] { depth[i + stride[k]] } else { 0.0 };
-                    depth[i] >= lo && depth[i] >= hi
+                    // a plateau along the axis (both neighbours as deep) is no ridge on it
+                    depth[i] >= lo && depth[i] >= hi && (depth[i] > lo || depth[i] > hi)
                 })
             })
             .collect();
@@ -978,8 +980,10 @@ mod tests {
 
     #[test]
     fn dominated_candidates_wait_and_the_picks_are_those_of_every_candidate() {
-        // a box (flat faces: plateaus of the depth field, most ridge voxels dominated), an
-        // ellipsoid, and an equal-radius clump (one ball size: no candidate can dominate)
+        // a box with every inside voxel a candidate (the ridge test leaves no plateau voxel,
+        // so its own candidates are none dominated; with all of them most are, by the
+        // neighbour one voxel deeper), an ellipsoid, and an equal-radius clump (one ball
+        // size: no candidate can dominate)
         let cases = [
             (crate::testing::cuboid(2.0, 1.3, 0.9), ClumpOptions { voxels: 32, ..Default::default() }, true),
             (crate::testing::ellipsoid(1.0, 0.7, 0.5, 12), ClumpOptions { voxels: 32, ..Default::default() }, false),
@@ -991,6 +995,9 @@ mod tests {
         ];
         for (k, (m, opts, flat)) in cases.iter().enumerate() {
             let (pruned, all, roots, used) = with_greedy(m, opts, |g| {
+                if *flat {
+                    g.candidates = (0..g.grid.inside.len()).filter(|&i| g.grid.inside[i]).collect();
+                }
                 let fixed = opts.equal_radius.then_some(0.6 * g.r_big);
                 let cov = Coverage::new(g.grid);
                 let lazy = LazyGains::new(g, fixed, 0.0, &cov).unwrap();
