@@ -180,7 +180,12 @@ fn write_clump(
     let spheres = if input_frame { c.spheres_in_input_frame() } else { c.spheres.clone() };
     let mut files = vec![format!("{name}.txt"), format!("{name}.json")];
     crate::io::clump::write_clump_file(&dir.join(&files[0]), &spheres)?;
-    let rec = crate::io::clump::MassRecord::new(name, &spheres, units, if input_frame { "input" } else { "principal" })?;
+    // the principal-frame spheres are the clump's own: their union is `c.props`
+    let rec = if input_frame {
+        crate::io::clump::MassRecord::new(name, &spheres, units, "input")?
+    } else {
+        crate::io::clump::MassRecord::from_union(name, &spheres, &c.props, units, "principal")
+    };
     crate::io::clump::write_mass_record(&dir.join(&files[1]), &rec)?;
     if let Some(k) = coeffs {
         files.push(format!("{name}.anm"));

@@ -24,7 +24,7 @@ pub mod pfc;
 pub mod settle;
 pub mod yade;
 
-use crate::clump::union::{union_properties, UnionOptions};
+use crate::clump::union::{union_properties, UnionOptions, UnionProperties};
 use crate::clump::Sphere;
 use crate::error::{Error, Result};
 use crate::mesh::mass::norm;
@@ -112,6 +112,12 @@ impl Template {
     /// As [`union_properties`].
     pub fn with_pose(name: &str, spheres: &[Sphere]) -> Result<(Template, [f64; 3], [[f64; 3]; 3])> {
         let u = union_properties(spheres, &UnionOptions::default())?;
+        Ok(Template::with_union(name, spheres, &u))
+    }
+
+    /// [`Template::with_pose`] given the union's mass properties `u` (e.g. a clump's own,
+    /// [`crate::clump::Clump::props`], for its spheres in the principal frame).
+    pub fn with_union(name: &str, spheres: &[Sphere], u: &UnionProperties) -> (Template, [f64; 3], [[f64; 3]; 3]) {
         let e = SymmetricEigen::new(Matrix3::from_fn(|a, b| u.inertia[a][b]));
         let mut idx = [0usize, 1, 2];
         idx.sort_by(|&a, &b| e.eigenvalues[b].partial_cmp(&e.eigenvalues[a]).unwrap_or(std::cmp::Ordering::Equal));
@@ -142,7 +148,7 @@ impl Template {
             moments: [e.eigenvalues[idx[0]], e.eigenvalues[idx[1]], e.eigenvalues[idx[2]]],
             bound,
         };
-        Ok((t, u.centroid, r))
+        (t, u.centroid, r)
     }
 
     /// Smallest sphere radius.

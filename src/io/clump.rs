@@ -7,6 +7,7 @@
 //! (or, when asked, in the input mesh's coordinates). Beside each, `<grain>.json`
 //! ([`MassRecord`]) gives the clump's mass properties and length unit.
 
+use crate::clump::union::{union_properties, UnionOptions, UnionProperties};
 use crate::clump::{Quality, Sphere};
 use crate::dem::Template;
 use crate::error::{Error, Result};
@@ -56,9 +57,18 @@ impl MassRecord {
     /// # Errors
     /// As [`Template::with_pose`].
     pub fn new(name: &str, spheres: &[Sphere], units: Option<LengthUnit>, frame: &str) -> Result<MassRecord> {
-        let (t, com, axes) = Template::with_pose(name, spheres)?;
+        let u = union_properties(spheres, &UnionOptions::default())?;
+        Ok(MassRecord::from_union(name, spheres, &u, units, frame))
+    }
+
+    /// [`MassRecord::new`] given the union's mass properties `u` of `spheres` (a clump's own
+    /// [`crate::clump::Clump::props`] for its principal-frame spheres: the union of the
+    /// spheres as written is the same up to the rounding of the shift, ~1e-16 relative, far
+    /// below the union's own quadrature bound).
+    pub fn from_union(name: &str, spheres: &[Sphere], u: &UnionProperties, units: Option<LengthUnit>, frame: &str) -> MassRecord {
+        let (t, com, axes) = Template::with_union(name, spheres, u);
         let inertia = [0, 1, 2].map(|a| [0, 1, 2].map(|b| (0..3).map(|k| axes[k][a] * t.moments[k] * axes[k][b]).sum::<f64>()));
-        Ok(MassRecord {
+        MassRecord {
             format: MASS_FORMAT.into(),
             version: 1,
             name: name.into(),
@@ -70,7 +80,7 @@ impl MassRecord {
             principal_moments: t.moments,
             principal_axes: axes,
             inertia_tensor: inertia,
-        })
+        }
     }
 }
 
