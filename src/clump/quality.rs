@@ -95,24 +95,8 @@ fn distance_to_union_near(p: [f64; 3], spheres: &[Sphere], hint: &mut usize, scr
         return out;
     }
     let tol = 1e-12 * spheres.iter().map(|s| s.r).fold(0.0, f64::max);
-    // `|q − c| ≥ r − tol`, decided on the squared distance where it is clear by far more than
-    // rounding (a relative 1e-12), else by the distance itself: the same answer
-    let outside_of = |q: [f64; 3], s: &Sphere| {
-        let t = s.r - tol;
-        if t <= 0.0 {
-            return true;
-        }
-        let g = sub(q, s.c);
-        let (d2, t2) = (dot(g, g), t * t);
-        if d2 >= t2 * (1.0 + 1e-12) {
-            true
-        } else if d2 <= t2 * (1.0 - 1e-12) {
-            false
-        } else {
-            d2.sqrt() >= t
-        }
-    };
-    let exposed = |q: [f64; 3], skip: [usize; 3]| spheres.iter().enumerate().all(|(k, s)| skip.contains(&k) || outside_of(q, s));
+    let exposed =
+        |q: [f64; 3], skip: [usize; 3]| spheres.iter().enumerate().all(|(k, s)| skip.contains(&k) || norm(sub(q, s.c)) >= s.r - tol);
     let mut best = f64::INFINITY;
     // gap[i] = distance from p to sphere i's surface: a lower bound of the distance to any
     // point of it. Radial projections are tried by increasing gap, so the first exposed one
