@@ -226,22 +226,30 @@ impl<'a> Greedy<'a> {
             )));
         }
         let [nx, ny, nz] = grid.dims;
-        let stride = [ny * nz, nz, 1];
-        let n_of = [nx, ny, nz];
-        let candidates: Vec<usize> = (0..depth.len())
-            .filter(|&i| {
-                if !grid.inside[i] {
-                    return false;
+        // a local maximum along the axis, deeper than at least one of its two neighbours (a
+        // plateau along the axis, both neighbours as deep, is no ridge on it); off the grid
+        // counts as depth 0
+        let ridge = |d: f64, lo: f64, hi: f64| d >= lo && d >= hi && (d > lo || d > hi);
+        let at = |id: usize, ok: bool| if ok { depth[id] } else { 0.0 };
+        let mut candidates = Vec::new();
+        for i in 0..nx {
+            for j in 0..ny {
+                for k in 0..nz {
+                    let id = (i * ny + j) * nz + k;
+                    if !grid.inside[id] {
+                        continue;
+                    }
+                    let d = depth[id];
+                    let (sx, sy) = (ny * nz, nz);
+                    if ridge(d, at(id.wrapping_sub(sx), i > 0), at(id + sx, i + 1 < nx))
+                        || ridge(d, at(id.wrapping_sub(sy), j > 0), at(id + sy, j + 1 < ny))
+                        || ridge(d, at(id.wrapping_sub(1), k > 0), at(id + 1, k + 1 < nz))
+                    {
+                        candidates.push(id);
+                    }
                 }
-                let ijk = [i / (ny * nz), (i / nz) % ny, i % nz];
-                (0..3).any(|k| {
-                    let lo = if ijk[k] > 0 { depth[i - stride[k]] } else { 0.0 };
-                    let hi = if ijk[k] + 1 < n_of[k] { depth[i + stride[k]] } else { 0.0 };
-                    // a plateau along the axis (both neighbours as deep) is no ridge on it
-                    depth[i] >= lo && depth[i] >= hi && (depth[i] > lo || depth[i] > hi)
-                })
-            })
-            .collect();
+            }
+        }
         Ok(Greedy { grid, sd, samples, weights, volume, req, opts: *opts, depth, n_inside, r_big, candidates, sq_outside: sq, prune: true })
     }
 
