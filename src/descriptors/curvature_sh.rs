@@ -48,27 +48,74 @@ pub struct RadialCurvature {
 /// At a point where the surface is singular (`r ≤ 0` or a vanishing Jacobian) every field is
 /// NaN; callers flag that (a non-star-shaped series).
 pub fn radial_curvature(d: &PointDerivs, theta: f64, phi: f64) -> RadialCurvature {
-    let (st, ct) = theta.sin_cos();
-    let (sp, cp) = phi.sin_cos();
-    let u = [ct * sp, st * sp, cp];
-    let ut = [-st * sp, ct * sp, 0.0];
-    let up = [ct * cp, st * cp, -sp];
+    radial_curvature_trig(d, &Trig::new(theta, phi))
+}
+
+/// `sin`/`cos` of a direction `(θ, φ)` (what [`radial_curvature`] and [`radial_point`] need of
+/// it; a grid computes them once per node for every grain).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Trig {
+    /// `(sin θ, cos θ)`.
+    pub theta: (f64, f64),
+    /// `(sin φ, cos φ)`.
+    pub phi: (f64, f64),
+}
+
+impl Trig {
+    /// `θ.sin_cos()` and `φ.sin_cos()`.
+    pub fn new(theta: f64, phi: f64) -> Self {
+        Trig { theta: theta.sin_cos(), phi: phi.sin_cos() }
+    }
+
+    /// `u`, `u_θ`, `u_φ` of `u = (cosθ sinφ, sinθ sinφ, cosφ)`.
+    fn frame(&self) -> [[f64; 3]; 3] {
+        let ((st, ct), (sp, cp)) = (self.theta, self.phi);
+        [[ct * sp, st * sp, cp], [-st * sp, ct * sp, 0.0], [ct * cp, st * cp, -sp]]
+    }
+}
+
+/// `x_θ`, `x_φ` and `x_φ × x_θ` from `r`, `r_θ`, `r_φ` and the frame `u, u_θ, u_φ`.
+fn tangents(r: f64, r_t: f64, r_p: f64, [u, ut, up]: &[[f64; 3]; 3]) -> ([f64; 3], [f64; 3], [f64; 3]) {
+    let mut xt = [0.0; 3];
+    let mut xp = [0.0; 3];
+    for i in 0..3 {
+        xt[i] = r_t * u[i] + r * ut[i];
+        xp[i] = r_p * u[i] + r * up[i];
+    }
+    (xt, xp, cross(xp, xt))
+}
+
+/// The surface point `r·u` and the Jacobian `|x_φ × x_θ|` from `r` and its first derivatives:
+/// the `point` and `jacobian` of [`radial_curvature_trig`], bit for bit (both NaN where that
+/// gives NaN), without the second derivatives.
+pub fn radial_point(r: f64, r_t: f64, r_p: f64, t: &Trig) -> ([f64; 3], f64) {
+    let f = t.frame();
+    let (_, _, c) = tangents(r, r_t, r_p, &f);
+    let jac = dot(c, c).sqrt();
+    if !(r > 0.0) || !(jac > 0.0) || !jac.is_finite() {
+        return ([f64::NAN; 3], f64::NAN);
+    }
+    let u = f[0];
+    ([r * u[0], r * u[1], r * u[2]], jac)
+}
+
+/// [`radial_curvature`] from the direction's `sin`/`cos`.
+pub fn radial_curvature_trig(d: &PointDerivs, t: &Trig) -> RadialCurvature {
+    let f = t.frame();
+    let [u, ut, up] = f;
+    let ((st, ct), (sp, cp)) = (t.theta, t.phi);
     let utt = [-ct * sp, -st * sp, 0.0];
     let utp = [-st * cp, ct * cp, 0.0];
     let r = d.r;
-    let mut xt = [0.0; 3];
-    let mut xp = [0.0; 3];
+    let (xt, xp, c) = tangents(r, d.r_t, d.r_p, &f);
     let mut xtt = [0.0; 3];
     let mut xtp = [0.0; 3];
     let mut xpp = [0.0; 3];
     for i in 0..3 {
-        xt[i] = d.r_t * u[i] + r * ut[i];
-        xp[i] = d.r_p * u[i] + r * up[i];
         xtt[i] = d.r_tt * u[i] + 2.0 * d.r_t * ut[i] + r * utt[i];
         xtp[i] = d.r_tp * u[i] + d.r_t * up[i] + d.r_p * ut[i] + r * utp[i];
         xpp[i] = d.r_pp * u[i] + 2.0 * d.r_p * up[i] - r * u[i];
     }
-    let c = cross(xp, xt);
     let jac = dot(c, c).sqrt();
     let nan = RadialCurvature {
         k1: f64::NAN,

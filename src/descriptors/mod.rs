@@ -164,8 +164,25 @@ pub fn describe_mesh(mesh: &Mesh) -> Result<Descriptors> {
 /// [`Error::Numeric`] when `r ≤ 0` somewhere on the grid (not star-shaped); errors of
 /// [`sh_integrals::SurfaceGrid::for_lmax`], the hull and the inscribed sphere.
 pub fn describe_sh(c: &Coeffs, opt: &ShOptions) -> Result<Descriptors> {
-    let q = sh_integrals::SurfaceGrid::for_lmax(c.lmax(), opt.oversampling)?;
-    let s = sh_integrals::ShSurface::new(c, q)?;
+    describe_sh_with(c, &sh_plan(c.lmax(), opt)?)
+}
+
+/// The grid plan [`describe_sh`] uses for degree `lmax` with `opt`: build it once for many
+/// grains of one degree and call [`describe_sh_with`].
+///
+/// # Errors
+/// As [`sh_integrals::SurfaceGrid::for_lmax`] and [`sh_integrals::SurfacePlan::new`].
+pub fn sh_plan(lmax: usize, opt: &ShOptions) -> Result<sh_integrals::SurfacePlan> {
+    sh_integrals::SurfacePlan::new(sh_integrals::SurfaceGrid::for_lmax(lmax, opt.oversampling)?)
+}
+
+/// [`describe_sh`] on a prepared plan: the same descriptors, bit for bit, when `plan` is
+/// [`sh_plan`]`(c.lmax(), opt)`.
+///
+/// # Errors
+/// As [`describe_sh`]; [`Error::Mismatch`] when `c` has a higher degree than the plan.
+pub fn describe_sh_with(c: &Coeffs, plan: &sh_integrals::SurfacePlan) -> Result<Descriptors> {
+    let s = sh_integrals::ShSurface::with_plan(c, plan)?;
     let mp = s.mass_properties();
     if !(mp.volume > 0.0) {
         return Err(Error::Numeric(format!("SH volume {:e} is not positive", mp.volume)));

@@ -13,7 +13,7 @@
 //! ellipsoid a = 1, c = 2 at L = 20 (docs/desc.md): the area of the series at oversampling 4
 //! differs from oversampling 16 by < 1e-13 relative; ⟨H⟩ and ∫K dA by < 1e-10.
 
-use super::curvature_sh::{radial_curvature, RadialCurvature};
+use super::curvature_sh::{radial_curvature_trig, radial_point, RadialCurvature, Trig};
 use crate::error::{Error, Result};
 use crate::mesh::mass::{inertia_from_second_moment, MassProperties};
 use crate::mesh::Mesh;
@@ -60,6 +60,101 @@ impl SurfaceGrid {
     }
 }
 
+/// A [`SurfaceGrid`] made ready for many series of its degree: the Gauss–Legendre grid, the
+/// transform (Legendre tables, FFT plans) and the angles and their `sin`/`cos` of the grid's
+/// rows and columns, built once and shared by every grain (it is `Sync`). [`ShSurface::new`]
+/// builds one per call; a population builds one and calls [`ShSurface::with_plan`] or
+/// [`SurfacePlan::mass_and_area`] per grain, with the same numbers.
+#[derive(Debug)]
+pub struct SurfacePlan {
+    q: SurfaceGrid,
+    grid: GaussLegendreGrid,
+    t: Transform,
+    /// `θ_k` of each column.
+    theta: Vec<f64>,
+    /// `φ_j` of each row.
+    phi: Vec<f64>,
+    /// `θ_k.sin_cos()`.
+    col_trig: Vec<(f64, f64)>,
+    /// `φ_j.sin_cos()`.
+    row_trig: Vec<(f64, f64)>,
+}
+
+impl SurfacePlan {
+    /// The plan of `q`.
+    ///
+    /// # Errors
+    /// Errors of [`GaussLegendreGrid::new`] and [`Transform::new`].
+    pub fn new(q: SurfaceGrid) -> Result<Self> {
+        let grid = GaussLegendreGrid::new(q.nlat, q.nlon)?;
+        let t = Transform::new(q.lmax, grid.clone())?;
+        let theta: Vec<f64> = (0..grid.nlon).map(|k| grid.theta(k)).collect();
+        let phi: Vec<f64> = (0..grid.nlat).map(|j| grid.phi(j)).collect();
+        let col_trig = theta.iter().map(|t| t.sin_cos()).collect();
+        let row_trig = phi.iter().map(|p| p.sin_cos()).collect();
+        Ok(SurfacePlan { q, grid, t, theta, phi, col_trig, row_trig })
+    }
+
+    /// The grid size.
+    pub fn surface_grid(&self) -> SurfaceGrid {
+        self.q
+    }
+
+    fn trig(&self, j: usize, k: usize) -> Trig {
+        Trig { theta: self.col_trig[k], phi: self.row_trig[j] }
+    }
+
+    /// The error of a node where `r` is not positive or not finite.
+    fn check_radius(&self, r: f64, j: usize, k: usize) -> Result<()> {
+        if !(r > 0.0) || !r.is_finite() {
+            return Err(Error::Numeric(format!(
+                "SH radius r = {r:.6e} at θ = {:.4}, φ = {:.4}: the series is not a star-shaped surface (r must be > 0 everywhere)",
+                self.theta[k], self.phi[j]
+            )));
+        }
+        Ok(())
+    }
+
+    /// `r` at the north and south poles, checked positive.
+    fn poles(&self, c: &Coeffs) -> Result<[f64; 2]> {
+        let mut pe = PointEval::new(self.q.lmax);
+        let poles = [pe.eval(&c.values, 0.0, 0.0), pe.eval(&c.values, 0.0, PI)];
+        if poles.iter().any(|p| !(*p > 0.0)) {
+            return Err(Error::Numeric(format!("SH radius at a pole is {poles:?}: the series is not a star-shaped surface")));
+        }
+        Ok(poles)
+    }
+
+    /// [`ShSurface::mass_properties`] and [`ShSurface::area`] of `c` on this grid, the same
+    /// values bit for bit, without the curvatures (first derivatives only: half the FFTs).
+    ///
+    /// # Errors
+    /// As [`ShSurface::new`].
+    pub fn mass_and_area(&self, c: &Coeffs) -> Result<(MassProperties, f64)> {
+        let d = self.t.synthesize_d1(&c.values)?;
+        let grid = &self.grid;
+        let n = grid.len();
+        let mut points = Vec::with_capacity(n);
+        let mut solid_weight = Vec::with_capacity(n);
+        let mut area_weight = Vec::with_capacity(n);
+        let dth = 2.0 * PI / grid.nlon as f64;
+        for j in 0..grid.nlat {
+            let w = grid.lat_weights[j] * dth;
+            for k in 0..grid.nlon {
+                let i = j * grid.nlon + k;
+                self.check_radius(d.r[i], j, k)?;
+                let (point, jacobian) = radial_point(d.r[i], d.r_t[i], d.r_p[i], &self.trig(j, k));
+                points.push(point);
+                solid_weight.push(w);
+                area_weight.push(w * jacobian / grid.sin_phi[j]);
+            }
+        }
+        self.poles(c)?;
+        let mp = mass_from(d.r.iter().zip(&points).zip(&solid_weight).map(|((&r, &p), &w)| (r, p, w)));
+        Ok((mp, area_weight.iter().sum()))
+    }
+}
+
 /// Samples of an SH surface on a [`SurfaceGrid`] grid, row-major (`j·nlon + k`).
 #[derive(Debug, Clone)]
 pub struct ShSurface {
@@ -78,74 +173,48 @@ pub struct ShSurface {
 }
 
 impl ShSurface {
-    /// Samples `c` on the grid of `q`.
+    /// Samples `c` on the grid of `q` ([`ShSurface::with_plan`] with the plan of `q`).
     ///
     /// # Errors
     /// [`Error::Mismatch`] when `c` has a higher degree than `q.lmax`; [`Error::Numeric`] when
     /// the radius is not positive or not finite at some node (the series is not a star-shaped
     /// surface there: the message gives θ, φ and r).
     pub fn new(c: &Coeffs, q: SurfaceGrid) -> Result<Self> {
-        let grid = GaussLegendreGrid::new(q.nlat, q.nlon)?;
-        let t = Transform::new(q.lmax, grid.clone())?;
-        let d = t.synthesize_d2(&c.values)?;
+        Self::with_plan(c, &SurfacePlan::new(q)?)
+    }
+
+    /// Samples `c` on the grid of `plan`.
+    ///
+    /// # Errors
+    /// As [`ShSurface::new`].
+    pub fn with_plan(c: &Coeffs, plan: &SurfacePlan) -> Result<Self> {
+        let d = plan.t.synthesize_d2(&c.values)?;
+        let grid = &plan.grid;
         let n = grid.len();
         let mut curv = Vec::with_capacity(n);
         let mut solid_weight = Vec::with_capacity(n);
         let mut area_weight = Vec::with_capacity(n);
         let dth = 2.0 * PI / grid.nlon as f64;
         for j in 0..grid.nlat {
-            let phi = grid.phi(j);
             let w = grid.lat_weights[j] * dth;
             for k in 0..grid.nlon {
                 let i = j * grid.nlon + k;
-                let theta = grid.theta(k);
-                if !(d.r[i] > 0.0) || !d.r[i].is_finite() {
-                    return Err(Error::Numeric(format!(
-                        "SH radius r = {:.6e} at θ = {theta:.4}, φ = {phi:.4}: the series is not a star-shaped surface (r must be > 0 everywhere)",
-                        d.r[i]
-                    )));
-                }
+                plan.check_radius(d.r[i], j, k)?;
                 let pd = PointDerivs { r: d.r[i], r_t: d.r_t[i], r_p: d.r_p[i], r_tt: d.r_tt[i], r_tp: d.r_tp[i], r_pp: d.r_pp[i] };
-                let rc = radial_curvature(&pd, theta, phi);
+                let rc = radial_curvature_trig(&pd, &plan.trig(j, k));
                 curv.push(rc);
                 solid_weight.push(w);
                 area_weight.push(w * rc.jacobian / grid.sin_phi[j]);
             }
         }
-        let mut pe = PointEval::new(q.lmax);
-        let poles = [pe.eval(&c.values, 0.0, 0.0), pe.eval(&c.values, 0.0, PI)];
-        if poles.iter().any(|p| !(*p > 0.0)) {
-            return Err(Error::Numeric(format!("SH radius at a pole is {poles:?}: the series is not a star-shaped surface")));
-        }
-        Ok(ShSurface { grid, r: d.r, curv, solid_weight, area_weight, poles })
+        let poles = plan.poles(c)?;
+        Ok(ShSurface { grid: grid.clone(), r: d.r, curv, solid_weight, area_weight, poles })
     }
 
     /// Exact (band-limited) volume `⅓∫r³dΩ`, centroid `¼∫r⁴u dΩ / V` and inertia about the
     /// centroid from `⅕∫r⁵uuᵀdΩ` (eqs. 3.6, 3.8, B.8), in the coefficients' frame.
     pub fn mass_properties(&self) -> MassProperties {
-        let (mut v, mut s1, mut s2) = (0.0, [0.0; 3], [[0.0; 3]; 3]);
-        for (i, c) in self.curv.iter().enumerate() {
-            let r = self.r[i];
-            let w = self.solid_weight[i];
-            let u = [c.point[0] / r, c.point[1] / r, c.point[2] / r];
-            let r3 = r * r * r;
-            v += w * r3 / 3.0;
-            for a in 0..3 {
-                s1[a] += w * r3 * r / 4.0 * u[a];
-                for b in a..3 {
-                    s2[a][b] += w * r3 * r * r / 5.0 * u[a] * u[b];
-                }
-            }
-        }
-        let centroid = s1.map(|x| x / v);
-        let mut m = [[0.0; 3]; 3];
-        for a in 0..3 {
-            for b in a..3 {
-                m[a][b] = s2[a][b] - v * centroid[a] * centroid[b];
-                m[b][a] = m[a][b];
-            }
-        }
-        MassProperties { volume: v, centroid, inertia: inertia_from_second_moment(&m), second_moment: m }
+        mass_from(self.curv.iter().zip(&self.r).zip(&self.solid_weight).map(|((c, &r), &w)| (r, c.point, w)))
     }
 
     /// Third central moments `T_abc = ∫ (x − x̄)_a (x − x̄)_b (x − x̄)_c dV` about `centroid`
@@ -252,6 +321,32 @@ impl ShSurface {
         let coarse = ratio(2)?;
         Ok(((fine + (fine - coarse) / 3.0).max(1.0), fine))
     }
+}
+
+/// Volume, centroid and inertia from the nodes' `(r, r·u, solid-angle weight)`, in grid order
+/// (the sums of [`ShSurface::mass_properties`]).
+fn mass_from(nodes: impl Iterator<Item = (f64, [f64; 3], f64)>) -> MassProperties {
+    let (mut v, mut s1, mut s2) = (0.0, [0.0; 3], [[0.0; 3]; 3]);
+    for (r, point, w) in nodes {
+        let u = [point[0] / r, point[1] / r, point[2] / r];
+        let r3 = r * r * r;
+        v += w * r3 / 3.0;
+        for a in 0..3 {
+            s1[a] += w * r3 * r / 4.0 * u[a];
+            for b in a..3 {
+                s2[a][b] += w * r3 * r * r / 5.0 * u[a] * u[b];
+            }
+        }
+    }
+    let centroid = s1.map(|x| x / v);
+    let mut m = [[0.0; 3]; 3];
+    for a in 0..3 {
+        for b in a..3 {
+            m[a][b] = s2[a][b] - v * centroid[a] * centroid[b];
+            m[b][a] = m[a][b];
+        }
+    }
+    MassProperties { volume: v, centroid, inertia: inertia_from_second_moment(&m), second_moment: m }
 }
 
 /// The grid-mesh points (same order as [`ShSurface::grid_mesh`]) that can be vertices of its

@@ -22,9 +22,11 @@
 
 use super::nearest::NnIndex;
 use crate::descriptors::ellipsoid::principal_moments;
-use crate::descriptors::sh_integrals::{ShSurface, SurfaceGrid};
+#[cfg(doc)]
+use crate::descriptors::sh_integrals::ShSurface;
+use crate::descriptors::sh_integrals::{SurfaceGrid, SurfacePlan};
 use crate::descriptors::sphericity::sphericity;
-use crate::descriptors::{describe_sh, ShOptions};
+use crate::descriptors::{describe_sh, describe_sh_with, sh_plan, ShOptions};
 use crate::error::{Error, Result};
 use crate::sh::{Coeffs, Conventions, FrameKind};
 use rand::seq::SliceRandom;
@@ -271,31 +273,32 @@ impl Descriptors {
 }
 
 /// The quadrature [`descriptors`] uses for degree `lmax`: the descriptors module's grid
-/// ([`SurfaceGrid::for_lmax`] with oversampling 3: exact for volume and inertia).
+/// ([`SurfaceGrid::for_lmax`] with oversampling 3: exact for volume and inertia), prepared once
+/// for every grain ([`SurfacePlan`]).
 ///
 /// # Errors
-/// As [`SurfaceGrid::for_lmax`].
-pub fn descriptor_plan(lmax: usize) -> Result<SurfaceGrid> {
-    SurfaceGrid::for_lmax(lmax, 3.0)
+/// As [`SurfaceGrid::for_lmax`] and [`SurfacePlan::new`].
+pub fn descriptor_plan(lmax: usize) -> Result<SurfacePlan> {
+    SurfacePlan::new(SurfaceGrid::for_lmax(lmax, 3.0)?)
 }
 
 /// Volume, EI = b/c, FI = a/b and sphericity of a star-shaped grain `r(θ, φ) = Σ c_i Y_i`,
 /// computed by [`crate::descriptors`] (the same integrals `shgrain describe --repr sh` uses):
-/// [`ShSurface::mass_properties`], [`ShSurface::area`], the principal inertias of
-/// [`principal_moments`], [`crate::frame::equivalent_ellipsoid`] and [`sphericity`].
+/// [`SurfacePlan::mass_and_area`] (the values of [`ShSurface::mass_properties`] and
+/// [`ShSurface::area`]), the principal inertias of [`principal_moments`],
+/// [`crate::frame::equivalent_ellipsoid`] and [`sphericity`].
 ///
 /// # Errors
 /// [`Error::Mismatch`] for a coefficient count that is not `(lmax+1)²` of the plan's degree or
 /// below, [`Error::Numeric`] for a grain whose `r` is not positive everywhere on the grid or that
 /// is flat (no equivalent ellipsoid).
-pub fn descriptors(c: &[f64], plan: &SurfaceGrid) -> Result<Descriptors> {
+pub fn descriptors(c: &[f64], plan: &SurfacePlan) -> Result<Descriptors> {
     let lmax = crate::sh::lmax_of_len(c.len()).ok_or_else(|| Error::Mismatch(format!("{} coefficients is not (lmax+1)^2", c.len())))?;
     let coeffs = Coeffs::new(c.to_vec(), Conventions::new(lmax, FrameKind::Input))?;
-    let surf = ShSurface::new(&coeffs, *plan)?;
-    let mp = surf.mass_properties();
+    let (mp, area) = plan.mass_and_area(&coeffs)?;
     let (moments, _) = principal_moments(&mp.inertia)?;
     let [a, b, cc] = crate::frame::equivalent_ellipsoid(mp.volume, moments)?;
-    Ok(Descriptors { volume: mp.volume, ei: b / cc, fi: a / b, sphericity: sphericity(mp.volume, surf.area()) })
+    Ok(Descriptors { volume: mp.volume, ei: b / cc, fi: a / b, sphericity: sphericity(mp.volume, area) })
 }
 
 /// Names of the descriptors of [`sh_descriptors`] (the `describe` CSV's column names), in
@@ -312,7 +315,12 @@ pub const SH_DESCRIPTOR_NAMES: [&str; 8] = ["volume", "EI", "FI", "sphericity", 
 pub fn sh_descriptors(c: &[f64], opt: &ShOptions) -> Result<[f64; 8]> {
     let lmax = crate::sh::lmax_of_len(c.len()).ok_or_else(|| Error::Mismatch(format!("{} coefficients is not (lmax+1)^2", c.len())))?;
     let d = describe_sh(&Coeffs::new(c.to_vec(), Conventions::new(lmax, FrameKind::Input))?, opt)?;
-    Ok([d.volume, d.ei, d.fi, d.sphericity, d.convexity, d.roundness, d.mean_h, d.corner_fraction])
+    Ok(eight(&d))
+}
+
+/// The eight values of [`SH_DESCRIPTOR_NAMES`] of a descriptor row.
+fn eight(d: &crate::descriptors::Descriptors) -> [f64; 8] {
+    [d.volume, d.ei, d.fi, d.sphericity, d.convexity, d.roundness, d.mean_h, d.corner_fraction]
 }
 
 /// Descriptors of a population ([`sh_descriptors`], in parallel, input order).
@@ -340,9 +348,21 @@ impl PopulationDescriptors {
     }
 }
 
-/// [`sh_descriptors`] of every row, in parallel.
+/// [`sh_descriptors`] of every row, in parallel (one grid plan for the rows of the first row's
+/// degree, [`describe_sh_with`]: the same values).
 pub fn describe_population(rows: &[Vec<f64>], opt: &ShOptions) -> PopulationDescriptors {
-    let all: Vec<Result<[f64; 8]>> = rows.par_iter().map(|c| sh_descriptors(c, opt)).collect();
+    let lmax = rows.first().and_then(|c| crate::sh::lmax_of_len(c.len()));
+    let plan = lmax.and_then(|l| sh_plan(l, opt).ok().map(|p| (l, p)));
+    let one = |c: &Vec<f64>| -> Result<[f64; 8]> {
+        match &plan {
+            Some((l, p)) if crate::sh::lmax_of_len(c.len()) == Some(*l) => {
+                let d = describe_sh_with(&Coeffs::new(c.to_vec(), Conventions::new(*l, FrameKind::Input))?, p)?;
+                Ok(eight(&d))
+            }
+            _ => sh_descriptors(c, opt),
+        }
+    };
+    let all: Vec<Result<[f64; 8]>> = rows.par_iter().map(one).collect();
     let mut out = PopulationDescriptors::default();
     for (i, r) in all.into_iter().enumerate() {
         match r {

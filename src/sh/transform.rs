@@ -16,7 +16,7 @@ use crate::error::{Error, Result};
 use rustfft::num_complex::Complex;
 use rustfft::{Fft, FftPlanner};
 use std::f64::consts::{PI, SQRT_2};
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 /// A transform plan: degree, grid, Legendre tables and FFTs.
 pub struct Transform {
@@ -26,6 +26,21 @@ pub struct Transform {
     plm: Vec<f64>,
     fwd: Arc<dyn Fft<f64>>,
     inv: Arc<dyn Fft<f64>>,
+    /// `N_l^m`, `∂φN`, `∂²φN` of [`Legendre::eval_d2`] per latitude (`3·n_tri` per row: values,
+    /// first, second), made on the first derivative synthesis and kept: a plan shared by many
+    /// grains (descriptors of a population) evaluates the recurrence once instead of per grain.
+    d2: OnceLock<Vec<f64>>,
+}
+
+/// How many derivatives a synthesis returns.
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Derivs {
+    /// `r` only.
+    None,
+    /// `r`, `r_θ`, `r_φ`.
+    First,
+    /// And `r_θθ`, `r_θφ`, `r_φφ`.
+    Second,
 }
 
 impl std::fmt::Debug for Transform {
@@ -74,7 +89,7 @@ impl Transform {
         let mut planner = FftPlanner::new();
         let fwd = planner.plan_fft_forward(grid.nlon);
         let inv = planner.plan_fft_inverse(grid.nlon);
-        Ok(Transform { lmax, grid, plm, fwd, inv })
+        Ok(Transform { lmax, grid, plm, fwd, inv, d2: OnceLock::new() })
     }
 
     /// The plan `fit` uses: `GaussLegendreGrid::for_lmax(lmax, oversampling)`.
@@ -150,7 +165,7 @@ impl Transform {
     /// # Errors
     /// [`Error::Mismatch`] when `c` is longer than the plan's degree allows or not a square.
     pub fn synthesize(&self, c: &[f64]) -> Result<Vec<f64>> {
-        Ok(self.synth_impl(c, false)?.r)
+        Ok(self.synth_impl(c, Derivs::None)?.r)
     }
 
     /// Samples of `r` and its first and second θ/φ derivatives on the grid.
@@ -158,34 +173,70 @@ impl Transform {
     /// # Errors
     /// As [`Transform::synthesize`].
     pub fn synthesize_d2(&self, c: &[f64]) -> Result<GridDerivs> {
-        self.synth_impl(c, true)
+        self.synth_impl(c, Derivs::Second)
     }
 
-    fn synth_impl(&self, c: &[f64], derivs: bool) -> Result<GridDerivs> {
+    /// Samples of `r`, `r_θ` and `r_φ` on the grid (the second-derivative fields of the
+    /// result are empty): the same values as [`Transform::synthesize_d2`], bit for bit, with
+    /// half the FFTs.
+    ///
+    /// # Errors
+    /// As [`Transform::synthesize`].
+    pub fn synthesize_d1(&self, c: &[f64]) -> Result<GridDerivs> {
+        self.synth_impl(c, Derivs::First)
+    }
+
+    /// The [`Legendre::eval_d2`] tables of every latitude (see the `d2` field).
+    fn d2_tables(&self) -> &[f64] {
+        self.d2.get_or_init(|| {
+            let nt = n_tri(self.lmax);
+            let lg = Legendre::new(self.lmax);
+            let g = &self.grid;
+            let mut t = vec![0.0; 3 * nt * g.nlat];
+            for (j, row) in t.chunks_exact_mut(3 * nt).enumerate() {
+                let (p, rest) = row.split_at_mut(nt);
+                let (dp, d2p) = rest.split_at_mut(nt);
+                lg.eval_d2(g.cos_phi[j], g.sin_phi[j], p, dp, d2p);
+            }
+            t
+        })
+    }
+
+    fn synth_impl(&self, c: &[f64], level: Derivs) -> Result<GridDerivs> {
         let lc = super::lmax_of_len(c.len()).ok_or_else(|| Error::Mismatch(format!("{} coefficients is not (lmax+1)^2", c.len())))?;
         if lc > self.lmax {
             return Err(Error::Mismatch(format!("coefficients of degree {lc} on a degree-{} plan", self.lmax)));
         }
         let g = &self.grid;
         let (n, nt) = (g.nlon, n_tri(self.lmax));
-        // the recurrence factors only for the derivatives (values come from the plan's table)
-        let lg = derivs.then(|| Legendre::new(self.lmax));
-        let (mut dp, mut d2p, mut p) = if derivs { (vec![0.0; nt], vec![0.0; nt], vec![0.0; nt]) } else { (vec![], vec![], vec![]) };
+        let derivs = level > Derivs::None;
+        let second = level == Derivs::Second;
+        // the derivative tables (values from the same recurrence) only for the derivatives
+        let tables = if derivs { self.d2_tables() } else { &[] };
         let mut out = GridDerivs { r: vec![0.0; g.len()], ..Default::default() };
         if derivs {
-            for v in [&mut out.r_t, &mut out.r_p, &mut out.r_tt, &mut out.r_tp, &mut out.r_pp] {
+            for v in [&mut out.r_t, &mut out.r_p] {
+                *v = vec![0.0; g.len()];
+            }
+        }
+        if second {
+            for v in [&mut out.r_tt, &mut out.r_tp, &mut out.r_pp] {
                 *v = vec![0.0; g.len()];
             }
         }
         let mut scratch = vec![Complex::new(0.0, 0.0); self.inv.get_inplace_scratch_len()];
-        let nb = if derivs { 6 } else { 1 };
+        let nb = match level {
+            Derivs::None => 1,
+            Derivs::First => 3,
+            Derivs::Second => 6,
+        };
         let mut bufs = vec![vec![Complex::new(0.0, 0.0); n]; nb];
         for j in 0..g.nlat {
-            let pj: &[f64] = if let Some(lg) = &lg {
-                lg.eval_d2(g.cos_phi[j], g.sin_phi[j], &mut p, &mut dp, &mut d2p);
-                &p
+            let (pj, dp, d2p): (&[f64], &[f64], &[f64]) = if derivs {
+                let row = &tables[3 * nt * j..3 * nt * (j + 1)];
+                (&row[..nt], &row[nt..2 * nt], &row[2 * nt..])
             } else {
-                &self.plm[j * nt..(j + 1) * nt]
+                (&self.plm[j * nt..(j + 1) * nt], &[], &[])
             };
             for b in bufs.iter_mut() {
                 b.iter_mut().for_each(|z| *z = Complex::new(0.0, 0.0));
@@ -203,6 +254,8 @@ impl Transform {
                     if derivs {
                         da += cp * dp[k];
                         db += cm * dp[k];
+                    }
+                    if second {
                         dda += cp * d2p[k];
                         ddb += cm * d2p[k];
                     }
@@ -213,15 +266,17 @@ impl Transform {
                     // ∂θ: A cos + B sin → m(B cos − A sin)
                     bufs[1][m] = Complex::new(mf * b, mf * a);
                     bufs[2][m] = Complex::new(da, -db);
+                }
+                if second {
                     bufs[3][m] = Complex::new(-mf * mf * a, mf * mf * b);
                     bufs[4][m] = Complex::new(mf * db, mf * da);
                     bufs[5][m] = Complex::new(dda, -ddb);
                 }
             }
-            let targets: Vec<&mut Vec<f64>> = if derivs {
-                vec![&mut out.r, &mut out.r_t, &mut out.r_p, &mut out.r_tt, &mut out.r_tp, &mut out.r_pp]
-            } else {
-                vec![&mut out.r]
+            let targets: Vec<&mut Vec<f64>> = match level {
+                Derivs::None => vec![&mut out.r],
+                Derivs::First => vec![&mut out.r, &mut out.r_t, &mut out.r_p],
+                Derivs::Second => vec![&mut out.r, &mut out.r_t, &mut out.r_p, &mut out.r_tt, &mut out.r_tp, &mut out.r_pp],
             };
             for (buf, t) in bufs.iter_mut().zip(targets) {
                 self.inv.process_with_scratch(buf, &mut scratch);
