@@ -91,8 +91,9 @@ pub fn wasserstein1(a: &[f64], b: &[f64]) -> Result<f64> {
 
 /// Median of the pairwise Euclidean distances of `x` (the MMD bandwidth heuristic).
 pub fn median_distance(x: &[Vec<f64>]) -> f64 {
+    // rows in parallel, collected in pair order (the same vector whatever the thread count)
     let mut d: Vec<f64> =
-        (0..x.len()).flat_map(|i| (i + 1..x.len()).map(move |j| (i, j))).map(|(i, j)| super::sq_dist(&x[i], &x[j]).sqrt()).collect();
+        (0..x.len()).into_par_iter().flat_map_iter(|i| (i + 1..x.len()).map(move |j| super::sq_dist(&x[i], &x[j]).sqrt())).collect();
     if d.is_empty() {
         return 0.0;
     }

@@ -156,7 +156,7 @@ impl Shape {
         if nodes.nlat != g.nlat || nodes.nlon != g.nlon {
             return Err(Error::Param(format!("node table of a {}x{} grid used with a {}x{} grid", nodes.nlat, nodes.nlon, g.nlat, g.nlon)));
         }
-        let q: Vec<f64> = (0..nodes.ax.len()).map(|i| self.radius_abs(nodes, i)).collect();
+        let q = self.radii_abs(nodes);
         let mut r = Vec::with_capacity(g.len());
         for j in 0..g.nlat {
             let row = j.min(g.nlat - 1 - j) * nodes.cols;
@@ -167,21 +167,28 @@ impl Shape {
         Coeffs::new(t.analyze(&r)?, Conventions::new(t.lmax(), FrameKind::Input))
     }
 
-    /// `r` at representative node `i` of `nodes` (from `|x|, |y|, |z|` and their logarithms).
-    fn radius_abs(&self, n: &NodeTable, i: usize) -> f64 {
-        let (x, y, z) = (n.ax[i], n.ay[i], n.az[i]);
+    /// `r` at every representative node of `n` (from `|x|, |y|, |z|` and their logarithms). The
+    /// logarithms of the shape's constants are taken once, not per node (the same values).
+    fn radii_abs(&self, n: &NodeTable) -> Vec<f64> {
+        let all = 0..n.ax.len();
         match *self {
-            Shape::Sphere { r } => r,
-            Shape::Ellipsoid { a, b, c } => 1.0 / ((x / a).powi(2) + (y / b).powi(2) + (z / c).powi(2)).sqrt(),
+            Shape::Sphere { r } => all.map(|_| r).collect(),
+            Shape::Ellipsoid { a, b, c } => {
+                all.map(|i| 1.0 / ((n.ax[i] / a).powi(2) + (n.ay[i] / b).powi(2) + (n.az[i] / c).powi(2)).sqrt()).collect()
+            }
             Shape::Superquadric { a, re, rf, e1, e2 } => {
                 let (p2, p1) = (2.0 / e2, 2.0 / e1);
-                let xy = (p2 * n.lx[i]).exp() + (p2 * (rf.ln() + n.ly[i])).exp();
-                let zz = (p1 * ((rf * re).ln() + n.lz[i])).exp();
-                a * (-(e1 / 2.0) * ((e2 / e1 * xy.ln()).exp() + zz).ln()).exp()
+                let (ln_rf, ln_rfre) = (rf.ln(), (rf * re).ln());
+                all.map(|i| {
+                    let xy = (p2 * n.lx[i]).exp() + (p2 * (ln_rf + n.ly[i])).exp();
+                    let zz = (p1 * (ln_rfre + n.lz[i])).exp();
+                    a * (-(e1 / 2.0) * ((e2 / e1 * xy.ln()).exp() + zz).ln()).exp()
+                })
+                .collect()
             }
             Shape::SmoothCube { eps } => {
                 let q = 2.0 / eps;
-                (-(eps / 2.0) * ((q * n.lx[i]).exp() + (q * n.ly[i]).exp() + (q * n.lz[i]).exp()).ln()).exp()
+                all.map(|i| (-(eps / 2.0) * ((q * n.lx[i]).exp() + (q * n.ly[i]).exp() + (q * n.lz[i]).exp()).ln()).exp()).collect()
             }
         }
     }

@@ -133,11 +133,25 @@ impl Transform {
         let mut buf = vec![Complex::new(0.0, 0.0); n];
         let mut scratch = vec![Complex::new(0.0, 0.0); self.fwd.get_inplace_scratch_len()];
         let dth = 2.0 * PI / n as f64;
+        // the spectra (m ≤ lmax) of the northern rows: a southern row equal to its mirror row
+        // (a grain symmetric about the equator, e.g. a manufactured family member) reuses it
+        // instead of a second FFT of the same numbers
+        let half = g.nlat / 2;
+        let mut north = vec![Complex::new(0.0, 0.0); half * (lmax + 1)];
         for j in 0..g.nlat {
-            for (b, &v) in buf.iter_mut().zip(&r[j * n..(j + 1) * n]) {
-                *b = Complex::new(v, 0.0);
+            let row = &r[j * n..(j + 1) * n];
+            let mirror = g.nlat - 1 - j;
+            if mirror < j && row.iter().zip(&r[mirror * n..(mirror + 1) * n]).all(|(a, b)| a.to_bits() == b.to_bits()) {
+                buf[..=lmax].copy_from_slice(&north[mirror * (lmax + 1)..(mirror + 1) * (lmax + 1)]);
+            } else {
+                for (b, &v) in buf.iter_mut().zip(row) {
+                    *b = Complex::new(v, 0.0);
+                }
+                self.fwd.process_with_scratch(&mut buf, &mut scratch);
+                if j < half {
+                    north[j * (lmax + 1)..(j + 1) * (lmax + 1)].copy_from_slice(&buf[..=lmax]);
+                }
             }
-            self.fwd.process_with_scratch(&mut buf, &mut scratch);
             let w = g.lat_weights[j] * dth;
             let p = &self.plm[j * nt..(j + 1) * nt];
             for m in 0..=lmax {
