@@ -3,8 +3,8 @@
 
 use super::common::{Finished, Outcome};
 use crate::generate::compare::{
-    copy_check_and_coverage, describe_population, descriptor_plan, descriptors, evenly_spaced, knn_accuracy, ks_statistic, median_distance,
-    mmd2, precision_recall, relative, wasserstein1, CopyCheck, PopulationDescriptors, Standardizer, SH_DESCRIPTOR_NAMES,
+    bandwidth_and_mmd2, copy_check_and_coverage, describe_population, descriptor_plan, descriptors, evenly_spaced, knn_accuracy,
+    ks_statistic, precision_recall, relative, wasserstein1, CopyCheck, PopulationDescriptors, Standardizer, SH_DESCRIPTOR_NAMES,
 };
 use crate::generate::manifold::fit_member;
 use crate::io::atomic::{write_atomic, write_text};
@@ -386,8 +386,7 @@ fn go(a: &CompareArgs) -> Result<Summary> {
     let rr = relative(&real.values)?;
     let rv = relative(&virt.values)?;
     let (mr, mv) = (evenly_spaced(&rr, a.mmd_max), evenly_spaced(&rv, a.mmd_max));
-    let ell = median_distance(&mr).max(1e-300);
-    let mmd = if mv.len() >= 2 { mmd2(&mr, &mv, ell)? } else { f64::NAN };
+    let (ell, mmd) = bandwidth_and_mmd2(&mr, &mv)?;
     let (cc, cov) = copy_check_and_coverage(&rr, &rv)?;
     let manifold = match family_of(&a.real, &real, a.family)? {
         None => None,

@@ -133,25 +133,22 @@ impl SurfacePlan {
     pub fn mass_and_area(&self, c: &Coeffs) -> Result<(MassProperties, f64)> {
         let d = self.t.synthesize_d1(&c.values)?;
         let grid = &self.grid;
-        let n = grid.len();
-        let mut points = Vec::with_capacity(n);
-        let mut solid_weight = Vec::with_capacity(n);
-        let mut area_weight = Vec::with_capacity(n);
         let dth = 2.0 * PI / grid.nlon as f64;
+        let mut mass = MassSums::default();
+        // a left fold in node order, as `Iterator::sum` of the area weights
+        let mut area = -0.0;
         for j in 0..grid.nlat {
             let w = grid.lat_weights[j] * dth;
             for k in 0..grid.nlon {
                 let i = j * grid.nlon + k;
                 self.check_radius(d.r[i], j, k)?;
                 let (point, jacobian) = radial_point(d.r[i], d.r_t[i], d.r_p[i], &self.trig(j, k));
-                points.push(point);
-                solid_weight.push(w);
-                area_weight.push(w * jacobian / grid.sin_phi[j]);
+                mass.add(d.r[i], point, w);
+                area += w * jacobian / grid.sin_phi[j];
             }
         }
         self.poles(c)?;
-        let mp = mass_from(d.r.iter().zip(&points).zip(&solid_weight).map(|((&r, &p), &w)| (r, p, w)));
-        Ok((mp, area_weight.iter().sum()))
+        Ok((mass.finish(), area))
     }
 }
 
@@ -326,27 +323,47 @@ impl ShSurface {
 /// Volume, centroid and inertia from the nodes' `(r, r·u, solid-angle weight)`, in grid order
 /// (the sums of [`ShSurface::mass_properties`]).
 fn mass_from(nodes: impl Iterator<Item = (f64, [f64; 3], f64)>) -> MassProperties {
-    let (mut v, mut s1, mut s2) = (0.0, [0.0; 3], [[0.0; 3]; 3]);
+    let mut m = MassSums::default();
     for (r, point, w) in nodes {
+        m.add(r, point, w);
+    }
+    m.finish()
+}
+
+/// The running sums `⅓∫r³`, `¼∫r⁴u`, `⅕∫r⁵uuᵀ` of [`mass_from`], node by node.
+#[derive(Default)]
+struct MassSums {
+    v: f64,
+    s1: [f64; 3],
+    s2: [[f64; 3]; 3],
+}
+
+impl MassSums {
+    #[inline]
+    fn add(&mut self, r: f64, point: [f64; 3], w: f64) {
         let u = [point[0] / r, point[1] / r, point[2] / r];
         let r3 = r * r * r;
-        v += w * r3 / 3.0;
+        self.v += w * r3 / 3.0;
         for a in 0..3 {
-            s1[a] += w * r3 * r / 4.0 * u[a];
+            self.s1[a] += w * r3 * r / 4.0 * u[a];
             for b in a..3 {
-                s2[a][b] += w * r3 * r * r / 5.0 * u[a] * u[b];
+                self.s2[a][b] += w * r3 * r * r / 5.0 * u[a] * u[b];
             }
         }
     }
-    let centroid = s1.map(|x| x / v);
-    let mut m = [[0.0; 3]; 3];
-    for a in 0..3 {
-        for b in a..3 {
-            m[a][b] = s2[a][b] - v * centroid[a] * centroid[b];
-            m[b][a] = m[a][b];
+
+    fn finish(self) -> MassProperties {
+        let (v, s2) = (self.v, self.s2);
+        let centroid = self.s1.map(|x| x / v);
+        let mut m = [[0.0; 3]; 3];
+        for a in 0..3 {
+            for b in a..3 {
+                m[a][b] = s2[a][b] - v * centroid[a] * centroid[b];
+                m[b][a] = m[a][b];
+            }
         }
+        MassProperties { volume: v, centroid, inertia: inertia_from_second_moment(&m), second_moment: m }
     }
-    MassProperties { volume: v, centroid, inertia: inertia_from_second_moment(&m), second_moment: m }
 }
 
 /// The grid-mesh points (same order as [`ShSurface::grid_mesh`]) that can be vertices of its

@@ -89,17 +89,57 @@ pub fn wasserstein1(a: &[f64], b: &[f64]) -> Result<f64> {
     Ok(w)
 }
 
+/// Squared Euclidean distances of the pairs `i < j` of a sample, row by row (row `i` holds
+/// `j = i+1..n`): computed once, in parallel and in pair order, for the bandwidth and both
+/// within-sample MMD sums. `sq_dist` is symmetric bit for bit (`x − y = −(y − x)` exactly), so
+/// a stored `d(i, j)` is the `d(j, i)` a full double loop would compute.
+struct PairSq {
+    n: usize,
+    d: Vec<f64>,
+}
+
+impl PairSq {
+    fn new(x: &[Vec<f64>]) -> Self {
+        let n = x.len();
+        let d = (0..n).into_par_iter().flat_map_iter(|i| (i + 1..n).map(move |j| super::sq_dist(&x[i], &x[j]))).collect();
+        PairSq { n, d }
+    }
+
+    /// Index of pair `(i, j)`, `i < j`.
+    fn at(&self, i: usize, j: usize) -> usize {
+        i * (2 * self.n - i - 1) / 2 + (j - i - 1)
+    }
+
+    /// The median pairwise distance: element `len/2` of the distances in order (√ is monotone,
+    /// so it is the root of that element of the squared ones).
+    fn median_distance(&self) -> f64 {
+        if self.d.is_empty() {
+            return 0.0;
+        }
+        let mut d = self.d.clone();
+        let k = d.len() / 2;
+        d.select_nth_unstable_by(k, f64::total_cmp);
+        d[k].sqrt()
+    }
+
+    /// `Σ_i Σ_{j ≠ i} k(x_i, x_j) / (n(n − 1))` with `k = exp(g·d²)`, each row summed in `j`
+    /// order (each kernel value computed once, used for both `(i, j)` and `(j, i)`).
+    fn within(&self, g: f64) -> f64 {
+        let k: Vec<f64> = self.d.par_iter().map(|d| (g * d).exp()).collect();
+        let n = self.n;
+        let t: f64 = (0..n)
+            .into_par_iter()
+            .map(|i| (0..n).filter(|&j| j != i).map(|j| k[if j < i { self.at(j, i) } else { self.at(i, j) }]).sum::<f64>())
+            .collect::<Vec<_>>()
+            .iter()
+            .sum();
+        t / (n as f64 * (n as f64 - 1.0))
+    }
+}
+
 /// Median of the pairwise Euclidean distances of `x` (the MMD bandwidth heuristic).
 pub fn median_distance(x: &[Vec<f64>]) -> f64 {
-    // rows in parallel, collected in pair order (the same vector whatever the thread count)
-    let mut d: Vec<f64> =
-        (0..x.len()).into_par_iter().flat_map_iter(|i| (i + 1..x.len()).map(move |j| super::sq_dist(&x[i], &x[j]).sqrt())).collect();
-    if d.is_empty() {
-        return 0.0;
-    }
-    let k = d.len() / 2;
-    d.select_nth_unstable_by(k, f64::total_cmp);
-    d[k]
+    PairSq::new(x).median_distance()
 }
 
 /// Unbiased squared MMD between samples `x` and `y` with a Gaussian kernel of length `ell`.
@@ -108,6 +148,23 @@ pub fn median_distance(x: &[Vec<f64>]) -> f64 {
 /// [`Error::Empty`] unless both samples have at least 2 points; [`Error::Param`] for
 /// `ell ≤ 0`.
 pub fn mmd2(x: &[Vec<f64>], y: &[Vec<f64>], ell: f64) -> Result<f64> {
+    mmd2_of(x, &PairSq::new(x), y, ell)
+}
+
+/// The kernel length `max(median_distance(x), 1e-300)` and the MMD² of `x` against `y` with it
+/// (NaN when `y` has fewer than 2 points): the values of [`median_distance`] and [`mmd2`],
+/// with the pairwise distances of `x` computed once for both.
+///
+/// # Errors
+/// As [`mmd2`] (for `y` of 2 points or more).
+pub fn bandwidth_and_mmd2(x: &[Vec<f64>], y: &[Vec<f64>]) -> Result<(f64, f64)> {
+    let px = PairSq::new(x);
+    let ell = px.median_distance().max(1e-300);
+    let mmd = if y.len() >= 2 { mmd2_of(x, &px, y, ell)? } else { f64::NAN };
+    Ok((ell, mmd))
+}
+
+fn mmd2_of(x: &[Vec<f64>], px: &PairSq, y: &[Vec<f64>], ell: f64) -> Result<f64> {
     if x.len() < 2 || y.len() < 2 {
         return Err(Error::Empty(format!("MMD needs at least 2 points per sample, got {} and {}", x.len(), y.len())));
     }
@@ -116,20 +173,10 @@ pub fn mmd2(x: &[Vec<f64>], y: &[Vec<f64>], ell: f64) -> Result<f64> {
     }
     let g = -0.5 / (ell * ell);
     let k = |a: &[f64], b: &[f64]| (g * super::sq_dist(a, b)).exp();
-    let within = |s: &[Vec<f64>]| -> f64 {
-        let n = s.len() as f64;
-        let t: f64 = (0..s.len())
-            .into_par_iter()
-            .map(|i| (0..s.len()).filter(|&j| j != i).map(|j| k(&s[i], &s[j])).sum::<f64>())
-            .collect::<Vec<_>>()
-            .iter()
-            .sum();
-        t / (n * (n - 1.0))
-    };
     let cross: f64 =
         (0..x.len()).into_par_iter().map(|i| y.iter().map(|b| k(&x[i], b)).sum::<f64>()).collect::<Vec<_>>().iter().sum::<f64>()
             / (x.len() * y.len()) as f64;
-    Ok(within(x) + within(y) - 2.0 * cross)
+    Ok(px.within(g) + PairSq::new(y).within(g) - 2.0 * cross)
 }
 
 /// For each point of `from`, the Euclidean distance to its nearest point of `to`; with
