@@ -31,7 +31,9 @@ use crate::mesh::mass::{mass_properties, surface_area};
 use crate::mesh::Mesh;
 use crate::sh::Coeffs;
 pub use columns::{Column, COLUMNS, COLUMN_COUNT};
+use std::cell::RefCell;
 use std::f64::consts::PI;
+use std::rc::Rc;
 
 /// Which representation a row of descriptors was computed from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -164,7 +166,34 @@ pub fn describe_mesh(mesh: &Mesh) -> Result<Descriptors> {
 /// [`Error::Numeric`] when `r ≤ 0` somewhere on the grid (not star-shaped); errors of
 /// [`sh_integrals::SurfaceGrid::for_lmax`], the hull and the inscribed sphere.
 pub fn describe_sh(c: &Coeffs, opt: &ShOptions) -> Result<Descriptors> {
-    describe_sh_with(c, &sh_plan(c.lmax(), opt)?)
+    let q = sh_integrals::SurfaceGrid::for_lmax(c.lmax(), opt.oversampling)?;
+    // a plan's tables are kept per thread for the next grain on the same grid (up to
+    // `PLAN_CACHE_ENTRIES` Legendre values: about 30 MB with their derivatives)
+    if q.nlat * crate::sh::legendre::n_tri(q.lmax) > PLAN_CACHE_ENTRIES {
+        return describe_sh_with(c, &sh_integrals::SurfacePlan::new(q)?);
+    }
+    let plan = LAST_PLAN.with(|last| -> Result<Rc<sh_integrals::SurfacePlan>> {
+        let mut last = last.borrow_mut();
+        match &*last {
+            Some(p) if p.surface_grid() == q => Ok(p.clone()),
+            _ => {
+                let p = Rc::new(sh_integrals::SurfacePlan::new(q)?);
+                *last = Some(p.clone());
+                Ok(p)
+            }
+        }
+    })?;
+    describe_sh_with(c, &plan)
+}
+
+/// The largest plan (latitudes × Legendre values per latitude) [`describe_sh`] keeps per thread.
+const PLAN_CACHE_ENTRIES: usize = 1 << 20;
+
+thread_local! {
+    /// The plan of the grid [`describe_sh`] used last on this thread (the same plan
+    /// [`sh_plan`] builds: the same numbers; a `describe` run of many grains of one degree
+    /// builds it once per thread instead of once per grain).
+    static LAST_PLAN: RefCell<Option<Rc<sh_integrals::SurfacePlan>>> = const { RefCell::new(None) };
 }
 
 /// The grid plan [`describe_sh`] uses for degree `lmax` with `opt`: build it once for many
