@@ -22,9 +22,11 @@
 
 use super::nearest::NnIndex;
 use crate::descriptors::ellipsoid::principal_moments;
-use crate::descriptors::sh_integrals::{ShSurface, SurfaceGrid};
+#[cfg(doc)]
+use crate::descriptors::sh_integrals::ShSurface;
+use crate::descriptors::sh_integrals::{SurfaceGrid, SurfacePlan};
 use crate::descriptors::sphericity::sphericity;
-use crate::descriptors::{describe_sh, ShOptions};
+use crate::descriptors::{describe_sh, describe_sh_with, sh_plan, ShOptions};
 use crate::error::{Error, Result};
 use crate::sh::{Coeffs, Conventions, FrameKind};
 use rand::seq::SliceRandom;
@@ -87,16 +89,57 @@ pub fn wasserstein1(a: &[f64], b: &[f64]) -> Result<f64> {
     Ok(w)
 }
 
+/// Squared Euclidean distances of the pairs `i < j` of a sample, row by row (row `i` holds
+/// `j = i+1..n`): computed once, in parallel and in pair order, for the bandwidth and both
+/// within-sample MMD sums. `sq_dist` is symmetric bit for bit (`x − y = −(y − x)` exactly), so
+/// a stored `d(i, j)` is the `d(j, i)` a full double loop would compute.
+struct PairSq {
+    n: usize,
+    d: Vec<f64>,
+}
+
+impl PairSq {
+    fn new(x: &[Vec<f64>]) -> Self {
+        let n = x.len();
+        let d = (0..n).into_par_iter().flat_map_iter(|i| (i + 1..n).map(move |j| super::sq_dist(&x[i], &x[j]))).collect();
+        PairSq { n, d }
+    }
+
+    /// Index of pair `(i, j)`, `i < j`.
+    fn at(&self, i: usize, j: usize) -> usize {
+        i * (2 * self.n - i - 1) / 2 + (j - i - 1)
+    }
+
+    /// The median pairwise distance: element `len/2` of the distances in order (√ is monotone,
+    /// so it is the root of that element of the squared ones).
+    fn median_distance(&self) -> f64 {
+        if self.d.is_empty() {
+            return 0.0;
+        }
+        let mut d = self.d.clone();
+        let k = d.len() / 2;
+        d.select_nth_unstable_by(k, f64::total_cmp);
+        d[k].sqrt()
+    }
+
+    /// `Σ_i Σ_{j ≠ i} k(x_i, x_j) / (n(n − 1))` with `k = exp(g·d²)`, each row summed in `j`
+    /// order (each kernel value computed once, used for both `(i, j)` and `(j, i)`).
+    fn within(&self, g: f64) -> f64 {
+        let k: Vec<f64> = self.d.par_iter().map(|d| (g * d).exp()).collect();
+        let n = self.n;
+        let t: f64 = (0..n)
+            .into_par_iter()
+            .map(|i| (0..n).filter(|&j| j != i).map(|j| k[if j < i { self.at(j, i) } else { self.at(i, j) }]).sum::<f64>())
+            .collect::<Vec<_>>()
+            .iter()
+            .sum();
+        t / (n as f64 * (n as f64 - 1.0))
+    }
+}
+
 /// Median of the pairwise Euclidean distances of `x` (the MMD bandwidth heuristic).
 pub fn median_distance(x: &[Vec<f64>]) -> f64 {
-    let mut d: Vec<f64> =
-        (0..x.len()).flat_map(|i| (i + 1..x.len()).map(move |j| (i, j))).map(|(i, j)| super::sq_dist(&x[i], &x[j]).sqrt()).collect();
-    if d.is_empty() {
-        return 0.0;
-    }
-    let k = d.len() / 2;
-    d.select_nth_unstable_by(k, f64::total_cmp);
-    d[k]
+    PairSq::new(x).median_distance()
 }
 
 /// Unbiased squared MMD between samples `x` and `y` with a Gaussian kernel of length `ell`.
@@ -105,6 +148,23 @@ pub fn median_distance(x: &[Vec<f64>]) -> f64 {
 /// [`Error::Empty`] unless both samples have at least 2 points; [`Error::Param`] for
 /// `ell ≤ 0`.
 pub fn mmd2(x: &[Vec<f64>], y: &[Vec<f64>], ell: f64) -> Result<f64> {
+    mmd2_of(x, &PairSq::new(x), y, ell)
+}
+
+/// The kernel length `max(median_distance(x), 1e-300)` and the MMD² of `x` against `y` with it
+/// (NaN when `y` has fewer than 2 points): the values of [`median_distance`] and [`mmd2`],
+/// with the pairwise distances of `x` computed once for both.
+///
+/// # Errors
+/// As [`mmd2`] (for `y` of 2 points or more).
+pub fn bandwidth_and_mmd2(x: &[Vec<f64>], y: &[Vec<f64>]) -> Result<(f64, f64)> {
+    let px = PairSq::new(x);
+    let ell = px.median_distance().max(1e-300);
+    let mmd = if y.len() >= 2 { mmd2_of(x, &px, y, ell)? } else { f64::NAN };
+    Ok((ell, mmd))
+}
+
+fn mmd2_of(x: &[Vec<f64>], px: &PairSq, y: &[Vec<f64>], ell: f64) -> Result<f64> {
     if x.len() < 2 || y.len() < 2 {
         return Err(Error::Empty(format!("MMD needs at least 2 points per sample, got {} and {}", x.len(), y.len())));
     }
@@ -113,20 +173,10 @@ pub fn mmd2(x: &[Vec<f64>], y: &[Vec<f64>], ell: f64) -> Result<f64> {
     }
     let g = -0.5 / (ell * ell);
     let k = |a: &[f64], b: &[f64]| (g * super::sq_dist(a, b)).exp();
-    let within = |s: &[Vec<f64>]| -> f64 {
-        let n = s.len() as f64;
-        let t: f64 = (0..s.len())
-            .into_par_iter()
-            .map(|i| (0..s.len()).filter(|&j| j != i).map(|j| k(&s[i], &s[j])).sum::<f64>())
-            .collect::<Vec<_>>()
-            .iter()
-            .sum();
-        t / (n * (n - 1.0))
-    };
     let cross: f64 =
         (0..x.len()).into_par_iter().map(|i| y.iter().map(|b| k(&x[i], b)).sum::<f64>()).collect::<Vec<_>>().iter().sum::<f64>()
             / (x.len() * y.len()) as f64;
-    Ok(within(x) + within(y) - 2.0 * cross)
+    Ok(px.within(g) + PairSq::new(y).within(g) - 2.0 * cross)
 }
 
 /// For each point of `from`, the Euclidean distance to its nearest point of `to`; with
@@ -271,31 +321,32 @@ impl Descriptors {
 }
 
 /// The quadrature [`descriptors`] uses for degree `lmax`: the descriptors module's grid
-/// ([`SurfaceGrid::for_lmax`] with oversampling 3: exact for volume and inertia).
+/// ([`SurfaceGrid::for_lmax`] with oversampling 3: exact for volume and inertia), prepared once
+/// for every grain ([`SurfacePlan`]).
 ///
 /// # Errors
-/// As [`SurfaceGrid::for_lmax`].
-pub fn descriptor_plan(lmax: usize) -> Result<SurfaceGrid> {
-    SurfaceGrid::for_lmax(lmax, 3.0)
+/// As [`SurfaceGrid::for_lmax`] and [`SurfacePlan::new`].
+pub fn descriptor_plan(lmax: usize) -> Result<SurfacePlan> {
+    SurfacePlan::new(SurfaceGrid::for_lmax(lmax, 3.0)?)
 }
 
 /// Volume, EI = b/c, FI = a/b and sphericity of a star-shaped grain `r(θ, φ) = Σ c_i Y_i`,
 /// computed by [`crate::descriptors`] (the same integrals `shgrain describe --repr sh` uses):
-/// [`ShSurface::mass_properties`], [`ShSurface::area`], the principal inertias of
-/// [`principal_moments`], [`crate::frame::equivalent_ellipsoid`] and [`sphericity`].
+/// [`SurfacePlan::mass_and_area`] (the values of [`ShSurface::mass_properties`] and
+/// [`ShSurface::area`]), the principal inertias of [`principal_moments`],
+/// [`crate::frame::equivalent_ellipsoid`] and [`sphericity`].
 ///
 /// # Errors
 /// [`Error::Mismatch`] for a coefficient count that is not `(lmax+1)²` of the plan's degree or
 /// below, [`Error::Numeric`] for a grain whose `r` is not positive everywhere on the grid or that
 /// is flat (no equivalent ellipsoid).
-pub fn descriptors(c: &[f64], plan: &SurfaceGrid) -> Result<Descriptors> {
+pub fn descriptors(c: &[f64], plan: &SurfacePlan) -> Result<Descriptors> {
     let lmax = crate::sh::lmax_of_len(c.len()).ok_or_else(|| Error::Mismatch(format!("{} coefficients is not (lmax+1)^2", c.len())))?;
     let coeffs = Coeffs::new(c.to_vec(), Conventions::new(lmax, FrameKind::Input))?;
-    let surf = ShSurface::new(&coeffs, *plan)?;
-    let mp = surf.mass_properties();
+    let (mp, area) = plan.mass_and_area(&coeffs)?;
     let (moments, _) = principal_moments(&mp.inertia)?;
     let [a, b, cc] = crate::frame::equivalent_ellipsoid(mp.volume, moments)?;
-    Ok(Descriptors { volume: mp.volume, ei: b / cc, fi: a / b, sphericity: sphericity(mp.volume, surf.area()) })
+    Ok(Descriptors { volume: mp.volume, ei: b / cc, fi: a / b, sphericity: sphericity(mp.volume, area) })
 }
 
 /// Names of the descriptors of [`sh_descriptors`] (the `describe` CSV's column names), in
@@ -312,7 +363,12 @@ pub const SH_DESCRIPTOR_NAMES: [&str; 8] = ["volume", "EI", "FI", "sphericity", 
 pub fn sh_descriptors(c: &[f64], opt: &ShOptions) -> Result<[f64; 8]> {
     let lmax = crate::sh::lmax_of_len(c.len()).ok_or_else(|| Error::Mismatch(format!("{} coefficients is not (lmax+1)^2", c.len())))?;
     let d = describe_sh(&Coeffs::new(c.to_vec(), Conventions::new(lmax, FrameKind::Input))?, opt)?;
-    Ok([d.volume, d.ei, d.fi, d.sphericity, d.convexity, d.roundness, d.mean_h, d.corner_fraction])
+    Ok(eight(&d))
+}
+
+/// The eight values of [`SH_DESCRIPTOR_NAMES`] of a descriptor row.
+fn eight(d: &crate::descriptors::Descriptors) -> [f64; 8] {
+    [d.volume, d.ei, d.fi, d.sphericity, d.convexity, d.roundness, d.mean_h, d.corner_fraction]
 }
 
 /// Descriptors of a population ([`sh_descriptors`], in parallel, input order).
@@ -340,9 +396,21 @@ impl PopulationDescriptors {
     }
 }
 
-/// [`sh_descriptors`] of every row, in parallel.
+/// [`sh_descriptors`] of every row, in parallel (one grid plan for the rows of the first row's
+/// degree, [`describe_sh_with`]: the same values).
 pub fn describe_population(rows: &[Vec<f64>], opt: &ShOptions) -> PopulationDescriptors {
-    let all: Vec<Result<[f64; 8]>> = rows.par_iter().map(|c| sh_descriptors(c, opt)).collect();
+    let lmax = rows.first().and_then(|c| crate::sh::lmax_of_len(c.len()));
+    let plan = lmax.and_then(|l| sh_plan(l, opt).ok().map(|p| (l, p)));
+    let one = |c: &Vec<f64>| -> Result<[f64; 8]> {
+        match &plan {
+            Some((l, p)) if crate::sh::lmax_of_len(c.len()) == Some(*l) => {
+                let d = describe_sh_with(&Coeffs::new(c.to_vec(), Conventions::new(*l, FrameKind::Input))?, p)?;
+                Ok(eight(&d))
+            }
+            _ => sh_descriptors(c, opt),
+        }
+    };
+    let all: Vec<Result<[f64; 8]>> = rows.par_iter().map(one).collect();
     let mut out = PopulationDescriptors::default();
     for (i, r) in all.into_iter().enumerate() {
         match r {
