@@ -25,7 +25,12 @@
 //! virtual grain takes its form and its per-degree energies from `z` and its texture
 //! directions from the parent `j`. The form and texture bandwidths are then scaled down to
 //! the smallest factor at which the draws are still as novel as fresh real grains
-//! (`FormTexture::calibrate_novelty`).
+//! (`FormTexture::calibrate_novelty`). Parents whose kernels give invalid grains are left out
+//! (`FormTexture::screen_parents`); when the draws' descriptors differ detectably from the
+//! training grains', the parents are weighted so that they match ([`super::raking`],
+//! `FormTexture::rake_parents`; `j` is then drawn with the weights, dealt in proportion to
+//! them by [`super::parents`]); a draw's volume is reflected into the training grains' range
+//! ([`FormTexture::reflect_volume`]).
 //!
 //! # Why (measured, docs/gen.md)
 //! A KDE of all SH components adds kernel noise to every degree, which roughens every virtual
