@@ -733,12 +733,7 @@ impl Model {
                         .from_log(&f.sample_given_size(rng, (4.0 * std::f64::consts::PI).sqrt() * (d / 2.0).ln() + self.sizes.log_offset)?)
                 }
             };
-            let (mut c, v) = plan.from_log_with_volume(&g)?;
-            let k = f.reflect_volume(v);
-            if k != 1.0 {
-                c.iter_mut().for_each(|x| *x *= k);
-            }
-            return Ok(c);
+            return f.radius_series(plan, &g);
         }
         let joint = self.size_mode == SizeMode::Joint;
         let dim = cl.shape.dim();

@@ -79,14 +79,11 @@ pub struct FitOptions {
     pub folds: usize,
     /// Seed of the fold shuffle.
     pub seed: u64,
-    /// Weight the parents so that the draws' descriptor marginals match the training
-    /// grains' (`FormTexture::rake_parents`).
-    pub rake: bool,
 }
 
 impl Default for FitOptions {
     fn default() -> Self {
-        FitOptions { form_degree: DEFAULT_FORM_DEGREE, form_variance: 0.999, texture_variance: 0.99, folds: 4, seed: 0, rake: true }
+        FitOptions { form_degree: DEFAULT_FORM_DEGREE, form_variance: 0.999, texture_variance: 0.99, folds: 4, seed: 0 }
     }
 }
 
@@ -474,7 +471,7 @@ impl FormTexture {
         let cv_bandwidths = model.bandwidths.clone();
         model.calibrate_novelty(g, opts.seed);
         model.screen_parents(opts.seed)?;
-        if opts.rake && model.rake_parents(g, opts.seed)? {
+        if model.rake_parents(g, opts.seed)? {
             // the weights move draws between parents: the novelty criterion again, with them
             model.bandwidths = cv_bandwidths;
             model.calibrate_novelty(g, opts.seed);
@@ -619,11 +616,9 @@ impl FormTexture {
         use super::raking;
         let plan = LogRadius::new(self.lmax)?;
         let opt = crate::descriptors::ShOptions { oversampling: 1.0 };
-        // a draw is described as the sampler emits it: its volume reflected into the range
+        // a draw is described as the sampler emits it
         let describe = |x: &[f64]| -> Option<Vec<f64>> {
-            let (mut c, v) = plan.from_log_with_volume(x).ok()?;
-            let k = self.reflect_volume(v);
-            c.iter_mut().for_each(|x| *x *= k);
+            let c = self.radius_series(&plan, x).ok()?;
             let d = super::compare::sh_descriptors(&c, &opt).ok()?;
             let v = d[..RAKE_DESCRIPTORS].to_vec();
             v.iter().all(|x| x.is_finite()).then_some(v)
@@ -772,12 +767,9 @@ impl FormTexture {
 
     /// One draw: the log-radius series of a virtual grain (its parent drawn at random).
     pub fn sample(&self, rng: &mut ChaCha8Rng) -> Vec<f64> {
-        let j = if self.parent_weights.is_empty() {
-            rng.gen_range(0..self.kde.points.len())
-        } else {
-            let cum = self.cumulative.get_or_init(|| cumulative(&self.parent_weights));
-            let u = rng.gen::<f64>() * cum[cum.len() - 1];
-            cum.partition_point(|&c| c <= u).min(cum.len() - 1)
+        let j = match self.weighted_cumulative() {
+            None => rng.gen_range(0..self.kde.points.len()),
+            Some(cum) => pick(cum, rng.gen::<f64>()),
         };
         self.sample_from(rng, j)
     }
@@ -786,13 +778,24 @@ impl FormTexture {
     /// weights (systematic: the parent whose share of the cumulative weight holds
     /// `(i + ½)/n_draws`); `i mod n` for equal weights.
     fn spread_parent(&self, i: usize, n_draws: usize) -> usize {
-        let n = self.n_parents();
-        if self.parent_weights.is_empty() {
-            return i % n;
+        match self.weighted_cumulative() {
+            None => i % self.n_parents(),
+            Some(cum) => pick(cum, (i as f64 + 0.5) / n_draws as f64),
         }
-        let cum = self.cumulative.get_or_init(|| cumulative(&self.parent_weights));
-        let u = (i as f64 + 0.5) / n_draws as f64 * cum[n - 1];
-        cum.partition_point(|&c| c <= u).min(n - 1)
+    }
+
+    /// The radius series the sampler emits for draw `g`: `exp(g·Y)` mapped by `plan`
+    /// ([`LogRadius::from_log_with_volume`]), scaled by [`FormTexture::reflect_volume`].
+    ///
+    /// # Errors
+    /// As [`LogRadius::from_log`].
+    pub fn radius_series(&self, plan: &LogRadius, g: &[f64]) -> Result<Vec<f64>> {
+        let (mut c, v) = plan.from_log_with_volume(g)?;
+        let k = self.reflect_volume(v);
+        if k != 1.0 {
+            c.iter_mut().for_each(|x| *x *= k);
+        }
+        Ok(c)
     }
 
     /// The factor by which a draw of volume `v` is scaled so that its volume is reflected
@@ -900,6 +903,12 @@ fn volume_range(g: &[Vec<f64>]) -> Result<Option<[f64; 2]>> {
     let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = v.iter().copied().fold(0.0, f64::max);
     Ok((lo <= hi).then_some([lo, hi]))
+}
+
+/// The index whose share of the running sums `cum` holds the fraction `u ∈ [0, 1)` of the total.
+fn pick(cum: &[f64], u: f64) -> usize {
+    let x = u * cum[cum.len() - 1];
+    cum.partition_point(|&c| c <= x).min(cum.len() - 1)
 }
 
 /// Running sums of `w`.
